@@ -1,7 +1,10 @@
 """hobm-doe: study files, designs, campaigns and the ``doe`` command line.
 
-Kept import-light on purpose: ``sim_backend`` and ``surrogate`` import
-:mod:`doe.errors`, and the CLI's start-up time is part of every command.
+``doe`` is the top layer: it uses ``sim_backend`` and ``surrogate``, and neither
+of them imports it. Kept import-light on purpose: the CLI's start-up time is
+part of every command.
 """
 
-__version__ = "0.1.0"
+from surrogate._version import __version__
+
+__all__ = ["__version__"]

@@ -12,7 +12,7 @@ import importlib
 import os
 import sys
 
-from doe.errors import HobmError
+from doe.errors import USER_ERRORS
 
 #: subcommand name -> module under doe.commands; imported lazily so that
 #: ``doe --help`` and light commands do not pay for MuJoCo or statsmodels.
@@ -53,7 +53,7 @@ def _build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run the ``doe`` command line; return the exit code.
 
-    A :class:`~doe.errors.HobmError` (any user mistake) is printed as one line
+    Any of :data:`doe.errors.USER_ERRORS` (a user mistake, from any layer) is printed as one line
     ``doe <command>: error: <message>`` on stderr and gives exit code 2, with
     no traceback.
     """
@@ -61,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except HobmError as exc:
+    except USER_ERRORS as exc:
         msg = " ".join(str(exc).split("\n"))
         print(f"doe {args.command}: error: {msg}", file=sys.stderr)
         return 2

@@ -1,12 +1,21 @@
-"""The project's one error hierarchy.
+"""The errors of the ``doe`` layer, and the set of every user-facing error.
 
-Every mistake a user can make (a bad study file, an unknown parameter, a path the
-HOBM cannot follow, a surrogate asked outside its factors) raises a subclass of
-:class:`HobmError`. The CLI turns it into one line on stderr and exit code 2;
-anything else is a bug and keeps its traceback.
+Every mistake a user can make raises one of :data:`USER_ERRORS`: a
+:class:`HobmError` of ``doe`` (a bad study file, a design that cannot be made, a
+locked store), a :class:`sim_backend.errors.ModelError` (an unknown parameter, a
+path the HOBM cannot follow) or a :class:`surrogate.errors.SurrogateError` (a
+surrogate asked outside its factors). The lower packages own their errors and
+never import ``doe``; the CLI turns any of them into one line on stderr and exit
+code 2. Anything else is a bug and keeps its traceback.
+
+``ParameterError``, ``TrajectoryError``, ``CapabilityError`` and
+``SurrogateError`` are re-exported here under their old import path.
 """
 
 from __future__ import annotations
+
+from sim_backend.errors import CapabilityError, ModelError, ParameterError, TrajectoryError
+from surrogate.errors import SurrogateError
 
 
 class HobmError(Exception):
@@ -29,24 +38,6 @@ class StudyError(HobmError):
         super().__init__(f"{where}: {message}")
 
 
-class ParameterError(HobmError):
-    """A model parameter name or value is not allowed.
-
-    ``key`` names the parameter when one is at fault and ``detail`` is the
-    message without where the value came from, so that a study loader can say
-    ``study.toml: [trajectory.start]: <detail>`` instead.
-    """
-
-    def __init__(self, message: str, key: str | None = None, detail: str | None = None):
-        super().__init__(message)
-        self.key = key
-        self.detail = detail if detail is not None else message
-
-
-class TrajectoryError(HobmError):
-    """A path leaves the HOBM's workspace or passes near one of its singularities."""
-
-
 class DesignError(HobmError):
     """A design cannot be made, or its points leave the physical domain."""
 
@@ -55,5 +46,10 @@ class StoreError(HobmError):
     """The result store is locked by another run or cannot be used."""
 
 
-class SurrogateError(HobmError):
-    """A surrogate cannot be fitted, loaded or evaluated as asked."""
+
+
+#: every exception class that reports a user's mistake (caught by the CLI)
+USER_ERRORS: tuple[type[Exception], ...] = (HobmError, ModelError, SurrogateError)
+
+__all__ = ["HobmError", "StudyError", "DesignError", "StoreError", "ModelError", "ParameterError",
+           "TrajectoryError", "CapabilityError", "SurrogateError", "USER_ERRORS"]

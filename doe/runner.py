@@ -28,7 +28,7 @@ import pandas as pd
 
 from doe.design import (check_domain, design_table, make_design, points_for_backend, to_natural,
                         validation_points)
-from doe.errors import HobmError, ParameterError, StudyError, TrajectoryError
+from doe.errors import USER_ERRORS, HobmError, ParameterError, StudyError, TrajectoryError
 from doe.store import ResultStore, StoredRun, run_key, write_csv, write_json
 from doe.study import Study, load_study
 
@@ -402,7 +402,7 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
 
     try:
         written = build_report(out)
-    except HobmError as exc:
+    except USER_ERRORS as exc:
         # the campaign's results are safe on disk; say why the report is missing
         notes.append(f"report failed: {exc}")
     else:

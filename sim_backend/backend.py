@@ -27,7 +27,7 @@ from typing import Any, Mapping, Protocol, Sequence
 
 import numpy as np
 
-from doe.errors import ParameterError
+from sim_backend.errors import ParameterError
 
 
 @dataclass(frozen=True)

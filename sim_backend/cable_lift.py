@@ -43,7 +43,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from doe.errors import ParameterError, TrajectoryError
+from sim_backend.errors import ParameterError, TrajectoryError
 from sim_backend import kinematics
 from sim_backend.backend import Parameter, RunOutcome, resolve_parameters
 from sim_backend.trajectory import TrapezoidalMove

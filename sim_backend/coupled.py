@@ -44,7 +44,7 @@ from typing import Any, Mapping, Sequence
 import mujoco
 import numpy as np
 
-from doe.errors import ParameterError, TrajectoryError
+from sim_backend.errors import ParameterError, TrajectoryError
 from sim_backend import kinematics, lwr
 from sim_backend.backend import Parameter, RunOutcome, resolve_parameters
 

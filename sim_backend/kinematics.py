@@ -17,7 +17,7 @@ from typing import Literal
 
 import numpy as np
 
-from doe.errors import TrajectoryError
+from sim_backend.errors import TrajectoryError
 
 Elbow = Literal["left", "right"]
 #: sign of phi2 for each elbow side: "left" bends link 2 counter-clockwise.

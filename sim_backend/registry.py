@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import importlib
 
-from doe.errors import ParameterError
+from sim_backend.errors import ParameterError
 
 #: study name of each model -> "module:class"
 BACKENDS: dict[str, str] = {

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from doe.errors import ParameterError
+from sim_backend.errors import ParameterError
 
 
 @dataclass(frozen=True)

@@ -61,7 +61,7 @@ from typing import Any, Literal, Mapping
 
 import numpy as np
 
-from doe.errors import ParameterError, TrajectoryError
+from sim_backend.errors import ParameterError, TrajectoryError
 from sim_backend import kinematics
 
 #: default smallest allowed HOBM margin |sin(phi2)| [-]

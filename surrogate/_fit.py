@@ -15,8 +15,8 @@ from scipy import optimize, special
 from statsmodels.stats.anova import anova_lm
 from statsmodels.stats.outliers_influence import OLSInfluence
 
-from doe import __version__ as hobm_version
-from doe.errors import SurrogateError
+from surrogate._version import __version__ as hobm_version
+from surrogate.errors import SurrogateError
 from surrogate._polynomial import (
     INTERCEPT,
     contains,

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from doe.errors import SurrogateError
+from surrogate.errors import SurrogateError
 from surrogate._polynomial import term_names
 from surrogate.surface import ResponseSurface
 

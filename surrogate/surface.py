@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 from scipy import special, stats
 
-from doe.errors import SurrogateError
+from surrogate.errors import SurrogateError
 from surrogate import inversion as inv
 from surrogate._polynomial import term_names, to_coded, to_natural
 

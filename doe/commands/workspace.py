@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from doe.errors import HobmError, ParameterError, StudyError
+from doe.errors import USER_ERRORS, ParameterError, StudyError
 
 
 def add_parser(sub, name: str) -> argparse.ArgumentParser:
@@ -111,7 +111,7 @@ def run(args) -> int:
     try:
         ws.check_task(task, hobm_min_margin=hmin, lwr_min_margin=lmin)
         print("doe run: the path is accepted")
-    except HobmError as exc:
+    except USER_ERRORS as exc:
         print(f"doe run: the path is refused: {exc}")
     for name in ("workspace_top", "workspace_side"):
         print(f"wrote {out / name}.png, .svg")

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sstats
 
-from doe.errors import HobmError
+from doe.errors import USER_ERRORS
 from doe.report import fig_diagnostics as fd
 from doe.report import fig_oscillation as fo
 from doe.report import fig_surface as fs
@@ -399,7 +399,7 @@ def run_stop_time(sf: StudyFolder, row: pd.Series, trace: pd.DataFrame) -> tuple
             move = TrapezoidalMove(tuple(values["start"]), tuple(values["end"]), float(values["acceleration"]),
                                    float(values["cruise_speed"]), float(values.get("dwell", 0.0)))
             return move.motion_time, "the study's trapezoidal move (study.json)"
-        except (HobmError, TypeError, ValueError):
+        except (*USER_ERRORS, TypeError, ValueError):
             pass
     return stop_time(trace), "the trace, where the payload stops moving"
 

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from doe.errors import HobmError
+from doe.errors import USER_ERRORS, HobmError
 
 #: target effort of ``[analysis] target`` when a study does not set it [N]
 #: (the study schema's documented default, paper Fig. 11)
@@ -179,7 +179,7 @@ def _load_surrogates(folder: Path) -> dict[str, Any]:
     for p in paths:
         try:
             rs = surrogate.load(p)
-        except HobmError as exc:
+        except USER_ERRORS as exc:
             raise ReportError(f"{p}: {exc}") from None
         out[rs.response] = rs
     # the study's first response first: surrogate.json is the primary one
