@@ -26,6 +26,7 @@ COMMANDS: dict[str, str] = {
     "optimum": "invert",
     "report": "report",
     "workspace": "workspace",
+    "init": "init",
 }
 
 
