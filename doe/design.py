@@ -2,38 +2,9 @@
 
 Coded units put each factor's ``low`` at -1 and ``high`` at +1
 (``x = (natural - centre) / half_range``). Every design is made in coded units
-by pyDOE3 and mapped to natural units only by :func:`to_natural`.
-
-CCD options (``[design] type = "ccd"``), for k factors:
-
-``face = "circumscribed"`` (CCC)
-    factorial points at +-1 (the ``[low, high]`` box), axial points at +-alpha,
-    outside the box when alpha > 1.
-``face = "inscribed"`` (CCI)
-    the CCC divided by alpha: axial points at +-1, factorial points at +-1/alpha;
-    nothing leaves the box. Use it when low/high are true limits.
-``face = "faced"`` (CCF)
-    axial points at the centres of the box's faces (alpha = 1); three levels.
-``alpha = "rotatable"`` (default)
-    alpha = (2^k)^(1/4) (1.6818 for k = 3): prediction variance depends only on
-    the distance from the centre.
-``alpha = "orthogonal"``
-    pyDOE3's meaning, which is alpha for *orthogonal blocking* (factorial and
-    axial blocks orthogonal to the block effect):
-    alpha = sqrt(k (1 + n_a0 / (2k)) / (1 + n_f0 / 2^k)), with n_f0 and n_a0 the
-    centre points of the factorial and axial blocks (``center``). It is not the
-    "orthogonal quadratic" alpha of Myers & Montgomery. No block column is
-    written; the centre-point split only changes alpha.
-``alpha = <number>``
-    axial distance in coded units of the circumscribed design; pyDOE3 accepts
-    no number, so the CCC is built with pyDOE3 and its axial rows are rescaled
-    to +-alpha (inscribed: the result is then divided by alpha). Faced requires
-    alpha = 1.
-``center = n`` or ``[n_f0, n_a0]``
-    centre points; an integer puts them all in the factorial block.
-
-Row order is pyDOE3's: factorial points, factorial-block centres, axial pairs,
-axial-block centres. Runs are numbered 1..N in that order (``run_id``).
+by its plug-in in :mod:`doe.designs` (with pyDOE3) and mapped to natural units
+only by :func:`to_natural`. Runs are numbered 1..N in the plug-in's row order
+(``run_id``).
 """
 
 from __future__ import annotations
@@ -46,26 +17,6 @@ import pandas as pd
 from doe.errors import DesignError
 
 
-def ccd_alpha(spec, k: int) -> float:
-    """Axial distance alpha of a CCD in the circumscribed frame (1 for faced).
-
-    Parameters
-    ----------
-    spec : DesignSpec
-    k : int
-        Number of factors.
-    """
-    if spec.face == "faced":
-        return 1.0
-    alpha = spec.alpha if spec.alpha is not None else "rotatable"
-    if alpha == "rotatable":
-        return float((2.0**k) ** 0.25)
-    if alpha == "orthogonal":
-        nf0, na0 = spec.center
-        return float(np.sqrt(k * (1 + na0 / (2.0 * k)) / (1 + nf0 / 2.0**k)))
-    return float(alpha)
-
-
 def make_design(spec, factors: Sequence, seed: int = 0) -> pd.DataFrame:
     """Make the design matrix in coded units.
 
@@ -76,43 +27,19 @@ def make_design(spec, factors: Sequence, seed: int = 0) -> pd.DataFrame:
     factors : sequence of Factor
         Factor names give the columns, in this order.
     seed : int
-        The study seed (used by LHS when ``spec.seed`` is None).
+        The study seed (an LHS design without its own seed uses it).
 
     Returns
     -------
     DataFrame of shape (n_runs, n_factors)
         Coded values, columns named after the factors, index 0..n_runs-1.
     """
-    import pyDOE3
+    from doe.designs import get_design
 
-    k = len(factors)
-    names = [f.name for f in factors]
-    if spec.type == "ccd":
-        if spec.face != "faced" and isinstance(spec.alpha, float):
-            m = pyDOE3.ccdesign(k, center=spec.center, alpha="rotatable", face="circumscribed")
-            axial = np.count_nonzero(m, axis=1) == 1
-            # pyDOE3's axial rows hold +-(2^k)^(1/4) in one column: rescale to +-alpha
-            m[axial] = np.sign(m[axial]) * spec.alpha
-            if spec.face == "inscribed":
-                m = m / spec.alpha
-        else:
-            # faced ignores alpha (it is 1); a numeric 1.0 must not reach pyDOE3
-            alpha = spec.alpha if isinstance(spec.alpha, str) else "rotatable"
-            m = pyDOE3.ccdesign(k, center=spec.center, alpha=alpha, face=spec.face)
-    elif spec.type == "box-behnken":
-        m = pyDOE3.bbdesign(k, center=spec.center[0])
-    elif spec.type == "full-factorial":
-        idx = pyDOE3.fullfact(list(spec.levels))
-        m = -1.0 + 2.0 * idx / (np.asarray(spec.levels, dtype=float) - 1.0)
-    elif spec.type == "lhs":
-        s = spec.seed if spec.seed is not None else seed
-        unit = pyDOE3.lhs(k, samples=spec.runs, criterion=spec.criterion, seed=s)
-        m = 2.0 * unit - 1.0
-    else:  # load_study refuses these; a programming error if reached
-        raise DesignError(f"unknown design type {spec.type!r}")
+    m = get_design(spec.type).coded(spec.options, len(factors), seed)
     # -0.0 from scaling prints as "-0.0" in CSV: normalise for clean, stable tables
     m = np.asarray(m, dtype=float) + 0.0
-    return pd.DataFrame(m, columns=names)
+    return pd.DataFrame(m, columns=[f.name for f in factors])
 
 
 def to_natural(coded: pd.DataFrame, factors: Sequence) -> pd.DataFrame:
@@ -149,7 +76,7 @@ def check_domain(natural: pd.DataFrame, factors: Sequence, parameters: Mapping[s
     natural : DataFrame of shape (n_runs, n_factors)
     factors : sequence of Factor
     parameters : mapping of str to Parameter
-        The backend's parameters.
+        The model's parameters.
     spec : DesignSpec, optional
         For the advice in the message.
     path : str or Path, optional
@@ -175,17 +102,22 @@ def check_domain(natural: pd.DataFrame, factors: Sequence, parameters: Mapping[s
             i = int(np.flatnonzero(bad)[0])
             worst = values[bad][np.argmax(np.abs(values[bad] - f.center))]
             where = f"{path}: " if path is not None else ""
-            advice = ""
-            if spec is not None and spec.type == "ccd" and spec.face == "circumscribed":
-                advice = ("; the axial points of a circumscribed CCD lie outside [low, high]: use "
-                          "face = \"faced\" or face = \"inscribed\", or narrow the range")
-            elif spec is not None:
-                advice = "; narrow the range (or use a face-centred or inscribed CCD)"
             raise DesignError(
                 f"{where}[design]: run {i + 1} puts {f.name} at {values[i]:g} "
                 f"({int(bad.sum())} point(s), down to {worst:g}) outside its physical domain, "
-                f"allowed {allowed}{advice}"
+                f"allowed {allowed}{_domain_advice(spec)}"
             )
+
+
+def _domain_advice(spec) -> str:
+    """The design's own advice on leaving the domain (a plug-in's ``domain_advice``), or the generic one."""
+    if spec is None:
+        return ""
+    from doe.designs import get_design
+
+    hook = getattr(get_design(spec.type), "domain_advice", None)
+    advice = hook(spec.options) if hook is not None else None
+    return advice if advice is not None else "; narrow the range (or use a face-centred or inscribed CCD)"
 
 
 def design_table(coded: pd.DataFrame, factors: Sequence) -> pd.DataFrame:
@@ -225,7 +157,11 @@ def validation_points(factors: Sequence, n: int, seed: int) -> pd.DataFrame:
     return to_natural(coded, factors)
 
 
-def points_for_backend(natural: pd.DataFrame, factors: Sequence) -> list[dict[str, float]]:
-    """Rows of natural values as ``{parameter: value}`` dicts for ``Backend.run_batch``."""
+def points_for_model(natural: pd.DataFrame, factors: Sequence) -> list[dict[str, float]]:
+    """Rows of natural values as ``{parameter: value}`` dicts for the model's ``run_batch``."""
     cols = [natural[f.name].to_numpy(dtype=float) for f in factors]
     return [{f.parameter: float(c[i]) for f, c in zip(factors, cols)} for i in range(len(natural))]
+
+
+#: the former name of :func:`points_for_model`
+points_for_backend = points_for_model

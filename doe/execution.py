@@ -2,11 +2,14 @@
 
 Both executors take chunks of points and yield ``(chunk index, outcomes)`` as
 chunks finish; the runner commits each chunk to the store as it arrives.
-Because a backend's results depend only on the point and the prepared model
-(see :mod:`sim_backend.backend`), the chunking, the thread count and the order
-in which chunks finish never change a number.
+The executor is what runs the work; the simulation model (a
+:class:`sim_backend.backend.Backend`) is what is run. Because a model's results
+depend only on the point and the prepared model (see :mod:`sim_backend.backend`),
+the chunking, the thread count and the order in which chunks finish never
+change a number. ``[execution] executor`` (old name ``backend``) and
+``doe run --executor`` (old name ``--backend``) choose one:
 
-* :class:`LocalExecutor` hands each chunk to ``backend.run_batch`` with
+* :class:`LocalExecutor` hands each chunk to ``model.run_batch`` with
   ``nthread = workers`` (MuJoCo's batched rollout threads do the parallel work).
 * :class:`DaskExecutor` submits one task per chunk to a ``dask.distributed``
   scheduler, each task running ``run_batch`` with ``nthread = 1`` (the cluster's
@@ -23,25 +26,25 @@ from doe.errors import HobmError
 from sim_backend.backend import RunOutcome
 
 
-def run_chunk(backend, prepared: Any, points: Sequence[Mapping[str, float]], nthread: int,
+def run_chunk(model, prepared: Any, points: Sequence[Mapping[str, float]], nthread: int,
               traces: bool) -> list[RunOutcome]:
-    """``backend.run_batch`` that never raises: a crash fails runs, not the campaign.
+    """``model.run_batch`` that never raises: a crash fails runs, not the campaign.
 
-    The protocol asks backends to report failures as outcomes; should one raise
+    The protocol asks models to report failures as outcomes; should one raise
     anyway, the chunk is retried point by point so that only the points that
     raise are recorded as failed, with the exception as their reason.
     """
     try:
-        outcomes = backend.run_batch(prepared, list(points), nthread=nthread, traces=traces)
+        outcomes = model.run_batch(prepared, list(points), nthread=nthread, traces=traces)
         if len(outcomes) != len(points):
             raise RuntimeError(f"run_batch returned {len(outcomes)} outcomes for {len(points)} points")
         return outcomes
     except Exception:
         if len(points) == 1:
             exc_line = traceback.format_exc().strip().splitlines()[-1]
-            nan = {r: math.nan for r in backend.responses}
+            nan = {r: math.nan for r in model.responses}
             return [RunOutcome("failed", nan, f"backend raised {exc_line}", 0)]
-    return [run_chunk(backend, prepared, [p], nthread, traces)[0] for p in points]
+    return [run_chunk(model, prepared, [p], nthread, traces)[0] for p in points]
 
 
 class LocalExecutor:
@@ -49,17 +52,18 @@ class LocalExecutor:
 
     Parameters
     ----------
-    backend : Backend
+    model : Backend
+        The simulation model.
     prepared : object
-        ``backend.prepare(study.fixed)``.
+        ``model.prepare(study.fixed)``.
     workers : int
         Threads given to ``run_batch``.
     """
 
     name = "local"
 
-    def __init__(self, backend, prepared: Any, workers: int):
-        self.backend, self.prepared, self.workers = backend, prepared, workers
+    def __init__(self, model, prepared: Any, workers: int):
+        self.model, self.prepared, self.workers = model, prepared, workers
 
     def default_batch_size(self, n_runs: int) -> int:
         """Runs per chunk: large enough to keep every thread busy, small enough to commit often."""
@@ -69,7 +73,7 @@ class LocalExecutor:
             ) -> Iterator[tuple[int, list[RunOutcome]]]:
         """Yield ``(index, outcomes)`` for each chunk, in order."""
         for i, chunk in enumerate(chunks):
-            yield i, run_chunk(self.backend, self.prepared, chunk, self.workers, traces)
+            yield i, run_chunk(self.model, self.prepared, chunk, self.workers, traces)
 
     def close(self) -> None:
         """Nothing to release."""
@@ -80,8 +84,8 @@ class DaskExecutor:
 
     Parameters
     ----------
-    backend : Backend
-        Sent once to the workers (it must pickle).
+    model : Backend
+        The simulation model, sent once to the workers (it must pickle).
     prepared : object
         Sent once to the workers.
     scheduler : str
@@ -97,19 +101,19 @@ class DaskExecutor:
 
     name = "dask"
 
-    def __init__(self, backend, prepared: Any, scheduler: str, timeout: float = 10.0):
+    def __init__(self, model, prepared: Any, scheduler: str, timeout: float = 10.0):
         try:
             from distributed import Client
         except ImportError:
-            raise HobmError("--backend dask needs dask.distributed: "
+            raise HobmError("the dask executor needs dask.distributed: "
                             "pip install 'hobm-doe[dask]'") from None
         try:
             self.client = Client(scheduler, timeout=timeout, set_as_default=False)
         except (OSError, TimeoutError) as exc:
             raise HobmError(f"cannot reach the Dask scheduler at {scheduler!r} ({exc})") from None
-        self.backend, self.prepared = backend, prepared
+        self.model, self.prepared = model, prepared
         # scattered once, so a thousand tasks do not each carry the model
-        self._backend_f, self._prepared_f = self.client.scatter([backend, prepared], broadcast=True)
+        self._model_f, self._prepared_f = self.client.scatter([model, prepared], broadcast=True)
         self.workers = max(1, sum(self.client.nthreads().values()))
 
     def default_batch_size(self, n_runs: int) -> int:
@@ -123,7 +127,7 @@ class DaskExecutor:
 
         futures = {}
         for i, chunk in enumerate(chunks):
-            fut = self.client.submit(run_chunk, self._backend_f, self._prepared_f, list(chunk), 1,
+            fut = self.client.submit(run_chunk, self._model_f, self._prepared_f, list(chunk), 1,
                                      traces, pure=False)
             futures[fut] = i
         # this client is not the process default (set_as_default=False): name its loop
@@ -136,22 +140,27 @@ class DaskExecutor:
         self.client.close()
 
 
-def make_executor(kind: str, backend, prepared: Any, workers: int, scheduler: str | None):
+def make_executor(kind: str, model, prepared: Any, workers: int, scheduler: str | None):
     """The executor a study asks for.
 
     Parameters
     ----------
     kind : {"local", "dask"}
+        ``[execution] executor`` or ``--executor``.
+    model : Backend
+        The simulation model.
+    prepared : object
+        ``model.prepare(study.fixed)``.
     workers : int
         Local threads (ignored by dask, whose cluster decides).
     scheduler : str or None
         Required for dask.
     """
     if kind == "local":
-        return LocalExecutor(backend, prepared, workers)
+        return LocalExecutor(model, prepared, workers)
     if kind == "dask":
         if not scheduler:
-            raise HobmError("--backend dask needs the address of a running scheduler: "
+            raise HobmError("the dask executor needs the address of a running scheduler: "
                             "--scheduler tcp://HOST:PORT (or [execution] scheduler)")
-        return DaskExecutor(backend, prepared, scheduler)
-    raise HobmError(f"unknown execution backend {kind!r}; allowed: 'local', 'dask'")
+        return DaskExecutor(model, prepared, scheduler)
+    raise HobmError(f"unknown executor {kind!r}; allowed: 'local', 'dask'")

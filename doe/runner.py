@@ -250,7 +250,7 @@ def run_study(study, out=None, workers: int | None = None, executor: str | None 
     workers : int, optional
         Local simulation threads (default: ``[execution] workers``, else all cores).
     executor : {"local", "dask"}, optional
-        Default: ``[execution] backend``.
+        What runs the simulations (default: ``[execution] executor``).
     scheduler : str, optional
         Dask scheduler address (default: ``[execution] scheduler``).
     progress : callable, optional
@@ -281,7 +281,7 @@ def run_study(study, out=None, workers: int | None = None, executor: str | None 
     ex = study.execution
     if workers is not None and workers < 1:
         raise HobmError(f"--workers must be >= 1, found {workers}")
-    kind = executor or ex.backend
+    kind = executor or ex.executor
     n_workers = workers or ex.workers or default_workers()
     out = Path(out) if out is not None else study.output
     from doe.execution import make_executor

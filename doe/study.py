@@ -23,23 +23,15 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from doe.designs import DesignSpec, read_design
 from doe.errors import StudyError
-from doe.validate import nearest_names as _suggest
+from doe.toml_table import TomlTable as _Table
+from doe.toml_table import kind as _kind
 
 #: default model of a study that names none
 DEFAULT_MODEL = "cable_lift_hobm"
-#: design types and the options each accepts (besides ``type``)
-DESIGN_OPTIONS: dict[str, tuple[str, ...]] = {
-    "ccd": ("face", "alpha", "center"),
-    "box-behnken": ("center",),
-    "full-factorial": ("levels",),
-    "lhs": ("runs", "seed", "criterion"),
-}
-CCD_FACES = ("circumscribed", "inscribed", "faced")
-CCD_ALPHAS = ("rotatable", "orthogonal")
-#: pyDOE3 ``lhs`` criteria (None: plain random Latin hypercube)
-LHS_CRITERIA = ("center", "maximin", "centermaximin", "correlation", "lhsmu")
-EXECUTION_BACKENDS = ("local", "dask")
+#: where the work runs (``[execution] executor``)
+EXECUTORS = ("local", "dask")
 #: [analysis] side: the largest ("upper") or smallest ("lower") feasible value of solve
 LIMIT_SIDES = ("upper", "lower")
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
@@ -59,7 +51,7 @@ class Factor:
     low, high : float
         The design region in natural units: coded -1 and +1.
     parameter : str
-        The backend parameter the factor sets (default: ``name``).
+        The model parameter the factor sets (default: ``name``).
     bounds : tuple of 2 float or None
         Hard physical bounds no design point may leave; None means the
         parameter's own domain applies.
@@ -81,40 +73,6 @@ class Factor:
     def half_range(self) -> float:
         """Natural distance from coded 0 to coded 1."""
         return 0.5 * (self.high - self.low)
-
-
-@dataclass(frozen=True)
-class DesignSpec:
-    """The ``[design]`` table.
-
-    Attributes
-    ----------
-    type : {"ccd", "box-behnken", "full-factorial", "lhs"}
-    face : {"circumscribed", "inscribed", "faced"}
-        CCD only.
-    alpha : "rotatable", "orthogonal" or float
-        CCD only; None means the face's default (rotatable, or 1 for faced).
-    center : tuple of 2 int
-        Centre points (factorial block, axial block) for a CCD; for
-        Box-Behnken only the first is used.
-    levels : tuple of int or None
-        Full factorial: levels per factor.
-    runs : int or None
-        LHS: number of points.
-    seed : int or None
-        LHS: seed (None: the study's seed).
-    criterion : str or None
-        LHS: pyDOE3 criterion.
-    """
-
-    type: str
-    face: str = "circumscribed"
-    alpha: str | float | None = None
-    center: tuple[int, int] = (1, 0)
-    levels: tuple[int, ...] | None = None
-    runs: int | None = None
-    seed: int | None = None
-    criterion: str | None = None
 
 
 @dataclass(frozen=True)
@@ -163,7 +121,9 @@ class Execution:
     ----------
     workers : int or None
         Simulation threads (local) or concurrent tasks (dask); None: all cores.
-    backend : {"local", "dask"}
+    executor : {"local", "dask"}
+        What runs the simulations: threads of this process, or tasks on a Dask
+        cluster (``[execution] executor``; ``backend`` is its old name).
     scheduler : str or None
         Address of an existing Dask scheduler (``tcp://host:port``).
     batch_size : int or None
@@ -171,7 +131,7 @@ class Execution:
     """
 
     workers: int | None = None
-    backend: str = "local"
+    executor: str = "local"
     scheduler: str | None = None
     batch_size: int | None = None
 
@@ -212,6 +172,7 @@ class Study:
     def to_dict(self) -> dict[str, Any]:
         """Plain, JSON-ready description of the study (for ``study.json`` and hashes)."""
         d = asdict(self)
+        d["design"] = self.design.record()
         d["path"] = str(self.path)
         d["output"] = str(self.output)
         d["limit_checks"] = [dict(p) for p in self.analysis.limit_checks]
@@ -223,7 +184,7 @@ class Study:
         Parameters
         ----------
         fingerprint : str
-            The backend's fingerprint of the prepared model, so that a changed
+            The model's fingerprint of the prepared model, so that a changed
             model source changes the hash too.
         """
         d = self.to_dict()
@@ -237,75 +198,6 @@ class Study:
 # the loader
 
 
-class _Table:
-    """A TOML table being read: hands out typed values and remembers used keys."""
-
-    def __init__(self, path: Path, key: str, data: Any, allowed: tuple[str, ...]):
-        self.path, self.key = path, key
-        if not isinstance(data, dict):
-            raise StudyError(path, key, f"expected a table, found {_kind(data)} {data!r}")
-        self.data = data
-        unknown = [k for k in data if k not in allowed]
-        if unknown:
-            k = unknown[0]
-            raise StudyError(path, self.sub(k), f"unknown key {k!r}; {_suggest(k, allowed)}")
-
-    def sub(self, k: str) -> str:
-        return f"{self.key}.{k}" if self.key else k
-
-    def error(self, k: str, message: str) -> StudyError:
-        return StudyError(self.path, self.sub(k), message)
-
-    def has(self, k: str) -> bool:
-        return k in self.data
-
-    def required(self, k: str) -> Any:
-        if k not in self.data:
-            raise StudyError(self.path, self.sub(k), "missing required key")
-        return self.data[k]
-
-    def str(self, k: str, default: str | None = None, required: bool = False) -> str | None:
-        v = self.required(k) if required else self.data.get(k, default)
-        if v is not None and not isinstance(v, str):
-            raise self.error(k, f"expected a string, found {_kind(v)} {v!r}")
-        return v
-
-    def number(self, k: str, default: float | None = None, required: bool = False) -> float | None:
-        v = self.required(k) if required else self.data.get(k, default)
-        if v is None:
-            return None
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise self.error(k, f"expected a finite number, found {_kind(v)} {v!r}")
-        return float(v)
-
-    def int(self, k: str, default: int | None = None, minimum: int | None = None) -> int | None:
-        v = self.data.get(k, default)
-        if v is None:
-            return None
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise self.error(k, f"expected an integer, found {_kind(v)} {v!r}")
-        if minimum is not None and v < minimum:
-            raise self.error(k, f"expected an integer >= {minimum}, found {v!r}")
-        return v
-
-    def bool(self, k: str, default: bool) -> bool:
-        v = self.data.get(k, default)
-        if not isinstance(v, bool):
-            raise self.error(k, f"expected true or false, found {_kind(v)} {v!r}")
-        return v
-
-    def choice(self, k: str, choices: tuple[str, ...], default: str | None) -> str | None:
-        v = self.str(k, default)
-        if v is not None and v not in choices:
-            raise self.error(k, f"found {v!r}; allowed: {', '.join(repr(c) for c in choices)}")
-        return v
-
-
-def _kind(v: Any) -> str:
-    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
-            list: "an array", dict: "a table"}.get(type(v), type(v).__name__)
-
-
 def load_study(path, backend=None) -> Study:
     """Read, validate and return the study in ``path``.
 
@@ -314,7 +206,7 @@ def load_study(path, backend=None) -> Study:
     path : str or Path
         A TOML study file.
     backend : Backend, optional
-        The model to validate against; by default the one named in
+        The simulation model to validate against; by default the one named in
         ``[study] model`` is taken from :mod:`sim_backend.registry`.
 
     Returns
@@ -355,7 +247,7 @@ def load_study(path, backend=None) -> Study:
 
     factors = _factors(path, top)
     names = [f.name for f in factors]
-    design = _design(path, top.data.get("design"), len(factors))
+    design = read_design(path, top.data.get("design"), len(factors))
 
     fixed: dict[str, Any] = {}
     sections: dict[str, str] = {}
@@ -402,21 +294,14 @@ def load_study(path, backend=None) -> Study:
     side = an.choice("side", LIMIT_SIDES, "upper")
     limit_checks = _limit_checks(an, factors, solve)
 
-    ex = _Table(path, "execution", top.data.get("execution", {}),
-                ("workers", "backend", "scheduler", "batch_size"))
-    execution = Execution(
-        workers=ex.int("workers", None, minimum=1),
-        backend=ex.choice("backend", EXECUTION_BACKENDS, "local"),
-        scheduler=ex.str("scheduler", None),
-        batch_size=ex.int("batch_size", None, minimum=1),
-    )
+    execution = _execution(path, top.data.get("execution", {}))
 
     # what only the model can tell: parameter names, domains, sections, responses
-    from doe.validate import check_against_backend
+    from doe.model_check import check_against_model
 
     if backend is None:
-        backend = _get_backend(path, model)
-    response = check_against_backend(path, backend, factors, fixed, sections, responses, response)
+        backend = _get_model(path, model)
+    response = check_against_model(path, backend, factors, fixed, sections, responses, response)
 
     return Study(
         path=path, name=name, description=description, seed=seed, output=output,
@@ -429,7 +314,21 @@ def load_study(path, backend=None) -> Study:
     )
 
 
-def _get_backend(path: Path, model: str):
+def _execution(path: Path, raw: Any) -> Execution:
+    """``[execution]``; ``backend`` is accepted as the old name of ``executor``, not both."""
+    ex = _Table(path, "execution", raw, ("workers", "executor", "backend", "scheduler", "batch_size"))
+    if ex.has("executor") and ex.has("backend"):
+        raise ex.error("backend", "'backend' is the old name of 'executor'; give only executor")
+    key = "backend" if ex.has("backend") else "executor"
+    return Execution(
+        workers=ex.int("workers", None, minimum=1),
+        executor=ex.choice(key, EXECUTORS, "local"),
+        scheduler=ex.str("scheduler", None),
+        batch_size=ex.int("batch_size", None, minimum=1),
+    )
+
+
+def _get_model(path: Path, model: str):
     from doe.errors import ParameterError
     from sim_backend.registry import get_backend
 
@@ -479,80 +378,6 @@ def _factors(path: Path, top: _Table) -> list[Factor]:
             bounds = (lo, hi)
         factors.append(Factor(name, units, low, high, parameter, bounds))
     return factors
-
-
-def _design(path: Path, raw: Any, k: int) -> DesignSpec:
-    if raw is None:
-        raise StudyError(path, "design", "missing required table [design]")
-    if not isinstance(raw, dict):
-        raise StudyError(path, "design", f"expected a table, found {_kind(raw)} {raw!r}")
-    typ = raw.get("type")
-    if typ is None:
-        raise StudyError(path, "design.type", "missing required key; allowed: "
-                         + ", ".join(repr(t) for t in DESIGN_OPTIONS))
-    if typ not in DESIGN_OPTIONS:
-        raise StudyError(path, "design.type", f"unknown design type {typ!r}; "
-                         + _suggest(str(typ), DESIGN_OPTIONS))
-    t = _Table(path, "design", raw, ("type",) + DESIGN_OPTIONS[typ])
-
-    if typ == "ccd":
-        if k < 2:
-            raise StudyError(path, "factors", f"a CCD needs at least 2 factors, found {k}")
-        face = t.choice("face", CCD_FACES, "circumscribed")
-        alpha = t.data.get("alpha")
-        if alpha is not None:
-            if isinstance(alpha, str):
-                if alpha not in CCD_ALPHAS:
-                    raise t.error("alpha", f"found {alpha!r}; allowed: 'rotatable', "
-                                           "'orthogonal' or a number > 0")
-            elif isinstance(alpha, bool) or not isinstance(alpha, (int, float)) \
-                    or not math.isfinite(alpha) or alpha <= 0:
-                raise t.error("alpha", f"found {alpha!r}; allowed: 'rotatable', "
-                                       "'orthogonal' or a number > 0")
-            else:
-                alpha = float(alpha)
-            if face == "faced" and alpha != 1.0:
-                raise t.error("alpha", f"found {alpha!r}; a face-centred CCD has alpha = 1 "
-                                       "(leave alpha out, or use face = 'circumscribed')")
-        center = _center(t, pair=True)
-        return DesignSpec("ccd", face=face, alpha=alpha, center=center)
-    if typ == "box-behnken":
-        if k < 3:
-            raise StudyError(path, "factors", f"a Box-Behnken design needs at least 3 factors, "
-                                              f"found {k}")
-        return DesignSpec("box-behnken", center=_center(t, pair=False))
-    if typ == "full-factorial":
-        lv = t.data.get("levels", 3)
-        if isinstance(lv, list):
-            if len(lv) != k:
-                raise t.error("levels", f"expected one level count per factor ({k}), found {lv!r}")
-            levels = lv
-        else:
-            levels = [lv] * k
-        for x in levels:
-            if isinstance(x, bool) or not isinstance(x, int) or x < 2:
-                raise t.error("levels", f"expected an integer >= 2 (or a list of them), found {lv!r}")
-        return DesignSpec("full-factorial", levels=tuple(levels))
-    # lhs
-    runs = t.int("runs", None, minimum=2)
-    if runs is None:
-        raise t.error("runs", "missing required key for an LHS design")
-    seed = t.int("seed", None, minimum=0)
-    criterion = t.choice("criterion", LHS_CRITERIA, None)
-    return DesignSpec("lhs", runs=runs, seed=seed, criterion=criterion)
-
-
-def _center(t: _Table, pair: bool) -> tuple[int, int]:
-    c = t.data.get("center", 1)
-    bad = t.error("center", f"expected an integer >= 0{' or [factorial, axial]' if pair else ''}, "
-                            f"found {c!r}")
-    if isinstance(c, list) and pair:
-        if len(c) != 2 or any(isinstance(x, bool) or not isinstance(x, int) or x < 0 for x in c):
-            raise bad
-        return (c[0], c[1])
-    if isinstance(c, bool) or not isinstance(c, int) or c < 0:
-        raise bad
-    return (c, 0)
 
 
 def _limit_checks(an: _Table, factors: list[Factor], solve: str | None

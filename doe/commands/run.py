@@ -7,6 +7,9 @@ import sys
 import time
 from pathlib import Path
 
+from doe.errors import HobmError
+from doe.study import EXECUTORS
+
 
 def add_parser(sub, name: str) -> None:
     p = sub.add_parser(
@@ -19,10 +22,13 @@ def add_parser(sub, name: str) -> None:
                    help="output folder (default: the study's [study] output)")
     p.add_argument("--workers", type=int, default=None,
                    help="simulation threads (default: [execution] workers, else all cores)")
-    p.add_argument("--backend", choices=("local", "dask"), default=None,
-                   help="where to simulate (default: [execution] backend, else local)")
+    p.add_argument("--executor", choices=EXECUTORS, default=None,
+                   help="what runs the simulations: local threads or a Dask cluster "
+                        "(default: [execution] executor, else local)")
+    p.add_argument("--backend", choices=EXECUTORS, default=None,
+                   help="old name of --executor")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="Dask scheduler address, e.g. tcp://host:8786 (with --backend dask)")
+                   help="Dask scheduler address, e.g. tcp://host:8786 (with --executor dask)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -65,8 +71,11 @@ class ProgressBar:
 def run(args: argparse.Namespace) -> int:
     from doe.runner import run_study
 
+    if args.executor is not None and args.backend is not None:
+        raise HobmError("--backend is the old name of --executor; give only --executor")
     progress = None if args.quiet else ProgressBar()
-    s = run_study(args.study, out=args.out, workers=args.workers, executor=args.backend,
+    executor = args.executor if args.executor is not None else args.backend
+    s = run_study(args.study, out=args.out, workers=args.workers, executor=executor,
                   scheduler=args.scheduler, progress=progress)
     t = s.timings
     print(f"{s.out}: {s.runs_total} design runs, {s.runs_simulated} simulated now, "

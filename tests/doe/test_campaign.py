@@ -109,7 +109,7 @@ def test_traces_are_written_for_every_design_run(write_study, tmp_path):
 def test_study_loader_defaults(write_study):
     s = load_study(write_study())
     assert s.output.as_posix() == "reports/fake_ccd" and s.model == "fake_hobm"
-    assert s.design.center == (1, 0) and s.analysis.solve == "acceleration"
+    assert s.design.options["center"] == (1, 0) and s.analysis.solve == "acceleration"
     assert s.analysis.limit_checks == ({"friction": 8.0, "mass": 35.0},
                                        {"friction": 4.0, "mass": 20.0},
                                        {"friction": 12.0, "mass": 50.0})

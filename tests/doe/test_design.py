@@ -9,8 +9,10 @@ import numpy as np
 import pyDOE3
 import pytest
 
-from doe.design import ccd_alpha, design_table, make_design, to_natural
-from doe.study import DesignSpec, Factor
+from doe.design import design_table, make_design, to_natural
+from doe.designs import design_spec as DesignSpec
+from doe.designs.ccd import alpha_of
+from doe.study import Factor
 
 
 def factors(k):
@@ -58,7 +60,7 @@ def test_face_centred_alpha_is_one_and_three_levels():
 @pytest.mark.parametrize("alpha", ["rotatable", "orthogonal", 1.5])
 def test_inscribed_is_circumscribed_divided_by_alpha(alpha):
     spec = DesignSpec("ccd", face="circumscribed", alpha=alpha, center=(3, 2))
-    a = ccd_alpha(spec, 3)
+    a = alpha_of(spec.options, 3)
     ccc = ccd(3, face="circumscribed", alpha=alpha, center=(3, 2))
     cci = ccd(3, face="inscribed", alpha=alpha, center=(3, 2))
     np.testing.assert_allclose(cci, ccc / a, rtol=0, atol=1e-15)
@@ -85,7 +87,7 @@ def test_numeric_alpha_scales_only_the_axial_rows():
 
 
 def test_box_behnken_k3_has_12_edge_midpoints_plus_centres():
-    m = make_design(DesignSpec("box-behnken", center=(3, 0)), factors(3)).to_numpy()
+    m = make_design(DesignSpec("box-behnken", center=3), factors(3)).to_numpy()
     assert m.shape == (12 + 3, 3)
     np.testing.assert_array_equal(m, pyDOE3.bbdesign(3, center=3))
     edges = m[:12]

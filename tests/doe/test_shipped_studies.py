@@ -8,7 +8,7 @@ import pytest
 
 from doe_cases import REPO
 from doe.runner import prepare_design
-from doe.study import DESIGN_OPTIONS
+from doe.designs import DESIGNS, option_names
 
 STUDIES = sorted((REPO / "studies").glob("*.toml"))
 
@@ -35,5 +35,5 @@ def test_every_key_of_the_annotated_example_is_documented():
     doc = (REPO / "docs" / "study_files.md").read_text()
     for key in set(_keys(example)) - {"friction", "mass"}:  # limit-check table entries
         assert f"`{key}`" in doc or f"[{key}]" in doc or f"[[{key}]]" in doc, key
-    for option in {o for opts in DESIGN_OPTIONS.values() for o in opts} | set(DESIGN_OPTIONS):
+    for option in {o for t in DESIGNS for o in option_names(t)} | set(DESIGNS):
         assert f"`{option}`" in doc or f'"{option}"' in doc, option

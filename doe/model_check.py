@@ -1,29 +1,22 @@
-"""Checks of a study against the model it names.
+"""Checks of a study against the parameters and responses of the model it names.
+
+(Not to be confused with ``ResponseSurface.validate``, which checks a fitted
+surrogate against simulations.)
 
 The TOML loader (:mod:`doe.study`) knows the study file's grammar; only the
-backend knows which parameters exist, in which table they belong, what values
+model knows which parameters exist, in which table they belong, what values
 they take and which responses it measures. These checks run inside
 :func:`doe.study.load_study`, before anything is written or simulated.
 """
 
 from __future__ import annotations
 
-import difflib
 import math
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from doe.errors import StudyError
-
-
-def nearest_names(name: str, allowed) -> str:
-    """Text listing the allowed names, the closest to ``name`` first (for messages)."""
-    allowed = sorted(allowed)
-    close = difflib.get_close_matches(name, allowed, n=3, cutoff=0.6)
-    listing = ", ".join(repr(a) for a in allowed)
-    if close:
-        return f"did you mean {' or '.join(repr(c) for c in close)}? allowed: {listing}"
-    return f"allowed: {listing}"
+from doe.toml_table import nearest_names
 
 
 def _value_problem(param, value: Any) -> str | None:
@@ -47,23 +40,23 @@ def _value_problem(param, value: Any) -> str | None:
     return None
 
 
-def check_against_backend(
+def check_against_model(
     path: Path,
-    backend,
+    model,
     factors: Sequence,
     fixed: Mapping[str, Any],
     sections: Mapping[str, str],
     responses: Sequence[str],
     response: str | None,
 ) -> str:
-    """Check factors, fixed parameters and responses against ``backend``.
+    """Check factors, fixed parameters and responses against ``model``.
 
     Parameters
     ----------
     path : Path
         The study file (for messages).
-    backend : Backend
-        The model the study names.
+    model : Backend
+        The simulation model the study names.
     factors : sequence of Factor
     fixed : mapping of str to object
         Merged ``[model]`` and ``[trajectory]`` keys.
@@ -84,14 +77,14 @@ def check_against_backend(
     StudyError
         With the key path of the first offending key.
     """
-    params = backend.parameters
+    params = model.parameters
     scalars = [n for n, p in params.items() if p.kind == "scalar" and not p.choices]
     for i, f in enumerate(factors):
         key = f"factors[{i}].parameter" if f.parameter != f.name else f"factors[{i}].name"
         p = params.get(f.parameter)
         if p is None:
             raise StudyError(path, key, f"unknown model parameter {f.parameter!r} of model "
-                                        f"{backend.name!r}; {nearest_names(f.parameter, scalars)}")
+                                        f"{model.name!r}; {nearest_names(f.parameter, scalars)}")
         if p.kind != "scalar" or p.choices:
             raise StudyError(path, key, f"parameter {f.parameter!r} is {p.kind}, a factor must "
                                         f"set a scalar parameter; allowed: {', '.join(scalars)}")
@@ -119,7 +112,7 @@ def check_against_backend(
         if p is None:
             names = [n for n, q in params.items() if q.section == section]
             raise StudyError(path, f"{section}.{k}", f"unknown {section} parameter {k!r} of model "
-                                                     f"{backend.name!r}; {nearest_names(k, names)}")
+                                                     f"{model.name!r}; {nearest_names(k, names)}")
         if p.section != section:
             raise StudyError(path, f"{section}.{k}", f"{k!r} belongs in [{p.section}], "
                                                      f"not [{section}]")
@@ -127,15 +120,15 @@ def check_against_backend(
         if problem:
             raise StudyError(path, f"{section}.{k}", problem)
 
-    known = list(backend.responses)
+    known = list(model.responses)
     for i, r in enumerate(responses):
-        if r not in backend.responses:
+        if r not in model.responses:
             raise StudyError(path, f"responses[{i}].name",
-                             f"unknown response {r!r} of model {backend.name!r}; {nearest_names(r, known)}")
+                             f"unknown response {r!r} of model {model.name!r}; {nearest_names(r, known)}")
     if response is None:
         response = known[0]
-    elif response not in backend.responses:
+    elif response not in model.responses:
         raise StudyError(path, "analysis.response",
-                         f"unknown response {response!r} of model {backend.name!r}; "
+                         f"unknown response {response!r} of model {model.name!r}; "
                          f"{nearest_names(response, known)}")
     return response

@@ -1,0 +1,109 @@
+"""Design types as plug-ins: one module per type, and the registry :data:`DESIGNS`.
+
+Each module (:mod:`~doe.designs.ccd`, :mod:`~doe.designs.box_behnken`,
+:mod:`~doe.designs.full_factorial`, :mod:`~doe.designs.lhs`) declares its
+options and makes its coded design with pyDOE3; the contract is in
+:mod:`doe.designs._base`. Adding a design type is one module plus one line in
+:data:`DESIGNS`. The study loader hands the ``[design]`` table to
+:func:`read_design`, which picks the plug-in named by ``type``; the plug-in
+validates its own options. :func:`doe.design.make_design` turns the spec into
+the design matrix.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from doe.designs import box_behnken, ccd, full_factorial, lhs
+from doe.designs._base import DesignSpec, Option
+from doe.errors import DesignError, StudyError
+from doe.toml_table import TomlTable, kind, nearest_names
+
+#: ``[design] type`` -> plug-in module
+DESIGNS: dict[str, Any] = {
+    "ccd": ccd,
+    "box-behnken": box_behnken,
+    "full-factorial": full_factorial,
+    "lhs": lhs,
+}
+
+
+def get_design(name: str):
+    """The plug-in registered as ``name``.
+
+    Raises
+    ------
+    DesignError
+        ``name`` is not registered; the message lists the registered types.
+    """
+    try:
+        return DESIGNS[name]
+    except (KeyError, TypeError):
+        raise DesignError(f"unknown design type {name!r}; {nearest_names(str(name), DESIGNS)}") from None
+
+
+def option_names(name: str) -> tuple[str, ...]:
+    """The keys design type ``name`` accepts besides ``type``."""
+    return tuple(o.name for o in get_design(name).OPTIONS)
+
+
+def read_design(path: Path, raw: Any, k: int) -> DesignSpec:
+    """Validate a study's ``[design]`` table for ``k`` factors and return its spec.
+
+    Parameters
+    ----------
+    path : Path
+        The study file (named in messages).
+    raw : object
+        The parsed ``[design]`` table (None when the study has none).
+    k : int
+        Number of factors.
+
+    Raises
+    ------
+    StudyError
+        No table, no or an unknown ``type`` (the message lists the registered
+        types), a key the type does not accept, too few factors, or a bad value.
+    """
+    if raw is None:
+        raise StudyError(path, "design", "missing required table [design]")
+    if not isinstance(raw, dict):
+        raise StudyError(path, "design", f"expected a table, found {kind(raw)} {raw!r}")
+    typ = raw.get("type")
+    if typ is None:
+        raise StudyError(path, "design.type", "missing required key; allowed: "
+                         + ", ".join(repr(t) for t in DESIGNS))
+    if not isinstance(typ, str) or typ not in DESIGNS:
+        raise StudyError(path, "design.type", f"unknown design type {typ!r}; "
+                         + nearest_names(str(typ), DESIGNS))
+    plugin = DESIGNS[typ]
+    table = TomlTable(path, "design", raw, ("type",) + option_names(typ))
+    if k < plugin.MIN_FACTORS:
+        raise StudyError(path, "factors", f"{plugin.TITLE} needs at least {plugin.MIN_FACTORS} "
+                                          f"factors, found {k}")
+    return DesignSpec(typ, dict(plugin.read(table, k)))
+
+
+def design_spec(type: str, **options: Any) -> DesignSpec:
+    """A spec from Python: the declared defaults of ``type``, overridden by ``options``.
+
+    The values are taken as given (a study file goes through :func:`read_design`,
+    which validates them).
+
+    Raises
+    ------
+    DesignError
+        Unknown type, or an option the type does not declare.
+    """
+    plugin = get_design(type)
+    names = option_names(type)
+    for name in options:
+        if name not in names:
+            raise DesignError(f"design type {type!r} has no option {name!r}; "
+                              f"{nearest_names(name, names)}")
+    return DesignSpec(type, {o.name: options.get(o.name, o.default) for o in plugin.OPTIONS})
+
+
+__all__ = ["DESIGNS", "DesignSpec", "Option", "design_spec", "get_design", "option_names",
+           "read_design"]
