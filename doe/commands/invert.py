@@ -6,9 +6,9 @@ One module serves three subcommands; ``add_parser`` receives the name.
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
+from doe.cli_values import fmt, parse_number, parse_sets
 from doe.errors import SurrogateError
 
 _HELP = {
@@ -36,35 +36,11 @@ def add_parser(sub, name: str) -> None:
     p.set_defaults(func=run, inversion=name)
 
 
-def _number(text: str, what: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise SurrogateError(f"{what} must be a number, got {text!r}") from None
-    if not math.isfinite(v):
-        raise SurrogateError(f"{what} must be finite, got {text!r}")
-    return v
-
-
-def parse_sets(items: list[str]) -> dict[str, float]:
-    """``["friction=10", "mass=30"]`` -> ``{"friction": 10.0, "mass": 30.0}``."""
-    out: dict[str, float] = {}
-    for item in items:
-        name, sep, val = item.partition("=")
-        name = name.strip()
-        if not sep or not name:
-            raise SurrogateError(f"--set {item!r} must look like FACTOR=VALUE")
-        if name in out:
-            raise SurrogateError(f"--set gives {name!r} twice")
-        out[name] = _number(val.strip(), f"--set {name}")
-    return out
-
-
 def run(args: argparse.Namespace) -> int:
     import surrogate
 
     rs = surrogate.load(args.surrogate)
-    fixed = parse_sets(args.set)
+    fixed = parse_sets(args.set, numbers_only=True)
     if args.solve not in rs.factors:
         raise SurrogateError(f"--solve {args.solve!r} is not a factor of {args.surrogate}; "
                              f"factors are {rs.factors}")
@@ -76,29 +52,29 @@ def run(args: argparse.Namespace) -> int:
         raise SurrogateError(f"missing --set {missing[0]}=VALUE (every factor but {args.solve!r} needs a value)")
     unit = rs.units.get(args.solve, "")
     runit = rs.response_unit
-    where = ", ".join(f"{k} = {v:g}" for k, v in fixed.items())
+    where = fmt(fixed, "g")
     if args.inversion == "optimum":
         res = rs.optimum(args.solve, **fixed)
         print(f"optimum {args.solve} at {where}")
-        print(f"value:     {res.value:.10g} {unit}".rstrip())
+        print(f"value:     {fmt(res.value, '.10g')} {unit}".rstrip())
     else:
-        target = _number(args.target, "--target")
+        target = parse_number(args.target, "--target")
         if args.inversion == "limit":
-            conf = None if args.confidence is None else _number(args.confidence, "--confidence")
+            conf = None if args.confidence is None else parse_number(args.confidence, "--confidence")
             res = rs.limit(args.solve, target, confidence=conf, side=args.side, **fixed)
-            how = "" if conf is None else f" (upper {conf:g} prediction bound)"
+            how = "" if conf is None else f" (upper {fmt(conf, 'g')} prediction bound)"
             which = "" if args.side == "upper" else " (smallest feasible value)"
-            print(f"{args.solve} limit{which} for {rs.response} <= {target:g} {runit}{how} at {where}")
-            print(f"value:     {res.value:.10g} {unit}".rstrip())
+            print(f"{args.solve} limit{which} for {rs.response} <= {fmt(target, 'g')} {runit}{how} at {where}")
+            print(f"value:     {fmt(res.value, '.10g')} {unit}".rstrip())
             if conf is not None:
-                print(f"bound:     {res.bound:.10g} {runit}")
+                print(f"bound:     {fmt(res.bound, '.10g')} {runit}")
         else:
             res = rs.window(args.solve, target, **fixed)
-            print(f"{args.solve} window for {rs.response} <= {target:g} {runit} at {where}")
-            ivs = " and ".join(f"[{a:.10g}, {b:.10g}]" for a, b in res.intervals) or "none"
+            print(f"{args.solve} window for {rs.response} <= {fmt(target, 'g')} {runit} at {where}")
+            ivs = " and ".join(fmt(iv, ".10g") for iv in res.intervals) or "none"
             print(f"intervals: {ivs} {unit}".rstrip())
     if hasattr(res, "predicted"):
-        print(f"predicted: {res.predicted:.10g} {runit}")
+        print(f"predicted: {fmt(res.predicted, '.10g')} {runit}")
     print(f"status:    {res.status}")
     print(f"reason:    {res.reason}")
     return 0

@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+from doe.cli_values import fmt
 from doe.errors import HobmError
 from doe.study import EXECUTORS
 
@@ -79,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
                   scheduler=args.scheduler, progress=progress)
     t = s.timings
     print(f"{s.out}: {s.runs_total} design runs, {s.runs_simulated} simulated now, "
-          f"{len(s.runs_failed)} failed; {t['total']:.1f} s on {t['workers']} worker(s) "
+          f"{len(s.runs_failed)} failed; {fmt(t['total'], '.1f')} s on {t['workers']} worker(s) "
           f"({t['executor']})")
     for f in s.runs_failed[:20]:
         print(f"  run {f['run_id']} failed: {f['reason']}")

@@ -9,11 +9,10 @@ point is the study's fixed parameters, the factors at their centre, then the
 
 from __future__ import annotations
 
-import json
-import math
 import sys
 from pathlib import Path
 
+from doe.cli_values import fmt, parse_sets
 from doe.errors import ParameterError
 
 
@@ -31,26 +30,6 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--trace", type=Path, metavar="CSV", help="write the time history here")
     p.add_argument("--export-mjcf", type=Path, metavar="XML", help="write this point's model here")
     p.set_defaults(func=run)
-
-
-def parse_sets(sets: list[str]) -> dict[str, object]:
-    """``["a=1", "start=[1, 2, 3]", "elbow=left"]`` -> ``{"a": 1.0, ...}``."""
-    out: dict[str, object] = {}
-    for item in sets:
-        name, sep, text = item.partition("=")
-        name, text = name.strip(), text.strip()
-        if not sep or not name or not text:
-            raise ParameterError(f"--set {item!r}: expected NAME=VALUE, e.g. --set friction=10")
-        try:
-            value = json.loads(text)
-        except json.JSONDecodeError:
-            value = text  # a word, e.g. elbow=left
-        if isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        if isinstance(value, float) and not math.isfinite(value):
-            raise ParameterError(f"--set {item!r}: the value must be finite")
-        out[name] = value
-    return out
 
 
 def point_for(study, sets: dict[str, object]) -> dict[str, object]:
@@ -96,7 +75,7 @@ def run(args) -> int:
     width = max(len(k) for k in outcome.responses)
     for name, value in outcome.responses.items():
         unit = backend.responses.get(name, "")
-        print(f"{name:<{width}}  {value:10.3f} {unit}")
+        print(f"{name:<{width}}  {fmt(value, '10.3f')} {unit}")
     if "stop_time" in outcome.extra:
-        print(f"{'stop_time':<{width}}  {outcome.extra['stop_time']:10.3f} s")
+        print(f"{'stop_time':<{width}}  {fmt(outcome.extra['stop_time'], '10.3f')} s")
     return 0

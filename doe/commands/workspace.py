@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from doe.cli_values import fmt
 from doe.errors import USER_ERRORS, ParameterError, StudyError
 
 
@@ -35,10 +36,6 @@ def add_parser(sub, name: str) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of the placement optimiser (default 0)")
     p.set_defaults(func=run)
     return p
-
-
-def _fmt(p) -> str:
-    return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"
 
 
 def task_of(study) -> dict:
@@ -74,21 +71,21 @@ def run(args) -> int:
     h = task.hobm
     print(f"study {study.name}: model {study.model}, {task.t.size} path points, "
           f"t = {task.t[0]:.3f} to {task.t[-1]:.3f} s")
-    print(f"HOBM: column {_fmt(h.base)} m, l1 = {h.l1:.3f} m, l2 = {h.l2:.3f} m, elbow {h.elbow}, "
+    print(f"HOBM: column {fmt(h.base)} m, l1 = {h.l1:.3f} m, l2 = {h.l2:.3f} m, elbow {h.elbow}, "
           f"z {h.z_range[0]:.3f} to {h.z_range[1]:.3f} m")
     if margins.hobm_min == margins.hobm_min:
         print(f"HOBM min |sin(phi2)| = {margins.hobm_min:.3f} at t = {margins.hobm_min_time:.3f} s, "
-              f"position {_fmt(margins.hobm_min_xyz)} m (threshold {hmin:g})")
+              f"position {fmt(margins.hobm_min_xyz)} m (threshold {hmin:g})")
     else:
         print("HOBM min |sin(phi2)|: no path point inside the HOBM's workspace")
     if task.lwr is None:
         print("LWR: none in this task")
     elif margins.lwr_min == margins.lwr_min:
-        print(f"LWR base {_fmt(task.lwr.base)} m, yaw {task.lwr.yaw:.3f} rad")
+        print(f"LWR base {fmt(task.lwr.base)} m, yaw {task.lwr.yaw:.3f} rad")
         print(f"LWR min inverse condition number = {margins.lwr_min:.3f} at t = {margins.lwr_min_time:.3f} s, "
-              f"position {_fmt(margins.lwr_min_xyz)} m (threshold {lmin:g})")
+              f"position {fmt(margins.lwr_min_xyz)} m (threshold {lmin:g})")
     else:
-        print(f"LWR base {_fmt(task.lwr.base)} m, yaw {task.lwr.yaw:.3f} rad")
+        print(f"LWR base {fmt(task.lwr.base)} m, yaw {task.lwr.yaw:.3f} rad")
         print("LWR min inverse condition number: the LWR reaches no path point")
     if margins.segments:
         print("flagged segments:")
@@ -105,8 +102,8 @@ def run(args) -> int:
     p = placement
     unit = "" if p.unit == "-" else f" {p.unit}"
     what = "smallest |sin(phi2)| on the path" if p.objective == "margin" else "usable cooperative area"
-    print(f"column placement ({what}): naive (the task's column) {_fmt(p.naive_base)} m -> "
-          f"{p.naive_value:.3f}{unit}; best {_fmt(p.best_base)} m -> {p.best_value:.3f}{unit}; "
+    print(f"column placement ({what}): naive (the task's column) {fmt(p.naive_base)} m -> "
+          f"{p.naive_value:.3f}{unit}; best {fmt(p.best_base)} m -> {p.best_value:.3f}{unit}; "
           f"gain {p.gain:+.3f}{unit}" + ("" if p.success else " (no feasible placement found)"))
     try:
         ws.check_task(task, hobm_min_margin=hmin, lwr_min_margin=lmin)
