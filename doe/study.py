@@ -5,6 +5,8 @@ vary (``[[factors]]``) and over which design (``[design]``), which stay fixed
 (``[model]``, ``[trajectory]``), what is measured (``[[responses]]``), what to
 do with the results (``[analysis]``) and where to run (``[execution]``). Every
 key is documented in ``docs/study_files.md`` and ``studies/annotated_example.toml``.
+The ``[design]`` table is handed to the plug-in its ``type`` names
+(:mod:`doe.designs`), which validates its own options.
 
 :func:`load_study` is the only way in. It rejects unknown keys, wrong types,
 missing required keys and values outside what the model allows, raising
