@@ -126,7 +126,7 @@ def plain_rollout(plan, workers: int) -> tuple[float, int]:
 
 def engine_simulate(study_path: Path, workers: int) -> tuple[float, int]:
     """The simulate phase of run_study in a fresh folder; return (seconds, steps)."""
-    from doe.runner import run_study
+    from doe.pipeline import run_study
 
     with tempfile.TemporaryDirectory() as tmp:
         s = run_study(study_path, out=Path(tmp) / "out", workers=workers)

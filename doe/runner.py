@@ -1,17 +1,19 @@
-"""A study campaign from start to finish: what ``doe design`` and ``doe run`` do.
+"""A study campaign from start to finish: what ``doe design`` and the campaign of ``doe run`` do.
 
 :func:`prepare_design` validates a study against its model and makes its
-design without touching the disk; :func:`run_study` then, in the output
+design without touching the disk; :func:`run_campaign` then, in the output
 folder, simulates what the result store does not hold yet, writes the tables,
-fits and checks the surrogate, and builds the report. Every output file is
+fits and checks the surrogate and analyses the workspace. The campaign knows
+nothing of the report: :func:`doe.pipeline.run_study` (``doe run``) composes
+the campaign, the workspace maps and the report. Every output file is
 described in ``docs/outputs.md``.
 
-Order of a run (nothing is written before the first four pass)::
+Order of a campaign (nothing is written before the first four pass)::
 
-    load + validate study -> backend.prepare -> workspace check -> design + domain check
+    load + validate study -> model.prepare -> workspace check -> design + domain check
     -> lock folder -> design.csv -> simulate missing design runs -> results.csv
     -> validation set -> validation.csv -> fit, validate, limit checks -> surrogate.json
-    -> nominal outputs, traces -> report -> timings.json
+    -> nominal outputs, traces -> workspace.json -> timings.json
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from doe.design import (check_domain, design_table, make_design, points_for_back
 from doe.errors import USER_ERRORS, HobmError, ParameterError, StudyError, TrajectoryError
 from doe.store import ResultStore, StoredRun, run_key, write_csv, write_json
 from doe.study import Study, load_study
+from sim_backend.model import has_capability
 
 
 @dataclass(frozen=True)
@@ -106,6 +109,11 @@ class RunSummary:
         Files written.
     surrogate : object or None
         The fitted ``surrogate.ResponseSurface``.
+    workspace : sim_backend.workspace.WorkspaceAnalysis or None
+        The analysis behind ``workspace/workspace.json`` (models with a task).
+    clock : Timings or None
+        The campaign's timings, for whoever writes ``timings.json`` again later
+        (``doe run`` adds the maps' and the report's seconds).
     """
 
     out: Path
@@ -115,6 +123,39 @@ class RunSummary:
     timings: dict
     files: list = field(default_factory=list)
     surrogate: Any = None
+    workspace: Any = None
+    clock: Any = None
+
+
+@dataclass
+class Timings:
+    """The content of ``timings.json`` as it grows: seconds per phase, counts, notes.
+
+    Attributes
+    ----------
+    t_start : float
+        ``time.perf_counter()`` at the start of the invocation [s].
+    phases : dict of str to float
+        Seconds per phase, in the order they ran [s].
+    notes : list of str
+    counts : dict
+        The campaign's counts (runs, steps, workers, executor, seed, study hash).
+    """
+
+    t_start: float
+    phases: dict = field(default_factory=dict)
+    notes: list = field(default_factory=list)
+    counts: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """``timings.json`` now: ``total`` is the time since ``t_start`` [s]."""
+        return {"phases": {k: round(v, 6) for k, v in self.phases.items()},
+                "total": round(time.perf_counter() - self.t_start, 6),
+                **self.counts, "notes": self.notes}
+
+    def write(self, out) -> Path:
+        """Write ``out/timings.json``."""
+        return write_json(self.to_dict(), Path(out) / "timings.json")
 
 
 def prepare_design(study, backend=None) -> Plan:
@@ -142,7 +183,7 @@ def prepare_design(study, backend=None) -> Plan:
         backend = get_backend(study.model)
     try:
         prepared = backend.prepare(dict(study.fixed))
-        if hasattr(backend, "task"):
+        if has_capability(backend, "task"):
             # the HOBM and the LWR must both follow the path (paper §3): refuse it here
             from sim_backend.workspace import check_task
 
@@ -225,6 +266,22 @@ class _Campaign:
         return stored
 
 
+def _events_table(plan: Plan, points: Sequence[dict], run_ids: Sequence[int]) -> pd.DataFrame:
+    """``traces/events.csv``: each design run's instants the model names (e.g. ``stop_time``) [s].
+
+    The model computes them from the point alone (``model.events``), so the
+    report can mark them on the traces without knowing how the model moves.
+    """
+    rows = []
+    for rid, point in zip(run_ids, points):
+        try:
+            ev = plan.backend.events(plan.prepared, point)
+        except USER_ERRORS:  # a point the model refuses: its run failed, it has no trace
+            ev = {}
+        rows.append({"run_id": rid, **ev})
+    return pd.DataFrame(rows)
+
+
 def _results_table(natural: pd.DataFrame, factors, responses: Sequence[str], keys: list[str],
                    stored: dict[str, StoredRun]) -> pd.DataFrame:
     table = pd.DataFrame({"run_id": np.arange(1, len(natural) + 1)})
@@ -237,10 +294,10 @@ def _results_table(natural: pd.DataFrame, factors, responses: Sequence[str], key
     return table
 
 
-def run_study(study, out=None, workers: int | None = None, executor: str | None = None,
-              scheduler: str | None = None, progress: ProgressCallback | None = None,
-              batch_size: int | None = None, backend=None) -> RunSummary:
-    """Run a whole study campaign (see the module docstring).
+def run_campaign(study, out=None, workers: int | None = None, executor: str | None = None,
+                 scheduler: str | None = None, progress: ProgressCallback | None = None,
+                 batch_size: int | None = None, backend=None) -> RunSummary:
+    """Run a study's campaign, everything but the maps and the report (see the module docstring).
 
     Parameters
     ----------
@@ -271,12 +328,10 @@ def run_study(study, out=None, workers: int | None = None, executor: str | None 
         Any user mistake, before the output folder is created; StoreError when
         another run holds the folder.
     """
-    t_start = time.perf_counter()
-    phases: dict[str, float] = {}
-    notes: list[str] = []
+    clock = Timings(time.perf_counter())
     plan = prepare_design(study, backend=backend) if not isinstance(study, Plan) else study
     study = plan.study
-    phases["import"] = time.perf_counter() - t_start  # loading the model and its libraries
+    clock.phases["import"] = time.perf_counter() - clock.t_start  # loading the model and its libraries
 
     ex = study.execution
     if workers is not None and workers < 1:
@@ -291,14 +346,14 @@ def run_study(study, out=None, workers: int | None = None, executor: str | None 
     try:
         out.mkdir(parents=True, exist_ok=True)
         with ResultStore(out) as store:
-            return _campaign(plan, store, exe, out, batch_size or ex.batch_size, progress,
-                             phases, notes, t_start)
+            return _campaign(plan, store, exe, out, batch_size or ex.batch_size, progress, clock)
     finally:
         exe.close()
 
 
-def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progress, phases,
-              notes, t_start) -> RunSummary:
+def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progress,
+              clock: Timings) -> RunSummary:
+    phases, notes = clock.phases, clock.notes
     study, factors = plan.study, plan.study.factors
     an = study.analysis
     files: list[Path] = []
@@ -338,6 +393,8 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
                     write_csv(trace, tdir / f"{rid}.csv")
 
     stored = camp.ensure(points, "design", force=force, on_chunk=on_chunk)
+    if an.traces and has_capability(plan.backend, "events"):
+        files.append(write_csv(_events_table(plan, points, run_ids), tdir / "events.csv"))
     results = _results_table(plan.natural, factors, study.responses, keys, stored)
     files.append(write_csv(results, out / "results.csv"))
     failed = [{"run_id": int(r.run_id), "reason": r.reason}
@@ -364,55 +421,44 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
         notes.append("fit skipped ([analysis] fit = false)")
     phases["fit"] = time.perf_counter() - t - phases.get("limit_check", 0.0)
 
-    if hasattr(plan.backend, "write_nominal_outputs"):
+    if has_capability(plan.backend, "nominal_outputs"):
         files.extend(Path(p) for p in plan.backend.write_nominal_outputs(plan.prepared, out) or ())
 
-    # -- workspace maps and margins of the task (paper §3), for the report --
-    if hasattr(plan.backend, "task"):
+    # -- workspace margins, areas and placement of the task (paper §3) ------
+    analysis = None
+    if has_capability(plan.backend, "task"):
         t = time.perf_counter()
-        from doe.report.fig_workspace import write_workspace_maps
-
-        write_workspace_maps(plan.backend.task(plan.prepared), out / "workspace", seed=study.seed)
-        files.extend(out / "workspace" / f for f in
-                     ("workspace_top.png", "workspace_top.svg", "workspace_side.png",
-                      "workspace_side.svg", "workspace.json"))
+        analysis = analyse_workspace(plan.backend.task(plan.prepared), seed=study.seed)
+        files.append(write_workspace_json(analysis, out / "workspace"))
         phases["workspace"] = time.perf_counter() - t
 
-    def timings() -> dict:
-        return {
-            "phases": {k: round(v, 6) for k, v in phases.items()},
-            "total": round(time.perf_counter() - t_start, 6),
-            "runs_total": len(points),
-            "runs_simulated": camp.runs_simulated,
-            "steps_simulated": camp.steps_simulated,
-            "runs_failed": failed,
-            "workers": exe.workers,
-            "executor": exe.name,
-            "seed": study.seed,
-            "study_hash": study_hash,
-            "notes": notes,
-        }
+    clock.counts = {
+        "runs_total": len(points),
+        "runs_simulated": camp.runs_simulated,
+        "steps_simulated": camp.steps_simulated,
+        "runs_failed": failed,
+        "workers": exe.workers,
+        "executor": exe.name,
+        "seed": study.seed,
+        "study_hash": study_hash,
+    }
+    files.append(clock.write(out))
+    return RunSummary(out, len(points), camp.runs_simulated, failed, clock.to_dict(), files, rs,
+                      analysis, clock)
 
-    # -- report -----------------------------------------------------------
-    # timings.json first, so that the report shows this invocation's phases
-    # (all but the report's own, which the final timings.json adds)
-    write_json(timings(), out / "timings.json")
-    t = time.perf_counter()
-    from doe.report import build_report
 
-    try:
-        written = build_report(out)
-    except USER_ERRORS as exc:
-        # the campaign's results are safe on disk; say why the report is missing
-        notes.append(f"report failed: {exc}")
-    else:
-        if isinstance(written, (str, Path)):
-            files.append(Path(written))
-    phases["report"] = time.perf_counter() - t
+def analyse_workspace(task, **options):
+    """:func:`sim_backend.workspace.analyse_workspace` (imported when a model has a task)."""
+    from sim_backend.workspace import analyse_workspace as analyse
 
-    final = timings()
-    files.append(write_json(final, out / "timings.json"))
-    return RunSummary(out, len(points), camp.runs_simulated, failed, final, files, rs)
+    return analyse(task, **options)
+
+
+def write_workspace_json(analysis, folder) -> Path:
+    """Write ``folder/workspace.json`` (the analysis' summary; docs/outputs.md)."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    return write_json(analysis.summary(), folder / "workspace.json")
 
 
 def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_hash: str,

@@ -31,11 +31,9 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import hashlib
 import json
 import math
 import threading
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -46,6 +44,7 @@ import numpy as np
 from sim_backend.errors import ParameterError, TrajectoryError
 from sim_backend import kinematics
 from sim_backend.backend import Parameter, RunOutcome, resolve_parameters
+from sim_backend.model import AnalysisDefaults, Model, Prepared, ReportSection, failed_outcome
 from sim_backend.trajectory import TrapezoidalMove
 
 MODEL_DIR = Path(__file__).parent / "models" / "cable_lift_hobm"
@@ -270,17 +269,8 @@ def _structural_key(v: Mapping[str, Any]) -> str:
     return json.dumps({k: v[k] for k in STRUCTURAL}, sort_keys=True)
 
 
-@dataclass(frozen=True)
-class Prepared:
-    """Fixed parameters of a study, checked; picklable (models compile lazily per process)."""
-
-    fixed: dict
-    resolved: dict
-    fingerprint: str
-
-
-class CableLiftBackend:
-    """The cable-lift HOBM as a DOE backend (see the module docstring).
+class CableLiftBackend(Model):
+    """The cable-lift HOBM as a DOE model (see the module docstring).
 
     Responses, all [N], over each run's cycle (motion + dwell):
 
@@ -288,29 +278,38 @@ class CableLiftBackend:
     * ``peak_effort_motion``: max |F| while the payload moves (t <= stop time);
     * ``peak_effort_after_stop``: max |F| during the dwell (t > stop time);
     * ``peak_effort_horizontal``: max of the horizontal part sqrt(Fx^2 + Fy^2).
+
+    Its trace (``simulate``, ``traces/``) has the columns of :data:`TRACE_COLUMNS`;
+    its one event is ``stop_time``, the end of the payload's motion [s].
     """
 
     name = "cable_lift_hobm"
+    version = VERSION
     parameters = PARAMETERS
     responses = RESPONSES
+    sources = (MODEL_XML,)
+    capabilities = frozenset({"simulate", "trace", "export_mjcf", "task", "events"})
+    #: the paper's Fig. 11: the acceleration keeping the peak effort at or below
+    #: 120 N, and the friction tuned for the feasible window and the optimum
+    analysis_defaults = AnalysisDefaults(target=120.0, solve="acceleration", side="upper",
+                                         tune="friction", response="peak_effort")
+    #: the paper's Fig. 10: link angles after the stop, and the efforts per run
+    report_sections = (
+        ReportSection("oscillation", responses=tuple(RESPONSES),
+                      roles={"after_stop": "peak_effort_after_stop", "overall": "peak_effort"}),
+    )
 
-    # ------------------------------------------------------------------ protocol
-    def prepare(self, fixed: Mapping[str, Any]) -> Prepared:
-        """Check fixed parameters and the path (refused before anything runs)."""
-        resolved = resolve(fixed, "fixed parameters")
+    # ------------------------------------------------------------------ hooks
+    def _engine_version(self) -> str:
+        return mujoco.__version__
+
+    def _resolve(self, values: Mapping[str, Any], source: str) -> dict[str, Any]:
+        return resolve(values, source)
+
+    def _check(self, resolved: Mapping[str, Any]) -> None:
         check_path(resolved)
-        digest = hashlib.sha256()
-        digest.update(f"{self.name}:{VERSION}:{mujoco.__version__}\n".encode())
-        digest.update(MODEL_XML.read_bytes())
-        digest.update(json.dumps(resolved, sort_keys=True).encode())
-        return Prepared(dict(fixed), resolved, digest.hexdigest())
 
-    def fingerprint(self, prepared: Prepared) -> str:
-        return prepared.fingerprint
-
-    def task(self, prepared: Prepared) -> dict:
-        """The cooperative task (HOBM, LWR placement, payload path) for the workspace analysis."""
-        v = prepared.resolved
+    def _task(self, v: Mapping[str, Any]) -> dict:
         move = move_of(v)
         t = np.linspace(0.0, move.motion_time, 401)
         xyz = move.sample(t)[0]
@@ -326,6 +325,18 @@ class CableLiftBackend:
             "path": {"t": t, "xyz": xyz},
         }
 
+    def _events(self, v: Mapping[str, Any]) -> dict[str, float]:
+        return {"stop_time": move_of(v).motion_time}
+
+    def _mjcf(self, v: Mapping[str, Any]) -> str:
+        """Every parameter of the point is in the file: link data, friction and
+        damping on the joints, the balancer's tension for the payload mass, and
+        keyframe ``start`` (HOBM joint angles from inverse kinematics, payload at
+        the start point). The payload's path itself is not in the file (the
+        robot drives the mocap body)."""
+        return point_spec(v).to_xml()
+
+    # ------------------------------------------------------------------ runs
     def run_batch(
         self,
         prepared: Prepared,
@@ -355,34 +366,6 @@ class CableLiftBackend:
                 for (i, *_), out in zip(chunk, _simulate(model, chunk, nthread, traces)):
                     outcomes[i] = out
         return outcomes  # type: ignore[return-value]
-
-    # ------------------------------------------------------------------ extras
-    def simulate(self, params: Mapping[str, Any], nthread: int = 1) -> RunOutcome:
-        """One run with its trace (``outcome.extra["trace"]``); parameters override the defaults.
-
-        Raises
-        ------
-        ParameterError, TrajectoryError
-            For bad parameters or a path the HOBM cannot follow.
-        """
-        v = resolve(params)
-        check_path(v)
-        return self.run_batch(Prepared(dict(params), v, ""), [{}], nthread, traces=True)[0]
-
-    def export_mjcf(self, params: Mapping[str, Any], path: str | Path) -> Path:
-        """Write the model of one point as a self-contained MJCF file.
-
-        Every parameter of the point is in the file: link data, friction and
-        damping on the joints, the balancer's tension for the payload mass, and
-        keyframe ``start`` (HOBM joint angles from inverse kinematics, payload at
-        the start point). The payload's path itself is not in the file (the
-        robot drives the mocap body).
-        """
-        v = resolve(params)
-        path = Path(path)
-        xml = point_spec(v).to_xml()
-        path.write_text(xml)
-        return path
 
 
 def _nsample(move: TrapezoidalMove, dt: float) -> int:
@@ -419,7 +402,7 @@ def _quiet_mujoco():
 
 
 def _failed(reason: str) -> RunOutcome:
-    return RunOutcome("failed", {k: math.nan for k in RESPONSES}, reason)
+    return failed_outcome(RESPONSES, reason)
 
 
 def _simulate(model: mujoco.MjModel, chunk, nthread: int, traces: bool) -> list[RunOutcome]:

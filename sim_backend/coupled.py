@@ -34,7 +34,6 @@ Units: SI throughout (m, rad, s, kg, N, N*m).
 from __future__ import annotations
 
 import functools
-import hashlib
 import json
 import math
 from dataclasses import dataclass
@@ -47,6 +46,7 @@ import numpy as np
 from sim_backend.errors import ParameterError, TrajectoryError
 from sim_backend import kinematics, lwr
 from sim_backend.backend import Parameter, RunOutcome, resolve_parameters
+from sim_backend.model import AnalysisDefaults, Model, Prepared, ReportSection, failed_outcome
 
 VERSION = "1"
 HOBM_XML = Path(__file__).resolve().parent / "models" / "telescopic_hobm" / "telescopic_hobm.xml"
@@ -397,6 +397,27 @@ def closed_chain_spec(v: Mapping[str, Any]) -> mujoco.MjSpec:
     return spec
 
 
+def closed_chain_mjcf(params: Mapping[str, Any] | None = None) -> str:
+    """The closed chain (:func:`closed_chain_spec`) as self-contained MJCF text.
+
+    Keyframe ``start`` puts the chain on the trajectory at t = 0: the LWR at
+    ``theta(0)``, the HOBM at its inverse kinematics of the flange, so that the
+    flange and the payload point coincide (the connect constraint holds).
+    """
+    v = resolve(params or {})
+    plan = coupled_torques(v, [0.0])
+    spec = closed_chain_spec(v)
+    m = spec.compile()
+    lq, hq, _, _ = _chain_indices(m)
+    qpos = np.array(m.qpos0, dtype=float)
+    qpos[lq] = plan.theta[0]
+    qpos[hq] = plan.phi[0]
+    key = spec.add_key()
+    key.name = "start"
+    key.qpos = qpos.tolist()
+    return spec.to_xml()
+
+
 def _closed_chain_model(v: Mapping[str, Any], timestep: float = 2e-4, integrator: str = "RK4",
                        solref: tuple[float, float] = (0.001, 1.0)) -> mujoco.MjModel:
     spec = closed_chain_spec(v)
@@ -605,49 +626,88 @@ def responses_of(result: CoupledResult) -> dict[str, float]:
     return out
 
 
-@dataclass(frozen=True)
-class Prepared:
-    """Fixed parameters, checked; picklable (models compile lazily per process)."""
+def trace_frame(result: CoupledResult):
+    """A run's time history (``doe simulate --trace``, ``traces/``), one row per sample.
 
-    fixed: dict
-    resolved: dict
-    fingerprint: str
+    Columns: ``t`` [s]; ``theta1``..``theta6`` [rad] (LWR joints); ``tau1``..``tau6``
+    [N*m] (LWR torques without the HOBM, ``tau_lm``); ``tau1_hobm``..``tau6_hobm``
+    [N*m] (with it, ``tau``); ``force_hobm_x/y/z`` [N] (``F_H``, the force the robot
+    applies to the HOBM at the payload point); ``hobm_margin`` [-] (``|sin phi2|``).
+    """
+    frame = torques_frame(result)
+    for i in range(6):
+        frame[f"theta{i + 1}"] = result.theta[:, i]
+    for k, axis in enumerate("xyz"):
+        frame[f"force_hobm_{axis}"] = result.force_hobm[:, k]
+    frame["hobm_margin"] = result.margin
+    order = ["t", *(f"theta{i}" for i in range(1, 7)), *(c for c in frame.columns if c.startswith("tau")),
+             "force_hobm_x", "force_hobm_y", "force_hobm_z", "hobm_margin"]
+    return frame[order]
 
 
-class CoupledBackend:
-    """The coupled rigid HOBM + LWR as a DOE backend (study model ``coupled_lwr``).
+class CoupledBackend(Model):
+    """The coupled rigid HOBM + LWR as a DOE model (study model ``coupled_lwr``).
 
     A run is the §4 inverse dynamics along the trajectory (a few hundred
     ``mj_inverse`` calls, about 20 ms). Responses [N*m]: ``peak_tau{i}`` = max |tau_i|
     without the HOBM, ``peak_tau{i}_hobm`` with it, ``peak_tau_max_hobm`` the
     largest of those; ``peak_force_hobm`` [N] the largest |F_H|; ``min_hobm_margin``
     [-] the smallest |sin phi2|. A point whose path leaves the HOBM's workspace or
-    nears its singularity fails with the reason.
+    nears its singularity fails with the reason. Its trace is :func:`trace_frame`;
+    its MJCF export is the closed chain (:func:`closed_chain_spec`) with keyframe
+    ``start`` on the trajectory.
     """
 
     name = "coupled_lwr"
+    version = VERSION
     parameters = PARAMETERS
     responses = RESPONSES
+    sources = (lwr.LWR_XML, HOBM_XML)
+    capabilities = frozenset({"simulate", "trace", "export_mjcf", "task", "nominal_outputs"})
+    #: the shortest motion time keeping every LWR joint torque at or below
+    #: 150 N*m with the HOBM (torques fall as the move slows: side "lower"),
+    #: the HOBM column offset tuned
+    analysis_defaults = AnalysisDefaults(target=150.0, solve="t_final", side="lower",
+                                         tune="hobm_base_dx", response="peak_tau_max_hobm")
+    #: the paper's Fig. 9 from torques.csv
+    report_sections = (ReportSection("coupled_torques"),)
 
-    def prepare(self, fixed: Mapping[str, Any]) -> Prepared:
-        """Check fixed parameters (and that the nominal path is feasible, before anything runs).
+    # ------------------------------------------------------------------ hooks
+    def _engine_version(self) -> str:
+        return mujoco.__version__
 
-        Raises
-        ------
-        ParameterError, TrajectoryError
-        """
-        resolved = resolve(fixed, "fixed parameters")
-        coupled_torques(resolved)
-        digest = hashlib.sha256()
-        digest.update(f"{self.name}:{VERSION}:{mujoco.__version__}\n".encode())
-        digest.update(lwr.LWR_XML.read_bytes())
-        digest.update(HOBM_XML.read_bytes())
-        digest.update(json.dumps(resolved, sort_keys=True).encode())
-        return Prepared(dict(fixed), resolved, digest.hexdigest())
+    def _resolve(self, values: Mapping[str, Any], source: str) -> dict[str, Any]:
+        return resolve(values, source)
 
-    def fingerprint(self, prepared: Prepared) -> str:
-        return prepared.fingerprint
+    def _check(self, resolved: Mapping[str, Any]) -> None:
+        coupled_torques(resolved)  # the nominal path must be feasible
 
+    def _task(self, v: Mapping[str, Any]) -> dict:
+        t, xyz = lwr_path(v)
+        return {
+            "hobm": {
+                "base": hobm_base(v),
+                "l1": HOBM_L1,
+                "l2": HOBM_L2,
+                "elbow": v["hobm_elbow"],
+                "z_range": hobm_z_range(v),
+            },
+            "lwr": {"base": (0.0, 0.0, 0.0), "yaw": 0.0},
+            "path": {"t": t, "xyz": xyz},
+        }
+
+    def _mjcf(self, v: Mapping[str, Any]) -> str:
+        return closed_chain_mjcf(v)
+
+    def _nominal_outputs(self, v: Mapping[str, Any], folder: Path) -> list[Path]:
+        """``torques.csv`` (at the fixed parameters) and ``lwr.xml``."""
+        csv = folder / "torques.csv"
+        torques_frame(coupled_torques(v)).to_csv(csv, index=False, float_format="%.10g")
+        xml = folder / "lwr.xml"
+        xml.write_text(lwr.LWR_XML.read_text())
+        return [csv, xml]
+
+    # ------------------------------------------------------------------ runs
     def run_batch(
         self,
         prepared: Prepared,
@@ -662,7 +722,7 @@ class CoupledBackend:
         processes, where threads would share one interpreter lock; small ones
         stay in-process (a worker costs more to start than they take). Each
         point's numbers are the same either way. With ``traces`` each outcome
-        carries the :func:`torques_frame` table.
+        carries the :func:`trace_frame` table.
         """
         nproc = max(1, int(nthread))
         if nproc > 1 and len(points) >= PARALLEL_MIN_POINTS:
@@ -677,38 +737,6 @@ class CoupledBackend:
                 outcomes[i::nproc] = part
             return outcomes
         return _evaluate(prepared, points, traces)
-
-    def task(self, prepared: Prepared) -> dict:
-        """The cooperative task for the workspace analysis (HOBM, LWR placement, payload path)."""
-        v = prepared.resolved
-        t, xyz = lwr_path(v)
-        return {
-            "hobm": {
-                "base": hobm_base(v),
-                "l1": HOBM_L1,
-                "l2": HOBM_L2,
-                "elbow": v["hobm_elbow"],
-                "z_range": hobm_z_range(v),
-            },
-            "lwr": {"base": (0.0, 0.0, 0.0), "yaw": 0.0},
-            "path": {"t": t, "xyz": xyz},
-        }
-
-    def write_nominal_outputs(self, prepared: Prepared, folder: str | Path) -> list[Path]:
-        """Write ``torques.csv`` (at the fixed parameters) and ``lwr.xml`` into ``folder``.
-
-        Returns
-        -------
-        list of Path
-            ``[folder/torques.csv, folder/lwr.xml]``.
-        """
-        folder = Path(folder)
-        folder.mkdir(parents=True, exist_ok=True)
-        csv = folder / "torques.csv"
-        torques_frame(coupled_torques(prepared.resolved)).to_csv(csv, index=False, float_format="%.10g")
-        xml = folder / "lwr.xml"
-        xml.write_text(lwr.LWR_XML.read_text())
-        return [csv, xml]
 
 
 #: batches at least this large are spread over worker processes
@@ -727,8 +755,8 @@ def _evaluate(prepared: Prepared, points: Sequence[Mapping[str, float]], traces:
             v = resolve({**prepared.fixed, **point}, f"run {i}")
             result = coupled_torques(v)
         except (ParameterError, TrajectoryError) as exc:
-            outcomes.append(RunOutcome("failed", {k: math.nan for k in RESPONSES}, str(exc)))
+            outcomes.append(failed_outcome(RESPONSES, str(exc)))
             continue
-        extra = {"trace": torques_frame(result)} if traces else {}
+        extra = {"trace": trace_frame(result)} if traces else {}
         outcomes.append(RunOutcome("done", responses_of(result), "", int(result.t.size), extra))
     return outcomes

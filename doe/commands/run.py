@@ -63,7 +63,7 @@ class ProgressBar:
 
 
 def run(args: argparse.Namespace) -> int:
-    from doe.runner import run_study
+    from doe.pipeline import run_study
 
     progress = None if args.quiet else ProgressBar()
     s = run_study(args.study, out=args.out, workers=args.workers, executor=args.backend,

@@ -14,7 +14,8 @@ import math
 import sys
 from pathlib import Path
 
-from doe.errors import ParameterError
+from doe.errors import CapabilityError, ParameterError
+from sim_backend.model import CAPABILITIES, Prepared, has_capability
 
 
 def add_parser(sub, name: str) -> None:
@@ -84,6 +85,12 @@ def run(args) -> int:
     for opt, path in (("--trace", args.trace), ("--export-mjcf", args.export_mjcf)):
         if path is not None and not path.resolve().parent.is_dir():
             raise ParameterError(f"{opt} {path}: folder {path.resolve().parent} does not exist")
+    # what this command needs of the model, refused in one line before anything runs
+    for capability, wanted in (("simulate", True), ("trace", args.trace is not None),
+                               ("export_mjcf", args.export_mjcf is not None)):
+        if wanted and not has_capability(backend, capability):
+            raise CapabilityError(f"{args.study}: model {study.model!r} cannot "
+                                  f"{CAPABILITIES[capability]}")
     point = point_for(study, sets)
     outcome = backend.simulate(point)
     if args.export_mjcf:
@@ -97,6 +104,7 @@ def run(args) -> int:
     for name, value in outcome.responses.items():
         unit = backend.responses.get(name, "")
         print(f"{name:<{width}}  {value:10.3f} {unit}")
-    if "stop_time" in outcome.extra:
-        print(f"{'stop_time':<{width}}  {outcome.extra['stop_time']:10.3f} s")
+    if has_capability(backend, "events"):
+        for name, value in backend.events(Prepared({}, {}, ""), point).items():
+            print(f"{name:<{width}}  {value:10.3f} s")
     return 0

@@ -15,6 +15,7 @@ import argparse
 from pathlib import Path
 
 from doe.errors import USER_ERRORS, ParameterError, StudyError
+from sim_backend.model import CAPABILITIES, has_capability
 
 
 def add_parser(sub, name: str) -> argparse.ArgumentParser:
@@ -46,14 +47,15 @@ def task_of(study) -> dict:
     from sim_backend.registry import get_backend
 
     backend = get_backend(study.model)
-    if not hasattr(backend, "task"):
+    if not has_capability(backend, "task"):
         raise StudyError(study.path, "study.model",
-                         f"model {study.model!r} does not describe a cooperative task (no task())")
+                         f"model {study.model!r} cannot {CAPABILITIES['task']}")
     return backend.task(backend.prepare(study.fixed))
 
 
 def run(args) -> int:
     from doe.report.fig_workspace import write_workspace_maps
+    from doe.runner import write_workspace_json
     from doe.study import load_study
     from sim_backend import workspace as ws
 
@@ -68,8 +70,11 @@ def run(args) -> int:
     if args.objective == "area" and task.lwr is None:
         raise ParameterError("--objective area needs a task with an LWR; this model's task has none")
     out = Path(args.out) if args.out is not None else Path(study.output) / "workspace"
-    margins, maps, placement = write_workspace_maps(task, out, hobm_min_margin=hmin, lwr_min_margin=lmin,
-                                               objective=args.objective, seed=args.seed)
+    analysis = ws.analyse_workspace(task, hobm_min_margin=hmin, lwr_min_margin=lmin,
+                                    objective=args.objective, seed=args.seed)
+    write_workspace_maps(analysis, out)
+    write_workspace_json(analysis, out)
+    margins, maps, placement = analysis.margins, analysis.maps, analysis.placement
 
     h = task.hobm
     print(f"study {study.name}: model {study.model}, {task.t.size} path points, "

@@ -11,7 +11,6 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sstats
 
-from doe.errors import USER_ERRORS
 from doe.report import fig_diagnostics as fd
 from doe.report import fig_oscillation as fo
 from doe.report import fig_surface as fs
@@ -381,26 +380,15 @@ def oscillation_section(page: Page, sf: StudyFolder, units: dict) -> None:
 def run_stop_time(sf: StudyFolder, row: pd.Series, trace: pd.DataFrame) -> tuple[float, str]:
     """The run's stop time [s] and where it came from.
 
-    From the study's trapezoidal move (study.json ``fixed``, with any factor
-    that sets a trajectory parameter taken from the run) when the study has
-    one; otherwise from the trace, where the payload stops moving.
+    The model's own ``stop_time`` of the run (``traces/events.csv``, computed by
+    the model from the run's parameters) when the folder has it; otherwise
+    from the trace, where the payload stops moving.
     """
-    if "stop_time" in row.index and np.isfinite(row["stop_time"]):
-        return float(row["stop_time"]), "results.csv"
-    values = dict(sf.fixed)
-    for f in sf.study.get("factors", []):
-        if f.get("name") in row.index:
-            values[f.get("parameter") or f["name"]] = float(row[f["name"]])
-    keys = ("start", "end", "acceleration", "cruise_speed")
-    if all(k in values for k in keys):
-        from sim_backend.trajectory import TrapezoidalMove
-
-        try:
-            move = TrapezoidalMove(tuple(values["start"]), tuple(values["end"]), float(values["acceleration"]),
-                                   float(values["cruise_speed"]), float(values.get("dwell", 0.0)))
-            return move.motion_time, "the study's trapezoidal move (study.json)"
-        except (*USER_ERRORS, TypeError, ValueError):
-            pass
+    ev = sf.events
+    if ev is not None and "stop_time" in ev.columns:
+        match = ev[ev["run_id"] == str(row["run_id"])]
+        if len(match) and np.isfinite(float(match["stop_time"].iloc[0])):
+            return float(match["stop_time"].iloc[0]), "the model (traces/events.csv)"
     return stop_time(trace), "the trace, where the payload stops moving"
 
 

@@ -172,66 +172,27 @@ def plot_side(maps, margins=None, title: str | None = None) -> Figure:
     return fig
 
 
-__all__ = ["plot_top", "plot_side"]
+__all__ = ["plot_top", "plot_side", "write_workspace_maps"]
 
 
-def write_workspace_maps(task, out: Path, *, hobm_min_margin: float | None = None,
-                    lwr_min_margin: float | None = None, objective: str = "margin", seed: int = 0):
-    """Analyse a cooperative task and write its maps and margins into ``out``.
+def write_workspace_maps(analysis, out: Path) -> list[Path]:
+    """Draw the top and side maps of a workspace analysis into ``out``.
 
-    Writes ``workspace_top.png/.svg``, ``workspace_side.png/.svg`` and
-    ``workspace.json`` (the margins, where they occur, the flagged segments,
-    the areas and the column placement; see docs/outputs.md). ``doe run`` calls
-    this for every model with a task, so that the maps go into the report.
+    Parameters
+    ----------
+    analysis : sim_backend.workspace.WorkspaceAnalysis
+        From :func:`sim_backend.workspace.analyse_workspace`; nothing is computed here.
+    out : Path
+        Folder (created if needed).
 
     Returns
     -------
-    margins : TaskMargins
-    maps : the gridded maps
-    placement : ColumnPlacement
+    list of Path
+        ``workspace_top.png/.svg`` and ``workspace_side.png/.svg``.
     """
-    import json
-
     from doe.report._style import save
-    from sim_backend import workspace as ws
 
-    hmin = ws.HOBM_MIN_MARGIN if hobm_min_margin is None else hobm_min_margin
-    lmin = ws.LWR_MIN_MARGIN if lwr_min_margin is None else lwr_min_margin
-    task = ws.CooperativeTask.from_dict(task)
-    margins = ws.analyse_task(task, hobm_min_margin=hmin, lwr_min_margin=lmin)
-    maps = ws.workspace_maps(task, hobm_min_margin=hmin)
-    placement = ws.optimise_column(task, objective=objective, hobm_min_margin=hmin, seed=seed)
     out = Path(out)
-    save(plot_top(maps, margins, placement), out, "workspace_top")
-    save(plot_side(maps, margins), out, "workspace_side")
-
-    def num(x):
-        return None if x is None or x != x else float(x)
-
-    summary = {
-        "hobm_min_margin": num(margins.hobm_min),
-        "hobm_min_time": num(margins.hobm_min_time),
-        "hobm_min_xyz": [float(v) for v in margins.hobm_min_xyz],
-        "hobm_threshold": hmin,
-        "lwr_min_margin": num(margins.lwr_min),
-        "lwr_min_time": num(margins.lwr_min_time),
-        "lwr_min_xyz": None if margins.lwr_min_xyz is None else [float(v) for v in margins.lwr_min_xyz],
-        "lwr_threshold": lmin,
-        "segments": [
-            {"machine": g.machine, "kind": g.kind, "t_start": float(g.t_start), "t_end": float(g.t_end),
-             "worst": num(g.worst)} for g in margins.segments
-        ],
-        "z": float(maps.z),
-        "cooperative_area": num(maps.coop_area),
-        "usable_area": num(maps.usable_area),
-        "hobm_area": num(maps.hobm_area),
-        "lwr_area": num(maps.lwr_area),
-        "placement": {
-            "objective": placement.objective, "unit": placement.unit,
-            "naive_base": [float(v) for v in placement.naive_base], "naive_value": num(placement.naive_value),
-            "best_base": [float(v) for v in placement.best_base], "best_value": num(placement.best_value),
-            "gain": num(placement.gain), "success": bool(placement.success),
-        },
-    }
-    (out / "workspace.json").write_text(json.dumps(summary, indent=2) + "\n")
-    return margins, maps, placement
+    save(plot_top(analysis.maps, analysis.margins, analysis.placement), out, "workspace_top")
+    save(plot_side(analysis.maps, analysis.margins), out, "workspace_side")
+    return [out / f"{name}.{ext}" for name in ("workspace_top", "workspace_side") for ext in ("png", "svg")]

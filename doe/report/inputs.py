@@ -25,6 +25,10 @@ DEFAULT_TARGET = 120.0
 DEFAULT_SOLVE = "acceleration"
 
 
+#: the table of each traced run's named instants, beside the traces (``traces/``)
+EVENTS_FILE = "events.csv"
+
+
 class ReportError(HobmError):
     """A results folder cannot be rendered: a file it needs is missing or unreadable."""
 
@@ -82,6 +86,8 @@ class StudyFolder:
     surrogates: dict[str, Any] = field(default_factory=dict)
     timings: dict | None = None
     traces: dict[str, pd.DataFrame] = field(default_factory=dict)
+    #: traces/events.csv: each run's instants the model names (e.g. stop_time) [s]
+    events: pd.DataFrame | None = None
     torques: pd.DataFrame | None = None
     workspace_images: list[Path] = field(default_factory=list)
     #: workspace/workspace.json: margins, flagged segments, areas, placement
@@ -216,7 +222,10 @@ def load_folder(folder) -> StudyFolder:
 
     sf.surrogates = _load_surrogates(folder)
     trace_dir = folder / "traces"
-    trace_files = sorted(trace_dir.glob("*.csv")) if trace_dir.is_dir() else []
+    trace_files = sorted(p for p in trace_dir.glob("*.csv") if p.name != EVENTS_FILE) if trace_dir.is_dir() else []
+    if (trace_dir / EVENTS_FILE).is_file():
+        sf.events = _read_csv(trace_dir / EVENTS_FILE, ("run_id",))
+        sf.events["run_id"] = sf.events["run_id"].astype(str)
     if (folder / "torques.csv").is_file():
         sf.torques = _read_csv(folder / "torques.csv", ("t",))
 

@@ -264,7 +264,7 @@ def test_lower_side_limit_against_the_simulator(tmp_path):
     """
     import pandas as pd
 
-    from doe.runner import run_study
+    from doe.pipeline import run_study
     from doe.study import load_study
     from sim_backend.coupled import CoupledBackend
 

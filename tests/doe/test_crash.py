@@ -17,7 +17,7 @@ import time
 
 from doe_cases import REPO
 from doe.cli import main
-from doe.runner import run_study
+from doe.pipeline import run_study
 from real_study import CRASH_STUDY
 
 

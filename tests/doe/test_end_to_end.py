@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from doe.cli import main
-from doe.runner import run_study
+from doe.pipeline import run_study
 from real_study import CRASH_STUDY
 
 CCD = (CRASH_STUDY.replace('name = "crash_ff"', 'name = "e2e_ccd"')

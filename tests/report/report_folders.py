@@ -189,7 +189,11 @@ def osc_angles(t: np.ndarray, t_stop: float, friction: float) -> tuple[np.ndarra
 
 def make_oscillation_folder(folder: Path, move: TrapezoidalMove | None = None,
                             with_trajectory: bool = True) -> tuple[Path, float]:
-    """An oscillation_vs_friction folder with traces; returns it and the true stop time [s]."""
+    """An oscillation_vs_friction folder with traces; returns it and the true stop time [s].
+
+    ``with_trajectory`` also writes ``traces/events.csv`` with each run's
+    stop time, as ``doe run`` does for a model that names its events.
+    """
     folder.mkdir(parents=True, exist_ok=True)
     move = move or TrapezoidalMove(start=(1.6, 0.2, 0.8), end=(1.6, 1.2, 0.8), acceleration=1.5,
                                    cruise_speed=0.5, dwell=3.0)
@@ -214,6 +218,9 @@ def make_oscillation_folder(folder: Path, move: TrapezoidalMove | None = None,
                      "peak_effort_after_stop": float(np.abs(fx[~moving]).max()),
                      "peak_effort_horizontal": float(np.hypot(fx, 0.1 * fx).max()), "status": "done", "reason": ""})
     df = pd.DataFrame(rows)
+    if with_trajectory:
+        pd.DataFrame({"run_id": df["run_id"], "stop_time": move.motion_time}).to_csv(
+            folder / "traces" / "events.csv", index=False)
     df[["run_id", "friction", "friction_coded"]].to_csv(folder / "design.csv", index=False)
     df.drop(columns=["friction_coded"]).to_csv(folder / "results.csv", index=False)
     fixed = {"start": list(move.start), "end": list(move.end), "acceleration": move.acceleration,

@@ -119,10 +119,14 @@ def test_workspace_margins_table_equals_workspace_json(tmp_path):
     from report_folders import make_ccd_folder
     from sim_backend.cable_lift import CableLiftBackend
     from doe.report.fig_workspace import write_workspace_maps
+    from doe.runner import write_workspace_json
+    from sim_backend.workspace import analyse_workspace
 
     folder = make_ccd_folder(tmp_path / "ccd")
     backend = CableLiftBackend()
-    write_workspace_maps(backend.task(backend.prepare({})), folder / "workspace")
+    analysis = analyse_workspace(backend.task(backend.prepare({})))
+    write_workspace_maps(analysis, folder / "workspace")
+    write_workspace_json(analysis, folder / "workspace")
     page = build_report(folder).read_text()
     w = json.loads((folder / "workspace" / "workspace.json").read_text())
     assert 'id="workspace-margins"' in page

@@ -43,13 +43,13 @@ def test_effort_table_equals_results_csv(osc_folder):
     assert list(camp["status"]) == list(res["status"])
 
 
-def test_stop_time_from_the_study_move_and_from_the_trace(tmp_path):
+def test_stop_time_from_the_model_events_and_from_the_trace(tmp_path):
     folder, t_stop = make_oscillation_folder(tmp_path / "a")
     sf = load_folder(folder)
     row = sf.results.iloc[0]
     ts, how = run_stop_time(sf, row, sf.traces[row.run_id])
-    assert ts == pytest.approx(t_stop, abs=1e-12) and "study" in how
-    # without the trajectory in study.json, the trace alone gives it within one sample
+    assert ts == pytest.approx(t_stop, abs=1e-12) and "events.csv" in how
+    # without traces/events.csv, the trace alone gives it within one sample
     folder2, _ = make_oscillation_folder(tmp_path / "b", with_trajectory=False)
     sf2 = load_folder(folder2)
     ts2, how2 = run_stop_time(sf2, sf2.results.iloc[0], sf2.traces["1"])

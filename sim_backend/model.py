@@ -1,0 +1,311 @@
+"""The base class of every simulation model, and what a model declares about itself.
+
+A model (the cable-lift HOBM, the coupled LWR + HOBM) subclasses :class:`Model`
+and implements :meth:`Model.run_batch` plus the hooks of the capabilities it
+declares. The base implements once what every model shares:
+
+* :meth:`Model.prepare`: resolve and check the fixed parameters (hooks
+  :meth:`Model._resolve`, :meth:`Model._check`) and fingerprint them;
+* :meth:`Model.fingerprint`: sha256 of the model's name, version, engine
+  version, source files (:attr:`Model.sources`) and resolved parameters;
+* :meth:`Model.failed`: the outcome of a run that failed (every response NaN);
+* :meth:`Model.simulate`: one point with its time history;
+* :meth:`Model.export_mjcf`, :meth:`Model.task`, :meth:`Model.events`,
+  :meth:`Model.write_nominal_outputs`: each checks its capability first and
+  refuses with one line (:class:`~sim_backend.errors.CapabilityError`) when the
+  model does not declare it.
+
+What a model declares, so that the engine and the report name none of its
+factors or responses:
+
+* :attr:`Model.parameters` (:class:`~sim_backend.backend.Parameter`) and
+  :attr:`Model.responses` (name -> unit);
+* :attr:`Model.capabilities`, a subset of :data:`CAPABILITIES`;
+* :attr:`Model.analysis_defaults` (:class:`AnalysisDefaults`): the ``[analysis]``
+  defaults of a study of this model (target, solve, side, tune, response);
+* :attr:`Model.report_sections` (:class:`ReportSection`): the model-specific
+  sections of the report, by kind, with the responses they show.
+
+This module imports no simulator: a model's module does.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+from sim_backend.backend import Parameter, RunOutcome, resolve_parameters
+from sim_backend.errors import CapabilityError
+
+#: every capability a model may declare, with what it means
+CAPABILITIES: dict[str, str] = {
+    "simulate": "simulate one point (simulate(params))",
+    "trace": "give each run's time history (run_batch(traces=True), doe simulate --trace, [analysis] traces)",
+    "export_mjcf": "export a point's MuJoCo model (export_mjcf(params, path), doe simulate --export-mjcf)",
+    "task": "describe a cooperative task for the workspace analysis (task(prepared), doe workspace)",
+    "events": "name the instants of a run from its parameters (events(prepared, point), e.g. stop_time)",
+    "nominal_outputs": "write files of the fixed parameters besides the DOE tables (write_nominal_outputs)",
+}
+
+
+@dataclass(frozen=True)
+class AnalysisDefaults:
+    """The ``[analysis]`` defaults of a study of one model, in *parameter* names.
+
+    The study loader turns ``solve`` and ``tune`` into the factors that set
+    these parameters; a default whose parameter is not a factor of the study
+    does not apply.
+
+    Attributes
+    ----------
+    target : float or None
+        Threshold of the response for limits and windows, in the response's unit;
+        None: a study must set ``[analysis] target``.
+    solve : str or None
+        Parameter whose limit is sought (``[analysis] solve``).
+    side : {"upper", "lower"}
+        ``"upper"``: the response rises with ``solve``, the limit is its largest
+        feasible value; ``"lower"``: the smallest. Applies when ``solve`` does.
+    tune : str or None
+        Parameter tuned for the feasible window and the optimum (``[analysis] tune``).
+    response : str or None
+        Main response: the one fitted when a study lists no ``[[responses]]``.
+    """
+
+    target: float | None = None
+    solve: str | None = None
+    side: str = "upper"
+    tune: str | None = None
+    response: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class ReportSection:
+    """A section of the report that a model registers (drawn by ``doe.report``).
+
+    Attributes
+    ----------
+    kind : str
+        What to draw; ``doe.report`` maps each kind to its drawing code:
+        ``"oscillation"`` (traces of the HOBM's link angles after the stop, paper
+        Fig. 10, and the efforts against the varied factor; needs ``traces/``),
+        ``"coupled_torques"`` (the LWR's torques with and without the HOBM,
+        paper Fig. 9; needs ``torques.csv``).
+    responses : tuple of str
+        Responses the section plots and tabulates.
+    roles : mapping of str to str
+        Named responses the section's prose uses, e.g. ``{"after_stop": ...,
+        "overall": ...}`` for ``"oscillation"``.
+    """
+
+    kind: str
+    responses: tuple[str, ...] = ()
+    roles: Mapping[str, str] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "responses": list(self.responses), "roles": dict(self.roles)}
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """Fixed parameters of a study, checked; picklable (models compile lazily per process).
+
+    Attributes
+    ----------
+    fixed : dict
+        The fixed parameters as given.
+    resolved : dict
+        Every parameter, defaults and derived values filled in.
+    fingerprint : str
+        :meth:`Model.fingerprint` of this preparation ("" for a single simulated point).
+    """
+
+    fixed: dict
+    resolved: dict
+    fingerprint: str
+
+
+def has_capability(model: Any, name: str) -> bool:
+    """Whether ``model`` declares capability ``name`` (see :data:`CAPABILITIES`)."""
+    return name in getattr(model, "capabilities", ())
+
+
+def failed_outcome(responses: Mapping[str, str] | Sequence[str], reason: str) -> RunOutcome:
+    """The outcome of a failed run: every response NaN, and why."""
+    return RunOutcome("failed", {k: math.nan for k in responses}, reason)
+
+
+class Model:
+    """Base class of the simulation models (see the module docstring).
+
+    Subclasses set :attr:`name`, :attr:`parameters`, :attr:`responses`,
+    :attr:`capabilities`, :attr:`sources`, and implement :meth:`run_batch` and
+    the hooks of their capabilities.
+    """
+
+    #: study name of the model (``[study] model``)
+    name: str = ""
+    #: bump when the simulation or the response definitions change: part of every run's key
+    version: str = "1"
+    #: every settable parameter, by name
+    parameters: Mapping[str, Parameter] = {}
+    #: response name -> SI unit
+    responses: Mapping[str, str] = {}
+    #: what the model can do, a subset of CAPABILITIES
+    capabilities: frozenset[str] = frozenset()
+    #: ``[analysis]`` defaults of a study of this model
+    analysis_defaults: AnalysisDefaults = AnalysisDefaults()
+    #: model-specific sections of the report
+    report_sections: tuple[ReportSection, ...] = ()
+    #: files whose bytes enter the fingerprint (MJCF sources)
+    sources: tuple[Path, ...] = ()
+
+    # ------------------------------------------------------------------ hooks
+    def _engine_version(self) -> str:
+        """Version of the simulator, part of the fingerprint."""
+        return ""
+
+    def _resolve(self, values: Mapping[str, Any], source: str) -> dict[str, Any]:
+        """Check parameter values and fill in defaults (and derived values)."""
+        return resolve_parameters(self.parameters, values, self.name, source)
+
+    def _check(self, resolved: Mapping[str, Any]) -> None:
+        """Refuse fixed parameters the model cannot run (a path outside the workspace, say)."""
+
+    def _mjcf(self, resolved: Mapping[str, Any]) -> str:
+        raise NotImplementedError
+
+    def _task(self, resolved: Mapping[str, Any]) -> dict:
+        raise NotImplementedError
+
+    def _events(self, resolved: Mapping[str, Any]) -> dict[str, float]:
+        raise NotImplementedError
+
+    def _nominal_outputs(self, resolved: Mapping[str, Any], folder: Path) -> list[Path]:
+        raise NotImplementedError
+
+    # ------------------------------------------------------------------ shared
+    def resolve(self, values: Mapping[str, Any], source: str = "parameters") -> dict[str, Any]:
+        """Check parameter values and fill in defaults.
+
+        Raises
+        ------
+        ParameterError
+            For an unknown name or a value outside its domain.
+        """
+        return self._resolve(values, source)
+
+    def prepare(self, fixed: Mapping[str, Any]) -> Prepared:
+        """Check fixed parameters (defaults filled in) before anything runs, and fingerprint them.
+
+        Raises
+        ------
+        ParameterError, TrajectoryError
+        """
+        resolved = self._resolve(fixed, "fixed parameters")
+        self._check(resolved)
+        return Prepared(dict(fixed), resolved, self._digest(resolved))
+
+    def _digest(self, resolved: Mapping[str, Any]) -> str:
+        digest = hashlib.sha256()
+        digest.update(f"{self.name}:{self.version}:{self._engine_version()}\n".encode())
+        for source in self.sources:
+            digest.update(Path(source).read_bytes())
+        digest.update(json.dumps(resolved, sort_keys=True).encode())
+        return digest.hexdigest()
+
+    def fingerprint(self, prepared: Prepared) -> str:
+        """Hex digest of everything that affects a run besides the point.
+
+        The model's name and version, the simulator's version, the source files
+        and the resolved fixed parameters. The result store keys each run by
+        this digest plus the point, so a changed study never reuses stale runs.
+        """
+        return prepared.fingerprint
+
+    def failed(self, reason: str) -> RunOutcome:
+        """The outcome of a run that failed: every response NaN, and why."""
+        return failed_outcome(self.responses, reason)
+
+    def run_batch(self, prepared: Prepared, points: Sequence[Mapping[str, Any]], nthread: int = 1,
+                  traces: bool = False) -> list[RunOutcome]:
+        """Evaluate points (overrides of the fixed parameters); one outcome each, in order."""
+        raise NotImplementedError
+
+    def require(self, capability: str) -> None:
+        """Refuse, in one line, what the model does not declare it can do.
+
+        Raises
+        ------
+        CapabilityError
+        """
+        if capability not in self.capabilities:
+            can = ", ".join(sorted(self.capabilities)) or "nothing beyond run_batch"
+            raise CapabilityError(f"model {self.name!r} cannot {CAPABILITIES.get(capability, capability)}; "
+                                  f"it declares: {can}")
+
+    def simulate(self, params: Mapping[str, Any], nthread: int = 1) -> RunOutcome:
+        """One run; parameters override the defaults. With ``trace``, ``outcome.extra["trace"]``.
+
+        Raises
+        ------
+        CapabilityError
+            Without capability ``simulate``.
+        ParameterError, TrajectoryError
+            For bad parameters or a path the model cannot follow.
+        """
+        self.require("simulate")
+        v = self._resolve(params, "parameters")
+        self._check(v)
+        return self.run_batch(Prepared(dict(params), v, ""), [{}], nthread,
+                              traces="trace" in self.capabilities)[0]
+
+    def export_mjcf(self, params: Mapping[str, Any], path: str | Path) -> Path:
+        """Write the model of one point as a self-contained MJCF file and return its path.
+
+        Raises
+        ------
+        CapabilityError
+            Without capability ``export_mjcf``.
+        """
+        self.require("export_mjcf")
+        xml = self._mjcf(self._resolve(params, "parameters"))
+        path = Path(path)
+        path.write_text(xml)
+        return path
+
+    def task(self, prepared: Prepared) -> dict:
+        """The cooperative task (HOBM, LWR placement, payload path) for the workspace analysis.
+
+        See :mod:`sim_backend.workspace` for the dict's keys.
+        """
+        self.require("task")
+        return self._task(prepared.resolved)
+
+    def events(self, prepared: Prepared, point: Mapping[str, Any]) -> dict[str, float]:
+        """Named instants of the run at ``point`` [s] (e.g. ``stop_time``), without simulating."""
+        self.require("events")
+        return self._events(self._resolve({**prepared.fixed, **point}, "point"))
+
+    def write_nominal_outputs(self, prepared: Prepared, folder: str | Path) -> list[Path]:
+        """Write the files a study of this model always produces besides the DOE tables."""
+        self.require("nominal_outputs")
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        return self._nominal_outputs(prepared.resolved, folder)
+
+    def declarations(self) -> dict[str, Any]:
+        """What the model declares, JSON-ready (``study.json``'s ``model`` entry)."""
+        return {
+            "name": self.name,
+            "capabilities": sorted(self.capabilities),
+            "analysis_defaults": self.analysis_defaults.to_dict(),
+            "report_sections": [s.to_dict() for s in self.report_sections],
+        }
