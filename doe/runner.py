@@ -362,8 +362,11 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     t = time.perf_counter()
     files.append(plan.write_design(out))
     study_hash = study.hash(plan.fingerprint)
-    files.append(write_json({"study": study.to_dict(), "fingerprint": plan.fingerprint,
-                             "study_hash": study_hash}, out / "study.json"))
+    info = {"study": study.to_dict(), "fingerprint": plan.fingerprint, "study_hash": study_hash}
+    if hasattr(plan.backend, "declarations"):
+        # what the model declares (defaults, report sections): the report reads it here
+        info["model"] = plan.backend.declarations()
+    files.append(write_json(info, out / "study.json"))
     phases["design"] = time.perf_counter() - t
 
     # -- design runs ------------------------------------------------------

@@ -124,10 +124,11 @@ class Analysis:
     Attributes
     ----------
     target : float
-        Effort the limits are computed for [N].
+        Threshold of the response the limits are computed for, in its unit
+        (default: the model's ``analysis_defaults.target``).
     solve : str or None
-        Factor solved for in the limit (default ``"acceleration"`` when it is a
-        factor, else None: no limit checks).
+        Factor solved for in the limit (default: the factor setting the model's
+        ``analysis_defaults.solve`` parameter, else None: no limit checks).
     response : str
         Response the surrogate is fitted to.
     validation_runs : int
@@ -141,18 +142,25 @@ class Analysis:
         Write ``traces/<run_id>.csv`` for every design run.
     side : {"upper", "lower"}
         ``"upper"``: the limit is the largest value of ``solve`` whose response
-        stays at or below ``target`` (a response rising with it: acceleration,
-        mass); ``"lower"``: the smallest (a response falling with it: motion time).
+        stays at or below ``target`` (a response rising with it); ``"lower"``:
+        the smallest (a response falling with it). Default: the model's side
+        when ``solve`` is the model's default, else ``"upper"``.
+    tune : str or None
+        Factor tuned for the feasible window and the optimum in the report
+        (default: the factor setting the model's ``analysis_defaults.tune``
+        parameter, else None). It shapes only the report, so it is left out of
+        :meth:`Study.hash`.
     """
 
-    target: float = 120.0
-    solve: str | None = "acceleration"
+    target: float = math.nan
+    solve: str | None = None
     response: str = ""
     validation_runs: int = 20
     limit_checks: tuple[Mapping[str, float], ...] = ()
     fit: bool = True
     traces: bool = False
     side: str = "upper"
+    tune: str | None = None
 
 
 @dataclass(frozen=True)
@@ -229,6 +237,7 @@ class Study:
         d = self.to_dict()
         for volatile in ("path", "output", "description", "execution"):
             d.pop(volatile)
+        d["analysis"].pop("tune")  # only the report's roles: results do not depend on it
         blob = json.dumps([d, fingerprint], sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()
 
@@ -382,24 +391,50 @@ def load_study(path, backend=None) -> Study:
             raise rt.error("name", f"response {rname!r} is listed twice")
         responses.append(rname)
 
+    # what only the model can tell: parameter names, domains, sections, responses,
+    # and the [analysis] defaults it declares (sim_backend.model.AnalysisDefaults)
+    if backend is None:
+        backend = _get_backend(path, model)
+    defaults = getattr(backend, "analysis_defaults", None)
+    by_parameter = {f.parameter: f.name for f in factors}
+
+    def default_factor(parameter):
+        """The factor setting the model's default parameter, or None (not a factor here)."""
+        return by_parameter.get(parameter) if parameter else None
+
     an = _Table(path, "analysis", top.data.get("analysis", {}),
-                ("target", "solve", "response", "validation_runs", "limit_checks", "fit", "traces", "side"))
-    target = an.number("target", 120.0)
+                ("target", "solve", "response", "validation_runs", "limit_checks", "fit", "traces", "side",
+                 "tune"))
+    model_target = getattr(defaults, "target", None)
+    if model_target is None and not an.has("target"):
+        raise an.error("target", f"missing required key: model {model!r} declares no default target")
+    target = an.number("target", model_target)
     solve = an.str("solve", None)
+    default_solve = default_factor(getattr(defaults, "solve", None))
     if solve is None:
-        # the default applies when there is such a factor (a friction-only study has none)
-        solve = "acceleration" if "acceleration" in names else None
+        # the model's default applies when its parameter is a factor of the study
+        solve = default_solve
     elif solve not in names:
         raise an.error("solve", f"found {solve!r}; must be one of the factors: "
                                 f"{', '.join(repr(n) for n in names)}")
     if solve is None and an.has("limit_checks"):
         raise an.error("limit_checks", "limit checks need [analysis] solve (the factor to "
-                                       "solve for); none of the factors is 'acceleration'")
-    response = an.str("response", responses[0] if responses else None)
+                                       f"solve for); model {model!r} names no default among the factors")
+    tune = an.str("tune", None)
+    if tune is None:
+        tune = default_factor(getattr(defaults, "tune", None))
+        tune = None if tune == solve else tune
+    elif tune not in names or tune == solve:
+        raise an.error("tune", f"found {tune!r}; must be one of the factors other than solve: "
+                               f"{', '.join(repr(n) for n in names if n != solve)}")
+    response = an.str("response", responses[0] if responses else getattr(defaults, "response", None))
     validation_runs = an.int("validation_runs", 20, minimum=0)
     fit = an.bool("fit", True)
     traces = an.bool("traces", False)
-    side = an.choice("side", LIMIT_SIDES, "upper")
+    # the model's side goes with the model's solve factor; any other limit is "upper" unless set
+    side = an.choice("side", LIMIT_SIDES,
+                     getattr(defaults, "side", "upper") if solve is not None and solve == default_solve
+                     else "upper")
     limit_checks = _limit_checks(an, factors, solve)
 
     ex = _Table(path, "execution", top.data.get("execution", {}),
@@ -411,11 +446,8 @@ def load_study(path, backend=None) -> Study:
         batch_size=ex.int("batch_size", None, minimum=1),
     )
 
-    # what only the model can tell: parameter names, domains, sections, responses
     from doe.validate import check_against_backend
 
-    if backend is None:
-        backend = _get_backend(path, model)
     response = check_against_backend(path, backend, factors, fixed, sections, responses, response)
 
     return Study(
@@ -424,7 +456,7 @@ def load_study(path, backend=None) -> Study:
         responses=tuple(responses) or (response,),
         analysis=Analysis(target=target, solve=solve, response=response,
                           validation_runs=validation_runs, limit_checks=limit_checks,
-                          fit=fit, traces=traces, side=side),
+                          fit=fit, traces=traces, side=side, tune=tune),
         execution=execution,
     )
 

@@ -74,23 +74,24 @@ def summary(sf: StudyFolder, units: dict) -> str:
     rs = sf.surrogate
     target = sf.target
     if rs is not None:
-        r = fs.roles(rs.factors, sf.solve_for, sf.side)
+        r = fs.roles(rs.factors, sf.solve_for, sf.side, sf.tune)
         nominal = {f: fs.centre(rs, f) for f in rs.factors}
-        if r.solve and r.tune:
+        if r.solve and np.isfinite(target):
             fixed = {f: nominal[f] for f in rs.factors if f != r.solve}
             lim = rs.limit(r.solve, target=target, side=r.side, **fixed)
             where = ", ".join(_q(f, v, units) for f, v in fixed.items())
+            at = f" at the nominal {where}" if where else ""
             st = str(_scalar(lim.status))
             if np.isfinite(float(_scalar(lim.value))):
                 items.append(
-                    f"<b>{_cap(r.solve)} limit</b> at the nominal {where}: "
+                    f"<b>{_cap(r.solve)} limit</b>{at}: "
                     f'<b><span id="summary-limit">{prose(float(_scalar(lim.value)))}</span>{_u(units, r.solve)}</b> keeps the predicted '
-                    
                     f"{html.escape(rs.response.replace('_', ' '))} at or below {prose(target)}{_u(units, rs.response)} "
                     f"(status {html.escape(st)}: {html.escape(str(_scalar(lim.reason)))}).")
             else:
-                items.append(f"<b>{_cap(r.solve)} limit</b> at the nominal {where}: "
+                items.append(f"<b>{_cap(r.solve)} limit</b>{at}: "
                              f'<span class="warn">none</span> ({html.escape(str(_scalar(lim.reason)))}).')
+        if r.tune and np.isfinite(target):
             ofix = {f: nominal[f] for f in rs.factors if f != r.tune}
             opt = rs.optimum(r.tune, **ofix)
             win = rs.window(r.tune, target=target, **ofix)
@@ -101,7 +102,6 @@ def summary(sf: StudyFolder, units: dict) -> str:
                 f"<b>Best {r.tune.replace('_', ' ')}</b> at the nominal "
                 f"{', '.join(_q(f, v, units) for f, v in ofix.items())}: "
                 f'<b><span id="summary-best">{prose(float(_scalar(opt.value)))}</span>{_u(units, r.tune)}</b> (predicted '
-                
                 f"{prose(float(_scalar(opt.predicted)))}{_u(units, rs.response)}, {html.escape(str(_scalar(opt.status)))}); "
                 f"{r.tune.replace('_', ' ')} keeping it at or below {prose(target)}{_u(units, rs.response)}: {wtxt}.")
         items.append(trust_sentence(sf, units))
@@ -172,18 +172,20 @@ def oscillation_sentence(sf: StudyFolder, units: dict) -> str:
     if not factors or done.empty:
         return ""
     f = factors[0]
-    resp = "peak_effort_after_stop" if "peak_effort_after_stop" in done.columns else None
-    if resp is None:
+    roles = (sf.section("oscillation") or {}).get("roles", {})
+    resp = roles.get("after_stop")
+    if resp is None or resp not in done.columns:
         return ""
     d = done.sort_values(f)
     best = ""
-    if "peak_effort" in d.columns:
+    overall = roles.get("overall")
+    if overall in d.columns:
         # the simulated level with the lowest effort over the whole cycle: the
         # trade-off of the paper, swing after the stop against drag in motion
-        b = d.loc[d["peak_effort"].idxmin()]
+        b = d.loc[d[overall].idxmin()]
         best = (f" <b>Best {f.replace('_', ' ')}</b> of those simulated: {_q(f, b[f], units)}, "
-                f"peak effort over the whole cycle {prose(float(b['peak_effort']))}{_u(units, 'peak_effort')} "
-                f"(from {prose(float(d['peak_effort'].max()))}{_u(units, 'peak_effort')} at the worst level).")
+                f"{overall.replace('_', ' ')} over the whole cycle {prose(float(b[overall]))}{_u(units, overall)} "
+                f"(from {prose(float(d[overall].max()))}{_u(units, overall)} at the worst level).")
     text = (f"<b>Oscillation after the stop</b>: the peak effort after the stop falls from "
             f"{prose(float(d[resp].iloc[0]))}{_u(units, resp)} at {_q(f, d[f].iloc[0], units)} to "
             f"{prose(float(d[resp].iloc[-1]))}{_u(units, resp)} at {_q(f, d[f].iloc[-1], units)}."
@@ -209,7 +211,7 @@ def _responses(sf: StudyFolder) -> list[str]:
 # -- sections --------------------------------------------------------------
 def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
     rs, target = sf.surrogate, sf.target
-    r = fs.roles(rs.factors, sf.solve_for, sf.side)
+    r = fs.roles(rs.factors, sf.solve_for, sf.side, sf.tune)
     sec = page.section("surface", f"Response surface of {rs.response.replace('_', ' ')}")
     sec.parts.append(p(
         f"Predicted {rs.response.replace('_', ' ')} of the fitted quadratic over each pair of factors, the remaining "
@@ -221,18 +223,20 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
         page.figure(sec, name, fig, f"Predicted {rs.response.replace('_', ' ')} over {a.replace('_', ' ')} and "
                                     f"{b.replace('_', ' ')}; circles: design points on the slice, crosses: "
                                     "design points of other slices, projected.")
-    if r.solve and r.tune and r.others:
+    if r.solve and r.sweep and np.isfinite(target):
         sec2 = page.section("limits", f"{_cap(r.solve)} limit for {fmt(target)}{_u(units, rs.response)}")
-        page.figure(sec2, "limit_vs_" + r.tune, fs.limit_curves(rs, sf.design, r, target),
+        per = f", for several {r.curves} values" if r.curves else ""
+        page.figure(sec2, "limit_vs_" + r.sweep, fs.limit_curves(rs, sf.design, r, target),
                     f"{'Largest' if r.side == 'upper' else 'Smallest'} {r.solve} keeping the predicted "
                     f"{rs.response.replace('_', ' ')} at or below "
-                    f"{fmt(target)}{_u(units, rs.response)} against {r.tune}, for several {r.others[0]} values "
+                    f"{fmt(target)}{_u(units, rs.response)} against {r.sweep}{per} "
                     "(paper Fig. 11). Dotted: the whole range meets the target (limit at the range's "
                     f"{'high' if r.side == 'upper' else 'low'} end).")
-        page.figure(sec2, "limit_map", fs.limit_map(rs, r, target),
-                    f"Map of the {r.solve} limit over ({r.tune}, {r.others[0]}).")
+        if r.curves:
+            page.figure(sec2, "limit_map", fs.limit_map(rs, r, target),
+                        f"Map of the {r.solve} limit over ({r.sweep}, {r.curves}).")
         sec2.parts.append(limit_grid_table(rs, r, target, units))
-    if r.tune:
+    if r.tune and np.isfinite(target):
         sec3 = page.section("window", f"Feasible {r.tune} window and optimal {r.tune}")
         page.figure(sec3, "window_" + r.tune, fs.window_figure(rs, r, target),
                     f"Predicted {rs.response.replace('_', ' ')} against {r.tune} at the nominal values of the other "
@@ -242,17 +246,21 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
 
 def limit_grid_table(rs, r, target, units) -> str:
     rows = []
-    other = r.others[0]
-    for lev in fs.other_levels(rs, other, 3):
-        for tv in fs.other_levels(rs, r.tune, 5):
-            kw = {r.tune: tv, other: lev, **{f: fs.centre(rs, f) for f in r.others[1:]}}
+    other = r.curves
+    for lev in (fs.other_levels(rs, other, 3) if other else [None]):
+        for tv in fs.other_levels(rs, r.sweep, 5):
+            kw = {r.sweep: tv, **{f: fs.centre(rs, f) for f in r.held}}
+            row = {f"{r.sweep}{_u(units, r.sweep)}": tv}
+            if other:
+                kw[other] = lev
+                row[f"{other}{_u(units, other)}"] = lev
             res = rs.limit(r.solve, target=target, side=r.side, **kw)
-            rows.append({f"{r.tune}{_u(units, r.tune)}": tv, f"{other}{_u(units, other)}": lev,
-                         f"{r.solve} limit{_u(units, r.solve)}": float(_scalar(res.value)),
-                         f"predicted{_u(units, rs.response)}": float(_scalar(res.predicted)),
-                         "status": str(_scalar(res.status))})
+            row.update({f"{r.solve} limit{_u(units, r.solve)}": float(_scalar(res.value)),
+                        f"predicted{_u(units, rs.response)}": float(_scalar(res.predicted)),
+                        "status": str(_scalar(res.status))})
+            rows.append(row)
     return table(pd.DataFrame(rows), table_id="limit-grid",
-                 caption=f"{r.solve} limit (rs.limit) at a grid of {r.tune} and {other}")
+                 caption=f"{r.solve} limit (rs.limit) at a grid of {r.sweep}" + (f" and {other}" if other else ""))
 
 
 def optimum_table(rs, r, target, units) -> str:
@@ -367,7 +375,8 @@ def oscillation_section(page: Page, sf: StudyFolder, units: dict) -> None:
         page.figure(sec, "fig10_oscillation", fo.fig10(runs, factors, units),
                     "Angles of link 1 (a) and link 2 (b) of the HOBM after the robot stops, one curve per run "
                     f"(paper Fig. 10); the stop time is taken from {how}.")
-    resp = [r for r in _responses(sf) if r.startswith("peak_effort")] or _responses(sf)
+    declared = (sf.section("oscillation") or {}).get("responses", [])
+    resp = [r for r in _responses(sf) if r in declared] or _responses(sf)
     if factors and resp:
         page.figure(sec, f"effort_vs_{factors[0]}",
                     fo.effort_vs_factor(res, factors[0], resp, units, sf.target),

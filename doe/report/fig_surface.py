@@ -1,4 +1,4 @@
-"""Figures of a fitted response surface: contours, limits, friction window.
+"""Figures of a fitted response surface: contours, limits, the tuned factor's window.
 
 Every figure is computed from the loaded surrogate (``rs.predict``,
 ``rs.limit``, ``rs.window``, ``rs.optimum``) and the design points in
@@ -32,25 +32,40 @@ ON_SLICE = 1e-6
 class Roles:
     """Which factor is solved for, which one is tuned, and the rest."""
 
-    solve: str
+    solve: str | None
     tune: str | None
     others: tuple[str, ...]
     #: "upper": the limit is the largest feasible value of solve; "lower": the smallest
     side: str = "upper"
 
+    @property
+    def sweep(self) -> str | None:
+        """The limit figures' horizontal axis: the tuned factor, else the first other factor."""
+        return self.tune or (self.others[0] if self.others else None)
 
-def roles(factors, solve: str, side: str = "upper") -> Roles:
-    """Assign the factors' roles in the limit figures.
+    @property
+    def curves(self) -> str | None:
+        """The factor with one limit curve per level (the map's vertical axis), or None."""
+        rest = [f for f in self.others if f != self.sweep]
+        return rest[0] if rest else None
 
-    ``solve`` is the study's ``[analysis] solve`` factor; the tuned factor is
-    ``friction`` when there is one (the paper tunes friction), else the last
-    remaining factor (studies list the design parameters, such as a base
-    offset, after the load and motion factors).
+    @property
+    def held(self) -> tuple[str, ...]:
+        """Factors held at their centre in the limit figures."""
+        return tuple(f for f in self.others if f not in (self.sweep, self.curves))
+
+
+def roles(factors, solve: str | None, side: str = "upper", tune: str | None = None) -> Roles:
+    """Assign the factors' roles in the limit and window figures.
+
+    ``solve`` is the study's ``[analysis] solve`` factor and ``tune`` its
+    ``[analysis] tune`` factor (the model's declared defaults unless the study
+    sets them); either is dropped when it is not a factor of the surrogate.
     """
-    rest = [f for f in factors if f != solve]
-    tune = "friction" if "friction" in rest else (rest[-1] if rest else None)
-    others = tuple(f for f in rest if f != tune)
-    return Roles(solve if solve in factors else None, tune, others, side)
+    solve = solve if solve in factors else None
+    tune = tune if tune in factors and tune != solve else None
+    others = tuple(f for f in factors if f not in (solve, tune))
+    return Roles(solve, tune, others, side)
 
 
 def centre(rs, f: str) -> float:
@@ -164,19 +179,19 @@ def other_levels(rs, f: str, n: int = 5) -> np.ndarray:
 
 
 def limit_curves(rs, design, r: Roles, target: float) -> Figure:
-    """The solve factor's limit against the tuned factor, one curve per level of the other (paper Fig. 11)."""
+    """The solve factor's limit against ``r.sweep``, one curve per level of ``r.curves`` (paper Fig. 11)."""
     units = rs.units
-    x = np.linspace(*rs.coding[r.tune], 201)
-    fixed_other = r.others[0] if r.others else None
+    x = np.linspace(*rs.coding[r.sweep], 201)
+    fixed_other = r.curves
     levels = other_levels(rs, fixed_other) if fixed_other else [None]
-    rest = [f for f in r.others[1:]]
+    rest = list(r.held)
     with style():
         fig = new_figure(height=3.8)
         ax = fig.subplots()
         cmap = matplotlib.colormaps["plasma"]
         for i, lev in enumerate(levels):
             kw = {f: centre(rs, f) for f in rest}
-            kw[r.tune] = x
+            kw[r.sweep] = x
             if fixed_other:
                 kw[fixed_other] = lev
             value, status = _limit(rs, r.solve, target, r.side, **kw)
@@ -187,7 +202,7 @@ def limit_curves(rs, design, r: Roles, target: float) -> Figure:
             ax.plot(x, np.where(~inside, value, np.nan), color=color, ls=":", lw=1.0)
         lo, hi = rs.coding[r.solve]
         ax.axhspan(lo, hi, color="#eef3f8", zorder=0, label=f"design range of {r.solve.replace('_', ' ')}")
-        ax.set_xlabel(unit_label(r.tune, units.get(r.tune)))
+        ax.set_xlabel(unit_label(r.sweep, units.get(r.sweep)))
         ax.set_ylabel(unit_label(f"{r.solve} limit", units.get(r.solve)))
         which = "Largest" if r.side == "upper" else "Smallest"
         ax.set_title(f"{which} {r.solve.replace('_', ' ')} with predicted {rs.response.replace('_', ' ')}"
@@ -199,14 +214,14 @@ def limit_curves(rs, design, r: Roles, target: float) -> Figure:
 
 
 def limit_map(rs, r: Roles, target: float) -> Figure:
-    """Map of the solve factor's limit over (tuned factor, other factor)."""
+    """Map of the solve factor's limit over (``r.sweep``, ``r.curves``)."""
     units = rs.units
-    other = r.others[0]
-    x = np.linspace(*rs.coding[r.tune], GRID)
+    other = r.curves
+    x = np.linspace(*rs.coding[r.sweep], GRID)
     y = np.linspace(*rs.coding[other], GRID)
     X, Y = np.meshgrid(x, y)
-    kw = {f: centre(rs, f) for f in r.others[1:]}
-    value, status = _limit(rs, r.solve, target, r.side, **{r.tune: X, other: Y}, **kw)
+    kw = {f: centre(rs, f) for f in r.held}
+    value, status = _limit(rs, r.solve, target, r.side, **{r.sweep: X, other: Y}, **kw)
     inside = status == "inside"
     with style():
         fig = new_figure(height=4.0)
@@ -230,7 +245,7 @@ def limit_map(rs, r: Roles, target: float) -> Figure:
                 names = sorted(set(status[mask].tolist()))
                 handles.append(Patch(facecolor="white", edgecolor="k", hatch=hatch,
                                      label="status: " + ", ".join(names)))
-        ax.set_xlabel(unit_label(r.tune, units.get(r.tune)))
+        ax.set_xlabel(unit_label(r.sweep, units.get(r.sweep)))
         ax.set_ylabel(unit_label(other, units.get(other)))
         ax.set_title(f"{r.solve.replace('_', ' ').capitalize()} limit for {rs.response.replace('_', ' ')}"
                      f" = {target:g} {pretty_unit(units.get(rs.response, ''))}".rstrip())

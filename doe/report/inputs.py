@@ -9,6 +9,7 @@ that a present section needs but that is missing or unreadable raises
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,11 +19,6 @@ import pandas as pd
 
 from doe.errors import USER_ERRORS, HobmError
 
-#: target effort of ``[analysis] target`` when a study does not set it [N]
-#: (the study schema's documented default, paper Fig. 11)
-DEFAULT_TARGET = 120.0
-#: factor solved for by ``[analysis] solve`` when a study does not set it
-DEFAULT_SOLVE = "acceleration"
 
 
 #: the table of each traced run's named instants, beside the traces (``traces/``)
@@ -92,6 +88,8 @@ class StudyFolder:
     workspace_images: list[Path] = field(default_factory=list)
     #: workspace/workspace.json: margins, flagged segments, areas, placement
     workspace: dict | None = None
+    #: study.json's ``model`` entry (what the model declares); None: not looked up yet
+    declarations: dict | None = None
 
     # -- study settings (study.json: the runner's copy of the validated study) --
     @property
@@ -107,14 +105,46 @@ class StudyFolder:
         return dict(self.study.get("analysis") or {})
 
     @property
-    def target(self) -> float:
-        """The analysis target effort [N]."""
-        return float(self.analysis.get("target", DEFAULT_TARGET))
+    def model(self) -> dict:
+        """What the study's model declares (study.json ``model``, else the model registry).
+
+        ``analysis_defaults`` and ``report_sections`` of
+        :meth:`sim_backend.model.Model.declarations`; empty when neither knows the model.
+        """
+        if self.declarations is None:
+            self.declarations = _declarations(self.study.get("model"))
+        return self.declarations
 
     @property
-    def solve_for(self) -> str:
-        """The factor the limit is solved for (e.g. ``acceleration``)."""
-        return str(self.analysis.get("solve", DEFAULT_SOLVE))
+    def target(self) -> float:
+        """The analysis target, in the response's unit (NaN when neither study nor model sets one)."""
+        target = self.analysis.get("target", self.model.get("analysis_defaults", {}).get("target"))
+        return math.nan if target is None else float(target)
+
+    @property
+    def solve_for(self) -> str | None:
+        """The factor the limit is solved for (``[analysis] solve``), or None."""
+        solve = self.analysis.get("solve")
+        return None if solve is None else str(solve)
+
+    @property
+    def tune(self) -> str | None:
+        """The factor tuned for the window and the optimum (``[analysis] tune``), or None.
+
+        A folder written before ``tune`` existed gets the factor setting the
+        model's declared tune parameter.
+        """
+        if "tune" in self.analysis:
+            return self.analysis["tune"]
+        parameter = self.model.get("analysis_defaults", {}).get("tune")
+        for f in self.study.get("factors", []):
+            if parameter and (f.get("parameter") or f.get("name")) == parameter and f.get("name") != self.solve_for:
+                return f.get("name")
+        return None
+
+    def section(self, kind: str) -> dict | None:
+        """The model's declared report section of ``kind`` (``responses``, ``roles``), or None."""
+        return next((s for s in self.model.get("report_sections", []) if s.get("kind") == kind), None)
 
     @property
     def side(self) -> str:
@@ -164,13 +194,32 @@ class StudyFolder:
     def has_surface(self) -> bool:
         return bool(self.surrogates)
 
+    def applies(self, kind: str) -> bool:
+        """Whether the model registers the report section ``kind``; by the files alone when the model is unknown."""
+        return self.section(kind) is not None if self.model else True
+
     @property
     def has_traces(self) -> bool:
-        return bool(self.traces)
+        """Traces to draw, and a model whose ``oscillation`` section shows them."""
+        return bool(self.traces) and self.applies("oscillation")
 
     @property
     def has_coupled(self) -> bool:
-        return self.torques is not None
+        """torques.csv, and a model whose ``coupled_torques`` section shows it."""
+        return self.torques is not None and self.applies("coupled_torques")
+
+
+def _declarations(model: str | None) -> dict:
+    """A model's declarations from the registry, for folders whose study.json lacks them."""
+    if not model:
+        return {}
+    try:
+        from sim_backend import registry
+
+        backend = registry.get_backend(model)
+        return backend.declarations() if hasattr(backend, "declarations") else {}
+    except Exception:  # noqa: BLE001 - an unknown or broken model: no model-specific sections
+        return {}
 
 
 def _load_surrogates(folder: Path) -> dict[str, Any]:
@@ -218,6 +267,8 @@ def load_folder(folder) -> StudyFolder:
     if (folder / "study.json").is_file():
         info = _read_json(folder / "study.json")
         sf.study = dict(info.get("study") or {})
+        if isinstance(info.get("model"), dict):
+            sf.declarations = info["model"]
         sf.study_hash = info.get("study_hash")
 
     sf.surrogates = _load_surrogates(folder)

@@ -18,6 +18,7 @@ import pandas as pd
 
 from doe.errors import ParameterError
 from sim_backend.backend import Parameter, RunOutcome
+from sim_backend.model import AnalysisDefaults
 
 G = 9.81
 
@@ -39,6 +40,8 @@ class FakeBackend:
         "fail_above": Parameter("fail_above", math.inf, "m/s^2", "runs above fail", low=0.0),
     }
     responses = {"peak_force": "N", "residual_oscillation": "rad"}
+    analysis_defaults = AnalysisDefaults(target=120.0, solve="acceleration", tune="friction",
+                                         response="peak_force")
 
     def prepare(self, fixed):
         p = {k: v.default for k, v in self.parameters.items()}
