@@ -196,9 +196,6 @@ class Backend(Protocol):
         ...
 
 
-# Optional capabilities a backend may add (the engine checks with hasattr):
-#
-# ``task(prepared) -> dict``: the cooperative task for the workspace analysis
-#     (HOBM column, link lengths, elbow, payload path points and times, LWR base).
-# ``write_nominal_outputs(prepared, folder) -> list[Path]``: files a study of this
-#     model always produces besides the DOE tables (e.g. ``torques.csv``, ``lwr.xml``).
+# What a model can do beyond run_batch (a cooperative task, events, MJCF export,
+# nominal outputs) it declares in ``capabilities``; :class:`sim_backend.model.Model`
+# implements the shared parts once and checks each capability before using it.
