@@ -70,7 +70,7 @@ class ProgressBar:
 
 
 def run(args: argparse.Namespace) -> int:
-    from doe.runner import run_study
+    from doe.pipeline import run_study
 
     if args.executor is not None and args.backend is not None:
         raise HobmError("--backend is the old name of --executor; give only --executor")
