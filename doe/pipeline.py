@@ -31,8 +31,12 @@ def run_study(study, out=None, workers: int | None = None, executor: str | None 
     RunSummary
         With ``timings`` the final ``timings.json`` and ``files`` every file written.
     """
-    s = run_campaign(study, out=out, workers=workers, executor=executor, scheduler=scheduler,
-                     progress=progress, batch_size=batch_size, backend=backend)
+    return run_campaign(study, out=out, workers=workers, executor=executor, scheduler=scheduler,
+                        progress=progress, batch_size=batch_size, backend=backend, then=_maps_and_report)
+
+
+def _maps_and_report(s: RunSummary) -> RunSummary:
+    """The workspace maps and the report of a finished campaign (its folder still locked)."""
     clock, files = s.clock, list(s.files)
     if s.workspace is not None:
         from doe.report.fig_workspace import write_workspace_maps

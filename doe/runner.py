@@ -296,7 +296,8 @@ def _results_table(natural: pd.DataFrame, factors, responses: Sequence[str], key
 
 def run_campaign(study, out=None, workers: int | None = None, executor: str | None = None,
                  scheduler: str | None = None, progress: ProgressCallback | None = None,
-                 batch_size: int | None = None, backend=None) -> RunSummary:
+                 batch_size: int | None = None, backend=None,
+                 then: Callable[[RunSummary], RunSummary] | None = None) -> RunSummary:
     """Run a study's campaign, everything but the maps and the report (see the module docstring).
 
     Parameters
@@ -317,6 +318,10 @@ def run_campaign(study, out=None, workers: int | None = None, executor: str | No
         by the executor).
     backend : Backend, optional
         Default: the registry's backend for ``[study] model``.
+    then : callable, optional
+        Called with the campaign's summary while the folder is still locked, and
+        its result returned: :func:`doe.pipeline.run_study` draws the maps and the
+        report there, so no second ``doe run`` can change the folder under them.
 
     Returns
     -------
@@ -346,7 +351,8 @@ def run_campaign(study, out=None, workers: int | None = None, executor: str | No
     try:
         out.mkdir(parents=True, exist_ok=True)
         with ResultStore(out) as store:
-            return _campaign(plan, store, exe, out, batch_size or ex.batch_size, progress, clock)
+            summary = _campaign(plan, store, exe, out, batch_size or ex.batch_size, progress, clock)
+            return then(summary) if then is not None else summary
     finally:
         exe.close()
 
