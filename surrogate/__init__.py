@@ -1,27 +1,41 @@
-"""Response-surface surrogates: fitting, diagnostics, persistence and inversion.
+"""Surrogates of a simulated response: fitting, diagnostics, persistence and inversion.
 
 >>> import surrogate
 >>> rs = surrogate.fit(table, ["friction", "mass", "acceleration"], "peak_force",
-...                    coding=ranges)                                # doctest: +SKIP
+...                    coding=ranges, target=120.0, solve="acceleration")  # doctest: +SKIP
 >>> rs.limit("acceleration", target=120.0, friction=10.0, mass=30.0)  # doctest: +SKIP
 >>> rs.save("surrogate.json"); surrogate.load("surrogate.json")      # doctest: +SKIP
 
-See ``docs/surrogate.md`` for the JSON format and the inversion statuses.
+Kinds (:data:`KINDS`): ``"quadratic"`` (the paper's response surface, default)
+and ``"gp"`` (Gaussian-process kriging), behind one interface, :class:`Surrogate`.
+See ``docs/surrogate.md`` for the JSON format and the inversion statuses
+(:data:`STATUS_TEXT`). Importing this package loads neither statsmodels' plotting,
+scikit-learn, MuJoCo, matplotlib nor ``doe``.
 """
 
-from surrogate._fit import fit
 from surrogate._persistence import FORMAT_NAME, FORMAT_VERSION, load
-from surrogate.inversion import LimitResult, OptimumResult, WindowResult
-from surrogate.surface import ADEQUACY_THRESHOLDS, ResponseSurface
+from surrogate.base import GRID_LEVELS, Question, Surrogate, SurrogateInfo
+from surrogate.gp import GaussianProcessSurrogate
+from surrogate.inversion import STATUS_TEXT, LimitResult, OptimumResult, WindowResult
+from surrogate.kinds import KINDS, fit
+from surrogate.surface import ADEQUACY_THRESHOLDS, QuadraticFit, ResponseSurface
 
 __all__ = [
     "fit",
     "load",
+    "KINDS",
+    "Surrogate",
+    "SurrogateInfo",
+    "Question",
     "ResponseSurface",
+    "QuadraticFit",
+    "GaussianProcessSurrogate",
     "LimitResult",
     "WindowResult",
     "OptimumResult",
+    "STATUS_TEXT",
     "ADEQUACY_THRESHOLDS",
+    "GRID_LEVELS",
     "FORMAT_NAME",
     "FORMAT_VERSION",
 ]

@@ -1,10 +1,12 @@
-"""Least-squares fit of the second-order model with statsmodels, and its statistics."""
+"""Least-squares fit of the second-order model with statsmodels, and its statistics.
+
+The fitting half of the ``"quadratic"`` kind (:class:`surrogate.surface.ResponseSurface`);
+:func:`surrogate.fit` hands it a checked :class:`~surrogate._data.TrainingData`.
+"""
 
 from __future__ import annotations
 
-import platform
-from collections.abc import Mapping, Sequence
-from datetime import datetime, timezone
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -15,7 +17,8 @@ from scipy import optimize, special
 from statsmodels.stats.anova import anova_lm
 from statsmodels.stats.outliers_influence import OLSInfluence
 
-from surrogate._version import __version__ as hobm_version
+from surrogate._data import TrainingData
+from surrogate.base import KindSpec, Question, created_stamp
 from surrogate.errors import SurrogateError
 from surrogate._polynomial import (
     INTERCEPT,
@@ -24,10 +27,9 @@ from surrogate._polynomial import (
     natural_transform,
     quadratic_exponents,
     term_names,
-    to_coded,
     to_natural,
 )
-from surrogate.surface import ResponseSurface
+from surrogate.surface import QuadraticFit, ResponseSurface
 
 # Pure error this small relative to the total variation means the replicates agree
 # to rounding: a deterministic simulation, where lack of fit cannot be tested.
@@ -38,113 +40,59 @@ _REPLICATE_DECIMALS = 9
 _SINGULAR_RCOND = 1e-10
 _BOXCOX_BOUNDS = (-3.0, 3.0)
 
+#: Options of the quadratic kind: name -> (default, description).
+OPTIONS = {
+    "transform": (None, "response transform: None, 'log' or 'boxcox'"),
+    "reduce": (False, "hierarchical backward elimination of terms with p > alpha"),
+    "alpha": (0.05, "significance level of reduce and of the coefficients' intervals"),
+}
 
-def fit(
-    data: pd.DataFrame,
-    factors: Sequence[str],
-    response: str,
-    *,
-    coding: Mapping[str, tuple[float, float]] | None = None,
-    units: Mapping[str, str] | None = None,
-    response_unit: str = "N",
-    transform: str | None = None,
-    reduce: bool = False,
-    alpha: float = 0.05,
-    study_hash: str | None = None,
-) -> ResponseSurface:
-    """Fit a full second-order (quadratic) response surface by ordinary least squares.
 
-    Parameters
-    ----------
-    data : DataFrame, shape (n_runs, ...)
-        One row per run; rows whose factors or response are NaN (failed runs)
-        are dropped and counted in ``stats["n_dropped"]``.
-    factors : list of str
-        Column names of the factors; any strings, including Python keywords.
-    response : str
-        Column name of the response.
-    coding : mapping of str to (float, float), optional
-        Factor -> (low, high) natural values mapped to coded -1 / +1 (the study's
-        factor ranges). Default: each factor's min and max in ``data`` (stated in
-        the summary).
-    units : mapping of str to str, optional
-        Factor -> unit, e.g. ``{"friction": "N*m*s/rad"}``; an entry for the
-        response sets ``response_unit``.
-    response_unit : str
-        Unit of the response [default ``"N"``].
-    transform : {None, "log", "boxcox"}
-        Response transform. For ``"boxcox"`` the parameter lambda maximises the
-        Box-Cox profile log-likelihood of this regression (scipy); predictions
-        are back-transformed.
-    reduce : bool
-        Hierarchical backward elimination: repeatedly drop the least significant
-        term with p > ``alpha`` among those no remaining term contains (a main
-        effect stays while its square or an interaction with it stays).
-    alpha : float
-        Significance level for ``reduce`` and of the coefficients' confidence
-        intervals (level 1 - alpha).
-    study_hash : str, optional
-        Hash of the study the data came from; written to the JSON file.
-
-    Returns
-    -------
-    ResponseSurface
-    """
-    factors, response = _check_names(data, factors, response)
+def check_options(transform=None, reduce=False, alpha=0.05) -> None:
     if transform not in (None, "log", "boxcox"):
         raise SurrogateError(f"transform must be None, 'log' or 'boxcox', got {transform!r}")
     if not isinstance(alpha, (int, float)) or not 0.0 < alpha < 1.0:
         raise SurrogateError(f"alpha must be a number in (0, 1), got {alpha!r}")
-    units = dict(units or {})
-    # The DOE engine passes the response's unit in the same mapping.
-    if response in units:
-        response_unit = str(units.pop(response) or response_unit)
-    unknown = [k for k in units if k not in factors]
-    if unknown:
-        raise SurrogateError(f"units given for unknown factor {unknown[0]!r}; factors are {factors}")
 
-    table = data[factors + [response]].apply(pd.to_numeric, errors="coerce")
-    for col in factors + [response]:
-        # NaN marks a failed run; text in a numeric column is a mistake, not a failure
-        bad = table[col].isna() & data[col].notna()
-        if bad.any():
-            raise SurrogateError(
-                f"column {col!r} must be numeric, got {data[col][bad].iloc[0]!r} "
-                f"(row {data.index[bad][0]!r})"
-            )
-    keep = table.notna().all(axis=1)
-    table = table[keep].astype(float)
-    n_dropped = int((~keep).sum())
-    Z = table[factors].to_numpy()
-    y = table[response].to_numpy()
 
-    if coding is None:
-        low, high = Z.min(axis=0) if len(Z) else None, Z.max(axis=0) if len(Z) else None
-        if low is None:
-            raise SurrogateError("no complete rows to fit (every response is NaN?)")
-        coding_source = "data min/max"
-        bad = [f for f, lo, hi in zip(factors, low, high) if not hi > lo]
-        if bad:
-            raise SurrogateError(f"factor {bad[0]!r} takes a single value in the data; it cannot be coded")
-        coding = {f: (float(lo), float(hi)) for f, lo, hi in zip(factors, low, high)}
-    else:
-        coding = _check_coding(coding, factors)
-        coding_source = "given"
-    low = np.array([coding[f][0] for f in factors])
-    high = np.array([coding[f][1] for f in factors])
+@dataclass(frozen=True)
+class _Terms:
+    """What the OLS step decided: the kept terms, the transform and the removals."""
 
+    exps: np.ndarray
+    names: list
+    transform: str | None
+    lam: float | None
+    removed: list
+    alpha: float
+    reduce: bool
+    eta: np.ndarray
+
+
+def fit_quadratic(td: TrainingData, *, transform: str | None = None, reduce: bool = False,
+                  alpha: float = 0.05, study_hash: str | None = None,
+                  question: Question | None = None) -> ResponseSurface:
+    """Fit a full second-order (quadratic) response surface by ordinary least squares.
+
+    See :func:`surrogate.fit` (kind ``"quadratic"``) for the options. For
+    ``transform="boxcox"`` lambda maximises the Box-Cox profile log-likelihood of
+    this regression (scipy); ``reduce`` drops, one at a time, the least significant
+    term with p > ``alpha`` that no remaining term contains.
+    """
+    check_options(transform, reduce, alpha)
+    factors, y = list(td.factors), td.y
     exps = quadratic_exponents(len(factors))
     if len(y) <= len(exps):
         raise SurrogateError(
             f"{len(y)} complete runs cannot fit a {len(factors)}-factor quadratic "
             f"with {len(exps)} terms; need more than {len(exps)}"
         )
-    coded = to_coded(Z, low, high)
+    coded = td.coded
     lam = None
     if transform is not None:
         if np.any(y <= 0):
             raise SurrogateError(
-                f"a {transform} transform needs a positive response; min {response} = {y.min():g}"
+                f"a {transform} transform needs a positive response; min {td.response} = {y.min():g}"
             )
         if transform == "log":
             eta = np.log(y)
@@ -155,50 +103,8 @@ def fit(
         eta = y
 
     res, exps, removed = _fit_ols(coded, eta, exps, reduce, alpha, factors)
-    names = term_names(exps, factors)
-    return _build(
-        res, exps, names, factors, response, response_unit, coding, coding_source, units,
-        transform, lam, removed, alpha, reduce, coded, y, eta, table.index, n_dropped,
-        study_hash,
-    )
-
-
-# ------------------------------------------------------------------ checking
-def _check_names(data, factors, response):
-    if not isinstance(data, pd.DataFrame):
-        raise SurrogateError(f"data must be a pandas DataFrame, got {type(data).__name__}")
-    if isinstance(factors, str) or not isinstance(factors, Sequence) or not factors:
-        raise SurrogateError(f"factors must be a non-empty list of column names, got {factors!r}")
-    factors = list(factors)
-    if len(set(factors)) != len(factors):
-        raise SurrogateError(f"factor names must be unique, got {factors}")
-    for f in factors + [response]:
-        if f not in data.columns:
-            raise SurrogateError(f"column {f!r} not in the data; columns are {list(data.columns)}")
-    if response in factors:
-        raise SurrogateError(f"the response {response!r} is also listed as a factor")
-    return factors, response
-
-
-def _check_coding(coding, factors):
-    if not isinstance(coding, Mapping):
-        raise SurrogateError(f"coding must map factor -> (low, high), got {coding!r}")
-    unknown = [k for k in coding if k not in factors]
-    if unknown:
-        raise SurrogateError(f"coding given for unknown factor {unknown[0]!r}; factors are {factors}")
-    missing = [f for f in factors if f not in coding]
-    if missing:
-        raise SurrogateError(f"coding lacks factor {missing[0]!r}; give (low, high) for each of {factors}")
-    out = {}
-    for f in factors:
-        try:
-            lo, hi = (float(v) for v in coding[f])
-        except (TypeError, ValueError):
-            raise SurrogateError(f"coding of {f!r} must be (low, high) numbers, got {coding[f]!r}") from None
-        if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
-            raise SurrogateError(f"coding of {f!r} needs finite low < high, got ({lo:g}, {hi:g})")
-        out[f] = (lo, hi)
-    return out
+    terms = _Terms(exps, term_names(exps, factors), transform, lam, removed, alpha, reduce, eta)
+    return _build(res, terms, td, study_hash, question)
 
 
 # ------------------------------------------------------------------- fitting
@@ -386,13 +292,14 @@ def canonical_analysis(beta, exps, factors, low, high):
     }
 
 
-def _build(res, exps, names, factors, response, response_unit, coding, coding_source, units,
-           transform, lam, removed, alpha, reduce, coded, y, eta, index, n_dropped, study_hash):
+def _build(res, terms: _Terms, td: TrainingData, study_hash, question) -> ResponseSurface:
+    exps, names, alpha = terms.exps, terms.names, terms.alpha
+    factors, coded, eta, transform = list(td.factors), td.coded, terms.eta, terms.transform
     beta = np.asarray(res.params, dtype=float)
     cov = np.asarray(res.cov_params(), dtype=float)
     df = int(round(res.df_resid))
-    low = np.array([coding[f][0] for f in factors])
-    high = np.array([coding[f][1] for f in factors])
+    low = np.array([td.coding[f][0] for f in factors])
+    high = np.array([td.coding[f][1] for f in factors])
     try:
         T = natural_transform(exps, low, high)
     except ValueError:  # pragma: no cover - reduction keeps the model hierarchical
@@ -411,7 +318,7 @@ def _build(res, exps, names, factors, response, response_unit, coding, coding_so
     mean = float(np.mean(eta))
     stats_ = {
         "n": int(res.nobs),
-        "n_dropped": n_dropped,
+        "n_dropped": td.n_dropped,
         "p": int(len(beta)),
         "df_resid": df,
         "r2": float(res.rsquared),
@@ -429,33 +336,25 @@ def _build(res, exps, names, factors, response, response_unit, coding, coding_so
         "scale": "transformed" if transform else "response",
         "alpha": float(alpha),
     }
-    coefficients = _coef_table(beta, cov, df, alpha, names)
-    natural = _coef_table(T @ beta, T @ cov @ T.T, df, alpha, names)
     fitted = np.asarray(res.fittedvalues)
-    influence = pd.DataFrame(
-        {"observed": eta, "fitted": fitted, "residual": eta - fitted, "leverage": lev,
-         "cooks_d": cooks, "studentized": stud, "studentized_external": stud_ext},
-        index=pd.Index(index, name="run"),
-    )
     canonical = canonical_analysis(beta, exps, factors, low, high)
-    surface = ResponseSurface(
-        factors=factors, response=response, response_unit=response_unit, coding=coding,
-        units=units, exponents=exps, params=beta, cov_params=cov, scale=float(res.scale),
-        df_resid=df, transform=transform, boxcox_lambda=lam, coefficients=coefficients,
-        natural_coefficients=natural, anova=_anova(res, exps, names, lof), stats=stats_,
-        influence=influence, canonical=canonical,
-        response_range=(float(np.min(y)), float(np.max(y))),
-        coding_source=coding_source,
-        reduction={"alpha": alpha, "removed": removed} if reduce else None,
-        study_hash=study_hash,
-        created={
-            "utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-            "by": f"surrogate.fit (hobm-doe {hobm_version})",
-            "statsmodels": statsmodels.__version__,
-            "numpy": np.__version__,
-            "python": platform.python_version(),
-        },
+    model = QuadraticFit(
+        exponents=exps, params=beta, cov_params=cov, scale=float(res.scale), df_resid=df,
+        transform=transform, boxcox_lambda=terms.lam,
+        coefficients=_coef_table(beta, cov, df, alpha, names),
+        natural_coefficients=_coef_table(T @ beta, T @ cov @ T.T, df, alpha, names),
+        anova=_anova(res, exps, names, lof), stats=stats_,
+        influence=pd.DataFrame(
+            {"observed": eta, "fitted": fitted, "residual": eta - fitted, "leverage": lev,
+             "cooks_d": cooks, "studentized": stud, "studentized_external": stud_ext},
+            index=pd.Index(td.index, name="run"),
+        ),
+        canonical=canonical,
+        reduction={"alpha": alpha, "removed": terms.removed} if terms.reduce else None,
     )
+    info = td.info(created=created_stamp(statsmodels=statsmodels.__version__),
+                   study_hash=study_hash, question=question)
+    surface = ResponseSurface(info, model)
     if not np.isnan(canonical["stationary_coded"][factors[0]]):
         xs = canonical["stationary_natural"]
         canonical["predicted"] = float(surface.predict(**xs))
@@ -464,4 +363,7 @@ def _build(res, exps, names, factors, response, response_unit, coding, coding_so
     return surface
 
 
-__all__ = ["fit", "canonical_analysis", "INTERCEPT"]
+__all__ = ["KIND", "fit_quadratic", "canonical_analysis", "check_options", "OPTIONS", "INTERCEPT"]
+
+#: The registry entry of the paper's kind (see :data:`surrogate.kinds.KINDS`).
+KIND = KindSpec(ResponseSurface, fit_quadratic, OPTIONS, check_options)

@@ -8,23 +8,14 @@ functions here work on broadcast arrays of ``a, b, c`` and return coded values;
 :class:`~surrogate.surface.ResponseSurface` maps them to natural units and wraps
 them in the result objects below.
 
-Statuses (documented in ``docs/surrogate.md``):
+Kinds without a closed form use :func:`first_crossing`, :func:`scan_window` and
+:func:`scan_minimum`: a dense vectorised scan of the coded range refined by
+bisection (golden section for the minimum), over many query points at once.
 
-``limit``
-    ``"inside"`` the answer is a root of ``prediction = target`` inside the range
-    and every larger value in the range exceeds the target (``side="lower"``:
-    every smaller value; ``"low_feasible"`` then mirrors ``"high_feasible"``); ``"all_feasible"`` the
-    whole range is at or below the target (value = high); ``"high_feasible"`` the
-    high end meets the target but some interior values do not (value = high; see
-    ``window``); ``"none_feasible"`` no value in the range meets the target
-    (value NaN); ``"extrapolation"`` a fixed factor lies outside its design range
-    (answered anyway; ``outcome`` keeps the status it would have had).
-``window``
-    ``"inside"`` (at least one end of a feasible interval is a root inside the
-    range), ``"all_feasible"``, ``"none_feasible"``, ``"extrapolation"``.
-``optimum``
-    ``"inside"`` (the vertex of a convex quadratic lies in the range),
-    ``"boundary"`` (the better end of the range), ``"extrapolation"``.
+Every status is explained in plain words in :data:`STATUS_TEXT` and in
+``docs/surrogate.md``. A limit is the *first crossing*: for ``side="upper"`` the
+largest ``v`` such that the prediction meets the target on the whole interval
+from the low end of the range to ``v``, never a value beyond an infeasible band.
 """
 
 from __future__ import annotations
@@ -44,21 +35,27 @@ def _table(items):
     return out
 
 
-LIMIT_STATUSES = _table(["inside", "all_feasible", "high_feasible", "none_feasible"])
+LIMIT_STATUSES = _table(["inside", "all_feasible", "high_feasible", "none_feasible", "low_infeasible"])
 LIMIT_REASONS = _table([
-    "largest value in the range whose prediction meets the target",
+    "the prediction meets the target from the low end of the range up to this value and exceeds it just above",
     "the whole range meets the target",
-    "the high end meets the target but interior values exceed it (see window)",
+    "the prediction meets the target up to this value, exceeds it on a band above, and meets it again "
+    "at the high end; the limit stops at the first crossing (see window)",
     "the prediction exceeds the target over the whole range",
+    "the prediction already exceeds the target at the low end of the range and meets it only further "
+    "inside (see window): no limit from the low end",
 ])
 # side="lower" (the smallest feasible value, for a factor the response falls
 # with: a motion time) mirrors the range, u -> -u; its statuses mirror too.
-LIMIT_STATUSES_LOWER = _table(["inside", "all_feasible", "low_feasible", "none_feasible"])
+LIMIT_STATUSES_LOWER = _table(["inside", "all_feasible", "low_feasible", "none_feasible", "high_infeasible"])
 LIMIT_REASONS_LOWER = _table([
-    "smallest value in the range whose prediction meets the target",
+    "the prediction meets the target from the high end of the range down to this value and exceeds it just below",
     "the whole range meets the target",
-    "the low end meets the target but interior values exceed it (see window)",
+    "the prediction meets the target down to this value, exceeds it on a band below, and meets it again "
+    "at the low end; the limit stops at the first crossing (see window)",
     "the prediction exceeds the target over the whole range",
+    "the prediction already exceeds the target at the high end of the range and meets it only further "
+    "inside (see window): no limit from the high end",
 ])
 WINDOW_STATUSES = _table(["inside", "all_feasible", "none_feasible"])
 WINDOW_REASONS = _table([
@@ -68,11 +65,26 @@ WINDOW_REASONS = _table([
 ])
 OPTIMUM_STATUSES = _table(["inside", "boundary"])
 OPTIMUM_REASONS = _table([
-    "minimum of the prediction at the vertex of the quadratic, inside the range",
+    "minimum of the prediction inside the range",
     "the prediction has no minimum inside the range; the better end is given",
 ])
 EXTRAPOLATION = "extrapolation"
 _EXTRA_REASON = "a fixed factor lies outside its design range; "
+
+#: Every status of ``limit``, ``window`` and ``optimum`` in plain words (for reports).
+STATUS_TEXT: dict[str, dict[str, str]] = {
+    "limit": {
+        **dict(zip(LIMIT_STATUSES, LIMIT_REASONS)),
+        **{s: r for s, r in zip(LIMIT_STATUSES_LOWER, LIMIT_REASONS_LOWER) if s not in LIMIT_STATUSES},
+        EXTRAPOLATION: "a fixed factor lies outside its design range: the value is computed anyway "
+                       "but is not backed by runs (outcome holds the status it would have)",
+    },
+    "limit_lower": dict(zip(LIMIT_STATUSES_LOWER, LIMIT_REASONS_LOWER)),
+    "window": {**dict(zip(WINDOW_STATUSES, WINDOW_REASONS)),
+               EXTRAPOLATION: "a fixed factor lies outside its design range"},
+    "optimum": {**dict(zip(OPTIMUM_STATUSES, OPTIMUM_REASONS)),
+                EXTRAPOLATION: "a fixed factor lies outside its design range"},
+}
 
 
 @dataclass(frozen=True)
@@ -192,12 +204,16 @@ def _in_range(r):
 
 
 def limit_coded(a, b, c):
-    """Largest ``u in [-1, 1]`` with ``a u^2 + b u + c <= 0``.
+    """First crossing of ``a u^2 + b u + c <= 0`` from ``u = -1``.
+
+    The largest ``v in [-1, 1]`` such that ``f(u) = a u^2 + b u + c <= 0`` for
+    every ``u in [-1, v]``: the first root where ``f`` turns positive (its up
+    crossing), never a root beyond an infeasible band.
 
     Returns
     -------
     u : ndarray
-        Coded value (NaN when infeasible).
+        Coded value (NaN when ``f(-1) > 0``).
     code : ndarray of int
         Index into :data:`LIMIT_STATUSES`.
     """
@@ -205,23 +221,192 @@ def limit_coded(a, b, c):
     f_hi = a + b + c
     f_lo = a - b + c
     r1, r2 = quadratic_roots(a, b, c)
-    # The maximum of f over [-1, 1] is at an end unless a concave vertex lies inside.
-    with np.errstate(divide="ignore", invalid="ignore"):
-        v = np.where(a < 0.0, -b / (2.0 * a), np.nan)
-        v_in = _in_range(v)
-        f_v = np.where(v_in, c - b * b / (4.0 * a), -np.inf)
-    f_max = np.maximum(np.maximum(f_hi, f_lo), f_v)
-    # f(high) > 0: the answer is the largest root inside the range, if any.
-    largest = np.where(_in_range(r2), r2, np.where(_in_range(r1), r1, np.nan))
-    largest = np.clip(largest, -1.0, 1.0)
+    distinct = ~np.isnan(r2) & (r1 < r2)
+    # The root where f turns from <= 0 to > 0 as u grows (a double root only touches).
+    up = np.where(a > 0.0, np.where(distinct, r2, np.nan),
+                  np.where(a < 0.0, np.where(distinct, r1, np.nan),
+                           np.where(b > 0.0, r1, np.nan)))
     hi_ok = f_hi <= 0.0
-    u = np.where(hi_ok, 1.0, largest)
+    with np.errstate(invalid="ignore"):
+        # a root a few ulps below 1 with f(1) <= 0 is rounding: the whole range is feasible
+        up_in = _in_range(up) & (up < 1.0) & ~(hi_ok & (up > 1.0 - _ROOT_TOL))
+    # the minimum of f over [-1, 1]: an end, or a convex vertex inside
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = np.where(a > 0.0, -b / (2.0 * a), np.nan)
+        f_v = np.where(_in_range(v), c - b * b / (4.0 * a), np.inf)
+    f_min = np.minimum(np.minimum(f_hi, f_lo), f_v)
+    lo_ok = f_lo <= 0.0
+    u = np.where(lo_ok, np.where(up_in, np.clip(up, -1.0, 1.0), 1.0), np.nan)
     code = np.where(
-        hi_ok,
-        np.where(f_max <= 0.0, 1, 2),
-        np.where(np.isnan(largest), 3, 0),
+        lo_ok,
+        np.where(up_in, np.where(hi_ok, 2, 0), 1),
+        np.where(f_min <= 0.0, 4, 3),
     )
     return u, code
+
+
+# Scan of the coded range for kinds without a closed form: 128 steps (a feature
+# narrower than 1/64 of the range can be missed), then bisection of the
+# bracketing cell: 2/128/2^44 < 1e-15 coded.
+SCAN_GRID = 129
+_BISECTIONS = 44
+_CHUNK_ROWS = 1 << 16
+
+
+def _chunks(n: int, grid: int):
+    step = max(1, _CHUNK_ROWS // max(grid, 1))
+    for start in range(0, n, step):
+        yield slice(start, min(n, start + step))
+
+
+def first_crossing(h, n: int, grid_n: int = SCAN_GRID, bisections: int = _BISECTIONS):
+    """First crossing of ``h(u) <= 0`` from ``u = -1`` for ``n`` query points, by scan and bisection.
+
+    Parameters
+    ----------
+    h : callable
+        ``h(u, sl)`` with ``u`` of shape ``(m,)`` or ``(m, n_grid)`` for the
+        points ``sl`` (a slice of ``range(n)``); feasible where ``h <= 0``.
+    n : int
+        Number of query points.
+    grid_n : int
+        Scan points over [-1, 1].
+
+    Returns
+    -------
+    u : ndarray, shape (n,)
+        The largest ``v`` with ``h <= 0`` on the whole scanned ``[-1, v]`` (NaN
+        when ``h(-1) > 0``).
+    code : ndarray of int, shape (n,)
+        Index into :data:`LIMIT_STATUSES` (0 inside, 1 all feasible, 2 feasible
+        again at the high end, 3 none feasible, 4 low end infeasible but some
+        scanned value feasible).
+    """
+    grid = np.linspace(-1.0, 1.0, grid_n)
+    u_out = np.full(n, np.nan)
+    code = np.full(n, 3)
+    for sl in _chunks(n, grid_n):
+        m = sl.stop - sl.start
+        ok = h(np.broadcast_to(grid, (m, grid_n)), sl) <= 0.0
+        bad = ~ok
+        first_bad = np.where(bad.any(axis=1), bad.argmax(axis=1), grid_n)
+        lo_ok = ok[:, 0]
+        found = lo_ok & (first_bad < grid_n)
+        j = np.clip(first_bad, 1, grid_n - 1)
+        lo_u = np.where(found, grid[j - 1], 0.0)
+        hi_u = np.where(found, grid[j], 0.0)
+        for _ in range(bisections):
+            mid = 0.5 * (lo_u + hi_u)
+            feas = h(np.where(found, mid, 0.0), sl) <= 0.0
+            lo_u = np.where(found & feas, mid, lo_u)
+            hi_u = np.where(found & ~feas, mid, hi_u)
+        u_out[sl] = np.where(lo_ok, np.where(found, lo_u, 1.0), np.nan)
+        code[sl] = np.where(lo_ok, np.where(found, np.where(ok[:, -1], 2, 0), 1),
+                            np.where(ok.any(axis=1), 4, 3))
+    return u_out, code
+
+
+def scan_window(h, n: int, grid_n: int = SCAN_GRID, bisections: int = _BISECTIONS, max_intervals: int = 4):
+    """Intervals of [-1, 1] where ``h(u) <= 0``, by scan and bisection of every boundary.
+
+    Returns
+    -------
+    iv : ndarray, shape (n, max_intervals, 2)
+        Coded intervals (interval, low/high), in increasing order, NaN-padded.
+        More than ``max_intervals`` pieces: the last ones are dropped.
+    code : ndarray of int, shape (n,)
+        Index into :data:`WINDOW_STATUSES`.
+    count : ndarray of int, shape (n,)
+    """
+    grid = np.linspace(-1.0, 1.0, grid_n)
+    iv = np.full((n, max_intervals, 2), np.nan)
+    count = np.zeros(n, dtype=int)
+    code = np.full(n, 2)
+    for sl in _chunks(n, grid_n):
+        m = sl.stop - sl.start
+        ok = h(np.broadcast_to(grid, (m, grid_n)), sl) <= 0.0
+        change = ok[:, 1:] != ok[:, :-1]
+        nb = change.sum(axis=1)
+        width = int(nb.max()) if m else 0
+        # the boundary cells of each row, first ones first, padded to the widest row
+        idx = np.argsort(~change, axis=1, kind="stable")[:, :width]
+        valid = np.arange(width)[None, :] < nb[:, None]
+        a_, b_ = grid[idx], grid[idx + 1]
+        start = np.take_along_axis(~ok[:, :-1], idx, axis=1)  # infeasible -> feasible
+        for _ in range(bisections if width else 0):
+            mid = 0.5 * (a_ + b_)
+            feas = h(mid, sl) <= 0.0
+            # keep the cell's feasible side on the boundary's side
+            up = feas == start
+            b_ = np.where(valid & up, mid, b_)
+            a_ = np.where(valid & ~up, mid, a_)
+        edge = np.where(start, b_, a_)
+        for r in range(m):
+            bounds = list(edge[r, :nb[r]])
+            starts = list(start[r, :nb[r]])
+            pieces = []
+            cur = -1.0 if ok[r, 0] else None
+            for e, st in zip(bounds, starts):
+                if st:
+                    cur = e
+                elif cur is not None:
+                    pieces.append((cur, e))
+                    cur = None
+            if cur is not None:
+                pieces.append((cur, 1.0))
+            pieces = pieces[:max_intervals]
+            i = sl.start + r
+            count[i] = len(pieces)
+            for j, (lo, hi) in enumerate(pieces):
+                iv[i, j] = (lo, hi)
+            code[i] = 2 if not pieces else (1 if pieces == [(-1.0, 1.0)] else 0)
+    return iv, code, count
+
+
+_GOLDEN = 0.5 * (np.sqrt(5.0) - 1.0)
+
+
+def scan_minimum(h, n: int, grid_n: int = SCAN_GRID, iterations: int = 80):
+    """Minimum of ``h`` over [-1, 1] by scan and a golden-section refinement of the best cell.
+
+    Returns
+    -------
+    u, f : ndarray, shape (n,)
+        Minimiser (coded) and the minimum.
+    code : ndarray of int, shape (n,)
+        Index into :data:`OPTIMUM_STATUSES` (0 interior, 1 an end of the range).
+    """
+    grid = np.linspace(-1.0, 1.0, grid_n)
+    u_out = np.empty(n)
+    f_out = np.empty(n)
+    code = np.empty(n, dtype=int)
+    for sl in _chunks(n, grid_n):
+        m = sl.stop - sl.start
+        fg = h(np.broadcast_to(grid, (m, grid_n)), sl)
+        j = fg.argmin(axis=1)
+        a_ = grid[np.clip(j - 1, 0, grid_n - 1)]
+        b_ = grid[np.clip(j + 1, 0, grid_n - 1)]
+        x1 = b_ - _GOLDEN * (b_ - a_)
+        x2 = a_ + _GOLDEN * (b_ - a_)
+        f1, f2 = h(x1, sl), h(x2, sl)
+        for _ in range(iterations):
+            left = f1 <= f2  # the minimum is in [a, x2]
+            a_ = np.where(left, a_, x1)
+            b_ = np.where(left, x2, b_)
+            x1, x2 = (np.where(left, b_ - _GOLDEN * (b_ - a_), x2),
+                      np.where(left, x1, a_ + _GOLDEN * (b_ - a_)))
+            fnew = h(np.where(left, x1, x2), sl)
+            f1, f2 = np.where(left, fnew, f2), np.where(left, f1, fnew)
+        u = 0.5 * (a_ + b_)
+        fu = h(u, sl)
+        ends = np.stack([fg[:, 0], fg[:, -1]], axis=1)
+        best_end = ends.min(axis=1)
+        end_u = np.where(fg[:, -1] < fg[:, 0], 1.0, -1.0)
+        interior = (fu < best_end) & (j > 0) & (j < grid_n - 1)
+        u_out[sl] = np.where(interior, u, end_u)
+        f_out[sl] = np.where(interior, fu, best_end)
+        code[sl] = np.where(interior, 0, 1)
+    return u_out, f_out, code
 
 
 def window_coded(a, b, c):

@@ -1,23 +1,30 @@
-"""The fitted response surface: prediction, intervals, inversion, validation.
+"""The paper's kind, ``"quadratic"``: a second-order polynomial response surface.
 
-A :class:`ResponseSurface` holds only arrays and tables (coded coefficients, their
-covariance, residual variance and degrees of freedom, the coding); it never keeps
-a statsmodels object, so a surface read back from JSON predicts, gives intervals
-and inverts exactly like the one that was fitted.
+A :class:`ResponseSurface` holds only arrays and tables (a :class:`QuadraticFit`:
+coded coefficients, their covariance, residual variance and degrees of freedom,
+and the fit's statistics); it never keeps a statsmodels object, so a surface read
+back from JSON predicts, gives intervals and inverts exactly like the one that
+was fitted. With every factor but one fixed it is a quadratic in the free one, so
+``limit``, ``window`` and ``optimum`` have closed forms (:mod:`surrogate.inversion`).
+It is fitted by :mod:`surrogate._fit` and written by :meth:`_document` with the
+helpers of :mod:`surrogate._jsonio`; this module imports neither the fitting nor
+the file reading.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 import pandas as pd
 from scipy import special, stats
 
-from surrogate.errors import SurrogateError
+from surrogate import _jsonio
 from surrogate import inversion as inv
-from surrogate._polynomial import term_names, to_coded, to_natural
+from surrogate._polynomial import term_names
+from surrogate.base import Surrogate, SurrogateInfo, check_level, info_from_document, load_validation
+from surrogate.errors import SurrogateError
 
 #: Thresholds of :attr:`ResponseSurface.adequacy` (documented in docs/surrogate.md).
 ADEQUACY_THRESHOLDS: dict[str, float] = {
@@ -28,21 +35,73 @@ ADEQUACY_THRESHOLDS: dict[str, float] = {
     "validation_max_err_pct_max": 15.0,  # held-out largest error, % of the fitted response range
 }
 
-_TRANSFORMS = (None, "log", "boxcox")
-# Fixed factors this far outside [-1, 1] (coded) count as extrapolation; less is rounding.
-_EXTRAP_TOL = 1e-9
+CODING_RULE = "coded = (natural - (low + high) / 2) / ((high - low) / 2)"
 # Grid resolution of the bracketed solve for the conservative (bounded) limit.
 # 64 steps, then 42 halvings: 2/64/2^42 < 1e-14 in coded units.
 _BOUND_GRID = 65
 _BISECTIONS = 42
-_BOUND_CHUNK = 1 << 14
+# Statistics that are floats (null in the file means NaN); others may be null.
+_FLOAT_STATS = ("r2", "adj_r2", "pred_r2", "press", "rmse", "mean", "cv_percent",
+                "f_value", "f_pvalue", "alpha")
 
 
-class ResponseSurface:
-    """A second-order polynomial response surface in coded units.
+@dataclass(frozen=True)
+class QuadraticFit:
+    """The fitted state of a quadratic surface (coded units), as stored in the JSON file.
+
+    Attributes
+    ----------
+    exponents : ndarray of int, shape (n_terms, n_factors)
+        Exponent of each factor in each term.
+    params : ndarray, shape (n_terms,)
+        Coded coefficients (on the transformed scale when a transform is used).
+    cov_params : ndarray, shape (n_terms, n_terms)
+        Covariance of ``params``.
+    scale : float
+        Residual variance s² (transformed scale); ``df_resid`` its degrees of freedom.
+    df_resid : int
+    transform : None, "log" or "boxcox"
+        Response transform; ``boxcox_lambda`` its parameter.
+    boxcox_lambda : float or None
+    coefficients, natural_coefficients : DataFrame
+        Indexed by term: coef, std_err, t, p_value, ci_low, ci_high (coded and natural units).
+    anova : DataFrame
+        sum_sq, df, mean_sq, F, p_value per term (Type III) and model, residual,
+        lack of fit and pure error (when estimable) and total.
+    stats : dict
+        n, p, df_resid, r2, adj_r2, pred_r2, press, rmse, cv_percent, mean,
+        lack_of_fit (dict or None), lack_of_fit_note and more.
+    influence : DataFrame
+        Per run: observed, fitted, residual, leverage, cooks_d, studentized, studentized_external.
+    canonical : dict
+        Stationary point (coded and natural), predicted response there,
+        eigenvalues, eigenvectors, kind, inside.
+    reduction : dict or None
+        ``{alpha, removed}`` of the backward elimination.
+    """
+
+    exponents: np.ndarray
+    params: np.ndarray
+    cov_params: np.ndarray
+    scale: float
+    df_resid: int
+    transform: str | None
+    boxcox_lambda: float | None
+    coefficients: pd.DataFrame
+    natural_coefficients: pd.DataFrame
+    anova: pd.DataFrame
+    stats: dict
+    influence: pd.DataFrame
+    canonical: dict
+    reduction: dict | None = None
+
+
+class ResponseSurface(Surrogate):
+    """A second-order polynomial response surface in coded units (kind ``"quadratic"``).
 
     Built by :func:`surrogate.fit` or :func:`surrogate.load`; the constructor only
-    stores its arguments.
+    stores its arguments (a :class:`~surrogate.base.SurrogateInfo` and a
+    :class:`QuadraticFit`). The attributes below mirror the fitted state.
 
     Attributes
     ----------
@@ -89,63 +148,27 @@ class ResponseSurface:
         Set by the DOE engine (surrogate limit against the simulator's); stored as is.
     """
 
-    def __init__(
-        self,
-        *,
-        factors: list[str],
-        response: str,
-        response_unit: str,
-        coding: Mapping[str, tuple[float, float]],
-        units: Mapping[str, str],
-        exponents: np.ndarray,
-        params: np.ndarray,
-        cov_params: np.ndarray,
-        scale: float,
-        df_resid: int,
-        transform: str | None,
-        boxcox_lambda: float | None,
-        coefficients: pd.DataFrame,
-        natural_coefficients: pd.DataFrame,
-        anova: pd.DataFrame,
-        stats: dict,
-        influence: pd.DataFrame,
-        canonical: dict,
-        response_range: tuple[float, float],
-        coding_source: str = "given",
-        reduction: dict | None = None,
-        study_hash: str | None = None,
-        created: dict | None = None,
-        validation: dict | None = None,
-        limit_check: list | None = None,
-    ):
-        self.factors = list(factors)
-        self.response = response
-        self.response_unit = response_unit
-        self.coding = {f: (float(coding[f][0]), float(coding[f][1])) for f in self.factors}
-        self.units = {f: str(units.get(f, "") or "") for f in self.factors}
-        self.units[response] = response_unit
-        self.exponents = np.asarray(exponents, dtype=int)
-        self.params = np.asarray(params, dtype=float)
-        self.cov_params = np.asarray(cov_params, dtype=float)
-        self.scale = float(scale)
-        self.df_resid = int(df_resid)
-        self.transform = transform
-        self.boxcox_lambda = None if boxcox_lambda is None else float(boxcox_lambda)
-        self.coefficients = coefficients
-        self.natural_coefficients = natural_coefficients
-        self.anova = anova
-        self.stats = stats
-        self.influence = influence
-        self.canonical = canonical
-        self.response_range = (float(response_range[0]), float(response_range[1]))
-        self.coding_source = coding_source
-        self.reduction = reduction
-        self.study_hash = study_hash
-        self.created = created or {}
-        self.validation = validation
-        self.limit_check = limit_check
-        self._low = np.array([self.coding[f][0] for f in self.factors])
-        self._high = np.array([self.coding[f][1] for f in self.factors])
+    kind: ClassVar[str] = "quadratic"
+    supports: ClassVar[dict[str, bool]] = {"std": True, "interval": True, "closed_form": True}
+
+    def __init__(self, info: SurrogateInfo, model: QuadraticFit, *, validation: dict | None = None,
+                 limit_check: list | None = None):
+        super().__init__(info, validation=validation, limit_check=limit_check)
+        self.model = model
+        self.exponents = np.asarray(model.exponents, dtype=int)
+        self.params = np.asarray(model.params, dtype=float)
+        self.cov_params = np.asarray(model.cov_params, dtype=float)
+        self.scale = float(model.scale)
+        self.df_resid = int(model.df_resid)
+        self.transform = model.transform
+        self.boxcox_lambda = None if model.boxcox_lambda is None else float(model.boxcox_lambda)
+        self.coefficients = model.coefficients
+        self.natural_coefficients = model.natural_coefficients
+        self.anova = model.anova
+        self.stats = model.stats
+        self.influence = model.influence
+        self.canonical = model.canonical
+        self.reduction = model.reduction
 
     # ------------------------------------------------------------------ basics
     @property
@@ -177,49 +200,6 @@ class ResponseSurface:
         if self.transform == "log":
             return np.exp(eta)
         return special.inv_boxcox(eta, self.boxcox_lambda)
-
-    def _values(self, data, kwargs: dict, names: list[str]) -> dict[str, np.ndarray]:
-        """Numeric arrays for ``names`` from a DataFrame/mapping or keywords."""
-        if data is not None and kwargs:
-            raise SurrogateError(
-                "give factor values either as a DataFrame or as keywords, not both "
-                f"(keywords: {sorted(kwargs)})"
-            )
-        source = kwargs if data is None else data
-        if isinstance(source, pd.DataFrame):
-            keys = list(source.columns)
-        elif isinstance(source, Mapping):
-            keys = list(source.keys())
-        else:
-            raise SurrogateError(
-                f"factor values must be a DataFrame or a mapping, got {type(source).__name__}"
-            )
-        if data is None:
-            unknown = [k for k in keys if k not in names]
-            if unknown:
-                raise SurrogateError(
-                    f"unknown factor {unknown[0]!r}; expected values for {names}"
-                )
-        missing = [n for n in names if n not in keys]
-        if missing:
-            raise SurrogateError(
-                f"missing value for factor {missing[0]!r}; expected values for {names}"
-            )
-        out = {}
-        for n in names:
-            try:
-                out[n] = np.asarray(source[n], dtype=float)
-            except (TypeError, ValueError):
-                raise SurrogateError(
-                    f"factor {n!r} must be numeric, got {source[n]!r}"
-                ) from None
-        return out
-
-    def _coded(self, values: Mapping[str, np.ndarray]) -> list[np.ndarray]:
-        arrays = np.broadcast_arrays(*(values[f] for f in self.factors))
-        return [
-            to_coded(a, self._low[i], self._high[i]) for i, a in enumerate(arrays)
-        ]
 
     def _terms_at(self, coded: list[np.ndarray], skip: int | None = None) -> list[np.ndarray]:
         """Value of every term's monomial, leaving out factor ``skip``.
@@ -254,25 +234,8 @@ class ResponseSurface:
         return eta
 
     # -------------------------------------------------------------- prediction
-    def predict(self, df_or_none: pd.DataFrame | Mapping | None = None, **factors) -> np.ndarray:
-        """Predicted response.
-
-        Parameters
-        ----------
-        df_or_none : DataFrame or mapping, optional
-            Columns named after every factor (other columns are ignored).
-        **factors : float or array_like
-            Otherwise, one keyword per factor (use ``**{"lambda": ...}`` for names
-            that are not identifiers); arrays broadcast against each other and
-            against scalars.
-
-        Returns
-        -------
-        ndarray
-            Broadcast shape of the inputs (``(n_rows,)`` for a DataFrame) [response unit].
-        """
-        values = self._values(df_or_none, factors, self.factors)
-        return self._inverse(self._eta(self._coded(values)))
+    def _predict(self, coded: list[np.ndarray]) -> np.ndarray:
+        return self._inverse(self._eta(coded))
 
     def _variance_of_fit(self, coded: list[np.ndarray]) -> np.ndarray:
         cols = self._terms_at(coded)
@@ -280,36 +243,10 @@ class ResponseSurface:
         v = np.einsum("ij,jk,ik->i", X, self.cov_params, X)
         return np.maximum(v, 0.0).reshape(cols[0].shape)
 
-    def predict_interval(
-        self,
-        df_or_none: pd.DataFrame | Mapping | None = None,
-        *,
-        kind: str = "confidence",
-        level: float = 0.95,
-        **factors,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Two-sided confidence interval of the mean, or prediction interval of a new run.
-
-        Parameters
-        ----------
-        df_or_none, **factors
-            As in :meth:`predict`.
-        kind : {"confidence", "prediction"}
-        level : float
-            Coverage in (0, 1).
-
-        Returns
-        -------
-        low, high : ndarray
-            Same shape as :meth:`predict` [response unit]; computed on the model
-            scale and back-transformed when a transform is used.
-        """
-        if kind not in ("confidence", "prediction"):
-            raise SurrogateError(f"kind must be 'confidence' or 'prediction', got {kind!r}")
-        level = _check_level(level, "level")
+    def _interval(self, coded, kind, level):
+        # two-sided t interval on the model scale, back-transformed
         if self.df_resid <= 0:
             raise SurrogateError("no residual degrees of freedom: intervals cannot be computed")
-        coded = self._coded(self._values(df_or_none, factors, self.factors))
         eta = self._eta(coded)
         var = self._variance_of_fit(coded)
         if kind == "prediction":
@@ -317,33 +254,20 @@ class ResponseSurface:
         half = stats.t.ppf(0.5 + 0.5 * level, self.df_resid) * np.sqrt(var)
         return self._inverse(eta - half), self._inverse(eta + half)
 
-    # --------------------------------------------------------------- inversion
-    def _prepare(self, name: str, fixed: dict):
-        if name not in self.factors:
-            raise SurrogateError(f"unknown factor {name!r} to solve for; factors are {self.factors}")
-        if name in fixed:
-            raise SurrogateError(f"factor {name!r} is solved for and cannot also be fixed")
-        others = [f for f in self.factors if f != name]
-        values = self._values(None, fixed, others)
-        for f, v in values.items():
-            if not np.all(np.isfinite(v)):
-                raise SurrogateError(f"factor {f!r} must be finite, got {fixed[f]!r}")
-        k = self.factors.index(name)
-        scalar = all(v.ndim == 0 for v in values.values())
-        values[name] = np.asarray(0.5 * (self._low[k] + self._high[k]))
-        coded = self._coded(values)
-        shape = coded[0].shape
-        extrap = np.zeros(shape, dtype=bool)
-        outside = []
-        for i, f in enumerate(self.factors):
-            if i == k:
-                continue
-            o = np.abs(coded[i]) > 1.0 + _EXTRAP_TOL
-            if np.any(o):
-                outside.append(f)
-            extrap |= o
-        return k, coded, shape, scalar, extrap, outside
+    def _predict_std(self, coded):
+        # the standard error of the fitted mean, sqrt(x' C x)
+        if self.transform is not None:
+            raise SurrogateError(f"predict_std is on the response scale; this surface has a "
+                                 f"{self.transform} transform: use predict_interval")
+        return np.sqrt(self._variance_of_fit(coded))
 
+    def _bound(self, coded, level):
+        if self.df_resid <= 0:
+            raise SurrogateError("no residual degrees of freedom: a prediction bound cannot be computed")
+        var = self._variance_of_fit(coded) + self.scale
+        return self._inverse(self._eta(coded) + stats.t.ppf(level, self.df_resid) * np.sqrt(var))
+
+    # --------------------------------------------------------------- inversion
     def _free_quadratic(self, k: int, coded: list[np.ndarray]):
         """Coefficients ``a, b, c`` of eta as a quadratic in coded factor ``k``, and the monomials."""
         cols = self._terms_at(coded, skip=k)
@@ -354,110 +278,41 @@ class ResponseSurface:
             coef[e] = coef[e] + b * col
         return coef[2], coef[1], coef[0], cols
 
-    def _target(self, target, shape):
-        try:
-            t = np.asarray(target, dtype=float)
-        except (TypeError, ValueError):
-            raise SurrogateError(f"target must be a number, got {target!r}") from None
-        if not np.all(np.isfinite(t)):
-            raise SurrogateError(f"target must be finite, got {target!r}")
+    def _g(self, t, shape):
+        """The target on the model scale, broadcast to ``shape``."""
         if self.transform is not None and np.any(t <= 0):
             raise SurrogateError(
-                f"target must be positive for a {self.transform} transformed response, got {target!r}"
+                f"target must be positive for a {self.transform} transformed response, got {t.tolist()!r}"
             )
         g = self._forward(t)
-        return np.broadcast_to(g, np.broadcast_shapes(g.shape, shape)), t.ndim == 0
+        return np.broadcast_to(g, np.broadcast_shapes(g.shape, shape))
 
-    def _u_to_natural(self, u, k):
-        z = to_natural(u, self._low[k], self._high[k])
-        # The ends of the range are reported exactly as given, not as c ± h.
-        z = np.where(u == -1.0, self._low[k], z)
-        return np.where(u == 1.0, self._high[k], z)
-
-    def _describe_extrapolation(self, outside: list[str]) -> str:
-        parts = [f"{f} outside [{self.coding[f][0]:g}, {self.coding[f][1]:g}]" for f in outside]
-        return "extrapolation: " + ", ".join(parts) + "; "
-
-    def _statuses(self, code, extrap, statuses, reasons, scalar, outside):
-        outcome = statuses[code]
-        if scalar:
-            status = inv.EXTRAPOLATION if bool(extrap) else str(outcome)
-            reason = str(reasons[code])
-            if bool(extrap):
-                reason = self._describe_extrapolation(outside) + reason
-            return status, reason, str(outcome)
-        n = len(statuses)
-        full = np.concatenate([statuses, np.full(n, inv.EXTRAPOLATION, dtype=object)])
-        why = np.concatenate([reasons, np.array([inv._EXTRA_REASON + r for r in reasons], dtype=object)])
-        idx = code + n * extrap
-        return full[idx], why[idx], outcome
-
-    def _against_target(self, name, target, fixed):
-        """The free quadratic of ``name`` and the target, broadcast together (limit, window)."""
-        k, coded, shape, scalar, extrap, outside = self._prepare(name, fixed)
-        g, t_scalar = self._target(target, shape)
+    def _against_target(self, k, coded, t):
+        """The free quadratic of factor ``k`` and the target, broadcast together (limit, window)."""
         a, b, c, cols = self._free_quadratic(k, coded)
+        g = self._g(t, coded[0].shape)
         a, b, c, g = np.broadcast_arrays(a, b, c, g)
-        return k, a, b, c, g, cols, scalar and t_scalar, np.broadcast_to(extrap, a.shape), outside
+        return a, b, c, g, cols
 
-    def limit(
-        self,
-        name: str,
-        target: float | np.ndarray = 120.0,
-        *,
-        confidence: float | None = None,
-        side: str = "upper",
-        **fixed,
-    ) -> inv.LimitResult:
-        """Largest value of factor ``name`` in its range whose prediction stays <= ``target``.
-
-        With ``side="lower"``, the smallest such value instead: the limit of a
-        factor the response falls with (the shortest feasible motion time).
-
-        Parameters
-        ----------
-        name : str
-            Factor to solve for, searched over its design range ``coding[name]``.
-        target : float or array_like
-            Response threshold [response unit], e.g. 120 N.
-        confidence : float, optional
-            If given (e.g. 0.95), use the upper one-sided prediction bound at this
-            confidence instead of the prediction: a conservative limit. Solved by
-            a vectorised scan of the range in 64 steps refined by bisection.
-        **fixed : float or array_like
-            A value for every other factor; arrays broadcast (a grid of settings
-            is answered at once, in closed form without ``confidence``).
-
-        Returns
-        -------
-        LimitResult
-            Scalars when every input is scalar, else arrays of the broadcast shape.
-        """
-        if side not in ("upper", "lower"):
-            raise SurrogateError(f"side = {side!r}: allowed 'upper' (largest value) or 'lower' (smallest value)")
-        k, a, b, c, g, cols, scalar, extrap, outside = self._against_target(name, target, fixed)
+    def _limit(self, k, coded, t, side, level):
+        """Closed form: the first up-crossing of the free quadratic (bounded: scan and bisection)."""
+        a, b, c, g, cols = self._against_target(k, coded, t)
         # the lower limit is the upper limit of the mirrored range, u -> -u
         mirror = -1.0 if side == "lower" else 1.0
-        if confidence is None:
+        if level is None:
             u, code = inv.limit_coded(a, mirror * b, c - g)
             bound = np.full(a.shape, np.nan)
         else:
-            level = _check_level(confidence, "confidence")
             u, code, bound_eta = self._limit_bounded(k, a, b, c, g, cols, level, mirror)
             bound = self._inverse(bound_eta)
         u = mirror * u
         value = self._u_to_natural(u, k)
         # the quadratic in u is the model itself: no second pass over the terms
         predicted = self._inverse(a * u * u + b * u + c)
-        statuses, reasons = ((inv.LIMIT_STATUSES, inv.LIMIT_REASONS) if side == "upper"
-                             else (inv.LIMIT_STATUSES_LOWER, inv.LIMIT_REASONS_LOWER))
-        status, reason, outcome = self._statuses(code, extrap, statuses, reasons, scalar, outside)
-        if scalar:
-            return inv.LimitResult(float(value), float(predicted), status, reason, outcome, float(bound))
-        return inv.LimitResult(value, predicted, status, reason, outcome, bound)
+        return value, predicted, code, bound
 
     def _limit_bounded(self, k, a, b, c, g, cols, level, mirror=1.0):
-        """Largest u with eta(u) + t sqrt(s² + x(u)' C x(u)) <= g, vectorised.
+        """First crossing of eta(u) + t sqrt(s² + x(u)' C x(u)) <= g from u = -1, vectorised.
 
         ``mirror=-1`` solves in the mirrored variable -u (the odd powers of u
         change sign): the caller negates the answer for the smallest u.
@@ -484,134 +339,21 @@ class ResponseSurface:
             return eta + tq * np.sqrt(np.maximum(var, 0.0) + self.scale) - G[sl][ex]
 
         n = A.size
-        u_out = np.full(n, np.nan)
-        code = np.full(n, 3)
-        bound = np.full(n, np.nan)
-        grid = np.linspace(-1.0, 1.0, _BOUND_GRID)
-        for start in range(0, n, _BOUND_CHUNK):
-            sl = slice(start, min(n, start + _BOUND_CHUNK))
-            m = sl.stop - sl.start
-            fg = h(np.broadcast_to(grid, (m, grid.size)), sl)
-            ok = fg <= 0.0
-            hi_ok = ok[:, -1]
-            # last feasible grid point below an infeasible one (the highest such crossing)
-            idx = np.where(ok[:, :-1] & ~ok[:, 1:], np.arange(grid.size - 1), -1).max(axis=1)
-            lo_u = np.where(idx >= 0, grid[np.maximum(idx, 0)], np.nan)
-            hi_u = np.where(idx >= 0, grid[np.maximum(idx, 0) + 1], np.nan)
-            found = ~hi_ok & (idx >= 0)
-            for _ in range(_BISECTIONS):
-                mid = 0.5 * (lo_u + hi_u)
-                fm = h(np.where(found, mid, 0.0), sl)
-                feas = fm <= 0.0
-                lo_u = np.where(found & feas, mid, lo_u)
-                hi_u = np.where(found & ~feas, mid, hi_u)
-            u = np.where(hi_ok, 1.0, np.where(found, lo_u, np.nan))
-            u_out[sl] = u
-            code[sl] = np.where(hi_ok, np.where(ok.all(axis=1), 1, 2), np.where(found, 0, 3))
-            fb = h(np.where(np.isnan(u), 0.0, u), sl)
-            bound[sl] = np.where(np.isnan(u), np.nan, fb + G[sl])
-        return u_out.reshape(a.shape), code.reshape(a.shape), bound.reshape(a.shape)
+        u, code = inv.first_crossing(h, n, grid_n=_BOUND_GRID, bisections=_BISECTIONS)
+        fb = h(np.where(np.isnan(u), 0.0, u), slice(0, n))
+        bound = np.where(np.isnan(u), np.nan, fb + G)
+        return u.reshape(a.shape), code.reshape(a.shape), bound.reshape(a.shape)
 
-    def window(self, name: str, target: float | np.ndarray = 120.0, **fixed) -> inv.WindowResult:
-        """Interval(s) of factor ``name`` in its range where the prediction is <= ``target``.
+    def _window(self, k, coded, t):
+        a, b, c, g, _ = self._against_target(k, coded, t)
+        return inv.window_coded(a, b, c - g)
 
-        A quadratic gives at most two intervals. Parameters as in :meth:`limit`.
-
-        Returns
-        -------
-        WindowResult
-        """
-        k, a, b, c, g, _, scalar, extrap, outside = self._against_target(name, target, fixed)
-        iv, code, n = inv.window_coded(a, b, c - g)
-        iv = self._u_to_natural(iv, k)
-        status, reason, outcome = self._statuses(
-            code, extrap, inv.WINDOW_STATUSES, inv.WINDOW_REASONS, scalar, outside
-        )
-        if scalar:
-            pieces = tuple(
-                (float(lo), float(hi)) for lo, hi in iv if not np.isnan(lo)
-            )
-            return inv.WindowResult(pieces, status, reason, outcome, int(n))
-        return inv.WindowResult(iv, status, reason, outcome, n)
-
-    def optimum(self, name: str, **fixed) -> inv.OptimumResult:
-        """Value of factor ``name`` in its range that minimises the prediction.
-
-        Parameters
-        ----------
-        name : str
-        **fixed : float or array_like
-            A value for every other factor.
-
-        Returns
-        -------
-        OptimumResult
-            ``status`` is ``"inside"`` at the vertex of the quadratic, ``"boundary"``
-            at the better end of the range, ``"extrapolation"`` when a fixed factor
-            is outside its range.
-        """
-        k, coded, shape, scalar, extrap, outside = self._prepare(name, fixed)
+    def _optimum(self, k, coded):
         a, b, c, _ = self._free_quadratic(k, coded)
         u, code = inv.optimum_coded(a, b, c)
-        value = self._u_to_natural(u, k)
-        predicted = self._inverse(a * u * u + b * u + c)
-        status, reason, outcome = self._statuses(
-            code, extrap, inv.OPTIMUM_STATUSES, inv.OPTIMUM_REASONS, scalar, outside
-        )
-        if scalar:
-            return inv.OptimumResult(float(value), float(predicted), status, reason, outcome)
-        return inv.OptimumResult(value, predicted, status, reason, outcome)
+        return u, self._inverse(a * u * u + b * u + c), code
 
     # -------------------------------------------------------------- validation
-    def validate(self, data: pd.DataFrame) -> dict[str, Any]:
-        """Out-of-sample accuracy on held-out runs; stored in :attr:`validation`.
-
-        Parameters
-        ----------
-        data : DataFrame
-            Columns for every factor and the response; rows with a NaN there
-            (failed runs) are dropped.
-
-        Returns
-        -------
-        dict
-            n, n_dropped, rmse, max_abs_error, mean_abs_error, r2 (out of sample,
-            about the held-out mean), and rmse / max error as a percentage of the
-            fitted response range [response unit for the errors].
-        """
-        if not isinstance(data, pd.DataFrame):
-            raise SurrogateError(f"validation data must be a DataFrame, got {type(data).__name__}")
-        cols = self.factors + [self.response]
-        missing = [c for c in cols if c not in data.columns]
-        if missing:
-            raise SurrogateError(f"validation data lacks column {missing[0]!r}; needs {cols}")
-        try:
-            num = data[cols].apply(pd.to_numeric, errors="coerce").astype(float)
-        except (TypeError, ValueError) as exc:  # pragma: no cover - to_numeric coerces
-            raise SurrogateError(f"validation data is not numeric: {exc}") from None
-        keep = num.notna().all(axis=1)
-        num = num[keep]
-        if len(num) == 0:
-            raise SurrogateError("validation data has no complete rows (all responses NaN?)")
-        y = num[self.response].to_numpy()
-        err = y - self.predict(num[self.factors])
-        span = self.response_range[1] - self.response_range[0]
-        sst = float(np.sum((y - y.mean()) ** 2))
-        rmse = float(np.sqrt(np.mean(err ** 2)))
-        maxe = float(np.max(np.abs(err)))
-        result = {
-            "n": int(len(y)),
-            "n_dropped": int((~keep).sum()),
-            "rmse": rmse,
-            "max_abs_error": maxe,
-            "mean_abs_error": float(np.mean(np.abs(err))),
-            "r2": float(1.0 - np.sum(err ** 2) / sst) if len(y) > 1 and sst > 0 else float("nan"),
-            "rmse_pct_of_range": 100.0 * rmse / span if span > 0 else float("nan"),
-            "max_abs_error_pct_of_range": 100.0 * maxe / span if span > 0 else float("nan"),
-        }
-        self.validation = result
-        return result
-
     @property
     def adequacy(self) -> str:
         """Plain-language verdict: ``"adequate ..."`` or ``"NOT adequate: <reasons>"``.
@@ -639,17 +381,7 @@ class ResponseSurface:
         if lof and lof.get("p_value") is not None and lof["p_value"] < th["lof_alpha"]:
             problems.append(f"significant lack of fit (p = {lof['p_value']:.3g})")
         v = self.validation
-        if v:
-            if v["rmse_pct_of_range"] > th["validation_rmse_pct_max"]:
-                problems.append(
-                    f"validation RMSE is {v['rmse_pct_of_range']:.1f}% of the response range"
-                    f" (> {th['validation_rmse_pct_max']:g}%)"
-                )
-            if v["max_abs_error_pct_of_range"] > th["validation_max_err_pct_max"]:
-                problems.append(
-                    f"largest validation error is {v['max_abs_error_pct_of_range']:.1f}% of the"
-                    f" response range (> {th['validation_max_err_pct_max']:g}%)"
-                )
+        problems += self._validation_problems(th)
         if problems:
             return "NOT adequate: " + "; ".join(problems)
         if not v:
@@ -664,24 +396,69 @@ class ResponseSurface:
         )
 
     # ---------------------------------------------------------- text and file
-    def summary(self) -> str:
+    def _summary(self) -> str:
         """Text report in the layout of Design-Expert / R rsm (see :mod:`surrogate._summary`)."""
         from surrogate._summary import summary_text
 
         return summary_text(self)
 
-    def save(self, path) -> None:
-        """Write the surface as self-describing JSON (format in ``docs/surrogate.md``)."""
-        from surrogate._persistence import save
+    def _document(self) -> dict:
+        doc = self._header()
+        doc.update({
+            "response": {
+                "name": self.response,
+                "unit": self.response_unit,
+                "transform": self.transform,
+                "boxcox_lambda": self.boxcox_lambda,
+                "observed_range": list(self.response_range),
+            },
+            "factors": self._factors_doc(),
+            "coding": {"source": self.coding_source, "rule": CODING_RULE},
+            "model": {
+                "terms": self.terms,
+                "exponents": self.exponents.tolist(),
+                "coefficients_coded": self.params.tolist(),
+                "covariance_coded": self.cov_params.tolist(),
+                "residual_variance": self.scale,
+                "df_resid": self.df_resid,
+                "reduction": self.reduction,
+            },
+            "coefficients": _jsonio.table(self.coefficients),
+            "natural_coefficients": _jsonio.table(self.natural_coefficients),
+            "anova": _jsonio.table(self.anova),
+            "statistics": self.stats,
+            "influence": _jsonio.table(self.influence),
+            "canonical": self.canonical,
+        })
+        doc.update(self._trailer())
+        return doc
 
-        save(self, path)
-
-
-def _check_level(level, what: str) -> float:
-    try:
-        lv = float(level)
-    except (TypeError, ValueError):
-        raise SurrogateError(f"{what} must be a number in (0, 1), got {level!r}") from None
-    if not 0.0 < lv < 1.0:
-        raise SurrogateError(f"{what} must be in (0, 1), got {level!r}")
-    return lv
+    @classmethod
+    def _from_document(cls, doc: dict) -> "ResponseSurface":
+        """Rebuild from :meth:`_document` output (KeyError/TypeError/ValueError when invalid)."""
+        info = info_from_document(doc)
+        resp, model = doc["response"], doc["model"]
+        factors = list(info.factors)
+        exps = np.asarray(model["exponents"], dtype=int).reshape(-1, len(factors))
+        params = np.asarray(model["coefficients_coded"], dtype=float)
+        cov = np.asarray(model["covariance_coded"], dtype=float)
+        if params.shape != (len(exps),) or cov.shape != (len(exps), len(exps)):
+            raise ValueError("coefficient and covariance shapes do not match the terms")
+        if term_names(exps, factors) != list(model["terms"]):
+            raise ValueError("terms do not match their exponents")
+        stats_ = {k: (_jsonio.nan(v) if k in _FLOAT_STATS else v) for k, v in doc["statistics"].items()}
+        canonical = dict(doc["canonical"])
+        for key in ("stationary_coded", "stationary_natural"):
+            canonical[key] = {k: _jsonio.nan(v) for k, v in canonical[key].items()}
+        canonical["predicted"] = _jsonio.nan(canonical.get("predicted"))
+        fit = QuadraticFit(
+            exponents=exps, params=params, cov_params=cov,
+            scale=_jsonio.nan(model["residual_variance"]), df_resid=int(model["df_resid"]),
+            transform=resp.get("transform"), boxcox_lambda=resp.get("boxcox_lambda"),
+            coefficients=_jsonio.untable(doc["coefficients"], "term"),
+            natural_coefficients=_jsonio.untable(doc["natural_coefficients"], "term"),
+            anova=_jsonio.untable(doc["anova"], "source"), stats=stats_,
+            influence=_jsonio.untable(doc["influence"], "run"), canonical=canonical,
+            reduction=model.get("reduction"),
+        )
+        return cls(info, fit, validation=load_validation(doc), limit_check=doc.get("limit_check"))

@@ -84,10 +84,17 @@ def test_coded_solvers_against_a_dense_scan(a, b, c):
     val, code = limit_coded(a, b, c)
     if not feas.any():
         assert int(code) == 3 and np.isnan(val)
+    elif not feas[0]:
+        # the low end already exceeds the target: no limit from it (first-crossing rule)
+        assert int(code) == 4 and np.isnan(val)
     else:
-        assert float(val) == pytest.approx(u[feas].max(), abs=2e-5)
+        # the end of the first feasible stretch from the low end, never beyond a band
+        stretch = u[: np.argmin(feas)] if not feas.all() else u
+        assert float(val) == pytest.approx(stretch.max(), abs=2e-5)
         if feas.all():
             assert int(code) == 1
+        elif feas[-1]:
+            assert int(code) == 2
     iv, wcode, n = window_coded(a, b, c)
     inside = np.zeros_like(feas)
     for lo, hi in iv:
@@ -166,29 +173,47 @@ def test_bad_inversion_requests_raise(hobm_fit):
         hobm_fit.limit("acceleration", 120.0, confidence=95, friction=1.0, mass=20.0)
 
 
-def test_lower_limit_hits_target_and_smaller_values_exceed(hobm_fit):
-    """side="lower": the smallest feasible value, for a factor the response falls with."""
+@pytest.fixture(scope="module")
+def falling_fit():
+    """A surface that falls with friction (300 N minus the HOBM-like effort)."""
+    import surrogate
+    from surrogate_cases import face_centred_ccd, hobm_effort
+
+    d = face_centred_ccd(HOBM_CODING, centre=3)
+    d["y"] = 300.0 - hobm_effort(d.friction, d.mass, d.acceleration)
+    return surrogate.fit(d, list(HOBM_CODING), "y", coding=HOBM_CODING)
+
+
+def test_lower_limit_hits_target_and_smaller_values_exceed(falling_fit):
+    """side="lower": the smallest v with the prediction on target over all of [v, high]."""
+    rs = falling_fit
     lo, hi = HOBM_CODING["friction"]
     accs = np.linspace(*HOBM_CODING["acceleration"], 5)
-    for target in (100.0, 120.0):
-        res = hobm_fit.limit("friction", target, side="lower", mass=GRID_M, acceleration=accs[2])
-        win = hobm_fit.window("friction", target, mass=GRID_M, acceleration=accs[2])
+    checked = 0
+    for target in (180.0, 200.0, 220.0):
+        res = rs.limit("friction", target, side="lower", mass=GRID_M, acceleration=accs[2])
+        win = rs.window("friction", target, mass=GRID_M, acceleration=accs[2])
         inside = res.status == "inside"
-        p = hobm_fit.predict(friction=res.value, mass=GRID_M, acceleration=accs[2])
+        checked += int(inside.sum())
+        p = rs.predict(friction=res.value, mass=GRID_M, acceleration=accs[2])
         assert np.all(np.abs(p[inside] - target) <= 1e-9)
         for s in np.linspace(1e-6, 1.0, 25):
             smaller = res.value - s * (res.value - lo)
-            ps = hobm_fit.predict(friction=smaller, mass=GRID_M, acceleration=accs[2])
+            ps = rs.predict(friction=smaller, mass=GRID_M, acceleration=accs[2])
             ok = inside & (smaller < res.value)
             assert np.all(ps[ok] > target)
-        # the smallest feasible value is where the first feasible interval starts
-        first = win.intervals[..., 0, 0]
-        feasible = ~np.isnan(first)
-        np.testing.assert_allclose(res.value[feasible], first[feasible], rtol=0, atol=1e-9)
-        assert np.all(np.isnan(res.value[~feasible]))
+            larger = res.value + s * (hi - res.value)
+            assert np.all(rs.predict(friction=larger, mass=GRID_M, acceleration=accs[2])[inside] <= target + 1e-9)
+        # the limit starts the feasible interval that reaches the high end, if one does
+        n = win.n_intervals
+        last = np.take_along_axis(win.intervals, np.maximum(n - 1, 0)[..., None, None], axis=-2)[..., 0, :]
+        reaches = (n > 0) & (last[..., 1] == hi)
+        np.testing.assert_allclose(res.value[reaches], last[..., 0][reaches], rtol=0, atol=1e-9)
+        assert np.all(np.isnan(res.value[~reaches]))
+    assert checked > 5
     # conservative bound at 50 % is the prediction itself: same answer
-    a = hobm_fit.limit("friction", 120.0, side="lower", mass=30.0, acceleration=accs[2])
-    b = hobm_fit.limit("friction", 120.0, side="lower", confidence=0.5, mass=30.0, acceleration=accs[2])
+    a = rs.limit("friction", 200.0, side="lower", mass=30.0, acceleration=accs[2])
+    b = rs.limit("friction", 200.0, side="lower", confidence=0.5, mass=30.0, acceleration=accs[2])
     assert b.value == pytest.approx(a.value, abs=1e-6) and b.status == a.status
     with pytest.raises(Exception, match="side"):
-        hobm_fit.limit("friction", 120.0, side="left", mass=30.0, acceleration=accs[2])
+        rs.limit("friction", 120.0, side="left", mass=30.0, acceleration=accs[2])

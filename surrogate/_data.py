@@ -1,0 +1,139 @@
+"""The training table every kind is fitted to: checked names, numeric columns, coding."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from surrogate._polynomial import to_coded
+from surrogate.base import Question, SurrogateInfo
+from surrogate.errors import SurrogateError
+
+
+@dataclass(frozen=True)
+class TrainingData:
+    """Complete rows of a results table, ready to fit.
+
+    Attributes
+    ----------
+    factors : tuple of str
+    response : str
+    response_unit : str
+    coding : dict of str to (float, float)
+        Factor -> (low, high) coded -1 / +1; ``coding_source`` says where from.
+    units : dict of str to str
+        Factor -> unit.
+    Z : ndarray, shape (n_runs, n_factors)
+        Factor values in natural units; ``coded`` the same in coded units.
+    y : ndarray, shape (n_runs,)
+        Response [response unit].
+    index : Index
+        Run labels of the kept rows; ``n_dropped`` counts rows with a NaN.
+    """
+
+    factors: tuple[str, ...]
+    response: str
+    response_unit: str
+    coding: dict
+    coding_source: str
+    units: dict
+    Z: np.ndarray
+    coded: np.ndarray
+    y: np.ndarray
+    index: pd.Index
+    n_dropped: int
+
+    def info(self, *, created: dict, study_hash: str | None, question: Question | None) -> SurrogateInfo:
+        """The :class:`SurrogateInfo` of a surrogate fitted to this table."""
+        return SurrogateInfo(
+            factors=self.factors, response=self.response, response_unit=self.response_unit,
+            coding=self.coding, units=self.units,
+            response_range=(float(np.min(self.y)), float(np.max(self.y))),
+            coding_source=self.coding_source, study_hash=study_hash, created=created,
+            question=question,
+        )
+
+
+def check_names(data, factors, response) -> tuple[list[str], str]:
+    if not isinstance(data, pd.DataFrame):
+        raise SurrogateError(f"data must be a pandas DataFrame, got {type(data).__name__}")
+    if isinstance(factors, str) or not isinstance(factors, Sequence) or not factors:
+        raise SurrogateError(f"factors must be a non-empty list of column names, got {factors!r}")
+    factors = list(factors)
+    if len(set(factors)) != len(factors):
+        raise SurrogateError(f"factor names must be unique, got {factors}")
+    for f in factors + [response]:
+        if f not in data.columns:
+            raise SurrogateError(f"column {f!r} not in the data; columns are {list(data.columns)}")
+    if response in factors:
+        raise SurrogateError(f"the response {response!r} is also listed as a factor")
+    return factors, response
+
+
+def check_coding(coding, factors):
+    if not isinstance(coding, Mapping):
+        raise SurrogateError(f"coding must map factor -> (low, high), got {coding!r}")
+    unknown = [k for k in coding if k not in factors]
+    if unknown:
+        raise SurrogateError(f"coding given for unknown factor {unknown[0]!r}; factors are {factors}")
+    missing = [f for f in factors if f not in coding]
+    if missing:
+        raise SurrogateError(f"coding lacks factor {missing[0]!r}; give (low, high) for each of {factors}")
+    out = {}
+    for f in factors:
+        try:
+            lo, hi = (float(v) for v in coding[f])
+        except (TypeError, ValueError):
+            raise SurrogateError(f"coding of {f!r} must be (low, high) numbers, got {coding[f]!r}") from None
+        if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
+            raise SurrogateError(f"coding of {f!r} needs finite low < high, got ({lo:g}, {hi:g})")
+        out[f] = (lo, hi)
+    return out
+
+
+def training_data(data: pd.DataFrame, factors, response: str, *, coding=None, units=None,
+                  response_unit: str = "N") -> TrainingData:
+    """Checked complete rows of ``data`` (see :func:`surrogate.fit` for the arguments)."""
+    factors, response = check_names(data, factors, response)
+    units = dict(units or {})
+    # The DOE engine passes the response's unit in the same mapping.
+    if response in units:
+        response_unit = str(units.pop(response) or response_unit)
+    unknown = [k for k in units if k not in factors]
+    if unknown:
+        raise SurrogateError(f"units given for unknown factor {unknown[0]!r}; factors are {factors}")
+
+    table = data[factors + [response]].apply(pd.to_numeric, errors="coerce")
+    for col in factors + [response]:
+        # NaN marks a failed run; text in a numeric column is a mistake, not a failure
+        bad = table[col].isna() & data[col].notna()
+        if bad.any():
+            raise SurrogateError(
+                f"column {col!r} must be numeric, got {data[col][bad].iloc[0]!r} "
+                f"(row {data.index[bad][0]!r})"
+            )
+    keep = table.notna().all(axis=1)
+    table = table[keep].astype(float)
+    n_dropped = int((~keep).sum())
+    Z = table[factors].to_numpy()
+    y = table[response].to_numpy()
+
+    if coding is None:
+        if not len(Z):
+            raise SurrogateError("no complete rows to fit (every response is NaN?)")
+        low, high = Z.min(axis=0), Z.max(axis=0)
+        coding_source = "data min/max"
+        bad = [f for f, lo, hi in zip(factors, low, high) if not hi > lo]
+        if bad:
+            raise SurrogateError(f"factor {bad[0]!r} takes a single value in the data; it cannot be coded")
+        coding = {f: (float(lo), float(hi)) for f, lo, hi in zip(factors, low, high)}
+    else:
+        coding = check_coding(coding, factors)
+        coding_source = "given"
+    low = np.array([coding[f][0] for f in factors])
+    high = np.array([coding[f][1] for f in factors])
+    return TrainingData(tuple(factors), response, response_unit, coding, coding_source, units,
+                        Z, to_coded(Z, low, high), y, table.index, n_dropped)

@@ -1,0 +1,787 @@
+"""The surrogate interface every kind implements (SMT style: public methods check, hooks compute).
+
+A surrogate kind is one module with a subclass of :class:`Surrogate` and a line in
+:data:`surrogate.kinds.KINDS`. The public methods here (:meth:`~Surrogate.predict`,
+:meth:`~Surrogate.predict_interval`, :meth:`~Surrogate.predict_std`,
+:meth:`~Surrogate.limit`, :meth:`~Surrogate.window`, :meth:`~Surrogate.optimum`,
+:meth:`~Surrogate.limit_grid`, :meth:`~Surrogate.validate`, :meth:`~Surrogate.summary`,
+:meth:`~Surrogate.save`, :meth:`~Surrogate.to_json`) check and broadcast their inputs,
+then call the kind's hooks (``_predict``, ``_predict_std``, ``_interval``, ``_bound``,
+``_limit``, ``_window``, ``_optimum``, ``_summary``, ``_document``). A kind without a
+closed form inherits the robust scan-plus-bisection inversion of
+:mod:`surrogate.inversion`; what a kind can do is declared in ``supports``.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from typing import Any, ClassVar
+
+import numpy as np
+import pandas as pd
+
+from surrogate import _jsonio
+from surrogate import inversion as inv
+from surrogate._polynomial import to_coded, to_natural
+from surrogate._version import __version__ as hobm_version
+from surrogate.errors import SurrogateError
+
+SIDES = ("upper", "lower")
+# Fixed factors this far outside [-1, 1] (coded) count as extrapolation; less is rounding.
+_EXTRAP_TOL = 1e-9
+#: Default number of levels of each other factor in :meth:`Surrogate.limit_grid`.
+GRID_LEVELS = 5
+
+
+@dataclass(frozen=True)
+class Question:
+    """The question a study asks of its surrogate, stored in ``surrogate.json``.
+
+    Attributes
+    ----------
+    target : float or None
+        Response threshold [response unit], e.g. 120 N.
+    side : {"upper", "lower"} or None
+        ``"upper"``: the largest feasible value of ``solve`` is wanted (an
+        acceleration); ``"lower"``: the smallest (a motion time).
+    solve : str or None
+        The factor solved for.
+    response : str or None
+        The response the target applies to.
+    unit : str or None
+        The response's unit.
+    """
+
+    target: float | None = None
+    side: str | None = None
+    solve: str | None = None
+    response: str | None = None
+    unit: str | None = None
+
+    def to_dict(self) -> dict:
+        return {"target": self.target, "side": self.side, "solve": self.solve,
+                "response": self.response, "unit": self.unit}
+
+
+@dataclass(frozen=True)
+class SurrogateInfo:
+    """What every surrogate kind carries besides its model: names, coding, provenance.
+
+    ``coding`` maps each factor to the ``(low, high)`` natural values coded -1 / +1,
+    which is also the design range the inversions search; ``units`` maps factors
+    to units (the response's unit is ``response_unit``).
+    """
+
+    factors: tuple[str, ...]
+    response: str
+    response_unit: str
+    coding: Mapping[str, tuple[float, float]]
+    units: Mapping[str, str]
+    response_range: tuple[float, float]
+    coding_source: str = "given"
+    study_hash: str | None = None
+    created: Mapping[str, Any] = field(default_factory=dict)
+    question: Question | None = None
+
+
+def created_stamp(**libraries: str) -> dict:
+    """The ``created`` record: UTC time, hobm-doe, library and Python versions."""
+    return {
+        "utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "by": f"surrogate.fit (hobm-doe {hobm_version})",
+        **libraries,
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+    }
+
+
+def make_question(factors, response, response_unit, question=None, *, target=None, side=None,
+                  solve=None) -> Question | None:
+    """Checked :class:`Question` from ``question=`` (a Question or mapping) and/or keywords."""
+    if question is None and target is None and side is None and solve is None:
+        return None
+    if isinstance(question, Question):
+        q = question.to_dict()
+    elif isinstance(question, Mapping):
+        q = dict(question)
+        unknown = [k for k in q if k not in ("target", "side", "solve", "response", "unit", "units")]
+        if unknown:
+            raise SurrogateError(f"question has unknown key {unknown[0]!r}; allowed target, side, "
+                                 "solve, response, unit")
+        if "units" in q:
+            q["unit"] = q.pop("units")
+    elif question is None:
+        q = {}
+    else:
+        raise SurrogateError(f"question must be a surrogate.Question or a mapping, got {question!r}")
+    for k, v in (("target", target), ("side", side), ("solve", solve)):
+        if v is not None:
+            q[k] = v
+    t = q.get("target")
+    if t is not None:
+        try:
+            t = float(t)
+        except (TypeError, ValueError):
+            raise SurrogateError(f"question target must be a number, got {t!r}") from None
+        if not np.isfinite(t):
+            raise SurrogateError(f"question target must be finite, got {t!r}")
+    s = q.get("side")
+    if s is not None and s not in SIDES:
+        raise SurrogateError(f"question side = {s!r}: allowed 'upper' or 'lower'")
+    f = q.get("solve")
+    if f is not None and f not in factors:
+        raise SurrogateError(f"question solve = {f!r} is not a factor; factors are {list(factors)}")
+    r = q.get("response") or response
+    if r != response:
+        raise SurrogateError(f"question response {r!r} is not the fitted response {response!r}")
+    unit = q.get("unit")
+    return Question(t, s, f, r, response_unit if unit is None else str(unit))
+
+
+class Surrogate:
+    """Base of every surrogate kind: checked public methods over private hooks.
+
+    Subclasses set ``kind`` (the registry name), ``supports`` (capabilities) and
+    implement ``_predict`` and ``_document``; ``_predict_std``/``_bound``/
+    ``_interval`` when they give uncertainty, and may override ``_limit``,
+    ``_window`` and ``_optimum`` with closed forms.
+
+    Attributes
+    ----------
+    factors : list of str
+    response : str
+    response_unit : str
+    coding : dict of str to (float, float)
+        The design range of each factor (coded -1 / +1).
+    units : dict of str to str
+        Factor -> unit, and the response's name -> ``response_unit``.
+    response_range : (float, float)
+        Smallest and largest fitted response [response unit].
+    question : Question or None
+        The study's question (target, side, solve factor); the defaults of
+        :meth:`limit`, :meth:`window` and :meth:`optimum`.
+    validation : dict or None
+        Out-of-sample check, see :meth:`validate`.
+    limit_check : list or None
+        Set by the DOE engine (surrogate limit against the simulator's); stored as is.
+    """
+
+    kind: ClassVar[str] = ""
+    #: Capabilities: ``std`` (predict_std), ``interval`` (predict_interval and
+    #: ``confidence=``), ``closed_form`` (exact inversion, no scan).
+    supports: ClassVar[dict[str, bool]] = {"std": False, "interval": False, "closed_form": False}
+
+    def __init__(self, info: SurrogateInfo, *, validation: dict | None = None,
+                 limit_check: list | None = None):
+        self.info = info
+        self.factors = list(info.factors)
+        self.response = info.response
+        self.response_unit = info.response_unit
+        self.coding = {f: (float(info.coding[f][0]), float(info.coding[f][1])) for f in self.factors}
+        self.units = {f: str(info.units.get(f, "") or "") for f in self.factors}
+        self.units[self.response] = self.response_unit
+        self.response_range = (float(info.response_range[0]), float(info.response_range[1]))
+        self.coding_source = info.coding_source
+        self.study_hash = info.study_hash
+        self.created = dict(info.created or {})
+        self.question = info.question
+        self.validation = validation
+        self.limit_check = limit_check
+        self._low = np.array([self.coding[f][0] for f in self.factors])
+        self._high = np.array([self.coding[f][1] for f in self.factors])
+
+    def check_support(self, capability: str, what: str) -> None:
+        """Refuse, in one line, a method the kind does not declare in ``supports``."""
+        if not self.supports.get(capability, False):
+            raise SurrogateError(f"a {self.kind} surrogate does not support {what}")
+
+    # ----------------------------------------------------------------- inputs
+    def _values(self, data, kwargs: dict, names: list[str]) -> dict[str, np.ndarray]:
+        """Numeric arrays for ``names`` from a DataFrame/mapping or keywords."""
+        if data is not None and kwargs:
+            raise SurrogateError(
+                "give factor values either as a DataFrame or as keywords, not both "
+                f"(keywords: {sorted(kwargs)})"
+            )
+        source = kwargs if data is None else data
+        if isinstance(source, pd.DataFrame):
+            keys = list(source.columns)
+        elif isinstance(source, Mapping):
+            keys = list(source.keys())
+        else:
+            raise SurrogateError(
+                f"factor values must be a DataFrame or a mapping, got {type(source).__name__}"
+            )
+        if data is None:
+            unknown = [k for k in keys if k not in names]
+            if unknown:
+                raise SurrogateError(f"unknown factor {unknown[0]!r}; expected values for {names}")
+        missing = [n for n in names if n not in keys]
+        if missing:
+            raise SurrogateError(f"missing value for factor {missing[0]!r}; expected values for {names}")
+        out = {}
+        for n in names:
+            try:
+                out[n] = np.asarray(source[n], dtype=float)
+            except (TypeError, ValueError):
+                raise SurrogateError(f"factor {n!r} must be numeric, got {source[n]!r}") from None
+        return out
+
+    def _coded(self, values: Mapping[str, np.ndarray]) -> list[np.ndarray]:
+        arrays = np.broadcast_arrays(*(values[f] for f in self.factors))
+        return [to_coded(a, self._low[i], self._high[i]) for i, a in enumerate(arrays)]
+
+    def _question_default(self, what: str, given):
+        if given is not None:
+            return given
+        q = self.question
+        stored = None if q is None else getattr(q, what)
+        return stored
+
+    def _solve_name(self, name):
+        name = self._question_default("solve", name)
+        if name is None:
+            raise SurrogateError("no factor to solve for: give one (the surrogate stores no question)")
+        return name
+
+    def _side(self, side) -> str:
+        side = self._question_default("side", side) or "upper"
+        if side not in SIDES:
+            raise SurrogateError(f"side = {side!r}: allowed 'upper' (largest value) or 'lower' (smallest value)")
+        return side
+
+    def _target_value(self, target):
+        target = self._question_default("target", target)
+        if target is None:
+            raise SurrogateError("no target given and the surrogate stores none (fit(..., target=...))")
+        try:
+            t = np.asarray(target, dtype=float)
+        except (TypeError, ValueError):
+            raise SurrogateError(f"target must be a number, got {target!r}") from None
+        if not np.all(np.isfinite(t)):
+            raise SurrogateError(f"target must be finite, got {target!r}")
+        return t
+
+    def _prepare(self, name: str, fixed: dict):
+        """Checked, coded, broadcast values of the other factors, the free one at its centre."""
+        if name not in self.factors:
+            raise SurrogateError(f"unknown factor {name!r} to solve for; factors are {self.factors}")
+        if name in fixed:
+            raise SurrogateError(f"factor {name!r} is solved for and cannot also be fixed")
+        others = [f for f in self.factors if f != name]
+        values = self._values(None, fixed, others)
+        for f, v in values.items():
+            if not np.all(np.isfinite(v)):
+                raise SurrogateError(f"factor {f!r} must be finite, got {fixed[f]!r}")
+        k = self.factors.index(name)
+        scalar = all(v.ndim == 0 for v in values.values())
+        values[name] = np.asarray(0.5 * (self._low[k] + self._high[k]))
+        coded = self._coded(values)
+        shape = coded[0].shape
+        extrap = np.zeros(shape, dtype=bool)
+        outside = []
+        for i, f in enumerate(self.factors):
+            if i == k:
+                continue
+            o = np.abs(coded[i]) > 1.0 + _EXTRAP_TOL
+            if np.any(o):
+                outside.append(f)
+            extrap |= o
+        return k, coded, shape, scalar, extrap, outside
+
+    def _u_to_natural(self, u, k):
+        z = to_natural(u, self._low[k], self._high[k])
+        # The ends of the range are reported exactly as given, not as c ± h.
+        z = np.where(u == -1.0, self._low[k], z)
+        return np.where(u == 1.0, self._high[k], z)
+
+    def _describe_extrapolation(self, outside: list[str]) -> str:
+        parts = [f"{f} outside [{self.coding[f][0]:g}, {self.coding[f][1]:g}]" for f in outside]
+        return "extrapolation: " + ", ".join(parts) + "; "
+
+    def _statuses(self, code, extrap, statuses, reasons, scalar, outside):
+        outcome = statuses[code]
+        if scalar:
+            status = inv.EXTRAPOLATION if bool(extrap) else str(outcome)
+            reason = str(reasons[code])
+            if bool(extrap):
+                reason = self._describe_extrapolation(outside) + reason
+            return status, reason, str(outcome)
+        n = len(statuses)
+        full = np.concatenate([statuses, np.full(n, inv.EXTRAPOLATION, dtype=object)])
+        why = np.concatenate([reasons, np.array([inv._EXTRA_REASON + r for r in reasons], dtype=object)])
+        idx = code + n * extrap
+        return full[idx], why[idx], outcome
+
+    # ------------------------------------------------------------- prediction
+    def predict(self, df_or_none: pd.DataFrame | Mapping | None = None, **factors) -> np.ndarray:
+        """Predicted response.
+
+        Parameters
+        ----------
+        df_or_none : DataFrame or mapping, optional
+            Columns named after every factor (other columns are ignored).
+        **factors : float or array_like
+            Otherwise, one keyword per factor (use ``**{"lambda": ...}`` for names
+            that are not identifiers); arrays broadcast against each other and
+            against scalars.
+
+        Returns
+        -------
+        ndarray
+            Broadcast shape of the inputs (``(n_rows,)`` for a DataFrame) [response unit].
+        """
+        values = self._values(df_or_none, factors, self.factors)
+        return self._predict(self._coded(values))
+
+    def predict_std(self, df_or_none: pd.DataFrame | Mapping | None = None, **factors) -> np.ndarray:
+        """Standard deviation of the prediction [response unit], same shape as :meth:`predict`."""
+        self.check_support("std", "predict_std")
+        values = self._values(df_or_none, factors, self.factors)
+        return self._predict_std(self._coded(values))
+
+    def predict_interval(
+        self,
+        df_or_none: pd.DataFrame | Mapping | None = None,
+        *,
+        kind: str = "confidence",
+        level: float = 0.95,
+        **factors,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Two-sided interval of the mean (``"confidence"``) or of a new run (``"prediction"``).
+
+        Parameters
+        ----------
+        df_or_none, **factors
+            As in :meth:`predict`.
+        kind : {"confidence", "prediction"}
+        level : float
+            Coverage in (0, 1).
+
+        Returns
+        -------
+        low, high : ndarray
+            Same shape as :meth:`predict` [response unit].
+        """
+        self.check_support("interval", "predict_interval")
+        if kind not in ("confidence", "prediction"):
+            raise SurrogateError(f"kind must be 'confidence' or 'prediction', got {kind!r}")
+        level = check_level(level, "level")
+        coded = self._coded(self._values(df_or_none, factors, self.factors))
+        return self._interval(coded, kind, level)
+
+    # --------------------------------------------------------------- inversion
+    def limit(
+        self,
+        name: str | None = None,
+        target: float | np.ndarray | None = None,
+        *,
+        confidence: float | None = None,
+        side: str | None = None,
+        **fixed,
+    ) -> inv.LimitResult:
+        """Limit of factor ``name``: the end of the feasible stretch from the range's feasible end.
+
+        With ``side="upper"`` the largest ``v`` such that the prediction meets the
+        target (``<= target``) on the whole interval from the low end of the range
+        to ``v`` (the first crossing: never a value beyond an infeasible band);
+        ``side="lower"`` mirrors it from the high end (the smallest such value,
+        for a factor the response falls with, e.g. a motion time).
+
+        Parameters
+        ----------
+        name : str, optional
+            Factor to solve for, searched over its design range ``coding[name]``
+            [default: the stored question's ``solve``].
+        target : float or array_like, optional
+            Response threshold [response unit] [default: the stored question's].
+        confidence : float, optional
+            If given (e.g. 0.95), the condition is on the upper one-sided
+            prediction bound at this confidence instead of the prediction: a
+            conservative limit (``bound`` holds the bound at ``value``).
+        side : {"upper", "lower"}, optional
+            [default: the stored question's, else ``"upper"``].
+        **fixed : float or array_like
+            A value for every other factor; arrays broadcast (a grid of settings
+            is answered at once).
+
+        Returns
+        -------
+        LimitResult
+            Scalars when every input is scalar, else arrays of the broadcast
+            shape; statuses in :data:`surrogate.STATUS_TEXT`.
+        """
+        name = self._solve_name(name)
+        side = self._side(side)
+        level = None
+        if confidence is not None:
+            self.check_support("interval", "confidence= (a conservative limit)")
+            level = check_level(confidence, "confidence")
+        k, coded, shape, scalar, extrap, outside = self._prepare(name, fixed)
+        t = self._target_value(target)
+        value, predicted, code, bound = self._limit(k, coded, t, side, level)
+        shape = np.shape(value)
+        statuses, reasons = ((inv.LIMIT_STATUSES, inv.LIMIT_REASONS) if side == "upper"
+                             else (inv.LIMIT_STATUSES_LOWER, inv.LIMIT_REASONS_LOWER))
+        status, reason, outcome = self._statuses(code, np.broadcast_to(extrap, shape), statuses,
+                                                 reasons, scalar and t.ndim == 0, outside)
+        if scalar and t.ndim == 0:
+            return inv.LimitResult(float(value), float(predicted), status, reason, outcome, float(bound))
+        return inv.LimitResult(value, predicted, status, reason, outcome, bound)
+
+    def window(self, name: str | None = None, target: float | np.ndarray | None = None,
+               **fixed) -> inv.WindowResult:
+        """Interval(s) of factor ``name`` in its range where the prediction is <= ``target``.
+
+        Parameters as in :meth:`limit` (defaults from the stored question).
+
+        Returns
+        -------
+        WindowResult
+        """
+        name = self._solve_name(name)
+        k, coded, shape, scalar, extrap, outside = self._prepare(name, fixed)
+        t = self._target_value(target)
+        iv, code, n = self._window(k, coded, t)
+        iv = self._u_to_natural(iv, k)
+        scalar = scalar and t.ndim == 0
+        status, reason, outcome = self._statuses(
+            code, np.broadcast_to(extrap, np.shape(code)), inv.WINDOW_STATUSES, inv.WINDOW_REASONS,
+            scalar, outside)
+        if scalar:
+            pieces = tuple((float(lo), float(hi)) for lo, hi in iv if not np.isnan(lo))
+            return inv.WindowResult(pieces, status, reason, outcome, int(n))
+        return inv.WindowResult(iv, status, reason, outcome, n)
+
+    def optimum(self, name: str | None = None, **fixed) -> inv.OptimumResult:
+        """Value of factor ``name`` in its range that minimises the prediction.
+
+        Parameters
+        ----------
+        name : str, optional
+            [default: the stored question's ``solve``].
+        **fixed : float or array_like
+            A value for every other factor.
+
+        Returns
+        -------
+        OptimumResult
+            ``status`` is ``"inside"`` at an interior minimum, ``"boundary"`` at the
+            better end of the range, ``"extrapolation"`` when a fixed factor is
+            outside its range.
+        """
+        name = self._solve_name(name)
+        k, coded, shape, scalar, extrap, outside = self._prepare(name, fixed)
+        u, predicted, code = self._optimum(k, coded)
+        value = self._u_to_natural(u, k)
+        status, reason, outcome = self._statuses(
+            code, extrap, inv.OPTIMUM_STATUSES, inv.OPTIMUM_REASONS, scalar, outside)
+        if scalar:
+            return inv.OptimumResult(float(value), float(predicted), status, reason, outcome)
+        return inv.OptimumResult(value, predicted, status, reason, outcome)
+
+    def limit_grid(self, solve: str | None = None, *, target: float | None = None,
+                   side: str | None = None, confidence: float | None = None,
+                   levels: int = GRID_LEVELS, **ranges_or_values) -> pd.DataFrame:
+        """Nominal and conservative limits of ``solve`` over a grid of the other factors.
+
+        Parameters
+        ----------
+        solve, target, side
+            As in :meth:`limit` (defaults from the stored question).
+        confidence : float, optional
+            Level of the conservative limit (upper one-sided prediction bound for
+            ``side="upper"``); without it the conservative columns are NaN.
+        levels : int
+            Levels of each other factor not given, evenly spaced over its range.
+        **ranges_or_values : float or sequence of float
+            For any other factor: one value, or the values (levels) to use.
+
+        Returns
+        -------
+        DataFrame
+            One row per grid point (the first factor varies slowest): a column per
+            other factor, ``limit`` (nominal), ``predicted`` (at it), ``status``,
+            ``limit_conservative``, ``bound`` (the upper prediction bound there),
+            ``status_conservative``. Units in ``df.attrs["units"]``; the question
+            in ``df.attrs``.
+        """
+        solve = self._solve_name(solve)
+        if solve not in self.factors:
+            raise SurrogateError(f"unknown factor {solve!r} to solve for; factors are {self.factors}")
+        side = self._side(side)
+        t = float(self._target_value(target))
+        if not isinstance(levels, (int, np.integer)) or levels < 1:
+            raise SurrogateError(f"levels must be a positive integer, got {levels!r}")
+        others = [f for f in self.factors if f != solve]
+        unknown = [k for k in ranges_or_values if k not in others]
+        if unknown:
+            raise SurrogateError(f"unknown factor {unknown[0]!r} for the grid; other factors are {others}")
+        axes = []
+        for f in others:
+            v = ranges_or_values.get(f)
+            if v is None:
+                v = np.linspace(*self.coding[f], int(levels))
+            try:
+                v = np.atleast_1d(np.asarray(v, dtype=float)).ravel()
+            except (TypeError, ValueError):
+                raise SurrogateError(f"grid values of {f!r} must be numbers, got {v!r}") from None
+            axes.append(v)
+        mesh = np.meshgrid(*axes, indexing="ij") if axes else []
+        fixed = {f: m.ravel() for f, m in zip(others, mesh)}
+        nominal = self.limit(solve, t, side=side, **fixed)
+        out = pd.DataFrame(fixed)
+        out["limit"] = np.asarray(nominal.value, dtype=float).ravel()
+        out["predicted"] = np.asarray(nominal.predicted, dtype=float).ravel()
+        out["status"] = np.asarray(nominal.status, dtype=object).ravel()
+        if confidence is not None:
+            cons = self.limit(solve, t, side=side, confidence=confidence, **fixed)
+            out["limit_conservative"] = np.asarray(cons.value, dtype=float).ravel()
+            out["bound"] = np.asarray(cons.bound, dtype=float).ravel()
+            out["status_conservative"] = np.asarray(cons.status, dtype=object).ravel()
+        else:
+            out["limit_conservative"] = np.nan
+            out["bound"] = np.nan
+            out["status_conservative"] = None
+        out.attrs.update(solve=solve, target=t, side=side, confidence=confidence,
+                         units={**{f: self.units[f] for f in others}, "limit": self.units[solve],
+                                "limit_conservative": self.units[solve],
+                                "predicted": self.response_unit, "bound": self.response_unit})
+        return out
+
+    # ------------------------------------------------ generic inversion hooks
+    def _free_function(self, k: int, coded: list[np.ndarray], t, level):
+        """``h(u, sl)``: prediction (or bound) minus target along the free coded factor ``k``.
+
+        ``u`` has shape ``(m,)`` or ``(m, n_grid)`` for the points ``sl`` of the
+        flattened broadcast of the fixed factors and the target.
+        """
+        shape = np.broadcast_shapes(coded[0].shape, np.shape(t))
+        flat = [np.broadcast_to(c, shape).ravel() for c in coded]
+        tf = np.broadcast_to(t, shape).ravel()
+
+        def h(u, sl):
+            u = np.asarray(u, dtype=float)
+            ex = (slice(None),) + (None,) * (u.ndim - 1)
+            cols = [np.broadcast_to(c[sl][ex], u.shape) if i != k else u for i, c in enumerate(flat)]
+            X = np.stack([c.ravel() for c in cols], axis=1)
+            y = self._scan_values(X, level).reshape(u.shape)
+            return y - tf[sl][ex]
+
+        return h, shape, int(np.prod(shape, dtype=int))
+
+    def _scan_values(self, X: np.ndarray, level: float | None) -> np.ndarray:
+        """Prediction (``level`` None) or upper one-sided bound at coded rows ``X``."""
+        cols = [X[:, i] for i in range(X.shape[1])]
+        return self._predict(cols) if level is None else self._bound(cols, level)
+
+    def _limit(self, k, coded, t, side, level):
+        """Hook: ``value, predicted, code, bound`` (natural units; code into the status tables)."""
+        h, shape, n = self._free_function(k, coded, t, level)
+        mirror = -1.0 if side == "lower" else 1.0
+        u, code = inv.first_crossing(lambda v, sl: h(mirror * v, sl), n)
+        u = (mirror * u).reshape(shape)
+        code = code.reshape(shape)
+        value = self._u_to_natural(u, k)
+        at = self._at(k, coded, shape, np.where(np.isnan(u), 0.0, u))
+        predicted = np.where(np.isnan(u), np.nan, self._predict(at))
+        bound = (np.where(np.isnan(u), np.nan, self._bound(at, level)) if level is not None
+                 else np.full(shape, np.nan))
+        return value, predicted, code, bound
+
+    def _at(self, k, coded, shape, u):
+        return [np.broadcast_to(c, shape) if i != k else np.asarray(u) for i, c in enumerate(coded)]
+
+    def _window(self, k, coded, t):
+        h, shape, n = self._free_function(k, coded, t, None)
+        iv, code, count = inv.scan_window(h, n)
+        return iv.reshape(shape + iv.shape[1:]), code.reshape(shape), count.reshape(shape)
+
+    def _optimum(self, k, coded):
+        h, shape, n = self._free_function(k, coded, np.zeros(()), None)
+        u, f, code = inv.scan_minimum(h, n)
+        return u.reshape(shape), f.reshape(shape), code.reshape(shape)
+
+    # -------------------------------------------------------------- hooks
+    def _predict(self, coded: list[np.ndarray]) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _predict_std(self, coded):  # pragma: no cover - guarded by supports
+        raise NotImplementedError
+
+    def _interval(self, coded, kind, level):  # pragma: no cover - guarded by supports
+        raise NotImplementedError
+
+    def _bound(self, coded, level):  # pragma: no cover - guarded by supports
+        raise NotImplementedError
+
+    def _summary(self) -> str:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _document(self) -> dict:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    # -------------------------------------------------------------- validation
+    def validate(self, data: pd.DataFrame) -> dict[str, Any]:
+        """Out-of-sample accuracy on held-out runs; stored in :attr:`validation`.
+
+        Parameters
+        ----------
+        data : DataFrame
+            Columns for every factor and the response; rows with a NaN there
+            (failed runs) are dropped.
+
+        Returns
+        -------
+        dict
+            n, n_dropped, rmse, max_abs_error, mean_abs_error, r2 (out of sample,
+            about the held-out mean), and rmse / max error as a percentage of the
+            fitted response range [response unit for the errors].
+        """
+        if not isinstance(data, pd.DataFrame):
+            raise SurrogateError(f"validation data must be a DataFrame, got {type(data).__name__}")
+        cols = self.factors + [self.response]
+        missing = [c for c in cols if c not in data.columns]
+        if missing:
+            raise SurrogateError(f"validation data lacks column {missing[0]!r}; needs {cols}")
+        num = data[cols].apply(pd.to_numeric, errors="coerce").astype(float)
+        keep = num.notna().all(axis=1)
+        num = num[keep]
+        if len(num) == 0:
+            raise SurrogateError("validation data has no complete rows (all responses NaN?)")
+        y = num[self.response].to_numpy()
+        err = y - self.predict(num[self.factors])
+        span = self.response_range[1] - self.response_range[0]
+        sst = float(np.sum((y - y.mean()) ** 2))
+        rmse = float(np.sqrt(np.mean(err ** 2)))
+        maxe = float(np.max(np.abs(err)))
+        result = {
+            "n": int(len(y)),
+            "n_dropped": int((~keep).sum()),
+            "rmse": rmse,
+            "max_abs_error": maxe,
+            "mean_abs_error": float(np.mean(np.abs(err))),
+            "r2": float(1.0 - np.sum(err ** 2) / sst) if len(y) > 1 and sst > 0 else float("nan"),
+            "rmse_pct_of_range": 100.0 * rmse / span if span > 0 else float("nan"),
+            "max_abs_error_pct_of_range": 100.0 * maxe / span if span > 0 else float("nan"),
+        }
+        self.validation = result
+        return result
+
+    def _validation_problems(self, th: Mapping[str, float]) -> list[str]:
+        v = self.validation
+        problems = []
+        if v:
+            if v["rmse_pct_of_range"] > th["validation_rmse_pct_max"]:
+                problems.append(
+                    f"validation RMSE is {v['rmse_pct_of_range']:.1f}% of the response range"
+                    f" (> {th['validation_rmse_pct_max']:g}%)"
+                )
+            if v["max_abs_error_pct_of_range"] > th["validation_max_err_pct_max"]:
+                problems.append(
+                    f"largest validation error is {v['max_abs_error_pct_of_range']:.1f}% of the"
+                    f" response range (> {th['validation_max_err_pct_max']:g}%)"
+                )
+        return problems
+
+    # ---------------------------------------------------------- text and file
+    def summary(self) -> str:
+        """Plain-text report of the fit (kind-specific layout)."""
+        return self._summary()
+
+    def to_dict(self) -> dict:
+        """The JSON document (format in ``docs/surrogate.md``) as plain Python objects."""
+        return _jsonio.clean(self._document())
+
+    def to_json(self) -> str:
+        """The JSON document as text, exactly what :meth:`save` writes."""
+        return json.dumps(self.to_dict(), indent=1, allow_nan=False) + "\n"
+
+    def save(self, path) -> None:
+        """Write the surrogate as self-describing JSON; :func:`surrogate.load` reads it back."""
+        _jsonio.write(self.to_dict(), path)
+
+    # --------------------------------------------- pieces of every document
+    def _header(self) -> dict:
+        doc = {"format": _jsonio.FORMAT_NAME, "version": _jsonio.FORMAT_VERSION}
+        if self.kind != "quadratic":  # files of the paper's quadratic stay as they were
+            doc["kind"] = self.kind
+        doc["created"] = self.created
+        doc["study_hash"] = self.study_hash
+        if self.question is not None:
+            doc["question"] = self.question.to_dict()
+        return doc
+
+    def _factors_doc(self) -> list:
+        return [{"name": f, "unit": self.units[f], "low": self.coding[f][0], "high": self.coding[f][1]}
+                for f in self.factors]
+
+    def _trailer(self) -> dict:
+        return {"validation": self.validation, "limit_check": self.limit_check}
+
+
+def info_from_document(doc: dict, created_default=None) -> SurrogateInfo:
+    """The :class:`SurrogateInfo` of a document (raises KeyError/TypeError/ValueError when invalid)."""
+    resp = doc["response"]
+    factors = tuple(f["name"] for f in doc["factors"])
+    coding = {f["name"]: (float(f["low"]), float(f["high"])) for f in doc["factors"]}
+    units = {f["name"]: f.get("unit") or "" for f in doc["factors"]}
+    q = doc.get("question")
+    question = None
+    if q is not None:
+        if not isinstance(q, Mapping):
+            raise ValueError("question must be an object")
+        question = make_question(factors, resp["name"], resp.get("unit", ""), q)
+    return SurrogateInfo(
+        factors=factors, response=resp["name"], response_unit=resp.get("unit", ""),
+        coding=coding, units=units, response_range=tuple(resp["observed_range"]),
+        coding_source=doc.get("coding", {}).get("source", "given"),
+        study_hash=doc.get("study_hash"), created=doc.get("created") or {}, question=question,
+    )
+
+
+def load_validation(doc: dict):
+    validation = doc.get("validation")
+    if validation:
+        validation = {k: _jsonio.nan(v) for k, v in validation.items()}
+    return validation
+
+
+def check_level(level, what: str) -> float:
+    try:
+        lv = float(level)
+    except (TypeError, ValueError):
+        raise SurrogateError(f"{what} must be a number in (0, 1), got {level!r}") from None
+    if not 0.0 < lv < 1.0:
+        raise SurrogateError(f"{what} must be in (0, 1), got {level!r}")
+    return lv
+
+
+__all__ = ["Surrogate", "SurrogateInfo", "Question", "KindSpec", "make_question", "created_stamp",
+           "check_level", "SIDES", "GRID_LEVELS"]
+
+
+@dataclass(frozen=True)
+class KindSpec:
+    """A registry entry of :data:`surrogate.kinds.KINDS`.
+
+    Attributes
+    ----------
+    cls : type
+        The :class:`Surrogate` subclass; its ``_from_document`` classmethod reads a file.
+    fit : callable
+        ``fit(training_data, *, study_hash, question, **options) -> cls``.
+    options : dict
+        Option name -> (default, description), the keywords ``surrogate.fit`` accepts.
+    check : callable or None
+        ``check(**options)``: raises SurrogateError on a bad option, before the data are read.
+    """
+
+    cls: type
+    fit: Any
+    options: Mapping[str, tuple[Any, str]]
+    check: Any = None

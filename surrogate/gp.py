@@ -1,0 +1,347 @@
+"""Kind ``"gp"``: a Gaussian-process (kriging) interpolator, scikit-learn's ``GaussianProcessRegressor``.
+
+Kernel ``C * Matern(nu=5/2)`` with one length scale per factor (ARD), in coded
+units ([-1, 1] per factor), on the normalised response (``normalize_y``); the
+hyperparameters maximise the log-marginal likelihood (L-BFGS-B) from the
+default start plus ``restarts`` starts drawn with a fixed ``random_state``, so a
+fit is deterministic. A small ``nugget`` on the diagonal keeps the Cholesky
+factor well conditioned; the GP then interpolates its training runs.
+
+The fitted state (:class:`GPFit`) is plain numbers: the log-hyperparameters
+``theta``, the coded training inputs and responses, the nugget and the
+normalisation. The predictor is always rebuilt from that state (scikit-learn
+refits the Cholesky factor with the optimiser off), for the fitted surrogate and
+for one read back from JSON alike, so both predict bit for bit the same; no pickle.
+scikit-learn is imported only when a GP is fitted or evaluated.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+from scipy import stats
+
+from surrogate import _jsonio
+from surrogate._data import TrainingData
+from surrogate.base import (KindSpec, Question, Surrogate, SurrogateInfo, created_stamp,
+                            info_from_document, load_validation)
+from surrogate.errors import SurrogateError
+from surrogate.surface import ADEQUACY_THRESHOLDS, CODING_RULE
+
+KERNEL = "ConstantKernel * Matern(nu=2.5), one length scale per factor (ARD), coded units"
+# Hyperparameter bounds in coded units: length scales from 1/200 to 50 times the
+# half-range, signal variance of the normalised response from 1e-3 to 1e3.
+_LENGTH_BOUNDS = (1e-2, 1e2)
+_CONSTANT_BOUNDS = (1e-3, 1e3)
+_PREDICT_CHUNK = 1 << 15
+
+#: Options of the GP kind: name -> (default, description).
+OPTIONS = {
+    "restarts": (5, "extra optimiser starts of the hyperparameters (log-uniform in their bounds)"),
+    "random_state": (0, "seed of the extra starts; fixed, so a fit is deterministic"),
+    "nugget": (1e-8, "variance added to the kernel's diagonal (normalised response), for conditioning"),
+}
+
+
+def check_options(restarts=5, random_state=0, nugget=1e-8) -> None:
+    if not isinstance(restarts, (int, np.integer)) or isinstance(restarts, bool) or restarts < 0:
+        raise SurrogateError(f"restarts must be an integer >= 0, got {restarts!r}")
+    if not isinstance(random_state, (int, np.integer)) or isinstance(random_state, bool):
+        raise SurrogateError(f"random_state must be an integer, got {random_state!r}")
+    if not isinstance(nugget, (int, float)) or not (nugget > 0 and np.isfinite(nugget)):
+        raise SurrogateError(f"nugget must be a positive number, got {nugget!r}")
+
+
+def _kernel(n_factors: int):
+    from sklearn.gaussian_process.kernels import ConstantKernel, Matern
+
+    return ConstantKernel(1.0, _CONSTANT_BOUNDS) * Matern(
+        length_scale=np.ones(n_factors), length_scale_bounds=_LENGTH_BOUNDS, nu=2.5)
+
+
+def _regressor(theta: np.ndarray, X: np.ndarray, y: np.ndarray, nugget: float):
+    """The predictor of a fitted state: fixed hyperparameters, optimiser off."""
+    from sklearn.gaussian_process import GaussianProcessRegressor
+
+    kernel = _kernel(X.shape[1]).clone_with_theta(np.asarray(theta, dtype=float))
+    return GaussianProcessRegressor(kernel=kernel, alpha=nugget, normalize_y=True,
+                                    optimizer=None).fit(X, y)
+
+
+@dataclass(frozen=True)
+class GPFit:
+    """The fitted state of a GP surrogate, as stored in the JSON file.
+
+    Attributes
+    ----------
+    theta : ndarray, shape (1 + n_factors,)
+        Log-hyperparameters as scikit-learn holds them: log signal variance (of
+        the normalised response), then the log length scales (coded units).
+    X : ndarray, shape (n_runs, n_factors)
+        Training inputs, coded.
+    y : ndarray, shape (n_runs,)
+        Training responses [response unit].
+    nugget : float
+        Added to the kernel's diagonal (normalised scale).
+    restarts, random_state : int
+        How the hyperparameters were found.
+    log_marginal_likelihood : float
+        At ``theta``.
+    stats : dict
+        n, n_dropped, leave-one-out statistics (``loo_rmse``, ``loo_max_abs_error``,
+        ``pred_r2``), ``y_mean`` and ``y_std`` (the normalisation), hyperparameters
+        in readable units, notes of the optimiser.
+    """
+
+    theta: np.ndarray
+    X: np.ndarray
+    y: np.ndarray
+    nugget: float
+    restarts: int
+    random_state: int
+    log_marginal_likelihood: float
+    stats: dict = field(default_factory=dict)
+
+
+def fit_gp(td: TrainingData, *, restarts: int = 5, random_state: int = 0, nugget: float = 1e-8,
+           study_hash: str | None = None, question: Question | None = None) -> "GaussianProcessSurrogate":
+    """Fit the GP kind (see the module docstring); ``surrogate.fit(..., kind="gp")`` calls it."""
+    import sklearn
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.gaussian_process import GaussianProcessRegressor
+
+    check_options(restarts, random_state, nugget)
+    k = len(td.factors)
+    if len(td.y) < 2:
+        raise SurrogateError(f"{len(td.y)} complete runs cannot fit a Gaussian process; need at least 2")
+    X, y = np.ascontiguousarray(td.coded, dtype=float), np.asarray(td.y, dtype=float)
+    notes = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ConvergenceWarning)
+        gpr = GaussianProcessRegressor(kernel=_kernel(k), alpha=float(nugget), normalize_y=True,
+                                       n_restarts_optimizer=int(restarts),
+                                       random_state=int(random_state)).fit(X, y)
+    for w in caught:
+        if issubclass(w.category, ConvergenceWarning):
+            notes.append(str(w.message).split("\n")[0])
+    theta = np.asarray(gpr.kernel_.theta, dtype=float)
+    # the state, not the optimiser's object, defines the surrogate (identical after reload)
+    model = GPFit(theta=theta, X=X, y=y, nugget=float(nugget), restarts=int(restarts),
+                  random_state=int(random_state),
+                  log_marginal_likelihood=float(gpr.log_marginal_likelihood_value_))
+    info = td.info(created=created_stamp(**{"scikit-learn": sklearn.__version__}),
+                   study_hash=study_hash, question=question)
+    rs = GaussianProcessSurrogate(info, model)
+    model.stats.update(rs._statistics(td.n_dropped, notes))
+    return rs
+
+
+class GaussianProcessSurrogate(Surrogate):
+    """A Gaussian-process (kriging) surrogate (kind ``"gp"``).
+
+    Built by ``surrogate.fit(..., kind="gp")`` or :func:`surrogate.load`.
+    Inversion (``limit``, ``window``, ``optimum``) uses the vectorised scan and
+    bisection of :mod:`surrogate.inversion`; ``confidence=`` bounds use the
+    posterior standard deviation (normal quantiles).
+
+    Attributes
+    ----------
+    model : GPFit
+    stats : dict
+        As :attr:`GPFit.stats`.
+    """
+
+    kind: ClassVar[str] = "gp"
+    supports: ClassVar[dict[str, bool]] = {"std": True, "interval": True, "closed_form": False}
+
+    def __init__(self, info: SurrogateInfo, model: GPFit, *, validation: dict | None = None,
+                 limit_check: list | None = None):
+        super().__init__(info, validation=validation, limit_check=limit_check)
+        if model.X.ndim != 2 or model.X.shape[1] != len(self.factors) or model.y.shape != (len(model.X),):
+            raise SurrogateError("GP training inputs and responses do not match the factors")
+        if model.theta.shape != (1 + len(self.factors),):
+            raise SurrogateError("GP hyperparameters do not match the factors")
+        self.model = model
+        self.stats = model.stats
+        self._gpr = None
+
+    def __repr__(self) -> str:
+        return (f"GaussianProcessSurrogate(response={self.response!r}, factors={self.factors!r}, "
+                f"runs={len(self.model.y)})")
+
+    @property
+    def regressor(self):
+        """The scikit-learn predictor rebuilt from :attr:`model` (built once, on first use)."""
+        if self._gpr is None:
+            m = self.model
+            self._gpr = _regressor(m.theta, m.X, m.y, m.nugget)
+        return self._gpr
+
+    @property
+    def length_scales(self) -> dict[str, float]:
+        """Length scale of each factor in its natural units (ARD: small = the response varies fast)."""
+        ell = np.exp(self.model.theta[1:])
+        return {f: float(l * 0.5 * (self._high[i] - self._low[i])) for i, (f, l) in
+                enumerate(zip(self.factors, ell))}
+
+    # ------------------------------------------------------------- hooks
+    def _mean_std(self, coded, want_std: bool):
+        arrays = np.broadcast_arrays(*coded)
+        shape = arrays[0].shape
+        X = np.stack([a.ravel() for a in arrays], axis=1) if arrays else np.empty((1, 0))
+        mean = np.empty(len(X))
+        std = np.empty(len(X)) if want_std else None
+        gpr = self.regressor
+        for s in range(0, len(X), _PREDICT_CHUNK):
+            sl = slice(s, s + _PREDICT_CHUNK)
+            if want_std:
+                mean[sl], std[sl] = gpr.predict(X[sl], return_std=True)
+            else:
+                mean[sl] = gpr.predict(X[sl])
+        return mean.reshape(shape), (std.reshape(shape) if want_std else None)
+
+    def _predict(self, coded):
+        return self._mean_std(coded, False)[0]
+
+    def _predict_std(self, coded):
+        return self._mean_std(coded, True)[1]
+
+    def _noise_variance(self) -> float:
+        return self.model.nugget * float(self.stats.get("y_std", 1.0)) ** 2
+
+    def _interval(self, coded, kind, level):
+        mean, std = self._mean_std(coded, True)
+        var = std ** 2 + (self._noise_variance() if kind == "prediction" else 0.0)
+        half = stats.norm.ppf(0.5 + 0.5 * level) * np.sqrt(var)
+        return mean - half, mean + half
+
+    def _bound(self, coded, level):
+        mean, std = self._mean_std(coded, True)
+        return mean + stats.norm.ppf(level) * std
+
+    def _statistics(self, n_dropped: int, notes: list) -> dict:
+        """Leave-one-out residuals in closed form (Rasmussen & Williams, eq. 5.12), normalisation."""
+        from scipy.linalg import cho_solve
+
+        gpr = self.regressor
+        y = self.model.y
+        y_std = float(np.atleast_1d(gpr._y_train_std)[0])
+        kinv = cho_solve((gpr.L_, True), np.eye(len(y)))
+        loo = np.asarray(gpr.alpha_).ravel() / np.diag(kinv) * y_std  # y_i - mean_{-i}(x_i)
+        sst = float(np.sum((y - y.mean()) ** 2))
+        press = float(np.sum(loo ** 2))
+        return {
+            "n": int(len(y)),
+            "n_dropped": int(n_dropped),
+            "kernel": KERNEL,
+            "signal_std": float(np.sqrt(np.exp(self.model.theta[0])) * y_std),
+            "length_scale_coded": {f: float(v) for f, v in zip(self.factors, np.exp(self.model.theta[1:]))},
+            "length_scale_natural": self.length_scales,
+            "y_mean": float(np.atleast_1d(gpr._y_train_mean)[0]),
+            "y_std": y_std,
+            "log_marginal_likelihood": self.model.log_marginal_likelihood,
+            "loo_rmse": float(np.sqrt(press / len(y))),
+            "loo_max_abs_error": float(np.max(np.abs(loo))),
+            "pred_r2": 1.0 - press / sst if sst > 0 else float("nan"),
+            "optimizer_notes": list(notes),
+        }
+
+    # -------------------------------------------------------------- verdict
+    @property
+    def adequacy(self) -> str:
+        """Plain-language verdict: leave-one-out predicted R² and, once set, the validation."""
+        th = ADEQUACY_THRESHOLDS
+        pr2 = self.stats.get("pred_r2")
+        problems = []
+        if pr2 is None or not np.isfinite(pr2):
+            problems.append("leave-one-out predicted R² is not available")
+        elif pr2 < th["pred_r2_min"]:
+            problems.append(f"leave-one-out predicted R² = {pr2:.3f} < {th['pred_r2_min']:.2f}")
+        problems += self._validation_problems(th)
+        v = self.validation
+        if problems:
+            return "NOT adequate: " + "; ".join(problems)
+        if not v:
+            return (f"adequate on leave-one-out (predicted R² = {pr2:.3f}); "
+                    "not yet checked on held-out runs")
+        return (f"adequate: validation RMSE {v['rmse_pct_of_range']:.1f}% and largest error "
+                f"{v['max_abs_error_pct_of_range']:.1f}% of the response range on {v['n']} held-out runs; "
+                f"leave-one-out predicted R² = {pr2:.3f}")
+
+    # ---------------------------------------------------------- text and file
+    def _summary(self) -> str:
+        s = self.stats
+        u = f" [{self.response_unit}]" if self.response_unit else ""
+        out = [f"Gaussian-process surrogate for {self.response}{u} in {', '.join(self.factors)}",
+               f"Kernel: {KERNEL}; scikit-learn GaussianProcessRegressor, normalize_y, nugget "
+               f"{self.model.nugget:g}, {self.model.restarts} optimiser restarts (random_state "
+               f"{self.model.random_state})",
+               f"Runs used: {s.get('n')}" + (f" ({s['n_dropped']} dropped)" if s.get("n_dropped") else ""),
+               "Coding: coded = (natural - centre) / half-range"]
+        for f in self.factors:
+            lo, hi = self.coding[f]
+            unit = f" [{self.units[f]}]" if self.units[f] else ""
+            out.append(f"  {f}{unit}: {lo:g} .. {hi:g}; length scale {s['length_scale_natural'][f]:.4g}"
+                       f" ({s['length_scale_coded'][f]:.4g} coded)")
+        out.append(f"Signal standard deviation: {s['signal_std']:.4g}{u}; log-marginal likelihood "
+                   f"{s['log_marginal_likelihood']:.4f}")
+        out.append(f"Leave-one-out: RMSE {s['loo_rmse']:.4g}{u}, largest error {s['loo_max_abs_error']:.4g}{u}, "
+                   f"predicted R² {s['pred_r2']:.4f}")
+        for n in s.get("optimizer_notes") or []:
+            out.append(f"Optimiser note: {n}")
+        v = self.validation
+        if v:
+            out.append(f"Validation on {v['n']} held-out runs: RMSE {v['rmse']:.4g}{u} "
+                       f"({v['rmse_pct_of_range']:.1f}% of range), largest error {v['max_abs_error']:.4g}{u}")
+        out.append(f"Verdict: {self.adequacy}")
+        return "\n".join(out) + "\n"
+
+    def _document(self) -> dict:
+        import sklearn  # noqa: F401 - the version is part of the record
+
+        m = self.model
+        doc = self._header()
+        doc.update({
+            "response": {"name": self.response, "unit": self.response_unit,
+                         "observed_range": list(self.response_range)},
+            "factors": self._factors_doc(),
+            "coding": {"source": self.coding_source, "rule": CODING_RULE},
+            "model": {
+                "kernel": KERNEL,
+                "theta": m.theta.tolist(),
+                "nugget": m.nugget,
+                "normalize_y": True,
+                "restarts": m.restarts,
+                "random_state": m.random_state,
+                "log_marginal_likelihood": m.log_marginal_likelihood,
+                "X_train_coded": m.X.tolist(),
+                "y_train": m.y.tolist(),
+            },
+            "statistics": m.stats,
+        })
+        doc.update(self._trailer())
+        return doc
+
+    @classmethod
+    def _from_document(cls, doc: dict) -> "GaussianProcessSurrogate":
+        info = info_from_document(doc)
+        model = doc["model"]
+        k = len(info.factors)
+        X = np.asarray(model["X_train_coded"], dtype=float).reshape(-1, k)
+        y = np.asarray(model["y_train"], dtype=float)
+        stats_ = dict(doc.get("statistics") or {})
+        fit = GPFit(theta=np.asarray(model["theta"], dtype=float), X=X, y=y,
+                    nugget=float(model["nugget"]), restarts=int(model["restarts"]),
+                    random_state=int(model["random_state"]),
+                    log_marginal_likelihood=float(_jsonio.nan(model["log_marginal_likelihood"])),
+                    stats=stats_)
+        return cls(info, fit, validation=load_validation(doc), limit_check=doc.get("limit_check"))
+
+
+#: The registry entry of this kind (see :data:`surrogate.kinds.KINDS`).
+KIND = KindSpec(GaussianProcessSurrogate, fit_gp, OPTIONS, check_options)
+
+__all__ = ["GaussianProcessSurrogate", "GPFit", "fit_gp", "KIND", "OPTIONS", "KERNEL"]
