@@ -219,8 +219,9 @@ class GaussianProcessSurrogate(Surrogate):
         return mean - half, mean + half
 
     def _bound(self, coded, level):
+        # the upper one-sided prediction bound of a new run, as for the quadratic
         mean, std = self._mean_std(coded, True)
-        return mean + stats.norm.ppf(level) * std
+        return mean + stats.norm.ppf(level) * np.sqrt(std ** 2 + self._noise_variance())
 
     def _statistics(self, n_dropped: int, notes: list) -> dict:
         """Leave-one-out residuals in closed form (Rasmussen & Williams, eq. 5.12), normalisation."""
