@@ -10,21 +10,29 @@ from doe.errors import SurrogateError
 
 def add_parser(sub, name: str) -> None:
     p = sub.add_parser(
-        name, help="fit a quadratic response surface to a results table and print its summary",
+        name, help="fit a surrogate (quadratic response surface or GP) to a results table and print its summary",
         description="Fit the full second-order model by least squares (statsmodels) in coded "
                     "units and print coefficients, ANOVA, R², lack of fit, canonical analysis and "
-                    "the adequacy verdict. Rows whose response is missing (failed runs) are dropped.")
+                    "the adequacy verdict, or (--kind gp) a Gaussian process. Rows whose response "
+                    "is missing (failed runs) are dropped.")
     p.add_argument("table", type=Path, help="results table (CSV) with one row per run")
     p.add_argument("--factors", required=True, help="comma-separated factor columns, e.g. friction,mass")
     p.add_argument("--response", required=True, help="response column, e.g. peak_force")
     p.add_argument("--coding", default=None,
                    help="factor ranges mapped to coded -1/+1, e.g. friction=0:10,mass=10:50 "
                         "(default: each factor's min and max in the table)")
-    p.add_argument("--transform", choices=("log", "boxcox"), default=None, help="response transform")
+    p.add_argument("--kind", default="quadratic",
+                   help="surrogate kind: quadratic (default, the paper's) or gp (Gaussian process)")
+    p.add_argument("--transform", choices=("log", "boxcox"), default=None,
+                   help="response transform (quadratic only)")
     p.add_argument("--reduce", action="store_true",
                    help="hierarchical backward elimination of terms with p > --alpha")
     p.add_argument("--alpha", type=float, default=0.05, help="significance level (default 0.05)")
     p.add_argument("--response-unit", default="N", help="unit of the response (default N)")
+    p.add_argument("--target", type=float, default=None,
+                   help="the question's response threshold, stored for doe limit/window (e.g. 120)")
+    p.add_argument("--side", choices=("upper", "lower"), default=None, help="the question's side, stored")
+    p.add_argument("--solve", default=None, help="the question's solve factor, stored")
     p.add_argument("--out", type=Path, default=None, help="write the surrogate JSON here")
     p.set_defaults(func=run)
 
@@ -68,9 +76,13 @@ def run(args: argparse.Namespace) -> int:
         missing = pd.to_numeric(table[args.response], errors="coerce").isna()
         if missing.any():
             notes.append(f"note: {int(missing.sum())} rows with no {args.response} (NaN) dropped")
-    rs = surrogate.fit(table, factors, args.response, coding=parse_coding(args.coding),
-                       response_unit=args.response_unit, transform=args.transform,
-                       reduce=args.reduce, alpha=args.alpha)
+    options = {}
+    if args.kind == "quadratic" or args.transform or args.reduce:
+        # only the quadratic has these options; asking another kind for them is an error
+        options = {"transform": args.transform, "reduce": args.reduce, "alpha": args.alpha}
+    rs = surrogate.fit(table, factors, args.response, kind=args.kind, coding=parse_coding(args.coding),
+                       response_unit=args.response_unit, target=args.target, side=args.side,
+                       solve=args.solve, **options)
     for n in notes:
         print(n)
     print(rs.summary(), end="")

@@ -22,15 +22,18 @@ def add_parser(sub, name: str) -> None:
     p = sub.add_parser(name, help=_HELP[name], description=_HELP[name].capitalize() +
                        ", within the factor's design range, from a saved surrogate (JSON).")
     p.add_argument("surrogate", type=Path, help="surrogate file written by doe fit --out or doe run")
-    p.add_argument("--solve", required=True, help="factor to solve for")
+    p.add_argument("--solve", default=None,
+                   help="factor to solve for (default: the question stored in the surrogate)")
     if name != "optimum":
-        p.add_argument("--target", default="120", help="response threshold (default 120)")
+        p.add_argument("--target", default=None,
+                       help="response threshold (default: the target stored in the surrogate)")
     if name == "limit":
         p.add_argument("--confidence", default=None,
                        help="use the upper one-sided prediction bound at this confidence, e.g. 0.95")
-        p.add_argument("--side", choices=("upper", "lower"), default="upper",
-                       help="upper: the largest feasible value (an acceleration, default); lower: the "
-                            "smallest (a factor the response falls with, e.g. a motion time)")
+        p.add_argument("--side", choices=("upper", "lower"), default=None,
+                       help="upper: the largest feasible value (an acceleration); lower: the smallest "
+                            "(a factor the response falls with, e.g. a motion time); default: the side "
+                            "stored in the surrogate, else upper")
     p.add_argument("--set", action="append", default=[], metavar="FACTOR=VALUE",
                    help="value of another factor; repeat for each")
     p.set_defaults(func=run, inversion=name)
@@ -65,6 +68,12 @@ def run(args: argparse.Namespace) -> int:
 
     rs = surrogate.load(args.surrogate)
     fixed = parse_sets(args.set)
+    q = rs.question
+    if args.solve is None:
+        args.solve = q.solve if q is not None else None
+        if args.solve is None:
+            raise SurrogateError(f"--solve FACTOR is needed: {args.surrogate} stores no solve factor; "
+                                 f"factors are {rs.factors}")
     if args.solve not in rs.factors:
         raise SurrogateError(f"--solve {args.solve!r} is not a factor of {args.surrogate}; "
                              f"factors are {rs.factors}")
@@ -74,6 +83,12 @@ def run(args: argparse.Namespace) -> int:
     missing = [f for f in rs.factors if f != args.solve and f not in fixed]
     if missing:
         raise SurrogateError(f"missing --set {missing[0]}=VALUE (every factor but {args.solve!r} needs a value)")
+    if args.inversion != "optimum" and args.target is None:
+        if q is None or q.target is None:
+            raise SurrogateError(f"--target VALUE is needed: {args.surrogate} stores no target")
+        args.target = repr(q.target)
+    if args.inversion == "limit" and args.side is None:
+        args.side = (q.side if q is not None else None) or "upper"
     unit = rs.units.get(args.solve, "")
     runit = rs.response_unit
     where = ", ".join(f"{k} = {v:g}" for k, v in fixed.items())

@@ -47,8 +47,8 @@ def test_limit_window_optimum_commands(saved, capsys):
     text = capsys.readouterr().out
     lim = rs.limit("acceleration", 120.0, friction=10.0, mass=30.0)
     assert f"value:     {lim.value:.10g}" in text and f"status:    {lim.status}" in text
-    assert main(["limit", js, "--solve", "acceleration", "--set", "friction=10", "--set", "mass=30",
-                 "--confidence", "0.95"]) == 0
+    assert main(["limit", js, "--solve", "acceleration", "--target", "120", "--set", "friction=10",
+                 "--set", "mass=30", "--confidence", "0.95"]) == 0
     assert "bound:" in capsys.readouterr().out
     assert main(["window", js, "--solve", "friction", "--target", "120", "--set", "mass=30",
                  "--set", "acceleration=1.5"]) == 0
@@ -84,3 +84,37 @@ def test_fit_errors(saved, capsys, tmp_path):
     assert "must look like name=low:high" in capsys.readouterr().err
     assert main(["limit", str(tmp_path / "none.json"), "--solve", "a"]) == 2
     assert "none.json: surrogate file not found" in capsys.readouterr().err
+
+
+def test_inversion_defaults_to_the_stored_question(saved, capsys, tmp_path):
+    folder, table = saved
+    out = tmp_path / "q.json"
+    assert main(["fit", str(table), "--factors", "friction,mass,acceleration", "--response", "peak_force",
+                 "--coding", "friction=0:20,mass=10:50,acceleration=0.5:3", "--target", "110",
+                 "--solve", "acceleration", "--side", "upper", "--out", str(out)]) == 0
+    capsys.readouterr()
+    rs = surrogate.load(out)
+    assert (rs.question.target, rs.question.side, rs.question.solve) == (110.0, "upper", "acceleration")
+    assert main(["limit", str(out), "--set", "friction=10", "--set", "mass=30"]) == 0
+    text = capsys.readouterr().out
+    lim = rs.limit("acceleration", 110.0, friction=10.0, mass=30.0)
+    assert "peak_force <= 110" in text and f"value:     {lim.value:.10g}" in text
+    # neither given nor stored: one line, exit 2
+    bare = str(folder / "fitted.json")
+    assert main(["limit", bare, "--solve", "acceleration", "--set", "friction=1", "--set", "mass=2"]) == 2
+    err = capsys.readouterr().err
+    assert "--target VALUE is needed" in err and err.count("\n") == 1
+    assert main(["window", bare, "--target", "100", "--set", "friction=1", "--set", "mass=2"]) == 2
+    assert "--solve FACTOR is needed" in capsys.readouterr().err
+
+
+def test_fit_gp_kind(saved, capsys, tmp_path):
+    _, table = saved
+    out = tmp_path / "gp.json"
+    assert main(["fit", str(table), "--factors", "friction,mass,acceleration", "--response", "peak_force",
+                 "--kind", "gp", "--out", str(out)]) == 0
+    assert "Gaussian-process surrogate" in capsys.readouterr().out
+    assert surrogate.load(out).kind == "gp"
+    assert main(["fit", str(table), "--factors", "friction,mass", "--response", "peak_force",
+                 "--kind", "gp", "--transform", "log"]) == 2
+    assert "option 'transform' is not known to the gp kind" in capsys.readouterr().err
