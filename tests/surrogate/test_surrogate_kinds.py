@@ -34,7 +34,8 @@ CODING = {"a": A_RANGE, "b": B_RANGE}
 
 @pytest.fixture(scope="module", params=["quadratic", "gp"])
 def bump_fit(request):
-    return surrogate.fit(_table(bump), ["a", "b"], "y", kind=request.param, coding=CODING)
+    fast = {"restarts": 1} if request.param == "gp" else {}
+    return surrogate.fit(_table(bump), ["a", "b"], "y", kind=request.param, coding=CODING, **fast)
 
 
 def test_gp_interpolates_a_known_function_at_its_training_points():
@@ -90,7 +91,8 @@ def test_first_crossing_never_jumps_an_infeasible_band(bump_fit):
 
 @pytest.mark.parametrize("kind", ["quadratic", "gp"])
 def test_infeasible_start_gives_no_limit(kind):
-    rs = surrogate.fit(_table(dip), ["a", "b"], "y", kind=kind, coding=CODING)
+    fast = {"restarts": 1} if kind == "gp" else {}  # one restart finds this simple optimum
+    rs = surrogate.fit(_table(dip), ["a", "b"], "y", kind=kind, coding=CODING, **fast)
     r = rs.limit("a", 120.0, b=0.5)  # 300 N at a = 0.5, feasible only on the band
     assert r.status == "low_infeasible" and np.isnan(r.value)
     assert rs.limit("a", 90.0, b=0.5).status == "none_feasible"
