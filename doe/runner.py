@@ -29,6 +29,7 @@ import pandas as pd
 from doe.design import (check_domain, design_table, make_design, points_for_backend, to_natural,
                         validation_points)
 from doe.errors import USER_ERRORS, HobmError, ParameterError, StudyError, TrajectoryError
+from doe.limits import limit_checks, true_limit  # noqa: F401  (doe.runner.true_limit stays importable)
 from doe.store import ResultStore, StoredRun, run_key, write_csv, write_json
 from doe.study import Study, load_study
 
@@ -443,92 +444,3 @@ def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_h
     rs.save(out / "surrogate.json")
     files.append(out / "surrogate.json")
     return rs, files
-
-
-def true_limit(plan: Plan, camp: _Campaign, point: dict[str, float]) -> dict[str, Any]:
-    """The simulator's own limit of the solve factor at ``point`` (the other factors).
-
-    The largest (``[analysis] side = "lower"``: smallest) value of
-    ``[analysis] solve`` within [low, high] whose response stays at or below
-    ``[analysis] target``, found by ``scipy.optimize.brentq`` on the simulator
-    (each evaluation one stored run). It assumes the response rises with the
-    solve factor (falls, with ``side = "lower"``), so the root is the limit.
-
-    Returns
-    -------
-    dict
-        ``true_limit`` (natural units, NaN when none), ``true_status`` ("inside",
-        "all_feasible" (the limit is the range's high end, or low end), "none_feasible", or
-        "simulation failed: ..." — the surrogate's vocabulary),
-        ``evaluations``.
-    """
-    from scipy.optimize import brentq
-
-    study, an = plan.study, plan.study.analysis
-    solve = study.factor(an.solve)
-    evals = [0]
-
-    def g(x: float) -> float:
-        nat = {f.name: (x if f.name == an.solve else point[f.name]) for f in study.factors}
-        params = {f.parameter: float(nat[f.name]) for f in study.factors}
-        run = camp.ensure([params], "limit", quiet=True)[run_key(plan.fingerprint, params)]
-        evals[0] += 1
-        if run.status != "done":
-            raise _SimFailed(run.reason)
-        return float(run.responses[an.response]) - an.target
-
-    # side "upper": the response rises with the factor, the limit is the largest
-    # feasible value; "lower": it falls, the limit is the smallest feasible value.
-    # `edge` is the limit when the whole range is feasible, `start` the other end.
-    upper = an.side == "upper"
-    edge = solve.high if upper else solve.low
-    try:
-        g_lo, g_hi = g(solve.low), g(solve.high)
-        g_edge, g_start = (g_hi, g_lo) if upper else (g_lo, g_hi)
-        if g_edge <= 0:
-            value, status = edge, "all_feasible"
-        elif g_start > 0:
-            value, status = math.nan, "none_feasible"
-        else:
-            value = brentq(g, solve.low, solve.high, xtol=1e-9 * (solve.high - solve.low),
-                           rtol=1e-12)
-            status = "inside"
-    except _SimFailed as exc:
-        value, status = math.nan, f"simulation failed: {exc}"
-    return {"true_limit": float(value), "true_status": status, "evaluations": evals[0]}
-
-
-class _SimFailed(Exception):
-    pass
-
-
-def limit_checks(plan: Plan, camp: _Campaign, rs) -> list[dict[str, Any]]:
-    """Surrogate limit against the simulator's at each ``[analysis] limit_checks`` point.
-
-    Returns
-    -------
-    list of dict
-        One per point: the other factors' values, ``true_limit``,
-        ``surrogate_limit``, ``error`` (surrogate - true, natural units of the
-        solve factor), ``true_status``, ``surrogate_status``, ``evaluations``.
-    """
-    an = plan.study.analysis
-    rows = []
-    t0 = time.perf_counter()
-    if camp.progress:
-        camp.progress(ProgressEvent("limit", 0, len(an.limit_checks), 0.0))
-    for k, point in enumerate(an.limit_checks, 1):
-        row: dict[str, Any] = dict(point)
-        row.update(true_limit(plan, camp, point))
-        if camp.progress:
-            camp.progress(ProgressEvent("limit", k, len(an.limit_checks), time.perf_counter() - t0))
-        res = rs.limit(an.solve, target=an.target, side=an.side, **point)
-        value = np.asarray(getattr(res, "value", res), dtype=float).reshape(-1)[0]
-        row["surrogate_limit"] = float(value)
-        status = getattr(res, "status", "")
-        row["surrogate_status"] = str(np.asarray(status).reshape(-1)[0]) if status is not None else ""
-        row["error"] = row["surrogate_limit"] - row["true_limit"]
-        rows.append(row)
-    order = list(an.limit_checks[0]) + ["true_limit", "surrogate_limit", "error", "true_status",
-                                        "surrogate_status", "evaluations"]
-    return [{k: r[k] for k in order} for r in rows]
