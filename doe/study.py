@@ -555,20 +555,45 @@ def _center(t: _Table, pair: bool) -> tuple[int, int]:
     return (c, 0)
 
 
+#: levels of each other factor in the default limit-check and refinement grids
+GRID_LEVELS = 5
+
+
+def grid_points(factors, levels: int | tuple[int, ...] = GRID_LEVELS) -> tuple[dict[str, float], ...]:
+    """Full-factorial grid over the design ranges of ``factors`` (first factor slowest).
+
+    Parameters
+    ----------
+    factors : sequence of Factor
+    levels : int or tuple of int
+        Evenly spaced levels from ``low`` to ``high`` (ends included), per factor.
+
+    Returns
+    -------
+    tuple of dict
+        Factor name -> natural value; empty when ``factors`` is.
+    """
+    import itertools
+
+    import numpy as np
+
+    factors = list(factors)
+    if not factors:
+        return ()
+    if isinstance(levels, int):
+        levels = (levels,) * len(factors)
+    axes = [[float(v) for v in np.linspace(f.low, f.high, n)] for f, n in zip(factors, levels)]
+    return tuple({f.name: v for f, v in zip(factors, combo)} for combo in itertools.product(*axes))
+
+
 def _limit_checks(an: _Table, factors: list[Factor], solve: str | None
                   ) -> tuple[dict[str, float], ...]:
     if solve is None:
         return ()
     others = [f for f in factors if f.name != solve]
     if not an.has("limit_checks"):
-        if not others:
-            return ()
-        # the centre and two opposite corners of the other factors' region
-        return (
-            {f.name: f.center for f in others},
-            {f.name: f.low for f in others},
-            {f.name: f.high for f in others},
-        )
+        # a grid over the other factors' region: the check sees all of it
+        return grid_points(others, GRID_LEVELS)
     raw = an.data["limit_checks"]
     names = [f.name for f in others]
     if not isinstance(raw, list):

@@ -110,9 +110,11 @@ def test_study_loader_defaults(write_study):
     s = load_study(write_study())
     assert s.output.as_posix() == "reports/fake_ccd" and s.model == "fake_hobm"
     assert s.design.center == (1, 0) and s.analysis.solve == "acceleration"
-    assert s.analysis.limit_checks == ({"friction": 8.0, "mass": 35.0},
-                                       {"friction": 4.0, "mass": 20.0},
-                                       {"friction": 12.0, "mass": 50.0})
+    # a 5 x 5 grid over (friction, mass), ends included, friction slowest
+    checks = s.analysis.limit_checks
+    assert len(checks) == 25 and checks[0] == {"friction": 4.0, "mass": 20.0}
+    assert checks[1] == {"friction": 4.0, "mass": 27.5} and checks[-1] == {"friction": 12.0, "mass": 50.0}
+    assert sorted({p["friction"] for p in checks}) == [4.0, 6.0, 8.0, 10.0, 12.0]
     assert s.fixed == {"cruise_speed": 0.6} and s.factor("mass").parameter == "payload_mass"
     with pytest.raises(Exception):
         s.seed = 3  # frozen

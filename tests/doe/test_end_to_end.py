@@ -36,7 +36,7 @@ def test_doe_run_writes_every_output_and_true_limits_are_simulator_roots(tmp_pat
     assert sur["study_hash"] == study["study_hash"]
 
     checks = pd.read_csv(out / "limit_check.csv")
-    assert len(checks) == 3  # default: centre and two corners of (friction, mass)
+    assert len(checks) == 25  # default: a 5 x 5 grid over (friction, mass)
     assert list(checks.columns[:2]) == ["friction", "mass"]
     assert checks.error.tolist() == pytest.approx((checks.surrogate_limit - checks.true_limit).tolist())
     # an "inside" true limit is a root of the simulator: simulate there and find the target
