@@ -244,11 +244,18 @@ def surrogate_limits(rs, an, points: Sequence[Mapping[str, float]], confidence: 
     return value, status
 
 
-def limit_checks(plan, camp, rs) -> list[dict[str, Any]]:
+def point_key(point: Mapping[str, float]) -> tuple:
+    """A hashable form of a point of the other factors (for reusing truths)."""
+    return tuple(sorted((k, float(v)) for k, v in point.items()))
+
+
+def limit_checks(plan, camp, rs, truths_out: dict | None = None) -> list[dict[str, Any]]:
     """Surrogate limit against the simulator's at each ``[analysis] limit_checks`` point.
 
     The simulator's limits of all points are found together (see
     :func:`true_limits`), each warm-started at the surrogate's limit.
+    ``truths_out``, when given, receives each point's :func:`true_limits` row
+    (with its store keys) under :func:`point_key`.
 
     Returns
     -------
@@ -273,6 +280,8 @@ def limit_checks(plan, camp, rs) -> list[dict[str, Any]]:
 
     truths = true_limits(plan, camp, checks, hints=list(values), on_round=on_round)
     rows = []
+    if truths_out is not None:
+        truths_out.update((point_key(p), t) for p, t in zip(checks, truths))
     for point, truth, v, s in zip(checks, truths, values, statuses):
         row: dict[str, Any] = dict(point)
         row.update(true_limit=truth["true_limit"], surrogate_limit=float(v),

@@ -363,7 +363,8 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
         files.extend(more)
     else:
         notes.append("fit skipped ([analysis] fit = false)")
-    phases["fit"] = time.perf_counter() - t - phases.get("limit_check", 0.0)
+    phases["fit"] = (time.perf_counter() - t - phases.get("limit_check", 0.0)
+                     - phases.get("refine", 0.0))
 
     if hasattr(plan.backend, "write_nominal_outputs"):
         files.extend(Path(p) for p in plan.backend.write_nominal_outputs(plan.prepared, out) or ())
@@ -436,11 +437,34 @@ def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_h
         rs.validate(vdone)
     files = []
     t = time.perf_counter()
+    truths: dict = {}
     if an.limit_checks:
-        checks = limit_checks(plan, camp, rs)
+        checks = limit_checks(plan, camp, rs, truths_out=truths)
         rs.limit_check = checks
         files.append(write_csv(pd.DataFrame(checks), out / "limit_check.csv"))
     phases["limit_check"] = time.perf_counter() - t
-    rs.save(out / "surrogate.json")
-    files.append(out / "surrogate.json")
-    return rs, files
+    if study.refine is None:
+        rs.save(out / "surrogate.json")
+        files.append(out / "surrogate.json")
+        return rs, files
+    # [refine]: surrogate.json becomes the refined surrogate, the paper's quadratic is kept
+    from doe.refine import run_refinement
+
+    t = time.perf_counter()
+    seen = set(camp.keys(points_for_backend(done[names], study.factors)))
+    if validation is not None:
+        seen |= set(camp.keys(points_for_backend(vdone[names], study.factors)))
+    for tr in truths.values():
+        seen.update(tr["keys"])
+    res, more = run_refinement(
+        plan, camp, rs, done, vdone if validation is not None else None,
+        dict(coding={f.name: (f.low, f.high) for f in study.factors},
+             units={f.name: f.units for f in study.factors},
+             response_unit=plan.backend.responses.get(an.response, ""), study_hash=study_hash),
+        out, seen, known=truths)
+    files.extend(more)
+    notes.append(f"refinement ({study.refine.kind}) stopped at the {res.stop}: max relative "
+                 f"limit error {res.rounds.max_rel_error.iloc[-1]:.3g} on "
+                 f"{len(res.limits)} grid points after {res.rounds.refine_runs.iloc[-1]} new runs")
+    phases["refine"] = time.perf_counter() - t
+    return res.surrogate, files

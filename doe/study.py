@@ -156,6 +156,39 @@ class Analysis:
 
 
 @dataclass(frozen=True)
+class Refine:
+    """The ``[refine]`` table: sequential refinement against the simulator (``doe.refine``).
+
+    Attributes
+    ----------
+    tolerance : float
+        Relative limit error to reach on every grid point (0.01: 1 %).
+    budget : int
+        New simulations refinement may add to the training runs.
+    batch : int
+        New simulations per round (simulated in parallel).
+    grid : tuple of dict
+        Points of the other factors where the limit must hold (checked against
+        the simulator's own limit, never trained on).
+    grid_levels : tuple of int or None
+        Levels per other factor when ``grid`` is a level grid; None for an
+        explicit list of points.
+    kind : str
+        Surrogate kind refined (``surrogate.fit(..., kind=kind)``).
+    confidence : float
+        Level of the conservative limit (``rs.limit(..., confidence=)``).
+    """
+
+    tolerance: float = 0.01
+    budget: int = 200
+    batch: int = 8
+    grid: tuple[Mapping[str, float], ...] = ()
+    grid_levels: tuple[int, ...] | None = None
+    kind: str = "quadratic"
+    confidence: float = 0.95
+
+
+@dataclass(frozen=True)
 class Execution:
     """The ``[execution]`` table.
 
@@ -196,6 +229,7 @@ class Study:
     responses: tuple[str, ...]
     analysis: Analysis
     execution: Execution = field(default_factory=Execution)
+    refine: Refine | None = None
 
     @property
     def factor_names(self) -> list[str]:
@@ -215,6 +249,10 @@ class Study:
         d["path"] = str(self.path)
         d["output"] = str(self.output)
         d["limit_checks"] = [dict(p) for p in self.analysis.limit_checks]
+        if self.refine is None:
+            d.pop("refine")  # a study without [refine] hashes as before the table existed
+        else:
+            d["refine"]["grid"] = [dict(p) for p in self.refine.grid]
         return d
 
     def hash(self, fingerprint: str = "") -> str:
@@ -341,7 +379,7 @@ def load_study(path, backend=None) -> Study:
         raise StudyError(path, None, f"TOML syntax error: {exc}") from None
 
     top = _Table(path, "", raw, ("study", "factors", "design", "model", "trajectory",
-                                 "responses", "analysis", "execution"))
+                                 "responses", "analysis", "execution", "refine"))
     st = _Table(path, "study", top.required("study"),
                 ("name", "description", "seed", "output", "model"))
     name = st.str("name", required=True)
@@ -426,6 +464,7 @@ def load_study(path, backend=None) -> Study:
                           validation_runs=validation_runs, limit_checks=limit_checks,
                           fit=fit, traces=traces, side=side),
         execution=execution,
+        refine=_refine(path, top, factors, solve, fit),
     )
 
 
@@ -586,21 +625,21 @@ def grid_points(factors, levels: int | tuple[int, ...] = GRID_LEVELS) -> tuple[d
     return tuple({f.name: v for f, v in zip(factors, combo)} for combo in itertools.product(*axes))
 
 
-def _limit_checks(an: _Table, factors: list[Factor], solve: str | None
-                  ) -> tuple[dict[str, float], ...]:
+def _limit_checks(an: _Table, factors: list[Factor], solve: str | None,
+                  name: str = "limit_checks") -> tuple[dict[str, float], ...]:
     if solve is None:
         return ()
     others = [f for f in factors if f.name != solve]
-    if not an.has("limit_checks"):
+    if not an.has(name):
         # a grid over the other factors' region: the check sees all of it
         return grid_points(others, GRID_LEVELS)
-    raw = an.data["limit_checks"]
+    raw = an.data[name]
     names = [f.name for f in others]
     if not isinstance(raw, list):
-        raise an.error("limit_checks", f"expected an array of points, found {_kind(raw)} {raw!r}")
+        raise an.error(name, f"expected an array of points, found {_kind(raw)} {raw!r}")
     points = []
     for i, p in enumerate(raw):
-        key = f"limit_checks[{i}]"
+        key = f"{name}[{i}]"
         if isinstance(p, dict):
             if sorted(p) != sorted(names):
                 raise an.error(key, f"expected values for exactly {names}, found {p!r}")
@@ -621,3 +660,56 @@ def _limit_checks(an: _Table, factors: list[Factor], solve: str | None
             point[f.name] = float(v)
         points.append(point)
     return tuple(points)
+
+
+def _refine(path: Path, top: _Table, factors: list[Factor], solve: str | None,
+            fit: bool) -> Refine | None:
+    """The ``[refine]`` table, or None when the study has none."""
+    if "refine" not in top.data:
+        return None
+    t = _Table(path, "refine", top.data["refine"],
+               ("tolerance", "budget", "batch", "grid", "kind", "confidence"))
+    if solve is None:
+        raise StudyError(path, "refine", "refinement needs [analysis] solve (the factor whose "
+                                         "limit is refined)")
+    if not fit:
+        raise StudyError(path, "refine", "refinement needs [analysis] fit = true")
+    tolerance = t.number("tolerance", 0.01)
+    if not 0.0 < tolerance < 1.0:
+        raise t.error("tolerance", f"expected a relative error in (0, 1), e.g. 0.01 for 1 %, "
+                                   f"found {tolerance:g}")
+    budget = t.int("budget", 200, minimum=0)
+    batch = t.int("batch", 8, minimum=1)
+    confidence = t.number("confidence", 0.95)
+    if not 0.5 < confidence < 1.0:
+        raise t.error("confidence", f"expected a level in (0.5, 1), e.g. 0.95, found {confidence:g}")
+    from doe.refine import available_kinds, default_kind
+
+    kinds = available_kinds()
+    kind = t.choice("kind", kinds, default_kind())
+    others = [f for f in factors if f.name != solve]
+    if not others:
+        raise StudyError(path, "refine", "refinement needs at least one factor besides "
+                                         f"[analysis] solve = {solve!r}")
+    raw = t.data.get("grid", GRID_LEVELS)
+    bad = t.error("grid", f"expected a level count >= 2, one per other factor "
+                          f"({', '.join(f.name for f in others)}), or an array of points, "
+                          f"found {raw!r}")
+    if isinstance(raw, bool):
+        raise bad
+    if isinstance(raw, int):
+        raw = [raw] * len(others)
+    if isinstance(raw, list) and raw and all(isinstance(x, int) and not isinstance(x, bool)
+                                             for x in raw):
+        if len(raw) != len(others) or any(x < 2 for x in raw):
+            raise bad
+        levels = tuple(raw)
+        grid = grid_points(others, levels)
+    elif isinstance(raw, list) and raw:
+        # explicit points, as [analysis] limit_checks takes them
+        grid = _limit_checks(t, factors, solve, name="grid")
+        levels = None
+    else:
+        raise bad
+    return Refine(tolerance=tolerance, budget=budget, batch=batch, grid=grid,
+                  grid_levels=levels, kind=kind, confidence=confidence)

@@ -169,6 +169,10 @@ class StudyFolder:
 
 def _load_surrogates(folder: Path) -> dict[str, Any]:
     paths = sorted(folder.glob("surrogate*.json"))
+    if folder / "surrogate_quadratic.json" in paths:
+        # a refined folder ([refine]): the report's diagnostics are the paper's quadratic;
+        # surrogate.json holds the refined surrogate (refine.csv, limits.csv)
+        paths.remove(folder / "surrogate.json") if folder / "surrogate.json" in paths else None
     if not paths:
         return {}
     try:
@@ -184,6 +188,8 @@ def _load_surrogates(folder: Path) -> dict[str, Any]:
         out[rs.response] = rs
     # the study's first response first: surrogate.json is the primary one
     primary = folder / "surrogate.json"
+    if primary not in paths:
+        primary = folder / "surrogate_quadratic.json"
     if primary in paths:
         first = surrogate.load(primary).response
         out = {first: out[first], **{k: v for k, v in out.items() if k != first}}

@@ -15,7 +15,7 @@ model = "refine_fake"
 name = "friction"
 units = "N*m"
 low = 5.0
-high = 15.0
+high = {friction_high}
 
 [[factors]]
 name = "mass"
@@ -51,9 +51,10 @@ validation_runs = {validation}
 
 
 def study_text(shape="dip", mirror=0.0, side="upper", validation=0, model_extra="",
-               analysis_extra="", tail=""):
+               analysis_extra="", tail="", friction_high=15.0):
     return DIP_STUDY.format(shape=shape, mirror=mirror, side=side, validation=validation,
-                            model_extra=model_extra, analysis_extra=analysis_extra) + tail
+                            model_extra=model_extra, analysis_extra=analysis_extra,
+                            friction_high=friction_high) + tail
 
 
 @contextlib.contextmanager

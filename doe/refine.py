@@ -1,0 +1,341 @@
+"""Sequential refinement of a surrogate against the simulator (the ``[refine]`` table).
+
+The paper's quadratic on a 15-point CCD cannot follow a response that is the
+larger of two smooth mechanisms. Refinement fits a more flexible kind
+(``[refine] kind``) and adds simulations where its limit is least certain,
+until the limit agrees with the simulator's own to ``tolerance`` on a grid of
+the other factors it never trained on, or ``budget`` runs are spent.
+
+Two grids of the other factors are used, and kept apart:
+
+*check grid* (``[refine] grid``, by default 5 levels of each other factor)
+    where the limit must hold. The simulator's own first-crossing limit
+    (:func:`doe.limits.true_limits`) is found there once, warm-started at the
+    first surrogate's limit; those runs never train the surrogate, so every
+    round's error on this grid is an out-of-sample error.
+*candidate grid*
+    the points of the grid with ``2 n - 1`` levels per factor (the check
+    grid's levels and the midpoints between them) that are not check points.
+    New runs are placed here, on the current predicted contour: at
+    (candidate, predicted limit). A run on the contour is the most informative
+    one for the limit there.
+
+Each round (all deterministic: the same study gives the same numbers on any
+worker count, and a rerun after ``kill -9`` replays the stored runs):
+
+1. fit ``kind`` on the training runs (design, validation and earlier rounds);
+2. compare its limit with the simulator's on the check grid: the maximum and
+   median relative error, points above the tolerance, status mismatches (one
+   row of ``refine.csv``); stop at the tolerance, or when the next batch would
+   pass the budget;
+3. score each candidate by how uncertain its limit is, the gap between the
+   nominal and the conservative limit (``confidence``) as a fraction of the
+   solve range, plus the excess error of the check points next to it (where
+   the simulator disagrees); pick ``batch`` of them greedily, each pick
+   discounting its neighbours so the batch spreads;
+4. simulate the picks in one parallel ``ensure`` call into the crash-safe
+   store, add them to the training runs.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from doe.limits import point_key, surrogate_limits, true_limits
+from doe.store import run_key
+
+#: kind used when ``[refine] kind`` is left out and the surrogate package offers it
+PREFERRED_KIND = "gp"
+
+
+def available_kinds() -> tuple[str, ...]:
+    """Surrogate kinds ``surrogate.fit`` offers (``"quadratic"`` always)."""
+    import surrogate
+
+    for attr in ("KINDS", "kinds"):
+        k = getattr(surrogate, attr, None)
+        if k:
+            return tuple(k() if callable(k) else k)
+    if "kind" in inspect.signature(surrogate.fit).parameters:
+        return ("quadratic", PREFERRED_KIND)
+    return ("quadratic",)
+
+
+def default_kind() -> str:
+    """``"gp"`` once the surrogate package has it, else ``"quadratic"``."""
+    return PREFERRED_KIND if PREFERRED_KIND in available_kinds() else "quadratic"
+
+
+def fit_kind(kind: str, data: pd.DataFrame, factors: Sequence[str], response: str, **kw):
+    """``surrogate.fit`` of one kind; the quadratic is called exactly as before kinds existed."""
+    import surrogate
+
+    if kind == "quadratic":
+        return surrogate.fit(data, list(factors), response, **kw)
+    return surrogate.fit(data, list(factors), response, kind=kind, **kw)
+
+
+@dataclass
+class RefineResult:
+    """What :func:`refine` did.
+
+    Attributes
+    ----------
+    surrogate : object
+        The last fit (the refined surrogate).
+    rounds : DataFrame
+        The ``refine.csv`` table.
+    limits : DataFrame
+        The ``limits.csv`` table (the check grid).
+    stop : str
+        ``"tolerance"``, ``"budget"`` or ``"no candidates"``.
+    keys : set of str
+        Store keys of every run refinement used (checks and new runs).
+    training : DataFrame
+        The runs the refined surrogate was fitted to.
+    """
+
+    surrogate: Any
+    rounds: pd.DataFrame
+    limits: pd.DataFrame
+    stop: str
+    keys: set = field(default_factory=set)
+    training: pd.DataFrame | None = None
+
+
+def candidate_points(others, grid_levels: Sequence[int], check: Sequence[Mapping[str, float]]
+                     ) -> list[dict[str, float]]:
+    """The (2 n - 1)-level grid of the other factors without the check points."""
+    from doe.study import grid_points
+
+    fine = grid_points(others, tuple(2 * n - 1 for n in grid_levels))
+    taken = {tuple(round(p[f.name], 12) for f in others) for p in check}
+    return [p for p in fine if tuple(round(p[f.name], 12) for f in others) not in taken]
+
+
+def relative_errors(values: np.ndarray, truths: np.ndarray) -> np.ndarray:
+    """|value - truth| / |truth|; 0 when both are NaN (no limit), inf when only one is."""
+    v, t = np.asarray(values, float), np.asarray(truths, float)
+    both = np.isnan(v) & np.isnan(t)
+    one = np.isnan(v) ^ np.isnan(t)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        err = np.abs(v - t) / np.maximum(np.abs(t), 1e-300)
+    return np.where(both, 0.0, np.where(one, np.inf, err))
+
+
+def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any],
+           seen_keys: set, known: Mapping[tuple, dict] | None = None,
+           progress: Callable[[int, float], None] | None = None) -> RefineResult:
+    """Run the refinement rounds of ``plan.study.refine`` (see the module docstring).
+
+    Parameters
+    ----------
+    plan : Plan
+    camp : campaign
+        Simulates what the store lacks (``ensure``).
+    training : DataFrame
+        Finished runs to start from: every factor (natural units) and the response.
+    fit : callable
+        ``fit(table) -> surrogate`` with ``limit(..., confidence=)``.
+    seen_keys : set of str
+        Store keys of the study's runs so far (design, validation, limit
+        checks), for the ``simulations`` column.
+    known : mapping, optional
+        Simulator limits already found (:func:`doe.limits.limit_checks`'s
+        ``truths_out``), reused at the check points they cover.
+    progress : callable, optional
+        ``progress(round, max_error)`` after each round.
+
+    Returns
+    -------
+    RefineResult
+    """
+    study, an, rf = plan.study, plan.study.analysis, plan.study.refine
+    solve = study.factor(an.solve)
+    others = [f for f in study.factors if f.name != an.solve]
+    span = solve.high - solve.low
+    check = list(rf.grid)
+    cands = candidate_points(others, rf.grid_levels, check) if rf.grid_levels else []
+    keys = set(seen_keys)
+    names = study.factor_names
+    train = training[names + [an.response]].reset_index(drop=True)
+
+    rs = fit(train)
+    known = dict(known or {})
+    todo = [i for i, p in enumerate(check) if point_key(p) not in known]
+    v0, _ = surrogate_limits(rs, an, [check[i] for i in todo])
+    found = iter(true_limits(plan, camp, [check[i] for i in todo], hints=list(v0)))
+    truths = [known[point_key(p)] if point_key(p) in known else next(found) for p in check]
+    for t in truths:
+        keys.update(t["keys"])
+    L = np.array([t["true_limit"] for t in truths])
+    Ls = [t["true_status"] for t in truths]
+
+    # coded coordinates of the other factors, for neighbourhoods and spreading
+    def coded(points):
+        return np.array([[(p[f.name] - f.center) / f.half_range for f in others] for p in points])
+
+    Xc, Xa = coded(check), coded(cands) if cands else np.zeros((0, len(others)))
+    step = 2.0 / max(1, max(rf.grid_levels or (2,)) - 1)  # check-grid spacing, coded
+    near = (np.linalg.norm(Xa[:, None, :] - Xc[None, :, :], axis=2) <= step * 1.01
+            if cands else np.zeros((0, len(check)), bool))
+
+    rows, refine_runs, rnd, stop = [], 0, 0, ""
+    added = 0
+    while True:
+        v, s = surrogate_limits(rs, an, check)
+        err = relative_errors(v, L)
+        above = int(np.sum(err > rf.tolerance))
+        mism = int(sum(_kind_of(a) != _kind_of(b) for a, b in zip(s, Ls)))
+        row = {"round": rnd, "runs": added, "simulations": len(keys),
+               "refine_runs": refine_runs, "training_runs": len(train),
+               "max_rel_error": float(np.max(err)) if len(err) else 0.0,
+               "median_rel_error": float(np.median(err)) if len(err) else 0.0,
+               "points_above_tolerance": above, "status_mismatches": mism,
+               "stop": ""}
+        rows.append(row)
+        if progress is not None:
+            progress(rnd, row["max_rel_error"])
+        if above == 0 and mism == 0:
+            stop = "tolerance"
+        elif refine_runs + rf.batch > rf.budget:
+            stop = "budget"
+        elif not cands:
+            stop = "no candidates"
+        if stop:
+            row["stop"] = stop
+            break
+
+        # -- choose the batch: uncertain limits, next to disagreeing checks, spread out
+        va, sa = surrogate_limits(rs, an, cands)
+        vc, _ = surrogate_limits(rs, an, cands, confidence=rf.confidence)
+        gap = np.abs(np.where(np.isnan(va), solve.low if an.side == "upper" else solve.high, va)
+                     - np.where(np.isnan(vc), solve.low if an.side == "upper" else solve.high, vc))
+        gap = gap / span
+        excess = np.where(np.isfinite(err), np.maximum(err - rf.tolerance, 0.0), 1.0)
+        score = gap + (near * excess[None, :]).max(axis=1)
+        new_points, new_keys = [], []
+        weight = np.ones(len(cands))
+        for _ in range(rf.batch):
+            order = np.argsort(-(score * weight), kind="stable")
+            pick = None
+            for j in order:
+                x = _contour_value(va[j], sa[j], solve, an.side)
+                p = {f.parameter: float(cands[j][f.name]) for f in others}
+                p[solve.parameter] = float(x)
+                k = run_key(plan.fingerprint, p)
+                if k not in keys and k not in new_keys:
+                    pick = j
+                    break
+            if pick is None:
+                break
+            new_points.append(p)
+            new_keys.append(k)
+            d = np.linalg.norm(Xa - Xa[pick], axis=1)
+            weight *= np.minimum(1.0, d / (2.0 * step))
+        if not new_points:
+            row["stop"] = stop = "no candidates"
+            break
+        stored = camp.ensure(new_points, "refine")
+        keys.update(new_keys)
+        refine_runs += len(new_points)
+        added = len(new_points)
+        new_rows = []
+        for p, k in zip(new_points, new_keys):
+            run = stored[k]
+            if run.status != "done":
+                continue
+            r = {f.name: p[f.parameter] for f in study.factors}
+            r[an.response] = float(run.responses[an.response])
+            new_rows.append(r)
+        if new_rows:
+            train = pd.concat([train, pd.DataFrame(new_rows)[names + [an.response]]],
+                              ignore_index=True)
+        rs = fit(train)
+        rnd += 1
+
+    vn, sn = surrogate_limits(rs, an, check)
+    vcons, scons = surrogate_limits(rs, an, check, confidence=rf.confidence)
+    err = relative_errors(vn, L)
+    table = pd.DataFrame([dict(p) for p in check])
+    table["nominal_limit"] = vn
+    table["conservative_limit"] = vcons
+    table["status"] = [str(x) for x in sn]
+    table["conservative_status"] = [str(x) for x in scons]
+    table["simulator_limit"] = L
+    table["simulator_status"] = Ls
+    table["rel_error"] = err
+    table["confirmed"] = [bool(e <= rf.tolerance and _kind_of(a) == _kind_of(b))
+                          for e, a, b in zip(err, sn, Ls)]
+    return RefineResult(rs, pd.DataFrame(rows), table, stop, keys, train)
+
+
+def _kind_of(status) -> str:
+    """A status reduced to what the simulator can confirm: a limit, the whole range, or none."""
+    s = str(status)
+    if s in ("all_feasible", "high_feasible", "low_feasible"):
+        return "all"
+    if s == "none_feasible" or s.startswith("simulation failed"):
+        return "none"
+    return "inside"
+
+
+def _contour_value(value, status, solve, side) -> float:
+    """Where to simulate for one candidate: its predicted limit (an end when it has none)."""
+    feasible_end, other_end = (solve.low, solve.high) if side == "upper" else (solve.high, solve.low)
+    if value is None or not math.isfinite(float(value)):
+        return feasible_end
+    return min(max(float(value), solve.low), solve.high) if str(status) != "all_feasible" else other_end
+
+
+def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_done, fit_kw: dict,
+                   out, seen_keys: set, known: Mapping | None = None):
+    """``doe run``'s refinement step: refine, then write its tables and both surrogates.
+
+    Writes ``refine.csv``, ``limits.csv``, ``surrogate.json`` (the refined
+    surrogate: what ``surrogate.load`` of the folder gives) and
+    ``surrogate_quadratic.json`` (the paper's quadratic on the design runs).
+
+    Returns
+    -------
+    (RefineResult, list of Path)
+    """
+    from pathlib import Path
+
+    from doe.store import write_csv
+
+    out = Path(out)
+    study, an, rf = plan.study, plan.study.analysis, plan.study.refine
+    names = study.factor_names
+    parts = [design_done[names + [an.response]]]
+    if validation_done is not None and len(validation_done):
+        parts.append(validation_done[names + [an.response]])
+    training = pd.concat(parts, ignore_index=True)
+
+    def fit(table):
+        return fit_kind(rf.kind, table, names, an.response, **fit_kw)
+
+    res = refine(plan, camp, training, fit, seen_keys, known=known)
+    rs = res.surrogate
+    rs.limit_check = [{k: _plain(v) for k, v in r.items()} for r in res.limits.to_dict("records")]
+    files = [write_csv(res.rounds, out / "refine.csv"), write_csv(res.limits, out / "limits.csv")]
+    paper_rs.save(out / "surrogate_quadratic.json")
+    rs.save(out / "surrogate.json")
+    files += [out / "surrogate_quadratic.json", out / "surrogate.json"]
+    return res, files
+
+
+def _plain(v):
+    if isinstance(v, (np.floating, float)):
+        return None if not math.isfinite(float(v)) else float(v)
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    return v
