@@ -24,7 +24,7 @@ _BISECTIONS = 40
 
 
 class GPPrototype:
-    def __init__(self, data, factors, response, coding, restarts: int = 2):
+    def __init__(self, data, factors, response, coding, restarts: int = 1):
         self.factors, self.response = list(factors), response
         self.coding = {f: tuple(map(float, coding[f])) for f in self.factors}
         self._lo = np.array([self.coding[f][0] for f in self.factors])

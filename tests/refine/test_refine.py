@@ -1,0 +1,129 @@
+"""Refinement against the simulator on a closed-form response whose limit is known exactly.
+
+The response is the larger of two smooth mechanisms (``refine_backend.max2``):
+the paper's quadratic on a CCD misses its limit by several per cent, a
+Gaussian process refined on the contour reaches the 1 % tolerance, the
+simulator's own limits equal the closed form, and the numbers do not depend
+on the worker count.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from doe.cli import main
+from doe.runner import run_study
+from doe.study import load_study
+from refine_backend import max2_limit
+from refine_cases import study_text
+
+REPO = __import__("pathlib").Path(__file__).resolve().parents[2]
+REFINE = "\n[refine]\nbudget = 150\nbatch = 6\n"
+
+
+@pytest.fixture
+def gp_kind(monkeypatch):
+    """The scikit-learn GP prototype as the refined kind (until surrogate's "gp" is on main)."""
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    import gp_prototype
+
+    import doe.refine
+
+    monkeypatch.setattr(doe.refine, "fit_kind",
+                        lambda kind, data, f, r, **kw: gp_prototype.fit_gp(data, f, r, **kw))
+
+
+def _max2(tmp_path, name="s.toml", tail=REFINE):
+    p = tmp_path / name
+    p.write_text(study_text(shape="max2", friction_high=30.0, validation=10, tail=tail))
+    return p
+
+
+def test_quadratic_misses_the_kinked_limit_and_refinement_reaches_the_tolerance(tmp_path, gp_kind):
+    study = _max2(tmp_path)
+    s = run_study(study, out=tmp_path / "a", workers=2)
+    out = tmp_path / "a"
+    checks = pd.read_csv(out / "limit_check.csv")
+    exact = np.array([max2_limit(f, m) for f, m in zip(checks.friction, checks.mass)])
+    # the simulator's first-crossing limit is the closed form's
+    assert checks.true_limit.to_numpy() == pytest.approx(exact, abs=1e-6)
+    # the paper's quadratic (limit_check.csv) misses it by far more than 1 %
+    assert (checks.error.abs() / exact).max() > 0.1
+
+    rounds = pd.read_csv(out / "refine.csv")
+    assert rounds.stop.iloc[-1] == "tolerance" and rounds.stop.iloc[:-1].isna().all()
+    assert rounds.max_rel_error.iloc[-1] <= 0.01 < rounds.max_rel_error.iloc[0]
+    assert rounds.refine_runs.iloc[-1] <= 150
+    assert (rounds.simulations.diff().dropna() == rounds.runs.iloc[1:]).all()
+    limits = pd.read_csv(out / "limits.csv")
+    assert limits.confirmed.all() and len(limits) == 25
+    assert limits.simulator_limit.to_numpy() == pytest.approx(exact, abs=1e-6)
+    # the conservative limit is below the nominal one (side "upper")
+    assert (limits.conservative_limit <= limits.nominal_limit + 1e-12).all()
+
+    # off the grid, at points no run was placed on: a 6 x 6 grid between the levels
+    rs = s.surrogate
+    f, m = np.meshgrid(np.linspace(6.0, 29.0, 6), np.linspace(25.5, 34.5, 6))
+    got = np.asarray(rs.limit("acceleration", target=120.0, friction=f, mass=m).value)
+    want = np.vectorize(max2_limit)(f, m)
+    assert np.max(np.abs(got - want) / want) < 0.02
+
+    # the same study on one worker: the same tables, byte for byte
+    run_study(study, out=tmp_path / "b", workers=1)
+    for name in ("refine.csv", "limits.csv", "limit_check.csv", "results.csv"):
+        assert (out / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+
+
+def test_budget_stops_a_surrogate_that_cannot_follow_the_kink(tmp_path):
+    study = _max2(tmp_path, tail='\n[refine]\nkind = "quadratic"\nbudget = 12\nbatch = 6\n')
+    run_study(study, out=tmp_path / "q", workers=2)
+    rounds = pd.read_csv(tmp_path / "q" / "refine.csv")
+    assert rounds.stop.iloc[-1] == "budget" and rounds.refine_runs.iloc[-1] == 12
+    assert rounds.max_rel_error.iloc[-1] > 0.01
+    assert len(rounds) == 3 and rounds.runs.tolist() == [0, 6, 6]
+
+
+@pytest.mark.parametrize("tail, words", [
+    ("tolerance = 0", ["[refine.tolerance]", "(0, 1)"]),
+    ("tolerance = 2.0", ["[refine.tolerance]", "(0, 1)"]),
+    ('budget = "many"', ["[refine.budget]", "expected an integer"]),
+    ("batch = 0", ["[refine.batch]", ">= 1"]),
+    ('kind = "kriging2"', ["[refine.kind]", "'kriging2'", "'quadratic'"]),
+    ("grid = 1", ["[refine.grid]", "level count >= 2"]),
+    ("grid = [5, 5, 5]", ["[refine.grid]", "friction, mass"]),
+    ("grid = [[4.0, 30.0]]", ["[refine.grid[0]]", "friction = 4", "outside the design region"]),
+    ("confidence = 1.5", ["[refine.confidence]", "(0.5, 1)"]),
+    ("tolerence = 0.01", ["[refine.tolerence]", "unknown key", "did you mean 'tolerance'"]),
+])
+def test_refine_table_mistakes_are_one_line_errors(tmp_path, capsys, tail, words):
+    study = _max2(tmp_path, tail=f"\n[refine]\n{tail}\n")
+    assert main(["design", str(study), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and str(study) in err
+    for w in words:
+        assert w in err, (w, err)
+    assert not (tmp_path / "o").exists()
+
+
+def test_refine_needs_a_fit(tmp_path, capsys):
+    study = tmp_path / "s.toml"
+    study.write_text(study_text(shape="max2", analysis_extra="fit = false", tail="\n[refine]\n"))
+    assert main(["design", str(study)]) == 2
+    assert "[refine]" in capsys.readouterr().err
+
+
+def test_grid_defaults_and_explicit_points(tmp_path):
+    s = load_study(_max2(tmp_path, tail="\n[refine]\n"))
+    rf = s.refine
+    assert (rf.tolerance, rf.batch, rf.grid_levels, len(rf.grid)) == (0.01, 8, (5, 5), 25)
+    assert rf.grid[0] == {"friction": 5.0, "mass": 25.0} and rf.grid[-1] == {"friction": 30.0, "mass": 35.0}
+    s = load_study(_max2(tmp_path, tail="\n[refine]\ngrid = [[10.0, 30.0], {friction = 20.0, mass = 26.0}]\n"))
+    assert s.refine.grid == ({"friction": 10.0, "mass": 30.0}, {"friction": 20.0, "mass": 26.0})
+    assert s.refine.grid_levels is None
+    # a study without [refine] hashes as before the table existed
+    plain = load_study(_max2(tmp_path, tail=""))
+    assert plain.refine is None and "refine" not in plain.to_dict()
