@@ -111,10 +111,10 @@ class RefineResult:
 
 def candidate_points(others, grid_levels: Sequence[int], check: Sequence[Mapping[str, float]]
                      ) -> list[dict[str, float]]:
-    """The (2 n - 1)-level grid of the other factors without the check points."""
+    """The (4 n - 3)-level grid of the other factors without the check points."""
     from doe.study import grid_points
 
-    fine = grid_points(others, tuple(2 * n - 1 for n in grid_levels))
+    fine = grid_points(others, tuple(4 * n - 3 for n in grid_levels))
     taken = {tuple(round(p[f.name], 12) for f in others) for p in check}
     return [p for p in fine if tuple(round(p[f.name], 12) for f in others) not in taken]
 
