@@ -2,7 +2,7 @@
 
 1. A 1000-run study of the cable-lift backend (10 x 10 x 10 full factorial over
    the ranges of ``studies/cable_lift_ccd.toml``): the ``simulate`` phase of
-   :func:`doe.runner.run_study` (store keys, chunking, commits, progress)
+   :func:`doe.runner.run_campaign` (store keys, chunking, commits, progress)
    against a plain batched ``mujoco.rollout`` of the same runs on the same
    cores, measured in the same process, interleaved, best of ``--repeat``.
    Target: ratio <= 1.1.
