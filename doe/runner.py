@@ -29,7 +29,8 @@ import pandas as pd
 from doe.design import (check_domain, design_table, make_design, points_for_backend, to_natural,
                         validation_points)
 from doe.errors import USER_ERRORS, HobmError, ParameterError, StudyError, TrajectoryError
-from doe.store import ResultStore, StoredRun, run_key, write_csv, write_json
+from doe.outputs import atomic_path, safe_child, stage_files, write_csv, write_json
+from doe.store import ResultStore, StoredRun, run_key
 from doe.study import Study, load_study
 
 
@@ -335,7 +336,7 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
                 if trace is None:
                     continue
                 for rid in ids_by_key[keys[i]]:
-                    write_csv(trace, tdir / f"{rid}.csv")
+                    write_csv(trace, safe_child(tdir, str(rid), ".csv"))
 
     stored = camp.ensure(points, "design", force=force, on_chunk=on_chunk)
     results = _results_table(plan.natural, factors, study.responses, keys, stored)
@@ -365,7 +366,9 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     phases["fit"] = time.perf_counter() - t - phases.get("limit_check", 0.0)
 
     if hasattr(plan.backend, "write_nominal_outputs"):
-        files.extend(Path(p) for p in plan.backend.write_nominal_outputs(plan.prepared, out) or ())
+        with stage_files(out) as staged:  # the backend writes plain files: rename them in whole
+            staged.extend(plan.backend.write_nominal_outputs(plan.prepared, staged.folder) or ())
+        files.extend(staged.final)
 
     # -- workspace maps and margins of the task (paper §3), for the report --
     if hasattr(plan.backend, "task"):
@@ -440,7 +443,8 @@ def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_h
         rs.limit_check = checks
         files.append(write_csv(pd.DataFrame(checks), out / "limit_check.csv"))
     phases["limit_check"] = time.perf_counter() - t
-    rs.save(out / "surrogate.json")
+    with atomic_path(out / "surrogate.json") as tmp:
+        rs.save(tmp)
     files.append(out / "surrogate.json")
     return rs, files
 

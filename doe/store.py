@@ -33,6 +33,7 @@ from typing import Iterable, Mapping, Sequence
 import pandas as pd
 
 from doe.errors import StoreError
+from doe.outputs import write_csv, write_json  # noqa: F401  (their historical import path)
 
 SCHEMA_VERSION = 1
 LOCK_NAME = "runs.lock"
@@ -196,35 +197,3 @@ class ResultStore:
     def count(self) -> int:
         """Number of stored runs (of every study that used this folder)."""
         return self._db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-
-
-def write_csv(df: pd.DataFrame, path) -> Path:
-    """Write ``df`` to ``path`` atomically (temporary file, then rename).
-
-    Floats are written with ``repr`` (pandas' default), so values read back are
-    bit-identical; NaN is written as an empty field.
-    """
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    df.to_csv(tmp, index=False)
-    os.replace(tmp, path)
-    return path
-
-
-def write_json(obj, path) -> Path:
-    """Write ``obj`` as indented JSON to ``path`` atomically; NaN becomes null."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(_nan_to_none(obj), indent=2, sort_keys=False) + "\n")
-    os.replace(tmp, path)
-    return path
-
-
-def _nan_to_none(obj):
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _nan_to_none(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_nan_to_none(v) for v in obj]
-    return obj

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from doe.errors import SurrogateError
+from doe.outputs import atomic_path
 
 
 def add_parser(sub, name: str) -> None:
@@ -75,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
         print(n)
     print(rs.summary(), end="")
     if args.out is not None:
-        rs.save(args.out)
+        with atomic_path(args.out) as tmp:
+            rs.save(tmp)
         print(f"wrote {args.out}")
     return 0

@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from doe.errors import ParameterError
+from doe.outputs import atomic_path, write_csv
 
 
 def add_parser(sub, name: str) -> None:
@@ -87,12 +88,13 @@ def run(args) -> int:
     point = point_for(study, sets)
     outcome = backend.simulate(point)
     if args.export_mjcf:
-        backend.export_mjcf(point, args.export_mjcf)
+        with atomic_path(args.export_mjcf) as tmp:
+            backend.export_mjcf(point, tmp)
     if outcome.status != "done":
         print(f"doe simulate: run failed: {outcome.reason}", file=sys.stderr)
         return 1
     if args.trace:
-        outcome.extra["trace"].to_csv(args.trace, index=False)
+        write_csv(outcome.extra["trace"], args.trace)
     width = max(len(k) for k in outcome.responses)
     for name, value in outcome.responses.items():
         unit = backend.responses.get(name, "")

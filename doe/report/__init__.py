@@ -37,5 +37,7 @@ def build_report(folder) -> Path:
     sf = load_folder(folder)
     html = render(sf)
     out = sf.path / "report.html"
-    out.write_text(html, encoding="utf-8")
+    from doe.outputs import write_text_atomic
+
+    write_text_atomic(out, html)
     return out

@@ -65,15 +65,18 @@ def save(fig: Figure, folder: Path, name: str) -> bytes:
     The PNG bytes are what the HTML report embeds, so the file on disk and the
     picture in the report are the same rendering.
     """
-    folder.mkdir(parents=True, exist_ok=True)
+    from doe.outputs import safe_child, write_bytes_atomic
+
     if not isinstance(fig.canvas, FigureCanvasAgg):
         FigureCanvasAgg(fig)
-    buf = io.BytesIO()
+    buf, svg = io.BytesIO(), io.BytesIO()
     with style():
         fig.savefig(buf, format="png", dpi=RC["savefig.dpi"])
         png = buf.getvalue()
-        (folder / f"{name}.png").write_bytes(png)
-        fig.savefig(folder / f"{name}.svg", format="svg")
+        fig.savefig(svg, format="svg")
+    # the name may come from user text (factor names): one safe file name inside `folder`
+    write_bytes_atomic(safe_child(folder, name, ".png"), png)
+    write_bytes_atomic(safe_child(folder, name, ".svg"), svg.getvalue())
     return png
 
 

@@ -233,5 +233,7 @@ def write_workspace_maps(task, out: Path, *, hobm_min_margin: float | None = Non
             "gain": num(placement.gain), "success": bool(placement.success),
         },
     }
-    (out / "workspace.json").write_text(json.dumps(summary, indent=2) + "\n")
+    from doe.outputs import write_text_atomic
+
+    write_text_atomic(out / "workspace.json", json.dumps(summary, indent=2) + "\n")
     return margins, maps, placement

@@ -1,0 +1,522 @@
+"""Safe output files: atomic writes, names kept inside the folder, a content-keyed manifest.
+
+Three things every file ``doe`` writes goes through:
+
+* **Atomic writes.** :func:`write_bytes_atomic`, :func:`write_text_atomic`,
+  :func:`write_csv`, :func:`write_json` and the :func:`atomic_path` context
+  manager (for writers that want a file name: ``savefig``, ``to_csv``, a
+  library's ``save``) write a temporary file in the destination's folder and
+  :func:`os.replace` it over the destination. A reader sees the old file or the
+  new one, never half of one; a full disk (``ENOSPC``) or any other
+  :class:`OSError` leaves the old file intact, removes the temporary file and
+  raises :class:`OutputError`, one line naming the destination.
+* **No writes outside the folder.** :func:`safe_name` turns text a user chose (a
+  factor, response or figure name) into one file-name component, and
+  :func:`safe_child` joins it to a folder and checks that the result stays in it.
+* **No stale output.** :class:`Manifest` (``<folder>/manifest.json``) records, for
+  every derived file, a key of what it was made from (:func:`content_key` of the
+  study hash, the store's rows, the surrogate, :func:`code_version`, ...) and the
+  file's size and modification time as written. :meth:`Manifest.is_fresh` says
+  whether a file can be reused; :meth:`Manifest.remove_stale` deletes derived
+  files that were not made from the current inputs, so that a changed study run
+  in an old folder never shows the old study's traces, surrogate or figures.
+
+The file names a results folder may hold are listed in :data:`CAMPAIGN_OUTPUTS`
+and :data:`REPORT_OUTPUTS` (glob patterns relative to the folder); only those
+are ever removed: ``runs.sqlite``, its lock and any file of the user's stay.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fnmatch
+import hashlib
+import json
+import math
+import os
+import secrets
+import unicodedata
+from pathlib import Path
+from typing import Any, Callable, Iterable, Iterator, Mapping
+
+from doe.errors import HobmError
+
+__all__ = ["OutputError", "write_bytes_atomic", "write_text_atomic", "write_csv", "write_json",
+           "atomic_path", "stage_files", "safe_name", "safe_child", "content_key", "code_version", "Manifest",
+           "MANIFEST_NAME", "CAMPAIGN_OUTPUTS", "REPORT_OUTPUTS", "DERIVED_OUTPUTS"]
+
+
+class OutputError(HobmError):
+    """An output file cannot be written, or its name would leave the output folder.
+
+    The message is one line and names the file.
+    """
+
+
+# ---------------------------------------------------------------------------
+# atomic writes
+
+
+def _tmp_for(path: Path) -> Path:
+    # same folder (so os.replace is a rename on one file system), hidden, unique per writer
+    return path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
+
+
+def _fail(path: Path, exc: OSError, what: str = "cannot write") -> OutputError:
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    return OutputError(f"{path}: {what}: {reason}")
+
+
+@contextlib.contextmanager
+def atomic_path(path) -> Iterator[Path]:
+    """A temporary path to write ``path``'s new content to; renamed over ``path`` on success.
+
+    The temporary file is in ``path``'s folder (created if missing). If the
+    ``with`` block raises, the temporary file is removed and ``path`` keeps its
+    old content; an :class:`OSError` (``ENOSPC``, ``EACCES``, ...) is raised as
+    :class:`OutputError` naming ``path``.
+
+    Examples
+    --------
+    >>> with atomic_path(out / "figure.svg") as tmp:          # doctest: +SKIP
+    ...     fig.savefig(tmp, format="svg")
+    """
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise _fail(path, exc, "cannot create its folder") from None
+    tmp = _tmp_for(path)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except OSError as exc:
+        _unlink_quietly(tmp)
+        raise _fail(path, exc) from None
+    except BaseException as exc:
+        _unlink_quietly(tmp)
+        from doe.errors import USER_ERRORS
+
+        # a writer's own one-line error (surrogate's save) names the temporary file: name the real one
+        if isinstance(exc, USER_ERRORS) and str(tmp) in str(exc):
+            raise OutputError(str(exc).replace(str(tmp), str(path))) from None
+        raise
+
+
+class _Staged(list):
+    """Paths written into ``folder`` (a staging folder) to be moved into the output folder."""
+
+    def __init__(self, folder: Path):
+        super().__init__()
+        self.folder = folder
+        self.final: list[Path] = []
+
+
+@contextlib.contextmanager
+def stage_files(out) -> Iterator[_Staged]:
+    """A hidden staging folder inside ``out`` for writers that write plain files.
+
+    Yields a list-like to extend with the paths written into its ``folder``;
+    on success each is renamed (atomically) to the same relative path in
+    ``out`` and their final paths are in ``.final``. The staging folder is
+    removed in any case; an :class:`OSError` becomes :class:`OutputError`
+    naming the final file.
+
+    Examples
+    --------
+    >>> with stage_files(out) as staged:                          # doctest: +SKIP
+    ...     staged.extend(backend.write_nominal_outputs(prepared, staged.folder))
+    >>> staged.final                                              # doctest: +SKIP
+    [PosixPath('out/torques.csv'), PosixPath('out/lwr.xml')]
+    """
+    import shutil
+    import tempfile
+
+    out = Path(out)
+    try:
+        stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
+    except OSError as exc:
+        raise _fail(out, exc, "cannot create a staging folder") from None
+    staged = _Staged(stage)
+
+    def final(p) -> Path:
+        try:
+            return out / Path(p).resolve().relative_to(stage.resolve())
+        except ValueError:
+            raise OutputError(f"{p}: refused, a staged file is outside its staging folder") from None
+
+    try:
+        try:
+            yield staged
+        except OSError as exc:
+            name = final(exc.filename) if exc.filename else out
+            raise _fail(name, exc) from None
+        for p in staged:
+            dest = final(p)
+            try:
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(p, dest)
+            except OSError as exc:
+                raise _fail(dest, exc) from None
+            staged.final.append(dest)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def _unlink_quietly(p: Path) -> None:
+    with contextlib.suppress(OSError):
+        os.unlink(p)
+
+
+def write_bytes_atomic(path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically; return ``path``.
+
+    Raises
+    ------
+    OutputError
+        The file cannot be written (the message names ``path``); the old file,
+        if any, is left as it was.
+    """
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        # O_EXCL: never write through a file or link someone placed at the temporary name
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        try:
+            view = memoryview(data)
+            while view:
+                n = os.write(fd, view)
+                view = view[n:]
+        finally:
+            os.close(fd)
+    return path
+
+
+def write_text_atomic(path, text: str, encoding: str = "utf-8") -> Path:
+    """Write ``text`` to ``path`` atomically (see :func:`write_bytes_atomic`); return ``path``."""
+    return write_bytes_atomic(path, text.encode(encoding))
+
+
+def write_csv(df, path, **to_csv) -> Path:
+    """Write DataFrame ``df`` to ``path`` atomically; return ``path``.
+
+    ``index=False`` unless given; further keyword arguments go to
+    :meth:`pandas.DataFrame.to_csv`. Floats are written with ``repr``
+    (pandas' default), so values read back are bit-identical; NaN is written as
+    an empty field.
+    """
+    to_csv.setdefault("index", False)
+    return write_text_atomic(path, df.to_csv(None, **to_csv))
+
+
+def write_json(obj, path) -> Path:
+    """Write ``obj`` as indented JSON to ``path`` atomically; NaN and infinities become null."""
+    return write_text_atomic(path, json.dumps(_nan_to_none(obj), indent=2, sort_keys=False) + "\n")
+
+
+def _nan_to_none(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _nan_to_none(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_nan_to_none(v) for v in obj]
+    return obj
+
+
+# ---------------------------------------------------------------------------
+# names inside the folder
+
+#: longest file-name component :func:`safe_name` returns (most file systems allow 255 bytes)
+MAX_NAME = 120
+
+
+def safe_name(name: str) -> str:
+    """One file-name component made from user text, unchanged if it already is a safe one.
+
+    Letters, digits, ``_``, ``-``, ``+`` and ``.`` are kept; any other
+    character (path separators, control characters, spaces, quotes) becomes
+    ``_``, and leading dots are replaced so that the result is never ``.``,
+    ``..`` nor hidden. A name that had to change gets ``-`` and 8 hex digits of
+    its sha256, so that two different names never share a file; the result is
+    at most :data:`MAX_NAME` characters.
+
+    Examples
+    --------
+    >>> safe_name("contour_friction_payload_mass")
+    'contour_friction_payload_mass'
+    >>> safe_name("x/../../PWNED")
+    'x_.._.._PWNED-7d0aa63e'
+    """
+    text = str(name)
+    clean = "".join(c if (c.isalnum() and c.isprintable()) or c in "_-+." else "_"
+                    for c in unicodedata.normalize("NFC", text))
+    stripped = clean.lstrip(".")
+    clean = "_" * (len(clean) - len(stripped)) + stripped
+    if clean and clean == text and len(clean) <= MAX_NAME:
+        return clean
+    tag = hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()[:8]
+    return f"{clean[:MAX_NAME - 9]}-{tag}"
+
+
+def safe_child(out_dir, name: str, suffix: str = "") -> Path:
+    """``out_dir / (safe_name(name) + suffix)``, checked to stay inside ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The folder the file must be in.
+    name : str
+        Text the file name is made from (a factor, response, figure name or run id).
+    suffix : str
+        Extension appended after sanitising (``".png"``); must itself be safe.
+
+    Raises
+    ------
+    OutputError
+        If the resolved path would not be a direct child of the resolved
+        ``out_dir`` (a folder that is a link elsewhere is followed first, so
+        the check is on the real location).
+    """
+    out_dir = Path(out_dir)
+    file_name = safe_name(name) + suffix
+    if safe_name(file_name) != file_name:
+        raise OutputError(f"{out_dir}: file name suffix {suffix!r} is not a safe file name")
+    child = out_dir / file_name
+    root = Path(os.path.realpath(out_dir))
+    real = Path(os.path.realpath(child))
+    # a link at the child's own name is replaced by os.replace, not followed: check its parent
+    if real.parent != root and Path(os.path.realpath(child.parent)) != root:
+        raise OutputError(f"{child}: refused, the file would be written outside {out_dir}")
+    return child
+
+
+# ---------------------------------------------------------------------------
+# content keys and the manifest
+
+MANIFEST_NAME = "manifest.json"
+MANIFEST_FORMAT = "hobm-doe-manifest"
+
+#: files ``doe run`` derives in a results folder (relative glob patterns)
+CAMPAIGN_OUTPUTS: tuple[str, ...] = (
+    "design.csv", "results.csv", "validation.csv", "limit_check.csv", "surrogate.json",
+    "study.json", "timings.json", "torques.csv", "lwr.xml", "traces/*.csv",
+    "workspace/*.png", "workspace/*.svg", "workspace/*.json",
+)
+#: files ``doe report`` derives in a results folder
+REPORT_OUTPUTS: tuple[str, ...] = ("report.html", "figures/*.png", "figures/*.svg")
+#: every derived file of a results folder
+DERIVED_OUTPUTS: tuple[str, ...] = CAMPAIGN_OUTPUTS + REPORT_OUTPUTS
+
+
+def content_key(*parts: Any) -> str:
+    """sha256 (hex) of ``parts``: what a derived file is made from.
+
+    Each part may be ``str`` or ``bytes`` (hashed as is), a :class:`pathlib.Path`
+    (the file's bytes; a missing file hashes as missing), ``None``, or anything
+    :func:`json.dumps` can write with sorted keys (numbers, lists, dicts).
+    Parts are length-prefixed, so ``("ab", "c")`` and ``("a", "bc")`` differ.
+
+    Examples
+    --------
+    >>> key = content_key(study_hash, Path(out, "results.csv"), code_version())  # doctest: +SKIP
+    """
+    h = hashlib.sha256()
+    for part in parts:
+        if isinstance(part, Path):
+            try:
+                data = b"F" + part.read_bytes()
+            except FileNotFoundError:
+                data = b"M"
+        elif isinstance(part, bytes):
+            data = b"B" + part
+        elif isinstance(part, str):
+            data = b"S" + part.encode("utf-8", "surrogatepass")
+        else:
+            data = b"J" + json.dumps(part, sort_keys=True, default=str, allow_nan=True).encode()
+        h.update(len(data).to_bytes(8, "little"))
+        h.update(data)
+    return h.hexdigest()
+
+
+_CODE_VERSION: str | None = None
+
+
+def code_version() -> str:
+    """The package version and a sha256 of the source of ``doe``, ``surrogate`` and ``sim_backend``.
+
+    Part of the key of anything drawn or computed by the code (figures, maps):
+    editing the code, even without a new version number, changes it. Computed
+    once per process.
+    """
+    global _CODE_VERSION
+    if _CODE_VERSION is None:
+        from doe import __version__
+
+        h = hashlib.sha256(__version__.encode())
+        here = Path(__file__).resolve().parent.parent
+        for pkg in ("doe", "surrogate", "sim_backend"):
+            for f in sorted((here / pkg).rglob("*")):
+                if f.suffix in (".py", ".xml", ".toml") and f.is_file():
+                    h.update(str(f.relative_to(here)).encode() + b"\0" + f.read_bytes())
+        _CODE_VERSION = f"{__version__}+{h.hexdigest()[:16]}"
+    return _CODE_VERSION
+
+
+class Manifest:
+    """``<folder>/manifest.json``: derived file -> key of what it was made from.
+
+    One instance is one session of writing into the folder (a ``doe run``, a
+    ``doe report``): every name :meth:`record`-ed or found :meth:`is_fresh` in
+    it is *used*, and :meth:`remove_stale` by default removes every other
+    derived file. Names are paths relative to the folder with ``/``
+    separators (``"surrogate.json"``, ``"traces/3.csv"``, ``"figures/limit_map.png"``).
+
+    A file counts as fresh only if the manifest holds the same key for it *and*
+    the file on disk has the size and modification time recorded when it was
+    written: a file replaced or edited by anything else is not reused. A
+    missing or unreadable manifest is an empty one (nothing is fresh).
+
+    Parameters
+    ----------
+    folder : str or Path
+        The results folder.
+
+    Examples
+    --------
+    Reuse a figure when nothing it is drawn from changed::
+
+        man = Manifest(out)
+        key = content_key(rs_json, design_csv, code_version())
+        if not man.is_fresh("figures/limit_map.png", key):
+            draw_and_save(...)
+            man.record("figures/limit_map.png", key)
+        man.remove_stale(patterns=REPORT_OUTPUTS)   # figures no longer drawn
+        man.save()
+    """
+
+    def __init__(self, folder):
+        self.folder = Path(folder)
+        self.path = self.folder / MANIFEST_NAME
+        self.entries: dict[str, dict] = {}
+        self.used: set[str] = set()
+        self._dirty = False
+        try:
+            doc = json.loads(self.path.read_text(encoding="utf-8"))
+        except (OSError, ValueError, RecursionError):
+            return
+        files = doc.get("files") if isinstance(doc, dict) and doc.get("format") == MANIFEST_FORMAT else None
+        if isinstance(files, dict):
+            self.entries = {k: v for k, v in files.items()
+                            if isinstance(k, str) and isinstance(v, dict) and isinstance(v.get("key"), str)}
+
+    # -- queries -----------------------------------------------------------
+    def _file(self, name: str) -> Path:
+        return self.folder / name
+
+    @staticmethod
+    def _stat(p: Path) -> dict | None:
+        try:
+            st = os.stat(p)
+        except OSError:
+            return None
+        return {"size": st.st_size, "mtime_ns": st.st_mtime_ns}
+
+    def key(self, name: str) -> str | None:
+        """The key recorded for ``name`` (whether or not the file is still as written)."""
+        e = self.entries.get(name)
+        return e["key"] if e else None
+
+    def is_fresh(self, name: str, key: str) -> bool:
+        """Whether ``name`` exists as written under ``key``; a fresh file counts as used."""
+        e = self.entries.get(name)
+        if e is None or e.get("key") != key:
+            return False
+        st = self._stat(self._file(name))
+        if st is None or st["size"] != e.get("size") or st["mtime_ns"] != e.get("mtime_ns"):
+            return False
+        self.used.add(name)
+        return True
+
+    # -- updates -----------------------------------------------------------
+    def record(self, name: str, key: str) -> None:
+        """Note that ``name`` (already written) was made from ``key``; call :meth:`save` after."""
+        st = self._stat(self._file(name))
+        if st is None:
+            raise OutputError(f"{self._file(name)}: cannot record a file that does not exist")
+        self.entries[name] = {"key": key, **st}
+        self.used.add(name)
+        self._dirty = True
+
+    def forget(self, name: str) -> None:
+        """Drop ``name`` from the manifest (the file, if any, becomes unkeyed)."""
+        if self.entries.pop(name, None) is not None:
+            self._dirty = True
+        self.used.discard(name)
+
+    def derived_files(self, patterns: Iterable[str] = DERIVED_OUTPUTS) -> list[str]:
+        """Names of the existing files in the folder that match ``patterns``, sorted."""
+        found = set()
+        for pat in patterns:
+            for p in self.folder.glob(pat):
+                if p.is_file() or p.is_symlink():
+                    found.add(p.relative_to(self.folder).as_posix())
+        return sorted(found)
+
+    def remove_stale(self, keep: Mapping[str, str] | Iterable[str] | Callable[[str], str | None] | None = None,
+                     patterns: Iterable[str] = DERIVED_OUTPUTS) -> list[str]:
+        """Delete the derived files (matching ``patterns``) that were not made from the current inputs.
+
+        Parameters
+        ----------
+        keep : mapping, iterable, callable or None
+            Which files may stay:
+
+            * ``None`` (default): those used in this session (recorded or found fresh);
+            * an iterable of names: exactly those;
+            * a mapping name -> key, or a callable name -> key or None: a file
+              stays if it :meth:`is_fresh` under its expected key.
+        patterns : iterable of str
+            Glob patterns (relative to the folder) of the files this call may remove.
+
+        Returns
+        -------
+        list of str
+            The names removed. The manifest forgets them (call :meth:`save`).
+        """
+        patterns = tuple(patterns)
+        if keep is None:
+            stays: Callable[[str], bool] = self.used.__contains__
+        elif callable(keep) or isinstance(keep, Mapping):
+            lookup = keep if callable(keep) else keep.get
+
+            def stays(name: str) -> bool:
+                k = lookup(name)
+                return k is not None and self.is_fresh(name, k)
+        else:
+            stays = set(keep).__contains__
+        removed = []
+        for name in self.derived_files(patterns):
+            if stays(name):
+                continue
+            try:
+                os.unlink(self._file(name))
+            except FileNotFoundError:
+                pass
+            except OSError as exc:
+                raise _fail(self._file(name), exc, "cannot remove this stale file") from None
+            removed.append(name)
+            self.forget(name)
+        # entries of files that no longer exist are dropped too
+        for name in [n for n in self.entries if any(fnmatch.fnmatchcase(n, p) for p in patterns)
+                     and not self._file(n).exists()]:
+            self.forget(name)
+        return removed
+
+    def save(self) -> None:
+        """Write the manifest (atomically) if anything changed."""
+        if not self._dirty:
+            return
+        doc = {"format": MANIFEST_FORMAT, "version": 1,
+               "files": {k: self.entries[k] for k in sorted(self.entries)}}
+        write_text_atomic(self.path, json.dumps(doc, indent=1) + "\n")
+        self._dirty = False
