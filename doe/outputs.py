@@ -273,19 +273,19 @@ def safe_child(out_dir, name: str, suffix: str = "") -> Path:
     Raises
     ------
     OutputError
-        If the resolved path would not be a direct child of the resolved
-        ``out_dir`` (a folder that is a link elsewhere is followed first, so
-        the check is on the real location).
+        If the path would not be a direct child of ``out_dir``'s real location.
+        (A file there that is a symbolic link is replaced by the atomic
+        writers, never written through.)
     """
     out_dir = Path(out_dir)
     file_name = safe_name(name) + suffix
-    if safe_name(file_name) != file_name:
+    if len(suffix) > 16 or not all(c.isascii() and (c.isalnum() or c in "._-+") for c in suffix):
         raise OutputError(f"{out_dir}: file name suffix {suffix!r} is not a safe file name")
     child = out_dir / file_name
-    root = Path(os.path.realpath(out_dir))
-    real = Path(os.path.realpath(child))
-    # a link at the child's own name is replaced by os.replace, not followed: check its parent
-    if real.parent != root and Path(os.path.realpath(child.parent)) != root:
+    # the check is on the lexical path under the folder's real location: os.replace
+    # replaces a link found at the child's own name, it never writes through it
+    root = os.path.realpath(out_dir)
+    if os.path.dirname(os.path.normpath(os.path.join(root, file_name))) != root:
         raise OutputError(f"{child}: refused, the file would be written outside {out_dir}")
     return child
 
