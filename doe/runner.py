@@ -196,7 +196,9 @@ class _Campaign:
         reports per limit point instead).
         """
         keys = self.keys(points)
-        stored = self.store.get_many(keys)
+        # a stored row that fails its checksum or lacks a response counts as missing
+        stored = self.store.get_many(keys, require=(*self.plan.study.responses,
+                                                    self.plan.study.analysis.response))
         todo: dict[str, int] = {}  # key -> first index; repeated points are simulated once
         for i, k in enumerate(keys):
             if (k not in stored or (force is not None and force[i])) and k not in todo:
@@ -380,6 +382,8 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
                      ("workspace_top.png", "workspace_top.svg", "workspace_side.png",
                       "workspace_side.svg", "workspace.json"))
         phases["workspace"] = time.perf_counter() - t
+
+    notes.extend(store.warnings)  # stored rows that could not be trusted were simulated again
 
     def timings() -> dict:
         return {

@@ -14,15 +14,29 @@ flight, never a committed one, and never leaves a half-written row.
 A study folder is used by one ``doe run`` at a time: :class:`ResultStore` holds
 an exclusive ``fcntl.flock`` on ``runs.lock`` while open. The operating system
 releases it when the process dies, even by ``kill -9``, so a crashed run never
-leaves the folder locked.
+leaves the folder locked. :class:`FolderLock` is that lock on its own, for
+commands that write into a folder without simulating (``doe design``).
+
+Every row carries a checksum: the sha256 of the row's stored columns
+(:func:`row_checksum`). A row whose checksum does not match (edited by hand,
+damaged), that cannot be decoded, or that lacks a response the study asks for
+is never reported: :meth:`ResultStore.get_many` leaves it out, as if it were
+missing, so the run is simulated again and the row replaced, and says so in
+:attr:`ResultStore.warnings`. Rows written before checksums existed (schema 1)
+are treated the same way: the store is upgraded in place and those runs are
+simulated again once (the simulations are deterministic, so the results are the
+same; only their integrity could not be checked). Every SQLite error (a
+malformed file, another program's database, a full disk during a commit, a
+database locked past the timeout) is raised as one :class:`StoreError` line
+naming the file.
 """
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import hashlib
 import json
-import math
 import os
 import sqlite3
 import time
@@ -30,14 +44,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
-import pandas as pd
-
 from doe.errors import StoreError
 from doe.outputs import write_csv, write_json  # noqa: F401  (their historical import path)
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 LOCK_NAME = "runs.lock"
 DB_NAME = "runs.sqlite"
+
+#: columns of ``runs`` in schema 1 (before checksums) and in the current schema
+_COLUMNS_V1 = ("key", "params", "status", "responses", "reason", "steps", "kind", "finished")
+_COLUMNS = _COLUMNS_V1 + ("checksum",)
+_STATUSES = ("done", "failed")
 
 
 def run_key(fingerprint: str, params: Mapping[str, float]) -> str:
@@ -82,6 +99,94 @@ class StoredRun:
     kind: str
 
 
+def row_checksum(key: str, params: str, status: str, responses: str, reason: str, steps: int,
+                 kind: str) -> str:
+    """sha256 of one row's stored columns (the JSON text of ``params`` and ``responses`` as stored)."""
+    blob = json.dumps([key, params, status, responses, reason, int(steps), kind], ensure_ascii=True)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def _encode(r: StoredRun) -> tuple:
+    params = json.dumps(r.params)
+    # NaN is written as the JSON extension 'NaN', which json reads back exactly
+    responses = json.dumps({k: float(v) for k, v in r.responses.items()})
+    cols = (r.key, params, r.status, responses, r.reason, int(r.steps), r.kind)
+    return cols + (time.time(), row_checksum(*cols))
+
+
+def _number_map(text) -> dict | None:
+    """The JSON object ``text`` of numbers, or None if it is anything else."""
+    try:
+        d = json.loads(text)
+    except (TypeError, ValueError, RecursionError):
+        return None
+    if not isinstance(d, dict) or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in d.values()):
+        return None
+    return {k: float(v) for k, v in d.items()}
+
+
+class FolderLock:
+    """The exclusive ``fcntl.flock`` on ``<folder>/runs.lock`` that one ``doe run`` holds.
+
+    Parameters
+    ----------
+    folder : str or Path
+        An existing study output folder.
+    create : bool
+        Create the lock file if missing (a run). With ``False`` (a command that
+        only writes a table) a folder without a lock file has no run to wait
+        for and nothing is created.
+    """
+
+    def __init__(self, folder, create: bool = True):
+        self.folder = Path(folder)
+        self.path = self.folder / LOCK_NAME
+        self.create = create
+        self._fd: int | None = None
+
+    def acquire(self) -> "FolderLock":
+        """Take the lock, or raise :class:`StoreError` naming the process that holds it."""
+        flags = os.O_RDWR | (os.O_CREAT if self.create else 0)
+        try:
+            fd = os.open(self.path, flags, 0o644)
+        except FileNotFoundError:
+            if not self.create:
+                return self
+            raise StoreError(f"{self.path}: cannot create the lock file: folder missing") from None
+        except OSError as exc:
+            raise StoreError(f"{self.path}: cannot open the lock file: {exc.strerror}") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 64).decode(errors="replace").strip() or "unknown"
+            os.close(fd)
+            raise StoreError(
+                f"{self.folder}: another doe run (pid {holder}) is using this folder; "
+                "wait for it to finish, or give a different --out"
+            ) from None
+        try:
+            os.ftruncate(fd, 0)
+            os.write(fd, str(os.getpid()).encode())
+        except OSError:
+            pass  # the pid is only for the message above; the lock is what counts
+        self._fd = fd
+        return self
+
+    def release(self) -> None:
+        """Release the lock (idempotent)."""
+        if self._fd is not None:
+            fcntl.flock(self._fd, fcntl.LOCK_UN)
+            os.close(self._fd)
+            self._fd = None
+
+    def __enter__(self) -> "FolderLock":
+        return self.acquire()
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
 class ResultStore:
     """Exclusive, crash-safe access to ``<folder>/runs.sqlite``.
 
@@ -92,75 +197,95 @@ class ResultStore:
     ----------
     folder : str or Path
         An existing study output folder.
+
+    Attributes
+    ----------
+    warnings : list of str
+        One line per batch of stored rows that could not be trusted and are
+        reported missing (to be simulated again).
     """
+
+    #: seconds SQLite waits for another connection's write lock before giving up
+    timeout = 30.0
 
     def __init__(self, folder):
         self.folder = Path(folder)
         self.path = self.folder / DB_NAME
-        self._lock_fd: int | None = None
+        self._lock = FolderLock(self.folder)
         self._db: sqlite3.Connection | None = None
+        self.warnings: list[str] = []
 
     # -- lifecycle ---------------------------------------------------------
+    @contextlib.contextmanager
+    def _sql(self, what: str):
+        """Turn any SQLite error inside the block into one StoreError line naming the file."""
+        try:
+            yield
+        except sqlite3.Error as exc:
+            text = " ".join(str(exc).split()) or type(exc).__name__
+            hint = ("free some disk space and run again" if "full" in text else
+                    "another program holds the database; try again" if "locked" in text else
+                    "move it away to start afresh")
+            raise StoreError(f"{self.path}: {what} failed: {text}; {hint}") from None
+
     def open(self) -> "ResultStore":
-        """Take the lock and open (or create) the database."""
-        lock_path = self.folder / LOCK_NAME
-        fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+        """Take the lock and open (or create, or upgrade) the database."""
+        self._lock.acquire()
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = os.read(fd, 64).decode(errors="replace").strip() or "unknown"
-            os.close(fd)
-            raise StoreError(
-                f"{self.folder}: another doe run (pid {holder}) is using this folder; "
-                "wait for it to finish, or give a different --out"
-            ) from None
-        os.ftruncate(fd, 0)
-        os.write(fd, str(os.getpid()).encode())
-        self._lock_fd = fd
-        try:
-            self._db = sqlite3.connect(self.path, timeout=30.0)
-            self._db.execute("PRAGMA journal_mode=WAL")
-            self._db.execute("PRAGMA synchronous=FULL")
-            self._db.executescript(
-                """
-                CREATE TABLE IF NOT EXISTS meta (name TEXT PRIMARY KEY, value TEXT);
-                CREATE TABLE IF NOT EXISTS runs (
-                    key TEXT PRIMARY KEY,
-                    params TEXT NOT NULL,
-                    status TEXT NOT NULL,
-                    responses TEXT NOT NULL,
-                    reason TEXT NOT NULL,
-                    steps INTEGER NOT NULL,
-                    kind TEXT NOT NULL,
-                    finished REAL NOT NULL
-                );
-                """
-            )
-            with self._db:
-                self._db.execute("INSERT OR IGNORE INTO meta VALUES ('schema', ?)",
-                                 (str(SCHEMA_VERSION),))
-            (schema,) = self._db.execute("SELECT value FROM meta WHERE name='schema'").fetchone()
-            if schema != str(SCHEMA_VERSION):
-                raise StoreError(f"{self.path}: result store schema {schema}, this version "
-                                 f"reads {SCHEMA_VERSION}; move the file away to start afresh")
-        except sqlite3.DatabaseError as exc:
-            self.close()
-            raise StoreError(f"{self.path}: not a usable result store ({exc}); "
-                             "move it away to start afresh") from None
-        except StoreError:
+            with self._sql("opening the result store"):
+                self._db = sqlite3.connect(self.path, timeout=self.timeout)
+                self._db.execute("PRAGMA journal_mode=WAL")
+                self._db.execute("PRAGMA synchronous=FULL")
+                self._db.executescript(
+                    """
+                    CREATE TABLE IF NOT EXISTS meta (name TEXT PRIMARY KEY, value TEXT);
+                    CREATE TABLE IF NOT EXISTS runs (
+                        key TEXT PRIMARY KEY,
+                        params TEXT NOT NULL,
+                        status TEXT NOT NULL,
+                        responses TEXT NOT NULL,
+                        reason TEXT NOT NULL,
+                        steps INTEGER NOT NULL,
+                        kind TEXT NOT NULL,
+                        finished REAL NOT NULL,
+                        checksum TEXT
+                    );
+                    """
+                )
+                self._upgrade()
+        except BaseException:
             self.close()
             raise
         return self
 
+    def _upgrade(self) -> None:
+        cols = tuple(row[1] for row in self._db.execute("PRAGMA table_info(runs)"))
+        meta = tuple(row[1] for row in self._db.execute("PRAGMA table_info(meta)"))
+        if meta != ("name", "value") or cols not in (_COLUMNS_V1, _COLUMNS):
+            raise StoreError(f"{self.path}: not a hobm-doe result store (tables of another schema); "
+                             "move it away to start afresh")
+        with self._db:
+            self._db.execute("INSERT OR IGNORE INTO meta VALUES ('schema', ?)",
+                             ("1" if cols == _COLUMNS_V1 else str(SCHEMA_VERSION),))
+        row = self._db.execute("SELECT value FROM meta WHERE name='schema'").fetchone()
+        schema = row[0] if row else None
+        if schema == "1" and cols == _COLUMNS_V1:
+            # rows from before checksums keep a NULL checksum: get_many treats them as missing
+            with self._db:
+                self._db.execute("ALTER TABLE runs ADD COLUMN checksum TEXT")
+                self._db.execute("UPDATE meta SET value=? WHERE name='schema'", (str(SCHEMA_VERSION),))
+            schema, cols = str(SCHEMA_VERSION), _COLUMNS
+        if schema != str(SCHEMA_VERSION) or cols != _COLUMNS:
+            raise StoreError(f"{self.path}: result store schema {schema}, this version "
+                             f"reads {SCHEMA_VERSION}; move the file away to start afresh")
+
     def close(self) -> None:
         """Close the database and release the lock."""
         if self._db is not None:
-            self._db.close()
+            with contextlib.suppress(sqlite3.Error):
+                self._db.close()
             self._db = None
-        if self._lock_fd is not None:
-            fcntl.flock(self._lock_fd, fcntl.LOCK_UN)
-            os.close(self._lock_fd)
-            self._lock_fd = None
+        self._lock.release()
 
     def __enter__(self) -> "ResultStore":
         return self.open()
@@ -169,31 +294,75 @@ class ResultStore:
         self.close()
 
     # -- rows --------------------------------------------------------------
-    def get_many(self, keys: Iterable[str]) -> dict[str, StoredRun]:
-        """The stored runs among ``keys`` (missing keys are left out)."""
+    def get_many(self, keys: Iterable[str], require: Iterable[str] = ()) -> dict[str, StoredRun]:
+        """The trustworthy stored runs among ``keys`` (missing keys are left out).
+
+        Parameters
+        ----------
+        keys : iterable of str
+        require : iterable of str
+            Responses a finished (``"done"``) run must hold.
+
+        A row whose checksum does not match its columns, that cannot be decoded,
+        or that lacks a required response is left out too (to be simulated
+        again, which replaces it), with one line in :attr:`warnings`.
+        """
         keys = list(dict.fromkeys(keys))
+        require = tuple(dict.fromkeys(require))
         found: dict[str, StoredRun] = {}
+        bad: dict[str, list[str]] = {}
         # SQLite limits bound parameters per statement; query in slices
-        for i in range(0, len(keys), 500):
-            part = keys[i:i + 500]
-            q = f"SELECT * FROM runs WHERE key IN ({','.join('?' * len(part))})"
-            for key, params, status, responses, reason, steps, kind, _ in self._db.execute(q, part):
-                found[key] = StoredRun(key, json.loads(params), status, json.loads(responses),
-                                       reason, steps, kind)
+        with self._sql("reading stored runs"):
+            for i in range(0, len(keys), 500):
+                part = keys[i:i + 500]
+                q = (f"SELECT {', '.join(_COLUMNS)} FROM runs "
+                     f"WHERE key IN ({','.join('?' * len(part))})")
+                for row in self._db.execute(q, part):
+                    run, problem = self._decode(row, require)
+                    if run is None:
+                        bad.setdefault(problem, []).append(row[0])
+                    else:
+                        found[run.key] = run
+        for problem, ks in bad.items():
+            self.warnings.append(f"{self.path}: {len(ks)} stored run(s) {problem}; "
+                                 "they are simulated again")
         return found
+
+    @staticmethod
+    def _decode(row, require) -> tuple[StoredRun | None, str]:
+        key, params, status, responses, reason, steps, kind, _finished, checksum = row
+        if checksum is None:
+            return None, "were stored before checksums (an older hobm-doe)"
+        try:
+            ok = checksum == row_checksum(key, params, status, responses, reason, steps, kind)
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            return None, "do not match their checksum (edited or damaged)"
+        try:
+            p = json.loads(params)
+        except (TypeError, ValueError, RecursionError):
+            p = None
+        p = p if isinstance(p, dict) else None
+        r = _number_map(responses)
+        if (p is None or r is None or status not in _STATUSES or not isinstance(reason, str)
+                or not isinstance(steps, int) or not isinstance(kind, str)):
+            return None, "cannot be decoded"
+        missing = [name for name in require if name not in r]
+        if status == "done" and missing:
+            return None, f"lack response {missing[0]!r}"
+        return StoredRun(key, p, status, r, reason, steps, kind), ""
 
     def put_many(self, rows: Sequence[StoredRun]) -> None:
         """Commit ``rows`` in one transaction (all or none survive a crash)."""
-        now = time.time()
-        with self._db:
+        with self._sql("committing finished runs"), self._db:
             self._db.executemany(
-                "INSERT OR REPLACE INTO runs VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-                [(r.key, json.dumps(r.params), r.status,
-                  # NaN is written as the JSON extension 'NaN', which json reads back exactly
-                  json.dumps({k: float(v) for k, v in r.responses.items()}),
-                  r.reason, int(r.steps), r.kind, now) for r in rows],
+                f"INSERT OR REPLACE INTO runs ({', '.join(_COLUMNS)}) "
+                f"VALUES ({', '.join('?' * len(_COLUMNS))})",
+                [_encode(r) for r in rows],
             )
 
     def count(self) -> int:
         """Number of stored runs (of every study that used this folder)."""
-        return self._db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+        with self._sql("counting stored runs"):
+            return self._db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]

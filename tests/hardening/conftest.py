@@ -42,17 +42,31 @@ def write_study(tmp_path):
 
 
 @pytest.fixture
-def small_disk(tmp_path):
-    """A 64 KiB tmpfs, a real full disk (ENOSPC); skipped where mounting is not permitted."""
-    mnt = tmp_path / "small_disk"
-    mnt.mkdir()
+def tmpfs(tmp_path):
+    """Mount a tmpfs of a given size (``tmpfs("1m")``): a real full disk (ENOSPC).
+
+    Skipped where mounting is not permitted.
+    """
+    mounted = []
     if os.geteuid() != 0:
         pytest.skip("mounting a tmpfs needs root")
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mnt)],
-                       capture_output=True)
-    if r.returncode != 0:
-        pytest.skip(f"cannot mount a tmpfs here: {r.stderr.decode().strip()}")
-    try:
-        yield mnt
-    finally:
+
+    def _mount(size: str) -> Path:
+        mnt = tmp_path / f"disk{len(mounted)}"
+        mnt.mkdir()
+        r = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(mnt)],
+                           capture_output=True)
+        if r.returncode != 0:
+            pytest.skip(f"cannot mount a tmpfs here: {r.stderr.decode().strip()}")
+        mounted.append(mnt)
+        return mnt
+
+    yield _mount
+    for mnt in mounted:
         subprocess.run(["umount", "-l", str(mnt)], check=False)
+
+
+@pytest.fixture
+def small_disk(tmpfs):
+    """A 64 KiB tmpfs."""
+    return tmpfs("64k")
