@@ -363,30 +363,42 @@ def code_version() -> str:
 
 
 class Manifest:
-    """``<folder>/manifest.json``: derived file -> key of what it was made from.
+    """``<folder>/manifest.json``: derived file -> key of what it was made from, and its study.
 
     One instance is one session of writing into the folder (a ``doe run``, a
     ``doe report``): every name :meth:`record`-ed or found :meth:`is_fresh` in
-    it is *used*, and :meth:`remove_stale` by default removes every other
-    derived file. Names are paths relative to the folder with ``/``
-    separators (``"surrogate.json"``, ``"traces/3.csv"``, ``"figures/limit_map.png"``).
+    it is *used*. Names are paths relative to the folder with ``/`` separators
+    (``"surrogate.json"``, ``"traces/3.csv"``, ``"figures/limit_map.png"``).
+
+    Each entry holds two things:
+
+    * ``key``: a :func:`content_key` of what the file was made from; a file is
+      reused only while its key is unchanged (:meth:`is_fresh`);
+    * ``study``: the study hash of the session that wrote it;
+      :meth:`remove_foreign` removes every derived file of another study (or of
+      none: a file the manifest does not know), so that a changed study run in
+      an old folder never shows the old study's files, even if it stops half-way.
 
     A file counts as fresh only if the manifest holds the same key for it *and*
     the file on disk has the size and modification time recorded when it was
     written: a file replaced or edited by anything else is not reused. A
     missing or unreadable manifest is an empty one (nothing is fresh).
+    :meth:`save` merges this session's changes into the file as it is on disk,
+    so two sessions (a run and the report it builds) can share a folder.
 
     Parameters
     ----------
     folder : str or Path
         The results folder.
+    study : str, optional
+        Study hash recorded with every file this session records.
 
     Examples
     --------
-    Reuse a figure when nothing it is drawn from changed::
+    Reuse a figure while nothing it is drawn from changed::
 
-        man = Manifest(out)
-        key = content_key(rs_json, design_csv, code_version())
+        man = Manifest(out, study=study_hash)
+        key = content_key(Path(out, "surrogate.json"), Path(out, "design.csv"), code_version())
         if not man.is_fresh("figures/limit_map.png", key):
             draw_and_save(...)
             man.record("figures/limit_map.png", key)
@@ -394,20 +406,24 @@ class Manifest:
         man.save()
     """
 
-    def __init__(self, folder):
+    def __init__(self, folder, study: str | None = None):
         self.folder = Path(folder)
         self.path = self.folder / MANIFEST_NAME
-        self.entries: dict[str, dict] = {}
+        self.study = study
+        self.entries: dict[str, dict] = self._load()
         self.used: set[str] = set()
-        self._dirty = False
+        self._changes: dict[str, dict | None] = {}  # name -> new entry, or None: forgotten
+
+    def _load(self) -> dict[str, dict]:
         try:
             doc = json.loads(self.path.read_text(encoding="utf-8"))
         except (OSError, ValueError, RecursionError):
-            return
+            return {}
         files = doc.get("files") if isinstance(doc, dict) and doc.get("format") == MANIFEST_FORMAT else None
-        if isinstance(files, dict):
-            self.entries = {k: v for k, v in files.items()
-                            if isinstance(k, str) and isinstance(v, dict) and isinstance(v.get("key"), str)}
+        if not isinstance(files, dict):
+            return {}
+        return {k: v for k, v in files.items()
+                if isinstance(k, str) and isinstance(v, dict) and isinstance(v.get("key"), str)}
 
     # -- queries -----------------------------------------------------------
     def _file(self, name: str) -> Path:
@@ -421,6 +437,16 @@ class Manifest:
             return None
         return {"size": st.st_size, "mtime_ns": st.st_mtime_ns}
 
+    def _as_written(self, name: str) -> dict | None:
+        """The entry of ``name`` if the file on disk is still the one recorded."""
+        e = self.entries.get(name)
+        if e is None:
+            return None
+        st = self._stat(self._file(name))
+        if st is None or st["size"] != e.get("size") or st["mtime_ns"] != e.get("mtime_ns"):
+            return None
+        return e
+
     def key(self, name: str) -> str | None:
         """The key recorded for ``name`` (whether or not the file is still as written)."""
         e = self.entries.get(name)
@@ -428,30 +454,11 @@ class Manifest:
 
     def is_fresh(self, name: str, key: str) -> bool:
         """Whether ``name`` exists as written under ``key``; a fresh file counts as used."""
-        e = self.entries.get(name)
+        e = self._as_written(name)
         if e is None or e.get("key") != key:
-            return False
-        st = self._stat(self._file(name))
-        if st is None or st["size"] != e.get("size") or st["mtime_ns"] != e.get("mtime_ns"):
             return False
         self.used.add(name)
         return True
-
-    # -- updates -----------------------------------------------------------
-    def record(self, name: str, key: str) -> None:
-        """Note that ``name`` (already written) was made from ``key``; call :meth:`save` after."""
-        st = self._stat(self._file(name))
-        if st is None:
-            raise OutputError(f"{self._file(name)}: cannot record a file that does not exist")
-        self.entries[name] = {"key": key, **st}
-        self.used.add(name)
-        self._dirty = True
-
-    def forget(self, name: str) -> None:
-        """Drop ``name`` from the manifest (the file, if any, becomes unkeyed)."""
-        if self.entries.pop(name, None) is not None:
-            self._dirty = True
-        self.used.discard(name)
 
     def derived_files(self, patterns: Iterable[str] = DERIVED_OUTPUTS) -> list[str]:
         """Names of the existing files in the folder that match ``patterns``, sorted."""
@@ -462,42 +469,25 @@ class Manifest:
                     found.add(p.relative_to(self.folder).as_posix())
         return sorted(found)
 
-    def remove_stale(self, keep: Mapping[str, str] | Iterable[str] | Callable[[str], str | None] | None = None,
-                     patterns: Iterable[str] = DERIVED_OUTPUTS) -> list[str]:
-        """Delete the derived files (matching ``patterns``) that were not made from the current inputs.
+    # -- updates -----------------------------------------------------------
+    def record(self, name: str, key: str) -> None:
+        """Note that ``name`` (already written) was made from ``key``; call :meth:`save` after."""
+        st = self._stat(self._file(name))
+        if st is None:
+            raise OutputError(f"{self._file(name)}: cannot record a file that does not exist")
+        e = {"key": key, "study": self.study, **st}
+        self.entries[name] = self._changes[name] = e
+        self.used.add(name)
 
-        Parameters
-        ----------
-        keep : mapping, iterable, callable or None
-            Which files may stay:
+    def forget(self, name: str) -> None:
+        """Drop ``name`` from the manifest (the file, if any, becomes unkeyed)."""
+        self.entries.pop(name, None)
+        self._changes[name] = None
+        self.used.discard(name)
 
-            * ``None`` (default): those used in this session (recorded or found fresh);
-            * an iterable of names: exactly those;
-            * a mapping name -> key, or a callable name -> key or None: a file
-              stays if it :meth:`is_fresh` under its expected key.
-        patterns : iterable of str
-            Glob patterns (relative to the folder) of the files this call may remove.
-
-        Returns
-        -------
-        list of str
-            The names removed. The manifest forgets them (call :meth:`save`).
-        """
-        patterns = tuple(patterns)
-        if keep is None:
-            stays: Callable[[str], bool] = self.used.__contains__
-        elif callable(keep) or isinstance(keep, Mapping):
-            lookup = keep if callable(keep) else keep.get
-
-            def stays(name: str) -> bool:
-                k = lookup(name)
-                return k is not None and self.is_fresh(name, k)
-        else:
-            stays = set(keep).__contains__
+    def _remove(self, names: Iterable[str]) -> list[str]:
         removed = []
-        for name in self.derived_files(patterns):
-            if stays(name):
-                continue
+        for name in names:
             try:
                 os.unlink(self._file(name))
             except FileNotFoundError:
@@ -506,17 +496,81 @@ class Manifest:
                 raise _fail(self._file(name), exc, "cannot remove this stale file") from None
             removed.append(name)
             self.forget(name)
-        # entries of files that no longer exist are dropped too
+        return removed
+
+    def remove_stale(self, keep: Mapping[str, str] | Iterable[str] | None = None,
+                     patterns: Iterable[str] = DERIVED_OUTPUTS) -> list[str]:
+        """Delete the derived files (matching ``patterns``) this session did not make or reuse.
+
+        Parameters
+        ----------
+        keep : mapping, iterable or None
+            Which files may stay: ``None`` (default), those used in this session
+            (recorded or found fresh); an iterable of names, exactly those; a
+            mapping name -> key, those that are fresh under that key.
+        patterns : iterable of str
+            Glob patterns (relative to the folder) of the files this call may remove.
+
+        Returns
+        -------
+        list of str
+            The names removed; the manifest forgets them (call :meth:`save`).
+        """
+        if keep is None:
+            stays = self.used.__contains__
+        elif isinstance(keep, Mapping):
+            stays = lambda name: name in keep and self.is_fresh(name, keep[name])  # noqa: E731
+        else:
+            stays = set(keep).__contains__
+        removed = self._remove(n for n in self.derived_files(patterns) if not stays(n))
+        self._drop_missing(patterns)
+        return removed
+
+    def remove_foreign(self, study: str, keys: Mapping[str, str] | None = None,
+                       patterns: Iterable[str] = DERIVED_OUTPUTS) -> list[str]:
+        """Delete the derived files that do not belong to ``study``.
+
+        A file stays if the manifest records it, unchanged since, as written
+        for ``study``; a name in ``keys`` stays instead if it is fresh under
+        ``keys[name]`` (whatever study wrote it: a trace is keyed by its run).
+        Everything else matching ``patterns`` is removed: files of another
+        study, and files the manifest does not know (a folder from before the
+        manifest, a file put there by hand).
+
+        Returns
+        -------
+        list of str
+            The names removed; the manifest forgets them (call :meth:`save`).
+        """
+        keys = keys or {}
+
+        def stays(name: str) -> bool:
+            if name in keys:
+                return self.is_fresh(name, keys[name])
+            e = self._as_written(name)
+            return e is not None and e.get("study") == study
+
+        removed = self._remove(n for n in self.derived_files(patterns) if not stays(n))
+        self._drop_missing(patterns)
+        return removed
+
+    def _drop_missing(self, patterns) -> None:
         for name in [n for n in self.entries if any(fnmatch.fnmatchcase(n, p) for p in patterns)
                      and not self._file(n).exists()]:
             self.forget(name)
-        return removed
 
     def save(self) -> None:
-        """Write the manifest (atomically) if anything changed."""
-        if not self._dirty:
+        """Merge this session's changes into ``manifest.json`` (written atomically)."""
+        if not self._changes:
             return
+        entries = self._load()  # another session may have saved since this one loaded
+        for name, e in self._changes.items():
+            if e is None:
+                entries.pop(name, None)
+            else:
+                entries[name] = e
         doc = {"format": MANIFEST_FORMAT, "version": 1,
-               "files": {k: self.entries[k] for k in sorted(self.entries)}}
+               "files": {k: entries[k] for k in sorted(entries)}}
         write_text_atomic(self.path, json.dumps(doc, indent=1) + "\n")
-        self._dirty = False
+        self.entries = entries
+        self._changes = {}

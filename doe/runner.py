@@ -29,7 +29,8 @@ import pandas as pd
 from doe.design import (check_domain, design_table, make_design, points_for_backend, to_natural,
                         validation_points)
 from doe.errors import USER_ERRORS, HobmError, ParameterError, StudyError, TrajectoryError
-from doe.outputs import atomic_path, safe_child, stage_files, write_csv, write_json
+from doe.outputs import (CAMPAIGN_OUTPUTS, Manifest, atomic_path, safe_child, stage_files,
+                         write_csv, write_json)
 from doe.store import ResultStore, StoredRun, run_key
 from doe.study import Study, load_study
 
@@ -306,18 +307,24 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     an = study.analysis
     files: list[Path] = []
     camp = _Campaign(plan, store, exe, batch_size, progress)
+    study_hash = study.hash(plan.fingerprint)
+    points = points_for_backend(plan.natural, factors)
+    keys = camp.keys(points)
+    # no file of another study survives this run, even if it stops half-way; a trace
+    # stays while it belongs to the same run (its key), whatever study wrote it
+    man = Manifest(out, study=study_hash)
+    trace_keys = ({f"traces/{i}.csv": k for i, k in enumerate(keys, 1)} if an.traces else {})
+    man.remove_foreign(study_hash, keys=trace_keys)
+    man.save()
 
     t = time.perf_counter()
     files.append(plan.write_design(out))
-    study_hash = study.hash(plan.fingerprint)
     files.append(write_json({"study": study.to_dict(), "fingerprint": plan.fingerprint,
                              "study_hash": study_hash}, out / "study.json"))
     phases["design"] = time.perf_counter() - t
 
     # -- design runs ------------------------------------------------------
     t = time.perf_counter()
-    points = points_for_backend(plan.natural, factors)
-    keys = camp.keys(points)
     run_ids = list(range(1, len(points) + 1))
     force = on_chunk = None
     if an.traces:
@@ -328,7 +335,7 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
         for rid, k in zip(run_ids, keys):
             ids_by_key.setdefault(k, []).append(rid)
         missing = {k for k, ids in ids_by_key.items()
-                   if not all((tdir / f"{i}.csv").exists() for i in ids)}
+                   if not all(man.is_fresh(f"traces/{i}.csv", k) for i in ids)}
         force = [k in missing for k in keys]
 
         def on_chunk(indices, outcomes):
@@ -339,6 +346,8 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
                     continue
                 for rid in ids_by_key[keys[i]]:
                     write_csv(trace, safe_child(tdir, str(rid), ".csv"))
+                    man.record(f"traces/{rid}.csv", keys[i])
+            man.save()
 
     stored = camp.ensure(points, "design", force=force, on_chunk=on_chunk)
     results = _results_table(plan.natural, factors, study.responses, keys, stored)
@@ -384,6 +393,12 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
         phases["workspace"] = time.perf_counter() - t
 
     notes.extend(store.warnings)  # stored rows that could not be trusted were simulated again
+    # what this run made is keyed to its study; the rest of an earlier run goes (a
+    # surrogate after `fit = false`, traces of runs no longer in the design)
+    for f in files:
+        man.record(Path(f).relative_to(out).as_posix(), study_hash)
+    man.remove_stale(patterns=CAMPAIGN_OUTPUTS)
+    man.save()
 
     def timings() -> dict:
         return {
@@ -419,6 +434,8 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
 
     final = timings()
     files.append(write_json(final, out / "timings.json"))
+    man.record("timings.json", study_hash)
+    man.save()
     return RunSummary(out, len(points), camp.runs_simulated, failed, final, files, rs)
 
 

@@ -15,6 +15,10 @@ from pathlib import Path
 
 from doe.report.inputs import ReportError, StudyFolder, load_folder
 
+#: the small files of a folder the report is drawn from (part of its manifest key)
+REPORT_INPUTS = ("study.json", "design.csv", "results.csv", "validation.csv", "limit_check.csv",
+                 "surrogate.json", "torques.csv", "workspace/workspace.json")
+
 __all__ = ["build_report", "ReportError", "StudyFolder", "load_folder"]
 
 
@@ -32,12 +36,23 @@ def build_report(folder) -> Path:
         If the folder is missing, holds nothing to report, or a file a present
         section needs is missing or unreadable (the message names the file).
     """
+    from doe.outputs import (REPORT_OUTPUTS, Manifest, code_version, content_key, safe_name,
+                             write_text_atomic)
     from doe.report.build import render
 
     sf = load_folder(folder)
-    html = render(sf)
+    drawn: list[str] = []
+    html = render(sf, drawn)
     out = sf.path / "report.html"
-    from doe.outputs import write_text_atomic
-
     write_text_atomic(out, html)
+    # key the report to what it was drawn from; figures no longer drawn (another
+    # study's, or a section gone) are removed
+    man = Manifest(sf.path, study=sf.study_hash)
+    key = content_key(code_version(), *(sf.path / n for n in REPORT_INPUTS))
+    for name in drawn:
+        for ext in (".png", ".svg"):
+            man.record(f"figures/{safe_name(name)}{ext}", key)
+    man.record("report.html", key)
+    man.remove_stale(patterns=REPORT_OUTPUTS)
+    man.save()
     return out

@@ -494,7 +494,8 @@ def campaign_section(page: Page, sf: StudyFolder, units: dict) -> None:
                                    table_id="timings-counts", caption="Work done in this invocation (timings.json)"))
 
 
-def render(sf: StudyFolder) -> str:
+def render(sf: StudyFolder, drawn: list | None = None) -> str:
+    """The report page of ``sf``; the names of the figures drawn are appended to ``drawn``."""
     units = response_units(sf)
     page = Page(title=f"hobm-doe report: {sf.name}", figures_dir=sf.path / "figures")
     meta = f'<p class="meta">Results folder {html.escape(str(sf.path.resolve()))}; rendered ' \
@@ -512,4 +513,6 @@ def render(sf: StudyFolder) -> str:
         workspace_section(page, sf)
     if sf.results is not None:
         campaign_section(page, sf, units)
+    if drawn is not None:
+        drawn.extend(page.figures)
     return page.render()
