@@ -21,7 +21,10 @@ def run(args: argparse.Namespace) -> int:
 
     plan = prepare_design(args.study)
     out = args.out if args.out is not None else plan.study.output
-    path = plan.write_design(out)
+    from doe.store import FolderLock
+
+    with FolderLock(out, create=False):  # a live doe run in that folder is left alone
+        path = plan.write_design(out)
     print(plan.table.to_string(index=False))
     print(f"wrote {path} ({len(plan.table)} runs)")
     return 0

@@ -42,8 +42,14 @@ def point_for(study, sets: dict[str, object]) -> dict[str, object]:
     by_name = {f.name: f for f in study.factors}
     for f in study.factors:
         point[f.parameter] = 0.5 * (f.low + f.high)
+    given: dict[str, str] = {}
     for name, value in sets.items():
-        point[by_name[name].parameter if name in by_name else name] = value
+        param = by_name[name].parameter if name in by_name else name
+        if param in given:  # a factor and the parameter it sets: which would win is a guess
+            raise ParameterError(f"--set {given[param]} and --set {name} both set model parameter "
+                                 f"{param!r}; give it once")
+        given[param] = name
+        point[param] = value
     return point
 
 
