@@ -43,7 +43,7 @@ from doe.errors import HobmError
 
 __all__ = ["OutputError", "write_bytes_atomic", "write_text_atomic", "write_csv", "write_json",
            "atomic_path", "stage_files", "safe_name", "safe_child", "content_key", "code_version", "Manifest",
-           "MANIFEST_NAME", "CAMPAIGN_OUTPUTS", "REPORT_OUTPUTS", "DERIVED_OUTPUTS"]
+           "MANIFEST_NAME", "CAMPAIGN_OUTPUTS", "MAP_OUTPUTS", "REPORT_OUTPUTS", "DERIVED_OUTPUTS"]
 
 
 class OutputError(HobmError):
@@ -302,6 +302,8 @@ CAMPAIGN_OUTPUTS: tuple[str, ...] = (
     "study.json", "timings.json", "torques.csv", "lwr.xml", "traces/*.csv",
     "workspace/*.png", "workspace/*.svg", "workspace/*.json",
 )
+#: the workspace maps among them (drawn after the campaign, by ``doe.pipeline``)
+MAP_OUTPUTS: tuple[str, ...] = ("workspace/*.png", "workspace/*.svg")
 #: files ``doe report`` derives in a results folder
 REPORT_OUTPUTS: tuple[str, ...] = ("report.html", "figures/*.png", "figures/*.svg")
 #: every derived file of a results folder

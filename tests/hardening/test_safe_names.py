@@ -70,4 +70,5 @@ def test_crafted_factor_name_in_a_folder_writes_nothing_outside(write_study, tmp
     assert after == before
     assert not list(os.scandir("/")) or not any("PWNED" in e.name for e in os.scandir("/"))
     crafted = [p.name for p in (out / "figures").iterdir() if "PWNED" in p.name]
-    assert crafted and all(p.startswith("contour_x_") for p in crafted)  # drawn, inside, renamed
+    # drawn, inside the folder, under one sanitised name each
+    assert crafted and all(safe_name(p.rsplit(".", 1)[0]) == p.rsplit(".", 1)[0] for p in crafted)

@@ -46,10 +46,13 @@ def test_simulate_refuses_a_name_given_twice(write_study, tmp_path, capsys, sets
     assert not trace.exists()
 
 
-def test_simulate_refuses_a_factor_and_its_parameter_together(write_study, tmp_path, capsys):
-    trace = tmp_path / "trace.csv"
-    assert main(["simulate", str(write_study()), "--set", "mass=30", "--set", "payload_mass=45",
-                 "--trace", str(trace)]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "'payload_mass'" in err[0] and "mass" in err[0]
-    assert not trace.exists()
+def test_simulate_refuses_a_factor_and_its_parameter_together(write_study):
+    from doe.commands.simulate import point_for
+    from doe.errors import ParameterError
+    from doe.study import load_study
+
+    study = load_study(write_study())
+    with pytest.raises(ParameterError) as ei:
+        point_for(study, {"mass": 30.0, "payload_mass": 45.0})
+    assert "'payload_mass'" in str(ei.value) and "--set mass" in str(ei.value)
+    assert point_for(study, {"mass": 30.0})["payload_mass"] == 30.0

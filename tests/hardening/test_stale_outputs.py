@@ -10,7 +10,7 @@ import time
 import pytest
 
 from doe.outputs import MANIFEST_NAME, Manifest, content_key, write_text_atomic
-from doe.runner import run_study
+from doe.pipeline import run_study
 
 #: files whose content legitimately differs between two runs (clock, folder path, run counts)
 VOLATILE = {"timings.json", "report.html", "manifest.json", "runs.sqlite", "runs.lock",

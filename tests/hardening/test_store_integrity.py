@@ -12,7 +12,7 @@ import pytest
 
 from doe.cli import main
 from doe.errors import StoreError
-from doe.runner import run_study
+from doe.pipeline import run_study
 from doe.store import ResultStore, StoredRun, row_checksum
 
 
