@@ -308,7 +308,7 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
     """
     from pathlib import Path
 
-    from doe.store import write_csv
+    from doe.outputs import atomic_path, write_csv
 
     out = Path(out)
     study, an, rf = plan.study, plan.study.analysis, plan.study.refine
@@ -325,8 +325,9 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
     rs = res.surrogate
     rs.limit_check = [{k: _plain(v) for k, v in r.items()} for r in res.limits.to_dict("records")]
     files = [write_csv(res.rounds, out / "refine.csv"), write_csv(res.limits, out / "limits.csv")]
-    paper_rs.save(out / "surrogate_quadratic.json")
-    rs.save(out / "surrogate.json")
+    for model, name in ((paper_rs, "surrogate_quadratic.json"), (rs, "surrogate.json")):
+        with atomic_path(out / name) as tmp:
+            model.save(tmp)
     files += [out / "surrogate_quadratic.json", out / "surrogate.json"]
     return res, files
 

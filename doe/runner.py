@@ -32,7 +32,9 @@ from doe.design import (check_domain, design_table, make_design, points_for_back
                         validation_points)
 from doe.errors import USER_ERRORS, HobmError, ParameterError, StudyError, TrajectoryError
 from doe.limits import limit_checks, true_limit  # noqa: F401  (doe.runner.true_limit stays importable)
-from doe.store import ResultStore, StoredRun, run_key, write_csv, write_json
+from doe.outputs import (CAMPAIGN_OUTPUTS, MAP_OUTPUTS, Manifest, atomic_path, safe_child,
+                         stage_files, write_csv, write_json)
+from doe.store import ResultStore, StoredRun, run_key
 from doe.study import Study, load_study
 from sim_backend.model import has_capability
 
@@ -237,7 +239,9 @@ class _Campaign:
         reports per limit point instead).
         """
         keys = self.keys(points)
-        stored = self.store.get_many(keys)
+        # a stored row that fails its checksum or lacks a response counts as missing
+        stored = self.store.get_many(keys, require=(*self.plan.study.responses,
+                                                    self.plan.study.analysis.response))
         todo: dict[str, int] = {}  # key -> first index; repeated points are simulated once
         for i, k in enumerate(keys):
             if (k not in stored or (force is not None and force[i])) and k not in todo:
@@ -365,10 +369,18 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     an = study.analysis
     files: list[Path] = []
     camp = _Campaign(plan, store, exe, batch_size, progress)
+    study_hash = study.hash(plan.fingerprint)
+    points = points_for_backend(plan.natural, factors)
+    keys = camp.keys(points)
+    # no file of another study survives this run, even if it stops half-way; a trace
+    # stays while it belongs to the same run (its key), whatever study wrote it
+    man = Manifest(out, study=study_hash)
+    trace_keys = ({f"traces/{i}.csv": k for i, k in enumerate(keys, 1)} if an.traces else {})
+    man.remove_foreign(study_hash, keys=trace_keys)
+    man.save()
 
     t = time.perf_counter()
     files.append(plan.write_design(out))
-    study_hash = study.hash(plan.fingerprint)
     info = {"study": study.to_dict(), "fingerprint": plan.fingerprint, "study_hash": study_hash}
     if hasattr(plan.backend, "declarations"):
         # what the model declares (defaults, report sections): the report reads it here
@@ -378,8 +390,6 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
 
     # -- design runs ------------------------------------------------------
     t = time.perf_counter()
-    points = points_for_backend(plan.natural, factors)
-    keys = camp.keys(points)
     run_ids = list(range(1, len(points) + 1))
     force = on_chunk = None
     if an.traces:
@@ -390,7 +400,7 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
         for rid, k in zip(run_ids, keys):
             ids_by_key.setdefault(k, []).append(rid)
         missing = {k for k, ids in ids_by_key.items()
-                   if not all((tdir / f"{i}.csv").exists() for i in ids)}
+                   if not all(man.is_fresh(f"traces/{i}.csv", k) for i in ids)}
         force = [k in missing for k in keys]
 
         def on_chunk(indices, outcomes):
@@ -400,7 +410,9 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
                 if trace is None:
                     continue
                 for rid in ids_by_key[keys[i]]:
-                    write_csv(trace, tdir / f"{rid}.csv")
+                    write_csv(trace, safe_child(tdir, str(rid), ".csv"))
+                    man.record(f"traces/{rid}.csv", keys[i])
+            man.save()
 
     stored = camp.ensure(points, "design", force=force, on_chunk=on_chunk)
     if an.traces and has_capability(plan.backend, "events"):
@@ -433,7 +445,9 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
                      - phases.get("refine", 0.0))
 
     if has_capability(plan.backend, "nominal_outputs"):
-        files.extend(Path(p) for p in plan.backend.write_nominal_outputs(plan.prepared, out) or ())
+        with stage_files(out) as staged:  # the backend writes plain files: rename them in whole
+            staged.extend(plan.backend.write_nominal_outputs(plan.prepared, staged.folder) or ())
+        files.extend(staged.final)
 
     # -- workspace margins, areas and placement of the task (paper §3) ------
     analysis = None
@@ -443,6 +457,13 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
         files.append(write_workspace_json(analysis, out / "workspace"))
         phases["workspace"] = time.perf_counter() - t
 
+    notes.extend(store.warnings)  # stored rows that could not be trusted were simulated again
+    # what this run made is keyed to its study; the rest of an earlier run goes (a
+    # surrogate after `fit = false`, traces of runs no longer in the design); the
+    # workspace maps are drawn after the campaign (doe.pipeline) and kept here
+    for f in files:
+        man.record(Path(f).relative_to(out).as_posix(), study_hash)
+    man.remove_stale(patterns=[p for p in CAMPAIGN_OUTPUTS if p not in MAP_OUTPUTS])
     clock.counts = {
         "runs_total": len(points),
         "runs_simulated": camp.runs_simulated,
@@ -454,6 +475,8 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
         "study_hash": study_hash,
     }
     files.append(clock.write(out))
+    man.record("timings.json", study_hash)
+    man.save()
     return RunSummary(out, len(points), camp.runs_simulated, failed, clock.to_dict(), files, rs,
                       analysis, clock)
 
@@ -499,7 +522,8 @@ def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_h
         files.append(write_csv(pd.DataFrame(checks), out / "limit_check.csv"))
     phases["limit_check"] = time.perf_counter() - t
     if study.refine is None:
-        rs.save(out / "surrogate.json")
+        with atomic_path(out / "surrogate.json") as tmp:
+            rs.save(tmp)
         files.append(out / "surrogate.json")
         return rs, files
     # [refine]: surrogate.json becomes the refined surrogate, the paper's quadratic is kept

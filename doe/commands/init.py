@@ -12,6 +12,7 @@ from importlib import resources
 from pathlib import Path
 
 from doe.errors import HobmError
+from doe.outputs import write_text_atomic
 
 #: the study `doe init` writes when none is named
 DEFAULT_STUDY = "cable_lift_ccd"
@@ -58,6 +59,6 @@ def run(args: argparse.Namespace) -> int:
     if target.exists() and not args.force:
         raise HobmError(f"{target}: already exists; pass --force to overwrite it")
     args.dir.mkdir(parents=True, exist_ok=True)
-    target.write_text(studies[name], encoding="utf-8")
+    write_text_atomic(target, studies[name])
     print(f"wrote {target}; run it with: doe run {target}")
     return 0
