@@ -6,6 +6,7 @@ import itertools
 import math
 
 import numpy as np
+import pandas as pd
 import pyDOE3
 import pytest
 
@@ -117,3 +118,59 @@ def test_to_natural_maps_minus_one_and_one_to_low_and_high():
     table = design_table(coded, fs)
     assert list(table.columns) == ["run_id", "x0", "x1", "x2", "x0_coded", "x1_coded", "x2_coded"]
     assert table.run_id.tolist() == list(range(1, len(coded) + 1))
+
+
+def _textbook_natural(x, f):
+    """Myers & Montgomery's coding inverted: x = (xi - c) / h, so xi = c + x (hi - lo) / 2."""
+    return 0.5 * (f.low + f.high) + x * 0.5 * (f.high - f.low)
+
+
+@pytest.mark.parametrize("spec", [
+    DesignSpec("ccd", face="circumscribed", alpha="rotatable", center=(2, 1)),
+    DesignSpec("ccd", face="inscribed", alpha="orthogonal", center=(1, 2)),
+    DesignSpec("ccd", alpha=1.3, center=(1, 1)),
+    DesignSpec("box-behnken", center=(2, 0)),
+    DesignSpec("full-factorial", levels=(3, 4, 5)),
+    DesignSpec("lhs", runs=11, seed=4),
+], ids=["ccc", "cci", "numeric-alpha", "bbd", "ff", "lhs"])
+def test_design_table_natural_and_coded_columns_obey_the_textbook_coding(spec):
+    """Every row, axial and interior points included: natural = c + coded (hi - lo) / 2."""
+    fs = [Factor("friction", "N*m", 15.0, 45.0, "friction"), Factor("mass", "kg", 20.0, 40.0, "payload_mass"),
+          Factor("acceleration", "m/s^2", 0.6, 2.0, "acceleration")]
+    coded = make_design(spec, fs)
+    table = design_table(coded, fs)
+    interior = 0
+    for f in fs:
+        x = table[f"{f.name}_coded"].to_numpy()
+        np.testing.assert_array_equal(x, coded[f.name].to_numpy())
+        np.testing.assert_allclose(table[f.name], _textbook_natural(x, f), rtol=1e-15, atol=1e-13)
+        interior += int(np.sum(np.abs(np.abs(x) - 1.0) > 1e-9))
+    assert interior > 0  # rows off +-1 exist: the formula itself is exercised, not the typed levels
+
+
+def test_rotatable_ccd_axial_points_in_natural_units():
+    fs = [Factor("friction", "N*m", 15.0, 45.0, "friction"), Factor("mass", "kg", 20.0, 40.0, "payload_mass"),
+          Factor("acceleration", "m/s^2", 0.6, 2.0, "acceleration")]
+    nat = to_natural(make_design(DesignSpec("ccd", alpha="rotatable", center=(1, 1)), fs), fs)
+    alpha = 8 ** 0.25
+    # the shipped cable-lift CCD's axial friction levels: 30 -+ 1.682 * 15 N*m
+    assert sorted(set(np.round(nat.friction, 9)))[0] == pytest.approx(30.0 - 15.0 * alpha)
+    assert sorted(set(np.round(nat.friction, 9)))[-1] == pytest.approx(30.0 + 15.0 * alpha)
+    assert sorted(set(np.round(nat.acceleration, 9)))[0] == pytest.approx(1.3 - 0.7 * alpha)
+    assert nat.mass.max() == pytest.approx(30.0 + 10.0 * alpha)
+    # a coded interior point maps linearly: x = 0.25 -> c + h / 4
+    quarter = pd.DataFrame({"friction": [0.25, -0.5], "mass": [-0.75, 0.1], "acceleration": [0.0, 0.9]})
+    np.testing.assert_allclose(to_natural(quarter, fs).to_numpy(),
+                               [[33.75, 22.5, 1.3], [22.5, 31.0, 1.3 + 0.9 * 0.7]], rtol=1e-14)
+
+
+def test_validation_points_are_a_latin_hypercube_inside_the_region_in_natural_units():
+    from doe.design import validation_points
+
+    fs = [Factor("friction", "N*m", 15.0, 45.0, "friction"), Factor("mass", "kg", 20.0, 40.0, "payload_mass")]
+    v = validation_points(fs, 10, seed=5)
+    for f in fs:
+        u = (v[f.name].to_numpy() - f.low) / (f.high - f.low)
+        assert sorted(np.floor(u * 10).astype(int)) == list(range(10)), f.name  # one point per stratum
+    np.testing.assert_array_equal(v.to_numpy(), validation_points(fs, 10, seed=5).to_numpy())
+    assert not np.array_equal(v.to_numpy(), validation_points(fs, 10, seed=6).to_numpy())

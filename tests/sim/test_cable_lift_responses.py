@@ -1,0 +1,163 @@
+"""The cable-lift responses and trace columns held to truths computed here, not by the backend.
+
+* the robot's effort obeys F = m (a - g) - T with ``a`` the closed-form
+  trapezoid acceleration and ``T`` the tension along the cable (tip - payload);
+* the payload columns are the closed-form trapezoid position;
+* each peak response is the trace's own maximum over the part of the cycle it
+  names, the stop time being the closed-form L / v + v / a;
+* per-joint friction and damping: the two-link arm's equations of motion (Table
+  1, worked out by hand) leave on joint j exactly the torque of joint j's own
+  friction law: |r_j| <= friction_j, reaching it while the joint slides
+  (Coulomb), and r_j = -damping_j * phi_j' (viscous).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim_backend import kinematics
+from sim_backend.cable_lift import CableLiftBackend
+
+B = CableLiftBackend()
+TABLE1 = dict(m1=30.97, m2=23.56, l1=1.4, c1=0.57, c2=0.74, I1=9.28, I2=5.21)
+START, END = np.array([1.3, 1.2, 1.0]), np.array([2.3, -0.6, 1.0])
+G = 9.81
+
+
+def trapezoid(t, a, vmax, start=START, end=END):
+    """Closed-form rest-to-rest trapezoid: position [m], velocity [m/s], acceleration [m/s^2], stop time [s]."""
+    t = np.asarray(t, float)
+    length = float(np.linalg.norm(end - start))
+    d = (end - start) / length
+    v = min(vmax, np.sqrt(a * length))  # triangular when the cruise speed is not reached
+    ta = v / a
+    tm = length / v + ta
+    s = np.select([t < 0, t < ta, t < tm - ta, t < tm],
+                  [0.0, 0.5 * a * t**2, 0.5 * a * ta**2 + v * (t - ta), length - 0.5 * a * (tm - t) ** 2],
+                  length)
+    sd = np.select([t < 0, t < ta, t < tm - ta, t < tm], [0.0, a * t, v, a * (tm - t)], 0.0)
+    sdd = np.select([t < 0, t < ta, t < tm - ta, t < tm], [0.0, a, 0.0, -a], 0.0)
+    return start + s[:, None] * d, sd[:, None] * d, sdd[:, None] * d, tm
+
+
+def cols(tr, *names):
+    return tr[list(names)].to_numpy()
+
+
+POINTS = [
+    # trapezoidal (cruise reached), triangular (cap never reached), heavy and light payloads
+    {"friction": 10.0, "payload_mass": 27.0, "acceleration": 1.7, "cruise_speed": 1.2, "dwell": 1.0},
+    {"friction": 35.0, "payload_mass": 38.0, "acceleration": 0.8, "cruise_speed": 2.0, "dwell": 1.5},
+    {"friction": 0.0, "payload_mass": 12.0, "acceleration": 2.4, "cruise_speed": 0.9, "dwell": 0.8},
+]
+
+
+@pytest.fixture(scope="module", params=range(len(POINTS)), ids=["trapezoid", "triangle", "frictionless"])
+def run(request):
+    p = POINTS[request.param]
+    return p, B.simulate(p)
+
+
+def test_payload_follows_the_closed_form_trapezoid(run):
+    p, out = run
+    tr = out.extra["trace"]
+    pos, _, acc, tm = trapezoid(tr.t.to_numpy(), p["acceleration"], p["cruise_speed"])
+    np.testing.assert_allclose(cols(tr, "payload_x", "payload_y", "payload_z"), pos, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(cols(tr, "payload_ax", "payload_ay", "payload_az"), acc, rtol=0, atol=1e-12)
+    assert out.extra["stop_time"] == pytest.approx(tm, rel=1e-12)
+    assert tr.t.iloc[-1] == pytest.approx(tm + p["dwell"], abs=0.002)
+
+
+def test_force_law_from_the_trace_columns(run):
+    """F = m (a - g) - T, with a the closed-form acceleration and T = tension (tip - payload) / |tip - payload|."""
+    p, out = run
+    tr = out.extra["trace"]
+    _, _, acc, _ = trapezoid(tr.t.to_numpy(), p["acceleration"], p["cruise_speed"])
+    m = p["payload_mass"]
+    assert np.allclose(tr.tension, m * G, rtol=1e-12)  # the ideal balancer's constant tension
+    cable = cols(tr, "tip_x", "tip_y", "tip_z") - cols(tr, "payload_x", "payload_y", "payload_z")
+    pull = tr.tension.to_numpy()[:, None] * cable / np.linalg.norm(cable, axis=1)[:, None]
+    force = m * (acc - np.array([0.0, 0.0, -G])) - pull
+    scale = np.abs(force).max()
+    np.testing.assert_allclose(cols(tr, "fx", "fy", "fz"), force, rtol=0, atol=1e-10 * scale)
+    # the cable really leans: the horizontal pull is not only m a
+    assert np.abs(pull[:, :2]).max() > 1.0
+
+
+def test_peak_responses_are_the_traces_maxima_split_at_the_closed_form_stop(run):
+    p, out = run
+    tr = out.extra["trace"]
+    t = tr.t.to_numpy()
+    _, _, _, tm = trapezoid(t, p["acceleration"], p["cruise_speed"])
+    f = cols(tr, "fx", "fy", "fz")
+    mag = np.linalg.norm(f, axis=1)
+    moving = t <= tm
+    assert (~moving).sum() > 100 and moving.sum() > 100
+    r = out.responses
+    assert r["peak_effort"] == pytest.approx(mag.max(), rel=1e-12)
+    assert r["peak_effort_motion"] == pytest.approx(mag[moving].max(), rel=1e-12)
+    assert r["peak_effort_after_stop"] == pytest.approx(mag[~moving].max(), rel=1e-12)
+    assert r["peak_effort_horizontal"] == pytest.approx(np.hypot(f[:, 0], f[:, 1]).max(), rel=1e-12)
+    # the two halves are different numbers here: the split itself is tested
+    assert abs(r["peak_effort_motion"] - r["peak_effort_after_stop"]) > 0.5
+
+
+def _joint_residual(tr, dt):
+    """M(phi) phi'' + h(phi, phi') - J^T f_tip with Table 1's textbook two-link arm: the joints' own torque."""
+    m1, m2, l1, c1, c2, i1, i2 = (TABLE1[k] for k in ("m1", "m2", "l1", "c1", "c2", "I1", "I2"))
+    q = cols(tr, "phi1", "phi2")[:-1]
+    w_all = cols(tr, "phi1_dot", "phi2_dot")
+    acc = np.diff(w_all, axis=0) / dt
+    w, w_new = w_all[:-1], w_all[1:]
+    c, s = np.cos(q[:, 1]), np.sin(q[:, 1])
+    M = np.empty((len(q), 2, 2))
+    M[:, 0, 0] = i1 + m1 * c1**2 + i2 + m2 * (l1**2 + c2**2 + 2 * l1 * c2 * c)
+    M[:, 0, 1] = M[:, 1, 0] = i2 + m2 * (c2**2 + l1 * c2 * c)
+    M[:, 1, 1] = i2 + m2 * c2**2
+    h = np.stack([-m2 * l1 * c2 * s * (2 * w[:, 0] * w[:, 1] + w[:, 1] ** 2), m2 * l1 * c2 * s * w[:, 0] ** 2], axis=1)
+    cable = cols(tr, "payload_x", "payload_y", "payload_z")[:-1] - cols(tr, "tip_x", "tip_y", "tip_z")[:-1]
+    f_tip = tr.tension.to_numpy()[:-1, None] * cable / np.linalg.norm(cable, axis=1)[:, None]
+    J = kinematics.jacobian(q[:, 0], q[:, 1], l1, 1.5)
+    rhs = np.einsum("nji,nj->ni", J, f_tip[:, :2])
+    return np.einsum("nij,nj->ni", M, acc) + h - rhs, w_new
+
+
+@pytest.mark.parametrize("f1, f2", [(5.0, 25.0), (25.0, 5.0)])
+def test_per_joint_coulomb_friction_acts_on_its_own_joint(f1, f2):
+    """|r_j| <= friction_j at every step, and = friction_j while joint j slides (Coulomb's law)."""
+    dt = 0.001
+    out = B.simulate({"friction": 60.0, "friction1": f1, "friction2": f2, "timestep": dt, "acceleration": 1.5})
+    r, w_new = _joint_residual(out.extra["trace"], dt)
+    for j, fj in enumerate((f1, f2)):
+        assert np.abs(r[:, j]).max() <= fj * (1 + 1e-9), (j, np.abs(r[:, j]).max())
+        sliding = np.abs(w_new[:, j]) > 0.05
+        assert sliding.sum() > 100  # both joints really move
+        # sliding: the friction torque is the full friction_j against the motion
+        np.testing.assert_allclose(r[sliding, j], -fj * np.sign(w_new[sliding, j]), rtol=0, atol=1e-6 * fj)
+
+
+def test_locked_elbow_makes_one_rigid_link():
+    """friction2 far above any load locks joint 2 (the arm turns as one body); friction1 = 0 lets joint 1 run free."""
+    dt = 0.001
+    out = B.simulate({"friction": 5.0, "friction1": 0.0, "friction2": 1e4, "timestep": dt, "acceleration": 1.5})
+    tr = out.extra["trace"]
+    r, _ = _joint_residual(tr, dt)
+    assert np.abs(r[:, 0]).max() < 1e-9  # no friction on joint 1
+    assert np.abs(r[:, 1]).max() > 100.0  # joint 2 holds a large torque without sliding away
+    free = B.simulate({"friction": 5.0, "friction1": 1e4, "friction2": 0.0, "timestep": dt,
+                       "acceleration": 1.5}).extra["trace"]
+    # the locked joint only creeps (soft constraint); the free one swings through a large angle
+    assert np.ptp(tr.phi2) < 0.05 < 0.5 < np.ptp(tr.phi1)
+    assert np.ptp(free.phi1) < 0.05 < 0.5 < np.ptp(free.phi2)
+
+
+def test_per_joint_viscous_damping_acts_on_its_own_joint():
+    dt = 0.001
+    d1, d2 = 12.0, 45.0
+    out = B.simulate({"friction": 0.0, "damping": 99.0, "damping1": d1, "damping2": d2, "timestep": dt,
+                      "acceleration": 1.5})
+    r, w_new = _joint_residual(out.extra["trace"], dt)
+    scale = np.abs(r).max()
+    assert scale > 1.0
+    np.testing.assert_allclose(r, -np.array([d1, d2]) * w_new, rtol=0, atol=1e-9 * scale)
