@@ -11,11 +11,22 @@ import pytest
 
 from report_folders import BETA, FACTORS, LIMIT_CHECKS, true_limit
 from doe.report import ReportError, build_report
+from figchecks import check_figure
 from htmltables import frame, number, parse
 
-FIGURES = ("contour_friction_mass", "contour_friction_acceleration", "contour_mass_acceleration",
-           "limit_vs_friction", "limit_map", "window_friction", "predicted_vs_simulated",
-           "residuals_vs_fitted", "normal_probability", "pareto_effects")
+#: each figure and labels its SVG must show (axis labels with units, the target line's label)
+FIGURES = {
+    "contour_friction_mass": ("friction [N·m]", "mass [kg]", "predicted peak effort [N]", "120 N"),
+    "contour_friction_acceleration": ("friction [N·m]", "acceleration [m/s²]", "120 N"),
+    "contour_mass_acceleration": ("mass [kg]", "acceleration [m/s²]", "120 N"),
+    "limit_vs_friction": ("friction [N·m]", "acceleration limit [m/s²]", "mass = 10 kg", "mass = 30 kg"),
+    "limit_map": ("friction [N·m]", "mass [kg]", "acceleration limit [m/s²]"),
+    "window_friction": ("friction [N·m]", "predicted peak effort [N]", "optimum friction"),
+    "predicted_vs_simulated": ("simulated peak effort [N]", "predicted peak effort [N]", "design runs (n = 17)", "(n = 8)"),
+    "residuals_vs_fitted": ("fitted peak effort [N]", "residual"),
+    "normal_probability": ("studentized residual", "normal quantile"),
+    "pareto_effects": ("standardised effect", "friction^2", "mass*acceleration"),
+}
 
 
 @pytest.fixture
@@ -31,11 +42,11 @@ def _split(d: dict) -> pd.DataFrame:
 def test_every_figure_as_png_svg_and_embedded(report):
     folder, html = report
     ids = set(re.findall(r'<figure id="fig-([^"]+)"', html))
-    for name in FIGURES:
-        assert (folder / "figures" / f"{name}.png").is_file()
-        assert (folder / "figures" / f"{name}.svg").is_file()
-        assert name in ids
     assert len(parse(html).images) == len(list((folder / "figures").glob("*.png")))
+    embedded = dict(re.findall(r'<figure id="fig-([^"]+)"><img alt="[^"]*" src="([^"]+)"', html))
+    for name, labels in FIGURES.items():
+        assert name in ids
+        check_figure(folder, name, labels, embedded=embedded)
 
 
 @pytest.mark.parametrize("key, table_id", [("coefficients", "coefficients"),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import re
 
 import numpy as np
 import pandas as pd
@@ -10,6 +11,7 @@ import pytest
 from PIL import Image
 
 from doe.report import ReportError, build_report
+from figchecks import check_figure
 from htmltables import frame, number, parse
 
 
@@ -30,8 +32,8 @@ def test_peak_torques_and_fig9(tmp_path):
     folder = tmp_path / "coupled"
     _torques(folder)
     html = build_report(folder).read_text()
-    assert (folder / "figures" / "fig9_torques.png").is_file()
-    assert (folder / "figures" / "fig9_torques.svg").is_file()
+    check_figure(folder, "fig9_torques", ("joint torque [N·m]", "time t [s]", "input torques of the LWR"),
+                 dict(re.findall(r'<figure id="fig-([^"]+)"><img alt="[^"]*" src="([^"]+)"', html)))
     peaks = frame(html, "peak-torques")
     assert list(peaks["joint"]) == [str(i) for i in range(1, 7)]
     np.testing.assert_allclose(peaks["peak_without [N*m]"].map(number), np.arange(1, 7), rtol=1e-5)

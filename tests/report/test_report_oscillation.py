@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -11,6 +13,7 @@ from doe.cli import main
 from doe.report import ReportError, build_report, load_folder
 from doe.report.build import run_stop_time
 from doe.report.inputs import stop_time
+from figchecks import check_figure
 from htmltables import frame, number, parse
 
 
@@ -18,10 +21,11 @@ def test_figures_written_and_embedded(osc_folder):
     folder, _ = osc_folder
     out = build_report(folder)
     assert out == folder / "report.html"
-    for name in ("fig10_oscillation", "effort_vs_friction"):
-        assert (folder / "figures" / f"{name}.png").stat().st_size > 10_000
-        assert (folder / "figures" / f"{name}.svg").read_text().lstrip().startswith("<?xml")
-    page = parse(out.read_text())
+    text = out.read_text()
+    embedded = dict(re.findall(r'<figure id="fig-([^"]+)"><img alt="[^"]*" src="([^"]+)"', text))
+    check_figure(folder, "fig10_oscillation", ("angle", "[rad]", "time after the stop [s]"), embedded)
+    check_figure(folder, "effort_vs_friction", ("friction [N·m]", "peak robot effort [N]"), embedded)
+    page = parse(text)
     assert len(page.images) == 2
     assert all(img["src"].startswith("data:image/png;base64,") for img in page.images)
     # self-contained: nothing on the page points outside it

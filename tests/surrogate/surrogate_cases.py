@@ -54,3 +54,25 @@ def hobm_effort(friction, mass, acceleration):
     m = np.asarray(mass, float)
     a = np.asarray(acceleration, float)
     return hobm_truth(f, m, a) + 1.5 * np.sin(2.0 * a) + 0.004 * (f - 10) * (m - 30) * (a - 1.75)
+
+
+def quadratic_columns(d: pd.DataFrame, coding: dict) -> np.ndarray:
+    """Full quadratic model matrix in coded units: 1, x_i, x_i x_j (i < j), x_i^2."""
+    import itertools
+
+    names = list(coding)
+    x = np.column_stack([(np.asarray(d[n], float) - sum(coding[n]) / 2) / ((coding[n][1] - coding[n][0]) / 2)
+                         for n in names])
+    k = len(names)
+    cols = [np.ones(len(d))] + [x[:, i] for i in range(k)]
+    cols += [x[:, i] * x[:, j] for i, j in itertools.combinations(range(k), 2)]
+    cols += [x[:, i] ** 2 for i in range(k)]
+    return np.column_stack(cols)
+
+
+def lstsq_quadratic(d: pd.DataFrame, coding: dict, response):
+    """Least-squares full quadratic fitted with numpy to ``response(*factors)`` on ``d``; returns its predictor."""
+    names = list(coding)
+    y = response(*(d[n] for n in names))
+    beta = np.linalg.lstsq(quadratic_columns(d, coding), np.asarray(y, float), rcond=None)[0]
+    return lambda new: quadratic_columns(new, coding) @ beta

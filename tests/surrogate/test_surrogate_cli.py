@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import surrogate
-from surrogate_cases import HOBM_CODING, face_centred_ccd, hobm_effort
+from surrogate_cases import HOBM_CODING, face_centred_ccd, hobm_effort, hobm_truth
 from doe.cli import main
 
 
@@ -38,24 +38,61 @@ def test_fit_prints_summary_and_writes_json(saved, capsys):
     assert rs.coding["acceleration"] == (0.5, 3.0) and rs.stats["n"] == 17
 
 
-def test_limit_window_optimum_commands(saved, capsys):
+def _printed(text: str, key: str) -> str:
+    (line,) = [ln for ln in text.splitlines() if ln.startswith(key + ":")]
+    return line.split(":", 1)[1].strip()
+
+
+@pytest.fixture(scope="module")
+def exact(saved):
+    """A surface fitted to the exact quadratic hobm_truth: its limits have closed forms."""
     folder, _ = saved
-    js = str(folder / "fitted.json")
-    rs = surrogate.load(js)
-    assert main(["limit", js, "--solve", "acceleration", "--target", "120", "--set", "friction=10",
+    d = face_centred_ccd(HOBM_CODING, centre=3)
+    d["peak_force"] = hobm_truth(d.friction, d.mass, d.acceleration)
+    path = folder / "exact.json"
+    surrogate.fit(d, list(HOBM_CODING), "peak_force", coding=HOBM_CODING).save(path)
+    return str(path)
+
+
+def test_limit_window_optimum_commands_give_the_closed_form_answers(exact, capsys):
+    # truth = 40 + 2 f + 0.9 m a + 9 a + 0.12 (f - 8)^2 + 0.004 m^2; at f = 10, m = 30 it is
+    # 64.08 + 36 a, so the 120 N limit is a = 55.92 / 36
+    assert main(["limit", exact, "--solve", "acceleration", "--target", "120", "--set", "friction=10",
                  "--set", "mass=30"]) == 0
     text = capsys.readouterr().out
-    lim = rs.limit("acceleration", 120.0, friction=10.0, mass=30.0)
-    assert f"value:     {lim.value:.10g}" in text and f"status:    {lim.status}" in text
-    assert main(["limit", js, "--solve", "acceleration", "--set", "friction=10", "--set", "mass=30",
+    assert float(_printed(text, "value")) == pytest.approx(55.92 / 36, rel=1e-9)
+    assert _printed(text, "status") == "inside" and _printed(text, "predicted") == "120 N"
+    # an exact fit has (almost) no residual: the 95 % bound moves the limit by nothing visible
+    assert main(["limit", exact, "--solve", "acceleration", "--set", "friction=10", "--set", "mass=30",
                  "--confidence", "0.95"]) == 0
-    assert "bound:" in capsys.readouterr().out
-    assert main(["window", js, "--solve", "friction", "--target", "120", "--set", "mass=30",
+    text = capsys.readouterr().out
+    assert float(_printed(text, "value")) == pytest.approx(55.92 / 36, rel=1e-6)
+    assert _printed(text, "bound") == "120 N"
+    # at m = 30, a = 1.5: y(f) = 97.6 + 2 f + 0.12 (f - 8)^2 <= 120 for f up to the root of
+    # 0.12 f^2 + 0.08 f - 14.72
+    assert main(["window", exact, "--solve", "friction", "--target", "120", "--set", "mass=30",
                  "--set", "acceleration=1.5"]) == 0
-    assert "intervals: [" in capsys.readouterr().out
-    assert main(["optimum", js, "--solve", "friction", "--set", "mass=30", "--set", "acceleration=1.5"]) == 0
-    opt = rs.optimum("friction", mass=30.0, acceleration=1.5)
-    assert f"status:    {opt.status}" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    lo, hi = (float(x) for x in _printed(text, "intervals").strip("[]").split(","))
+    assert lo == 0.0 and hi == pytest.approx((-0.08 + np.sqrt(0.08**2 + 4 * 0.12 * 14.72)) / 0.24, rel=1e-8)
+    # dy/df = 2 + 0.24 (f - 8) > 0 on [0, 20]: the best friction is the low end, y(0) = 105.28 N
+    assert main(["optimum", exact, "--solve", "friction", "--set", "mass=30", "--set", "acceleration=1.5"]) == 0
+    text = capsys.readouterr().out
+    assert float(_printed(text, "value")) == 0.0 and _printed(text, "predicted") == "105.28 N"
+    assert _printed(text, "status") == "boundary"
+
+
+def test_limit_on_the_inexact_fit_is_within_its_error_of_the_truth(saved, capsys):
+    """The wiggly 'simulator' of the fitted.json: its true limit is the root of hobm_effort itself."""
+    from scipy.optimize import brentq
+
+    folder, _ = saved
+    assert main(["limit", str(folder / "fitted.json"), "--solve", "acceleration", "--target", "120",
+                 "--set", "friction=10", "--set", "mass=30"]) == 0
+    value = float(_printed(capsys.readouterr().out, "value"))
+    truth = brentq(lambda a: hobm_effort(10.0, 30.0, a) - 120.0, 0.5, 3.0)
+    assert abs(value - truth) < 0.05  # m/s^2: the quadratic misses a wiggle of 1.5 N on a 36 N/(m/s^2) slope
+    assert value != pytest.approx(truth, abs=1e-6)  # and it really is the fitted surface answering
 
 
 @pytest.mark.parametrize("argv,message", [

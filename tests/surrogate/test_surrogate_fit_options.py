@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 import surrogate
-from surrogate_cases import HOBM_CODING, face_centred_ccd, hobm_effort, hobm_truth
+from surrogate_cases import HOBM_CODING, face_centred_ccd, hobm_effort, hobm_truth, lstsq_quadratic
 from doe.errors import SurrogateError
 
 
@@ -44,7 +44,8 @@ def test_validation_and_adequacy_verdicts(hobm_fit):
 
     rs = copy.deepcopy(hobm_fit)
     out = rs.validate(v)
-    err = v.peak_force - rs.predict(v[list(HOBM_CODING)])
+    # the reference prediction is an independent least-squares quadratic (numpy), not rs.predict
+    err = v.peak_force - lstsq_quadratic(face_centred_ccd(HOBM_CODING, centre=3), HOBM_CODING, hobm_effort)(v)
     assert out["n"] == 19 and out["n_dropped"] == 1
     assert out["rmse"] == pytest.approx(float(np.sqrt(np.nanmean(err ** 2))))
     assert out["max_abs_error"] == pytest.approx(float(np.nanmax(np.abs(err))))
@@ -62,9 +63,16 @@ def test_log_transform_recovers_an_exponential_response():
     rs = surrogate.fit(d, list(HOBM_CODING), "y", coding=HOBM_CODING, transform="log")
     assert rs.predict(friction=5.0, mass=20.0, acceleration=1.0) == pytest.approx(
         np.exp(0.1 + 0.25 + 0.2 - 0.01), rel=1e-10)
+    # log y = 0.35 + 0.2 a - 0.01 a^2 at friction 5: y = 2 where 0.01 a^2 - 0.2 a + (ln 2 - 0.35) = 0
+    r = rs.limit("acceleration", 2.0, friction=5.0, mass=20.0)
+    root = (0.2 - np.sqrt(0.04 - 0.04 * (np.log(2.0) - 0.35))) / 0.02
+    assert r.status == "inside"
+    assert float(r.value) == pytest.approx(root, rel=1e-9)
+    assert float(r.predicted) == pytest.approx(2.0, rel=1e-9)
+    # y(3) = exp(0.86) = 2.36 < 2.5: the whole acceleration range meets 2.5, the limit is its top
     r = rs.limit("acceleration", 2.5, friction=5.0, mass=20.0)
-    if r.status == "inside":
-        assert abs(float(rs.predict(friction=5.0, mass=20.0, acceleration=r.value)) - 2.5) < 1e-9
+    assert r.status == "all_feasible" and float(r.value) == 3.0
+    assert float(r.predicted) == pytest.approx(np.exp(0.86), rel=1e-9)
     assert "natural log" in rs.summary()
 
 

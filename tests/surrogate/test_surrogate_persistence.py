@@ -30,8 +30,14 @@ def test_keyword_and_spaced_factor_names(keyword_fit):
     assert "lambda^2" in keyword_fit.terms and "class*mass flow" in keyword_fit.terms
     p = keyword_fit.predict(**{"lambda": 1.0, "class": 0.0, "mass flow": 10.0})
     assert np.isfinite(p)
-    r = keyword_fit.limit("lambda", 55.0, **{"class": 0.0, "mass flow": 10.0})
-    assert r.status in ("inside", "all_feasible", "none_feasible", "high_feasible")
+    # truth at class 0, mass flow 10: 55 + 3 lambda + 1.5 lambda^2 = 60 at lambda = (-3 + sqrt(39)) / 3
+    r = keyword_fit.limit("lambda", 60.0, **{"class": 0.0, "mass flow": 10.0})
+    assert r.status == "inside"
+    assert float(r.value) == pytest.approx((-3 + np.sqrt(39.0)) / 3, abs=0.02)  # noise sd 0.2 on y
+    assert float(r.predicted) == pytest.approx(60.0, abs=1e-9)
+    # 55 + 3 * 2 + 1.5 * 4 = 67 at the top of the range: a target above it is met everywhere
+    r = keyword_fit.limit("lambda", 70.0, **{"class": 0.0, "mass flow": 10.0})
+    assert r.status == "all_feasible" and float(r.value) == 2.0
 
 
 def test_round_trip_identical(tmp_path, hobm_fit, keyword_fit):
