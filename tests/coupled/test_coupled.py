@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import mujoco
@@ -180,6 +181,10 @@ def test_closed_chain_equations_give_the_same_torques_and_the_sign_of_the_force(
 def test_closed_chain_forward_simulation_tracks_within_1_mm():
     good = coupled.simulate_closed_chain()
     assert good.max_flange_error < 1e-3
+    # docs/coupled.md states the tracking error to two digits
+    doc = (Path(__file__).parents[2] / "docs" / "coupled.md").read_text()
+    (mm,) = re.findall(r"tracks the planned flange path within \*\*([\d.]+) mm\*\*", doc)
+    assert abs(good.max_flange_error * 1e3 - float(mm)) <= 0.0005
     assert good.constraint_gap.max() < 1e-3
     # feeding the torques without the HOBM's term, the same weak PD misses by more
     bad = coupled.simulate_closed_chain(with_hobm=False)
