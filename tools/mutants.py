@@ -1,0 +1,429 @@
+"""Mutation check: put known faults into a copy of the tree, one at a time, and see the tests catch them.
+
+    python tools/mutants.py --fast        # the CI subset (about 2 minutes on 2 cores)
+    python tools/mutants.py               # every fault of the list (about 10 minutes)
+    python tools/mutants.py --list        # the list, with why each fault matters
+    python tools/mutants.py --only after-stop-uses-motion-mask trajectory-decel-half
+
+Each fault is (file, exact source snippet, replacement, tests to run, why it
+matters). The tool copies the tree (the files git knows, committed or not) to
+a temporary folder once, then for each fault replaces the snippet in the copy,
+runs the fault's tests with ``PYTHONPATH`` pointing at the copy (never the
+working tree, never the installed package), and restores the file. A fault
+is
+
+* ``caught`` when a test fails (or times out),
+* ``SURVIVED`` when its tests pass with the fault in place: a blind spot,
+* ``STALE`` when its snippet is no longer in the file (or is in it more than
+  once): the code was refactored, update the snippet. Snippets are located by
+  text, never by line number, so refactors show up here rather than silently
+  mutating the wrong place.
+
+Before any fault, the union of the selected tests runs once on the unmodified
+copy; if that fails, nothing is reported (every fault would look caught).
+Exit status: 0 when every fault is caught, 1 when one survived or is stale,
+2 for a usage error or a failing baseline.
+
+Why not mutmut: measured on this machine (2 cores), mutmut 3.8 generates 221
+mutants for ``sim_backend/trajectory.py`` alone (about 10 000 for the code base),
+runs a statistics pass over whole test folders first, and mutates only a
+copy of the listed sources, so the MuJoCo model files and the other packages
+must be declared to it; its first run here failed in that copy. A curated list
+of faults that a user would feel (wrong physics, a wrong design, a wrong
+statistic, a wrong limit, a stale result, a wrong report table), each run
+against the few tests that should catch it, checks what matters in minutes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@dataclass(frozen=True)
+class Fault:
+    id: str
+    area: str  # physics, designs, statistics, inversion, store, report
+    file: str
+    find: str
+    replace: str
+    tests: tuple[str, ...]
+    why: str
+    fast: bool = False  # in the CI subset
+    issue: bool = False  # one of the 19 faults of the mutation check in issue 15
+
+
+SIM = "tests/sim/test_cable_lift_responses.py"
+TRAJ = "tests/sim/test_trajectory.py"
+CABLE = "tests/sim/test_cable_lift.py"
+STALE = "tests/doe/test_stale_runs_real_models.py"
+DESIGN = "tests/doe/test_design.py"
+ADEQ = "tests/surrogate/test_validation_adequacy.py"
+TEXTBOOK = "tests/surrogate/test_surrogate_textbook.py"
+INV = "tests/surrogate/test_surrogate_inversion.py"
+CLI_SUR = "tests/surrogate/test_surrogate_cli.py"
+OPTIONS = "tests/surrogate/test_surrogate_fit_options.py"
+PERSIST = "tests/surrogate/test_surrogate_persistence.py"
+TABLES = "tests/report/test_report_tables.py"
+REPORT_CCD = "tests/report/test_report_ccd.py"
+REPORT_OSC = "tests/report/test_report_oscillation.py"
+CAMPAIGN = "tests/doe/test_campaign.py"
+E2E = "tests/doe/test_end_to_end.py"
+COUPLED = "tests/coupled/test_coupled.py"
+COUPLED_DOCS = "tests/coupled/test_coupled_docs.py"
+CLI_OK = "tests/cli/test_cli_success.py"
+
+F = Fault
+FAULTS: list[Fault] = [
+    # ------------------------------------------------------------------ physics
+    F("joint2-takes-friction1", "physics", "sim_backend/cable_lift.py",
+      'frictionloss[r] = (v["friction1"], v["friction2"])', 'frictionloss[r] = (v["friction1"], v["friction1"])',
+      (SIM,), "per-joint friction studies would silently simulate joint 1's friction on both joints",
+      fast=True, issue=True),
+    F("after-stop-uses-motion-mask", "physics", "sim_backend/cable_lift.py",
+      'float(mag[~moving].max()) if (~moving).any()', 'float(mag[moving].max()) if (~moving).any()',
+      (SIM,), "peak_effort_after_stop would report the motion's peak, not the swing after the stop (Fig. 10)",
+      fast=True, issue=True),
+    F("trajectory-decel-half", "physics", "sim_backend/trajectory.py",
+      "sa[i2:i3] = -a", "sa[i2:i3] = -0.5 * a",
+      (TRAJ,), "the runner's fast path would brake at half the rate: every effort wrong in the deceleration",
+      fast=True, issue=True),
+    F("cable-fingerprint-omits-fixed", "store", "sim_backend/cable_lift.py",
+      "        digest.update(json.dumps(resolved, sort_keys=True).encode())\n", "",
+      (STALE,), "a study changed in [model] or [trajectory] would reuse stale runs of the real cable lift",
+      fast=True, issue=True),
+    F("gravity-sign-in-force-law", "physics", "sim_backend/cable_lift.py",
+      "    acc -= g\n", "    acc += g\n",
+      (SIM,), "F = m (a + g) - T: the weight would add to the cable's lift instead of cancelling it", issue=True),
+    F("cable-pull-sign", "physics", "sim_backend/cable_lift.py",
+      "    force += cable\n", "    force -= cable\n",
+      (SIM,), "the cable's pull would push: the robot's effort would double the weight"),
+    F("balancer-underlifts", "physics", "sim_backend/cable_lift.py",
+      'biasprm[r, 0, 0] = -v["payload_mass"] * v["gravity"]',
+      'biasprm[r, 0, 0] = -0.9 * v["payload_mass"] * v["gravity"]',
+      (SIM,), "the ideal balancer would carry 90 % of the weight: a constant 10 % added to every effort"),
+    F("joint2-takes-damping1", "physics", "sim_backend/cable_lift.py",
+      'damping[r] = (v["damping1"], v["damping2"])', 'damping[r] = (v["damping1"], v["damping1"])',
+      (SIM,), "per-joint viscous damping would act with joint 1's value on both joints", issue=True),
+    F("per-joint-override-ignored", "physics", "sim_backend/cable_lift.py",
+      "            if out[base + j] is None:\n", "            if True:\n",
+      (SIM,), "friction1/friction2/damping1/damping2 would be ignored in favour of the common value"),
+    F("horizontal-peak-uses-z", "physics", "sim_backend/cable_lift.py",
+      '"peak_effort_horizontal": float(np.hypot(f[:, 0], f[:, 1]).max())',
+      '"peak_effort_horizontal": float(np.hypot(f[:, 0], f[:, 2]).max())',
+      (SIM,), "the horizontal effort would include the vertical component", issue=True),
+    F("motion-window-ends-early", "physics", "sim_backend/cable_lift.py",
+      "moving = t[:k] <= move.motion_time + 1e-12", "moving = t[:k] <= move.motion_time - 0.1",
+      (SIM,), "the last 0.1 s of the braking would count as after the stop"),
+    F("trace-accel-is-velocity", "physics", "sim_backend/cable_lift.py",
+      "pa = move.sample(t[:k])[2]", "pa = move.sample(t[:k])[1]",
+      (SIM,), "the trace's payload_a* columns would hold the velocity"),
+    F("trace-tension-sign", "physics", "sim_backend/cable_lift.py",
+      '"tension": -s[:, 10]', '"tension": s[:, 10]',
+      (SIM,), "the trace's tension column would be negative"),
+    F("trace-joint-rates-swapped", "physics", "sim_backend/cable_lift.py",
+      '"phi1_dot": s[:, 2], "phi2_dot": s[:, 3]', '"phi1_dot": s[:, 3], "phi2_dot": s[:, 2]',
+      (CABLE,), "the trace's joint rates would belong to the other joint"),
+    F("export-joint2-takes-friction1", "physics", "sim_backend/cable_lift.py",
+      'spec.joint("phi2").frictionloss = v["friction2"]', 'spec.joint("phi2").frictionloss = v["friction1"]',
+      (SIM,), "the exported MJCF would not hold the point's per-joint friction"),
+    F("cruise-position-offset", "physics", "sim_backend/trajectory.py",
+      "0.5 * a * ta**2 + v * (t - ta),", "0.5 * a * ta**2 + v * t,",
+      (TRAJ,), "sample() would jump ahead at the start of the cruise phase"),
+    F("motion-time-too-short", "physics", "sim_backend/trajectory.py",
+      "return self.length / v + v / a", "return self.length / v + 0.5 * v / a",
+      (TRAJ,), "the stop time would be early: the move would end before the payload arrives"),
+    F("triangle-peak-speed", "physics", "sim_backend/trajectory.py",
+      "np.sqrt(self.acceleration * self.length)", "np.sqrt(2.0 * self.acceleration * self.length)",
+      (TRAJ,), "short (triangular) moves would overshoot their end point"),
+    F("ik-elbow-flipped", "physics", "sim_backend/kinematics.py",
+      "phi1 = np.arctan2(dy, dx) - np.arctan2(l2 * s2, l1 + l2 * c2)",
+      "phi1 = np.arctan2(dy, dx) + np.arctan2(l2 * s2, l1 + l2 * c2)",
+      (CABLE,), "the HOBM's start configuration would not put the tip above the payload"),
+    F("hobm-jacobian-term", "physics", "sim_backend/kinematics.py",
+      "j[..., 1, 0] = l1 * c1 + l2 * c12", "j[..., 1, 0] = l1 * c1",
+      (CABLE,), "the HOBM Jacobian would miss link 2: the joint velocities along a path would be wrong"),
+    F("coupled-transpose-sign", "physics", "sim_backend/coupled.py",
+      "tau[k] = tau_lm[k] + jl[k].T @ force[k]", "tau[k] = tau_lm[k] - jl[k].T @ force[k]",
+      (COUPLED_DOCS,), "the HOBM's load would be subtracted from the LWR's torques (paper Fig. 9)",
+      fast=True, issue=True),
+    F("coupled-fingerprint-omits-fixed", "store", "sim_backend/coupled.py",
+      "        digest.update(json.dumps(resolved, sort_keys=True).encode())\n", "",
+      (STALE,), "a coupled study changed in [model] or [trajectory] would reuse stale runs"),
+    F("coupled-blend-acceleration", "physics", "sim_backend/coupled.py",
+      "alpha = omega / tau\n", "alpha = 0.5 * omega / tau\n",
+      (COUPLED,), "the paper's blended ramp would not reach its cruise rate: every torque wrong"),
+    F("coupled-peak-max-without-hobm", "physics", "sim_backend/coupled.py",
+      'out["peak_tau_max_hobm"] = float(np.abs(result.tau).max())',
+      'out["peak_tau_max_hobm"] = float(np.abs(result.tau_lm).max())',
+      (COUPLED,), "the coupled DOE's response would leave out the HOBM"),
+    # ------------------------------------------------------------------ designs
+    F("coding-mirrored", "designs", "doe/design.py",
+      "f.center + x * f.half_range", "f.center - x * f.half_range",
+      (DESIGN,), "design.csv's natural and coded columns would contradict each other at axial and LHS points",
+      fast=True, issue=True),
+    F("rotatable-alpha-square-root", "designs", "doe/design.py",
+      "return float((2.0**k) ** 0.25)", "return float((2.0**k) ** 0.5)",
+      (DESIGN,), "a 'rotatable' CCD would not be rotatable (alpha 2.83 instead of 1.68 for k = 3)", issue=True),
+    F("orthogonal-alpha-formula", "designs", "doe/design.py",
+      "k * (1 + na0 / (2.0 * k))", "k * (1 + na0 / k)",
+      (DESIGN,), "alpha = 'orthogonal' would not give orthogonal blocking"),
+    F("numeric-alpha-not-applied", "designs", "doe/design.py",
+      "m[axial] = np.sign(m[axial]) * spec.alpha", "m[axial] = np.sign(m[axial]) * 1.5",
+      (DESIGN,), "a numeric alpha in the study would be ignored"),
+    F("full-factorial-levels", "designs", "doe/design.py",
+      'm = -1.0 + 2.0 * idx / (np.asarray(spec.levels, dtype=float) - 1.0)',
+      'm = -1.0 + 2.0 * idx / np.asarray(spec.levels, dtype=float)',
+      (DESIGN,), "full-factorial levels would not reach the high end of the range"),
+    F("lhs-not-centred", "designs", "doe/design.py",
+      "        m = 2.0 * unit - 1.0\n", "        m = unit\n",
+      (DESIGN,), "an LHS design would cover only the upper half of each range", issue=True),
+    F("coded-column-is-natural", "designs", "doe/design.py",
+      'table[f"{f.name}_coded"] = coded[f.name].to_numpy()', 'table[f"{f.name}_coded"] = natural[f.name].to_numpy()',
+      (DESIGN,), "design.csv's _coded columns would repeat the natural values"),
+    F("declared-bounds-ignored", "designs", "doe/design.py",
+      "bad = ~((values >= lo) & (values <= hi))", "bad = ~((values >= lo) | (values <= hi))",
+      ("tests/doe/test_study_errors.py",), "a design leaving the declared physical bounds would run anyway"),
+    F("validation-seed-ignored", "designs", "doe/design.py",
+      "seed=np.random.default_rng([seed, 0x5A11D])", "seed=np.random.default_rng([0, 0x5A11D])",
+      (DESIGN,), "the validation set would not follow the study seed"),
+    # --------------------------------------------------------------- statistics
+    F("rmse-pct-halved", "statistics", "surrogate/surface.py",
+      '"rmse_pct_of_range": 100.0 * rmse / span', '"rmse_pct_of_range": 50.0 * rmse / span',
+      (ADEQ,), "the validation error would look half as large: an inadequate surface declared adequate",
+      fast=True, issue=True),
+    F("max-error-threshold-doubled", "statistics", "surrogate/surface.py",
+      'if v["max_abs_error_pct_of_range"] > th["validation_max_err_pct_max"]:',
+      'if v["max_abs_error_pct_of_range"] > 2 * th["validation_max_err_pct_max"]:',
+      (ADEQ,), "a surface with a 20 % held-out error would be called adequate"),
+    F("pred-r2-threshold-loosened", "statistics", "surrogate/surface.py",
+      'if pr2 < th["pred_r2_min"]:', 'if pr2 < th["pred_r2_min"] - 0.2:',
+      (ADEQ,), "a surface that predicts new runs poorly (predicted R² 0.7) would be called adequate"),
+    F("pred-r2-not-press", "statistics", "surrogate/_fit.py",
+      '"pred_r2": 1.0 - press / sst', '"pred_r2": 1.0 - 0.5 * press / sst',
+      (ADEQ,), "predicted R² would overstate how well the surface predicts new runs", issue=True),
+    F("response-range-of-mean", "statistics", "surrogate/_fit.py",
+      "response_range=(float(np.min(y)), float(np.max(y))),", "response_range=(float(np.min(y)), float(np.mean(y))),",
+      (ADEQ,), "validation errors would be given as a percentage of the wrong range"),
+    F("canonical-interaction-not-halved", "statistics", "surrogate/_fit.py",
+      "B[nz[0], nz[1]] = B[nz[1], nz[0]] = coef / 2.0", "B[nz[0], nz[1]] = B[nz[1], nz[0]] = coef",
+      (TEXTBOOK, TABLES), "the stationary point and eigenvalues (canonical analysis) would be wrong", issue=True),
+    F("coding-centre-shifted", "statistics", "surrogate/_polynomial.py",
+      "return (np.asarray(z, dtype=float) - 0.5 * (low + high)) / (0.5 * (high - low))",
+      "return (np.asarray(z, dtype=float) - low) / (0.5 * (high - low))",
+      (TEXTBOOK,), "the surrogate's coded units would be off: coefficients no longer Montgomery's"),
+    F("validation-r2-about-zero", "statistics", "surrogate/surface.py",
+      "sst = float(np.sum((y - y.mean()) ** 2))", "sst = float(np.sum(y ** 2))",
+      (ADEQ,), "the out-of-sample R² would be about zero instead of the held-out mean"),
+    F("interval-uses-normal-quantile", "statistics", "surrogate/surface.py",
+      "half = stats.t.ppf(0.5 + 0.5 * level, self.df_resid) * np.sqrt(var)",
+      "half = stats.norm.ppf(0.5 + 0.5 * level) * np.sqrt(var)",
+      (TEXTBOOK,), "confidence and prediction intervals would be too narrow for few residual degrees of freedom"),
+    # ---------------------------------------------------------------- inversion
+    F("limit-takes-smaller-root", "inversion", "surrogate/inversion.py",
+      "largest = np.where(_in_range(r2), r2, np.where(_in_range(r1), r1, np.nan))",
+      "largest = np.where(_in_range(r1), r1, np.where(_in_range(r2), r2, np.nan))",
+      (INV,), "the acceleration limit would be the smaller root: a limit too low (or too high when concave)",
+      fast=True, issue=True),
+    F("limit-target-ignored-sign", "inversion", "surrogate/surface.py",
+      "u, code = inv.limit_coded(a, mirror * b, c - g)", "u, code = inv.limit_coded(a, mirror * b, c + g)",
+      (CLI_SUR,), "the limit would be solved for -target", issue=True),
+    F("lower-side-not-mirrored", "inversion", "surrogate/surface.py",
+      'mirror = -1.0 if side == "lower" else 1.0', "mirror = 1.0",
+      (INV,), "side = 'lower' (shortest motion time) would return the largest feasible value"),
+    F("optimum-vertex-sign", "inversion", "surrogate/inversion.py",
+      "v = np.where(a > 0.0, -b / (2.0 * a), np.nan)", "v = np.where(a > 0.0, b / (2.0 * a), np.nan)",
+      (INV,), "the best friction would be the mirror image of the true one", issue=True),
+    F("window-convex-upper-root", "inversion", "surrogate/inversion.py",
+      "hi1 = np.where(m, np.where(np.isnan(r2), r1, r2), hi1)", "hi1 = np.where(m, r1, hi1)",
+      (CLI_SUR,), "the feasible friction window would collapse to a point"),
+    F("confidence-bound-quantile", "inversion", "surrogate/surface.py",
+      "tq = stats.t.ppf(level, self.df_resid)", "tq = stats.t.ppf(1.0 - level, self.df_resid)",
+      (INV,), "the 'conservative' limit would be optimistic"),
+    F("range-end-reported-as-centre", "inversion", "surrogate/surface.py",
+      "return np.where(u == 1.0, self._high[k], z)", "return np.where(u == 1.0, 0.5 * (self._low[k] + self._high[k]), z)",
+      (OPTIONS,), "an all-feasible limit would be reported at the centre of the range"),
+    # -------------------------------------------------------------------- store
+    F("run-key-rounds-values", "store", "doe/store.py",
+      'f"{k}={float(v)!r}"', 'f"{k}={float(v):.3g}"',
+      (E2E,), "two nearby points (root-finding steps) would share one stored run", issue=True),
+    F("run-key-without-fingerprint", "store", "doe/store.py",
+      'text = fingerprint + "\\n" + ', 'text = "\\n" + ',
+      (CAMPAIGN,), "a changed study would reuse the runs of the old one"),
+    F("store-rounds-responses", "store", "doe/store.py",
+      "json.dumps({k: float(v) for k, v in r.responses.items()})",
+      "json.dumps({k: round(float(v), 6) for k, v in r.responses.items()})",
+      (CAMPAIGN,), "results.csv would no longer hold the simulator's numbers bit for bit"),
+    # ------------------------------------------------------------------- report
+    F("limit-grid-at-target-plus-10", "report", "doe/report/build.py",
+      "            res = rs.limit(r.solve, target=target, side=r.side, **kw)\n",
+      "            res = rs.limit(r.solve, target=target + 10, side=r.side, **kw)\n",
+      (TABLES,), "the report's limit-grid table would answer for a 130 N target", fast=True, issue=True),
+    F("optimum-table-window-target", "report", "doe/report/build.py",
+      "        win = rs.window(r.tune, target=target, **kw)\n",
+      "        win = rs.window(r.tune, target=1.1 * target, **kw)\n",
+      (TABLES,), "the report's feasible window would be for another target"),
+    F("summary-limit-off-nominal", "report", "doe/report/build.py",
+      "fixed = {f: nominal[f] for f in rs.factors if f != r.solve}",
+      "fixed = {f: rs.coding[f][0] for f in rs.factors if f != r.solve}",
+      (REPORT_CCD,), "the summary's headline limit would be at the low corner, not the nominal point"),
+    F("oscillation-best-is-worst", "report", "doe/report/build.py",
+      "idxmin()", "idxmax()",
+      (REPORT_OSC,), "the summary would name the worst simulated friction as the best"),
+]
+
+
+def _files(repo: Path) -> list[str]:
+    try:
+        out = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard", "-z"],
+                             cwd=repo, check=True, capture_output=True).stdout
+        return [p for p in out.decode().split("\0") if p and (repo / p).is_file()]
+    except (OSError, subprocess.CalledProcessError):
+        skip = {".git", "reports", "__pycache__", ".pytest_cache"}
+        return [str(p.relative_to(repo)) for p in repo.rglob("*")
+                if p.is_file() and not skip & set(p.relative_to(repo).parts)]
+
+
+def copy_tree(dest: Path) -> Path:
+    for rel in _files(REPO):
+        target = dest / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(REPO / rel, target)
+    return dest
+
+
+def _env(tree: Path) -> dict:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(tree)
+    env["PYTHONDONTWRITEBYTECODE"] = "1"
+    env.pop("PYTEST_ADDOPTS", None)
+    return env
+
+
+def run_tests(tree: Path, tests, timeout: float) -> tuple[str, float, str]:
+    """Run ``tests`` in ``tree``: ('pass' | 'fail' | 'timeout' | 'error', seconds, tail of output)."""
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--no-header", *tests]
+    t0 = time.perf_counter()
+    try:
+        p = subprocess.run(cmd, cwd=tree, env=_env(tree), capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return "timeout", time.perf_counter() - t0, ""
+    dt = time.perf_counter() - t0
+    tail = "\n".join((p.stdout + p.stderr).strip().splitlines()[-15:])
+    return {0: "pass", 1: "fail"}.get(p.returncode, "error"), dt, tail
+
+
+def apply(tree: Path, fault: Fault) -> str | None:
+    """Put ``fault`` into ``tree``; returns the original text, or None when the snippet is stale."""
+    path = tree / fault.file
+    if not path.is_file():
+        return None
+    text = path.read_text()
+    if text.count(fault.find) != 1:
+        return None
+    path.write_text(text.replace(fault.find, fault.replace, 1))
+    return text
+
+
+def check(tree: Path, fault: Fault, timeout: float) -> tuple[str, float, str]:
+    original = apply(tree, fault)
+    if original is None:
+        path = tree / fault.file
+        n = path.read_text().count(fault.find) if path.is_file() else 0
+        return "STALE", 0.0, f"snippet found {n} times in {fault.file} (must be exactly once)"
+    try:
+        outcome, dt, tail = run_tests(tree, fault.tests, timeout)
+    finally:
+        (tree / fault.file).write_text(original)
+    verdict = {"fail": "caught", "timeout": "caught", "pass": "SURVIVED", "error": "ERROR"}[outcome]
+    return verdict, dt, tail
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--fast", action="store_true", help="only the CI subset")
+    ap.add_argument("--only", nargs="+", metavar="ID", help="only these faults")
+    ap.add_argument("--list", action="store_true", help="print the list of faults and exit")
+    ap.add_argument("--jobs", type=int, default=1, help="faults checked at once, one tree copy each (default 1)")
+    ap.add_argument("--timeout", type=float, default=600.0, help="seconds per fault before it counts as caught")
+    ap.add_argument("--verbose", action="store_true", help="show the tests' output of survivors and errors")
+    args = ap.parse_args(argv)
+
+    ids = [f.id for f in FAULTS]
+    assert len(set(ids)) == len(ids), "duplicate fault ids"
+    chosen = FAULTS
+    if args.only:
+        unknown = [i for i in args.only if i not in ids]
+        if unknown:
+            print(f"mutants: error: unknown fault {unknown[0]!r}; see --list", file=sys.stderr)
+            return 2
+        chosen = [f for f in FAULTS if f.id in args.only]
+    elif args.fast:
+        chosen = [f for f in FAULTS if f.fast]
+    if args.list:
+        for f in chosen:
+            flags = ("fast " if f.fast else "") + ("issue-15" if f.issue else "")
+            print(f"{f.id:38s} {f.area:10s} {f.file:28s} {flags}\n    {f.why}\n    tests: {' '.join(f.tests)}")
+        print(f"{len(chosen)} faults ({sum(f.fast for f in chosen)} in --fast, "
+              f"{sum(f.issue for f in chosen)} from issue 15)")
+        return 0
+
+    t_start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="mutants-") as tmp:
+        trees = [copy_tree(Path(tmp) / f"tree{j}") for j in range(max(1, args.jobs))]
+        probe = subprocess.run([sys.executable, "-c", "import doe, sim_backend, surrogate; print(doe.__file__)"],
+                               cwd=trees[0], env=_env(trees[0]), capture_output=True, text=True)
+        if not probe.stdout.strip().startswith(str(trees[0])):
+            print(f"mutants: error: the copy's packages are not the ones imported ({probe.stdout.strip()!r})",
+                  file=sys.stderr)
+            return 2
+        union = sorted({t for f in chosen for t in f.tests})
+        outcome, dt, tail = run_tests(trees[0], union, args.timeout * 2)
+        if outcome != "pass":
+            print(f"mutants: error: the tests fail without any fault ({outcome}, {dt:.0f} s):\n{tail}",
+                  file=sys.stderr)
+            return 2
+        print(f"baseline: {len(union)} test files pass on the unmodified copy ({dt:.1f} s)")
+
+        free = list(trees)
+        import threading
+
+        lock = threading.Lock()
+
+        def work(fault):
+            with lock:
+                tree = free.pop()
+            try:
+                return fault, *check(tree, fault, args.timeout)
+            finally:
+                with lock:
+                    free.append(tree)
+
+        results = []
+        with ThreadPoolExecutor(max_workers=len(trees)) as pool:
+            for fault, verdict, dt, tail in pool.map(work, chosen):
+                results.append((fault, verdict))
+                print(f"{verdict:9s} {fault.area:10s} {fault.id:38s} {dt:6.1f} s", flush=True)
+                if verdict != "caught" and (args.verbose or verdict == "STALE"):
+                    print("    " + tail.replace("\n", "\n    "))
+    counts = {v: sum(1 for _, r in results if r == v) for v in ("caught", "SURVIVED", "STALE", "ERROR")}
+    print(f"{counts['caught']} caught, {counts['SURVIVED']} survived, {counts['STALE']} stale, "
+          f"{counts['ERROR']} errors of {len(results)} faults in {time.perf_counter() - t_start:.0f} s")
+    for fault, verdict in results:
+        if verdict != "caught":
+            print(f"  {verdict}: {fault.id} ({fault.file}): {fault.why}")
+    return 0 if counts["caught"] == len(results) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
