@@ -357,6 +357,9 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=1, help="faults checked at once, one tree copy each (default 1)")
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per fault before it counts as caught")
     ap.add_argument("--verbose", action="store_true", help="show the tests' output of survivors and errors")
+    ap.add_argument("--skip-baseline", action="store_true",
+                    help="do not first run the tests without faults (when the suite has just passed, as in "
+                         "tools/test.sh)")
     args = ap.parse_args(argv)
 
     ids = [f.id for f in FAULTS]
@@ -388,12 +391,13 @@ def main(argv=None) -> int:
                   file=sys.stderr)
             return 2
         union = sorted({t for f in chosen for t in f.tests})
-        outcome, dt, tail = run_tests(trees[0], union, args.timeout * 2)
-        if outcome != "pass":
-            print(f"mutants: error: the tests fail without any fault ({outcome}, {dt:.0f} s):\n{tail}",
-                  file=sys.stderr)
-            return 2
-        print(f"baseline: {len(union)} test files pass on the unmodified copy ({dt:.1f} s)")
+        if not args.skip_baseline:
+            outcome, dt, tail = run_tests(trees[0], union, args.timeout * 2)
+            if outcome != "pass":
+                print(f"mutants: error: the tests fail without any fault ({outcome}, {dt:.0f} s):\n{tail}",
+                      file=sys.stderr)
+                return 2
+            print(f"baseline: {len(union)} test files pass on the unmodified copy ({dt:.1f} s)")
 
         free = list(trees)
         import threading

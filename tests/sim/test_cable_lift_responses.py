@@ -161,3 +161,14 @@ def test_per_joint_viscous_damping_acts_on_its_own_joint():
     scale = np.abs(r).max()
     assert scale > 1.0
     np.testing.assert_allclose(r, -np.array([d1, d2]) * w_new, rtol=0, atol=1e-9 * scale)
+
+
+def test_exported_mjcf_holds_per_joint_friction_and_damping(tmp_path):
+    import mujoco
+
+    path = B.export_mjcf({"friction": 9.0, "friction1": 3.0, "friction2": 8.0, "damping1": 0.5, "damping2": 2.5,
+                          "payload_mass": 22.0}, tmp_path / "m.xml")
+    model = mujoco.MjModel.from_xml_path(str(path))
+    assert model.dof_frictionloss.tolist() == [3.0, 8.0]
+    assert model.dof_damping.tolist() == [0.5, 2.5]
+    assert model.actuator_biasprm[0, 0] == pytest.approx(-22.0 * G)
