@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Install hobm-doe with its test extras, the headless Chromium the report test
-# drives, and run the whole test suite. This is the README's test command and
-# exactly what CI runs (.ci/run).
+# drives, run the whole test suite, then the fast subset of the mutation check
+# (tools/mutants.py --fast: each fault must be caught). This is the README's
+# test command and exactly what CI runs (.ci/run). Arguments go to pytest;
+# with arguments (a partial run) the mutation check is left out.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 python -m pip install --quiet -e ".[test]"
@@ -11,3 +13,7 @@ if ! command -v chromium >/dev/null 2>&1; then
     $SUDO apt-get update -qq && $SUDO apt-get install -y -qq chromium >/dev/null
 fi
 python -m pytest "$@"
+if [ "$#" -eq 0 ]; then
+    # the suite has just passed on this tree: no need for the check's own baseline run
+    python tools/mutants.py --fast --skip-baseline
+fi
