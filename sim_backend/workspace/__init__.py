@@ -72,12 +72,12 @@ from sim_backend.workspace.reach import LwrReach, lwr_reach
 from sim_backend.workspace.margins import Segment, TaskMargins, analyse_task, check_task
 from sim_backend.workspace.areas import AreaEstimate, cooperative_area, hobm_workspace_area
 from sim_backend.workspace.maps import WorkspaceMaps, workspace_maps
-from sim_backend.workspace.placement import ColumnPlacement, optimise_column
+from sim_backend.workspace.placement import ColumnPlacement, explain_placement, optimise_column
 from sim_backend.workspace.analysis import WorkspaceAnalysis, analyse_workspace
 
 __all__ = [
     "HOBM_MIN_MARGIN", "LWR_MIN_MARGIN", "MIN_CLEARANCE", "CooperativeTask", "HobmSpec", "LwrSpec",
     "LwrKinematics", "LwrReach", "lwr_reach", "Segment", "TaskMargins", "analyse_task", "check_task",
     "AreaEstimate", "cooperative_area", "hobm_workspace_area", "WorkspaceMaps", "workspace_maps",
-    "ColumnPlacement", "optimise_column", "WorkspaceAnalysis", "analyse_workspace",
+    "ColumnPlacement", "explain_placement", "optimise_column", "WorkspaceAnalysis", "analyse_workspace",
 ]

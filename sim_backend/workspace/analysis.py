@@ -11,7 +11,7 @@ from typing import Any
 from sim_backend.workspace.task import CooperativeTask, HOBM_MIN_MARGIN, LWR_MIN_MARGIN
 from sim_backend.workspace.margins import TaskMargins, analyse_task
 from sim_backend.workspace.maps import WorkspaceMaps, workspace_maps
-from sim_backend.workspace.placement import ColumnPlacement, optimise_column
+from sim_backend.workspace.placement import ColumnPlacement, explain_placement, optimise_column
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,6 +68,7 @@ class WorkspaceAnalysis:
                 "naive_base": [float(v) for v in placement.naive_base], "naive_value": num(placement.naive_value),
                 "best_base": [float(v) for v in placement.best_base], "best_value": num(placement.best_value),
                 "gain": num(placement.gain), "success": bool(placement.success),
+                "explanation": explain_placement(placement, self.hobm_threshold),
             },
         }
 

@@ -68,11 +68,25 @@ def optimise_column(
     seed: int = 0,
     maxiter: int = 80,
     n_area: int = 2**12,
+    grid: int | None = None,
+    tie_tolerance: float = 1e-3,
 ) -> ColumnPlacement:
-    """Place the HOBM column (x, y) by differential evolution (paper Figs. 6-7).
+    """Place the HOBM column (x, y) where the objective is best (paper Figs. 6-7).
 
     Only the column moves; the links, the elbow side, the LWR and the path stay.
-    The column keeps at least ``min_clearance`` from the LWR base axis.
+    The search is deterministic: the objective is evaluated on a fixed grid of
+    the buildable region, and among the placements within ``tie_tolerance`` of
+    the best the one nearest the naive placement is taken (the objective often
+    has a plateau: many columns keep the path equally far from the elbow
+    singularity, and the smallest move is the useful advice); the margin is then
+    polished locally (Nelder-Mead, deterministic). ``doe run`` and ``doe
+    workspace`` therefore give one answer for one study.
+
+    The buildable region is ``bounds`` (or the default box) where the column
+    keeps at least ``min_clearance`` from the LWR base axis and does not cross
+    to the far side of the LWR's base: its distance from the LWR base, measured
+    along the direction from the base to the naive column, stays at least
+    ``min_clearance`` (or the naive placement's own, if smaller).
 
     Parameters
     ----------
@@ -84,15 +98,20 @@ def optimise_column(
     min_clearance : float
         [m].
     bounds : ((xmin, xmax), (ymin, ymax)), optional
-        Search box [m]; default the path's horizontal bounding box grown by
-        ``l1 + l2``, and always holding the naive placement.
+        The declared region the column may be built in [m]; default the path's
+        horizontal bounding box grown by ``l1 + l2``. It always holds the naive
+        placement.
     seed : int
-        Seed of the optimiser (and of the area samples).
+        Seed of the area objective's Sobol samples.
     maxiter : int
-        Differential-evolution generations.
+        Iterations of the local polish.
     n_area : int
         Sobol samples of the LWR's slice for the area objective (fixed for all
         candidates, so the objective is deterministic).
+    grid : int, optional
+        Grid points per axis (default 61 for the margin, 31 for the area).
+    tie_tolerance : float
+        Objective values closer than this to the best count as equally good [objective unit].
 
     Raises
     ------
@@ -132,10 +151,22 @@ def optimise_column(
     else:
         raise ParameterError(f"column objective must be 'margin' or 'area', got {objective!r}")
 
+    # the side of the LWR base the column stands on: it may not be moved past the base
+    axis, reach0 = None, 0.0
+    if lw is not None:
+        d = naive - np.asarray(lw.base[:2], dtype=float)
+        if np.hypot(*d) > 0:
+            axis = d / np.hypot(*d)
+            reach0 = min(min_clearance, float(d @ axis))
+
     def clearance_gap(cxy) -> float:
         if lw is None:
             return 0.0
-        return max(0.0, min_clearance - math.hypot(cxy[0] - lw.base[0], cxy[1] - lw.base[1]))
+        gap = max(0.0, min_clearance - math.hypot(cxy[0] - lw.base[0], cxy[1] - lw.base[1]))
+        if axis is not None:
+            along = (cxy[0] - lw.base[0]) * axis[0] + (cxy[1] - lw.base[1]) * axis[1]
+            gap += max(0.0, reach0 - along - 1e-12)
+        return gap
 
     def cost(cxy):
         gap = clearance_gap(cxy)
@@ -149,24 +180,52 @@ def optimise_column(
                         float(max(p[:, k].max() + h.r_max, naive[k] + 0.1))) for k in range(2))
     else:
         bounds = tuple((float(min(b[0], naive[k])), float(max(b[1], naive[k]))) for k, b in enumerate(bounds))
-    res = optimize.differential_evolution(
-        cost, bounds, seed=seed, maxiter=maxiter, popsize=15, tol=1e-8, x0=naive,
-        polish=objective == "margin", updating="immediate",
-    )
+    n = grid or (61 if objective == "margin" else 31)
+    gx, gy = (np.linspace(b[0], b[1], n) for b in bounds)
+    cands = np.vstack([naive, np.stack(np.meshgrid(gx, gy), axis=-1).reshape(-1, 2)])
+    costs = np.array([cost(c) for c in cands])
+    evaluations = len(cands)
+    best_cost = float(costs.min())
+    tied = np.flatnonzero(costs <= best_cost + tie_tolerance)
+    best = cands[tied[np.argmin(np.hypot(*(cands[tied] - naive).T))]]
+    if objective == "margin" and best_cost < 1e3:
+        def bounded(cxy):
+            inside = all(b[0] <= v <= b[1] for v, b in zip(cxy, bounds))
+            return cost(cxy) if inside else 2e3
+        res = optimize.minimize(bounded, best, method="Nelder-Mead",
+                                options={"xatol": 1e-6, "fatol": 1e-10, "maxiter": 20 * maxiter})
+        evaluations += int(res.nfev)
+        if res.fun < cost(best) - 1e-12:
+            best = np.asarray(res.x, dtype=float)
     naive_cost = cost(naive)
-    best = np.asarray(res.x, dtype=float)
-    if res.fun > naive_cost:  # never report a placement worse than the naive one
-        best = naive
-    best_cost = min(float(res.fun), naive_cost)
-    feasible = best_cost < 1e3 and (objective != "margin" or -best_cost >= 0)
+    feasible = cost(best) < 1e3 and (objective != "margin" or value(best) >= 0)
     naive_value = value(naive) if naive_cost < 1e3 else math.nan
     best_value = value(best)
-    if best_value <= naive_value:  # a plateau: do not suggest a move that gains nothing
-        best, best_value = naive, naive_value
+    if math.isfinite(naive_value) and best_value <= naive_value + tie_tolerance:
+        best, best_value = naive, naive_value  # within the tolerance of the naive: no move is advised
     gain = best_value - naive_value if math.isfinite(naive_value) else math.nan
     return ColumnPlacement(
         objective=objective, unit=unit, naive_base=(float(naive[0]), float(naive[1])),
         naive_value=float(naive_value), best_base=(float(best[0]), float(best[1])),
         best_value=float(best_value), gain=float(gain), min_clearance=float(min_clearance),
-        evaluations=int(res.nfev) + 1, success=bool(feasible),
+        evaluations=int(evaluations), success=bool(feasible),
     )
+
+
+def explain_placement(p: ColumnPlacement, hobm_min_margin: float = HOBM_MIN_MARGIN) -> str:
+    """One plain sentence: what moving the column gains, in the objective's own terms."""
+    moved = math.dist(p.best_base, p.naive_base)
+    if p.objective == "margin":
+        what = ("the smallest |sin φ2| along the path (how far the HOBM's elbow stays from "
+                "fully stretched or folded, 1 = best)")
+        fmt = "{:.3f}"
+    else:
+        what = f"the usable cooperative area at the task height (|sin φ2| >= {hobm_min_margin:g})"
+        fmt = "{:.3f} m²"
+    if not math.isfinite(p.gain) or moved == 0.0:
+        return (f"The column as given is already the best placement found for {what}: "
+                f"{fmt.format(p.naive_value)}; no move is advised.")
+    return (f"Moving the column {moved:.3f} m, from [{p.naive_base[0]:.3f}, {p.naive_base[1]:.3f}] m to "
+            f"[{p.best_base[0]:.3f}, {p.best_base[1]:.3f}] m (the nearest of the equally good placements "
+            f"that stay on this side of the LWR's base), raises {what} from {fmt.format(p.naive_value)} to "
+            f"{fmt.format(p.best_value)}.")

@@ -55,3 +55,16 @@ def test_area_placement_brings_the_column_to_the_lwr():
     assert p.best_value > 0.95 * full and p.best_value < 1.05 * full
     assert p.gain > 0.6 * full
     assert 1.2 < math.dist(p.best_base, (0.0, 0.0)) < 1.8
+
+
+def test_placement_is_deterministic_and_stays_on_the_columns_side_of_the_lwr():
+    # the coupled study's geometry: the column 2.2 m behind the LWR base; a plateau of
+    # equally good placements exists, the nearest one to the naive column is advised
+    task = _task((0.6, -0.5, 0.3), (0.6, 0.5, 0.3), (-2.2, -0.2), lwr_base=(0.0, 0.0, 0.0))
+    a = optimise_column(task, objective="margin", seed=0)
+    b = optimise_column(task, objective="margin", seed=12345)
+    assert a == b  # the seed only feeds the area objective's samples
+    # never past the LWR's base: the column stays on the naive column's side of it
+    axis = np.array([-2.2, -0.2]) / math.hypot(-2.2, -0.2)
+    assert np.dot(a.best_base, axis) >= a.min_clearance - 1e-9
+    assert a.gain >= 0.0
