@@ -369,6 +369,9 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     files.append(plan.write_design(out))
     study_hash = study.hash(plan.fingerprint)
     info = {"study": study.to_dict(), "fingerprint": plan.fingerprint, "study_hash": study_hash}
+    from doe.versions import software_versions
+
+    info["versions"] = software_versions()  # what the report's conditions block names
     if hasattr(plan.backend, "declarations"):
         # what the model declares (defaults, report sections): the report reads it here
         info["model"] = plan.backend.declarations()

@@ -284,6 +284,7 @@ class CableLiftBackend(Model):
     """
 
     name = "cable_lift_hobm"
+    readmes = ("models/cable_lift_hobm/README.md",)
     version = VERSION
     parameters = PARAMETERS
     responses = RESPONSES

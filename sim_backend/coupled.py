@@ -659,6 +659,7 @@ class CoupledBackend(Model):
     """
 
     name = "coupled_lwr"
+    readmes = ("models/lwr6/README.md", "models/telescopic_hobm/README.md")
     version = VERSION
     parameters = PARAMETERS
     responses = RESPONSES

@@ -164,6 +164,8 @@ class Model:
     analysis_defaults: AnalysisDefaults = AnalysisDefaults()
     #: model-specific sections of the report
     report_sections: tuple[ReportSection, ...] = ()
+    #: READMEs of the model's parameters, units and sources, relative to the sim_backend package
+    readmes: tuple[str, ...] = ()
     #: files whose bytes enter the fingerprint (MJCF sources)
     sources: tuple[Path, ...] = ()
 
@@ -308,4 +310,5 @@ class Model:
             "capabilities": sorted(self.capabilities),
             "analysis_defaults": self.analysis_defaults.to_dict(),
             "report_sections": [s.to_dict() for s in self.report_sections],
+            "readmes": list(self.readmes),
         }

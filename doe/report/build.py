@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sstats
 
+from doe.report import conditions as cond
 from doe.report import fig_diagnostics as fd
 from doe.report import fig_oscillation as fo
 from doe.report import fig_surface as fs
@@ -87,7 +88,7 @@ def summary(sf: StudyFolder, units: dict) -> str:
                     f"<b>{_cap(r.solve)} limit</b>{at}: "
                     f'<b><span id="summary-limit">{prose(float(_scalar(lim.value)))}</span>{_u(units, r.solve)}</b> keeps the predicted '
                     f"{html.escape(rs.response.replace('_', ' '))} at or below {prose(target)}{_u(units, rs.response)} "
-                    f"(status {html.escape(st)}: {html.escape(str(_scalar(lim.reason)))}).")
+                    f"(status {cond.status_title(st)}: {html.escape(str(_scalar(lim.reason)))}).")
             else:
                 items.append(f"<b>{_cap(r.solve)} limit</b>{at}: "
                              f'<span class="warn">none</span> ({html.escape(str(_scalar(lim.reason)))}).')
@@ -289,9 +290,7 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
     rs = sf.surrogate
     sec = page.section("diagnostics", "Fit diagnostics")
     st = dict(rs.stats)
-    scalar_stats = {k: v for k, v in st.items() if isinstance(v, (int, float, str, np.number)) or v is None}
-    sec.parts.append(table(pd.DataFrame({"statistic": list(scalar_stats), "value": list(scalar_stats.values())}),
-                           table_id="fit-stats", caption="Fit statistics (surrogate.json)"))
+    sec.parts.append(cond.fit_stats_table(st))
     adequacy = _adequacy_text(getattr(rs, "adequacy", None))
     if adequacy:
         sec.parts.append(f"<p>{adequacy}</p>")
@@ -316,47 +315,28 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
                 f"Pareto chart of standardised effects; terms beyond the line are significant at α = {ALPHA:g} "
                 f"({int(df_resid)} residual degrees of freedom).")
     sec.parts.append("<h3>Coefficients in coded units</h3>")
-    sec.parts.append(table(coefs, table_id="coefficients", index=True,
+    sec.parts.append(table(cond.denoise_frame(coefs), table_id="coefficients", index=True,
                            caption="Coefficients of the quadratic in coded units (-1 = low, +1 = high)"))
     nat = getattr(rs, "natural_coefficients", None)
     if nat is not None:
         sec.parts.append("<h3>Coefficients in natural units</h3>")
-        sec.parts.append(table(nat, table_id="natural-coefficients", index=True,
+        sec.parts.append(table(cond.denoise_frame(nat), table_id="natural-coefficients", index=True,
                                caption="Coefficients of the quadratic in natural units"))
     sec.parts.append("<h3>Analysis of variance</h3>")
-    sec.parts.append(table(rs.anova, table_id="anova", index=True, caption="ANOVA of the fitted quadratic"))
+    sec.parts.append(table(cond.denoise_frame(rs.anova), table_id="anova", index=True, caption="ANOVA of the fitted quadratic"))
     note = _stat(st, "lack_of_fit_note", default="")
     if note:
         sec.parts.append(p(str(note)))
     sec.parts.append("<h3>Canonical analysis</h3>")
-    sec.parts.append(canonical_html(rs.canonical, units))
+    sec.parts.append(cond.canonical_html(rs.canonical, rs.factors, units))
     if rs.validation:
         sec.parts.append("<h3>Validation on held-out runs</h3>")
-        v = {k: val for k, val in dict(rs.validation).items() if not isinstance(val, (list, dict))}
-        sec.parts.append(table(pd.DataFrame({"quantity": list(v), "value": list(v.values())}),
-                               table_id="validation", caption="Out-of-sample error of the surrogate (surrogate.json)"))
+        sec.parts.append(cond.validation_table(dict(rs.validation)))
     if sf.limit_check is not None:
         sec.parts.append("<h3>Surrogate limit against the simulator</h3>")
         sec.parts.append(table(sf.limit_check, table_id="limit-check",
                                caption=f"{sf.solve_for} limit found by root-finding on the simulator against the "
                                        "surrogate's (limit_check.csv)"))
-
-
-def canonical_html(can, units) -> str:
-    if can is None:
-        return p("not available")
-    if isinstance(can, pd.DataFrame):
-        return table(can, table_id="canonical", index=True, caption="Canonical analysis")
-    if not isinstance(can, dict):
-        can = {k: getattr(can, k) for k in dir(can) if not k.startswith("_") and not callable(getattr(can, k))}
-    rows = []
-    for k, v in can.items():
-        if isinstance(v, dict):
-            v = ", ".join(f"{a} = {fmt(b)}" for a, b in v.items())
-        elif isinstance(v, (list, tuple, np.ndarray)):
-            v = ", ".join(fmt(x) for x in np.ravel(v))
-        rows.append({"quantity": k.replace("_", " "), "value": v})
-    return table(pd.DataFrame(rows), table_id="canonical", caption="Canonical analysis of the quadratic")
 
 
 def oscillation_section(page: Page, sf: StudyFolder, units: dict) -> None:
@@ -413,7 +393,9 @@ def coupled_section(page: Page, sf: StudyFolder, units: dict) -> None:
     except (ValueError, KeyError) as exc:
         raise ReportError(f"{sf.path / 'torques.csv'}: {exc}") from None
     sec.parts.append(table(peaks, table_id="peak-torques", index=not isinstance(peaks.index, pd.RangeIndex),
-                           caption="Peak |torque| per joint without and with the HOBM (torques.csv)"))
+                           caption="Peak |torque| per joint without and with the HOBM (torques.csv); the ratio is "
+                                   "omitted (–) where the joint carries under 1 % of the largest torque without "
+                                   "the HOBM, and round-off below 1e-9 of the largest is shown as 0"))
 
 
 def workspace_section(page: Page, sf: StudyFolder) -> None:
@@ -497,7 +479,7 @@ def render(sf: StudyFolder) -> str:
     meta = f'<p class="meta">Results folder {html.escape(str(sf.path.resolve()))}; rendered ' \
            f'{datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}.</p>'
     desc = p(sf.description) if sf.description else ""
-    page.intro = meta + desc + summary(sf, units)
+    page.intro = meta + desc + cond.conditions_block(sf, units) + cond.glossary(sf) + summary(sf, units)
     if sf.has_surface:
         surface_section(page, sf, units)
         diagnostics_section(page, sf, units)
@@ -509,4 +491,4 @@ def render(sf: StudyFolder) -> str:
         workspace_section(page, sf)
     if sf.results is not None:
         campaign_section(page, sf, units)
-    return page.render()
+    return page.render().replace("</body>", cond.readme_appendix(sf) + "</body>", 1)

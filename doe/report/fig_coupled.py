@@ -42,21 +42,32 @@ def fig9(torques: pd.DataFrame) -> Figure:
     return fig
 
 
+#: a ratio against a joint whose peak without the HOBM is below this share of the largest is omitted
+RATIO_BASELINE = 0.01
+
+
 def peak_table(torques: pd.DataFrame) -> pd.DataFrame:
     """Each joint's peak |torque| without and with the HOBM, and their ratio.
+
+    Peaks below 1e-9 of the largest are round-off and given as 0; the ratio is
+    omitted (NaN) where the joint carries less than :data:`RATIO_BASELINE` of the
+    largest peak without the HOBM (a ratio against a near-zero torque says nothing).
 
     Returns
     -------
     DataFrame
         Index ``joint`` (1..6); columns ``peak_without [N*m]``, ``peak_with [N*m]``
-        and ``ratio [-]`` (with / without; NaN where the joint carries no torque
-        without the HOBM).
+        and ``ratio [-]`` (with / without).
     """
     _check(torques)
     without = np.array([np.abs(torques[f"tau{i}"].to_numpy(float)).max() for i in JOINTS])
     with_h = np.array([np.abs(torques[f"tau{i}_hobm"].to_numpy(float)).max() for i in JOINTS])
-    scale = max(float(without.max()), 1.0)
-    ratio = np.where(without > 1e-9 * scale, with_h / np.where(without > 0, without, 1.0), np.nan)
+    scale = max(float(without.max()), float(with_h.max()), 1e-300)
+    without = np.where(without < 1e-9 * scale, 0.0, without)
+    with_h = np.where(with_h < 1e-9 * scale, 0.0, with_h)
+    base = max(float(without.max()), 1e-300)
+    ok = without >= RATIO_BASELINE * base
+    ratio = np.where(ok, with_h / np.where(ok, without, 1.0), np.nan)
     return pd.DataFrame(
         {"peak_without [N*m]": without, "peak_with [N*m]": with_h, "ratio [-]": ratio},
         index=pd.Index(list(JOINTS), name="joint"),

@@ -32,6 +32,12 @@ th,td{border:1px solid #ccc;padding:.2em .55em;text-align:right}th{background:#f
 td.text,th.text{text-align:left}tr.failed td{background:#fdecec}
 .scroll{max-height:30em;overflow:auto;display:inline-block;max-width:100%}
 nav ul{columns:2;font-size:.92em}.meta{color:#555;font-size:.9em}
+.conditions table{font-size:.85em;width:100%}.conditions th{width:13em;vertical-align:top}
+.conditions td{text-align:left}.doc{color:#666;font-size:.92em}
+.glossary{font-size:.86em;margin:.6em 0}.glossary dl{display:grid;grid-template-columns:max-content 1fr;gap:.15em 1em;margin:.4em 0}
+.glossary dt{font-weight:bold}.glossary dd{margin:0}
+pre.readme{text-align:left;white-space:pre-wrap;font-size:.8em;background:#fafafa;padding:.6em}
+abbr[title]{text-decoration:underline dotted;cursor:help}
 """
 
 #: significant digits of numbers in the report's tables (tests read them back)

@@ -90,6 +90,8 @@ class StudyFolder:
     workspace: dict | None = None
     #: study.json's ``model`` entry (what the model declares); None: not looked up yet
     declarations: dict | None = None
+    #: study.json's ``versions``: the software the run used (None: an older folder)
+    versions: dict | None = None
 
     # -- study settings (study.json: the runner's copy of the validated study) --
     @property
@@ -270,6 +272,7 @@ def load_folder(folder) -> StudyFolder:
         if isinstance(info.get("model"), dict):
             sf.declarations = info["model"]
         sf.study_hash = info.get("study_hash")
+        sf.versions = info.get("versions")
 
     sf.surrogates = _load_surrogates(folder)
     trace_dir = folder / "traces"

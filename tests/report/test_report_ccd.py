@@ -49,15 +49,16 @@ def test_model_tables_equal_surrogate_json(report, key, table_id):
     for col in ref.columns:
         got = shown[col].map(number).to_numpy(float)
         want = ref[col].to_numpy(float)
-        np.testing.assert_allclose(got, want, rtol=1e-5, atol=0, equal_nan=True)
+        # round-off of the solver (below 1e-9 of the column's largest magnitude) is shown as 0
+        atol = 1e-9 * np.nanmax(np.abs(want)) if col in ("coef", "ci_low", "ci_high", "sum_sq", "mean_sq") else 0
+        np.testing.assert_allclose(got, want, rtol=1e-5, atol=atol, equal_nan=True)
 
 
 def test_statistics_and_validation_equal_surrogate_json(report):
     folder, html = report
     doc = json.loads((folder / "surrogate.json").read_text())
-    for table_id, ref, name_col in (("fit-stats", doc["statistics"], "statistic"),
-                                    ("validation", doc["validation"], "quantity")):
-        shown = frame(html, table_id).set_index(name_col)["value"]
+    for table_id, ref in (("fit-stats", doc["statistics"]), ("validation", doc["validation"])):
+        shown = frame(html, table_id).set_index("key")["value"]
         numeric = {k: v for k, v in ref.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
         assert numeric
         for k, v in numeric.items():
@@ -132,3 +133,26 @@ def test_workspace_margins_table_equals_workspace_json(tmp_path):
     assert 'id="workspace-margins"' in page
     assert f"{w['hobm_min_margin']:.6g}" in page and f"{w['lwr_min_margin']:.6g}" in page
     assert page.count('src="data:image/png;base64,') >= 2
+
+
+def test_conditions_block_states_what_was_simulated(report):
+    folder, html = report
+    study = json.loads((folder / "study.json").read_text())
+    block = html[html.index('id="conditions"'):html.index('id="summary"')]
+    assert study["study_hash"] in block
+    for f in study["study"]["factors"]:
+        assert f["name"] in block
+    # HOBM and LWR spelled out once, every status word of the page explained
+    assert "hand-operated balanced manipulator" in html and "lightweight robot" in html
+    gloss = html[html.index('id="glossary"'):]
+    for word in ("inside", "all_feasible", "none_feasible", "extrapolation"):
+        assert f"<code>{word}</code>" in gloss
+
+
+def test_eigenvectors_are_a_matrix_of_the_factors(report):
+    folder, html = report
+    can = json.loads((folder / "surrogate.json").read_text())["canonical"]
+    shown = frame(html, "eigenvectors")
+    vec = np.asarray(can["eigenvectors"], float)
+    assert shown.shape == (vec.shape[0], vec.shape[1] + 1)
+    np.testing.assert_allclose(shown.iloc[:, 1:].map(number).to_numpy(float), vec, rtol=1e-5, atol=1e-9)

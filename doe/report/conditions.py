@@ -1,0 +1,366 @@
+"""What was simulated, in plain words: the conditions block, the glossary, labelled statistics.
+
+An engineer files the report with a robot cell; the numbers in it change with
+the path, the speeds, the geometry and the design. The conditions block at the
+top states all of them (read from ``study.json``, the model's parameter table
+and ``surrogate.json``), the glossary says what every status word means, and
+the helpers here print numbers to the digits they carry: a coefficient of
+3.9e-14 next to one of 122 is round-off of the solver and is shown as 0.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from doe.report._style import pretty_unit
+from doe.report.html import fmt, table
+
+#: values smaller than this fraction of the largest in their table are solver round-off
+NOISE = 1e-9
+
+#: the two machines, spelled out once at the top of the report
+ABBREVIATIONS = {
+    "HOBM": "hand-operated balanced manipulator: the balancer that holds the payload",
+    "LWR": "lightweight robot: the robot arm that moves the payload and feels its effort",
+}
+
+#: status words of rs.limit / rs.window / rs.optimum, in plain words
+STATUSES = {
+    "inside": "the answer lies inside the factor's design range (a crossing of the target, or the "
+              "vertex of the optimum)",
+    "all_feasible": "the whole design range meets the target; the limit is the end of the range, "
+                    "the true limit lies further out",
+    "high_feasible": "the high end of the range meets the target but some values below it do not "
+                     "(the prediction rises, then falls); see the window",
+    "low_feasible": "the low end of the range meets the target but some values above it do not; "
+                    "see the window",
+    "none_feasible": "no value in the design range meets the target",
+    "boundary": "the prediction has no minimum inside the range; the better end of the range is given",
+    "extrapolation": "a fixed factor lies outside its design range: answered anyway, trust it less",
+}
+
+#: fit statistics of surrogate.json: label and one-line meaning
+FIT_STATS = {
+    "n": ("runs fitted", "design runs the quadratic was fitted to"),
+    "n_dropped": ("runs dropped", "runs left out (failed or non-finite response)"),
+    "p": ("terms", "coefficients of the quadratic, the intercept included"),
+    "df_resid": ("residual degrees of freedom", "runs minus terms: what is left to estimate the noise"),
+    "r2": ("R²", "share of the response's variation the fit explains (1 = all)"),
+    "adj_r2": ("adjusted R²", "R² penalised for the number of terms"),
+    "pred_r2": ("predicted R²", "R² of leave-one-out predictions (from PRESS): how well a new run is predicted"),
+    "press": ("PRESS", "sum of squared leave-one-out prediction errors [response unit²]"),
+    "rmse": ("residual standard error s", "typical misfit of a design run [response unit]"),
+    "mean": ("mean response", "mean of the fitted runs [response unit]"),
+    "cv_percent": ("coefficient of variation [%]", "s as a percentage of the mean response"),
+    "f_value": ("model F", "regression mean square over residual mean square"),
+    "f_pvalue": ("model p-value", "chance of an F this large if no term mattered"),
+    "scale": ("scale of the fit", "response: fitted as given; otherwise the transform"),
+    "alpha": ("significance level α", "level of the tests and intervals of the tables"),
+    "lack_of_fit_note": ("lack of fit", "whether a lack-of-fit test could be made"),
+}
+
+#: validation statistics: label and meaning
+VALIDATION_STATS = {
+    "n": ("validation runs", "held-out runs (seeded Latin hypercube inside the design range)"),
+    "n_dropped": ("runs dropped", "validation runs that failed"),
+    "rmse": ("RMSE", "root-mean-square prediction error on the held-out runs [response unit]"),
+    "max_abs_error": ("largest error", "largest |prediction − simulation| [response unit]"),
+    "mean_abs_error": ("mean error", "mean |prediction − simulation| [response unit]"),
+    "r2": ("R² on held-out runs", "share of the held-out runs' variation the surrogate predicts"),
+    "rmse_pct_of_range": ("RMSE [% of range]", "RMSE as a percentage of the observed response range"),
+    "max_abs_error_pct_of_range": ("largest error [% of range]", "largest error as a percentage of that range"),
+}
+
+
+def denoise(values, scale: float | None = None) -> np.ndarray:
+    """Values below :data:`NOISE` times ``scale`` (default the largest |value|) set to 0."""
+    a = np.asarray(values, dtype=float).copy()
+    s = float(np.nanmax(np.abs(a))) if scale is None and np.any(np.isfinite(a)) else (scale or 0.0)
+    a[np.abs(a) < NOISE * s] = 0.0
+    return a
+
+
+#: columns whose round-off is relative to their largest value (not t, F or p-values)
+MAGNITUDES = ("coef", "ci_low", "ci_high", "sum_sq", "mean_sq")
+
+
+def denoise_frame(df: pd.DataFrame) -> pd.DataFrame:
+    """The magnitude columns of ``df`` (:data:`MAGNITUDES`) with round-off below :data:`NOISE` of their largest shown as 0."""
+    out = df.copy()
+    for c in out.columns:
+        if c in MAGNITUDES and pd.api.types.is_float_dtype(out[c]):
+            out[c] = denoise(out[c].to_numpy(float))
+    return out
+
+
+def glossary(sf) -> str:
+    """The abbreviations and every status word the page uses, in plain words."""
+    abbr = "".join(f"<dt>{k}</dt><dd>{html.escape(v)}</dd>" for k, v in ABBREVIATIONS.items())
+    side = sf.side
+    words = [w for w in STATUSES if not (side == "upper" and w == "low_feasible")
+             and not (side == "lower" and w == "high_feasible")]
+    st = "".join(f"<dt><code>{w}</code></dt><dd>{html.escape(STATUSES[w])}</dd>" for w in words)
+    coded = ("<dt>coded units</dt><dd>each factor mapped so that its design range's low end is −1 and its "
+             "high end +1; the coefficient tables use them</dd>")
+    return (f'<details class="glossary" id="glossary" open><summary>Words used in this report</summary>'
+            f"<dl>{abbr}{coded}{st}</dl></details>")
+
+
+def status_title(status: str) -> str:
+    """``status`` with its plain meaning as a tooltip and a link to the glossary."""
+    s = str(status)
+    meaning = STATUSES.get(s)
+    if meaning is None:
+        return html.escape(s)
+    return f'<abbr title="{html.escape(meaning)}">{html.escape(s)}</abbr>'
+
+
+def fit_stats_table(stats_: dict) -> str:
+    """The fit statistics with proper labels and a one-line meaning each."""
+    rows = []
+    keys = [k for k in FIT_STATS if k in stats_] + [k for k in stats_ if k not in FIT_STATS]
+    for key in keys:
+        if isinstance(stats_[key], (dict, list)) or stats_[key] is None:
+            continue
+        label, meaning = FIT_STATS.get(key, (key.replace("_", " "), ""))
+        v = stats_[key]
+        rows.append({"statistic": label, "value": v if not isinstance(v, str) else v, "meaning": meaning,
+                     "key": key})
+    df = pd.DataFrame(rows, columns=["statistic", "value", "meaning", "key"])
+    return _mixed_table(df, "fit-stats", "Fit statistics (surrogate.json statistics; key = its name there)")
+
+
+def validation_table(val: dict) -> str:
+    rows = []
+    for key, v in val.items():
+        if isinstance(v, (list, dict)):
+            continue
+        label, meaning = VALIDATION_STATS.get(key, (key.replace("_", " "), ""))
+        rows.append({"quantity": label, "value": v, "meaning": meaning, "key": key})
+    df = pd.DataFrame(rows, columns=["quantity", "value", "meaning", "key"])
+    return _mixed_table(df, "validation", "Out-of-sample error of the surrogate (surrogate.json validation)")
+
+
+def _mixed_table(df: pd.DataFrame, table_id: str, caption: str) -> str:
+    """A table whose value column mixes numbers and words: numbers right-aligned, 6 digits."""
+    head = "".join(f'<th class="{"" if c == "value" else "text"}">{html.escape(c)}</th>' for c in df.columns)
+    body = []
+    for _, r in df.iterrows():
+        cells = []
+        for c in df.columns:
+            v = r[c]
+            num = isinstance(v, (int, float, np.number)) and not isinstance(v, bool)
+            cells.append(f'<td class="{"" if num else "text"}">{fmt(v) if num else html.escape(str(v))}</td>')
+        body.append(f"<tr>{''.join(cells)}</tr>")
+    return (f'<table id="{table_id}"><caption>{html.escape(caption)}</caption><thead><tr>{head}</tr></thead>'
+            f"<tbody>{''.join(body)}</tbody></table>")
+
+
+def canonical_html(can, factors: list[str], units: dict) -> str:
+    """Stationary point, its kind and the eigen-decomposition as a matrix (rows factors, columns eigenvalues)."""
+    if not isinstance(can, dict):
+        return "<p>not available</p>"
+    rows = []
+    sc, sn = can.get("stationary_coded") or {}, can.get("stationary_natural") or {}
+    for f in factors:
+        if f in sc:
+            u = units.get(f, "")
+            rows.append({"factor": f, "stationary point (coded)": float(sc[f]),
+                         "stationary point (natural)": float(sn.get(f, math.nan)),
+                         "unit": pretty_unit(u) if u else ""})
+    parts = []
+    kind = str(can.get("kind", ""))
+    inside = can.get("inside")
+    pred = can.get("predicted")
+    words = {"minimum": "a minimum", "maximum": "a maximum", "saddle": "a saddle point (neither minimum "
+             "nor maximum)", "ridge": "a ridge (flat along one direction)"}
+    sentence = (f"The quadratic's stationary point is {html.escape(words.get(kind, kind or 'not classified'))}"
+                + ("" if inside is None else (", inside the design region" if inside else
+                                              ", outside the design region (so the region's optimum lies on its edge)"))
+                + ("" if pred is None else f"; predicted response there {fmt(float(pred))}") + ".")
+    parts.append(f"<p>{sentence}</p>")
+    if rows:
+        parts.append(table(pd.DataFrame(rows), table_id="canonical",
+                           caption="Stationary point of the quadratic (canonical analysis)"))
+    ev, vec = can.get("eigenvalues"), can.get("eigenvectors")
+    if ev is not None and vec is not None:
+        V = denoise(np.asarray(vec, dtype=float), 1.0)
+        lam = denoise(np.asarray(ev, dtype=float))
+        cols = [f"λ{i + 1} = {fmt(float(v))}" for i, v in enumerate(lam)]
+        df = pd.DataFrame(V, index=pd.Index(factors[:V.shape[0]], name="factor"), columns=cols)
+        parts.append(table(df, table_id="eigenvectors", index=True,
+                           caption="Eigenvalues (coded units) and eigenvectors (one column per eigenvalue): "
+                                   "the response curves up along directions of positive λ, down along negative"))
+    return "".join(parts)
+
+
+# -- the conditions block ------------------------------------------------------
+def _versions(sf) -> tuple[dict, str]:
+    """Software versions of the run (study.json), else the fit's (surrogate.json), else of this rendering."""
+    info = dict(sf.versions or {})
+    if info:
+        return info, "of the run (study.json)"
+    out = {}
+    created = dict(getattr(sf.surrogate, "created", {}) or {}) if sf.surrogate is not None else {}
+    for name in ("hobm-doe", "mujoco", "statsmodels", "numpy"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    if created.get("statsmodels"):
+        out["statsmodels"] = created["statsmodels"]
+    return out, "of this rendering (the folder does not record the run's)"
+
+
+def _value(v, unit: str = "") -> str:
+    u = pretty_unit(unit) if unit and unit not in ("-", "1") else ""
+    if isinstance(v, (list, tuple)):
+        txt = "[" + ", ".join(fmt(float(x)) if isinstance(x, (int, float)) else html.escape(str(x)) for x in v) + "]"
+    elif isinstance(v, bool):
+        txt = "yes" if v else "no"
+    elif isinstance(v, (int, float)):
+        txt = fmt(float(v)) if isinstance(v, float) else str(v)
+    elif v is None:
+        txt = "(derived)"
+    else:
+        txt = html.escape(str(v))
+    return f"{txt} {html.escape(u)}".strip()
+
+
+def _parameters(model: str | None):
+    try:
+        from sim_backend import registry
+
+        return dict(registry.get_backend(model).parameters)
+    except Exception:  # noqa: BLE001 - an unknown model: the study's values alone
+        return {}
+
+
+def _readmes(sf) -> list[tuple[str, str]]:
+    """(shown path, README text) of the model's README(s); the page carries them (no outside link)."""
+    out = []
+    readmes = sf.model.get("readmes")
+    if readmes is None:  # a folder written before models declared their READMEs
+        from doe.report.inputs import _declarations
+
+        readmes = _declarations(sf.study.get("model")).get("readmes", [])
+    for rel in readmes or []:
+        import sim_backend
+
+        path = Path(sim_backend.__file__).parent / rel
+        shown = f"sim_backend/{rel}"
+        out.append((shown, path.read_text(encoding="utf-8") if path.is_file() else ""))
+    return out
+
+
+def readme_appendix(sf) -> str:
+    """The model's READMEs, collapsed, at the end of the page: the conditions block links here."""
+    parts = [f'<details id="model-readme-{i}"><summary>{html.escape(shown)}</summary>'
+             f'<pre class="readme">{html.escape(text)}</pre></details>'
+             for i, (shown, text) in enumerate(_readmes(sf)) if text]
+    return ('<section id="model-readmes"><h2>The model\'s parameters (its README)</h2>' + "".join(parts)
+            + "</section>") if parts else ""
+
+
+def design_text(sf) -> str:
+    d = dict(sf.study.get("design") or {})
+    kind = str(d.get("type", "?"))
+    parts = [kind]
+    if kind == "ccd":
+        parts.append(f"face {d.get('face')}")
+        alpha = d.get("alpha")
+        des = sf.design
+        coded = [c for c in des.columns if c.endswith("_coded")] if des is not None else []
+        if coded:
+            a = float(np.nanmax(np.abs(des[coded].to_numpy(float))))
+            parts.append(f"alpha {alpha} = {a:.4g}" if alpha is not None else f"alpha {a:.4g}")
+        elif alpha is not None:
+            parts.append(f"alpha {alpha}")
+    if d.get("center") is not None and kind in ("ccd", "box-behnken"):
+        c = d["center"]
+        parts.append(f"centre points {c[0]} factorial + {c[1]} axial" if isinstance(c, list) and len(c) == 2
+                     else f"centre points {c}")
+    if d.get("levels") is not None:
+        parts.append(f"levels {d['levels']}")
+    if d.get("criterion"):
+        parts.append(f"criterion {d['criterion']}")
+    n = len(sf.design) if sf.design is not None else None
+    if n is not None:
+        parts.append(f"{n} runs")
+    return ", ".join(html.escape(str(x)) for x in parts)
+
+
+def surrogate_text(rs) -> str:
+    if rs is None:
+        return "none fitted"
+    tr = getattr(rs, "transform", None)
+    kind = "quadratic response surface (least squares in coded units, statsmodels)"
+    if tr:
+        kind += f", {tr} transformed response"
+    red = getattr(rs, "reduction", None)
+    if red:
+        kind += ", reduced model"
+    return html.escape(f"{kind}, {len(rs.terms)} terms, fitted to {rs.response}")
+
+
+def conditions_block(sf, units: dict) -> str:
+    """The conditions of the study at the top of the report: everything that changes the answer."""
+    rows: list[tuple[str, str]] = []
+    model = sf.study.get("model") or "?"
+    readmes = _readmes(sf)
+    link = "; ".join(f'<a href="#model-readme-{i}">{html.escape(shown)}</a>' if text else html.escape(shown)
+                     for i, (shown, text) in enumerate(readmes))
+    rows.append(("model", f"<code>{html.escape(str(model))}</code>" + (f" (parameters, units and sources: {link})"
+                                                                        if link else "")))
+    params = _parameters(model)
+    fixed = sf.fixed
+    set_by_factor = {f.get("parameter") or f.get("name") for f in sf.study.get("factors", [])}
+    for k, v in fixed.items():
+        par = params.get(k)
+        unit = getattr(par, "unit", "")
+        doc = getattr(par, "doc", "")
+        rows.append((html.escape(k), _value(v, unit) + (f' <span class="doc">{html.escape(doc)}</span>' if doc
+                                                         else "")))
+    defaults = [(k, p) for k, p in params.items() if k not in fixed and k not in set_by_factor]
+    if defaults:
+        txt = "; ".join(f"<span title=\"{html.escape(p.doc)}\">{html.escape(k)} = {_value(p.default, p.unit)}</span>"
+                        for k, p in defaults)
+        rows.append(("model defaults used", txt))
+    facs = "; ".join(
+        f"{html.escape(str(f.get('name')))} {fmt(float(f.get('low')))} to {fmt(float(f.get('high')))}"
+        f"{(' ' + html.escape(pretty_unit(f.get('units')))) if f.get('units') not in (None, '', '-') else ''}"
+        + (f" (sets {html.escape(str(f.get('parameter')))})" if f.get("parameter") not in (None, f.get("name")) else "")
+        for f in sf.study.get("factors", []))
+    rows.append(("factors (design range)", facs))
+    rows.append(("design", design_text(sf)))
+    rows.append(("surrogate", surrogate_text(sf.surrogate)))
+    an = sf.analysis
+    resp = an.get("response")
+    tgt = sf.target
+    bits = []
+    if resp:
+        bits.append(f"response {html.escape(str(resp))}")
+    if math.isfinite(tgt):
+        bits.append(f"target {fmt(tgt)}{' ' + html.escape(pretty_unit(units.get(resp, ''))) if resp and units.get(resp) else ''}")
+    if sf.solve_for:
+        bits.append(f"solve {html.escape(sf.solve_for)} ({'largest' if sf.side == 'upper' else 'smallest'} "
+                    "feasible value)")
+    if sf.tune:
+        bits.append(f"tune {html.escape(str(sf.tune))}")
+    if bits:
+        rows.append(("analysis", ", ".join(bits)))
+    vers, whose = _versions(sf)
+    rows.append((f"software {html.escape(whose)}", ", ".join(f"{html.escape(k)} {html.escape(str(v))}"
+                                                           for k, v in vers.items())))
+    if sf.study_hash:
+        rows.append(("study hash", f"<code>{html.escape(sf.study_hash)}</code> (changes with any setting above "
+                                   "and with the model's fingerprint)"))
+    body = "".join(f'<tr><th class="text">{k}</th><td class="text">{v}</td></tr>' for k, v in rows)
+    return (f'<div class="conditions" id="conditions"><h2>Conditions of the study</h2>'
+            f'<table id="conditions-table"><tbody>{body}</tbody></table></div>')
