@@ -481,6 +481,11 @@ def render(sf: StudyFolder) -> str:
     desc = p(sf.description) if sf.description else ""
     page.intro = meta + desc + cond.conditions_block(sf, units) + cond.glossary(sf) + summary(sf, units)
     if sf.has_surface:
+        from doe.report.profiler import profiler_html
+
+        sec = page.section("profiler", "Prediction profiler")
+        r = fs.roles(sf.surrogate.factors, sf.solve_for, sf.side, sf.tune)
+        sec.parts.append(profiler_html(sf.surrogate, sf.target, r.solve, r.side, sf.design))
         surface_section(page, sf, units)
         diagnostics_section(page, sf, units)
     if sf.has_traces:

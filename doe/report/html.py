@@ -37,6 +37,8 @@ nav ul{columns:2;font-size:.92em}.meta{color:#555;font-size:.9em}
 .glossary{font-size:.86em;margin:.6em 0}.glossary dl{display:grid;grid-template-columns:max-content 1fr;gap:.15em 1em;margin:.4em 0}
 .glossary dt{font-weight:bold}.glossary dd{margin:0}
 pre.readme{text-align:left;white-space:pre-wrap;font-size:.8em;background:#fafafa;padding:.6em}
+.prof-grid{display:flex;flex-wrap:wrap;gap:.4em}.prof-cell{text-align:center;font-size:.85em}
+.prof-cell svg{display:block;margin:0 auto}.prof-cell input{width:200px}.profiler select{font-size:.9em}
 abbr[title]{text-decoration:underline dotted;cursor:help}
 """
 
