@@ -126,6 +126,23 @@ class RunSummary:
     workspace: Any = None
     clock: Any = None
 
+    @property
+    def results(self):
+        """The design runs as a DataFrame (``results.csv``: factors, responses, status, reason)."""
+        import pandas as pd
+
+        return pd.read_csv(self.out / "results.csv")
+
+    def _repr_html_(self) -> str:
+        import html
+
+        res = self.results
+        failed = len(self.runs_failed)
+        head = (f"<p><b>{html.escape(str(self.out))}</b>: {self.runs_total} design runs, {failed} failed, "
+                f"{self.runs_simulated} simulated in this invocation, "
+                f"{float(self.timings.get('total', 0.0)):.3g} s</p>")
+        return head + res.to_html(index=False, float_format=lambda v: f"{v:.6g}", max_rows=30)
+
 
 @dataclass
 class Timings:

@@ -210,12 +210,15 @@ class Study:
 
 
 def load_study(path, backend=None) -> Study:
-    """Read, validate and return the study in ``path``.
+    """Read, validate and return a study: a TOML file, a TOML string or a dict.
 
     Parameters
     ----------
-    path : str or Path
-        A TOML study file.
+    path : str, Path or dict
+        A TOML study file; or the TOML text itself (a string holding a
+        newline or a ``[`` table header); or the parsed tables as a dict
+        (``{"study": {...}, "factors": [...], ...}``). Messages about a string
+        or a dict name ``<string>`` / ``<dict>`` as the file.
     backend : Backend, optional
         The simulation model to validate against; by default the one named in
         ``[study] model`` is taken from :mod:`sim_backend.registry`.
@@ -231,17 +234,23 @@ def load_study(path, backend=None) -> Study:
         missing required key, or a value the model does not allow. The message
         names the file and the key path.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise StudyError(path, None, "no such study file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise StudyError(path, None, f"cannot read study file ({exc})") from None
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise StudyError(path, None, f"TOML syntax error: {exc}") from None
+    if isinstance(path, dict):
+        raw, path = path, Path("<dict>")
+    else:
+        if isinstance(path, str) and ("\n" in path or path.lstrip().startswith("[")):
+            text, path = path, Path("<string>")
+        else:
+            path = Path(path)
+            try:
+                text = path.read_text(encoding="utf-8")
+            except FileNotFoundError:
+                raise StudyError(path, None, "no such study file") from None
+            except (OSError, UnicodeDecodeError) as exc:
+                raise StudyError(path, None, f"cannot read study file ({exc})") from None
+        try:
+            raw = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise StudyError(path, None, f"TOML syntax error: {exc}") from None
 
     top = _Table(path, "", raw, ("study", "factors", "design", "model", "trajectory",
                                  "responses", "analysis", "execution"))
