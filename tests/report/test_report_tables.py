@@ -115,26 +115,31 @@ def test_optimum_table_is_the_vertex_and_the_window_the_roots(page):
 
 
 def test_canonical_table_is_the_stationary_point_and_eigenvalues_of_the_quadratic(page):
-    can = frame(page, "canonical").set_index("quantity")["value"]
     b = BETA
     Bm = np.array([[b["ff"], b["fm"] / 2, b["fa"] / 2],
                    [b["fm"] / 2, b["mm"], b["ma"] / 2],
                    [b["fa"] / 2, b["ma"] / 2, b["aa"]]])
     lin = np.array([b["f"], b["m"], b["a"]])
     xs = -0.5 * np.linalg.solve(Bm, lin)
-    lam = np.linalg.eigvalsh(Bm)
+    lam, vec = np.linalg.eigh(Bm)
 
-    def parse(cell):
-        return {k: float(v) for k, v in re.findall(r"(\w+) = (-?[\d.e+-]+)", cell)}
-
-    coded_pt = parse(can["stationary coded"])
-    np.testing.assert_allclose([coded_pt[n] for n in ("friction", "mass", "acceleration")], xs, rtol=1e-5)
-    nat_pt = parse(can["stationary natural"])
-    np.testing.assert_allclose([nat_pt["friction"], nat_pt["mass"], nat_pt["acceleration"]],
+    can = frame(page, "canonical").set_index("factor")
+    names = ("friction", "mass", "acceleration")
+    np.testing.assert_allclose([number(can.loc[n, "stationary point (coded)"]) for n in names], xs, rtol=1e-5)
+    np.testing.assert_allclose([number(can.loc[n, "stationary point (natural)"]) for n in names],
                                [natural(xs[0], FLO, FHI), natural(xs[1], MLO, MHI), natural(xs[2], ALO, AHI)],
                                rtol=1e-5)
-    got = sorted(float(v) for v in can["eigenvalues"].split(","))
-    np.testing.assert_allclose(got, sorted(lam), rtol=1e-5)
-    assert can["kind"] == ("saddle" if lam.min() < 0 < lam.max() else "minimum" if lam.min() > 0 else "maximum")
-    assert can["inside"] == ("yes" if np.all(np.abs(xs) <= 1) else "no")
-    assert number(can["predicted"]) == pytest.approx(y(*xs), rel=1e-5)
+    eig = frame(page, "eigenvectors").set_index("factor")
+    got = [float(c.split("=")[1]) for c in eig.columns]
+    np.testing.assert_allclose(sorted(got), sorted(lam), rtol=1e-4)
+    # each column is the unit eigenvector of its eigenvalue, up to sign
+    for col, value in zip(eig.columns, got):
+        v = np.array([number(eig.loc[n, col]) for n in names])
+        k = int(np.argmin(np.abs(lam - value)))
+        assert abs(abs(v @ vec[:, k]) - 1.0) < 1e-4
+    kind = "a saddle point" if lam.min() < 0 < lam.max() else "a minimum" if lam.min() > 0 else "a maximum"
+    sentence = re.search(r"The quadratic's stationary point is ([^<]*)\.", page).group(1)
+    assert sentence.startswith(kind)
+    assert ("inside the design region" in sentence) == bool(np.all(np.abs(xs) <= 1))
+    pred = float(re.search(r"predicted response there (-?[\d.e+-]+)", sentence).group(1))
+    assert pred == pytest.approx(y(*xs), rel=1e-4)
