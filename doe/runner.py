@@ -429,7 +429,7 @@ def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_h
                        coding={f.name: (f.low, f.high) for f in study.factors},
                        units={f.name: f.units for f in study.factors},
                        response_unit=plan.backend.responses.get(an.response, ""),
-                       study_hash=study_hash)
+                       study_hash=study_hash, model=an.model)
     if validation is not None:
         vdone = validation[validation.status == "done"]
         rs.validate(vdone)

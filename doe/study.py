@@ -153,6 +153,8 @@ class Analysis:
     fit: bool = True
     traces: bool = False
     side: str = "upper"
+    #: Model order of the fitted surface: "quadratic", "first-order" or "interaction".
+    model: str = "quadratic"
 
 
 @dataclass(frozen=True)
@@ -229,8 +231,21 @@ class Study:
         d = self.to_dict()
         for volatile in ("path", "output", "description", "execution"):
             d.pop(volatile)
+        _drop_new_defaults(d)
         blob = json.dumps([d, fingerprint], sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()
+
+
+#: Model orders of ``[analysis] model`` (surrogate.fit's ``model=``).
+MODEL_ORDERS = ("quadratic", "first-order", "interaction")
+
+
+def _drop_new_defaults(d: dict) -> None:
+    """Keys added after studies were first hashed leave the hash alone at their defaults."""
+    if d.get("analysis", {}).get("model") == "quadratic":
+        d["analysis"].pop("model")
+    if d.get("design", {}).get("blocks", "absent") is None:
+        d["design"].pop("blocks")
 
 
 # ---------------------------------------------------------------------------
@@ -383,7 +398,8 @@ def load_study(path, backend=None) -> Study:
         responses.append(rname)
 
     an = _Table(path, "analysis", top.data.get("analysis", {}),
-                ("target", "solve", "response", "validation_runs", "limit_checks", "fit", "traces", "side"))
+                ("target", "solve", "response", "validation_runs", "limit_checks", "fit", "traces", "side",
+                 "model"))
     target = an.number("target", 120.0)
     solve = an.str("solve", None)
     if solve is None:
@@ -400,6 +416,7 @@ def load_study(path, backend=None) -> Study:
     fit = an.bool("fit", True)
     traces = an.bool("traces", False)
     side = an.choice("side", LIMIT_SIDES, "upper")
+    model_order = an.choice("model", MODEL_ORDERS, "quadratic")
     limit_checks = _limit_checks(an, factors, solve)
 
     ex = _Table(path, "execution", top.data.get("execution", {}),
@@ -424,7 +441,7 @@ def load_study(path, backend=None) -> Study:
         responses=tuple(responses) or (response,),
         analysis=Analysis(target=target, solve=solve, response=response,
                           validation_runs=validation_runs, limit_checks=limit_checks,
-                          fit=fit, traces=traces, side=side),
+                          fit=fit, traces=traces, side=side, model=model_order),
         execution=execution,
     )
 

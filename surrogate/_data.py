@@ -45,6 +45,9 @@ class TrainingData:
     y: np.ndarray
     index: pd.Index
     n_dropped: int
+    #: Name of the block column (``fit(..., block=)``) and each kept run's block label.
+    block: str | None = None
+    blocks: np.ndarray | None = None
 
     def info(self, *, created: dict, study_hash: str | None, question: Question | None) -> SurrogateInfo:
         """The :class:`SurrogateInfo` of a surrogate fitted to this table."""
@@ -95,7 +98,7 @@ def check_coding(coding, factors):
 
 
 def training_data(data: pd.DataFrame, factors, response: str, *, coding=None, units=None,
-                  response_unit: str = "N") -> TrainingData:
+                  response_unit: str = "N", block: str | None = None) -> TrainingData:
     """Checked complete rows of ``data`` (see :func:`surrogate.fit` for the arguments)."""
     factors, response = check_names(data, factors, response)
     units = dict(units or {})
@@ -116,6 +119,12 @@ def training_data(data: pd.DataFrame, factors, response: str, *, coding=None, un
                 f"(row {data.index[bad][0]!r})"
             )
     keep = table.notna().all(axis=1)
+    if block is not None:
+        if not isinstance(block, str) or block not in data.columns:
+            raise SurrogateError(f"block column {block!r} not in the data; columns are {list(data.columns)}")
+        if block in factors or block == response:
+            raise SurrogateError(f"the block column {block!r} is also a factor or the response")
+        keep &= data[block].notna()
     table = table[keep].astype(float)
     n_dropped = int((~keep).sum())
     Z = table[factors].to_numpy()
@@ -135,5 +144,6 @@ def training_data(data: pd.DataFrame, factors, response: str, *, coding=None, un
         coding_source = "given"
     low = np.array([coding[f][0] for f in factors])
     high = np.array([coding[f][1] for f in factors])
+    blocks = None if block is None else data.loc[keep, block].astype(str).to_numpy()
     return TrainingData(tuple(factors), response, response_unit, coding, coding_source, units,
-                        Z, to_coded(Z, low, high), y, table.index, n_dropped)
+                        Z, to_coded(Z, low, high), y, table.index, n_dropped, block, blocks)

@@ -18,11 +18,15 @@ from statsmodels.stats.anova import anova_lm
 from statsmodels.stats.outliers_influence import OLSInfluence
 
 from surrogate._data import TrainingData
+from surrogate.anova import sequential_table
+from surrogate.blocks import block_map, block_term, block_weights
 from surrogate.base import KindSpec, Question, created_stamp
 from surrogate.errors import SurrogateError
 from surrogate._polynomial import (
     INTERCEPT,
+    MODEL_ORDERS,
     contains,
+    model_exponents,
     design_matrix,
     natural_transform,
     quadratic_exponents,
@@ -45,10 +49,14 @@ OPTIONS = {
     "transform": (None, "response transform: None, 'log' or 'boxcox'"),
     "reduce": (False, "hierarchical backward elimination of terms with p > alpha"),
     "alpha": (0.05, "significance level of reduce and of the coefficients' intervals"),
+    "model": ("quadratic", "model order: 'quadratic' (SO), 'first-order' (FO) or 'interaction' (FO + TWI)"),
+    "block": (None, "column of block labels: a categorical fixed effect (no squares or interactions)"),
 }
 
 
-def check_options(transform=None, reduce=False, alpha=0.05) -> None:
+def check_options(transform=None, reduce=False, alpha=0.05, model="quadratic", block=None) -> None:
+    if model not in MODEL_ORDERS:
+        raise SurrogateError(f"model must be one of {', '.join(repr(m) for m in MODEL_ORDERS)}, got {model!r}")
     if transform not in (None, "log", "boxcox"):
         raise SurrogateError(f"transform must be None, 'log' or 'boxcox', got {transform!r}")
     if not isinstance(alpha, (int, float)) or not 0.0 < alpha < 1.0:
@@ -70,7 +78,7 @@ class _Terms:
 
 
 def fit_quadratic(td: TrainingData, *, transform: str | None = None, reduce: bool = False,
-                  alpha: float = 0.05, study_hash: str | None = None,
+                  alpha: float = 0.05, model: str = "quadratic", study_hash: str | None = None,
                   question: Question | None = None) -> ResponseSurface:
     """Fit a full second-order (quadratic) response surface by ordinary least squares.
 
@@ -79,13 +87,17 @@ def fit_quadratic(td: TrainingData, *, transform: str | None = None, reduce: boo
     this regression (scipy); ``reduce`` drops, one at a time, the least significant
     term with p > ``alpha`` that no remaining term contains.
     """
-    check_options(transform, reduce, alpha)
+    check_options(transform, reduce, alpha, model)
     factors, y = list(td.factors), td.y
-    exps = quadratic_exponents(len(factors))
-    if len(y) <= len(exps):
+    exps = quadratic_exponents(len(factors)) if model == "quadratic" else model_exponents(len(factors), model)
+    blk = _blocks(td)
+    n_terms = len(exps) + (0 if blk is None else blk.D.shape[1])
+    if len(y) <= n_terms:
+        what = "quadratic" if model == "quadratic" else f"{model} model"
+        extra = "" if blk is None else f" (with {blk.D.shape[1]} block effects)"
         raise SurrogateError(
-            f"{len(y)} complete runs cannot fit a {len(factors)}-factor quadratic "
-            f"with {len(exps)} terms; need more than {len(exps)}"
+            f"{len(y)} complete runs cannot fit a {len(factors)}-factor {what} "
+            f"with {n_terms} terms{extra}; need more than {n_terms}"
         )
     coded = td.coded
     lam = None
@@ -97,41 +109,93 @@ def fit_quadratic(td: TrainingData, *, transform: str | None = None, reduce: boo
         if transform == "log":
             eta = np.log(y)
         else:
-            lam = _boxcox_lambda(y, design_matrix(coded, exps))
+            X0 = design_matrix(coded, exps)
+            lam = _boxcox_lambda(y, X0 if blk is None else np.hstack([X0, blk.D]))
             eta = special.boxcox(y, lam)
     else:
         eta = y
 
-    res, exps, removed = _fit_ols(coded, eta, exps, reduce, alpha, factors)
+    D = None if blk is None else blk.D
+    res, exps, removed = _fit_ols(coded, eta, exps, reduce, alpha, factors, D)
     terms = _Terms(exps, term_names(exps, factors), transform, lam, removed, alpha, reduce, eta)
-    return _build(res, terms, td, study_hash, question)
+    return _build(res, terms, td, study_hash, question, model, blk)
+
+
+@dataclass(frozen=True)
+class _BlockDesign:
+    """Treatment coding of the block labels: the first (sorted) level is the reference."""
+
+    column: str
+    levels: list
+    D: np.ndarray  # (n, n_levels - 1) indicator columns of the non-reference levels
+    labels: np.ndarray
+
+
+def _blocks(td: TrainingData):
+    if td.block is None:
+        return None
+    labels = np.asarray(td.blocks, dtype=str)
+    levels = sorted(set(labels.tolist()))
+    if len(levels) < 2:
+        raise SurrogateError(f"block column {td.block!r} has a single level {levels!r}; "
+                             "a block effect needs at least two blocks")
+    D = np.column_stack([(labels == lv).astype(float) for lv in levels[1:]])
+    return _BlockDesign(td.block, levels, D, labels)
 
 
 # ------------------------------------------------------------------- fitting
-def _frame(coded, eta, exps):
+def _frame(coded, eta, exps, D=None):
     # statsmodels' formulas see only generated names (y, t1, t2, ...): the user's
     # factor names never reach patsy, so keywords and spaces are harmless.
     X = design_matrix(coded, exps)
     cols = {f"t{j}": X[:, j] for j in range(1, X.shape[1])}
+    if D is not None:
+        # block indicators after the polynomial terms: params[:len(exps)] stay the terms
+        cols.update({f"b{j}": D[:, j] for j in range(D.shape[1])})
+        X = np.hstack([X, D])
     frame = pd.DataFrame(cols)
     frame["y"] = eta
     formula = "y ~ " + (" + ".join(cols) if cols else "1")
     return frame, formula, X
 
 
-def _ols(coded, eta, exps):
-    frame, formula, X = _frame(coded, eta, exps)
+def _ols(coded, eta, exps, D=None, factors=None):
+    frame, formula, X = _frame(coded, eta, exps, D)
     rank = np.linalg.matrix_rank(X)
     if rank < X.shape[1]:
         raise SurrogateError(
-            f"the design cannot estimate all {X.shape[1]} terms of the model (rank {rank}); "
-            "a quadratic needs at least three levels of every factor"
+            f"the design cannot estimate all {X.shape[1]} terms of the model (rank {rank}): "
+            + _rank_cause(X, exps, factors, D, np.asarray(coded, dtype=float))
         )
     return smf.ols(formula, data=frame).fit()
 
 
-def _fit_ols(coded, eta, exps, reduce, alpha, factors):
-    res = _ols(coded, eta, exps)
+def _rank_cause(X, exps, factors, D, coded):
+    """Name the first term whose column is all zero or a combination of the earlier ones."""
+    names = term_names(exps, factors or [f"x{i + 1}" for i in range(exps.shape[1])])
+    names = names + [f"block effect {j + 1}" for j in range(0 if D is None else D.shape[1])]
+    for j in range(X.shape[1]):
+        if np.all(np.abs(X[:, j]) < 1e-12):
+            return (f"the column of {names[j]} is zero at every run, so its coefficient "
+                    "cannot be estimated (choose a smaller model or add runs)")
+        if np.linalg.matrix_rank(X[:, :j + 1]) < j + 1:
+            row = exps[j] if j < len(exps) else None
+            if row is not None and row.max() == 2 and row.sum() == 2:
+                i = int(np.argmax(row))
+                levels = len(np.unique(np.round(coded[:, i], _REPLICATE_DECIMALS)))
+                if levels < 3:
+                    return (f"{names[j]} needs at least three levels of its factor, and the "
+                            f"design has {levels} (choose a smaller model or add runs)")
+            _, _, vt = np.linalg.svd(X[:, :j + 1])
+            null = vt[-1]
+            partners = [names[i] for i in np.flatnonzero(np.abs(null[:j]) > 1e-8 * np.abs(null).max())]
+            return (f"the column of {names[j]} is aliased with {', '.join(partners) or 'earlier terms'} "
+                    "(a linear combination of them at these runs; choose a smaller model or add runs)")
+    return "the model matrix is rank deficient"  # pragma: no cover - rank said so
+
+
+def _fit_ols(coded, eta, exps, reduce, alpha, factors, D=None):
+    res = _ols(coded, eta, exps, D, factors)
     removed = []
     while reduce:
         p = np.asarray(res.pvalues)
@@ -146,7 +210,7 @@ def _fit_ols(coded, eta, exps, reduce, alpha, factors):
             break
         removed.append({"term": term_names(exps[j:j + 1], factors)[0], "p_value": float(p[j])})
         exps = np.delete(exps, j, axis=0)
-        res = _ols(coded, eta, exps)
+        res = _ols(coded, eta, exps, D, factors)
     return res, exps, removed
 
 
@@ -181,11 +245,19 @@ def _coef_table(beta, cov, df, alpha, names):
     )
 
 
-def _lack_of_fit(res, coded, eta):
-    """Classical lack-of-fit test against the cell-means (saturated) model."""
+def _lack_of_fit(res, coded, eta, D=None):
+    """Classical lack-of-fit test against the cell-means (saturated) model.
+
+    With blocks the saturated model is rsm's: the block effects plus one mean per
+    distinct factor setting.
+    """
     _, groups = np.unique(np.round(coded, _REPLICATE_DECIMALS), axis=0, return_inverse=True)
     groups = groups.ravel()
     m = int(groups.max()) + 1
+    cells_X = np.eye(m)[groups]
+    if D is not None:
+        cells_X = np.hstack([cells_X, D])
+        m = int(np.linalg.matrix_rank(cells_X))
     n = len(eta)
     df_pe = n - m
     df_lof = m - len(res.params)
@@ -196,7 +268,7 @@ def _lack_of_fit(res, coded, eta):
             "Lack of fit is not estimable: no setting was replicated, so there is no pure "
             "error; the fit is judged on held-out points (the validation section) instead."
         )
-    cells = sm.OLS(eta, np.eye(m)[groups]).fit()
+    cells = sm.OLS(eta, cells_X).fit()
     ss_pe = float(cells.ssr)
     if ss_pe <= _PURE_ERROR_RTOL * max(sst, np.finfo(float).tiny):
         return None, {**base, "ss_pure_error": ss_pe}, (
@@ -223,9 +295,18 @@ def _lack_of_fit(res, coded, eta):
     )
 
 
-def _anova(res, exps, names, lof):
+def _anova(res, exps, names, lof, blk=None, coded=None, eta=None):
     typ3 = anova_lm(res, typ=3)
     rows = []
+    if blk is not None:
+        # the block effects together, partial: the drop in fit without any of them
+        from scipy import stats
+
+        reduced = sm.OLS(eta, design_matrix(coded, exps)).fit()
+        ss = float(reduced.ssr) - float(res.ssr)
+        dfb = float(blk.D.shape[1])
+        F = (ss / dfb) / float(res.mse_resid)
+        rows.append((blk.column, ss, dfb, ss / dfb, F, float(stats.f.sf(F, dfb, res.df_resid))))
     for j in range(1, len(exps)):
         r = typ3.loc[f"t{j}"]
         rows.append((names[j], r["sum_sq"], r["df"], r["sum_sq"] / r["df"], r["F"], r["PR(>F)"]))
@@ -292,11 +373,33 @@ def canonical_analysis(beta, exps, factors, low, high):
     }
 
 
-def _build(res, terms: _Terms, td: TrainingData, study_hash, question) -> ResponseSurface:
+def _block_record(blk: _BlockDesign, beta_full, cov_full, n_terms):
+    """The stored block state: levels, effects (reference 0) and the full coefficients."""
+    effects = [0.0] + [float(v) for v in beta_full[n_terms:]]
+    return {
+        "column": blk.column, "levels": list(blk.levels), "reference": blk.levels[0],
+        "effects": dict(zip(blk.levels, effects)),
+        "runs": {lv: int(np.sum(blk.labels == lv)) for lv in blk.levels},
+        "at": None,
+        "params_full": [float(v) for v in beta_full],
+        "covariance_full": [[float(v) for v in r] for r in cov_full],
+    }
+
+
+def _build(res, terms: _Terms, td: TrainingData, study_hash, question, order="quadratic",
+           blk=None) -> ResponseSurface:
     exps, names, alpha = terms.exps, terms.names, terms.alpha
     factors, coded, eta, transform = list(td.factors), td.coded, terms.eta, terms.transform
     beta = np.asarray(res.params, dtype=float)
     cov = np.asarray(res.cov_params(), dtype=float)
+    blocks = None
+    if blk is not None:
+        # the surface predicts averaged over the blocks (equal weights); at_block() picks one
+        nb = blk.D.shape[1]
+        beta_full, cov_full = beta, cov
+        blocks = _block_record(blk, beta_full, cov_full, len(exps))
+        L = block_map(len(exps), nb, block_weights(blk.levels))
+        beta, cov = L @ beta_full, L @ cov_full @ L.T
     df = int(round(res.df_resid))
     low = np.array([td.coding[f][0] for f in factors])
     high = np.array([td.coding[f][1] for f in factors])
@@ -304,7 +407,7 @@ def _build(res, terms: _Terms, td: TrainingData, study_hash, question) -> Respon
         T = natural_transform(exps, low, high)
     except ValueError:  # pragma: no cover - reduction keeps the model hierarchical
         raise SurrogateError("the reduced model is not hierarchical; natural coefficients are undefined") from None
-    lof, lof_base, lof_note = _lack_of_fit(res, coded, eta)
+    lof, lof_base, lof_note = _lack_of_fit(res, coded, eta, None if blk is None else blk.D)
 
     with np.errstate(divide="ignore", invalid="ignore"):
         infl = OLSInfluence(res)
@@ -319,7 +422,7 @@ def _build(res, terms: _Terms, td: TrainingData, study_hash, question) -> Respon
     stats_ = {
         "n": int(res.nobs),
         "n_dropped": td.n_dropped,
-        "p": int(len(beta)),
+        "p": int(len(res.params)),
         "df_resid": df,
         "r2": float(res.rsquared),
         "adj_r2": float(res.rsquared_adj),
@@ -338,12 +441,25 @@ def _build(res, terms: _Terms, td: TrainingData, study_hash, question) -> Respon
     }
     fitted = np.asarray(res.fittedvalues)
     canonical = canonical_analysis(beta, exps, factors, low, high)
+    if blk is None:
+        coefficients = _coef_table(beta, cov, df, alpha, names)
+        natural = _coef_table(T @ beta, T @ cov @ T.T, df, alpha, names)
+    else:
+        # rsm's table: the intercept is the reference block's, then the block effects
+        n, nb = len(exps), blk.D.shape[1]
+        order_ = [0] + list(range(n, n + nb)) + list(range(1, n))
+        full_names = names + [block_term(blk.column, lv) for lv in blk.levels[1:]]
+        Tf = np.eye(n + nb)
+        Tf[:n, :n] = T
+        P = np.eye(n + nb)[order_]
+        shown = [full_names[i] for i in order_]
+        coefficients = _coef_table(P @ beta_full, P @ cov_full @ P.T, df, alpha, shown)
+        natural = _coef_table(P @ Tf @ beta_full, P @ Tf @ cov_full @ Tf.T @ P.T, df, alpha, shown)
     model = QuadraticFit(
         exponents=exps, params=beta, cov_params=cov, scale=float(res.scale), df_resid=df,
         transform=transform, boxcox_lambda=terms.lam,
-        coefficients=_coef_table(beta, cov, df, alpha, names),
-        natural_coefficients=_coef_table(T @ beta, T @ cov @ T.T, df, alpha, names),
-        anova=_anova(res, exps, names, lof), stats=stats_,
+        coefficients=coefficients, natural_coefficients=natural,
+        anova=_anova(res, exps, names, lof, blk, coded, eta), stats=stats_,
         influence=pd.DataFrame(
             {"observed": eta, "fitted": fitted, "residual": eta - fitted, "leverage": lev,
              "cooks_d": cooks, "studentized": stud, "studentized_external": stud_ext},
@@ -351,6 +467,9 @@ def _build(res, terms: _Terms, td: TrainingData, study_hash, question) -> Respon
         ),
         canonical=canonical,
         reduction={"alpha": alpha, "removed": terms.removed} if terms.reduce else None,
+        order=order, blocks=blocks,
+        sequential_anova=sequential_table(coded, eta, exps, factors, None if blk is None else blk.D,
+                                          None if blk is None else blk.column, lof),
     )
     info = td.info(created=created_stamp(statsmodels=statsmodels.__version__),
                    study_hash=study_hash, question=question)

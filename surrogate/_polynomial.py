@@ -39,6 +39,38 @@ def quadratic_exponents(n_factors: int) -> np.ndarray:
     return np.array(rows, dtype=int).reshape(-1, n_factors)
 
 
+#: Model orders of :func:`model_exponents` (``[analysis] model``, ``fit(..., model=)``).
+MODEL_ORDERS = ("quadratic", "first-order", "interaction")
+
+
+def model_exponents(n_factors: int, model: str = "quadratic") -> np.ndarray:
+    """Exponents of a model order, in the order of :func:`quadratic_exponents`.
+
+    ``"first-order"``: intercept and main effects (rsm's ``FO``); ``"interaction"``:
+    also the two-factor interactions (``FO + TWI``); ``"quadratic"``: also the pure
+    quadratics (``SO``), exactly :func:`quadratic_exponents`.
+    """
+    exps = quadratic_exponents(n_factors)
+    if model == "quadratic":
+        return exps
+    degree = exps.sum(axis=1)
+    if model == "first-order":
+        return exps[degree <= 1]
+    if model == "interaction":
+        return exps[(degree <= 1) | (exps.max(axis=1) == 1)]
+    raise ValueError(f"unknown model order {model!r}")
+
+
+def model_order(exponents: np.ndarray) -> str:
+    """The smallest order of :data:`MODEL_ORDERS` whose terms include every row of ``exponents``."""
+    exponents = np.asarray(exponents)
+    if np.any(exponents >= 2):
+        return "quadratic"
+    if np.any(exponents.sum(axis=1) >= 2):
+        return "interaction"
+    return "first-order"
+
+
 def term_name(exponents: np.ndarray, factors: list[str]) -> str:
     """Readable name of one term: ``"Intercept"``, ``"a"``, ``"a^2"``, ``"a*b"``."""
     parts = []

@@ -38,8 +38,16 @@ def summary_text(rs) -> str:
     s = rs.stats
     out: list[str] = []
     ru = _unit(rs.response_unit)
-    out.append(f"Response surface for {rs.response}{ru}: second-order model in "
+    order = {"quadratic": "second-order", "first-order": "first-order",
+             "interaction": "first-order + two-factor interaction"}[getattr(rs, "model_order", "quadratic")]
+    out.append(f"Response surface for {rs.response}{ru}: {order} model in "
                f"{', '.join(rs.factors)} (coded units)")
+    blocks = getattr(rs, "blocks", None)
+    if blocks:
+        at = ("averaged over the blocks (equal weights)" if blocks.get("at") is None
+              else f"at block {blocks['at']}")
+        out.append(f"Blocks: {blocks['column']} = {', '.join(blocks['levels'])} as a fixed effect "
+                   f"(reference {blocks['reference']}; no squares or interactions); predictions {at}")
     dropped = s.get("n_dropped", 0)
     out.append(f"Runs used: {s['n']}" + (f" ({dropped} dropped: factor or response missing, e.g. failed runs)"
                                           if dropped else ""))
@@ -90,6 +98,13 @@ def summary_text(rs) -> str:
     rows = [[src, _g(r.sum_sq, 6), f"{r.df:g}", _g(r.mean_sq, 6), _g(r.F), _p(r.p_value)]
             for src, r in rs.anova.iterrows()]
     out += _table(["Source", "Sum of Squares", "df", "Mean Square", "F value", "p-value"], rows)
+    seq = getattr(rs, "sequential_anova", None)
+    if seq is not None and rs._stores_sequential():
+        out.append("")
+        out.append("Analysis of variance (sequential sums of squares, rsm's FO / TWI / PQ table)")
+        rows = [[src, _g(r.sum_sq, 6), f"{r.df:g}", _g(r.mean_sq, 6), _g(r.F), _p(r.p_value)]
+                for src, r in seq.iterrows()]
+        out += _table(["Source", "Sum of Squares", "df", "Mean Square", "F value", "p-value"], rows)
 
     out.append("")
     left = [("Std. Dev.", _g(s["rmse"])), ("Mean", _g(s["mean"], 6)),

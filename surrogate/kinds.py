@@ -82,6 +82,10 @@ def fit(
         ``reduce`` (hierarchical backward elimination at ``alpha``: a main effect
         stays while its square or an interaction with it stays), ``alpha``
         (0.05: significance of ``reduce`` and of the coefficients' intervals).
+        ``model`` ("quadratic", "first-order" or "interaction": rsm's SO, FO,
+        FO + TWI), ``block`` (a column of block labels: a categorical fixed
+        effect, no squares or interactions of its own; see
+        :meth:`~surrogate.surface.ResponseSurface.at_block`).
         GP: see :mod:`surrogate.gp`.
 
     Returns
@@ -97,7 +101,10 @@ def fit(
         raise SurrogateError(f"option {unknown[0]!r} is not known to the {kind} kind; allowed: {allowed}")
     if spec.check is not None:
         spec.check(**options)
-    td = training_data(data, factors, response, coding=coding, units=units, response_unit=response_unit)
+    # a block column is an option of the kinds that declare it (the quadratic's fixed effect)
+    block = options.pop("block", None)
+    td = training_data(data, factors, response, coding=coding, units=units, response_unit=response_unit,
+                       block=block)
     q = make_question(td.factors, td.response, td.response_unit, question,
                       target=target, side=side, solve=solve)
     return spec.fit(td, study_hash=study_hash, question=q, **options)

@@ -23,6 +23,7 @@ from scipy import special, stats
 from surrogate import _jsonio
 from surrogate import inversion as inv
 from surrogate._polynomial import term_names
+from surrogate.blocks import block_map, block_weights
 from surrogate.base import Surrogate, SurrogateInfo, check_level, info_from_document, load_validation
 from surrogate.errors import SurrogateError
 
@@ -78,6 +79,14 @@ class QuadraticFit:
         eigenvalues, eigenvectors, kind, inside.
     reduction : dict or None
         ``{alpha, removed}`` of the backward elimination.
+    order : str
+        The fitted model order: "quadratic", "first-order" or "interaction".
+    blocks : dict or None
+        Block effects (``fit(..., block=)``): column, levels, reference level,
+        effects, runs per level, ``at`` (the level predicted at; None: averaged
+        with equal weights) and the full coefficients and covariance.
+    sequential_anova : DataFrame or None
+        rsm's sequential table (Block, FO, TWI, PQ, residual, lack of fit, pure error).
     """
 
     exponents: np.ndarray
@@ -94,6 +103,9 @@ class QuadraticFit:
     influence: pd.DataFrame
     canonical: dict
     reduction: dict | None = None
+    order: str = "quadratic"
+    blocks: dict | None = None
+    sequential_anova: pd.DataFrame | None = None
 
 
 class ResponseSurface(Surrogate):
@@ -169,6 +181,40 @@ class ResponseSurface(Surrogate):
         self.influence = model.influence
         self.canonical = model.canonical
         self.reduction = model.reduction
+        self.model_order = model.order
+        self.blocks = model.blocks
+        self.sequential_anova = model.sequential_anova
+
+    def _stores_sequential(self) -> bool:
+        # Files of the plain quadratic keep their earlier layout (byte-identical
+        # outputs); its sequential table is on the fitted object only.
+        return self.model_order != "quadratic" or self.blocks is not None
+
+    def at_block(self, level=None) -> "ResponseSurface":
+        """The same fit predicting at block ``level`` (None: averaged over the blocks).
+
+        Only the intercept and its covariance change (``b0 + effect of level``,
+        or ``b0 +`` the mean effect with equal weights); every method -
+        predictions, intervals, limits, windows, optima, canonical analysis - then
+        works for that block.
+        """
+        from dataclasses import replace
+
+        if self.blocks is None:
+            raise SurrogateError("this surface was fitted without blocks (fit(..., block=COLUMN))")
+        levels = list(self.blocks["levels"])
+        n, nb = len(self.exponents), len(levels) - 1
+        if level is not None:
+            level = str(level)
+            if level not in levels:
+                raise SurrogateError(f"block {level!r} is not a level of {self.blocks['column']!r}; "
+                                     f"levels are {levels}")
+        L = block_map(n, nb, block_weights(levels, level))
+        beta_full = np.asarray(self.blocks["params_full"], dtype=float)
+        cov_full = np.asarray(self.blocks["covariance_full"], dtype=float)
+        model = replace(self.model, params=L @ beta_full, cov_params=L @ cov_full @ L.T,
+                        blocks={**self.blocks, "at": level})
+        return type(self)(self.info, model, validation=self.validation, limit_check=self.limit_check)
 
     # ------------------------------------------------------------------ basics
     @property
@@ -422,6 +468,9 @@ class ResponseSurface(Surrogate):
                 "residual_variance": self.scale,
                 "df_resid": self.df_resid,
                 "reduction": self.reduction,
+                # written only when they differ from the plain quadratic (older files unchanged)
+                **({"order": self.model_order} if self.model_order != "quadratic" else {}),
+                **({"blocks": self.blocks} if self.blocks is not None else {}),
             },
             "coefficients": _jsonio.table(self.coefficients),
             "natural_coefficients": _jsonio.table(self.natural_coefficients),
@@ -430,6 +479,8 @@ class ResponseSurface(Surrogate):
             "influence": _jsonio.table(self.influence),
             "canonical": self.canonical,
         })
+        if self.sequential_anova is not None and self._stores_sequential():
+            doc["anova_sequential"] = _jsonio.table(self.sequential_anova)
         doc.update(self._trailer())
         return doc
 
@@ -459,6 +510,9 @@ class ResponseSurface(Surrogate):
             natural_coefficients=_jsonio.untable(doc["natural_coefficients"], "term"),
             anova=_jsonio.untable(doc["anova"], "source"), stats=stats_,
             influence=_jsonio.untable(doc["influence"], "run"), canonical=canonical,
-            reduction=model.get("reduction"),
+            reduction=model.get("reduction"), order=model.get("order", "quadratic"),
+            blocks=model.get("blocks"),
+            sequential_anova=(_jsonio.untable(doc["anova_sequential"], "source")
+                              if "anova_sequential" in doc else None),
         )
         return cls(info, fit, validation=load_validation(doc), limit_check=doc.get("limit_check"))

@@ -24,6 +24,10 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--reduce", action="store_true",
                    help="hierarchical backward elimination of terms with p > --alpha")
     p.add_argument("--alpha", type=float, default=0.05, help="significance level (default 0.05)")
+    p.add_argument("--model", choices=("quadratic", "first-order", "interaction"), default="quadratic",
+                   help="model order: quadratic (SO, default), first-order (FO) or interaction (FO + TWI)")
+    p.add_argument("--block", default=None, metavar="COLUMN",
+                   help="column of block labels: a categorical fixed effect (no squares or interactions)")
     p.add_argument("--response-unit", default="N", help="unit of the response (default N)")
     p.add_argument("--out", type=Path, default=None, help="write the surrogate JSON here")
     p.set_defaults(func=run)
@@ -70,7 +74,9 @@ def run(args: argparse.Namespace) -> int:
             notes.append(f"note: {int(missing.sum())} rows with no {args.response} (NaN) dropped")
     rs = surrogate.fit(table, factors, args.response, coding=parse_coding(args.coding),
                        response_unit=args.response_unit, transform=args.transform,
-                       reduce=args.reduce, alpha=args.alpha)
+                       reduce=args.reduce, alpha=args.alpha,
+                       **({"model": args.model} if args.model != "quadratic" else {}),
+                       **({"block": args.block} if args.block is not None else {}))
     for n in notes:
         print(n)
     print(rs.summary(), end="")

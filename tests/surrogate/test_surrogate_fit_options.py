@@ -114,7 +114,7 @@ def test_user_mistakes(chem_react):
         surrogate.fit(chem_react.head(6), ["Time", "Temp"], "Yield")
     two_level = pd.DataFrame({"a": [0, 0, 1, 1, 0, 1, 0, 1], "b": [0, 1, 0, 1, 0, 1, 1, 0],
                               "y": [1, 2, 3, 4, 1.1, 4.2, 2.1, 2.9]})
-    with pytest.raises(SurrogateError, match="at least three levels"):
+    with pytest.raises(SurrogateError, match="a\\^2 needs at least three levels of its factor, and the design has 2"):
         surrogate.fit(two_level, ["a", "b"], "y")
 
 
