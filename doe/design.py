@@ -115,6 +115,22 @@ def make_design(spec, factors: Sequence, seed: int = 0) -> pd.DataFrame:
     return pd.DataFrame(m, columns=names)
 
 
+def design_blocks(spec, k: int) -> np.ndarray | None:
+    """Block of each run of a blocked CCD (``[design] blocks = 2``), else None.
+
+    pyDOE3's ``ccdesign`` lists the 2^k factorial points, ``center[0]`` centre
+    points, the 2k axial points and ``center[1]`` centre points: block 1 is the
+    first two groups, block 2 the last two. With ``alpha = "orthogonal"`` (the
+    axial distance of Box and Hunter's orthogonal-blocking condition) the block
+    effect is orthogonal to every term of the quadratic.
+    """
+    if spec.type != "ccd" or not spec.blocks:
+        return None
+    nf0, na0 = spec.center
+    first = 2**k + nf0
+    return np.array([1] * first + [2] * (2 * k + na0), dtype=int)
+
+
 def to_natural(coded: pd.DataFrame, factors: Sequence) -> pd.DataFrame:
     """Map coded values to natural units: ``centre + x * half_range`` (the one place).
 
@@ -188,13 +204,15 @@ def check_domain(natural: pd.DataFrame, factors: Sequence, parameters: Mapping[s
             )
 
 
-def design_table(coded: pd.DataFrame, factors: Sequence) -> pd.DataFrame:
+def design_table(coded: pd.DataFrame, factors: Sequence, blocks=None) -> pd.DataFrame:
     """The ``design.csv`` table: run_id, natural factors, then ``<name>_coded``.
 
     Parameters
     ----------
     coded : DataFrame of shape (n_runs, n_factors)
     factors : sequence of Factor
+    blocks : array of int, optional
+        :func:`design_blocks`; a last column ``block`` only when given.
     """
     natural = to_natural(coded, factors)
     table = pd.DataFrame({"run_id": np.arange(1, len(coded) + 1)})
@@ -202,6 +220,8 @@ def design_table(coded: pd.DataFrame, factors: Sequence) -> pd.DataFrame:
         table[f.name] = natural[f.name].to_numpy()
     for f in factors:
         table[f"{f.name}_coded"] = coded[f.name].to_numpy()
+    if blocks is not None:
+        table["block"] = np.asarray(blocks, dtype=int)
     return table
 
 

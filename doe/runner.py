@@ -26,7 +26,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import pandas as pd
 
-from doe.design import (check_domain, design_table, make_design, points_for_backend, to_natural,
+from doe.design import (check_domain, design_blocks, design_table, make_design, points_for_backend, to_natural,
                         validation_points)
 from doe.errors import USER_ERRORS, HobmError, ParameterError, StudyError, TrajectoryError
 from doe.store import ResultStore, StoredRun, run_key, write_csv, write_json
@@ -159,7 +159,7 @@ def prepare_design(study, backend=None) -> Plan:
     natural = to_natural(coded, study.factors)
     check_domain(natural, study.factors, backend.parameters, study.design, study.path)
     return Plan(study, backend, prepared, backend.fingerprint(prepared), coded, natural,
-                design_table(coded, study.factors))
+                design_table(coded, study.factors, design_blocks(study.design, len(study.factors))))
 
 
 def default_workers() -> int:
@@ -339,6 +339,8 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
 
     stored = camp.ensure(points, "design", force=force, on_chunk=on_chunk)
     results = _results_table(plan.natural, factors, study.responses, keys, stored)
+    if "block" in plan.table.columns:  # a blocked design: the fit's block column
+        results.insert(1 + len(factors), "block", plan.table["block"].to_numpy())
     files.append(write_csv(results, out / "results.csv"))
     failed = [{"run_id": int(r.run_id), "reason": r.reason}
               for r in results.itertuples() if r.status != "done"]
@@ -429,7 +431,8 @@ def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_h
                        coding={f.name: (f.low, f.high) for f in study.factors},
                        units={f.name: f.units for f in study.factors},
                        response_unit=plan.backend.responses.get(an.response, ""),
-                       study_hash=study_hash, model=an.model)
+                       study_hash=study_hash, model=an.model,
+                       **({"block": "block"} if "block" in done.columns else {}))
     if validation is not None:
         vdone = validation[validation.status == "done"]
         rs.validate(vdone)

@@ -30,7 +30,7 @@ from doe.validate import nearest_names as _suggest
 DEFAULT_MODEL = "cable_lift_hobm"
 #: design types and the options each accepts (besides ``type``)
 DESIGN_OPTIONS: dict[str, tuple[str, ...]] = {
-    "ccd": ("face", "alpha", "center"),
+    "ccd": ("face", "alpha", "center", "blocks"),
     "box-behnken": ("center",),
     "full-factorial": ("levels",),
     "lhs": ("runs", "seed", "criterion"),
@@ -115,6 +115,8 @@ class DesignSpec:
     runs: int | None = None
     seed: int | None = None
     criterion: str | None = None
+    #: CCD: 2 = a factorial block and an axial block, each with its centre points (None: unblocked).
+    blocks: int | None = None
 
 
 @dataclass(frozen=True)
@@ -532,7 +534,7 @@ def _design(path: Path, raw: Any, k: int) -> DesignSpec:
                 raise t.error("alpha", f"found {alpha!r}; a face-centred CCD has alpha = 1 "
                                        "(leave alpha out, or use face = 'circumscribed')")
         center = _center(t, pair=True)
-        return DesignSpec("ccd", face=face, alpha=alpha, center=center)
+        return DesignSpec("ccd", face=face, alpha=alpha, center=center, blocks=_ccd_blocks(t))
     if typ == "box-behnken":
         if k < 3:
             raise StudyError(path, "factors", f"a Box-Behnken design needs at least 3 factors, "
@@ -557,6 +559,15 @@ def _design(path: Path, raw: Any, k: int) -> DesignSpec:
     seed = t.int("seed", None, minimum=0)
     criterion = t.choice("criterion", LHS_CRITERIA, None)
     return DesignSpec("lhs", runs=runs, seed=seed, criterion=criterion)
+
+
+def _ccd_blocks(t: _Table) -> int | None:
+    """``[design] blocks``: 1 (none) or 2 (factorial block + axial block, pyDOE3's two halves)."""
+    b = t.int("blocks", None, minimum=1)
+    if b is not None and b > 2:
+        raise t.error("blocks", f"found {b}; allowed 1 or 2 (the factorial points with the first "
+                                "centre count, the axial points with the second)")
+    return None if b in (None, 1) else b
 
 
 def _center(t: _Table, pair: bool) -> tuple[int, int]:
