@@ -479,6 +479,7 @@ def _build(res, terms: _Terms, td: TrainingData, study_hash, question, order="qu
         canonical["predicted"] = float(surface.predict(**xs))
     else:
         canonical["predicted"] = float("nan")
+    surface.canonical["predicted"] = canonical["predicted"]
     return surface
 
 

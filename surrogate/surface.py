@@ -108,6 +108,23 @@ class QuadraticFit:
     sequential_anova: pd.DataFrame | None = None
 
 
+class _CanonicalRecord(dict):
+    """The stored canonical analysis (a dict, threshold 0) that is also callable.
+
+    ``rs.canonical["kind"]`` reads the record of the fit; ``rs.canonical(threshold=...)``
+    runs :func:`surrogate.canonical.canonical` with rsm's threshold rule.
+    """
+
+    def __init__(self, record, surface):
+        super().__init__(record)
+        self._surface = surface
+
+    def __call__(self, threshold: float | None = None):
+        from surrogate.canonical import canonical
+
+        return canonical(self._surface, threshold)
+
+
 class ResponseSurface(Surrogate):
     """A second-order polynomial response surface in coded units (kind ``"quadratic"``).
 
@@ -179,11 +196,31 @@ class ResponseSurface(Surrogate):
         self.anova = model.anova
         self.stats = model.stats
         self.influence = model.influence
-        self.canonical = model.canonical
+        self.canonical = _CanonicalRecord(model.canonical, self)
         self.reduction = model.reduction
         self.model_order = model.order
         self.blocks = model.blocks
         self.sequential_anova = model.sequential_anova
+
+    # ------------------------------------------------------- paths and ridges
+    def canonical_path(self, dist=None, which: int | None = None, descent: bool = False,
+                       threshold: float | None = None) -> pd.DataFrame:
+        """rsm's canonical path along an eigenvector, see :func:`surrogate.canonical.canonical_path`."""
+        from surrogate.canonical import canonical_path
+
+        return canonical_path(self, dist, which=which, descent=descent, threshold=threshold)
+
+    def steepest(self, dist=None, ascent: bool = True) -> pd.DataFrame:
+        """Path of steepest ascent or descent, see :func:`surrogate.canonical.steepest`."""
+        from surrogate.canonical import steepest
+
+        return steepest(self, dist, ascent=ascent)
+
+    def ridge(self, radii=None, ascent: bool = True) -> pd.DataFrame:
+        """Ridge analysis (best prediction on spheres), see :func:`surrogate.canonical.ridge`."""
+        from surrogate.canonical import ridge
+
+        return ridge(self, radii, ascent=ascent)
 
     def _stores_sequential(self) -> bool:
         # Files of the plain quadratic keep their earlier layout (byte-identical
@@ -212,9 +249,14 @@ class ResponseSurface(Surrogate):
         L = block_map(n, nb, block_weights(levels, level))
         beta_full = np.asarray(self.blocks["params_full"], dtype=float)
         cov_full = np.asarray(self.blocks["covariance_full"], dtype=float)
+        can = dict(self.model.canonical)
         model = replace(self.model, params=L @ beta_full, cov_params=L @ cov_full @ L.T,
-                        blocks={**self.blocks, "at": level})
-        return type(self)(self.info, model, validation=self.validation, limit_check=self.limit_check)
+                        blocks={**self.blocks, "at": level}, canonical=can)
+        out = type(self)(self.info, model, validation=self.validation, limit_check=self.limit_check)
+        xs = can["stationary_natural"]
+        if not any(np.isnan(v) for v in xs.values()):
+            can["predicted"] = out.canonical["predicted"] = float(out.predict(**xs))
+        return out
 
     # ------------------------------------------------------------------ basics
     @property

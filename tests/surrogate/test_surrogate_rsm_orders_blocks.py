@@ -209,3 +209,10 @@ def test_doe_fit_block_and_model_options(tmp_path):
     r = run("--block", "Blk")
     assert r.returncode == 2 and r.stderr.strip().endswith("block column 'Blk' not in the data; columns are "
                                                            "['Time', 'Temp', 'Yield', 'Block']")
+
+
+def test_canonical_at_a_block_predicts_that_block(chem_blocked):
+    b2 = chem_blocked.at_block("B2")
+    xs = b2.canonical["stationary_natural"]
+    assert b2.canonical["predicted"] == pytest.approx(float(b2.predict(**xs)))
+    assert chem_blocked.canonical["predicted"] - b2.canonical["predicted"] == pytest.approx(4.457530 / 2, abs=6e-7)
