@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+import re
+
 import numpy as np
 import pandas as pd
 
@@ -98,10 +100,14 @@ def check_coding(coding, factors):
 
 
 def training_data(data: pd.DataFrame, factors, response: str, *, coding=None, units=None,
-                  response_unit: str = "N", block: str | None = None) -> TrainingData:
+                  response_unit: str | None = None, block: str | None = None) -> TrainingData:
     """Checked complete rows of ``data`` (see :func:`surrogate.fit` for the arguments)."""
     factors, response = check_names(data, factors, response)
     units = dict(units or {})
+    if response_unit is None:
+        # no unit given: the one in the column header ("peak_force [N]"), else none
+        m = re.search(r"\[([^\[\]]+)\]\s*$", str(response))
+        response_unit = m.group(1).strip() if m else ""
     # The DOE engine passes the response's unit in the same mapping.
     if response in units:
         response_unit = str(units.pop(response) or response_unit)

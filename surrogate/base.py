@@ -427,6 +427,8 @@ class Surrogate:
         shape = np.shape(value)
         statuses, reasons = ((inv.LIMIT_STATUSES, inv.LIMIT_REASONS) if side == "upper"
                              else (inv.LIMIT_STATUSES_LOWER, inv.LIMIT_REASONS_LOWER))
+        if level is not None:
+            reasons = bound_reasons(reasons, level)
         status, reason, outcome = self._statuses(code, np.broadcast_to(extrap, shape), statuses,
                                                  reasons, scalar and t.ndim == 0, outside)
         if scalar and t.ndim == 0:
@@ -722,6 +724,15 @@ class Surrogate:
 
     def _trailer(self) -> dict:
         return {"validation": self.validation, "limit_check": self.limit_check}
+
+
+def bound_reasons(reasons, level: float):
+    """The limit reasons of a conservative limit: they speak of the bound, not the prediction."""
+    bound = f"the one-sided {100 * level:g}% upper prediction bound"
+    out = np.empty(len(reasons), dtype=object)
+    out[:] = [r.replace("the whole range meets the target", f"{bound} meets the target over the whole range")
+               .replace("the prediction", bound) for r in reasons]
+    return out
 
 
 def info_from_document(doc: dict, created_default=None) -> SurrogateInfo:

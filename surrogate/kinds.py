@@ -38,7 +38,7 @@ def fit(
     kind: str = "quadratic",
     coding: Mapping[str, tuple[float, float]] | None = None,
     units: Mapping[str, str] | None = None,
-    response_unit: str = "N",
+    response_unit: str | None = None,
     study_hash: str | None = None,
     question: Question | Mapping | None = None,
     target: float | None = None,
@@ -67,7 +67,8 @@ def fit(
         Factor -> unit, e.g. ``{"friction": "N*m"}``; an entry for the
         response sets ``response_unit``.
     response_unit : str
-        Unit of the response [default ``"N"``].
+        Unit of the response; default: a unit in brackets at the end of the
+        response's column name (``"peak_force [N]"``), else none (never a guess).
     study_hash : str, optional
         Hash of the study the data came from; written to the JSON file.
     question : Question or mapping, optional

@@ -137,7 +137,7 @@ class ResponseSurface(Surrogate):
     factors : list of str
         Factor names, in model order.
     response : str
-        Response name; ``response_unit`` its unit (default ``"N"``).
+        Response name; ``response_unit`` its unit (``""`` when unknown).
     coding : dict of str to (float, float)
         Factor -> ``(low, high)`` natural values mapped to coded -1 / +1. This is
         also the design range used by the inversion methods.

@@ -28,7 +28,9 @@ def add_parser(sub, name: str) -> None:
                    help="model order: quadratic (SO, default), first-order (FO) or interaction (FO + TWI)")
     p.add_argument("--block", default=None, metavar="COLUMN",
                    help="column of block labels: a categorical fixed effect (no squares or interactions)")
-    p.add_argument("--response-unit", default="N", help="unit of the response (default N)")
+    p.add_argument("--response-unit", default=None,
+                   help="unit of the response (default: from a '[unit]' at the end of its column name, "
+                        "else none)")
     p.add_argument("--out", type=Path, default=None, help="write the surrogate JSON here")
     p.set_defaults(func=run)
 

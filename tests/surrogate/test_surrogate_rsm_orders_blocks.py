@@ -216,3 +216,18 @@ def test_canonical_at_a_block_predicts_that_block(chem_blocked):
     xs = b2.canonical["stationary_natural"]
     assert b2.canonical["predicted"] == pytest.approx(float(b2.predict(**xs)))
     assert chem_blocked.canonical["predicted"] - b2.canonical["predicted"] == pytest.approx(4.457530 / 2, abs=6e-7)
+
+
+def test_units_are_never_guessed():
+    d = _frame(B1)
+    rs = surrogate.fit(d, ["Time", "Temp"], "Yield", coding=CODING, model="first-order")
+    assert rs.response_unit == "" and "Yield [" not in rs.summary()
+    d2 = d.rename(columns={"Yield": "Yield [%]"})
+    assert surrogate.fit(d2, ["Time", "Temp"], "Yield [%]", coding=CODING, model="first-order").response_unit == "%"
+
+
+def test_conservative_limit_reason_names_the_bound():
+    rs = surrogate.fit(_frame(B1), ["Time", "Temp"], "Yield", coding=CODING, model="first-order")
+    r = rs.limit("Time", target=86.0, Temp=175.0, confidence=0.95)
+    assert r.reason.startswith("the one-sided 95% upper prediction bound meets the target")
+    assert rs.limit("Time", target=86.0, Temp=175.0).reason.startswith("the whole range meets the target")
