@@ -373,6 +373,7 @@ def load_study(path, backend=None) -> Study:
     factors = _factors(path, top)
     names = [f.name for f in factors]
     design = _design(path, top.data.get("design"), len(factors))
+    _warn_duplicate_centres(path, design)
 
     fixed: dict[str, Any] = {}
     sections: dict[str, str] = {}
@@ -559,6 +560,25 @@ def _design(path: Path, raw: Any, k: int) -> DesignSpec:
     seed = t.int("seed", None, minimum=0)
     criterion = t.choice("criterion", LHS_CRITERIA, None)
     return DesignSpec("lhs", runs=runs, seed=seed, criterion=criterion)
+
+
+class StudyWarning(UserWarning):
+    """A legal study whose design wastes or double-counts runs."""
+
+
+def _warn_duplicate_centres(path: Path, design: DesignSpec) -> None:
+    """Warn when centre points repeat one deterministic run (the simulators here are deterministic)."""
+    if design.type not in ("ccd", "box-behnken"):
+        return
+    n = sum(design.center)
+    per_block = design.center if design.blocks else (n,)
+    if max(per_block) > 1 or (not design.blocks and n > 1):
+        import warnings
+
+        warnings.warn(
+            f"{path}: [design] center gives {n} centre runs; a deterministic simulation repeats "
+            "itself exactly, so the store simulates the centre once and the fit counts identical "
+            "runs once (collapse_replicates): they add no pure error", StudyWarning, stacklevel=3)
 
 
 def _ccd_blocks(t: _Table) -> int | None:

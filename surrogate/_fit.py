@@ -51,10 +51,14 @@ OPTIONS = {
     "alpha": (0.05, "significance level of reduce and of the coefficients' intervals"),
     "model": ("quadratic", "model order: 'quadratic' (SO), 'first-order' (FO) or 'interaction' (FO + TWI)"),
     "block": (None, "column of block labels: a categorical fixed effect (no squares or interactions)"),
+    "collapse_replicates": (True, "identical runs (same factor values, block and response) count once"),
 }
 
 
-def check_options(transform=None, reduce=False, alpha=0.05, model="quadratic", block=None) -> None:
+def check_options(transform=None, reduce=False, alpha=0.05, model="quadratic", block=None,
+                  collapse_replicates=True) -> None:
+    if not isinstance(collapse_replicates, bool):
+        raise SurrogateError(f"collapse_replicates must be True or False, got {collapse_replicates!r}")
     if model not in MODEL_ORDERS:
         raise SurrogateError(f"model must be one of {', '.join(repr(m) for m in MODEL_ORDERS)}, got {model!r}")
     if transform not in (None, "log", "boxcox"):
@@ -78,8 +82,8 @@ class _Terms:
 
 
 def fit_quadratic(td: TrainingData, *, transform: str | None = None, reduce: bool = False,
-                  alpha: float = 0.05, model: str = "quadratic", study_hash: str | None = None,
-                  question: Question | None = None) -> ResponseSurface:
+                  alpha: float = 0.05, model: str = "quadratic", collapse_replicates: bool = True,
+                  study_hash: str | None = None, question: Question | None = None) -> ResponseSurface:
     """Fit a full second-order (quadratic) response surface by ordinary least squares.
 
     See :func:`surrogate.fit` (kind ``"quadratic"``) for the options. For
@@ -88,6 +92,9 @@ def fit_quadratic(td: TrainingData, *, transform: str | None = None, reduce: boo
     term with p > ``alpha`` that no remaining term contains.
     """
     check_options(transform, reduce, alpha, model)
+    collapsed = None
+    if collapse_replicates:
+        td, collapsed = collapse_identical_runs(td)
     factors, y = list(td.factors), td.y
     exps = quadratic_exponents(len(factors)) if model == "quadratic" else model_exponents(len(factors), model)
     blk = _blocks(td)
@@ -118,7 +125,49 @@ def fit_quadratic(td: TrainingData, *, transform: str | None = None, reduce: boo
     D = None if blk is None else blk.D
     res, exps, removed = _fit_ols(coded, eta, exps, reduce, alpha, factors, D)
     terms = _Terms(exps, term_names(exps, factors), transform, lam, removed, alpha, reduce, eta)
-    return _build(res, terms, td, study_hash, question, model, blk)
+    surface = _build(res, terms, td, study_hash, question, model, blk)
+    if collapsed:
+        # only when something was collapsed: other files keep their layout
+        surface.stats["collapsed_replicates"] = collapsed
+        if surface.stats["lack_of_fit"] is None and surface.stats["replicates"]["df_pure_error"] == 0:
+            surface.stats["residual_variance_is"] = (
+                "the lack-of-fit mean square: identical deterministic runs were counted once, so "
+                "there is no pure error and the residual is all lack of fit")
+    return surface
+
+
+def collapse_identical_runs(td: TrainingData):
+    """Count identical runs once: the same factor values (and block) and an identical response.
+
+    A deterministic simulation repeats itself exactly, so a repeated run adds no
+    information; counted twice it doubles the point's weight and gives s² a
+    spurious pure-error degree of freedom. Runs that repeat a setting but differ
+    in the response (real replicates) are all kept. Returns the reduced table and
+    ``{"kept": run labels, "dropped": {dropped label: kept label}}`` (None when
+    nothing repeats).
+    """
+    key = np.round(td.coded, _REPLICATE_DECIMALS)
+    seen: dict = {}
+    keep = np.ones(len(td.y), dtype=bool)
+    dropped = {}
+    for i in range(len(td.y)):
+        k = (tuple(key[i]), None if td.blocks is None else td.blocks[i], float(td.y[i]))
+        if k in seen:
+            keep[i] = False
+            dropped[_label(td.index[i])] = _label(td.index[seen[k]])
+        else:
+            seen[k] = i
+    if keep.all():
+        return td, None
+    from dataclasses import replace
+
+    out = replace(td, Z=td.Z[keep], coded=td.coded[keep], y=td.y[keep], index=td.index[keep],
+                  blocks=None if td.blocks is None else td.blocks[keep])
+    return out, {"rule": "same factor values, block and response: one run", "dropped": dropped}
+
+
+def _label(v):
+    return v.item() if isinstance(v, np.generic) else v
 
 
 @dataclass(frozen=True)

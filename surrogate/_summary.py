@@ -51,6 +51,12 @@ def summary_text(rs) -> str:
     dropped = s.get("n_dropped", 0)
     out.append(f"Runs used: {s['n']}" + (f" ({dropped} dropped: factor or response missing, e.g. failed runs)"
                                           if dropped else ""))
+    col = s.get("collapsed_replicates")
+    if col:
+        pairs = ", ".join(f"{a} = {b}" for a, b in list(col["dropped"].items())[:6])
+        out.append(f"  {len(col['dropped'])} identical runs counted once ({col['rule']}; run {pairs})")
+    if s.get("residual_variance_is"):
+        out.append(f"  Residual variance s² is {s['residual_variance_is']}.")
     if rs.study_hash:
         out.append(f"Study hash: {rs.study_hash}")
     src = ("the study's factor ranges / given coding" if rs.coding_source == "given"

@@ -31,6 +31,9 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--response-unit", default=None,
                    help="unit of the response (default: from a '[unit]' at the end of its column name, "
                         "else none)")
+    p.add_argument("--keep-replicates", action="store_true",
+                   help="count identical runs (same factors and response) separately, as before "
+                        "(default: once each, see docs/surrogate.md)")
     p.add_argument("--out", type=Path, default=None, help="write the surrogate JSON here")
     p.set_defaults(func=run)
 
@@ -78,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
                        response_unit=args.response_unit, transform=args.transform,
                        reduce=args.reduce, alpha=args.alpha,
                        **({"model": args.model} if args.model != "quadratic" else {}),
-                       **({"block": args.block} if args.block is not None else {}))
+                       **({"block": args.block} if args.block is not None else {}),
+                       **({"collapse_replicates": False} if args.keep_replicates else {}))
     for n in notes:
         print(n)
     print(rs.summary(), end="")

@@ -46,8 +46,9 @@ def test_blocked_ccd_is_orthogonally_blocked(write_study):
     d = t.assign(y=y)
     names = ["friction", "mass", "acceleration"]
     coding = {f.name: (f.low, f.high) for f in plan.study.factors}
-    blocked = surrogate.fit(d, names, "y", coding=coding, block="block")
-    plain = surrogate.fit(d, names, "y", coding=coding)
+    # the property is of the design as built: every run counted
+    blocked = surrogate.fit(d, names, "y", coding=coding, block="block", collapse_replicates=False)
+    plain = surrogate.fit(d, names, "y", coding=coding, collapse_replicates=False)
     terms = [term for term in plain.terms if term != "Intercept"]
     np.testing.assert_allclose(blocked.coefficients.loc[terms, "coef"], plain.coefficients.loc[terms, "coef"],
                                rtol=0, atol=1e-12)
@@ -71,3 +72,10 @@ def test_doe_run_fits_the_block(write_study, tmp_path):
     rs = surrogate.load(tmp_path / "out" / "surrogate.json")
     assert rs.blocks["column"] == "block" and rs.blocks["levels"] == ["1", "2"]
     assert "block[2]" in s.surrogate.coefficients.index
+
+
+def test_duplicate_deterministic_centres_warn(write_study):
+    from doe.study import StudyWarning
+
+    with pytest.warns(StudyWarning, match="center gives 2 centre runs; a deterministic simulation"):
+        load_study(write_study(replace=[("center = 1", "center = [1, 1]")]))

@@ -25,9 +25,14 @@ def chem_fit(chem_react):
 
 @pytest.fixture(scope="session")
 def hobm_fit():
-    """Deterministic 'simulation': identical centre points, so no pure error."""
+    """Deterministic 'simulation': identical centre points, so no pure error.
+
+    Fitted with ``collapse_replicates=False`` (every run counted, the behaviour
+    before identical runs were collapsed), which these tests pin down.
+    """
     d = face_centred_ccd(HOBM_CODING, centre=3)
     d["peak_force"] = hobm_effort(d.friction, d.mass, d.acceleration)
     return surrogate.fit(d, list(HOBM_CODING), "peak_force", coding=HOBM_CODING,
-                         units={"friction": "N*m*s/rad", "mass": "kg", "acceleration": "m/s^2"})
+                         units={"friction": "N*m*s/rad", "mass": "kg", "acceleration": "m/s^2"},
+                         collapse_replicates=False)
 

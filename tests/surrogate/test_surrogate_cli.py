@@ -35,7 +35,10 @@ def test_fit_prints_summary_and_writes_json(saved, capsys):
     assert "1 rows with status != 'done' dropped" in text
     assert "Pred R-Squared" in text and "Lack of fit is not estimable" in text
     rs = surrogate.load(out)
-    assert rs.coding["acceleration"] == (0.5, 3.0) and rs.stats["n"] == 17
+    # three identical deterministic centre runs count once (collapse_replicates, the default)
+    assert rs.coding["acceleration"] == (0.5, 3.0) and rs.stats["n"] == 15
+    assert len(rs.stats["collapsed_replicates"]["dropped"]) == 2
+    assert "2 identical runs counted once" in text
 
 
 def test_limit_window_optimum_commands(saved, capsys):

@@ -231,3 +231,26 @@ def test_conservative_limit_reason_names_the_bound():
     r = rs.limit("Time", target=86.0, Temp=175.0, confidence=0.95)
     assert r.reason.startswith("the one-sided 95% upper prediction bound meets the target")
     assert rs.limit("Time", target=86.0, Temp=175.0).reason.startswith("the whole range meets the target")
+
+
+def test_identical_runs_count_once_and_real_replicates_stay():
+    from surrogate_cases import HOBM_CODING, face_centred_ccd, hobm_effort
+
+    d = face_centred_ccd(HOBM_CODING, centre=3)
+    d["peak_force"] = hobm_effort(d.friction, d.mass, d.acceleration)
+    names = list(HOBM_CODING)
+    collapsed = surrogate.fit(d, names, "peak_force", coding=HOBM_CODING)
+    distinct = surrogate.fit(d.drop_duplicates(), names, "peak_force", coding=HOBM_CODING)
+    kept = surrogate.fit(d, names, "peak_force", coding=HOBM_CODING, collapse_replicates=False)
+    # the documented rule: the same factor values and an identical response -> one run
+    np.testing.assert_array_equal(collapsed.params, distinct.params)
+    np.testing.assert_array_equal(collapsed.cov_params, distinct.cov_params)
+    assert collapsed.stats["n"] == 15 and kept.stats["n"] == 17
+    assert collapsed.stats["collapsed_replicates"]["dropped"] == {16: 15, 17: 15} or \
+        collapsed.stats["collapsed_replicates"]["dropped"] == {15: 14, 16: 14}
+    assert "lack-of-fit mean square" in collapsed.stats["residual_variance_is"]
+    assert "identical runs counted once" in collapsed.summary()
+    # ChemReact's centre replicates differ: all kept, nothing recorded
+    d2 = pd.concat([_frame(B1, "B1"), _frame(B2, "B2")], ignore_index=True)
+    rs = surrogate.fit(d2, ["Time", "Temp"], "Yield", coding=CODING, block="Block")
+    assert rs.stats["n"] == 14 and "collapsed_replicates" not in rs.stats
