@@ -42,6 +42,20 @@ def make_design(spec, factors: Sequence, seed: int = 0) -> pd.DataFrame:
     return pd.DataFrame(m, columns=[f.name for f in factors])
 
 
+def design_blocks(spec, k: int) -> np.ndarray | None:
+    """Block of each run of a blocked design (a plug-in's ``blocks_of``), else None.
+
+    For a CCD with ``[design] blocks = 2``: pyDOE3's ``ccdesign`` lists the 2^k
+    factorial points, ``center[0]`` centre points, the 2k axial points and
+    ``center[1]`` centre points; block 1 is the first two groups, block 2 the
+    last two (:func:`doe.designs.ccd.blocks_of`).
+    """
+    from doe.designs import get_design
+
+    hook = getattr(get_design(spec.type), "blocks_of", None)
+    return hook(spec.options, k) if hook is not None else None
+
+
 def to_natural(coded: pd.DataFrame, factors: Sequence) -> pd.DataFrame:
     """Map coded values to natural units: ``centre + x * half_range`` (the one place).
 
@@ -120,13 +134,15 @@ def _domain_advice(spec) -> str:
     return advice if advice is not None else "; narrow the range (or use a face-centred or inscribed CCD)"
 
 
-def design_table(coded: pd.DataFrame, factors: Sequence) -> pd.DataFrame:
+def design_table(coded: pd.DataFrame, factors: Sequence, blocks=None) -> pd.DataFrame:
     """The ``design.csv`` table: run_id, natural factors, then ``<name>_coded``.
 
     Parameters
     ----------
     coded : DataFrame of shape (n_runs, n_factors)
     factors : sequence of Factor
+    blocks : array of int, optional
+        :func:`design_blocks`; a last column ``block`` only when given.
     """
     natural = to_natural(coded, factors)
     table = pd.DataFrame({"run_id": np.arange(1, len(coded) + 1)})
@@ -134,6 +150,8 @@ def design_table(coded: pd.DataFrame, factors: Sequence) -> pd.DataFrame:
         table[f.name] = natural[f.name].to_numpy()
     for f in factors:
         table[f"{f.name}_coded"] = coded[f.name].to_numpy()
+    if blocks is not None:
+        table["block"] = np.asarray(blocks, dtype=int)
     return table
 
 

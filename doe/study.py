@@ -121,6 +121,8 @@ class Analysis:
     traces: bool = False
     side: str = "upper"
     tune: str | None = None
+    #: Model order of the fitted surface: "quadratic", "first-order" or "interaction".
+    model: str = "quadratic"
 
 
 @dataclass(frozen=True)
@@ -239,8 +241,39 @@ class Study:
         for volatile in ("path", "output", "description", "execution"):
             d.pop(volatile)
         d["analysis"].pop("tune")  # only the report's roles: results do not depend on it
+        _drop_new_defaults(d)
         blob = json.dumps([d, fingerprint], sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()
+
+
+#: Model orders of ``[analysis] model`` (surrogate.fit's ``model=``).
+MODEL_ORDERS = ("quadratic", "first-order", "interaction")
+
+
+def _drop_new_defaults(d: dict) -> None:
+    """Keys added after studies were first hashed leave the hash alone at their defaults."""
+    if d.get("analysis", {}).get("model") == "quadratic":
+        d["analysis"].pop("model")
+
+
+class StudyWarning(UserWarning):
+    """A legal study whose design wastes or double-counts runs."""
+
+
+def _warn_duplicate_centres(path: Path, design) -> None:
+    """Warn when centre points repeat one deterministic run (the simulators here are deterministic)."""
+    center = design.options.get("center")
+    if center is None:
+        return
+    n = sum(center)
+    per_block = center if design.options.get("blocks") else (n,)
+    if max(per_block) > 1:
+        import warnings
+
+        warnings.warn(
+            f"{path}: [design] center gives {n} centre runs; a deterministic simulation repeats "
+            "itself exactly, so the store simulates the centre once and the fit counts identical "
+            "runs once (collapse_replicates): they add no pure error", StudyWarning, stacklevel=3)
 
 
 # ---------------------------------------------------------------------------
@@ -306,6 +339,7 @@ def load_study(path, backend=None) -> Study:
     factors = _factors(path, top)
     names = [f.name for f in factors]
     design = read_design(path, top.data.get("design"), len(factors))
+    _warn_duplicate_centres(path, design)
 
     fixed: dict[str, Any] = {}
     sections: dict[str, str] = {}
@@ -345,7 +379,7 @@ def load_study(path, backend=None) -> Study:
 
     an = _Table(path, "analysis", top.data.get("analysis", {}),
                 ("target", "solve", "response", "validation_runs", "limit_checks", "fit", "traces", "side",
-                 "tune"))
+                 "tune", "model"))
     model_target = getattr(defaults, "target", None)
     if model_target is None and not an.has("target"):
         raise an.error("target", f"missing required key: model {model!r} declares no default target")
@@ -361,6 +395,7 @@ def load_study(path, backend=None) -> Study:
     if solve is None and an.has("limit_checks"):
         raise an.error("limit_checks", "limit checks need [analysis] solve (the factor to "
                                        f"solve for); model {model!r} names no default among the factors")
+    model_order = an.choice("model", MODEL_ORDERS, "quadratic")
     tune = an.str("tune", None)
     if tune is None:
         tune = default_factor(getattr(defaults, "tune", None))
@@ -390,7 +425,7 @@ def load_study(path, backend=None) -> Study:
         responses=tuple(responses) or (response,),
         analysis=Analysis(target=target, solve=solve, response=response,
                           validation_runs=validation_runs, limit_checks=limit_checks,
-                          fit=fit, traces=traces, side=side, tune=tune),
+                          fit=fit, traces=traces, side=side, tune=tune, model=model_order),
         execution=execution,
         refine=_refine(path, top, factors, solve, fit),
     )

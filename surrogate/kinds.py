@@ -38,7 +38,7 @@ def fit(
     kind: str = "quadratic",
     coding: Mapping[str, tuple[float, float]] | None = None,
     units: Mapping[str, str] | None = None,
-    response_unit: str = "N",
+    response_unit: str | None = None,
     study_hash: str | None = None,
     question: Question | Mapping | None = None,
     target: float | None = None,
@@ -67,7 +67,8 @@ def fit(
         Factor -> unit, e.g. ``{"friction": "N*m"}``; an entry for the
         response sets ``response_unit``.
     response_unit : str
-        Unit of the response [default ``"N"``].
+        Unit of the response; default: a unit in brackets at the end of the
+        response's column name (``"peak_force [N]"``), else none (never a guess).
     study_hash : str, optional
         Hash of the study the data came from; written to the JSON file.
     question : Question or mapping, optional
@@ -82,6 +83,10 @@ def fit(
         ``reduce`` (hierarchical backward elimination at ``alpha``: a main effect
         stays while its square or an interaction with it stays), ``alpha``
         (0.05: significance of ``reduce`` and of the coefficients' intervals).
+        ``model`` ("quadratic", "first-order" or "interaction": rsm's SO, FO,
+        FO + TWI), ``block`` (a column of block labels: a categorical fixed
+        effect, no squares or interactions of its own; see
+        :meth:`~surrogate.surface.ResponseSurface.at_block`).
         GP: see :mod:`surrogate.gp`.
 
     Returns
@@ -97,7 +102,10 @@ def fit(
         raise SurrogateError(f"option {unknown[0]!r} is not known to the {kind} kind; allowed: {allowed}")
     if spec.check is not None:
         spec.check(**options)
-    td = training_data(data, factors, response, coding=coding, units=units, response_unit=response_unit)
+    # a block column is an option of the kinds that declare it (the quadratic's fixed effect)
+    block = options.pop("block", None)
+    td = training_data(data, factors, response, coding=coding, units=units, response_unit=response_unit,
+                       block=block)
     q = make_question(td.factors, td.response, td.response_unit, question,
                       target=target, side=side, solve=solve)
     return spec.fit(td, study_hash=study_hash, question=q, **options)

@@ -29,7 +29,17 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--reduce", action="store_true",
                    help="hierarchical backward elimination of terms with p > --alpha")
     p.add_argument("--alpha", type=float, default=0.05, help="significance level (default 0.05)")
-    p.add_argument("--response-unit", default="N", help="unit of the response (default N)")
+    p.add_argument("--model", choices=("quadratic", "first-order", "interaction"), default="quadratic",
+                   help="quadratic kind's model order: quadratic (SO, default), first-order (FO) or "
+                        "interaction (FO + TWI)")
+    p.add_argument("--block", default=None, metavar="COLUMN",
+                   help="column of block labels: a categorical fixed effect (no squares or interactions)")
+    p.add_argument("--response-unit", default=None,
+                   help="unit of the response (default: from a '[unit]' at the end of its column name, "
+                        "else none)")
+    p.add_argument("--keep-replicates", action="store_true",
+                   help="count identical runs (same factors and response) separately, as before "
+                        "(default: once each, see docs/surrogate.md)")
     p.add_argument("--target", type=float, default=None,
                    help="the question's response threshold, stored for doe limit/window (e.g. 120)")
     p.add_argument("--side", choices=("upper", "lower"), default=None, help="the question's side, stored")
@@ -80,10 +90,14 @@ def run(args: argparse.Namespace) -> int:
     options = {}
     if args.kind == "quadratic" or args.transform or args.reduce:
         # only the quadratic has these options; asking another kind for them is an error
-        options = {"transform": args.transform, "reduce": args.reduce, "alpha": args.alpha}
+        options = {"transform": args.transform, "reduce": args.reduce, "alpha": args.alpha,
+                   **({"model": args.model} if args.model != "quadratic" else {}),
+                   **({"block": args.block} if args.block is not None else {}),
+                   **({"collapse_replicates": False} if args.keep_replicates else {})}
     rs = surrogate.fit(table, factors, args.response, kind=args.kind, coding=parse_coding(args.coding),
                        response_unit=args.response_unit, target=args.target, side=args.side,
                        solve=args.solve, **options)
+
     for n in notes:
         print(n)
     print(rs.summary(), end="")

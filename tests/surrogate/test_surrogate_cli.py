@@ -35,7 +35,10 @@ def test_fit_prints_summary_and_writes_json(saved, capsys):
     assert "1 rows with status != 'done' dropped" in text
     assert "Pred R-Squared" in text and "Lack of fit is not estimable" in text
     rs = surrogate.load(out)
-    assert rs.coding["acceleration"] == (0.5, 3.0) and rs.stats["n"] == 17
+    # three identical deterministic centre runs count once (collapse_replicates, the default)
+    assert rs.coding["acceleration"] == (0.5, 3.0) and rs.stats["n"] == 15
+    assert len(rs.stats["collapsed_replicates"]["dropped"]) == 2
+    assert "2 identical runs counted once" in text
 
 
 def _printed(text: str, key: str) -> str:
@@ -50,7 +53,7 @@ def exact(saved):
     d = face_centred_ccd(HOBM_CODING, centre=3)
     d["peak_force"] = hobm_truth(d.friction, d.mass, d.acceleration)
     path = folder / "exact.json"
-    surrogate.fit(d, list(HOBM_CODING), "peak_force", coding=HOBM_CODING).save(path)
+    surrogate.fit(d, list(HOBM_CODING), "peak_force", coding=HOBM_CODING, response_unit="N").save(path)
     return str(path)
 
 
