@@ -265,6 +265,7 @@ def _warn_duplicate_centres(path: Path, design) -> None:
     center = design.options.get("center")
     if center is None:
         return
+    center = (center,) if isinstance(center, int) else tuple(center)
     n = sum(center)
     per_block = center if design.options.get("blocks") else (n,)
     if max(per_block) > 1:

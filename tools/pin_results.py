@@ -147,7 +147,7 @@ def headlines(folder: Path) -> dict[str, dict]:
 
 def run_and_extract(path: Path, tmp: Path) -> dict[str, dict]:
     """Run study ``path`` to completion into ``tmp/<stem>`` and return its headline values."""
-    from doe.runner import run_study
+    from doe.pipeline import run_study
 
     out = tmp / path.stem
     run_study(path, out=out)

@@ -131,7 +131,7 @@ def _textbook_natural(x, f):
     DesignSpec("ccd", face="circumscribed", alpha="rotatable", center=(2, 1)),
     DesignSpec("ccd", face="inscribed", alpha="orthogonal", center=(1, 2)),
     DesignSpec("ccd", alpha=1.3, center=(1, 1)),
-    DesignSpec("box-behnken", center=(2, 0)),
+    DesignSpec("box-behnken", center=2),
     DesignSpec("full-factorial", levels=(3, 4, 5)),
     DesignSpec("lhs", runs=11, seed=4),
 ], ids=["ccc", "cci", "numeric-alpha", "bbd", "ff", "lhs"])

@@ -12,7 +12,7 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from doe.runner import run_study
+from doe.pipeline import run_study
 from real_study import CRASH_STUDY
 from sim_backend.cable_lift import CableLiftBackend
 from sim_backend.coupled import CoupledBackend
