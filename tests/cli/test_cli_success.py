@@ -113,7 +113,7 @@ def test_exported_mjcf_reproduces_the_peak_effort_with_plain_mujoco(simulated):
 def test_design_writes_the_textbook_ccd(tmp_path, capsys):
     assert main(["design", str(CCD), "--out", str(tmp_path)]) == 0
     text = capsys.readouterr().out
-    assert f"wrote {tmp_path / 'design.csv'} (16 runs)" in text
+    assert f"wrote {tmp_path / 'design.csv'} (15 runs)" in text
     d = pd.read_csv(tmp_path / "design.csv")
     assert list(d.columns) == ["run_id", "friction", "mass", "acceleration",
                                "friction_coded", "mass_coded", "acceleration_coded"]
@@ -122,9 +122,9 @@ def test_design_writes_the_textbook_ccd(tmp_path, capsys):
     corners = np.all(np.abs(coded) == 1.0, axis=1)
     axial = np.sum(coded != 0.0, axis=1) == 1
     centre = np.all(coded == 0.0, axis=1)
-    assert corners.sum() == 8 and axial.sum() == 6 and centre.sum() == 2  # center = [1, 1]
+    assert corners.sum() == 8 and axial.sum() == 6 and centre.sum() == 1  # center = 1
     np.testing.assert_allclose(np.abs(coded[axial]).max(axis=1), alpha, rtol=1e-12)
     for name, lo, hi in (("friction", 15.0, 45.0), ("mass", 20.0, 40.0), ("acceleration", 0.6, 2.0)):
         np.testing.assert_allclose(d[name], (lo + hi) / 2 + d[f"{name}_coded"] * (hi - lo) / 2, rtol=1e-14)
     assert sorted(tmp_path.iterdir()) == [tmp_path / "design.csv"]  # nothing simulated, nothing else written
-    assert "friction_coded" in text and len(text.splitlines()) == 16 + 2
+    assert "friction_coded" in text and len(text.splitlines()) == 15 + 2
