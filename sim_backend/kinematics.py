@@ -147,7 +147,7 @@ def check_path(
         i = out[0]
         raise TrajectoryError(
             f"{what} leaves the HOBM's workspace at t = {times[i]:.3f} s, position "
-            f"{_fmt(points[i])} m: distance from the column {r[i]:.3f} m, reachable "
+            f"{fmt_point(points[i])} m: distance from the column {r[i]:.3f} m, reachable "
             f"{abs(l1 - l2):.3f} to {l1 + l2:.3f} m"
         )
     margin = singularity_margin(phi2)
@@ -156,12 +156,13 @@ def check_path(
         i = low[0]
         raise TrajectoryError(
             f"{what} comes near a HOBM singularity (link 2 in line with link 1) at "
-            f"t = {times[i]:.3f} s, position {_fmt(points[i])} m: |sin(phi2)| = "
+            f"t = {times[i]:.3f} s, position {fmt_point(points[i])} m: |sin(phi2)| = "
             f"{margin[i]:.3f} < {min_margin:g}; move the path or the column, or "
             f"change the elbow side"
         )
     return np.unwrap(phi1), np.unwrap(phi2)
 
 
-def _fmt(p) -> str:
-    return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"
+def fmt_point(p, spec: str = ".3f") -> str:
+    """A point or vector as ``[a, b, c]`` for messages (the one formatter of sim_backend)."""
+    return "[" + ", ".join(format(v, spec) for v in p) + "]"

@@ -135,7 +135,8 @@ def inertia_in_link_frame(i: int) -> np.ndarray:
     return r @ np.diag(INERTIA[i - 1]) @ r.T
 
 
-def _fmt(v) -> str:
+def _mjcf_numbers(v) -> str:
+    """Numbers as MJCF attribute text (space-separated, 10 significant digits, round-off as 0)."""
     return " ".join(f"{float(x):.10g}" if abs(x) > 1e-15 else "0" for x in v)
 
 
@@ -160,19 +161,19 @@ def body_xml(indent: str = "    ", prefix: str = "") -> str:
         quat = _quat_rx(alpha)
         com = com_in_link_frame(i)
         iq = _quat_rx(-alpha)  # principal axes (turned frame) in frame i
-        lines.append(f'{ind}<body name="{prefix}link{i}" pos="{_fmt([a, 0.0, d])}" quat="{_fmt(quat)}">')
+        lines.append(f'{ind}<body name="{prefix}link{i}" pos="{_mjcf_numbers([a, 0.0, d])}" quat="{_mjcf_numbers(quat)}">')
         lines.append(
-            f'{ind}  <joint name="{prefix}joint{i}" type="hinge" pos="{_fmt(jpos)}" axis="{_fmt(axis)}"'
+            f'{ind}  <joint name="{prefix}joint{i}" type="hinge" pos="{_mjcf_numbers(jpos)}" axis="{_mjcf_numbers(axis)}"'
             f' limited="true" range="{JOINT_RANGE[0]:.10g} {JOINT_RANGE[1]:.10g}"/>'
         )
         lines.append(
-            f'{ind}  <inertial pos="{_fmt(com)}" quat="{_fmt(iq)}" mass="{MASS[i - 1]:.10g}"'
-            f' diaginertia="{_fmt(INERTIA[i - 1])}"/>'
+            f'{ind}  <inertial pos="{_mjcf_numbers(com)}" quat="{_mjcf_numbers(iq)}" mass="{MASS[i - 1]:.10g}"'
+            f' diaginertia="{_mjcf_numbers(INERTIA[i - 1])}"/>'
         )
         # visual only: a capsule from the joint-frame origin to this frame's origin
         if np.linalg.norm(jpos) > 1e-9:
             lines.append(
-                f'{ind}  <geom name="{prefix}link{i}_visual" type="capsule" fromto="{_fmt(jpos)} 0 0 0"'
+                f'{ind}  <geom name="{prefix}link{i}_visual" type="capsule" fromto="{_mjcf_numbers(jpos)} 0 0 0"'
                 f' size="{radius[i - 1]}" contype="0" conaffinity="0" group="1" rgba="0.6 0.65 0.7 1"/>'
             )
         if i == 6:

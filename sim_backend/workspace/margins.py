@@ -13,6 +13,7 @@ import numpy as np
 
 from sim_backend.errors import ParameterError, TrajectoryError
 from sim_backend import kinematics
+from sim_backend.kinematics import fmt_point
 from sim_backend.workspace.task import CooperativeTask, HOBM_MIN_MARGIN, LWR_MIN_MARGIN
 from sim_backend.workspace.lwr_ik import _default_lwr
 
@@ -204,7 +205,7 @@ def check_task(
         if np.isfinite(m.hobm_margin[i]) and z_out:
             raise TrajectoryError(
                 f"payload path leaves the HOBM's vertical range at t = {t[i]:.3f} s, position "
-                f"{_fmt(xyz[i])} m: height {xyz[i, 2]:.3f} m, the lift reaches "
+                f"{fmt_point(xyz[i])} m: height {xyz[i, 2]:.3f} m, the lift reaches "
                 f"{h.z_range[0]:.3f} to {h.z_range[1]:.3f} m"
             )
         # the shared planar check words the HOBM's own problems; give it the path up to here
@@ -215,11 +216,11 @@ def check_task(
         why = ("no joint solution puts the flange there" if i == 0 else
                "no joint solution continues from the previous point with the flange orientation held")
         raise TrajectoryError(
-            f"payload path leaves the LWR's reach at t = {t[i]:.3f} s, position {_fmt(xyz[i])} m: "
+            f"payload path leaves the LWR's reach at t = {t[i]:.3f} s, position {fmt_point(xyz[i])} m: "
             f"{why} (remaining error {m.lwr_error[i]:.3g} m); move the path or the LWR base"
         )
     raise TrajectoryError(
-        f"payload path comes near an LWR singularity at t = {t[i]:.3f} s, position {_fmt(xyz[i])} m: "
+        f"payload path comes near an LWR singularity at t = {t[i]:.3f} s, position {fmt_point(xyz[i])} m: "
         f"inverse condition number of the flange Jacobian {m.lwr_margin[i]:.3f} < {lwr_min_margin:g}; "
         f"move the path or the LWR base"
     )
@@ -307,6 +308,3 @@ def _minimum(margin, valid, t, xyz):
     i = int(np.nanargmin(np.where(valid, margin, np.inf)))
     return float(margin[i]), float(t[i]), tuple(float(v) for v in xyz[i])
 
-
-def _fmt(p) -> str:
-    return "[" + ", ".join(f"{v:.3f}" for v in p) + "]"
