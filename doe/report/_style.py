@@ -34,6 +34,10 @@ RC = {
     "axes.spines.top": False,
     "axes.spines.right": False,
     "svg.fonttype": "none",
+    # text is drawn as given: a "$" in a unit or a name from a study never starts
+    # mathtext (which could fail to parse); a figure that wants mathtext asks for it
+    # per text (parse_math=True)
+    "text.parse_math": False,
     "savefig.dpi": 150,
     "hatch.color": "0.25",
     "hatch.linewidth": 0.6,

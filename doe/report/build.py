@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import html
 import itertools
 import math
 from datetime import datetime, timezone
@@ -15,21 +14,32 @@ from doe.report import fig_diagnostics as fd
 from doe.report import fig_oscillation as fo
 from doe.report import fig_surface as fs
 from doe.report._style import pretty_unit
-from doe.report.html import Page, fmt, p, table
+from doe.report.html import Page, esc, fmt, p, table
 from doe.report.inputs import ReportError, StudyFolder, stop_time
 
 #: significance level of the Pareto chart's line and of the ANOVA reading
 ALPHA = 0.05
 
 
-def _u(units: dict, name: str) -> str:
+def _unit(units: dict, name: str) -> str:
+    """`` unit`` of ``name`` as plain text (for table headers, captions, titles: escaped where they are put)."""
     u = units.get(name, "")
     return f" {pretty_unit(u)}" if u and u not in ("-", "1") else ""
 
 
+def _u(units: dict, name: str) -> str:
+    """`` unit`` of ``name`` as HTML, for prose."""
+    return esc(_unit(units, name))
+
+
+def _words(name: str) -> str:
+    """A factor or response name as words (``motion_time`` -> ``motion time``), as HTML."""
+    return esc(str(name).replace("_", " "))
+
+
 def _q(name: str, value: float, units: dict) -> str:
-    """``name = value unit`` for prose."""
-    return f"{name.replace('_', ' ')} = {prose(value)}{_u(units, name)}"
+    """``name = value unit`` for prose, as HTML."""
+    return f"{_words(name)} = {prose(value)}{_u(units, name)}"
 
 
 def prose(v) -> str:
@@ -40,10 +50,15 @@ def prose(v) -> str:
     return "–" if math.isnan(v) else f"{v:.3g}"
 
 
-def _cap(name: str) -> str:
-    """``motion_time`` -> ``Motion time``."""
-    n = name.replace("_", " ")
+def _capital(name: str) -> str:
+    """``motion_time`` -> ``Motion time``, as plain text."""
+    n = str(name).replace("_", " ")
     return n[:1].upper() + n[1:]
+
+
+def _cap(name: str) -> str:
+    """``motion_time`` -> ``Motion time``, as HTML."""
+    return esc(_capital(name))
 
 
 def _scalar(x):
@@ -86,24 +101,24 @@ def summary(sf: StudyFolder, units: dict) -> str:
                 items.append(
                     f"<b>{_cap(r.solve)} limit</b>{at}: "
                     f'<b><span id="summary-limit">{prose(float(_scalar(lim.value)))}</span>{_u(units, r.solve)}</b> keeps the predicted '
-                    f"{html.escape(rs.response.replace('_', ' '))} at or below {prose(target)}{_u(units, rs.response)} "
-                    f"(status {html.escape(st)}: {html.escape(str(_scalar(lim.reason)))}).")
+                    f"{_words(rs.response)} at or below {prose(target)}{_u(units, rs.response)} "
+                    f"(status {esc(st)}: {esc(str(_scalar(lim.reason)))}).")
             else:
                 items.append(f"<b>{_cap(r.solve)} limit</b>{at}: "
-                             f'<span class="warn">none</span> ({html.escape(str(_scalar(lim.reason)))}).')
+                             f'<span class="warn">none</span> ({esc(str(_scalar(lim.reason)))}).')
         if r.tune and np.isfinite(target):
             ofix = {f: nominal[f] for f in rs.factors if f != r.tune}
             opt = rs.optimum(r.tune, **ofix)
             win = rs.window(r.tune, target=target, **ofix)
             ivs = fs._intervals(win)
             wtxt = (" and ".join(f"{prose(a)} to {prose(b)}{_u(units, r.tune)}" for a, b in ivs)
-                    if ivs else f"none ({html.escape(str(_scalar(win.reason)))})")
+                    if ivs else f"none ({esc(str(_scalar(win.reason)))})")
             items.append(
-                f"<b>Best {r.tune.replace('_', ' ')}</b> at the nominal "
+                f"<b>Best {_words(r.tune)}</b> at the nominal "
                 f"{', '.join(_q(f, v, units) for f, v in ofix.items())}: "
                 f'<b><span id="summary-best">{prose(float(_scalar(opt.value)))}</span>{_u(units, r.tune)}</b> (predicted '
-                f"{prose(float(_scalar(opt.predicted)))}{_u(units, rs.response)}, {html.escape(str(_scalar(opt.status)))}); "
-                f"{r.tune.replace('_', ' ')} keeping it at or below {prose(target)}{_u(units, rs.response)}: {wtxt}.")
+                f"{prose(float(_scalar(opt.predicted)))}{_u(units, rs.response)}, {esc(str(_scalar(opt.status)))}); "
+                f"{_words(r.tune)} keeping it at or below {prose(target)}{_u(units, rs.response)}: {wtxt}.")
         items.append(trust_sentence(sf, units))
     if sf.has_traces and sf.results is not None:
         items.append(oscillation_sentence(sf, units))
@@ -128,7 +143,7 @@ def _stat(stats_: dict, *names, default=math.nan):
 
 def trust_sentence(sf: StudyFolder, units: dict) -> str:
     rs = sf.surrogate
-    ru = _u(units, rs.response)
+    ru = _unit(units, rs.response)
     parts = []
     st = dict(rs.stats)
     parts.append(f"R² = {prose(float(_stat(st, 'r2')))}, adjusted R² = {prose(float(_stat(st, 'adj_r2')))}, "
@@ -141,10 +156,10 @@ def trust_sentence(sf: StudyFolder, units: dict) -> str:
     if lc is not None and "error" in lc.columns and len(lc):
         err = lc["error"].abs().to_numpy(float)
         parts.append(f"{sf.solve_for} limit against the simulator's own at {len(lc)} point(s): "
-                     f"largest error {prose(float(np.nanmax(err)))}{_u(units, sf.solve_for)}")
+                     f"largest error {prose(float(np.nanmax(err)))}{_unit(units, sf.solve_for)}")
     adequacy = getattr(rs, "adequacy", None)
     ad = _adequacy_text(adequacy)
-    s = "<b>How far to trust the surrogate</b>: " + html.escape("; ".join(parts)) + "."
+    s = "<b>How far to trust the surrogate</b>: " + esc("; ".join(parts)) + "."
     if ad:
         s += f" {ad}"
     return s
@@ -154,13 +169,13 @@ def _adequacy_text(adequacy) -> str:
     if adequacy is None:
         return ""
     if isinstance(adequacy, str):
-        return html.escape(adequacy)
+        return esc(adequacy)
     if isinstance(adequacy, dict):
         ok = adequacy.get("adequate")
         note = adequacy.get("note") or adequacy.get("message") or adequacy.get("reason") or ""
         cls = "" if ok in (None, True) else ' class="warn"'
         verdict = "" if ok is None else ("The quadratic is adequate. " if ok else "The quadratic is NOT adequate. ")
-        return f"<span{cls}>{html.escape(verdict + str(note))}</span>"
+        return f"<span{cls}>{esc(verdict + str(note))}</span>"
     ok = getattr(adequacy, "adequate", None)
     note = getattr(adequacy, "note", "") or getattr(adequacy, "reason", "")
     return _adequacy_text({"adequate": ok, "note": note})
@@ -183,8 +198,8 @@ def oscillation_sentence(sf: StudyFolder, units: dict) -> str:
         # the simulated level with the lowest effort over the whole cycle: the
         # trade-off of the paper, swing after the stop against drag in motion
         b = d.loc[d[overall].idxmin()]
-        best = (f" <b>Best {f.replace('_', ' ')}</b> of those simulated: {_q(f, b[f], units)}, "
-                f"{overall.replace('_', ' ')} over the whole cycle {prose(float(b[overall]))}{_u(units, overall)} "
+        best = (f" <b>Best {_words(f)}</b> of those simulated: {_q(f, b[f], units)}, "
+                f"{_words(overall)} over the whole cycle {prose(float(b[overall]))}{_u(units, overall)} "
                 f"(from {prose(float(d[overall].max()))}{_u(units, overall)} at the worst level).")
     text = (f"<b>Oscillation after the stop</b>: the peak effort after the stop falls from "
             f"{prose(float(d[resp].iloc[0]))}{_u(units, resp)} at {_q(f, d[f].iloc[0], units)} to "
@@ -215,7 +230,7 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
     sec = page.section("surface", f"Response surface of {rs.response.replace('_', ' ')}")
     sec.parts.append(p(
         f"Predicted {rs.response.replace('_', ' ')} of the fitted quadratic over each pair of factors, the remaining "
-        f"factor at its low, centre and high level. The {fmt(target)}{_u(units, rs.response)} target contour is "
+        f"factor at its low, centre and high level. The {fmt(target)}{_unit(units, rs.response)} target contour is "
         "drawn in red and the region above it hatched."))
     for name, fig in fs.contour_figures(rs, sf.design, target).items():
         a, b = next((x, y) for x, y in itertools.combinations(rs.factors, 2)
@@ -224,12 +239,13 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
                                     f"{b.replace('_', ' ')}; circles: design points on the slice, crosses: "
                                     "design points of other slices, projected.")
     if r.solve and r.sweep and np.isfinite(target):
-        sec2 = page.section("limits", f"{_cap(r.solve)} limit for {fmt(target)}{_u(units, rs.response)}")
+        sec2 = page.section("limits", f"{_capital(r.solve)} limit for {fmt(target)}"
+                                       f"{_unit(units, rs.response)}")
         per = f", for several {r.curves} values" if r.curves else ""
         page.figure(sec2, "limit_vs_" + r.sweep, fs.limit_curves(rs, sf.design, r, target),
                     f"{'Largest' if r.side == 'upper' else 'Smallest'} {r.solve} keeping the predicted "
                     f"{rs.response.replace('_', ' ')} at or below "
-                    f"{fmt(target)}{_u(units, rs.response)} against {r.sweep}{per} "
+                    f"{fmt(target)}{_unit(units, rs.response)} against {r.sweep}{per} "
                     "(paper Fig. 11). Dotted: the whole range meets the target (limit at the range's "
                     f"{'high' if r.side == 'upper' else 'low'} end).")
         if r.curves:
@@ -250,13 +266,13 @@ def limit_grid_table(rs, r, target, units) -> str:
     for lev in (fs.other_levels(rs, other, 3) if other else [None]):
         for tv in fs.other_levels(rs, r.sweep, 5):
             kw = {r.sweep: tv, **{f: fs.centre(rs, f) for f in r.held}}
-            row = {f"{r.sweep}{_u(units, r.sweep)}": tv}
+            row = {f"{r.sweep}{_unit(units, r.sweep)}": tv}
             if other:
                 kw[other] = lev
-                row[f"{other}{_u(units, other)}"] = lev
+                row[f"{other}{_unit(units, other)}"] = lev
             res = rs.limit(r.solve, target=target, side=r.side, **kw)
-            row.update({f"{r.solve} limit{_u(units, r.solve)}": float(_scalar(res.value)),
-                        f"predicted{_u(units, rs.response)}": float(_scalar(res.predicted)),
+            row.update({f"{r.solve} limit{_unit(units, r.solve)}": float(_scalar(res.value)),
+                        f"predicted{_unit(units, rs.response)}": float(_scalar(res.predicted)),
                         "status": str(_scalar(res.status))})
             rows.append(row)
     return table(pd.DataFrame(rows), table_id="limit-grid",
@@ -274,9 +290,9 @@ def optimum_table(rs, r, target, units) -> str:
         opt = rs.optimum(r.tune, **kw)
         win = rs.window(r.tune, target=target, **kw)
         ivs = fs._intervals(win)
-        row = {f"{k}{_u(units, k)}": v for k, v in kw.items()}
-        row.update({f"optimal {r.tune}{_u(units, r.tune)}": float(_scalar(opt.value)),
-                    f"predicted{_u(units, rs.response)}": float(_scalar(opt.predicted)),
+        row = {f"{k}{_unit(units, k)}": v for k, v in kw.items()}
+        row.update({f"optimal {r.tune}{_unit(units, r.tune)}": float(_scalar(opt.value)),
+                    f"predicted{_unit(units, rs.response)}": float(_scalar(opt.predicted)),
                     "optimum status": str(_scalar(opt.status)),
                     f"feasible {r.tune} window": "; ".join(f"{fmt(a)} – {fmt(b)}" for a, b in ivs) or "none",
                     "window status": str(_scalar(win.status))})
@@ -444,8 +460,8 @@ def workspace_section(page: Page, sf: StudyFolder) -> None:
                                caption="Singularity margins along the path (workspace/workspace.json)"))
     for img in sf.workspace_images:
         b64 = base64.b64encode(img.read_bytes()).decode("ascii")
-        sec.parts.append(f'<figure><img alt="{html.escape(img.stem)}" src="data:image/png;base64,{b64}">'
-                         f"<figcaption>{html.escape(img.stem.replace('_', ' '))} (workspace/{html.escape(img.name)})"
+        sec.parts.append(f'<figure><img alt="{esc(img.stem)}" src="data:image/png;base64,{b64}">'
+                         f"<figcaption>{esc(img.stem.replace('_', ' '))} (workspace/{esc(img.name)})"
                          "</figcaption></figure>")
 
 
@@ -484,7 +500,7 @@ def campaign_section(page: Page, sf: StudyFolder, units: dict) -> None:
             sec.parts.append(table(pd.DataFrame(rows), table_id="timings", caption="Seconds per phase (timings.json)"))
         notes = [str(n) for n in t.get("notes", []) if n]
         if notes:
-            sec.parts.append("<ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in notes) + "</ul>")
+            sec.parts.append("<ul>" + "".join(f"<li>{esc(n)}</li>" for n in notes) + "</ul>")
         other = {k: v for k, v in t.items() if k != "phases" and not isinstance(v, (dict, list))}
         if other:
             sec.parts.append(table(pd.DataFrame({"quantity": list(other), "value": list(other.values())}),
@@ -494,7 +510,7 @@ def campaign_section(page: Page, sf: StudyFolder, units: dict) -> None:
 def render(sf: StudyFolder) -> str:
     units = response_units(sf)
     page = Page(title=f"hobm-doe report: {sf.name}", figures_dir=sf.path / "figures")
-    meta = f'<p class="meta">Results folder {html.escape(str(sf.path.resolve()))}; rendered ' \
+    meta = f'<p class="meta">Results folder {esc(str(sf.path.resolve()))}; rendered ' \
            f'{datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}.</p>'
     desc = p(sf.description) if sf.description else ""
     page.intro = meta + desc + summary(sf, units)

@@ -48,7 +48,7 @@ def _shade(fig, ax, u, v, margin, threshold: float):
         ax.contour(u, v, np.nan_to_num(margin, nan=1.0), levels=[threshold], colors=[TARGET_COLOR],
                    linewidths=0.9, linestyles="--")
     cb = fig.colorbar(mesh, ax=ax, shrink=0.85)
-    cb.set_label(r"HOBM margin $|\sin\varphi_2|$")
+    cb.set_label(r"HOBM margin $|\sin\varphi_2|$", parse_math=True)
     return mesh
 
 
@@ -72,8 +72,10 @@ def _legend(ax, has_lwr: bool, threshold: float) -> None:
         extra += [Line2D([], [], color=LWR_COLOR, lw=1.3), Patch(facecolor="none", edgecolor="0.3", hatch="..")]
         names += ["LWR reach", "cooperative workspace"]
     # outside the axes: the interesting region is often at the map's edge
-    ax.figure.legend(handles + extra, labels + names, loc="outside lower center", ncol=3,
-                     framealpha=0.9, fontsize=7)
+    legend = ax.figure.legend(handles + extra, labels + names, loc="outside lower center", ncol=3,
+                              framealpha=0.9, fontsize=7)
+    for text in legend.get_texts():
+        text.set_parse_math(text.get_text() in names)  # only the margin's own label is mathtext
 
 
 def plot_top(maps, margins=None, placement=None, title: str | None = None) -> Figure:

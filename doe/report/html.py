@@ -38,6 +38,19 @@ nav ul{columns:2;font-size:.92em}.meta{color:#555;font-size:.9em}
 DIGITS = 6
 
 
+def esc(value) -> str:
+    """``value`` as text that is safe in HTML element content and in quoted attribute values.
+
+    The one escaping function of the report: every text that did not come
+    from the report's own code (study name, description, units, factor and
+    response names, failure reasons, anything read from a results folder) goes
+    through it before it enters the page, so a name like
+    ``<img src=x onerror=...>`` is shown, never run. ``&``, ``<``, ``>``, ``"``
+    and ``'`` become character references.
+    """
+    return html.escape(str(value), quote=True)
+
+
 def fmt(v) -> str:
     """A table cell: numbers to :data:`DIGITS` significant digits, text escaped."""
     if v is None:
@@ -50,7 +63,7 @@ def fmt(v) -> str:
         if math.isnan(v):
             return "–"
         return f"{float(v):.{DIGITS}g}"
-    return html.escape(str(v))
+    return esc(v)
 
 
 def table(df: pd.DataFrame, *, table_id: str, caption: str = "", index: bool = False,
@@ -60,14 +73,14 @@ def table(df: pd.DataFrame, *, table_id: str, caption: str = "", index: bool = F
         df = df.reset_index()
     cols = list(df.columns)
     numeric = {c: pd.api.types.is_numeric_dtype(df[c]) and not pd.api.types.is_bool_dtype(df[c]) for c in cols}
-    head = "".join(f'<th class="{"" if numeric[c] else "text"}">{html.escape(str(c))}</th>' for c in cols)
+    head = "".join(f'<th class="{"" if numeric[c] else "text"}">{esc(str(c))}</th>' for c in cols)
     rows = []
     for _, r in df.iterrows():
-        cls = f' class="{row_class(r)}"' if row_class and row_class(r) else ""
+        cls = f' class="{esc(row_class(r))}"' if row_class and row_class(r) else ""
         cells = "".join(f'<td class="{"" if numeric[c] else "text"}">{fmt(r[c])}</td>' for c in cols)
         rows.append(f"<tr{cls}>{cells}</tr>")
-    cap = f"<caption>{html.escape(caption)}</caption>" if caption else ""
-    t = f'<table id="{table_id}">{cap}<thead><tr>{head}</tr></thead><tbody>{"".join(rows)}</tbody></table>'
+    cap = f"<caption>{esc(caption)}</caption>" if caption else ""
+    t = f'<table id="{esc(table_id)}">{cap}<thead><tr>{head}</tr></thead><tbody>{"".join(rows)}</tbody></table>'
     return f'<div class="scroll">{t}</div>' if scroll else t
 
 
@@ -99,24 +112,24 @@ class Page:
         self.figures.append(name)
         b64 = base64.b64encode(png).decode("ascii")
         sec.parts.append(
-            f'<figure id="fig-{html.escape(name)}"><img alt="{html.escape(caption)}" '
-            f'src="data:image/png;base64,{b64}"><figcaption><b>{html.escape(name)}</b> '
-            f"(figures/{html.escape(name)}.png, .svg): {html.escape(caption)}</figcaption></figure>"
+            f'<figure id="fig-{esc(name)}"><img alt="{esc(caption)}" '
+            f'src="data:image/png;base64,{b64}"><figcaption><b>{esc(name)}</b> '
+            f"(figures/{esc(name)}.png, .svg): {esc(caption)}</figcaption></figure>"
         )
 
     def render(self) -> str:
-        toc = "".join(f'<li><a href="#{s.id}">{html.escape(s.title)}</a></li>' for s in self.sections)
+        toc = "".join(f'<li><a href="#{esc(s.id)}">{esc(s.title)}</a></li>' for s in self.sections)
         body = "".join(
-            f'<section id="{s.id}"><h2>{html.escape(s.title)}</h2>{"".join(s.parts)}</section>'
+            f'<section id="{esc(s.id)}"><h2>{esc(s.title)}</h2>{"".join(s.parts)}</section>'
             for s in self.sections
         )
         return (
             "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
-            f"<title>{html.escape(self.title)}</title><link rel=\"icon\" href=\"data:,\"><style>{CSS}</style></head>"
-            f"<body><h1>{html.escape(self.title)}</h1>{self.intro}<nav><ul>{toc}</ul></nav>{body}</body></html>\n"
+            f"<title>{esc(self.title)}</title><link rel=\"icon\" href=\"data:,\"><style>{CSS}</style></head>"
+            f"<body><h1>{esc(self.title)}</h1>{self.intro}<nav><ul>{toc}</ul></nav>{body}</body></html>\n"
         )
 
 
 def p(text: str) -> str:
-    return f"<p>{html.escape(text)}</p>"
+    return f"<p>{esc(text)}</p>"

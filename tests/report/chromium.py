@@ -51,6 +51,8 @@ class PageCheck:
     errors: list[str]
     console: list[str]
     screenshot: Path
+    #: the page's DOM after loading (what a script on it could have changed, e.g. the title)
+    dom: str = ""
 
 
 def check_page(html_path: Path, workdir: Path, timeout: float = 60.0) -> PageCheck:
@@ -76,4 +78,4 @@ def check_page(html_path: Path, workdir: Path, timeout: float = 60.0) -> PageChe
         raise AssertionError(f"probe did not run; chromium stderr: {dump.stderr[-2000:]}")
     raw = m.group(1).replace("&quot;", '"').replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&")
     info = json.loads(raw)
-    return PageCheck(info["images"], info["broken"], info["errors"], console, shot)
+    return PageCheck(info["images"], info["broken"], info["errors"], console, shot, dump.stdout)
