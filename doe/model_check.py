@@ -80,6 +80,11 @@ def check_against_model(
     params = model.parameters
     scalars = [n for n, p in params.items() if p.kind == "scalar" and not p.choices]
     for i, f in enumerate(factors):
+        if f.name in model.responses:
+            # results.csv has one column per factor and per response
+            raise StudyError(path, f"factors[{i}].name",
+                             f"factor {f.name!r} has the name of a response of model {model.name!r}; "
+                             "a factor's column would clash with the response's in results.csv")
         key = f"factors[{i}].parameter" if f.parameter != f.name else f"factors[{i}].name"
         p = params.get(f.parameter)
         if p is None:

@@ -36,8 +36,12 @@ DEFAULT_MODEL = "cable_lift_hobm"
 EXECUTORS = ("local", "dask")
 #: [analysis] side: the largest ("upper") or smallest ("lower") feasible value of solve
 LIMIT_SIDES = ("upper", "lower")
-_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
-_FACTOR_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+_FACTOR_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+#: columns every results table has besides factors and responses: no factor may take these names
+RESERVED_COLUMNS = ("run_id", "status", "reason")
+#: design.csv's suffix of a factor's coded column (``friction_coded``): no factor name may end in it
+CODED_SUFFIX = "_coded"
 
 
 @dataclass(frozen=True)
@@ -248,7 +252,7 @@ def load_study(path, backend=None) -> Study:
     st = _Table(path, "study", top.required("study"),
                 ("name", "description", "seed", "output", "model"))
     name = st.str("name", required=True)
-    if not _NAME_RE.match(name):
+    if not _NAME_RE.fullmatch(name):
         raise st.error("name", f"found {name!r}; a study name must be folder-safe: letters, "
                                "digits, '.', '_' or '-', starting with a letter or digit")
     description = st.str("description", "")
@@ -384,9 +388,13 @@ def _factors(path: Path, top: _Table) -> list[Factor]:
     for i, r in enumerate(raw):
         t = _Table(path, f"factors[{i}]", r, ("name", "units", "low", "high", "parameter", "bounds"))
         name = t.str("name", required=True)
-        if not _FACTOR_RE.match(name) or name in ("run_id", "status", "reason"):
+        # fullmatch: a trailing newline is not part of an identifier
+        if not _FACTOR_RE.fullmatch(name) or name in RESERVED_COLUMNS:
             raise t.error("name", f"found {name!r}; a factor name is an identifier (letters, "
                                   "digits, '_') and not run_id, status or reason")
+        if name.endswith(CODED_SUFFIX):
+            raise t.error("name", f"found {name!r}; a factor name may not end in {CODED_SUFFIX!r} "
+                                  "(design.csv names each factor's coded column <factor>_coded)")
         if any(f.name == name for f in factors):
             raise t.error("name", f"factor {name!r} is defined twice")
         units = t.str("units", "-")

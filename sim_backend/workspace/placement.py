@@ -58,6 +58,20 @@ class ColumnPlacement:
     success: bool
 
 
+def legacy_seed(seed: int) -> int:
+    """A seed for APIs that take only ``0 <= seed < 2**32`` (``numpy.random.RandomState``).
+
+    A seed in that range is used as it is (so published results stay the
+    same); any larger one (a study seed may be any integer >= 0) is turned into
+    a 32-bit sub-seed by :class:`numpy.random.SeedSequence`, which spreads every
+    bit of it.
+    """
+    seed = int(seed)
+    if 0 <= seed < 2**32:
+        return seed
+    return int(np.random.SeedSequence(abs(seed)).generate_state(1, dtype=np.uint32)[0])
+
+
 def optimise_column(
     task,
     *,
@@ -150,7 +164,7 @@ def optimise_column(
     else:
         bounds = tuple((float(min(b[0], naive[k])), float(max(b[1], naive[k]))) for k, b in enumerate(bounds))
     res = optimize.differential_evolution(
-        cost, bounds, seed=seed, maxiter=maxiter, popsize=15, tol=1e-8, x0=naive,
+        cost, bounds, seed=legacy_seed(seed), maxiter=maxiter, popsize=15, tol=1e-8, x0=naive,
         polish=objective == "margin", updating="immediate",
     )
     naive_cost = cost(naive)

@@ -1,0 +1,55 @@
+"""Names that cannot collide in the tables, and every documented seed (issue 13 items 4, 5)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim_backend.workspace.placement import legacy_seed
+
+FRICTION = 'name = "friction"'
+
+
+@pytest.mark.parametrize("name, needle", [
+    ("peak_effort", "name of a response"),                 # results.csv: factor column = response column
+    ("peak_effort_after_stop", "name of a response"),      # a response of the model, listed or not
+    ("mass_coded", "'_coded'"),                            # design.csv: another factor's coded column
+    ("friction_coded", "'_coded'"),
+    ("run_id", "not run_id, status or reason"),
+    ("status", "not run_id, status or reason"),
+    ("reason", "not run_id, status or reason"),
+    ("friction\\n", "identifier"),                         # a trailing newline (TOML escape)
+    ("fric\\ttion", "identifier"),
+    ("fric\\u0000tion", "identifier"),
+])
+def test_factor_names_that_would_clash_are_refused(study_file, refused, tmp_path, name, needle):
+    study = study_file((FRICTION, f'name = "{name}"'))
+    refused(["design", study, "--out", tmp_path / "out"], str(study), "[factors[0].name]", needle)
+
+
+def test_study_name_with_a_trailing_newline_is_refused(study_file, refused, tmp_path):
+    study = study_file(('name = "cable_lift_ccd"', 'name = "cable_lift_ccd\\n"'))
+    refused(["design", study, "--out", tmp_path / "out"], "[study.name]", "folder-safe")
+
+
+def test_legacy_seed_keeps_32_bit_seeds_and_spreads_larger_ones():
+    for s in (0, 1, 20261212, 2**32 - 1):
+        assert legacy_seed(s) == s  # published results unchanged
+    big = [2**32, 2**32 + 1, 2**63 - 1, 2**64, 10**30]
+    subs = [legacy_seed(s) for s in big]
+    assert all(0 <= v < 2**32 for v in subs)
+    assert len(set(subs)) == len(subs)
+    assert subs == [legacy_seed(s) for s in big]  # deterministic
+    np.random.RandomState(subs[0])  # what differential_evolution builds from it
+
+
+@pytest.mark.parametrize("seed", [2**32, 2**64])
+def test_any_documented_seed_makes_the_design_and_the_workspace(study_file, tmp_path, seed, capsys):
+    """`[study] seed = 4294967296` crashed the column placement's differential_evolution."""
+    from doe.cli import main
+
+    study = study_file(("seed = 20261212", f"seed = {seed}"), design='type = "lhs"\nruns = 12')
+    assert main(["design", str(study), "--out", str(tmp_path / "d")]) == 0
+    if seed == 2**32:
+        assert main(["workspace", str(study), "--out", str(tmp_path / "ws")]) == 0
+        assert (tmp_path / "ws" / "workspace.json").is_file()
