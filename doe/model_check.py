@@ -126,6 +126,7 @@ def check_against_model(
             raise StudyError(path, f"{section}.{k}", problem)
 
     known = list(model.responses)
+    _check_combinations(path, model, factors, fixed, sections, responses, response)
     for i, r in enumerate(responses):
         if r not in model.responses:
             raise StudyError(path, f"responses[{i}].name",
@@ -137,3 +138,28 @@ def check_against_model(
                          f"unknown response {response!r} of model {model.name!r}; "
                          f"{nearest_names(response, known)}")
     return response
+
+
+def _check_combinations(path: Path, model, factors: Sequence, fixed: Mapping[str, Any],
+                        sections: Mapping[str, str], responses: Sequence[str], response: str | None) -> None:
+    """The model's own verdict on the study's combination of settings (``Model.check_study``)."""
+    hook = getattr(model, "check_study", None)
+    if hook is None:
+        return
+    measured = list(responses) or ([response] if response else list(model.responses)[:1])
+    problems = hook(dict(fixed), [f.parameter for f in factors], measured)
+    for name, message in problems or ():
+        raise StudyError(path, _key_of(name, factors, fixed, sections, responses), message)
+
+
+def _key_of(name: str, factors: Sequence, fixed: Mapping[str, Any], sections: Mapping[str, str],
+            responses: Sequence[str]) -> str | None:
+    """The study key a model's ``check_study`` problem names (a factor, a fixed key or a response)."""
+    for i, f in enumerate(factors):
+        if f.parameter == name:
+            return f"factors[{i}].parameter" if f.parameter != f.name else f"factors[{i}].name"
+    if name in fixed:
+        return f"{sections[name]}.{name}"
+    if name in responses:
+        return f"responses[{list(responses).index(name)}].name"
+    return None

@@ -326,6 +326,10 @@ def load_study(path, backend=None) -> Study:
         raise an.error("tune", f"found {tune!r}; must be one of the factors other than solve: "
                                f"{', '.join(repr(n) for n in names if n != solve)}")
     response = an.str("response", responses[0] if responses else getattr(defaults, "response", None))
+    if responses and response not in responses:
+        # results.csv holds the listed responses only: the fit would find no column
+        raise an.error("response", f"found {response!r}; must be one of the [[responses]]: "
+                                   f"{', '.join(repr(r) for r in responses)}")
     validation_runs = an.int("validation_runs", 20, minimum=0)
     fit = an.bool("fit", True)
     traces = an.bool("traces", False)

@@ -309,6 +309,22 @@ class CableLiftBackend(Model):
     def _check(self, resolved: Mapping[str, Any]) -> None:
         check_path(resolved)
 
+    def check_study(self, fixed: Mapping[str, Any], factor_parameters: Sequence[str],
+                    responses: Sequence[str]) -> list[tuple[str, str]]:
+        """A factor that fixed per-joint values override; an after-stop response without a dwell."""
+        problems = []
+        for base in ("friction", "damping"):
+            joints = (base + "1", base + "2")
+            if base in factor_parameters and all(fixed.get(j) is not None for j in joints):
+                problems.append((base, f"the factor setting {base!r} has no effect: fixed {joints[0]} and "
+                                       f"{joints[1]} override it for both joints; vary {joints[0]} or "
+                                       f"{joints[1]}, or remove them from [model]"))
+        dwell = fixed.get("dwell", PARAMETERS["dwell"].default)
+        if "dwell" not in factor_parameters and dwell == 0 and "peak_effort_after_stop" in responses:
+            problems.append(("dwell", "dwell = 0 leaves no time after the stop, so response "
+                                      "'peak_effort_after_stop' is undefined; give a dwell > 0 or drop the response"))
+        return problems
+
     def _task(self, v: Mapping[str, Any]) -> dict:
         move = move_of(v)
         t = np.linspace(0.0, move.motion_time, 401)

@@ -24,7 +24,9 @@ factors or responses:
 * :attr:`Model.analysis_defaults` (:class:`AnalysisDefaults`): the ``[analysis]``
   defaults of a study of this model (target, solve, side, tune, response);
 * :attr:`Model.report_sections` (:class:`ReportSection`): the model-specific
-  sections of the report, by kind, with the responses they show.
+  sections of the report, by kind, with the responses they show;
+* :meth:`Model.check_study`: the combinations of a study's settings the model
+  refuses before anything runs (a factor a fixed parameter overrides, say).
 
 This module imports no simulator: a model's module does.
 """
@@ -178,6 +180,33 @@ class Model:
 
     def _check(self, resolved: Mapping[str, Any]) -> None:
         """Refuse fixed parameters the model cannot run (a path outside the workspace, say)."""
+
+    def check_study(self, fixed: Mapping[str, Any], factor_parameters: Sequence[str],
+                    responses: Sequence[str]) -> list[tuple[str, str]]:
+        """What in a study the model can tell is inconsistent, before anything runs.
+
+        Called by the study loader after each value has been checked on its own:
+        this hook judges combinations only the model understands (a factor that a
+        fixed parameter overrides, a response the fixed parameters make
+        undefined). The base finds nothing.
+
+        Parameters
+        ----------
+        fixed : mapping of str to object
+            The study's fixed parameters (``[model]`` and ``[trajectory]``).
+        factor_parameters : sequence of str
+            The parameters the factors set.
+        responses : sequence of str
+            The responses the study measures.
+
+        Returns
+        -------
+        list of (str, str)
+            ``(name, message)`` per problem; ``name`` is a fixed parameter, a
+            factor's parameter or a response, and the loader names the study
+            key it came from.
+        """
+        return []
 
     def _mjcf(self, resolved: Mapping[str, Any]) -> str:
         raise NotImplementedError

@@ -53,3 +53,42 @@ def test_any_documented_seed_makes_the_design_and_the_workspace(study_file, tmp_
     if seed == 2**32:
         assert main(["workspace", str(study), "--out", str(tmp_path / "ws")]) == 0
         assert (tmp_path / "ws" / "workspace.json").is_file()
+
+
+# -- inconsistencies found before simulating (issue 13 item 7) -------------------------------
+def test_analysis_response_not_among_the_responses_is_refused(study_file, refused, tmp_path):
+    study = study_file(('response = "peak_effort"', 'response = "peak_effort_typo"'))
+    refused(["run", study, "--out", tmp_path / "out", "--quiet"], str(study), "[analysis.response]",
+            "'peak_effort_typo'", "'peak_effort_motion'")
+
+
+def test_analysis_response_the_model_has_but_the_study_does_not_list_is_refused(study_file, refused, tmp_path):
+    study = study_file(('[[responses]]\nname = "peak_effort"\n', ""),
+                       ('response = "peak_effort"', 'response = "peak_effort"'))
+    refused(["run", study, "--out", tmp_path / "out", "--quiet"], "[analysis.response]", "'peak_effort'")
+
+
+def test_no_dwell_with_an_after_stop_response_is_refused(study_file, refused, tmp_path):
+    study = study_file(("dwell = 3.0", "dwell = 0.0"))
+    refused(["run", study, "--out", tmp_path / "out", "--quiet"], "[trajectory.dwell]",
+            "peak_effort_after_stop", "undefined")
+
+
+def test_no_dwell_without_an_after_stop_response_is_fine(study_file, tmp_path):
+    from doe.study import load_study
+
+    study = study_file(("dwell = 3.0", "dwell = 0.0"), ('[[responses]]\nname = "peak_effort_after_stop"\n', ""))
+    assert load_study(study).responses == ("peak_effort", "peak_effort_motion", "peak_effort_horizontal")
+
+
+def test_a_factor_that_fixed_values_override_is_refused(study_file, refused, tmp_path):
+    study = study_file(('elbow = "right"', 'elbow = "right"\nfriction1 = 10.0\nfriction2 = 12.0'))
+    refused(["design", study, "--out", tmp_path / "out"], "[factors[0].name]", "no effect",
+            "friction1", "friction2")
+
+
+def test_one_joint_fixed_leaves_the_factor_its_effect(study_file, tmp_path):
+    from doe.study import load_study
+
+    study = study_file(('elbow = "right"', 'elbow = "right"\nfriction1 = 10.0'))
+    assert load_study(study).factor_names[0] == "friction"
