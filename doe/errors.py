@@ -46,10 +46,14 @@ class StoreError(HobmError):
     """The result store is locked by another run or cannot be used."""
 
 
+class ResourceError(HobmError):
+    """The machine ran out of something (memory): its state, never a run's result."""
+
+
 
 
 #: every exception class that reports a user's mistake (caught by the CLI)
 USER_ERRORS: tuple[type[Exception], ...] = (HobmError, ModelError, SurrogateError)
 
-__all__ = ["HobmError", "StudyError", "DesignError", "StoreError", "ModelError", "ParameterError",
+__all__ = ["HobmError", "StudyError", "DesignError", "StoreError", "ResourceError", "ModelError", "ParameterError",
            "TrajectoryError", "CapabilityError", "SurrogateError", "USER_ERRORS"]

@@ -39,6 +39,8 @@ def run_chunk(model, prepared: Any, points: Sequence[Mapping[str, float]], nthre
         if len(outcomes) != len(points):
             raise RuntimeError(f"run_batch returned {len(outcomes)} outcomes for {len(points)} points")
         return outcomes
+    except MemoryError:
+        raise  # the machine's state, not the runs' result: the campaign stops, nothing is stored
     except Exception:
         if len(points) == 1:
             exc_line = traceback.format_exc().strip().splitlines()[-1]

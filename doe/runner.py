@@ -30,7 +30,7 @@ import pandas as pd
 
 from doe.design import (check_domain, design_table, make_design, points_for_backend, to_natural,
                         validation_points)
-from doe.errors import USER_ERRORS, HobmError, ParameterError, StudyError, TrajectoryError
+from doe.errors import USER_ERRORS, HobmError, ParameterError, ResourceError, StudyError, TrajectoryError
 from doe.store import ResultStore, StoredRun, run_key, write_csv, write_json
 from doe.study import Study, load_study
 from sim_backend.model import has_capability
@@ -189,18 +189,34 @@ def prepare_design(study, backend=None) -> Plan:
 
             check_task(backend.task(prepared))
     except ParameterError as exc:
-        # say it as a study-file error: the file and the key the value came from
-        p = backend.parameters.get(exc.key) if exc.key else None
-        if p is None:
-            raise StudyError(study.path, None, str(exc)) from None
-        raise StudyError(study.path, f"{p.section}.{exc.key}", exc.detail) from None
+        raise _study_error(study, backend, exc) from None
     except TrajectoryError as exc:
         raise StudyError(study.path, "trajectory", str(exc)) from None
-    coded = make_design(study.design, study.factors, study.seed)
+    try:
+        coded = make_design(study.design, study.factors, study.seed)
+    except MemoryError:
+        raise StudyError(study.path, "design", "the design does not fit in this machine's memory; "
+                                               "use fewer runs (see [execution] max_runs)") from None
     natural = to_natural(coded, study.factors)
     check_domain(natural, study.factors, backend.parameters, study.design, study.path)
+    if hasattr(backend, "check_run_sizes"):
+        # a run whose time history cannot be held is refused now, not stored as failed later
+        try:
+            backend.check_run_sizes(prepared, points_for_backend(natural, study.factors))
+        except ParameterError as exc:
+            raise _study_error(study, backend, exc) from None
     return Plan(study, backend, prepared, backend.fingerprint(prepared), coded, natural,
                 design_table(coded, study.factors))
+
+
+def _study_error(study: Study, backend, exc: ParameterError) -> StudyError:
+    """A model's ParameterError said as a study-file error: the file and the key the value came from."""
+    p = backend.parameters.get(exc.key) if exc.key else None
+    if p is None:
+        return StudyError(study.path, None, str(exc))
+    factor = next((i for i, f in enumerate(study.factors) if f.parameter == exc.key), None)
+    key = f"factors[{factor}]" if factor is not None and exc.key not in study.fixed else f"{p.section}.{exc.key}"
+    return StudyError(study.path, key, exc.detail or str(exc))
 
 
 def default_workers() -> int:
@@ -250,7 +266,7 @@ class _Campaign:
             progress = None if quiet else self.progress
             if progress:
                 progress(ProgressEvent(kind, 0, len(idx), 0.0))
-            for c, outcomes in self.executor.map(chunks, traces=on_chunk is not None):
+            for c, outcomes in _out_of_memory_is_fatal(self.executor.map(chunks, traces=on_chunk is not None)):
                 if on_chunk is not None:
                     on_chunk(chunks_idx[c], outcomes)
                 rows = [StoredRun(keys[i], points[i], o.status, dict(o.responses), o.reason or "",
@@ -264,6 +280,19 @@ class _Campaign:
                 if progress:
                     progress(ProgressEvent(kind, done, len(idx), time.perf_counter() - t0))
         return stored
+
+
+def _out_of_memory_is_fatal(results):
+    """Yield ``results``; a MemoryError ends the campaign in one line (nothing is stored for its chunk).
+
+    Running out of memory is the machine's state, not the run's result: a run
+    stored as failed for it would never be simulated again.
+    """
+    try:
+        yield from results
+    except MemoryError:
+        raise ResourceError("out of memory while simulating: nothing was stored for the runs in progress; "
+                            "run again with fewer --workers or a smaller [execution] batch_size") from None
 
 
 def _events_table(plan: Plan, points: Sequence[dict], run_ids: Sequence[int]) -> pd.DataFrame:

@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from doe.designs import DesignSpec, read_design
+from doe.designs import DesignSpec, design_runs, read_design
 from doe.errors import StudyError
 from doe.toml_table import TomlTable as _Table
 from doe.toml_table import kind as _kind
@@ -34,6 +34,9 @@ from doe.toml_table import kind as _kind
 DEFAULT_MODEL = "cable_lift_hobm"
 #: where the work runs (``[execution] executor``)
 EXECUTORS = ("local", "dask")
+#: most runs a design or a validation set may have unless ``[execution] max_runs`` says otherwise:
+#: far beyond any response-surface study, far below what exhausts a machine's memory
+DEFAULT_MAX_RUNS = 100_000
 #: [analysis] side: the largest ("upper") or smallest ("lower") feasible value of solve
 LIMIT_SIDES = ("upper", "lower")
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
@@ -142,12 +145,17 @@ class Execution:
         Address of an existing Dask scheduler (``tcp://host:port``).
     batch_size : int or None
         Runs per committed batch; None: chosen from the worker count.
+    max_runs : int
+        Most runs the design, and the validation set, may have
+        (:data:`DEFAULT_MAX_RUNS`); a larger one is refused at load time,
+        before anything is allocated.
     """
 
     workers: int | None = None
     executor: str = "local"
     scheduler: str | None = None
     batch_size: int | None = None
+    max_runs: int = DEFAULT_MAX_RUNS
 
 
 @dataclass(frozen=True)
@@ -340,6 +348,7 @@ def load_study(path, backend=None) -> Study:
     limit_checks = _limit_checks(an, factors, solve)
 
     execution = _execution(path, top.data.get("execution", {}))
+    _check_sizes(path, design, len(factors), validation_runs, execution.max_runs)
 
     from doe.model_check import check_against_model
 
@@ -358,7 +367,8 @@ def load_study(path, backend=None) -> Study:
 
 def _execution(path: Path, raw: Any) -> Execution:
     """``[execution]``; ``backend`` is accepted as the old name of ``executor``, not both."""
-    ex = _Table(path, "execution", raw, ("workers", "executor", "backend", "scheduler", "batch_size"))
+    ex = _Table(path, "execution", raw, ("workers", "executor", "backend", "scheduler", "batch_size",
+                                         "max_runs"))
     if ex.has("executor") and ex.has("backend"):
         raise ex.error("backend", "'backend' is the old name of 'executor'; give only executor")
     key = "backend" if ex.has("backend") else "executor"
@@ -367,7 +377,21 @@ def _execution(path: Path, raw: Any) -> Execution:
         executor=ex.choice(key, EXECUTORS, "local"),
         scheduler=ex.str("scheduler", None),
         batch_size=ex.int("batch_size", None, minimum=1),
+        max_runs=ex.int("max_runs", DEFAULT_MAX_RUNS, minimum=1),
     )
+
+
+def _check_sizes(path: Path, design: DesignSpec, k: int, validation_runs: int, max_runs: int) -> None:
+    """Refuse a design or a validation set larger than ``max_runs``, before anything is allocated."""
+    n = design_runs(design, k)
+    if n is not None and n > max_runs:
+        raise StudyError(path, "design", f"{design.type} with {k} factors makes {n:,} runs, more than "
+                                         f"[execution] max_runs = {max_runs:,}; use fewer factors, levels, "
+                                         "centre points or runs (or raise max_runs)")
+    if validation_runs > max_runs:
+        raise StudyError(path, "analysis.validation_runs",
+                         f"found {validation_runs:,}, more than [execution] max_runs = {max_runs:,} "
+                         "(raise max_runs to allow it)")
 
 
 def _get_model(path: Path, model: str):

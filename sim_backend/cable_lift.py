@@ -55,6 +55,11 @@ VERSION = "1"
 #: runs simulated per Batch call (bounds the recorded arrays' memory:
 #: 256 runs x 4000 steps x 11 sensors x 8 B = 90 MB)
 CHUNK = 256
+#: bytes a run holds per time step while simulated: 11 recorded sensors, the
+#: mocap control and the acceleration (3 each), cable pull, |F| and time
+BYTES_PER_STEP = 20 * 8
+#: most bytes the arrays of one batch may take: long runs are batched fewer at a time
+BATCH_BYTES = 1 << 30
 #: shortest cable the lift allows [m]
 MIN_CABLE = 0.1
 
@@ -341,6 +346,19 @@ class CableLiftBackend(Model):
             "path": {"t": t, "xyz": xyz},
         }
 
+    def _run_bytes(self, v: Mapping[str, Any]) -> tuple[float, str, str]:
+        move = move_of(v)
+        steps = move.duration / v["timestep"] + 1.0
+        if v["timestep"] < PARAMETERS["timestep"].default:
+            key = "timestep"
+        elif move.dwell >= move.motion_time:
+            key = "dwell"
+        else:
+            key = "acceleration" if move.peak_speed < move.cruise_speed else "cruise_speed"
+        why = (f"{steps:.3g} time steps of {v['timestep']:g} s over {move.motion_time:.4g} s of motion "
+               f"and {move.dwell:g} s of dwell")
+        return steps * BYTES_PER_STEP, key, why
+
     def _events(self, v: Mapping[str, Any]) -> dict[str, float]:
         return {"stop_time": move_of(v).motion_time}
 
@@ -377,8 +395,15 @@ class CableLiftBackend(Model):
             dt = model.opt.timestep
             # similar lengths together: less simulated time wasted past each run's end
             members.sort(key=lambda m: (_nsample(m[2], dt), m[0]))
-            for c in range(0, len(members), CHUNK):
-                chunk = members[c : c + CHUNK]
+            c = 0
+            while c < len(members):
+                # as many runs as fit in BATCH_BYTES (members are sorted by length)
+                size = CHUNK
+                while size > 1 and (min(size, len(members) - c) * BYTES_PER_STEP
+                                    * _nsample(members[min(c + size, len(members)) - 1][2], dt)) > BATCH_BYTES:
+                    size //= 2
+                chunk = members[c : c + size]
+                c += size
                 for (i, *_), out in zip(chunk, _simulate(model, chunk, nthread, traces)):
                     outcomes[i] = out
         return outcomes  # type: ignore[return-value]

@@ -41,7 +41,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from sim_backend.backend import Parameter, RunOutcome, resolve_parameters
-from sim_backend.errors import CapabilityError
+from sim_backend.errors import CapabilityError, ParameterError
 
 #: every capability a model may declare, with what it means
 CAPABILITIES: dict[str, str] = {
@@ -168,6 +168,8 @@ class Model:
     report_sections: tuple[ReportSection, ...] = ()
     #: files whose bytes enter the fingerprint (MJCF sources)
     sources: tuple[Path, ...] = ()
+    #: most memory the arrays of one run may take [bytes] (:meth:`check_run_sizes`)
+    max_run_bytes: float = float(1 << 30)
 
     # ------------------------------------------------------------------ hooks
     def _engine_version(self) -> str:
@@ -207,6 +209,14 @@ class Model:
             key it came from.
         """
         return []
+
+    def _run_bytes(self, resolved: Mapping[str, Any]) -> tuple[float, str, str]:
+        """Memory one run of these parameters needs [bytes], the parameter that sets it, and why.
+
+        The base needs nothing beyond the outcome; a model with time histories
+        estimates them (steps x bytes per step) without allocating anything.
+        """
+        return 0.0, "", ""
 
     def _mjcf(self, resolved: Mapping[str, Any]) -> str:
         raise NotImplementedError
@@ -259,6 +269,24 @@ class Model:
         """
         return prepared.fingerprint
 
+    def check_run_sizes(self, prepared: Prepared, points: Sequence[Mapping[str, Any]] = ({},)) -> None:
+        """Refuse, before anything is allocated, a point whose run needs more than :attr:`max_run_bytes`.
+
+        Raises
+        ------
+        ParameterError
+            Naming the parameter that sets the size (``key``), the estimate and the limit.
+        """
+        for i, point in enumerate(points):
+            v = self._resolve({**prepared.fixed, **point}, "point")
+            need, key, why = self._run_bytes(v)
+            if not need <= self.max_run_bytes:  # NaN and inf too
+                where = f"run {i + 1}: " if len(points) > 1 else ""
+                setting = f"{key} = {v[key]!r}: " if key in v else ""
+                detail = (f"{where}{setting}{why} need about {need / 2**30:.3g} GiB, more than the "
+                          f"{self.max_run_bytes / 2**30:g} GiB one run may take")
+                raise ParameterError(f"{detail}", key=key or None, detail=detail)
+
     def failed(self, reason: str) -> RunOutcome:
         """The outcome of a run that failed: every response NaN, and why."""
         return failed_outcome(self.responses, reason)
@@ -293,6 +321,7 @@ class Model:
         self.require("simulate")
         v = self._resolve(params, "parameters")
         self._check(v)
+        self.check_run_sizes(Prepared(dict(params), v, ""))
         return self.run_batch(Prepared(dict(params), v, ""), [{}], nthread,
                               traces="trace" in self.capabilities)[0]
 

@@ -85,6 +85,12 @@ def read_design(path: Path, raw: Any, k: int) -> DesignSpec:
     return DesignSpec(typ, dict(plugin.read(table, k)))
 
 
+def design_runs(spec: DesignSpec, k: int) -> int | None:
+    """How many runs ``spec`` makes for ``k`` factors, without making it (None: the plug-in cannot tell)."""
+    hook = getattr(get_design(spec.type), "runs", None)
+    return None if hook is None else int(hook(spec.options, k))
+
+
 def design_spec(type: str, **options: Any) -> DesignSpec:
     """A spec from Python: the declared defaults of ``type``, overridden by ``options``.
 
@@ -105,5 +111,5 @@ def design_spec(type: str, **options: Any) -> DesignSpec:
     return DesignSpec(type, {o.name: options.get(o.name, o.default) for o in plugin.OPTIONS})
 
 
-__all__ = ["DESIGNS", "DesignSpec", "Option", "design_spec", "get_design", "option_names",
+__all__ = ["DESIGNS", "DesignSpec", "Option", "design_runs", "design_spec", "get_design", "option_names",
            "read_design"]

@@ -22,6 +22,10 @@ and optionally:
     Advice appended when design points leave a factor's physical domain.
 ``record(options) -> dict``
     The options as written to ``study.json`` and hashed (default: as they are).
+``runs(options, k) -> int``
+    How many runs ``coded`` will make, computed without making them, so that
+    a design too large to hold is refused before anything is allocated
+    (``[execution] max_runs``); a plug-in without it is checked once made.
 """
 
 from __future__ import annotations

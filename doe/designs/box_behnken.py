@@ -33,6 +33,11 @@ def coded(options: Mapping[str, Any], k: int, seed: int) -> np.ndarray:
     return pyDOE3.bbdesign(k, center=options["center"])
 
 
+def runs(options: Mapping[str, Any], k: int) -> int:
+    """Four edge midpoints per pair of factors, then the centre points."""
+    return 2 * k * (k - 1) + options["center"]
+
+
 def record(options: Mapping[str, Any]) -> dict[str, Any]:
     """The record stored the centre count as ``(n, 0)`` before plug-ins; kept for the study hash."""
     return {**options, "center": (options["center"], 0)}

@@ -132,6 +132,12 @@ def coded(options: Mapping[str, Any], k: int, seed: int) -> np.ndarray:
                            face=face)
 
 
+def runs(options: Mapping[str, Any], k: int) -> int:
+    """2^k factorial points, 2k axial points and the centre points of both blocks."""
+    nf0, na0 = options["center"]
+    return 2**k + 2 * k + nf0 + na0
+
+
 def domain_advice(options: Mapping[str, Any]) -> str | None:
     """A circumscribed CCD's axial points are what usually leaves the domain."""
     if options["face"] == "circumscribed":

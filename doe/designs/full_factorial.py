@@ -6,6 +6,7 @@ Every combination of equally spaced levels from ``low`` (coded -1) to ``high``
 
 from __future__ import annotations
 
+import math
 from typing import Any, Mapping
 
 import numpy as np
@@ -34,6 +35,11 @@ def read(t, k: int) -> dict[str, Any]:
         if isinstance(x, bool) or not isinstance(x, int) or x < 2:
             raise t.error("levels", f"expected an integer >= 2 (or a list of them), found {lv!r}")
     return {"levels": tuple(levels)}
+
+
+def runs(options: Mapping[str, Any], k: int) -> int:
+    """The product of the level counts."""
+    return math.prod(options["levels"])
 
 
 def coded(options: Mapping[str, Any], k: int, seed: int) -> np.ndarray:

@@ -29,6 +29,11 @@ def read(t, k: int) -> dict[str, Any]:
             "criterion": t.choice("criterion", CRITERIA, None)}
 
 
+def runs(options: Mapping[str, Any], k: int) -> int:
+    """The ``runs`` asked for."""
+    return options["runs"]
+
+
 def coded(options: Mapping[str, Any], k: int, seed: int) -> np.ndarray:
     """The Latin hypercube in coded units; its own ``seed`` wins over the study's."""
     import pyDOE3
