@@ -109,9 +109,10 @@ class DaskExecutor:
         except ImportError:
             raise HobmError("the dask executor needs dask.distributed: "
                             "pip install 'hobm-doe[dask]'") from None
+        _check_address(scheduler)
         try:
             self.client = Client(scheduler, timeout=timeout, set_as_default=False)
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
             raise HobmError(f"cannot reach the Dask scheduler at {scheduler!r} ({exc})") from None
         self.model, self.prepared = model, prepared
         # scattered once, so a thousand tasks do not each carry the model
@@ -140,6 +141,18 @@ class DaskExecutor:
     def close(self) -> None:
         """Disconnect from the scheduler (the cluster keeps running)."""
         self.client.close()
+
+
+def _check_address(scheduler: str) -> None:
+    """Refuse a scheduler address Dask cannot parse, before a Client is made of it."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    try:
+        _, location = parse_address(scheduler)
+        parse_host_port(location)
+    except (ValueError, TypeError) as exc:
+        raise HobmError(f"--scheduler / [execution] scheduler {scheduler!r} is not a scheduler address "
+                        f"like tcp://host:8786 ({exc})") from None
 
 
 def make_executor(kind: str, model, prepared: Any, workers: int, scheduler: str | None):

@@ -265,7 +265,10 @@ def load_study(path, backend=None) -> Study:
                                "digits, '.', '_' or '-', starting with a letter or digit")
     description = st.str("description", "")
     seed = st.int("seed", 0, minimum=0)
-    output = Path(st.str("output", f"reports/{name}"))
+    output_text = st.str("output", f"reports/{name}")
+    if not output_text or any(ord(c) < 32 or ord(c) == 127 for c in output_text):
+        raise st.error("output", f"found {output_text!r}; a folder path, without control characters")
+    output = Path(output_text)
     model = st.str("model", DEFAULT_MODEL)
 
     factors = _factors(path, top)

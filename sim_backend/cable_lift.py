@@ -210,6 +210,14 @@ def _path_verdict(key) -> tuple[float, float] | None:
 
 def _check_path(v: Mapping[str, Any], source: str) -> tuple[float, float]:
     move = move_of(v)
+    if not move.length < 1e3:
+        # no HOBM reaches that far: judge the end points alone (sampling the path would not end)
+        ends = np.array([move.start, move.end], dtype=float)
+        if not np.isfinite(ends).all() or not math.isfinite(move.length):
+            raise TrajectoryError(f"{source}: the path from {list(move.start)} to {list(move.end)} m "
+                                  "is not a finite length")
+        kinematics.check_path(ends, np.array([0.0, move.motion_time]), v["link1_length"], v["link2_length"],
+                              tuple(v["column"]), v["elbow"], v["min_margin"], what=source)
     n = max(2, int(math.ceil(move.length / 0.005)) + 1)
     s = np.linspace(0.0, move.length, n)
     pts = np.asarray(move.start) + s[:, None] * move.direction
@@ -348,6 +356,8 @@ class CableLiftBackend(Model):
 
     def _run_bytes(self, v: Mapping[str, Any]) -> tuple[float, str, str]:
         move = move_of(v)
+        if not math.isfinite(move.length):
+            return 0.0, "", ""  # no path at all: check_path says why
         steps = move.duration / v["timestep"] + 1.0
         if v["timestep"] < PARAMETERS["timestep"].default:
             key = "timestep"

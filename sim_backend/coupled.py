@@ -59,6 +59,9 @@ _HOBM_LINKS = ("hobm_link1", "hobm_link2", "hobm_link3")
 CHAIN_PREFIX = "chain/"
 
 _DEG = math.pi / 180.0
+#: bytes the trajectory holds per sample: joint angles, rates, accelerations, Jacobians,
+#: HOBM joints, forces and both torque sets (a generous bound, for refusing impossible runs)
+BYTES_PER_SAMPLE = 128 * 8
 
 
 def _p(name, default, unit, doc, low=-math.inf, high=math.inf, low_open=False, kind="scalar",
@@ -678,6 +681,11 @@ class CoupledBackend(Model):
 
     def _resolve(self, values: Mapping[str, Any], source: str) -> dict[str, Any]:
         return resolve(values, source)
+
+    def _run_bytes(self, v: Mapping[str, Any]) -> tuple[float, str, str]:
+        samples = v["t_final"] / v["sample_dt"] + 1.0
+        why = f"{samples:.3g} samples of {v['sample_dt']:g} s over {v['t_final']:g} s"
+        return samples * BYTES_PER_SAMPLE, "sample_dt", why
 
     def _check(self, resolved: Mapping[str, Any]) -> None:
         coupled_torques(resolved)  # the nominal path must be feasible

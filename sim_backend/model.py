@@ -249,6 +249,7 @@ class Model:
         ParameterError, TrajectoryError
         """
         resolved = self._resolve(fixed, "fixed parameters")
+        self.check_run_sizes(Prepared(dict(fixed), resolved, ""))  # before any array is made
         self._check(resolved)
         return Prepared(dict(fixed), resolved, self._digest(resolved))
 
@@ -320,8 +321,8 @@ class Model:
         """
         self.require("simulate")
         v = self._resolve(params, "parameters")
-        self._check(v)
         self.check_run_sizes(Prepared(dict(params), v, ""))
+        self._check(v)
         return self.run_batch(Prepared(dict(params), v, ""), [{}], nthread,
                               traces="trace" in self.capabilities)[0]
 
