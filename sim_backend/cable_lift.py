@@ -356,8 +356,8 @@ class CableLiftBackend(Model):
 
     def _run_bytes(self, v: Mapping[str, Any]) -> tuple[float, str, str]:
         move = move_of(v)
-        if not math.isfinite(move.length):
-            return 0.0, "", ""  # no path at all: check_path says why
+        if not move.length < 1e3:
+            return 0.0, "", ""  # a path no HOBM follows: check_path says why
         steps = move.duration / v["timestep"] + 1.0
         if v["timestep"] < PARAMETERS["timestep"].default:
             key = "timestep"

@@ -57,6 +57,10 @@ class TrainingData:
         )
 
 
+#: largest |value| a factor or response column may hold: its squares and their sums stay finite
+MAX_MAGNITUDE = 1e150
+
+
 def check_names(data, factors, response) -> tuple[list[str], str]:
     if not isinstance(data, pd.DataFrame):
         raise SurrogateError(f"data must be a pandas DataFrame, got {type(data).__name__}")
@@ -117,6 +121,14 @@ def training_data(data: pd.DataFrame, factors, response: str, *, coding=None, un
             )
     keep = table.notna().all(axis=1)
     table = table[keep].astype(float)
+    for col in factors + [response]:
+        # sums of squares of the fit must stay finite: no inf, nothing near sqrt(float max)
+        bad = ~(table[col].abs() <= MAX_MAGNITUDE)
+        if bad.any():
+            raise SurrogateError(
+                f"column {col!r} holds {float(table[col][bad].iloc[0])!r} (row {table.index[bad][0]!r}); values must "
+                f"be finite and within ±{MAX_MAGNITUDE:g} (rescale the column's unit)"
+            )
     n_dropped = int((~keep).sum())
     Z = table[factors].to_numpy()
     y = table[response].to_numpy()

@@ -49,6 +49,8 @@ def _read_json(path: Path) -> Any:
         raise ReportError(f"{path}: file not found") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ReportError(f"{path}: invalid JSON ({exc})") from None
+    except RecursionError:
+        raise ReportError(f"{path}: invalid JSON (nested too deeply)") from None
 
 
 def _text_reason(df: pd.DataFrame) -> None:
@@ -266,6 +268,7 @@ def load_folder(folder) -> StudyFolder:
 
     if (folder / "study.json").is_file():
         info = _read_json(folder / "study.json")
+        check_study_json(info, folder / "study.json")
         sf.study = dict(info.get("study") or {})
         if isinstance(info.get("model"), dict):
             sf.declarations = info["model"]
@@ -300,10 +303,14 @@ def load_folder(folder) -> StudyFolder:
     if (folder / "validation.csv").is_file():
         sf.validation = _read_csv(folder / "validation.csv", ("status",))
         _text_reason(sf.validation)
+    for name, df in (("design.csv", sf.design), ("results.csv", sf.results), ("validation.csv", sf.validation)):
+        if df is not None:
+            _numeric_factors(df, sf.factor_names, folder / name)
     if (folder / "limit_check.csv").is_file():
         sf.limit_check = _read_csv(folder / "limit_check.csv")
     if (folder / "timings.json").is_file():
         sf.timings = _read_json(folder / "timings.json")
+        check_timings_json(sf.timings, folder / "timings.json")
 
     for p in trace_files:
         df = _read_csv(p, ("t",))
@@ -340,3 +347,79 @@ def stop_time(trace: pd.DataFrame, rel_tol: float = 1e-6) -> float:
         return float(t[0])
     moving = np.flatnonzero(step > rel_tol * peak)
     return float(t[moving[-1] + 1])
+
+
+# -- the shapes of the folder's JSON files, checked before anything reads them -----------
+def _expect(value, types, where: str, path: Path):
+    """``value`` if it is one of ``types`` (a bool is no number), else the one-line error naming ``where``."""
+    kinds = types if isinstance(types, tuple) else (types,)
+    if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
+        words = {dict: "an object", list: "an array", str: "a string", float: "a number", int: "a number",
+                 type(None): "null", bool: "true/false"}
+        names = " or ".join(dict.fromkeys(words[k] for k in kinds))
+        raise ReportError(f"{path}: {where} must be {names}, found {json.dumps(value)[:60]}")
+    return value
+
+
+_NUMBER = (int, float)
+
+
+def check_study_json(info: Any, path: Path) -> None:
+    """Refuse a ``study.json`` whose entries the report reads have the wrong shape (one line naming the entry).
+
+    The runner writes it; a hand-edited or foreign one is checked entry by
+    entry, so that the report never fails on it with a traceback.
+    """
+    _expect(info, dict, "the file", path)
+    study = _expect(info.get("study", {}), (dict, type(None)), "study", path) or {}
+    _expect(info.get("study_hash"), (str, type(None)), "study_hash", path)
+    for k in ("name", "description", "model"):
+        _expect(study.get(k), (str, type(None)), f"study.{k}", path)
+    for i, f in enumerate(_expect(study.get("factors", []), list, "study.factors", path)):
+        _expect(f, dict, f"study.factors[{i}]", path)
+        _expect(f.get("name"), str, f"study.factors[{i}].name", path)
+        for k in ("units", "parameter"):
+            _expect(f.get(k), (str, type(None)), f"study.factors[{i}].{k}", path)
+        for k in ("low", "high"):
+            _expect(f.get(k), _NUMBER + (type(None),), f"study.factors[{i}].{k}", path)
+    for i, r in enumerate(_expect(study.get("responses", []), list, "study.responses", path)):
+        _expect(r, str, f"study.responses[{i}]", path)
+    _expect(study.get("fixed", {}), (dict, type(None)), "study.fixed", path)
+    an = _expect(study.get("analysis", {}), (dict, type(None)), "study.analysis", path) or {}
+    _expect(an.get("target"), _NUMBER + (type(None),), "study.analysis.target", path)
+    for k in ("solve", "tune", "side", "response"):
+        _expect(an.get(k), (str, type(None)), f"study.analysis.{k}", path)
+    model = info.get("model")
+    if model is not None:
+        _expect(model, dict, "model", path)
+        defaults = _expect(model.get("analysis_defaults", {}), dict, "model.analysis_defaults", path)
+        _expect(defaults.get("target"), _NUMBER + (type(None),), "model.analysis_defaults.target", path)
+        _expect(defaults.get("tune"), (str, type(None)), "model.analysis_defaults.tune", path)
+        for i, s in enumerate(_expect(model.get("report_sections", []), list, "model.report_sections", path)):
+            where = f"model.report_sections[{i}]"
+            _expect(s, dict, where, path)
+            _expect(s.get("kind"), str, f"{where}.kind", path)
+            for j, r in enumerate(_expect(s.get("responses", []), list, f"{where}.responses", path)):
+                _expect(r, str, f"{where}.responses[{j}]", path)
+            for k, v in _expect(s.get("roles", {}), dict, f"{where}.roles", path).items():
+                _expect(v, str, f"{where}.roles.{k}", path)
+
+
+def check_timings_json(t: Any, path: Path) -> None:
+    """Refuse a ``timings.json`` whose phases, notes or counts have the wrong shape."""
+    _expect(t, dict, "the file", path)
+    for k, v in _expect(t.get("phases", {}), dict, "phases", path).items():
+        _expect(v, _NUMBER, f"phases.{k}", path)
+    for i, n in enumerate(_expect(t.get("notes", []), list, "notes", path)):
+        _expect(n, (str, type(None)), f"notes[{i}]", path)
+    _expect(t.get("study_hash"), (str, type(None)), "study_hash", path)
+
+
+def _numeric_factors(df: pd.DataFrame, factors, path: Path) -> None:
+    """Factor columns hold numbers (a failed run still has its point)."""
+    for f in factors:
+        if f in df.columns and not pd.api.types.is_numeric_dtype(df[f]):
+            bad = pd.to_numeric(df[f], errors="coerce").isna()
+            row = int(np.flatnonzero(bad.to_numpy())[0]) if bad.any() else 0
+            raise ReportError(f"{path}: factor column {f!r} must hold numbers, found {df[f].iloc[row]!r} "
+                              f"(row {row + 1})")
