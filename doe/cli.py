@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import re
 import sys
 
 from doe.errors import USER_ERRORS
@@ -30,6 +31,10 @@ COMMANDS: dict[str, str] = {
 }
 
 
+#: what argparse reads as a negative number rather than an option: -1, -1.5, -.5, -1e6, -2.5E-3
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="doe",
@@ -48,6 +53,9 @@ def _build_parser() -> argparse.ArgumentParser:
                 raise
             continue
         mod.add_parser(sub, name)
+    for p in (parser, *sub.choices.values()):
+        # argparse takes "-1e6" for an option (its test knows only -1 and -1.5): numbers in every form
+        p._negative_number_matcher = NEGATIVE_NUMBER
     return parser
 
 

@@ -6,6 +6,7 @@ One module serves three subcommands; ``add_parser`` receives the name.
 from __future__ import annotations
 
 import argparse
+import inspect
 from pathlib import Path
 
 from doe.cli_values import fmt, parse_number, parse_sets
@@ -39,6 +40,23 @@ def add_parser(sub, name: str) -> None:
     p.set_defaults(func=run, inversion=name)
 
 
+def _at(method, fixed: dict) -> dict:
+    """The fixed factor values as keyword arguments of ``method``: ``at={...}`` where the surrogate takes it.
+
+    A factor may be called like one of the method's own arguments (``name``,
+    ``target``); ``at=`` keeps them apart. A surrogate without ``at=`` gets
+    ``**fixed``, and a clash is refused in one line instead of a TypeError.
+    """
+    params = inspect.signature(method).parameters
+    if "at" in params:
+        return {"at": dict(fixed)}
+    clash = [f for f in fixed if f in params]
+    if clash:
+        raise SurrogateError(f"--set {clash[0]}: a factor named like an argument of {method.__name__}() "
+                             "cannot be passed to this surrogate")
+    return dict(fixed)
+
+
 def run(args: argparse.Namespace) -> int:
     import surrogate
 
@@ -69,14 +87,14 @@ def run(args: argparse.Namespace) -> int:
     runit = rs.response_unit
     where = fmt(fixed, "g")
     if args.inversion == "optimum":
-        res = rs.optimum(args.solve, **fixed)
+        res = rs.optimum(args.solve, **_at(rs.optimum, fixed))
         print(f"optimum {args.solve} at {where}")
         print(f"value:     {fmt(res.value, '.10g')} {unit}".rstrip())
     else:
         target = parse_number(args.target, "--target")
         if args.inversion == "limit":
             conf = None if args.confidence is None else parse_number(args.confidence, "--confidence")
-            res = rs.limit(args.solve, target, confidence=conf, side=args.side, **fixed)
+            res = rs.limit(args.solve, target, confidence=conf, side=args.side, **_at(rs.limit, fixed))
             how = "" if conf is None else f" (upper {fmt(conf, 'g')} prediction bound)"
             which = "" if args.side == "upper" else " (smallest feasible value)"
             print(f"{args.solve} limit{which} for {rs.response} <= {fmt(target, 'g')} {runit}{how} at {where}")
@@ -84,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
             if conf is not None:
                 print(f"bound:     {fmt(res.bound, '.10g')} {runit}")
         else:
-            res = rs.window(args.solve, target, **fixed)
+            res = rs.window(args.solve, target, **_at(rs.window, fixed))
             print(f"{args.solve} window for {rs.response} <= {fmt(target, 'g')} {runit} at {where}")
             ivs = " and ".join(fmt(iv, ".10g") for iv in res.intervals) or "none"
             print(f"intervals: {ivs} {unit}".rstrip())
