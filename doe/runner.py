@@ -30,7 +30,8 @@ import pandas as pd
 
 from doe.design import (check_domain, design_table, make_design, points_for_backend, to_natural,
                         validation_points)
-from doe.errors import USER_ERRORS, HobmError, ParameterError, ResourceError, StudyError, TrajectoryError
+from doe.errors import (USER_ERRORS, HobmError, ParameterError, ResourceError, StudyError, SurrogateError,
+                        TrajectoryError)
 from doe.store import ResultStore, StoredRun, run_key, write_csv, write_json
 from doe.study import Study, load_study
 from sim_backend.model import has_capability
@@ -125,6 +126,8 @@ class RunSummary:
     surrogate: Any = None
     workspace: Any = None
     clock: Any = None
+    #: why no surrogate could be fitted (too many failed runs, say); None when it was, or not asked for
+    fit_error: str | None = None
 
 
 @dataclass
@@ -451,10 +454,16 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
 
     # -- surrogate --------------------------------------------------------
     t = time.perf_counter()
-    rs = None
+    rs = fit_error = None
     if an.fit:
-        rs, more = _fit(plan, camp, results, validation, study_hash, out, notes, phases)
-        files.extend(more)
+        try:
+            rs, more = _fit(plan, camp, results, validation, study_hash, out, notes, phases)
+        except SurrogateError as exc:
+            # the runs and their reasons are on disk; the report shows them, the command fails
+            fit_error = f"fit impossible: {exc}"
+            notes.append(fit_error)
+        else:
+            files.extend(more)
     else:
         notes.append("fit skipped ([analysis] fit = false)")
     phases["fit"] = time.perf_counter() - t - phases.get("limit_check", 0.0)
@@ -482,7 +491,7 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     }
     files.append(clock.write(out))
     return RunSummary(out, len(points), camp.runs_simulated, failed, clock.to_dict(), files, rs,
-                      analysis, clock)
+                      analysis, clock, fit_error)
 
 
 def analyse_workspace(task, **options):

@@ -88,4 +88,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"  ... and {len(s.runs_failed) - 20} more (see results.csv)")
     for note in t["notes"]:
         print(f"  note: {note}")
+    if s.fit_error:
+        print(f"doe run: error: {s.fit_error}; results.csv and report.html show every run and why it failed",
+              file=sys.stderr)
+        return 1
     return 0

@@ -154,3 +154,34 @@ def test_memory_exhaustion_is_one_line_on_the_command_line(tmp_path, capsys, mon
     assert main(["run", str(study), "--out", str(tmp_path / "o"), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "out of memory" in err[0]
+
+
+# -- a fit made impossible by failed runs is still reported (issue 13 item 11) ---------------
+class MostlyFailingModel(OutOfMemoryModel):
+    """Runs above x = 0.3 fail (a diverged simulation, say): two of five remain for a three-term fit."""
+
+    name = "failing_model"
+
+    def run_batch(self, prepared, points, nthread=1, traces=False):
+        return [RunOutcome("failed", {"y": math.nan}, f"diverged at x = {p['x']:g} <b>", 1) if p["x"] > 0.3
+                else RunOutcome("done", {"y": 2.0 * p["x"] + 1.0}, "", 1) for p in points]
+
+
+def test_a_fit_made_impossible_by_failures_still_writes_results_and_report(tmp_path, capsys, monkeypatch):
+    from doe.cli import main
+    from sim_backend import registry
+
+    monkeypatch.setattr(registry, "get_backend", lambda name: MostlyFailingModel(hungry=False))
+    study = tmp_path / "fail.toml"
+    study.write_text(OOM_STUDY.replace("fit = false", "fit = true\nvalidation_runs = 0"))
+    out = tmp_path / "o"
+    assert main(["run", str(study), "--out", str(out), "--quiet"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "fit impossible" in err[0] and "report.html" in err[0]
+    res = pd.read_csv(out / "results.csv")
+    assert res["status"].tolist() == ["done", "done", "failed", "failed", "failed"]
+    assert not (out / "surrogate.json").exists()
+    html = (out / "report.html").read_text()
+    assert 'id="failures"' in html
+    for x in ("0.5", "0.75", "1"):
+        assert f"diverged at x = {x} &lt;b&gt;" in html  # each failure and its reason, escaped
