@@ -24,7 +24,9 @@ factors or responses:
 * :attr:`Model.analysis_defaults` (:class:`AnalysisDefaults`): the ``[analysis]``
   defaults of a study of this model (target, solve, side, tune, response);
 * :attr:`Model.report_sections` (:class:`ReportSection`): the model-specific
-  sections of the report, by kind, with the responses they show.
+  sections of the report, by kind, with the responses they show;
+* :meth:`Model.check_study`: the combinations of a study's settings the model
+  refuses before anything runs (a factor a fixed parameter overrides, say).
 
 This module imports no simulator: a model's module does.
 """
@@ -39,7 +41,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from sim_backend.backend import Parameter, RunOutcome, resolve_parameters
-from sim_backend.errors import CapabilityError
+from sim_backend.errors import CapabilityError, ParameterError
 
 #: every capability a model may declare, with what it means
 CAPABILITIES: dict[str, str] = {
@@ -168,6 +170,8 @@ class Model:
     readmes: tuple[str, ...] = ()
     #: files whose bytes enter the fingerprint (MJCF sources)
     sources: tuple[Path, ...] = ()
+    #: most memory the arrays of one run may take [bytes] (:meth:`check_run_sizes`)
+    max_run_bytes: float = float(1 << 30)
 
     # ------------------------------------------------------------------ hooks
     def _engine_version(self) -> str:
@@ -180,6 +184,41 @@ class Model:
 
     def _check(self, resolved: Mapping[str, Any]) -> None:
         """Refuse fixed parameters the model cannot run (a path outside the workspace, say)."""
+
+    def check_study(self, fixed: Mapping[str, Any], factor_parameters: Sequence[str],
+                    responses: Sequence[str]) -> list[tuple[str, str]]:
+        """What in a study the model can tell is inconsistent, before anything runs.
+
+        Called by the study loader after each value has been checked on its own:
+        this hook judges combinations only the model understands (a factor that a
+        fixed parameter overrides, a response the fixed parameters make
+        undefined). The base finds nothing.
+
+        Parameters
+        ----------
+        fixed : mapping of str to object
+            The study's fixed parameters (``[model]`` and ``[trajectory]``).
+        factor_parameters : sequence of str
+            The parameters the factors set.
+        responses : sequence of str
+            The responses the study measures.
+
+        Returns
+        -------
+        list of (str, str)
+            ``(name, message)`` per problem; ``name`` is a fixed parameter, a
+            factor's parameter or a response, and the loader names the study
+            key it came from.
+        """
+        return []
+
+    def _run_bytes(self, resolved: Mapping[str, Any]) -> tuple[float, str, str]:
+        """Memory one run of these parameters needs [bytes], the parameter that sets it, and why.
+
+        The base needs nothing beyond the outcome; a model with time histories
+        estimates them (steps x bytes per step) without allocating anything.
+        """
+        return 0.0, "", ""
 
     def _mjcf(self, resolved: Mapping[str, Any]) -> str:
         raise NotImplementedError
@@ -212,6 +251,7 @@ class Model:
         ParameterError, TrajectoryError
         """
         resolved = self._resolve(fixed, "fixed parameters")
+        self.check_run_sizes(Prepared(dict(fixed), resolved, ""))  # before any array is made
         self._check(resolved)
         return Prepared(dict(fixed), resolved, self._digest(resolved))
 
@@ -231,6 +271,24 @@ class Model:
         this digest plus the point, so a changed study never reuses stale runs.
         """
         return prepared.fingerprint
+
+    def check_run_sizes(self, prepared: Prepared, points: Sequence[Mapping[str, Any]] = ({},)) -> None:
+        """Refuse, before anything is allocated, a point whose run needs more than :attr:`max_run_bytes`.
+
+        Raises
+        ------
+        ParameterError
+            Naming the parameter that sets the size (``key``), the estimate and the limit.
+        """
+        for i, point in enumerate(points):
+            v = self._resolve({**prepared.fixed, **point}, "point")
+            need, key, why = self._run_bytes(v)
+            if not need <= self.max_run_bytes:  # NaN and inf too
+                where = f"run {i + 1}: " if len(points) > 1 else ""
+                setting = f"{key} = {v[key]!r}: " if key in v else ""
+                detail = (f"{where}{setting}{why} need about {need / 2**30:.3g} GiB, more than the "
+                          f"{self.max_run_bytes / 2**30:g} GiB one run may take")
+                raise ParameterError(f"{detail}", key=key or None, detail=detail)
 
     def failed(self, reason: str) -> RunOutcome:
         """The outcome of a run that failed: every response NaN, and why."""
@@ -265,6 +323,7 @@ class Model:
         """
         self.require("simulate")
         v = self._resolve(params, "parameters")
+        self.check_run_sizes(Prepared(dict(params), v, ""))
         self._check(v)
         return self.run_batch(Prepared(dict(params), v, ""), [{}], nthread,
                               traces="trace" in self.capabilities)[0]
