@@ -36,7 +36,7 @@ def test_a_24_factor_ccd_is_refused(study_file, refused, tmp_path):
     study = tmp_path / "k24.toml"
     study.write_text(body.replace('solve = "acceleration"\n', "").replace(
         "limit_checks = [[30.0, 30.0], [20.0, 25.0], [40.0, 35.0]]", ""))
-    refused(["design", study, "--out", tmp_path / "out"], "[design]", "24 factors", "16,777,266 runs")  # 2^24 + 2 x 24 + the [1, 1] centre points
+    refused(["design", study, "--out", tmp_path / "out"], "[design]", "24 factors", f"{2**24 + 2 * 24 + 1:,} runs")  # 2^24 + 2 x 24 + the shipped study's one centre point
 
 
 def test_max_runs_can_be_raised_on_purpose(study_file, tmp_path):
