@@ -33,7 +33,9 @@ class TrainingData:
     y : ndarray, shape (n_runs,)
         Response [response unit].
     index : Index
-        Run labels of the kept rows; ``n_dropped`` counts rows with a NaN.
+        Run labels of the kept rows: the table's ``run_id`` column when it has one
+        (results.csv), else its row labels; ``n_dropped`` counts rows with a NaN.
+        Diagnostics (``rs.influence``, the summary) name runs by these labels.
     """
 
     factors: tuple[str, ...]
@@ -152,4 +154,27 @@ def training_data(data: pd.DataFrame, factors, response: str, *, coding=None, un
     high = np.array([coding[f][1] for f in factors])
     blocks = None if block is None else data.loc[keep, block].astype(str).to_numpy()
     return TrainingData(tuple(factors), response, response_unit, coding, coding_source, units,
-                        Z, to_coded(Z, low, high), y, table.index, n_dropped, block, blocks)
+                        Z, to_coded(Z, low, high), y, run_labels(data, keep, factors, response, block),
+                        n_dropped, block, blocks)
+
+
+#: The column of a results table that names its runs (results.csv, validation.csv).
+RUN_ID = "run_id"
+
+
+def run_labels(data: pd.DataFrame, keep, factors, response, block=None) -> pd.Index:
+    """Labels of the kept rows: the ``run_id`` column when it names each run once, else the row labels.
+
+    The DOE engine's tables number runs from 1 in ``run_id``; the diagnostics
+    (largest leverage, Cook's distance) then name the run a user finds in
+    results.csv, not a 0-based row position.
+    """
+    kept = data.index[np.asarray(keep, dtype=bool)]
+    if RUN_ID in data.columns and RUN_ID not in (*factors, response, block):
+        ids = data.loc[kept, RUN_ID]
+        num = pd.to_numeric(ids, errors="coerce")
+        if ids.notna().all() and ids.is_unique:
+            if num.notna().all() and (num == np.round(num)).all():
+                return pd.Index(num.astype(np.int64).to_numpy())
+            return pd.Index(ids.astype(str).to_numpy())
+    return kept

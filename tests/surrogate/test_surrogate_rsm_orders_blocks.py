@@ -254,3 +254,24 @@ def test_identical_runs_count_once_and_real_replicates_stay():
     d2 = pd.concat([_frame(B1, "B1"), _frame(B2, "B2")], ignore_index=True)
     rs = surrogate.fit(d2, ["Time", "Temp"], "Yield", coding=CODING, block="Block")
     assert rs.stats["n"] == 14 and "collapsed_replicates" not in rs.stats
+
+
+def test_diagnostics_name_the_run_id_not_the_row_position():
+    """Issue 12 item 8: "Cook's distance 0.888 (run 2)" named a 0-based row; it must be results.csv's run_id."""
+    from surrogate_cases import HOBM_CODING, face_centred_ccd, hobm_effort
+
+    d = face_centred_ccd(HOBM_CODING, centre=1)
+    d["peak_force"] = hobm_effort(d.friction, d.mass, d.acceleration)
+    d.loc[3, "peak_force"] += 25.0  # one outlier: the largest Cook's distance is this run's
+    names = list(HOBM_CODING)
+    plain = surrogate.fit(d, names, "peak_force", coding=HOBM_CODING)
+    # results.csv numbers runs from 1 and a failed run is left out: ids are not positions
+    d.insert(0, "run_id", np.arange(1, len(d) + 1) + 100)
+    rs = surrogate.fit(d.drop(index=[0]), names, "peak_force", coding=HOBM_CODING)
+    assert plain.influence["cooks_d"].idxmax() == 3
+    assert rs.influence["cooks_d"].idxmax() == 104
+    assert list(rs.influence.index) == list(range(102, 102 + len(d) - 1))
+    assert "Cook's distance" in rs.summary() and "(run 104)" in rs.summary()
+    from surrogate._persistence import from_dict
+
+    assert list(from_dict(rs.to_dict()).influence.index) == list(rs.influence.index)
