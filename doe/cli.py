@@ -27,6 +27,7 @@ COMMANDS: dict[str, str] = {
     "report": "report",
     "workspace": "workspace",
     "init": "init",
+    "augment": "augment",
 }
 
 

@@ -440,6 +440,8 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     results = _results_table(plan.natural, factors, study.responses, keys, stored)
     if "block" in plan.table.columns:  # a blocked design: the fit's block column
         results.insert(1 + len(factors), "block", plan.table["block"].to_numpy())
+    if "augment" in plan.table.columns:  # doe augment: what added each run (doe.augment)
+        results["augment"] = plan.table["augment"].to_numpy()
     files.append(write_csv(results, out / "results.csv"))
     failed = [{"run_id": int(r.run_id), "reason": r.reason}
               for r in results.itertuples() if r.status != "done"]

@@ -290,6 +290,9 @@ def design_text(sf) -> str:
         parts.append(f"levels {d['levels']}")
     if d.get("criterion"):
         parts.append(f"criterion {d['criterion']}")
+    for a in d.get("augment") or ():  # doe augment: what was added, with its run_id range
+        runs = a.get("runs") or ["?", "?"]
+        parts.append(f"augmented by {a.get('add')} (runs {runs[0]}-{runs[1]})")
     n = len(sf.design) if sf.design is not None else None
     if n is not None:
         parts.append(f"{n} runs")

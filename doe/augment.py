@@ -1,0 +1,326 @@
+"""Augmenting a finished study: new design runs in the same folder (``doe augment``).
+
+A finished folder's design grows by runs that pyDOE3 or a documented rule
+builds from the design as it stands (coded units, :mod:`doe.design`):
+
+``axial``
+    The 2k axial points (+-alpha on each axis) that make a two-level factorial
+    a central composite design (pyDOE3 ``star``). The design must be a two-level
+    factorial (every run at +-1, or a centre point, and all 2^k corners present).
+    ``alpha`` is ``"rotatable"`` (default: (n_f)^(1/4) with n_f the 2^k corners,
+    pyDOE3's rule), ``"faced"`` (1) or a number > 0.
+``foldover``
+    pyDOE3 ``fold`` of the design's two-level runs (every factor at +-1): each
+    sign reversed. Folded runs already in the design are not added again; a
+    full factorial is its own foldover and is refused.
+``center`` or ``center:N``
+    N centre points (default 1; a deterministic simulator repeats the centre
+    exactly, so the store simulates it once and the fit counts it once).
+``lhs:N``
+    A Latin hypercube of N runs over the coded box [-1, 1]^k (pyDOE3 ``lhs``),
+    seeded by ``numpy.random.SeedSequence([seed, 0xA06, i])``: ``seed`` the
+    study's, ``i`` the augmentation's position (1 for the first).
+
+Runs are numbered on from the last run of the folder: ``design.csv`` and
+``results.csv`` gain a column ``augment`` naming what added each run
+(``design`` for the study's own runs). The augmentations are part of the
+study as recorded (``study.json``'s ``design.augment``: each one's rule, its
+resolved parameters and its ``run_id`` range) and of the study hash, so a
+later ``doe run`` of the plain study in the folder removes the augmented
+outputs and the store keeps every simulated run for reuse. Only the new runs
+are simulated (the store holds the rest), the surrogate is fitted again on the
+whole design and the report rebuilt.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from doe.designs._base import DesignSpec
+from doe.errors import HobmError
+
+#: The augmentations ``--add`` takes.
+RULES = ("axial", "foldover", "center", "lhs")
+#: Offset of the LHS augmentation's seed sequence (after the study seed).
+LHS_SEED_OFFSET = 0xA06
+#: Column of design.csv / results.csv naming what added each run.
+COLUMN = "augment"
+#: Decimals coded values are compared at (a folded run already in the design).
+_DECIMALS = 9
+
+
+class AugmentError(HobmError):
+    """An augmentation that cannot be built for this folder or design."""
+
+
+@dataclass(frozen=True)
+class AugmentedDesign(DesignSpec):
+    """A study's ``[design]`` plus the augmentations added to it (in order).
+
+    ``type`` and ``options`` are the study's own design (made by its plug-in);
+    ``augment`` holds one dict per augmentation: ``add`` (the rule), its
+    resolved parameters and ``runs`` (first and last ``run_id``).
+    """
+
+    augment: tuple = ()
+
+    def record(self) -> dict[str, Any]:
+        return {**super().record(), "augment": [dict(a) for a in self.augment]}
+
+
+def parse_add(text: str, alpha=None) -> dict[str, Any]:
+    """``--add`` (and ``--alpha``) as an augmentation record without its run range.
+
+    Raises
+    ------
+    AugmentError
+        An unknown rule or a bad count or alpha.
+    """
+    rule, _, arg = str(text).strip().partition(":")
+    if rule not in RULES:
+        raise AugmentError(f"--add: found {text!r}; allowed: axial, foldover, center[:N], lhs:N")
+    if alpha is not None and rule != "axial":
+        raise AugmentError(f"--alpha: only --add axial takes an alpha, found --add {text}")
+    if rule in ("axial", "foldover"):
+        if arg:
+            raise AugmentError(f"--add: {rule} takes no count, found {text!r}")
+        if rule == "foldover":
+            return {"add": "foldover"}
+        return {"add": "axial", "alpha": _alpha(alpha)}
+    if not arg and rule == "center":
+        return {"add": "center", "n": 1}
+    try:
+        n = int(arg)
+    except ValueError:
+        n = 0
+    if n < 1 or str(n) != arg.strip():
+        raise AugmentError(f"--add: {rule}:N needs a whole number N >= 1, found {text!r}")
+    return {"add": rule, "n": n}
+
+
+def _alpha(alpha):
+    if alpha is None or alpha == "rotatable":
+        return "rotatable"
+    if alpha == "faced":
+        return "faced"
+    try:
+        a = float(alpha)
+    except (TypeError, ValueError):
+        a = math.nan
+    if not (math.isfinite(a) and a > 0):
+        raise AugmentError(f"--alpha: found {alpha!r}; allowed: rotatable, faced or a number > 0")
+    return a
+
+
+def new_runs(aug: dict, coded: np.ndarray, seed: int, position: int) -> tuple[np.ndarray, dict]:
+    """Coded rows an augmentation adds to the design ``coded`` and its resolved record.
+
+    Parameters
+    ----------
+    aug : dict
+        :func:`parse_add`'s record.
+    coded : ndarray of shape (n_runs, k)
+        The design so far, coded units.
+    seed : int
+        The study seed.
+    position : int
+        The augmentation's place in the folder's sequence (1 for the first).
+
+    Returns
+    -------
+    rows : ndarray of shape (n_new, k)
+    record : dict
+        ``aug`` with what was resolved (alpha as a number).
+    """
+    import pyDOE3
+
+    coded = np.asarray(coded, dtype=float)
+    k = coded.shape[1]
+    rule = aug["add"]
+    if rule == "axial":
+        _check_two_level_factorial(coded)
+        a = aug["alpha"]
+        if isinstance(a, str):
+            # pyDOE3's rules: rotatable (2^k)^(1/4), faced 1
+            rows, value = pyDOE3.doe_star.star(k, alpha=a)
+        else:
+            rows, _ = pyDOE3.doe_star.star(k, alpha="faced")
+            rows, value = rows * a, a
+        return np.asarray(rows, dtype=float), {**aug, "alpha": float(value)}
+    if rule == "foldover":
+        two = coded[np.all(np.abs(coded) == 1.0, axis=1)]
+        if not len(two):
+            raise AugmentError("--add foldover: the design has no two-level runs (every factor at "
+                               "low or high) to fold")
+        if any(len(np.unique(two[:, j])) != 2 for j in range(k)):
+            raise AugmentError("--add foldover: pyDOE3's fold needs both levels of every factor "
+                               "among the two-level runs")
+        folded = pyDOE3.fold(two)[len(two):]
+        seen = {tuple(r) for r in np.round(coded, _DECIMALS)}
+        rows, keep = [], set()
+        for r in folded:
+            t = tuple(np.round(r, _DECIMALS))
+            if t not in seen and t not in keep:
+                keep.add(t)
+                rows.append(r)
+        if not rows:
+            raise AugmentError("--add foldover: every folded run is already in the design "
+                               "(a full factorial is its own foldover)")
+        return np.asarray(rows, dtype=float), dict(aug)
+    if rule == "center":
+        return np.zeros((aug["n"], k)), dict(aug)
+    # lhs:N over the coded box, its own seed sequence per augmentation
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), LHS_SEED_OFFSET, int(position)]))
+    unit = pyDOE3.lhs(k, samples=aug["n"], seed=rng)
+    return 2.0 * np.asarray(unit, dtype=float) - 1.0, {**aug, "seed": [int(seed), LHS_SEED_OFFSET, int(position)]}
+
+
+def _check_two_level_factorial(coded: np.ndarray) -> None:
+    """Refuse a design that is not a two-level factorial (its other runs must be centre points)."""
+    k = coded.shape[1]
+    corner = np.all(np.isclose(np.abs(coded), 1.0), axis=1)
+    centre = np.all(np.isclose(coded, 0.0), axis=1)
+    unique = {tuple(np.sign(r).astype(int)) for r in coded[corner]}
+    if not np.all(corner | centre) or len(unique) != 2**k:
+        raise AugmentError(
+            "--add axial: the design is not a two-level factorial (every run at low or high, "
+            f"all {2**k} corners, or a centre point); axial points complete only such a design into a CCD")
+
+
+def _coded_of(table: pd.DataFrame, factors) -> np.ndarray:
+    return table[[f"{f.name}_coded" for f in factors]].to_numpy(dtype=float)
+
+
+def augmented_plan(plan, history: list[dict], model: str | None = None):
+    """The study's plan with the augmentations of ``history`` added (nothing written).
+
+    ``history`` are records as :func:`new_runs` returns them (``runs`` is set
+    here); ``model`` replaces ``[analysis] model`` (the order fitted to the
+    augmented design). Returns the new :class:`doe.runner.Plan` and the completed records.
+    """
+    from doe.design import check_domain, design_table, to_natural
+    from doe.runner import Plan
+
+    study = plan.study
+    factors = study.factors
+    coded = plan.coded.to_numpy(dtype=float)
+    labels = ["design"] * len(coded)
+    done = []
+    for i, aug in enumerate(history, 1):
+        base = {k: v for k, v in aug.items() if k not in ("runs", "seed")}
+        if base.get("add") == "axial":
+            base["alpha"] = aug["alpha"] if aug.get("alpha") in (None, "rotatable", "faced") else float(aug["alpha"])
+        rows, rec = new_runs(base, coded, study.seed, i)
+        rec["runs"] = [len(coded) + 1, len(coded) + len(rows)]
+        coded = np.vstack([coded, rows]) + 0.0
+        labels += [_label(rec)] * len(rows)
+        done.append(rec)
+    coded_df = pd.DataFrame(coded, columns=study.factor_names)
+    natural = to_natural(coded_df, factors)
+    check_domain(natural, factors, plan.backend.parameters, None, study.path)
+    table = design_table(coded_df, factors, None)
+    table[COLUMN] = labels
+    spec = AugmentedDesign(study.design.type, dict(study.design.options), tuple(done)) if done else study.design
+    aug_study = dataclasses.replace(study, design=spec)
+    if model is not None and model != study.analysis.model:
+        aug_study = dataclasses.replace(aug_study, analysis=dataclasses.replace(study.analysis, model=model))
+    return Plan(aug_study, plan.backend, plan.prepared, plan.fingerprint, coded_df, natural, table), done
+
+
+def _label(rec: dict) -> str:
+    if rec["add"] in ("center", "lhs"):
+        return f"{rec['add']}:{rec['n']}"
+    return rec["add"]
+
+
+def _history(info: dict) -> list[dict]:
+    design = (info.get("study") or {}).get("design") or {}
+    return [dict(a) for a in design.get("augment") or []]
+
+
+def augment_folder(folder, add: str, alpha=None, study=None, model: str | None = None,
+                   workers: int | None = None, progress=None, report: bool = True):
+    """Add runs to a finished study folder, simulate only them, refit and rebuild the report.
+
+    Parameters
+    ----------
+    folder : str or Path
+        A folder written by ``doe run`` (``study.json``, ``design.csv``, the store).
+    add : str
+        ``"axial"``, ``"foldover"``, ``"center"``, ``"center:N"`` or ``"lhs:N"``.
+    alpha : str or float, optional
+        ``--add axial`` only: ``"rotatable"`` (default), ``"faced"`` or a number.
+    study : str or Path, optional
+        The study file (default: the one ``study.json`` names); it must be the
+        study the folder was run with.
+    model : {"quadratic", "first-order", "interaction"}, optional
+        The model order fitted to the augmented design (default: the folder's);
+        e.g. ``"quadratic"`` once axial points complete a factorial.
+    workers : int, optional
+        Simulation threads (default: the study's).
+    progress : callable, optional
+        :func:`doe.runner.run_campaign`'s progress callback.
+    report : bool
+        Draw the maps and rebuild the report (what ``doe run`` does after the campaign).
+
+    Returns
+    -------
+    RunSummary
+
+    Raises
+    ------
+    HobmError
+        One line, before anything is written: not a finished folder, a study
+        that differs from the folder's, a design the augmentation does not fit,
+        new runs outside the physical domain.
+    """
+    from doe.runner import prepare_design, run_campaign
+
+    folder = Path(folder)
+    aug = parse_add(add, alpha)
+    info_path = folder / "study.json"
+    try:
+        info = json.loads(info_path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise AugmentError(f"{info_path}: not found; augment a folder written by `doe run`") from None
+    except (OSError, ValueError) as exc:
+        raise AugmentError(f"{info_path}: cannot be read ({exc})") from None
+    if not (folder / "runs.sqlite").is_file():
+        raise AugmentError(f"{folder / 'runs.sqlite'}: not found; augment a folder written by `doe run`")
+    path = Path(study) if study is not None else Path(str((info.get("study") or {}).get("path", "")))
+    if not path.is_file():
+        raise AugmentError(f"{info_path}: the study file {str(path)!r} it names is not found; "
+                           "give it with --study")
+    plan = prepare_design(path)
+    if "block" in plan.table.columns:
+        raise AugmentError(f"{path}: [design] blocks: augmenting a blocked design is not supported "
+                           "(the new runs would need a block of their own)")
+    from doe.study import MODEL_ORDERS
+
+    if model is not None and model not in MODEL_ORDERS:
+        raise AugmentError(f"--model: found {model!r}; allowed: {', '.join(MODEL_ORDERS)}")
+    history = _history(info)
+    was = ((info.get("study") or {}).get("analysis") or {}).get("model")
+    old, _ = augmented_plan(plan, history, was)
+    if old.study.hash(plan.fingerprint) != info.get("study_hash"):
+        raise AugmentError(f"{path}: not the study {folder} was run with (its hash differs from "
+                           f"{info_path}'s study_hash); run it first, or give the right one with --study")
+    new, _ = augmented_plan(plan, history + [aug], model if model is not None else was)
+    kw = {} if workers is None else {"workers": workers}
+    if report:
+        from doe.pipeline import _maps_and_report
+
+        kw["then"] = _maps_and_report
+    return run_campaign(new, out=folder, progress=progress, **kw)
+
+
+__all__ = ["AugmentError", "AugmentedDesign", "augment_folder", "augmented_plan", "new_runs",
+           "parse_add", "RULES", "COLUMN", "LHS_SEED_OFFSET"]
