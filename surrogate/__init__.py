@@ -18,6 +18,7 @@ from surrogate.base import GRID_LEVELS, Question, Surrogate, SurrogateInfo
 from surrogate.gp import GaussianProcessSurrogate
 from surrogate.inversion import STATUS_TEXT, LimitResult, OptimumResult, WindowResult
 from surrogate.kinds import KINDS, fit
+from surrogate.multi import Constraint, Desirability, constrained_limit, desirability, overlay
 from surrogate.surface import ADEQUACY_THRESHOLDS, QuadraticFit, ResponseSurface
 
 __all__ = [
@@ -38,4 +39,9 @@ __all__ = [
     "GRID_LEVELS",
     "FORMAT_NAME",
     "FORMAT_VERSION",
+    "overlay",
+    "constrained_limit",
+    "desirability",
+    "Constraint",
+    "Desirability",
 ]
