@@ -546,6 +546,7 @@ def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_h
         rs.limit_check = checks
         files.append(write_csv(pd.DataFrame(checks), out / "limit_check.csv"))
     phases["limit_check"] = time.perf_counter() - t
+    files.extend(_fit_other_responses(plan, done, validation, study_hash, out))
     if study.refine is None:
         with atomic_path(out / "surrogate.json") as tmp:
             rs.save(tmp)
@@ -572,3 +573,32 @@ def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_h
                  f"{len(res.limits)} grid points after {res.rounds.refine_runs.iloc[-1]} new runs")
     phases["refine"] = time.perf_counter() - t
     return res.surrogate, files
+
+
+def _fit_other_responses(plan: Plan, done: pd.DataFrame, validation, study_hash: str, out: Path) -> list:
+    """``surrogate_<response>.json`` for each response ``[[constraints]]`` / ``[[desirability]]`` name.
+
+    Fitted like the primary surrogate (same coding, model order and blocks);
+    the report's several-responses section loads them (``surrogate*.json``).
+    """
+    import surrogate
+
+    study = plan.study
+    wanted = [c["response"] for c in (*study.constraints, *study.desirability)]
+    files = []
+    for r in dict.fromkeys(wanted):
+        if r == study.analysis.response:
+            continue
+        rs = surrogate.fit(done, study.factor_names, r,
+                           coding={f.name: (f.low, f.high) for f in study.factors},
+                           units={f.name: f.units for f in study.factors},
+                           response_unit=plan.backend.responses.get(r, ""),
+                           study_hash=study_hash, model=study.analysis.model,
+                           **({"block": "block"} if "block" in done.columns else {}))
+        if validation is not None:
+            rs.validate(validation[validation.status == "done"])
+        path = safe_child(out, f"surrogate_{r}", ".json")
+        with atomic_path(path) as tmp:
+            rs.save(tmp)
+        files.append(path)
+    return files

@@ -202,6 +202,10 @@ class Study:
     analysis: Analysis
     execution: Execution = field(default_factory=Execution)
     refine: Refine | None = None
+    #: ``[[constraints]]``: dicts ``response``, ``op`` ("<=" / ">="), ``value`` [response unit]
+    constraints: tuple = ()
+    #: ``[[desirability]]``: dicts of :class:`surrogate.multi.Desirability`'s fields
+    desirability: tuple = ()
 
     @property
     def factor_names(self) -> list[str]:
@@ -222,6 +226,11 @@ class Study:
         d["path"] = str(self.path)
         d["output"] = str(self.output)
         d["limit_checks"] = [dict(p) for p in self.analysis.limit_checks]
+        for key in ("constraints", "desirability"):  # absent: hashed as before the tables existed
+            if not d[key]:
+                d.pop(key)
+            else:
+                d[key] = [dict(c) for c in d[key]]
         if self.refine is None:
             d.pop("refine")  # a study without [refine] hashes as before the table existed
         else:
@@ -325,7 +334,8 @@ def load_study(path, backend=None) -> Study:
             raise StudyError(path, None, f"TOML syntax error: {exc}") from None
 
     top = _Table(path, "", raw, ("study", "factors", "design", "model", "trajectory",
-                                 "responses", "analysis", "execution", "refine"))
+                                 "responses", "analysis", "execution", "refine", "constraints",
+                                 "desirability"))
     st = _Table(path, "study", top.required("study"),
                 ("name", "description", "seed", "output", "model"))
     name = st.str("name", required=True)
@@ -420,7 +430,11 @@ def load_study(path, backend=None) -> Study:
 
     response = check_against_model(path, backend, factors, fixed, sections, responses, response)
 
+    listed = tuple(responses) or (response,)
+    constraints = _constraints(path, top.data.get("constraints", []), listed)
+    desirability = _desirability(path, top.data.get("desirability", []), listed)
     return Study(
+        constraints=constraints, desirability=desirability,
         path=path, name=name, description=description, seed=seed, output=output,
         model=model, factors=tuple(factors), design=design, fixed=fixed,
         responses=tuple(responses) or (response,),
@@ -430,6 +444,65 @@ def load_study(path, backend=None) -> Study:
         execution=execution,
         refine=_refine(path, top, factors, solve, fit),
     )
+
+
+def _array_of_tables(path: Path, name: str, raw: Any) -> list:
+    if not isinstance(raw, list):
+        raise StudyError(path, name, f"expected an array of tables [[{name}]], found {_kind(raw)} {raw!r}")
+    return raw
+
+
+def _response_of(t: _Table, responses: tuple) -> str:
+    r = t.str("response", required=True)
+    if r not in responses:
+        raise t.error("response", f"found {r!r}; must be one of the [[responses]]: "
+                                  f"{', '.join(repr(x) for x in responses)}")
+    return r
+
+
+def _constraints(path: Path, raw: Any, responses: tuple) -> tuple:
+    """``[[constraints]]``: response, op (``<=`` or ``>=``), value (the overlay and the constrained limits)."""
+    out = []
+    for i, c in enumerate(_array_of_tables(path, "constraints", raw)):
+        t = _Table(path, f"constraints[{i}]", c, ("response", "op", "value"))
+        r = _response_of(t, responses)
+        op = t.str("op", required=True)
+        if op not in ("<=", ">="):
+            raise t.error("op", f"found {op!r}; allowed: '<=', '>='")
+        out.append({"response": r, "op": op, "value": t.number("value", required=True)})
+    return tuple(out)
+
+
+def _desirability(path: Path, raw: Any, responses: tuple) -> tuple:
+    """``[[desirability]]``: response, goal, low, high, target (goal "target"), weight, importance."""
+    out = []
+    seen = set()
+    for i, c in enumerate(_array_of_tables(path, "desirability", raw)):
+        t = _Table(path, f"desirability[{i}]", c,
+                   ("response", "goal", "low", "high", "target", "weight", "importance"))
+        r = _response_of(t, responses)
+        if r in seen:
+            raise t.error("response", f"{r!r} has a desirability already; give one per response")
+        seen.add(r)
+        goal = t.choice("goal", ("maximize", "minimize", "target"), None)
+        if goal is None:
+            raise t.error("goal", "missing required key; allowed: 'maximize', 'minimize', 'target'")
+        low, high = t.number("low", required=True), t.number("high", required=True)
+        if not low < high:
+            raise t.error("high", f"found low = {low:g}, high = {high:g}; need low < high")
+        target = t.number("target", None)
+        if goal == "target":
+            if target is None or not low < target < high:
+                raise t.error("target", f"goal 'target' needs low < target < high, found {target!r}")
+        elif target is not None:
+            raise t.error("target", f"a target is only for goal 'target', found goal {goal!r}")
+        weight, importance = t.number("weight", 1.0), t.number("importance", 1.0)
+        for k, v in (("weight", weight), ("importance", importance)):
+            if not v > 0:
+                raise t.error(k, f"expected a number > 0, found {v:g}")
+        out.append({"response": r, "goal": goal, "low": low, "high": high, "target": target,
+                    "weight": weight, "importance": importance})
+    return tuple(out)
 
 
 def _execution(path: Path, raw: Any) -> Execution:

@@ -489,6 +489,9 @@ def render(sf: StudyFolder, drawn: list | None = None) -> str:
         sec.parts.append(profiler_html(sf.surrogate, sf.target, r.solve, r.side, sf.design))
         surface_section(page, sf, units)
         diagnostics_section(page, sf, units)
+        from doe.report.sections_multi import multi_section
+
+        multi_section(page, sf, units)  # [[constraints]], [[desirability]]
     if sf.has_traces:
         oscillation_section(page, sf, units)
     if sf.has_coupled:
