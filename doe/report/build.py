@@ -329,6 +329,9 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
         sec.parts.append(p(str(note)))
     sec.parts.append("<h3>Canonical analysis</h3>")
     sec.parts.append(cond.canonical_html(rs.canonical, rs.factors, units))
+    from doe.report.sections_rsm import rsm_tables
+
+    rsm_tables(sec, rs, units)  # sequential ANOVA; steepest paths when the optimum is on the edge
     if rs.validation:
         sec.parts.append("<h3>Validation on held-out runs</h3>")
         sec.parts.append(cond.validation_table(dict(rs.validation)))

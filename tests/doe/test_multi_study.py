@@ -80,3 +80,34 @@ def test_campaign_fits_each_response_and_the_report_shows_the_constraints(write_
            rs2.limit("acceleration", target=0.012, friction=4.0, mass=50.0).value]
     np.testing.assert_allclose(t.limit.iloc[:2], own, rtol=0, atol=1e-7)
     assert t.limit.iloc[-1] == pytest.approx(min(own), abs=1e-7)
+
+
+def test_report_shows_the_sequential_anova_and_steepest_paths_where_they_help():
+    import itertools
+
+    import numpy as np
+    import pandas as pd
+
+    import surrogate
+    from doe.report.sections_rsm import PATH_DIST, rsm_tables
+
+    class Sec:
+        def __init__(self):
+            self.parts = []
+
+    pts = np.array(list(itertools.product([-1.0, 0.0, 1.0], repeat=2)))
+    d = pd.DataFrame(pts, columns=["a", "b"]).assign(y=lambda t: 3 * t.a - 4 * t.b + 0.1 * t.a * t.b)
+    fo = surrogate.fit(d, ["a", "b"], "y", coding={"a": (-1, 1), "b": (-1, 1)}, model="first-order")
+    sec = Sec()
+    rsm_tables(sec, fo, {})
+    html = "".join(sec.parts)
+    assert 'id="anova-sequential"' in html and 'id="steepest-ascent"' in html
+    # first-order: the path is the straight line d b/|b| = d (0.6, -0.8) in coded units
+    path = fo.steepest(dist=list(PATH_DIST))
+    np.testing.assert_allclose(path["a_coded"], 0.6 * np.array(PATH_DIST), atol=1e-12)
+    # a quadratic with its stationary point inside the region: no path tables
+    q = surrogate.fit(d.assign(y=-(d.a ** 2) - d.b ** 2 + 0.1 * d.a), ["a", "b"], "y",
+                      coding={"a": (-1, 1), "b": (-1, 1)})
+    sec = Sec()
+    rsm_tables(sec, q, {})
+    assert "steepest" not in "".join(sec.parts)
