@@ -345,6 +345,9 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
         sec.parts.append(p(str(note)))
     sec.parts.append("<h3>Canonical analysis</h3>")
     sec.parts.append(cond.canonical_html(rs.canonical, rs.factors, units))
+    from doe.report.sections_rsm import rsm_tables
+
+    rsm_tables(sec, rs, units)  # sequential ANOVA; steepest paths when the optimum is on the edge
     if rs.validation:
         sec.parts.append("<h3>Validation on held-out runs</h3>")
         sec.parts.append(cond.validation_table(dict(rs.validation)))
@@ -505,6 +508,9 @@ def render(sf: StudyFolder, drawn: list | None = None) -> str:
         sec.parts.append(profiler_html(sf.surrogate, sf.target, r.solve, r.side, sf.design))
         surface_section(page, sf, units)
         diagnostics_section(page, sf, units)
+        from doe.report.sections_multi import multi_section
+
+        multi_section(page, sf, units)  # [[constraints]], [[desirability]]
     if sf.has_traces:
         oscillation_section(page, sf, units)
     if sf.has_coupled:
