@@ -75,6 +75,13 @@ CLI_SUR = "tests/surrogate/test_surrogate_cli.py"
 OPTIONS = "tests/surrogate/test_surrogate_fit_options.py"
 PERSIST = "tests/surrogate/test_surrogate_persistence.py"
 TABLES = "tests/report/test_report_tables.py"
+KINDS = "tests/surrogate/test_surrogate_kinds.py"
+GP = "tests/surrogate/test_gp_closed_form.py"
+RSM = "tests/surrogate/test_surrogate_rsm_orders_blocks.py"
+CANON = "tests/surrogate/test_surrogate_canonical_paths.py"
+TRUE_LIMIT = "tests/refine/test_true_limit.py"
+REFINE = "tests/refine/test_refine.py"
+HARD = "tests/hardening/"
 REPORT_CCD = "tests/report/test_report_ccd.py"
 REPORT_OSC = "tests/report/test_report_oscillation.py"
 CAMPAIGN = "tests/doe/test_campaign.py"
@@ -98,10 +105,15 @@ FAULTS: list[Fault] = [
       "sa[i2:i3] = -a", "sa[i2:i3] = -0.5 * a",
       (TRAJ,), "the runner's fast path would brake at half the rate: every effort wrong in the deceleration",
       fast=True, issue=True),
-    F("cable-fingerprint-omits-fixed", "store", "sim_backend/cable_lift.py",
+    F("cable-fingerprint-omits-fixed", "store", "sim_backend/model.py",
       "        digest.update(json.dumps(resolved, sort_keys=True).encode())\n", "",
-      (STALE,), "a study changed in [model] or [trajectory] would reuse stale runs of the real cable lift",
+      (STALE,), "the fingerprint both real models share would omit the fixed parameters: a study changed "
+      "in [model] or [trajectory] would reuse stale runs of the cable lift and the coupled model",
       fast=True, issue=True),
+    F("fingerprint-omits-sources", "store", "sim_backend/model.py",
+      "            digest.update(Path(source).read_bytes())\n", "            pass\n",
+      (f"{STALE}::test_every_model_file_enters_the_fingerprint",),
+      "an edited MJCF model file would reuse the runs simulated with the old one"),
     F("gravity-sign-in-force-law", "physics", "sim_backend/cable_lift.py",
       "    acc -= g\n", "    acc += g\n",
       (SIM,), "F = m (a + g) - T: the weight would add to the cable's lift instead of cancelling it", issue=True),
@@ -157,9 +169,11 @@ FAULTS: list[Fault] = [
       "tau[k] = tau_lm[k] + jl[k].T @ force[k]", "tau[k] = tau_lm[k] - jl[k].T @ force[k]",
       (COUPLED_DOCS,), "the HOBM's load would be subtracted from the LWR's torques (paper Fig. 9)",
       fast=True, issue=True),
-    F("coupled-fingerprint-omits-fixed", "store", "sim_backend/coupled.py",
-      "        digest.update(json.dumps(resolved, sort_keys=True).encode())\n", "",
-      (STALE,), "a coupled study changed in [model] or [trajectory] would reuse stale runs"),
+    F("coupled-fingerprint-omits-hobm-mjcf", "store", "sim_backend/coupled.py",
+      "sources = (lwr.LWR_XML, HOBM_XML)", "sources = (lwr.LWR_XML,)",
+      (f"{STALE}::test_every_model_file_enters_the_fingerprint",),
+      "the coupled model's fingerprint would leave out the HOBM's MJCF file: an edited telescopic HOBM "
+      "would reuse the coupled runs simulated with the old one"),
     F("coupled-blend-acceleration", "physics", "sim_backend/coupled.py",
       "alpha = omega / tau\n", "alpha = 0.5 * omega / tau\n",
       (COUPLED,), "the paper's blended ramp would not reach its cruise rate: every torque wrong"),
@@ -172,21 +186,20 @@ FAULTS: list[Fault] = [
       "f.center + x * f.half_range", "f.center - x * f.half_range",
       (DESIGN,), "design.csv's natural and coded columns would contradict each other at axial and LHS points",
       fast=True, issue=True),
-    F("rotatable-alpha-square-root", "designs", "doe/design.py",
+    F("rotatable-alpha-square-root", "designs", "doe/designs/ccd.py",
       "return float((2.0**k) ** 0.25)", "return float((2.0**k) ** 0.5)",
       (DESIGN,), "a 'rotatable' CCD would not be rotatable (alpha 2.83 instead of 1.68 for k = 3)", issue=True),
-    F("orthogonal-alpha-formula", "designs", "doe/design.py",
+    F("orthogonal-alpha-formula", "designs", "doe/designs/ccd.py",
       "k * (1 + na0 / (2.0 * k))", "k * (1 + na0 / k)",
       (DESIGN,), "alpha = 'orthogonal' would not give orthogonal blocking"),
-    F("numeric-alpha-not-applied", "designs", "doe/design.py",
-      "m[axial] = np.sign(m[axial]) * spec.alpha", "m[axial] = np.sign(m[axial]) * 1.5",
+    F("numeric-alpha-not-applied", "designs", "doe/designs/ccd.py",
+      "m[axial] = np.sign(m[axial]) * alpha", "m[axial] = np.sign(m[axial]) * 1.5",
       (DESIGN,), "a numeric alpha in the study would be ignored"),
-    F("full-factorial-levels", "designs", "doe/design.py",
-      'm = -1.0 + 2.0 * idx / (np.asarray(spec.levels, dtype=float) - 1.0)',
-      'm = -1.0 + 2.0 * idx / np.asarray(spec.levels, dtype=float)',
+    F("full-factorial-levels", "designs", "doe/designs/full_factorial.py",
+      "2.0 * idx / (np.asarray(levels, dtype=float) - 1.0)", "2.0 * idx / np.asarray(levels, dtype=float)",
       (DESIGN,), "full-factorial levels would not reach the high end of the range"),
-    F("lhs-not-centred", "designs", "doe/design.py",
-      "        m = 2.0 * unit - 1.0\n", "        m = unit\n",
+    F("lhs-not-centred", "designs", "doe/designs/lhs.py",
+      "    return 2.0 * unit - 1.0\n", "    return unit\n",
       (DESIGN,), "an LHS design would cover only the upper half of each range", issue=True),
     F("coded-column-is-natural", "designs", "doe/design.py",
       'table[f"{f.name}_coded"] = coded[f.name].to_numpy()', 'table[f"{f.name}_coded"] = natural[f.name].to_numpy()',
@@ -197,12 +210,17 @@ FAULTS: list[Fault] = [
     F("validation-seed-ignored", "designs", "doe/design.py",
       "seed=np.random.default_rng([seed, 0x5A11D])", "seed=np.random.default_rng([0, 0x5A11D])",
       (DESIGN,), "the validation set would not follow the study seed"),
+    F("ccd-block-centres-in-axial-block", "designs", "doe/designs/ccd.py",
+      "[1] * (2**k + nf0) + [2] * (2 * k + na0)", "[1] * (2**k) + [2] * (2 * k + nf0 + na0)",
+      ("tests/doe/test_rsm_study.py::test_blocked_ccd_is_orthogonally_blocked",),
+      "a blocked CCD's factorial-block centre points would be labelled block 2: the fitted block "
+      "effect would be confounded with the centre"),
     # --------------------------------------------------------------- statistics
-    F("rmse-pct-halved", "statistics", "surrogate/surface.py",
+    F("rmse-pct-halved", "statistics", "surrogate/base.py",
       '"rmse_pct_of_range": 100.0 * rmse / span', '"rmse_pct_of_range": 50.0 * rmse / span',
       (ADEQ,), "the validation error would look half as large: an inadequate surface declared adequate",
       fast=True, issue=True),
-    F("max-error-threshold-doubled", "statistics", "surrogate/surface.py",
+    F("max-error-threshold-doubled", "statistics", "surrogate/base.py",
       'if v["max_abs_error_pct_of_range"] > th["validation_max_err_pct_max"]:',
       'if v["max_abs_error_pct_of_range"] > 2 * th["validation_max_err_pct_max"]:',
       (ADEQ,), "a surface with a 20 % held-out error would be called adequate"),
@@ -212,8 +230,9 @@ FAULTS: list[Fault] = [
     F("pred-r2-not-press", "statistics", "surrogate/_fit.py",
       '"pred_r2": 1.0 - press / sst', '"pred_r2": 1.0 - 0.5 * press / sst',
       (ADEQ,), "predicted R² would overstate how well the surface predicts new runs", issue=True),
-    F("response-range-of-mean", "statistics", "surrogate/_fit.py",
-      "response_range=(float(np.min(y)), float(np.max(y))),", "response_range=(float(np.min(y)), float(np.mean(y))),",
+    F("response-range-of-mean", "statistics", "surrogate/_data.py",
+      "response_range=(float(np.min(self.y)), float(np.max(self.y))),",
+      "response_range=(float(np.min(self.y)), float(np.mean(self.y))),",
       (ADEQ,), "validation errors would be given as a percentage of the wrong range"),
     F("canonical-interaction-not-halved", "statistics", "surrogate/_fit.py",
       "B[nz[0], nz[1]] = B[nz[1], nz[0]] = coef / 2.0", "B[nz[0], nz[1]] = B[nz[1], nz[0]] = coef",
@@ -222,17 +241,37 @@ FAULTS: list[Fault] = [
       "return (np.asarray(z, dtype=float) - 0.5 * (low + high)) / (0.5 * (high - low))",
       "return (np.asarray(z, dtype=float) - low) / (0.5 * (high - low))",
       (TEXTBOOK,), "the surrogate's coded units would be off: coefficients no longer Montgomery's"),
-    F("validation-r2-about-zero", "statistics", "surrogate/surface.py",
+    F("validation-r2-about-zero", "statistics", "surrogate/base.py",
       "sst = float(np.sum((y - y.mean()) ** 2))", "sst = float(np.sum(y ** 2))",
       (ADEQ,), "the out-of-sample R² would be about zero instead of the held-out mean"),
     F("interval-uses-normal-quantile", "statistics", "surrogate/surface.py",
       "half = stats.t.ppf(0.5 + 0.5 * level, self.df_resid) * np.sqrt(var)",
       "half = stats.norm.ppf(0.5 + 0.5 * level) * np.sqrt(var)",
       (TEXTBOOK,), "confidence and prediction intervals would be too narrow for few residual degrees of freedom"),
+    F("sequential-anova-not-sequential", "statistics", "surrogate/anova.py",
+      "ssr = _ssr(np.hstack(cols), eta)", "ssr = _ssr(np.hstack([cols[0], M]), eta)",
+      (f"{RSM}::test_unblocked_sequential_table_equals_rsm", f"{RSM}::test_blocked_sequential_anova_equals_rsm"),
+      "the sequential ANOVA's rows would not be the drop in residual SS as each group joins the "
+      "groups before it (rsm's anova table)"),
+    F("canonical-threshold-absolute", "statistics", "surrogate/canonical.py",
+      "threshold = DEFAULT_THRESHOLD_FRACTION * biggest", "threshold = DEFAULT_THRESHOLD_FRACTION",
+      (CANON,), "the default ridge threshold would be 0.1 in absolute units, not a tenth of the largest "
+      "|eigenvalue|: the stationary point would depend on the response's unit"),
+    F("gp-predictor-not-normalised", "statistics", "surrogate/gp.py",
+      "normalize_y=True,\n                                    optimizer=None",
+      "normalize_y=False,\n                                    optimizer=None",
+      (GP,), "the GP rebuilt from its stored state (every fit, every reload) would drop normalize_y: "
+      "its predictions and standard deviations would not be those of the fitted hyperparameters"),
+    F("gp-length-scale-full-range", "statistics", "surrogate/gp.py",
+      "l * 0.5 * (self._high[i] - self._low[i])", "l * (self._high[i] - self._low[i])",
+      (GP,), "the GP's natural length scales (summary, surrogate.json) would be twice the true ones: "
+      "coded units are half-ranges"),
+    F("gp-loo-times-diagonal", "statistics", "surrogate/gp.py",
+      "np.asarray(gpr.alpha_).ravel() / np.diag(kinv)", "np.asarray(gpr.alpha_).ravel() * np.diag(kinv)",
+      (GP,), "the GP's leave-one-out residuals and predicted R² (its adequacy verdict) would be wrong"),
     # ---------------------------------------------------------------- inversion
     F("limit-takes-smaller-root", "inversion", "surrogate/inversion.py",
-      "largest = np.where(_in_range(r2), r2, np.where(_in_range(r1), r1, np.nan))",
-      "largest = np.where(_in_range(r1), r1, np.where(_in_range(r2), r2, np.nan))",
+      "np.where(distinct, r2, np.nan)", "np.where(distinct, r1, np.nan)",
       (INV,), "the acceleration limit would be the smaller root: a limit too low (or too high when concave)",
       fast=True, issue=True),
     F("limit-target-ignored-sign", "inversion", "surrogate/surface.py",
@@ -242,7 +281,8 @@ FAULTS: list[Fault] = [
       'mirror = -1.0 if side == "lower" else 1.0', "mirror = 1.0",
       (INV,), "side = 'lower' (shortest motion time) would return the largest feasible value"),
     F("optimum-vertex-sign", "inversion", "surrogate/inversion.py",
-      "v = np.where(a > 0.0, -b / (2.0 * a), np.nan)", "v = np.where(a > 0.0, b / (2.0 * a), np.nan)",
+      "        v = np.where(a > 0.0, -b / (2.0 * a), np.nan)\n    v_in",
+      "        v = np.where(a > 0.0, b / (2.0 * a), np.nan)\n    v_in",
       (INV,), "the best friction would be the mirror image of the true one", issue=True),
     F("window-convex-upper-root", "inversion", "surrogate/inversion.py",
       "hi1 = np.where(m, np.where(np.isnan(r2), r1, r2), hi1)", "hi1 = np.where(m, r1, hi1)",
@@ -250,9 +290,39 @@ FAULTS: list[Fault] = [
     F("confidence-bound-quantile", "inversion", "surrogate/surface.py",
       "tq = stats.t.ppf(level, self.df_resid)", "tq = stats.t.ppf(1.0 - level, self.df_resid)",
       (INV,), "the 'conservative' limit would be optimistic"),
-    F("range-end-reported-as-centre", "inversion", "surrogate/surface.py",
+    F("range-end-reported-as-centre", "inversion", "surrogate/base.py",
       "return np.where(u == 1.0, self._high[k], z)", "return np.where(u == 1.0, 0.5 * (self._low[k] + self._high[k]), z)",
       (OPTIONS,), "an all-feasible limit would be reported at the centre of the range"),
+    F("quadratic-limit-last-crossing", "inversion", "surrogate/inversion.py",
+      "np.where(up_in, np.clip(up, -1.0, 1.0), 1.0)", "np.where(up_in & ~hi_ok, np.clip(up, -1.0, 1.0), 1.0)",
+      (f"{KINDS}::test_first_crossing_never_jumps_an_infeasible_band", INV),
+      "a limit would jump an infeasible band and report the far end of the range when the prediction "
+      "meets the target again there (the first-crossing rule)"),
+    F("scan-limit-last-crossing", "inversion", "surrogate/inversion.py",
+      "found = lo_ok & (first_bad < grid_n)", "found = lo_ok & (first_bad < grid_n) & ~ok[:, -1]",
+      (f"{KINDS}::test_first_crossing_never_jumps_an_infeasible_band",),
+      "the GP's limit would jump an infeasible band when the high end is feasible again"),
+    F("simulator-limit-last-crossing", "inversion", "doe/limits.py",
+      "            if v > 0.0:\n", "            if v > 0.0 and t == ts[-1]:\n",
+      (TRUE_LIMIT,), "the simulator's own limit (limit_check.csv, refinement's truth) would step over an "
+      "infeasible band and bracket a later crossing"),
+    F("simulator-hint-skips-scan", "inversion", "doe/limits.py",
+      "first = sorted({t for t in ts if t < tl} | {tl, tr})", "first = sorted({tl, tr})",
+      (TRUE_LIMIT,), "a hint past an infeasible band (the surrogate's limit) would be trusted without "
+      "scanning below it: the simulator's limit would be a later crossing"),
+    F("refine-trains-on-check-grid", "inversion", "doe/refine.py",
+      '    L = np.array([t["true_limit"] for t in truths])\n',
+      '    L = np.array([t["true_limit"] for t in truths])\n'
+      '    train = pd.concat([train, pd.DataFrame([{**p, an.solve: x, an.response: an.target} '
+      'for p, x in zip(check, L) if np.isfinite(x)])[names + [an.response]]], ignore_index=True)\n'
+      '    rs = fit(train)\n',
+      (f"{REFINE}::test_quadratic_misses_the_kinked_limit_and_refinement_reaches_the_tolerance",),
+      "refinement would train on the check grid's simulator limits: its errors there would no longer "
+      "be out of sample and the tolerance would be met by construction"),
+    F("refine-error-relative-to-surrogate", "inversion", "doe/refine.py",
+      "np.abs(v - t) / np.maximum(np.abs(t), 1e-300)", "np.abs(v - t) / np.maximum(np.abs(v), 1e-300)",
+      (f"{REFINE}::test_relative_error_is_against_the_simulator",),
+      "refinement's relative error would be taken against the surrogate's limit, not the simulator's"),
     # -------------------------------------------------------------------- store
     F("run-key-rounds-values", "store", "doe/store.py",
       'f"{k}={float(v)!r}"', 'f"{k}={float(v):.3g}"',
@@ -264,6 +334,27 @@ FAULTS: list[Fault] = [
       "json.dumps({k: float(v) for k, v in r.responses.items()})",
       "json.dumps({k: round(float(v), 6) for k, v in r.responses.items()})",
       (CAMPAIGN,), "results.csv would no longer hold the simulator's numbers bit for bit"),
+    F("store-checksum-not-checked", "store", "doe/store.py",
+      "ok = checksum == row_checksum(key, params, status, responses, reason, steps, kind)", "ok = True",
+      (f"{HARD}test_store_integrity.py",),
+      "a stored run edited by hand or damaged would be tabulated in results.csv instead of simulated again"),
+    F("atomic-write-in-place", "store", "doe/outputs.py",
+      "    with atomic_path(path) as tmp:\n"
+      "        # O_EXCL: never write through a file or link someone placed at the temporary name\n"
+      "        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)\n",
+      "    if True:\n"
+      "        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)\n",
+      (f"{HARD}test_atomic_writes.py",),
+      "results, tables and surrogates would be written in place: a full disk or a crash would leave a "
+      "truncated file instead of the old one"),
+    F("safe-name-keeps-separators", "store", "doe/outputs.py",
+      'c in "_-+."', 'c in "_-+./"',
+      (f"{HARD}test_safe_names.py",),
+      "a factor or figure name with '../' would pass through as a path (writes outside the folder)"),
+    F("manifest-keeps-foreign", "store", "doe/outputs.py",
+      'return e is not None and e.get("study") == study', "return e is not None",
+      (f"{HARD}test_stale_outputs.py",),
+      "a changed study run in an old folder would keep the old study's traces, surrogate and figures"),
     # ------------------------------------------------------------------- report
     F("limit-grid-at-target-plus-10", "report", "doe/report/build.py",
       "            res = rs.limit(r.solve, target=target, side=r.side, **kw)\n",

@@ -9,8 +9,12 @@ re-simulates every run and gives the results of a fresh folder.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pandas as pd
 import pytest
+
+import sim_backend
 
 from doe.pipeline import run_study
 from real_study import CRASH_STUDY
@@ -38,6 +42,31 @@ def test_every_fixed_parameter_enters_the_fingerprint(backend, changes):
         assert name in backend.parameters, name
         fp = backend.fingerprint(backend.prepare({name: value}))
         assert fp not in seen, f"changing {name} left the fingerprint unchanged"
+        seen.add(fp)
+
+
+
+@pytest.mark.parametrize("backend", [CableLiftBackend(), CoupledBackend()], ids=["cable", "coupled"])
+def test_every_model_file_enters_the_fingerprint(backend, tmp_path):
+    """The MJCF files of the model folders a model documents (its READMEs' folders) are its
+    sources, and a changed byte in any of them gives another fingerprint."""
+    root = Path(sim_backend.__file__).resolve().parent
+    on_disk = {p.resolve() for r in backend.readmes for p in (root / r).parent.glob("*.xml")}
+    assert on_disk and {Path(s).resolve() for s in backend.sources} == on_disk
+    copies = []
+    for i, src in enumerate(backend.sources):
+        c = tmp_path / f"{i}_{Path(src).name}"
+        c.write_bytes(Path(src).read_bytes())
+        copies.append(c)
+    model = type(backend)()
+    model.sources = tuple(copies)
+    base = model.fingerprint(model.prepare({}))
+    assert base == backend.fingerprint(backend.prepare({}))
+    seen = {base}
+    for c in copies:
+        c.write_bytes(c.read_bytes() + b"<!-- edited -->")
+        fp = model.fingerprint(model.prepare({}))
+        assert fp not in seen, f"editing {c.name} left the fingerprint unchanged"
         seen.add(fp)
 
 

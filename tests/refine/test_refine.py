@@ -60,6 +60,15 @@ def test_quadratic_misses_the_kinked_limit_and_refinement_reaches_the_tolerance(
     assert limits.simulator_limit.to_numpy() == pytest.approx(exact, abs=1e-6)
     # the conservative limit is below the nominal one (side "upper")
     assert (limits.conservative_limit <= limits.nominal_limit + 1e-12).all()
+    # the error is relative to the simulator's (here the closed form's) limit
+    assert limits.rel_error.to_numpy() == pytest.approx(np.abs(limits.nominal_limit - exact) / exact,
+                                                        rel=1e-9, abs=1e-15)
+    # out of sample: the refined surrogate is trained on the design, validation and refinement
+    # runs only, never on the check grid's simulator limits
+    n_design = len(pd.read_csv(out / "results.csv"))
+    n_validation = len(pd.read_csv(out / "validation.csv"))
+    assert len(s.surrogate.model.y) == n_design + n_validation + rounds.refine_runs.iloc[-1]
+    assert rounds.training_runs.iloc[-1] == len(s.surrogate.model.y)
 
     # off the grid, at points no run was placed on: a 6 x 6 grid between the levels
     rs = s.surrogate
@@ -73,6 +82,15 @@ def test_quadratic_misses_the_kinked_limit_and_refinement_reaches_the_tolerance(
     for name in ("refine.csv", "limits.csv", "limit_check.csv", "results.csv"):
         assert (out / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
 
+
+
+def test_relative_error_is_against_the_simulator():
+    from doe.refine import relative_errors
+
+    # surrogate 1.1 against the simulator's 1.0: 10 %, not 1/11; none and none agree
+    err = relative_errors(np.array([1.1, 0.9, np.nan, np.nan, 2.0]), np.array([1.0, 1.0, np.nan, 1.0, np.nan]))
+    assert err[:2] == pytest.approx([0.1, 0.1], rel=1e-12)
+    assert err[2] == 0.0 and np.isinf(err[3]) and np.isinf(err[4])
 
 def test_budget_stops_a_surrogate_that_cannot_follow_the_kink(tmp_path):
     study = _max2(tmp_path, tail='\n[refine]\nkind = "quadratic"\nbudget = 12\nbatch = 6\n')

@@ -1,0 +1,104 @@
+"""The GP kind against the textbook: its predictions, standard deviations and leave-one-out
+residuals equal the closed-form kriging formulas of Rasmussen & Williams (2006), worked out
+here with numpy from the stored hyperparameters, in *natural* units.
+
+Nothing of scikit-learn is used for the expected values: the Matérn 5/2 kernel (R&W
+eq. 4.17) is evaluated on natural distances divided by the surrogate's natural length
+scales (``length_scales``), the response is normalised by its own mean and standard
+deviation (``normalize_y``), the posterior is R&W eq. 2.25-2.26, and the leave-one-out
+residual of run i is the prediction of the other runs at run i with the same
+hyperparameters (R&W §5.4.2, by refitting, not by eq. 5.12). A surrogate read back from
+its JSON file must obey the same formulas.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import surrogate
+
+CODING = {"a": (0.5, 3.0), "b": (10.0, 50.0)}
+
+
+def matern52(r):
+    s = np.sqrt(5.0) * r
+    return (1.0 + s + s * s / 3.0) * np.exp(-s)
+
+
+def kernel(xa, xb, ell, variance):
+    d = (xa[:, None, :] - xb[None, :, :]) / ell
+    return variance * matern52(np.sqrt(np.sum(d * d, axis=-1)))
+
+
+def posterior(X, y, Xs, ell, variance, nugget):
+    """Mean and standard deviation of the GP at ``Xs`` (natural units), normalised response."""
+    mu, sd = y.mean(), y.std()
+    K = kernel(X, X, ell, variance) + nugget * np.eye(len(X))
+    ks = kernel(Xs, X, ell, variance)
+    alpha = np.linalg.solve(K, (y - mu) / sd)
+    mean = mu + sd * ks @ alpha
+    var = variance - np.sum(ks * np.linalg.solve(K, ks.T).T, axis=1)
+    return mean, sd * np.sqrt(np.maximum(var, 0.0)), (mu, sd)
+
+
+@pytest.fixture(scope="module")
+def gp(tmp_path_factory):
+    rng = np.random.default_rng(11)
+    a = rng.uniform(*CODING["a"], 24)
+    b = rng.uniform(*CODING["b"], 24)
+    # a mean far from zero and a spread far from one: the normalisation matters
+    y = 900.0 + 60.0 * np.sin(2.0 * a) + 1.5 * b + 0.02 * a * b ** 2
+    data = pd.DataFrame({"a": a, "b": b, "y": y})
+    rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, restarts=2)
+    path = tmp_path_factory.mktemp("gp") / "gp.json"
+    rs.save(path)
+    return data, rs, surrogate.load(path)
+
+
+def _state(rs):
+    theta = np.asarray(rs.model.theta)
+    ell = np.array([rs.length_scales[f] for f in rs.factors])
+    return np.exp(theta[0]), ell, rs.model.nugget
+
+
+@pytest.mark.parametrize("which", ["fitted", "reloaded"])
+def test_gp_predictions_are_the_kriging_formulas_in_natural_units(gp, which):
+    data, fitted, back = gp
+    rs = fitted if which == "fitted" else back
+    variance, ell, nugget = _state(rs)
+    X, y = data[["a", "b"]].to_numpy(), data["y"].to_numpy()
+    rng = np.random.default_rng(5)
+    Xs = np.column_stack([rng.uniform(*CODING["a"], 200), rng.uniform(*CODING["b"], 200)])
+    mean, sd, (mu, s) = posterior(X, y, Xs, ell, variance, nugget)
+    got = rs.predict(a=Xs[:, 0], b=Xs[:, 1])
+    got_sd = rs.predict_std(a=Xs[:, 0], b=Xs[:, 1])
+    assert np.max(np.abs(got - mean)) <= 1e-6 * np.ptp(y)
+    assert got_sd == pytest.approx(sd, rel=1e-5, abs=1e-9 * s)
+    assert rs.stats["y_mean"] == pytest.approx(mu, rel=1e-12)
+    assert rs.stats["y_std"] == pytest.approx(s, rel=1e-12)
+    # the natural length scales are the coded ones times the half-range
+    for f, lo_hi in CODING.items():
+        half = 0.5 * (lo_hi[1] - lo_hi[0])
+        assert rs.length_scales[f] == pytest.approx(rs.stats["length_scale_coded"][f] * half, rel=1e-12)
+
+
+def test_gp_leave_one_out_residuals_are_refits_without_the_run(gp):
+    data, rs, _ = gp
+    variance, ell, nugget = _state(rs)
+    X, y = data[["a", "b"]].to_numpy(), data["y"].to_numpy()
+    mu, sd = y.mean(), y.std()
+    loo = []
+    for i in range(len(y)):
+        keep = np.arange(len(y)) != i
+        K = kernel(X[keep], X[keep], ell, variance) + nugget * np.eye(keep.sum())
+        ks = kernel(X[[i]], X[keep], ell, variance)
+        # the normalisation is the full data's (R&W eq. 5.12 on normalize_y's scale)
+        pred = mu + sd * (ks @ np.linalg.solve(K, (y[keep] - mu) / sd))[0]
+        loo.append(y[i] - pred)
+    loo = np.array(loo)
+    assert rs.stats["loo_rmse"] == pytest.approx(np.sqrt(np.mean(loo ** 2)), rel=1e-5)
+    assert rs.stats["loo_max_abs_error"] == pytest.approx(np.max(np.abs(loo)), rel=1e-5)
+    sst = np.sum((y - y.mean()) ** 2)
+    assert rs.stats["pred_r2"] == pytest.approx(1.0 - np.sum(loo ** 2) / sst, rel=1e-6)
