@@ -3,6 +3,7 @@
     python tools/mutants.py --fast        # the CI subset (about 2 minutes on 2 cores)
     python tools/mutants.py               # every fault of the list (about 10 minutes)
     python tools/mutants.py --list        # the list, with why each fault matters
+    python tools/mutants.py --stale       # only check every snippet and test path (no test run, 1 s)
     python tools/mutants.py --only after-stop-uses-motion-mask trajectory-decel-half
 
 Each fault is (file, exact source snippet, replacement, tests to run, why it
@@ -445,6 +446,9 @@ def main(argv=None) -> int:
     ap.add_argument("--fast", action="store_true", help="only the CI subset")
     ap.add_argument("--only", nargs="+", metavar="ID", help="only these faults")
     ap.add_argument("--list", action="store_true", help="print the list of faults and exit")
+    ap.add_argument("--stale", action="store_true",
+                    help="only check that each snippet is in its file exactly once and each test exists; "
+                         "runs no test")
     ap.add_argument("--jobs", type=int, default=1, help="faults checked at once, one tree copy each (default 1)")
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per fault before it counts as caught")
     ap.add_argument("--verbose", action="store_true", help="show the tests' output of survivors and errors")
@@ -471,6 +475,19 @@ def main(argv=None) -> int:
         print(f"{len(chosen)} faults ({sum(f.fast for f in chosen)} in --fast, "
               f"{sum(f.issue for f in chosen)} from issue 15)")
         return 0
+
+    if args.stale:
+        bad = 0
+        for f in chosen:
+            path = REPO / f.file
+            n = path.read_text().count(f.find) if path.is_file() else 0
+            missing = [t for t in f.tests if not (REPO / t.split("::")[0]).exists()]
+            if n != 1 or missing:
+                bad += 1
+                why = f"snippet found {n} times in {f.file}" if n != 1 else f"no test {missing[0]}"
+                print(f"STALE     {f.area:10s} {f.id:38s} {why}")
+        print(f"{len(chosen) - bad} of {len(chosen)} faults apply, {bad} stale")
+        return 0 if bad == 0 else 1
 
     t_start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="mutants-") as tmp:
