@@ -304,9 +304,11 @@ FAULTS: list[Fault] = [
       (f"{KINDS}::test_first_crossing_never_jumps_an_infeasible_band",),
       "the GP's limit would jump an infeasible band when the high end is feasible again"),
     F("simulator-limit-last-crossing", "inversion", "doe/limits.py",
-      "            if v > 0.0:\n", "            if v > 0.0 and t == ts[-1]:\n",
+      "            if v > 0.0:\n",
+      "            if v > 0.0 and (last_ok is None or not any(w <= 0.0 for w in f.many([x_of(s) for s in ts "
+      "if s > t]))):\n",
       (TRUE_LIMIT,), "the simulator's own limit (limit_check.csv, refinement's truth) would step over an "
-      "infeasible band and bracket a later crossing"),
+      "infeasible band that is feasible again further on, and return the last crossing"),
     F("simulator-hint-skips-scan", "inversion", "doe/limits.py",
       "first = sorted({t for t in ts if t < tl} | {tl, tr})", "first = sorted({tl, tr})",
       (TRUE_LIMIT,), "a hint past an infeasible band (the surrogate's limit) would be trusted without "
