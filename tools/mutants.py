@@ -1,7 +1,7 @@
 """Mutation check: put known faults into a copy of the tree, one at a time, and see the tests catch them.
 
     python tools/mutants.py --fast        # the CI subset (about 2 minutes on 2 cores)
-    python tools/mutants.py               # every fault of the list (about 10 minutes)
+    python tools/mutants.py               # every fault of the list (about 15 minutes)
     python tools/mutants.py --list        # the list, with why each fault matters
     python tools/mutants.py --stale       # only check every snippet and test path (no test run, 1 s)
     python tools/mutants.py --only after-stop-uses-motion-mask trajectory-decel-half
@@ -302,7 +302,8 @@ FAULTS: list[Fault] = [
     F("scan-limit-last-crossing", "inversion", "surrogate/inversion.py",
       "found = lo_ok & (first_bad < grid_n)", "found = lo_ok & (first_bad < grid_n) & ~ok[:, -1]",
       (f"{KINDS}::test_first_crossing_never_jumps_an_infeasible_band",),
-      "the GP's limit would jump an infeasible band when the high end is feasible again"),
+      "the GP's limit would jump an infeasible band when the high end is feasible again",
+      fast=True),
     F("simulator-limit-last-crossing", "inversion", "doe/limits.py",
       "            if v > 0.0:\n",
       "            if v > 0.0 and (last_ok is None or not any(w <= 0.0 for w in f.many([x_of(s) for s in ts "
@@ -340,7 +341,8 @@ FAULTS: list[Fault] = [
     F("store-checksum-not-checked", "store", "doe/store.py",
       "ok = checksum == row_checksum(key, params, status, responses, reason, steps, kind)", "ok = True",
       (f"{HARD}test_store_integrity.py",),
-      "a stored run edited by hand or damaged would be tabulated in results.csv instead of simulated again"),
+      "a stored run edited by hand or damaged would be tabulated in results.csv instead of simulated again",
+      fast=True),
     F("atomic-write-in-place", "store", "doe/outputs.py",
       "    with atomic_path(path) as tmp:\n"
       "        # O_EXCL: never write through a file or link someone placed at the temporary name\n"
