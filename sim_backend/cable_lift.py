@@ -288,6 +288,12 @@ class CableLiftBackend(Model):
     version = VERSION
     parameters = PARAMETERS
     responses = RESPONSES
+    labels = {
+        "peak_effort_motion": "peak effort during the motion",
+        "peak_effort_after_stop": "peak effort after the stop",
+        "peak_effort_horizontal": "peak horizontal effort",
+        "payload_mass": "payload mass",
+    }
     sources = (MODEL_XML,)
     capabilities = frozenset({"simulate", "trace", "export_mjcf", "task", "events"})
     #: the paper's Fig. 11: the acceleration keeping the peak effort at or below

@@ -663,6 +663,14 @@ class CoupledBackend(Model):
     version = VERSION
     parameters = PARAMETERS
     responses = RESPONSES
+    labels = {
+        **{f"peak_tau{i}": f"peak LWR torque τ{i} without the HOBM" for i in range(1, 7)},
+        **{f"peak_tau{i}_hobm": f"peak LWR torque τ{i} with the HOBM" for i in range(1, 7)},
+        "peak_tau_max_hobm": "peak LWR joint torque with the HOBM",
+        "peak_force_hobm": "peak HOBM force on the LWR",
+        "min_hobm_margin": "smallest HOBM margin |sin φ2|",
+        "t_final": "motion time", "hobm_base_dx": "HOBM column offset", "payload_mass": "payload mass",
+    }
     sources = (lwr.LWR_XML, HOBM_XML)
     capabilities = frozenset({"simulate", "trace", "export_mjcf", "task", "nominal_outputs"})
     #: the shortest motion time keeping every LWR joint torque at or below

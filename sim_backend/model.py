@@ -158,6 +158,10 @@ class Model:
     parameters: Mapping[str, Parameter] = {}
     #: response name -> SI unit
     responses: Mapping[str, str] = {}
+    #: display names of responses (and of parameters) in figures and tables, e.g.
+    #: ``{"peak_tau_max_hobm": "largest LWR joint torque with the HOBM"}``; a name
+    #: not listed is shown with its underscores as spaces
+    labels: Mapping[str, str] = {}
     #: what the model can do, a subset of CAPABILITIES
     capabilities: frozenset[str] = frozenset()
     #: ``[analysis]`` defaults of a study of this model

@@ -81,8 +81,13 @@ def save(fig: Figure, folder: Path, name: str) -> bytes:
 
 
 def unit_label(name: str, unit: str | None) -> str:
-    """Axis label ``name [unit]`` (no brackets for dimensionless or unknown units)."""
-    pretty = name.replace("_", " ")
+    """Axis label ``name [unit]`` (no brackets for dimensionless or unknown units).
+
+    ``name`` is shown by its display name (:func:`doe.report.labels.display`).
+    """
+    from doe.report.labels import display
+
+    pretty = display(name)
     if unit and unit not in ("-", "1", ""):
         return f"{pretty} [{pretty_unit(unit)}]"
     return pretty
@@ -95,5 +100,7 @@ def pretty_unit(unit: str) -> str:
 
 def quantity(name: str, value: float, unit: str | None = "") -> str:
     """``name = value unit`` for labels, 4 significant digits, display units."""
+    from doe.report.labels import display
+
     u = pretty_unit(unit) if unit and unit not in ("-", "1") else ""
-    return f"{name.replace('_', ' ')} = {value:.4g} {u}".strip()
+    return f"{display(name)} = {value:.4g} {u}".strip()

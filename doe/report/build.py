@@ -105,6 +105,7 @@ def summary(sf: StudyFolder, units: dict) -> str:
                 f'<b><span id="summary-best">{prose(float(_scalar(opt.value)))}</span>{_u(units, r.tune)}</b> (predicted '
                 f"{prose(float(_scalar(opt.predicted)))}{_u(units, rs.response)}, {html.escape(str(_scalar(opt.status)))}); "
                 f"{r.tune.replace('_', ' ')} keeping it at or below {prose(target)}{_u(units, rs.response)}: {wtxt}.")
+            items.append(window_range_sentence(rs, r, target, units))
         items.append(trust_sentence(sf, units))
     if sf.has_traces and sf.results is not None:
         items.append(oscillation_sentence(sf, units))
@@ -243,6 +244,11 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
                     f"Predicted {rs.response.replace('_', ' ')} against {r.tune} at the nominal values of the other "
                     "factors: the feasible window (shaded) and the optimum (diamonds).")
         sec3.parts.append(optimum_table(rs, r, target, units))
+        if r.solve:
+            page.figure(sec3, f"window_range_{r.tune}", fs.window_range_figure(rs, r, target),
+                        f"Feasible {r.tune} window (shaded) and optimal {r.tune} (line) across the whole "
+                        f"{r.solve} range, the other factors at their centre.")
+            sec3.parts.append(window_across_table(rs, r, target, units))
 
 
 def limit_grid_table(rs, r, target, units) -> str:
@@ -284,6 +290,42 @@ def optimum_table(rs, r, target, units) -> str:
         rows.append(row)
     return table(pd.DataFrame(rows), table_id="optimum",
                  caption=f"Optimal {r.tune} (rs.optimum) and feasible window (rs.window)")
+
+
+def window_range_sentence(rs, r, target, units) -> str:
+    """Where over the solve factor's range the tuned factor has a feasible window (HTML, escaped)."""
+    if not r.solve:
+        return ""
+    spans = fs.window_exists(rs, r, target)
+    lo, hi = rs.coding[r.solve]
+    rest = ", ".join(_q(f, fs.centre(rs, f), units) for f in r.others)
+    at = f" (at the nominal {rest})" if rest else ""
+    if not spans:
+        where = f"for no {r.solve.replace('_', ' ')} in {prose(lo)} to {prose(hi)}{_u(units, r.solve)}"
+    else:
+        where = "for " + " and ".join(f"{r.solve.replace('_', ' ')} from {prose(a)} to {prose(b)}{_u(units, r.solve)}"
+                                      for a, b in spans)
+        where += f" of the design range {prose(lo)} to {prose(hi)}{_u(units, r.solve)}"
+    return (f"<b>{html.escape(_cap(r.tune))} window across the {html.escape(r.solve.replace('_', ' '))} range</b>"
+            f"{html.escape(at)}: a {html.escape(r.tune.replace('_', ' '))} keeping the predicted response at or "
+            f"below {prose(target)}{_u(units, rs.response)} exists {html.escape(where)}.")
+
+
+def window_across_table(rs, r, target, units) -> str:
+    """The tuned factor's window and optimum at seven levels of the solve factor (rs.window, rs.optimum)."""
+    df = fs.window_across(rs, r, target)
+    out = pd.DataFrame({
+        f"{r.solve}{_u(units, r.solve)}": df[r.solve],
+        f"feasible {r.tune} window{_u(units, r.tune)}": [
+            "; ".join(f"{fmt(a)} – {fmt(b)}" for a, b in w) or "none" for w in df["window"]],
+        "window status": df["window_status"],
+        f"optimal {r.tune}{_u(units, r.tune)}": df["optimum"],
+        f"predicted{_u(units, rs.response)}": df["predicted"],
+        "optimum status": df["optimum_status"]})
+    rest = ", ".join(_q(f, fs.centre(rs, f), units) for f in r.others)
+    return table(out, table_id="window-across",
+                 caption=f"Feasible {r.tune} window and optimum at levels of {r.solve} over its range"
+                         + (f" ({rest})" if rest else ""))
 
 
 def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:

@@ -8,6 +8,7 @@ from matplotlib.figure import Figure
 from scipy import stats
 
 from doe.report._style import TARGET_COLOR, new_figure, pretty_unit, style, unit_label
+from doe.report.labels import display
 
 
 def column(df: pd.DataFrame, *candidates: str) -> str:
@@ -59,8 +60,8 @@ def predicted_vs_simulated(rs, results: pd.DataFrame, validation: pd.DataFrame |
         ax.set_xlim(lo - pad, hi + pad)
         ax.set_ylim(lo - pad, hi + pad)
         ax.set_aspect("equal")
-        ax.set_xlabel(unit_label("simulated " + y, unit))
-        ax.set_ylabel(unit_label("predicted " + y, unit))
+        ax.set_xlabel(unit_label("simulated " + display(y), unit))
+        ax.set_ylabel(unit_label("predicted " + display(y), unit))
         ax.legend(loc="upper left", frameon=False)
     return fig
 
@@ -77,7 +78,7 @@ def residuals_vs_fitted(rs, results: pd.DataFrame) -> Figure:
         ax = fig.subplots()
         ax.scatter(fitted, resid, s=22, facecolor="none", edgecolor="#1f77b4", label="design runs")
         ax.axhline(0.0, color="k", lw=0.8)
-        ax.set_xlabel(unit_label("fitted " + y, unit))
+        ax.set_xlabel(unit_label("fitted " + display(y), unit))
         ax.set_ylabel(unit_label("residual (simulated - fitted)", unit))
         ax.legend(loc="best", frameon=False)
     return fig

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import matplotlib
+import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
 from doe.report._style import TARGET_COLOR, new_figure, pretty_unit, quantity, style, unit_label
+from doe.report.labels import display, wrap
 
 #: trace columns of the HOBM's link angles, panel (a) and (b) of Fig. 10
 ANGLES = (("phi1", "link 1"), ("phi2", "link 2"))
@@ -50,14 +52,29 @@ def fig10(runs: list[tuple[pd.Series, pd.DataFrame, float]], factors: list[str],
 
 def effort_vs_factor(results: pd.DataFrame, factor: str, responses: list[str],
                      units: dict[str, str], target: float | None) -> Figure:
-    """Peak efforts of the done runs against one factor (the friction)."""
+    """Peak efforts of the done runs against one factor (the friction).
+
+    A response whose values equal an earlier one's at every run (the peak over
+    the cycle is reached during the motion, say) is not drawn as a second curve
+    hidden under the first: the first curve's label names both, "(identical)".
+    """
     df = results[results["status"] == "done"].sort_values(factor)
+    groups: list[list[str]] = []
+    for r in responses:
+        y = df[r].to_numpy(float)
+        same = next((g for g in groups if np.allclose(df[g[0]].to_numpy(float), y, rtol=1e-9, atol=0.0,
+                                                      equal_nan=True)), None)
+        if same is None:
+            groups.append([r])
+        else:
+            same.append(r)
     with style():
         fig = new_figure(width=5.5, height=3.6)
         ax = fig.subplots()
         markers = "osD^v<>"
-        for r, m in zip(responses, markers):
-            ax.plot(df[factor], df[r], marker=m, ms=4, label=r.replace("_", " "))
+        for g, m in zip(groups, markers):
+            label = " = ".join(display(r) for r in g) + (" (identical)" if len(g) > 1 else "")
+            ax.plot(df[factor], df[g[0]], marker=m, ms=4, label=wrap(label, 3.2, 8))
         unit = next((units[r] for r in responses if units.get(r)), "")
         if target is not None:
             ax.axhline(target, color=TARGET_COLOR, ls="--", lw=1.2, label=f"target {target:g} {pretty_unit(unit)}".strip())

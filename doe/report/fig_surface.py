@@ -19,13 +19,16 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator
 
-from doe.report._style import (INFEASIBLE_COLOR, TARGET_COLOR, new_figure, pretty_unit, quantity, style,
-                               unit_label)
+from doe.report._style import (A4_WIDTH_IN, INFEASIBLE_COLOR, TARGET_COLOR, new_figure, pretty_unit, quantity,
+                               style, unit_label)
+from doe.report.labels import display, wrap
 
 #: grid resolution of contour maps (points per axis)
 GRID = 81
 #: tolerance on coded values when deciding that a design point lies on a slice
 ON_SLICE = 1e-6
+#: font size of the inline labels of the target contour (the figure's 8-9 pt lettering)
+CONTOUR_LABEL_PT = 8.5
 
 
 @dataclass(frozen=True)
@@ -128,7 +131,7 @@ def contour_pair(rs, design, a: str, b: str, target: float) -> Figure:
                             colors=[INFEASIBLE_COLOR], alpha=0.35)
                 tc = ax.contour(A, B, Z, levels=[target], colors=TARGET_COLOR, linewidths=2.2)
                 ax.clabel(tc, fmt=lambda v: f"{v:g} {pretty_unit(units.get(rs.response, ''))}".strip(),
-                          fontsize=7)
+                          fontsize=CONTOUR_LABEL_PT, colors=TARGET_COLOR)
             if design is not None and {a, b}.issubset(design.columns):
                 if third and f"{third}_coded" in design.columns:
                     on = np.abs(design[f"{third}_coded"].to_numpy(float) - coded) < ON_SLICE
@@ -143,11 +146,14 @@ def contour_pair(rs, design, a: str, b: str, target: float) -> Figure:
                 ax.set_title(f"{label}: {val:.4g} {pretty_unit(units.get(third, ''))}".strip())
         axes[0].set_ylabel(unit_label(b, units.get(b)))
         if third:
-            fig.suptitle(f"Predicted {rs.response.replace('_', ' ')} over {a.replace('_', ' ')} and "
-                         f"{b.replace('_', ' ')}, {third.replace('_', ' ')} at its low, centre and high level",
+            # wrapped to the page width: a long response name must not run off the canvas
+            fig.suptitle(wrap(f"Predicted {display(rs.response)} over {display(a)} and {display(b)}, "
+                              f"{display(third)} at its low, centre and high level", A4_WIDTH_IN - 0.3, 9.5),
                          fontsize=9.5)
         cb = fig.colorbar(cs, ax=list(axes), shrink=0.95, pad=0.02)
-        cb.set_label(unit_label("predicted " + rs.response, units.get(rs.response)))
+        # the colour bar is as tall as the panels (about 60 % of the figure): wrap its label to that
+        cb.set_label(wrap(unit_label("predicted " + display(rs.response), units.get(rs.response)),
+                          0.62 * fig.get_figheight(), 9))
         handles = [
             Line2D([], [], color=TARGET_COLOR, lw=2.2,
                    label=f"target {target:g} {pretty_unit(units.get(rs.response, ''))}".strip()),
@@ -179,16 +185,22 @@ def other_levels(rs, f: str, n: int = 5) -> np.ndarray:
 
 
 def limit_curves(rs, design, r: Roles, target: float) -> Figure:
-    """The solve factor's limit against ``r.sweep``, one curve per level of ``r.curves`` (paper Fig. 11)."""
+    """The solve factor's limit against ``r.sweep``, one curve per level of ``r.curves`` (paper Fig. 11).
+
+    The title spans the axes only and the legend sits below them, so neither
+    runs into the other; the dotted style gets a legend entry only when some
+    curve is dotted.
+    """
     units = rs.units
     x = np.linspace(*rs.coding[r.sweep], 201)
     fixed_other = r.curves
     levels = other_levels(rs, fixed_other) if fixed_other else [None]
     rest = list(r.held)
     with style():
-        fig = new_figure(height=3.8)
+        fig = new_figure(height=4.2)
         ax = fig.subplots()
         cmap = matplotlib.colormaps["plasma"]
+        any_dotted = False
         for i, lev in enumerate(levels):
             kw = {f: centre(rs, f) for f in rest}
             kw[r.sweep] = x
@@ -198,18 +210,27 @@ def limit_curves(rs, design, r: Roles, target: float) -> Figure:
             inside = status == "inside"
             color = cmap(0.85 * i / max(len(levels) - 1, 1))
             label = quantity(fixed_other, lev, units.get(fixed_other)) if fixed_other else None
-            ax.plot(x, np.where(inside, value, np.nan), color=color, label=label)
-            ax.plot(x, np.where(~inside, value, np.nan), color=color, ls=":", lw=1.0)
+            if label is None and np.any(inside):
+                label = f"{display(r.solve)} limit"
+            ax.plot(x, np.where(inside, value, np.nan), color=color, label=label if np.any(inside) else None)
+            dotted = ~inside & np.isfinite(value)
+            if np.any(dotted):
+                any_dotted = True
+                ax.plot(x, np.where(dotted, value, np.nan), color=color, ls=":", lw=1.0,
+                        label=None if np.any(inside) else label)
         lo, hi = rs.coding[r.solve]
-        ax.axhspan(lo, hi, color="#eef3f8", zorder=0, label=f"design range of {r.solve.replace('_', ' ')}")
+        ax.axhspan(lo, hi, color="#eef3f8", zorder=0, label=f"design range of {display(r.solve)}")
         ax.set_xlabel(unit_label(r.sweep, units.get(r.sweep)))
-        ax.set_ylabel(unit_label(f"{r.solve} limit", units.get(r.solve)))
+        ax.set_ylabel(unit_label(f"{display(r.solve)} limit", units.get(r.solve)))
         which = "Largest" if r.side == "upper" else "Smallest"
-        ax.set_title(f"{which} {r.solve.replace('_', ' ')} with predicted {rs.response.replace('_', ' ')}"
-                     f" ≤ {target:g} {pretty_unit(units.get(rs.response, ''))}".rstrip())
-        edge = "top" if r.side == "upper" else "bottom"
-        ax.plot([], [], color="k", ls=":", lw=1.0, label=f"whole range meets the target\n(limit = {edge} of range)")
-        fig.legend(loc="outside right upper", frameon=False)
+        held = ", ".join(quantity(f, centre(rs, f), units.get(f)) for f in rest)
+        ax.set_title(wrap(f"{which} {display(r.solve)} with predicted {display(rs.response)}"
+                          f" ≤ {target:g} {pretty_unit(units.get(rs.response, ''))}".rstrip()
+                          + (f" ({held})" if held else ""), A4_WIDTH_IN - 0.8, 9.5))
+        if any_dotted:
+            edge = "top" if r.side == "upper" else "bottom"
+            ax.plot([], [], color="k", ls=":", lw=1.0, label=f"whole range meets the target (limit = {edge} of range)")
+        fig.legend(loc="outside lower center", frameon=False, ncol=3)
     return fig
 
 
@@ -234,9 +255,9 @@ def limit_map(rs, r: Roles, target: float) -> Figure:
                 levels = np.array([np.nanmin(Z) - 0.5, np.nanmin(Z) + 0.5])
             cs = ax.contourf(X, Y, Z, levels=levels, cmap="viridis")
             lines = ax.contour(X, Y, Z, levels=levels, colors="k", linewidths=0.4)
-            ax.clabel(lines, fmt="%.3g", fontsize=7)
+            ax.clabel(lines, fmt="%.3g", fontsize=CONTOUR_LABEL_PT - 0.5)
             cb = fig.colorbar(cs, ax=ax)
-            cb.set_label(unit_label(f"{r.solve} limit", units.get(r.solve)))
+            cb.set_label(unit_label(f"{display(r.solve)} limit", units.get(r.solve)))
         handles = []
         for st, hatch in (("none", "xxxx"), ("other", "....")):
             mask = (~inside) & (~finite if st == "none" else finite)
@@ -247,57 +268,187 @@ def limit_map(rs, r: Roles, target: float) -> Figure:
                                      label="status: " + ", ".join(names)))
         ax.set_xlabel(unit_label(r.sweep, units.get(r.sweep)))
         ax.set_ylabel(unit_label(other, units.get(other)))
-        ax.set_title(f"{r.solve.replace('_', ' ').capitalize()} limit for {rs.response.replace('_', ' ')}"
-                     f" = {target:g} {pretty_unit(units.get(rs.response, ''))}".rstrip())
+        held = ", ".join(quantity(f, centre(rs, f), units.get(f)) for f in r.held)
+        title = (f"{display(r.solve)} limit for {display(rs.response)}"
+                 f" = {target:g} {pretty_unit(units.get(rs.response, ''))}".rstrip() + (f" ({held})" if held else ""))
+        ax.set_title(wrap(title[:1].upper() + title[1:], A4_WIDTH_IN - 1.2, 9.5))
         if handles:
             ax.legend(handles=handles, loc="upper right", frameon=True, framealpha=0.85)
     return fig
 
 
 def window_figure(rs, r: Roles, target: float) -> Figure:
-    """Predicted response against the tuned factor at the nominal point, with window and optimum.
+    """Predicted response against the tuned factor, with its feasible window and optimum.
 
-    Curves at the solve factor's low, centre and high levels; the feasible
-    window (prediction at or below the target) and the optimum at each.
+    Curves at the solve factor's low, centre and high levels, the other factors
+    at their centre; under the curves, a bar in each curve's colour spans that
+    level's feasible window (prediction at or below the target), and a diamond
+    marks each level's optimum. A level without a window says so in the legend.
     """
     units = rs.units
     x = np.linspace(*rs.coding[r.tune], 301)
     fixed = {f: centre(rs, f) for f in r.others}
     with style():
-        fig = new_figure(height=3.8)
+        fig = new_figure(height=4.4)
         ax = fig.subplots()
         colors = ["#1f77b4", "#2ca02c", "#ff7f0e"]
         solve_levels = _levels(rs, r.solve) if r.solve else [("", None, None)]
+        bars = []
         for (label, val, _), color in zip(solve_levels, colors):
             kw = dict(fixed)
             if r.solve:
                 kw[r.solve] = val
             y = np.asarray(rs.predict(**{r.tune: x}, **kw), dtype=float)
-            name = quantity(r.solve, val, units.get(r.solve)) if r.solve else ""
-            ax.plot(x, y, color=color, label=name)
-            if label == "centre":
+            win = _intervals(rs.window(r.tune, target=target, **kw))
+            name = quantity(r.solve, val, units.get(r.solve)) if r.solve else "prediction"
+            ax.plot(x, y, color=color, label=name + ("" if win else " (no feasible window)"))
+            if label in ("centre", ""):
                 try:
                     iv = rs.predict_interval(**{r.tune: x}, **kw)
                     lo_b, hi_b = _interval_bounds(iv)
                     ax.fill_between(x, lo_b, hi_b, color=color, alpha=0.15, lw=0,
-                                    label="95 % prediction interval (centre)")
+                                    label="95 % prediction interval" + (" (centre)" if label else ""))
                 except (AttributeError, TypeError, ValueError):
                     pass
-                win = rs.window(r.tune, target=target, **kw)
-                for k, (a, b) in enumerate(_intervals(win)):
-                    ax.axvspan(a, b, color=color, alpha=0.08, zorder=0,
-                               label="feasible window (centre)" if k == 0 else None)
+            bars.append((win, color, name))
             opt = rs.optimum(r.tune, **kw)
             ov = float(np.asarray(opt.value))
             ax.plot([ov], [float(np.asarray(opt.predicted))], marker="D", color=color, mec="k", ms=6, ls="",
-                    label="optimum " + quantity(r.tune, ov, units.get(r.tune)))
+                    zorder=5, label="optimum " + quantity(r.tune, ov, units.get(r.tune)))
         ax.axhline(target, color=TARGET_COLOR, lw=1.6, ls="--",
                    label=f"target {target:g} {pretty_unit(units.get(rs.response, ''))}".strip())
+        # the windows as bars along the bottom of the axes, one row per level that has one,
+        # in a band the curves are lifted clear of
+        rows = sum(bool(win) for win, _, _ in bars)
+        if rows:
+            lo, hi = ax.get_ylim()
+            f0 = 0.05 + 0.035 * rows
+            ax.set_ylim(lo - f0 / (1.0 - f0) * (hi - lo), hi)
+        trans = ax.get_xaxis_transform()
+        row = 0
+        for win, color, name in bars:
+            for k, (a, b) in enumerate(win):
+                ax.plot([a, b], [0.03 + 0.035 * row] * 2, transform=trans, color=color, lw=5,
+                        solid_capstyle="butt", label="feasible window, " + name if k == 0 else None)
+            row += bool(win)
         ax.set_xlabel(unit_label(r.tune, units.get(r.tune)))
-        ax.set_ylabel(unit_label("predicted " + rs.response, units.get(rs.response)))
+        ax.set_ylabel(wrap(unit_label("predicted " + display(rs.response), units.get(rs.response)), 3.0, 9))
         where = ", ".join(quantity(f, v, units.get(f)) for f, v in fixed.items())
-        ax.set_title(f"Feasible {r.tune.replace('_', ' ')} window and optimum" + (f" ({where})" if where else ""))
-        fig.legend(loc="outside right upper", frameon=False, fontsize=7)
+        ax.set_title(wrap(f"Feasible {display(r.tune)} window and optimum" + (f" ({where})" if where else ""),
+                          A4_WIDTH_IN - 0.8, 9.5))
+        fig.legend(loc="outside lower center", frameon=False, fontsize=7, ncol=2)
+    return fig
+
+
+def window_across(rs, r: Roles, target: float, n: int = 7) -> pd.DataFrame:
+    """The tuned factor's window and optimum at ``n`` levels of the solve factor, low to high.
+
+    The other factors are at their centre.
+
+    Returns
+    -------
+    DataFrame
+        One row per level: the solve factor's value, ``window`` (the feasible
+        intervals of the tuned factor as ``[(lo, hi), ...]``, empty when none),
+        ``window_status``, ``optimum`` (value of the tuned factor), ``predicted``
+        (at the optimum) and ``optimum_status``.
+    """
+    s = np.linspace(*rs.coding[r.solve], n)
+    kw = {f: centre(rs, f) for f in r.others}
+    win = rs.window(r.tune, target=target, **{r.solve: s}, **kw)
+    opt = rs.optimum(r.tune, **{r.solve: s}, **kw)
+    iv = np.asarray(win.intervals, dtype=float).reshape(n, -1, 2)
+    rows = []
+    for i in range(n):
+        pieces = [(float(a), float(b)) for a, b in iv[i] if np.isfinite(a)]
+        rows.append({r.solve: float(s[i]), "window": pieces,
+                     "window_status": str(np.broadcast_to(np.asarray(win.status, dtype=object), (n,))[i]),
+                     "optimum": float(np.asarray(opt.value, float).reshape(n)[i]),
+                     "predicted": float(np.asarray(opt.predicted, float).reshape(n)[i]),
+                     "optimum_status": str(np.broadcast_to(np.asarray(opt.status, dtype=object), (n,))[i])})
+    return pd.DataFrame(rows)
+
+
+def window_exists(rs, r: Roles, target: float, n: int = 81) -> list[tuple[float, float]]:
+    """Stretches of the solve factor's range over which the tuned factor has a feasible window.
+
+    The other factors are at their centre. A window exists where the smallest
+    prediction over the tuned factor's range (:meth:`optimum`) is at or below
+    the target; the ends of each stretch are found by root-finding (brentq) on
+    that minimum between the ``n`` levels of a scan.
+
+    Returns
+    -------
+    list of (low, high)
+        In the solve factor's natural units, low to high; empty when no level has a window.
+    """
+    from scipy.optimize import brentq
+
+    kw = {f: centre(rs, f) for f in r.others}
+
+    def gap(v):
+        return float(np.asarray(rs.optimum(r.tune, **{r.solve: v}, **kw).predicted, float).ravel()[0]) - target
+
+    s = np.linspace(*rs.coding[r.solve], n)
+    g = np.asarray(rs.optimum(r.tune, **{r.solve: s}, **kw).predicted, float).reshape(n) - target
+    ok = g <= 0.0
+    out, i = [], 0
+    while i < n:
+        if not ok[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < n and ok[j + 1]:
+            j += 1
+        lo = s[i] if i == 0 else brentq(gap, s[i - 1], s[i], xtol=1e-12 * max(1.0, abs(s[i])))
+        hi = s[j] if j == n - 1 else brentq(gap, s[j], s[j + 1], xtol=1e-12 * max(1.0, abs(s[j])))
+        out.append((float(lo), float(hi)))
+        i = j + 1
+    return out
+
+
+def window_range_figure(rs, r: Roles, target: float) -> Figure:
+    """The tuned factor's feasible window and optimum across the solve factor's whole range.
+
+    Horizontal axis: the solve factor; vertical: the tuned factor. Shaded where
+    the predicted response is at or below the target (the window at each value
+    of the solve factor is the shaded vertical section); the line is the
+    optimum. The other factors are at their centre.
+    """
+    units = rs.units
+    xs = np.linspace(*rs.coding[r.solve], GRID)
+    ys = np.linspace(*rs.coding[r.tune], GRID)
+    X, Y = np.meshgrid(xs, ys)
+    kw = {f: centre(rs, f) for f in r.others}
+    Z = np.asarray(rs.predict(**{r.solve: X, r.tune: Y}, **kw), dtype=float)
+    opt = rs.optimum(r.tune, **{r.solve: xs}, **kw)
+    with style():
+        fig = new_figure(height=4.0)
+        ax = fig.subplots()
+        feasible = (Z <= target).astype(float)
+        handles = []
+        if feasible.any():
+            ax.contourf(X, Y, feasible, levels=[0.5, 1.5], colors=["#cfe8cf"])
+            handles.append(Patch(facecolor="#cfe8cf", label=f"feasible window (predicted ≤ {target:g}"
+                                 f" {pretty_unit(units.get(rs.response, ''))})".replace(" )", ")")))
+        if (~feasible.astype(bool)).any():
+            ax.contourf(X, Y, 1.0 - feasible, levels=[0.5, 1.5], colors=[INFEASIBLE_COLOR], alpha=0.35,
+                        hatches=["////"])
+            handles.append(Patch(facecolor=INFEASIBLE_COLOR, alpha=0.35, hatch="////",
+                                 label="above target (infeasible)"))
+        if feasible.any() and (~feasible.astype(bool)).any():
+            ax.contour(X, Y, Z, levels=[target], colors=TARGET_COLOR, linewidths=1.6)
+            handles.append(Line2D([], [], color=TARGET_COLOR, lw=1.6, label="window edge"))
+        ax.plot(xs, np.asarray(opt.value, float).reshape(xs.shape), color="k", lw=1.6)
+        handles.append(Line2D([], [], color="k", lw=1.6, label=f"optimal {display(r.tune)}"))
+        ax.set_xlim(xs[0], xs[-1])
+        ax.set_ylim(ys[0], ys[-1])
+        ax.set_xlabel(unit_label(r.solve, units.get(r.solve)))
+        ax.set_ylabel(unit_label(r.tune, units.get(r.tune)))
+        where = ", ".join(quantity(f, v, units.get(f)) for f, v in kw.items())
+        ax.set_title(wrap(f"Feasible {display(r.tune)} window and optimum across the {display(r.solve)} range"
+                          + (f" ({where})" if where else ""), A4_WIDTH_IN - 0.5, 9.5))
+        fig.legend(handles=handles, loc="outside lower center", frameon=False, ncol=2)
     return fig
 
 

@@ -41,13 +41,13 @@ def _draw_path(ax, u, v, margins, label: str) -> None:
             ax.plot(uu, vv, color=TARGET_COLOR, lw=3.2, label="flagged", zorder=6)
 
 
-def _shade(fig, ax, u, v, margin, threshold: float):
+def _shade(fig, ax, u, v, margin, threshold: float, shrink: float = 0.85):
     mesh = ax.pcolormesh(u, v, np.ma.masked_invalid(margin), cmap=MARGIN_CMAP, vmin=0.0, vmax=1.0,
                          shading="nearest", rasterized=True)
     if np.isfinite(margin).any():
         ax.contour(u, v, np.nan_to_num(margin, nan=1.0), levels=[threshold], colors=[TARGET_COLOR],
                    linewidths=0.9, linestyles="--")
-    cb = fig.colorbar(mesh, ax=ax, shrink=0.85)
+    cb = fig.colorbar(mesh, ax=ax, shrink=shrink)
     cb.set_label(r"HOBM margin $|\sin\varphi_2|$")
     return mesh
 
@@ -61,7 +61,7 @@ def _outline(ax, u, v, mask, color, ls, lw=1.3, hatch=None):
         ax.contourf(u, v, m, levels=[0.5, 1.5], colors="none", hatches=[hatch])
 
 
-def _legend(ax, has_lwr: bool, threshold: float) -> None:
+def _legend(ax, has_lwr: bool, threshold: float, coop_note: str = "") -> None:
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
@@ -69,8 +69,10 @@ def _legend(ax, has_lwr: bool, threshold: float) -> None:
     extra = [Line2D([], [], color=TARGET_COLOR, ls="--", lw=0.9)]
     names = [rf"$|\sin\varphi_2|$ = {threshold:g}"]
     if has_lwr:
-        extra += [Line2D([], [], color=LWR_COLOR, lw=1.3), Patch(facecolor="none", edgecolor="0.3", hatch="..")]
-        names += ["LWR reach", "cooperative workspace"]
+        # the outline is drawn white over the shading: the legend shows it so, on a grey face
+        extra += [Line2D([], [], color=LWR_COLOR, lw=1.3),
+                  Patch(facecolor="0.55", edgecolor="white", lw=1.6, hatch="..")]
+        names += ["LWR reach", "cooperative workspace (white outline)" + coop_note]
     # outside the axes: the interesting region is often at the map's edge
     ax.figure.legend(handles + extra, labels + names, loc="outside lower center", ncol=3,
                      framealpha=0.9, fontsize=7)
@@ -105,20 +107,29 @@ def plot_top(maps, margins=None, placement=None, title: str | None = None) -> Fi
         ax.plot(*h.base, "k^", ms=8, label="HOBM column")
         _draw_path(ax, task.xyz[:, 0], task.xyz[:, 1], margins, "payload path")
         if margins is not None and np.isfinite(margins.hobm_min):
-            ax.plot(*margins.hobm_min_xyz[:2], "x", color="k", ms=8, mew=2,
+            ax.plot(*margins.hobm_min_xyz[:2], "x", color="k", ms=8, mew=2, zorder=7,
                     label=f"HOBM min {margins.hobm_min:.3f}")
         if margins is not None and margins.lwr_min is not None and np.isfinite(margins.lwr_min):
-            ax.plot(*margins.lwr_min_xyz[:2], "+", color=LWR_COLOR, ms=10, mew=2,
+            # above the path (zorder 5): on the path it would otherwise never show
+            ax.plot(*margins.lwr_min_xyz[:2], "+", color="white", ms=12, mew=3.2, zorder=7)
+            ax.plot(*margins.lwr_min_xyz[:2], "+", color=LWR_COLOR, ms=10, mew=1.8, zorder=8,
                     label=f"LWR min {margins.lwr_min:.3f}")
         if placement is not None and placement.best_base != placement.naive_base:
             bx, by = placement.best_base
-            ax.plot(bx, by, "*", color="k", mfc="gold", ms=13, label=f"best column ({placement.objective})")
+            ax.plot(bx, by, "*", color="k", mfc="gold", ms=13, zorder=7, label=f"best column ({placement.objective})")
             th = np.linspace(0, 2 * np.pi, 200)
-            for r in (h.r_min, h.r_max):
-                ax.plot(bx + r * np.cos(th), by + r * np.sin(th), color="0.2", lw=0.8, ls=":")
+            for k, r in enumerate((h.r_min, h.r_max)):
+                ax.plot(bx + r * np.cos(th), by + r * np.sin(th), color="0.2", lw=0.8, ls=":",
+                        label="HOBM reach from the best column" if k == 0 else None)
         ax.set_aspect("equal")
-        ax.set_xlim(maps.x[0], maps.x[-1])
-        ax.set_ylim(maps.y[0], maps.y[-1])
+        xlim, ylim = [maps.x[0], maps.x[-1]], [maps.y[0], maps.y[-1]]
+        if placement is not None and placement.best_base != placement.naive_base:
+            # the map widens to show the best column: a legend entry must have its mark on the axes
+            pad = 0.04 * max(xlim[1] - xlim[0], ylim[1] - ylim[0])
+            xlim = [min(xlim[0], bx - pad), max(xlim[1], bx + pad)]
+            ylim = [min(ylim[0], by - pad), max(ylim[1], by + pad)]
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*ylim)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.set_title(title or f"Cooperative workspace, top view at z = {maps.z:.3f} m "
@@ -152,10 +163,13 @@ def plot_side(maps, margins=None, title: str | None = None) -> Figure:
     rel = task.xyz[:, :2] - np.asarray(h.base)
     side = np.where(rel @ e >= 0, 1.0, -1.0)
     s_path = side * np.hypot(rel[:, 0], rel[:, 1])
+    # height from the section's aspect (equal scales): no empty band above or below the map
+    ratio = float(maps.zs[-1] - maps.zs[0]) / float(maps.s[-1] - maps.s[0])
+    height = float(np.clip(0.72 * 6.5 * ratio + 1.7, 3.0, 7.5))
     with style():
-        fig = new_figure(height=4.8)
+        fig = new_figure(height=height)
         ax = fig.subplots()
-        _shade(fig, ax, maps.s, maps.zs, maps.side_margin, maps.hobm_threshold)
+        _shade(fig, ax, maps.s, maps.zs, maps.side_margin, maps.hobm_threshold, shrink=0.7)
         if lw is not None:
             _outline(ax, maps.s, maps.zs, maps.side_lwr, LWR_COLOR, "-")
             _outline(ax, maps.s, maps.zs, maps.side_coop, COOP_COLOR, "-", lw=1.6, hatch="..")
@@ -168,7 +182,10 @@ def plot_side(maps, margins=None, title: str | None = None) -> Figure:
         ax.set_xlabel("s: signed distance from the HOBM column towards the LWR [m]")
         ax.set_ylabel("z [m]")
         ax.set_title(title or "Cooperative workspace, side view (r-z)")
-        _legend(ax, lw is not None, maps.hobm_threshold)
+        # the LWR cannot reach the column of space straight above and below its base (its
+        # shoulder singularity): the outline runs round it, a white stripe over the shading
+        _legend(ax, lw is not None, maps.hobm_threshold,
+                coop_note=";\nthe stripe above the LWR base is outside its reach")
     return fig
 
 
