@@ -59,13 +59,22 @@ def new_figure(width: float = A4_WIDTH_IN, height: float = 4.0) -> Figure:
     return fig
 
 
+#: callables ``hook(fig, name)`` that :func:`save` calls on every figure before writing it
+#: (the report tests check each figure with :func:`doe.report.figcheck.clipped_texts`)
+SAVE_HOOKS: list = []
+
+
 def save(fig: Figure, folder: Path, name: str) -> bytes:
     """Write ``folder/name.png`` and ``folder/name.svg``; return the PNG bytes.
 
     The PNG bytes are what the HTML report embeds, so the file on disk and the
-    picture in the report are the same rendering.
+    picture in the report are the same rendering. Each of :data:`SAVE_HOOKS`
+    sees the figure first.
     """
     from doe.outputs import safe_child, write_bytes_atomic
+
+    for hook in SAVE_HOOKS:
+        hook(fig, name)
 
     if not isinstance(fig.canvas, FigureCanvasAgg):
         FigureCanvasAgg(fig)

@@ -22,7 +22,7 @@ def _drawn_tick_labels(fig: Figure) -> tuple[set[int], list[Text]]:
     for ax in fig.get_axes():
         for axis in ax._axis_map.values() if hasattr(ax, "_axis_map") else (ax.xaxis, ax.yaxis):
             lo, hi = sorted(axis.get_view_interval())
-            eps = 1e-9 * max(abs(lo), abs(hi), 1.0)
+            eps = 1e-6 * (hi - lo)  # ticks on the limits are drawn; the span may be tiny (round-off)
             for ticks, locs in ((axis.get_major_ticks(), axis.get_majorticklocs()),
                                 (axis.get_minor_ticks(), axis.get_minorticklocs())):
                 for tick, loc in zip(ticks, locs):

@@ -25,7 +25,7 @@ h1{font-size:1.7em;margin-bottom:.2em}h2{font-size:1.3em;border-bottom:2px solid
 margin-top:2em}h3{font-size:1.08em;margin-top:1.4em}
 .summary{background:#f4f7fb;border-left:4px solid #2c6fbb;padding:.8em 1.2em;margin:1em 0}
 .summary li{margin:.25em 0}.warn{color:#a33}
-figure{margin:1.2em 0;text-align:center}figure img{max-width:100%;height:auto;border:1px solid #eee}
+figure{margin:1.2em 0;text-align:center}figure img{max-width:100%;height:auto;border:1px solid #eee;box-sizing:border-box}
 figcaption{font-size:.9em;color:#444;margin-top:.3em;text-align:left}
 table{border-collapse:collapse;font-size:.85em;margin:.8em 0}
 th,td{border:1px solid #ccc;padding:.2em .55em;text-align:right}th{background:#f0f0f0}

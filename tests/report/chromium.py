@@ -32,9 +32,15 @@ for (const level of ['error', 'warn']) {
 window.addEventListener('load', () => {
   const imgs = [...document.images];
   const broken = imgs.filter(i => !i.complete || i.naturalWidth === 0).map(i => i.alt || i.src.slice(0, 60));
+  // an image wider than the box it sits in, or drawn out of its own proportions
+  const overflow = imgs.filter(i => {
+    const r = i.getBoundingClientRect(), c = i.parentElement.getBoundingClientRect();
+    const squashed = i.naturalWidth > 0 && Math.abs(r.height / r.width - i.naturalHeight / i.naturalWidth) > 0.02 * i.naturalHeight / i.naturalWidth;
+    return r.left < c.left - 1 || r.right > c.right + 1 || r.right > document.documentElement.clientWidth + 1 || squashed;
+  }).map(i => (i.alt || '').slice(0, 60));
   const probe = document.createElement('pre');
   probe.id = '__probe';
-  probe.textContent = JSON.stringify({images: imgs.length, broken: broken, errors: window.__errors});
+  probe.textContent = JSON.stringify({images: imgs.length, broken: broken, overflow: overflow, errors: window.__errors});
   document.body.appendChild(probe);
 });
 </script>"""
@@ -49,6 +55,8 @@ class PageCheck:
     images: int
     broken: list[str]
     errors: list[str]
+    #: images wider than their container or the window, or drawn out of proportion
+    overflow: list[str]
     console: list[str]
     screenshot: Path
 
@@ -76,4 +84,4 @@ def check_page(html_path: Path, workdir: Path, timeout: float = 60.0) -> PageChe
         raise AssertionError(f"probe did not run; chromium stderr: {dump.stderr[-2000:]}")
     raw = m.group(1).replace("&quot;", '"').replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&")
     info = json.loads(raw)
-    return PageCheck(info["images"], info["broken"], info["errors"], console, shot)
+    return PageCheck(info["images"], info["broken"], info["errors"], info["overflow"], console, shot)

@@ -1,0 +1,93 @@
+"""Every figure of the three shipped studies' reports, checked for text cut off at the canvas edge.
+
+The figures are caught as they are saved (``doe.report._style.SAVE_HOOKS``) while
+the report of a prepared folder shaped like each shipped study is built, and the
+workspace maps are drawn from each shipped study's own task; each is measured with
+matplotlib's tight bounding boxes against the canvas
+(:func:`doe.report.figcheck.clipped_texts`). The page is then opened in headless
+Chromium: every image decodes and fits the column it sits in.
+"""
+
+from __future__ import annotations
+
+import pytest
+from matplotlib.figure import Figure
+
+from chromium import check_page, executable
+from doe.report import _style, build_report
+from doe.report.fig_workspace import write_workspace_maps
+from doe.report.figcheck import clipped_texts
+from report_folders import make_oscillation_folder
+from shipped_folders import shipped_like_folder, workspace_analysis
+
+SHIPPED = ("cable_lift_ccd", "oscillation_vs_friction", "coupled_torques")
+
+#: figures every report of that shape must draw (a figure silently dropped would pass the check)
+EXPECTED = {
+    "cable_lift_ccd": {"contour_friction_mass", "contour_friction_acceleration", "contour_mass_acceleration",
+                       "limit_vs_friction", "limit_map", "window_friction", "window_range_friction",
+                       "predicted_vs_simulated", "residuals_vs_fitted", "pareto_effects",
+                       "workspace_top", "workspace_side"},
+    "oscillation_vs_friction": {"fig10_oscillation", "effort_vs_friction", "workspace_top", "workspace_side"},
+    "coupled_torques": {"contour_mass_motion_time", "limit_vs_base_offset", "limit_map", "window_base_offset",
+                        "window_range_base_offset", "fig9_torques", "workspace_top", "workspace_side"},
+}
+
+
+@pytest.fixture(scope="module")
+def checked(tmp_path_factory):
+    """study -> (report.html, {figure name: clipped texts})."""
+    seen: dict[str, list[str]] = {}
+
+    def hook(fig: Figure, name: str) -> None:
+        seen[name] = clipped_texts(fig)
+
+    out = {}
+    _style.SAVE_HOOKS.append(hook)
+    try:
+        for study in SHIPPED:
+            seen = {}
+            base = tmp_path_factory.mktemp(study)
+            if study == "oscillation_vs_friction":
+                folder, _ = make_oscillation_folder(base / study)
+            else:
+                folder = shipped_like_folder(study, base / study)
+            write_workspace_maps(workspace_analysis(study), folder / "workspace")
+            html = build_report(folder)
+            out[study] = (html, dict(seen))
+    finally:
+        _style.SAVE_HOOKS.remove(hook)
+    return out
+
+
+@pytest.mark.parametrize("study", SHIPPED)
+def test_no_figure_has_clipped_text(checked, study):
+    _, seen = checked[study]
+    assert EXPECTED[study] <= set(seen), sorted(EXPECTED[study] - set(seen))
+    clipped = {name: texts for name, texts in seen.items() if texts}
+    assert clipped == {}
+
+
+def test_the_check_sees_a_clipped_title():
+    """The check itself: a title wider than its canvas, and a label pushed off the bottom, are caught."""
+    fig = _style.new_figure(width=2.0, height=1.5)
+    ax = fig.subplots()
+    ax.set_title("a title far too long for a figure two inches wide, it runs off both sides")
+    fig.text(0.5, -0.2, "below the canvas")
+    found = clipped_texts(fig)
+    assert any("far too long" in t and "left" in t and "right" in t for t in found)
+    assert any("below the canvas" in t and "bottom" in t for t in found)
+    ok = _style.new_figure(width=4.0, height=3.0)
+    ok.subplots().set_title("short")
+    assert clipped_texts(ok) == []
+
+
+@pytest.mark.skipif(executable() is None, reason="chromium not installed (tools/test.sh installs it)")
+@pytest.mark.parametrize("study", SHIPPED)
+def test_images_decode_and_fit_in_chromium(checked, study, tmp_path):
+    html, seen = checked[study]
+    page = check_page(html, tmp_path / "chromium")
+    assert page.broken == []
+    assert page.errors == []
+    assert page.images >= len(seen)
+    assert page.overflow == []
