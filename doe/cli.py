@@ -58,8 +58,10 @@ def main(argv: list[str] | None = None) -> int:
     ``doe <command>: error: <message>`` on stderr and gives exit code 2, with
     no traceback.
     """
+    from doe.cli_values import negative_values
+
     parser = _build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(negative_values(list(sys.argv[1:] if argv is None else argv)))
     try:
         return int(args.func(args) or 0)
     except USER_ERRORS as exc:

@@ -18,7 +18,7 @@ def add_parser(sub, name: str) -> None:
                     "is missing (failed runs) are dropped.")
     p.add_argument("table", type=Path, help="results table (CSV) with one row per run")
     p.add_argument("--factors", required=True, help="comma-separated factor columns, e.g. friction,mass")
-    p.add_argument("--response", required=True, help="response column, e.g. peak_force")
+    p.add_argument("--response", required=True, help="response column, e.g. peak_effort")
     p.add_argument("--coding", default=None,
                    help="factor ranges mapped to coded -1/+1, e.g. friction=0:10,mass=10:50 "
                         "(default: each factor's min and max in the table)")
@@ -40,12 +40,24 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--keep-replicates", action="store_true",
                    help="count identical runs (same factors and response) separately, as before "
                         "(default: once each, see docs/surrogate.md)")
-    p.add_argument("--target", type=float, default=None,
+    p.add_argument("--target", type=_number, default=None,
                    help="the question's response threshold, stored for doe limit/window (e.g. 120)")
     p.add_argument("--side", choices=("upper", "lower"), default=None, help="the question's side, stored")
     p.add_argument("--solve", default=None, help="the question's solve factor, stored")
     p.add_argument("--out", type=Path, default=None, help="write the surrogate JSON here")
+    p.add_argument("--json", action="store_true",
+                   help="print the surrogate as JSON (the document --out writes, docs/surrogate.md) "
+                        "instead of the text summary; notes go to stderr")
     p.set_defaults(func=run)
+
+
+def _number(text: str) -> float:
+    from doe.cli_values import ArgumentError, parse_number
+
+    try:
+        return parse_number(text, "--target")
+    except ArgumentError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def parse_coding(text: str | None) -> dict[str, tuple[float, float]] | None:
@@ -98,11 +110,19 @@ def run(args: argparse.Namespace) -> int:
                        response_unit=args.response_unit, target=args.target, side=args.side,
                        solve=args.solve, **options)
 
+    if args.out is not None:
+        with atomic_path(args.out) as tmp:
+            rs.save(tmp)
+    if args.json:
+        import sys
+
+        for n in notes:
+            print(n, file=sys.stderr)
+        print(rs.to_json(), end="")
+        return 0
     for n in notes:
         print(n)
     print(rs.summary(), end="")
     if args.out is not None:
-        with atomic_path(args.out) as tmp:
-            rs.save(tmp)
         print(f"wrote {args.out}")
     return 0

@@ -1,6 +1,8 @@
 """``doe limit|window|optimum SURROGATE.json --solve F --set G=v ...``: invert a saved surface.
 
-One module serves three subcommands; ``add_parser`` receives the name.
+One module serves three subcommands; ``add_parser`` receives the name. A
+``--set`` value may be a list ``v1,v2,...`` or a range ``lo:hi:n``: the command
+then answers at every point of the grid they span, as a table (``--json``: a list).
 """
 
 from __future__ import annotations
@@ -8,25 +10,29 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from doe.cli_values import fmt, parse_number, parse_sets
+import numpy as np
+
+from doe.cli_values import fmt, grid_points, parse_grid, parse_number, to_json
 from doe.errors import SurrogateError
 
 _HELP = {
-    "limit": "largest value of a factor whose predicted response stays at or below a target",
+    "limit": "limit of a factor (largest feasible value, or with --side lower the smallest) keeping "
+             "the predicted response at or below a target",
     "window": "interval(s) of a factor where the predicted response stays at or below a target",
     "optimum": "value of a factor that minimises the predicted response",
 }
 
 
 def add_parser(sub, name: str) -> None:
-    p = sub.add_parser(name, help=_HELP[name], description=_HELP[name].capitalize() +
-                       ", within the factor's design range, from a saved surrogate (JSON).")
+    p = sub.add_parser(name, help=_HELP[name], description=_HELP[name][:1].upper() + _HELP[name][1:] +
+                       ", within the factor's design range, from a saved surrogate (JSON). Give a "
+                       "--set value as a list v1,v2,... or a range lo:hi:n for a table over the grid.")
     p.add_argument("surrogate", type=Path, help="surrogate file written by doe fit --out or doe run")
     p.add_argument("--solve", default=None,
                    help="factor to solve for (default: the question stored in the surrogate)")
     if name != "optimum":
         p.add_argument("--target", default=None,
-                       help="response threshold (default: the target stored in the surrogate)")
+                       help="response threshold, e.g. 120 or -1e6 (default: the target stored in the surrogate)")
     if name == "limit":
         p.add_argument("--confidence", default=None,
                        help="use the upper one-sided prediction bound at this confidence, e.g. 0.95")
@@ -35,7 +41,10 @@ def add_parser(sub, name: str) -> None:
                             "(a factor the response falls with, e.g. a motion time); default: the side "
                             "stored in the surrogate, else upper")
     p.add_argument("--set", action="append", default=[], metavar="FACTOR=VALUE",
-                   help="value of another factor; repeat for each")
+                   help="value of another factor, e.g. mass=30; a list mass=20,30,40 or a range "
+                        "mass=20:40:5 gives a table over the grid; repeat for each factor")
+    p.add_argument("--json", action="store_true",
+                   help="print the answer as JSON (a list of answers over a grid) instead of text")
     p.set_defaults(func=run, inversion=name)
 
 
@@ -43,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     import surrogate
 
     rs = surrogate.load(args.surrogate)
-    fixed = parse_sets(args.set, numbers_only=True)
+    values, is_grid = parse_grid(args.set)
     q = rs.question
     if args.solve is None:
         args.solve = q.solve if q is not None else None
@@ -53,43 +62,126 @@ def run(args: argparse.Namespace) -> int:
     if args.solve not in rs.factors:
         raise SurrogateError(f"--solve {args.solve!r} is not a factor of {args.surrogate}; "
                              f"factors are {rs.factors}")
-    for f in fixed:
+    for f in values:
         if f not in rs.factors:
             raise SurrogateError(f"--set {f!r} is not a factor of {args.surrogate}; factors are {rs.factors}")
-    missing = [f for f in rs.factors if f != args.solve and f not in fixed]
+        if f == args.solve:
+            raise SurrogateError(f"--set {f!r}: {f!r} is the factor solved for; give the other factors")
+    missing = [f for f in rs.factors if f != args.solve and f not in values]
     if missing:
         raise SurrogateError(f"missing --set {missing[0]}=VALUE (every factor but {args.solve!r} needs a value)")
-    if args.inversion != "optimum" and args.target is None:
-        if q is None or q.target is None:
-            raise SurrogateError(f"--target VALUE is needed: {args.surrogate} stores no target")
-        args.target = repr(q.target)
-    if args.inversion == "limit" and args.side is None:
-        args.side = (q.side if q is not None else None) or "upper"
-    unit = rs.units.get(args.solve, "")
-    runit = rs.response_unit
-    where = fmt(fixed, "g")
+    target = conf = None
+    if args.inversion != "optimum":
+        if args.target is None:
+            if q is None or q.target is None:
+                raise SurrogateError(f"--target VALUE is needed: {args.surrogate} stores no target")
+            target = float(q.target)
+        else:
+            target = parse_number(args.target, "--target")
+    if args.inversion == "limit":
+        if args.side is None:
+            args.side = (q.side if q is not None else None) or "upper"
+        conf = None if args.confidence is None else parse_number(args.confidence, "--confidence")
+
+    points = grid_points(values)
+    fixed = {f: np.array([p[f] for p in points]) for f in values} if is_grid else \
+        {f: v[0] for f, v in values.items()}
     if args.inversion == "optimum":
         res = rs.optimum(args.solve, **fixed)
-        print(f"optimum {args.solve} at {where}")
-        print(f"value:     {fmt(res.value, '.10g')} {unit}".rstrip())
+    elif args.inversion == "limit":
+        res = rs.limit(args.solve, target, confidence=conf, side=args.side, **fixed)
     else:
-        target = parse_number(args.target, "--target")
-        if args.inversion == "limit":
-            conf = None if args.confidence is None else parse_number(args.confidence, "--confidence")
-            res = rs.limit(args.solve, target, confidence=conf, side=args.side, **fixed)
-            how = "" if conf is None else f" (upper {fmt(conf, 'g')} prediction bound)"
-            which = "" if args.side == "upper" else " (smallest feasible value)"
-            print(f"{args.solve} limit{which} for {rs.response} <= {fmt(target, 'g')} {runit}{how} at {where}")
-            print(f"value:     {fmt(res.value, '.10g')} {unit}".rstrip())
-            if conf is not None:
-                print(f"bound:     {fmt(res.bound, '.10g')} {runit}")
-        else:
-            res = rs.window(args.solve, target, **fixed)
-            print(f"{args.solve} window for {rs.response} <= {fmt(target, 'g')} {runit} at {where}")
-            ivs = " and ".join(fmt(iv, ".10g") for iv in res.intervals) or "none"
-            print(f"intervals: {ivs} {unit}".rstrip())
-    if hasattr(res, "predicted"):
-        print(f"predicted: {fmt(res.predicted, '.10g')} {runit}")
-    print(f"status:    {res.status}")
-    print(f"reason:    {res.reason}")
+        res = rs.window(args.solve, target, **fixed)
+    answers = [_answer(args, rs, res, points[i], i if is_grid else None, target, conf)
+               for i in range(len(points) if is_grid else 1)]
+    if args.json:
+        print(to_json(answers if is_grid else answers[0]), end="")
+    elif is_grid:
+        _print_table(args, rs, answers, target, conf)
+    else:
+        _print_one(args, rs, answers[0], target, conf)
     return 0
+
+
+def _pick(v, i):
+    """Element ``i`` of a result field over the grid (the field itself for one point)."""
+    if i is None:
+        return v
+    a = np.asarray(v)
+    return a.reshape(-1)[i] if a.ndim <= 1 else a.reshape(-1, *a.shape[-2:])[i]
+
+
+def _answer(args, rs, res, point, i, target, conf) -> dict:
+    """One answer as plain data (the --json document; the text output prints it)."""
+    out = {"command": args.inversion, "solve": args.solve, "unit": rs.units.get(args.solve, ""),
+           "response": rs.response, "response_unit": rs.response_unit, "at": dict(point)}
+    if target is not None:
+        out["target"] = target
+    if args.inversion == "limit":
+        out.update(side=args.side, confidence=conf)
+    if args.inversion == "window":
+        iv = _pick(res.intervals, i)
+        out["intervals"] = [[float(a), float(b)] for a, b in np.asarray(iv, float).reshape(-1, 2)
+                            if np.isfinite(a)]
+    else:
+        out["value"] = float(_pick(res.value, i))
+        out["predicted"] = float(_pick(res.predicted, i))
+    if args.inversion == "limit" and conf is not None:
+        out["bound"] = float(_pick(res.bound, i))
+    out["status"] = str(_pick(res.status, i))
+    out["reason"] = str(_pick(res.reason, i))
+    return out
+
+
+def _print_one(args, rs, a, target, conf) -> None:
+    unit, runit = a["unit"], a["response_unit"]
+    where = fmt(a["at"], "g")
+    if args.inversion == "optimum":
+        print(f"optimum {args.solve} at {where}")
+        print(f"value:     {fmt(a['value'], '.10g')} {unit}".rstrip())
+    elif args.inversion == "limit":
+        how = "" if conf is None else f" (upper {fmt(conf, 'g')} prediction bound)"
+        which = "" if args.side == "upper" else " (smallest feasible value)"
+        print(f"{args.solve} limit{which} for {rs.response} <= {fmt(target, 'g')} {runit}{how} at {where}")
+        print(f"value:     {fmt(a['value'], '.10g')} {unit}".rstrip())
+        if conf is not None:
+            print(f"bound:     {fmt(a['bound'], '.10g')} {runit}")
+    else:
+        print(f"{args.solve} window for {rs.response} <= {fmt(target, 'g')} {runit} at {where}")
+        ivs = " and ".join(fmt(iv, ".10g") for iv in a["intervals"]) or "none"
+        print(f"intervals: {ivs} {unit}".rstrip())
+    if "predicted" in a:
+        print(f"predicted: {fmt(a['predicted'], '.10g')} {runit}")
+    print(f"status:    {a['status']}")
+    print(f"reason:    {a['reason']}")
+
+
+def _print_table(args, rs, answers, target, conf) -> None:
+    import pandas as pd
+
+    unit, runit = answers[0]["unit"], answers[0]["response_unit"]
+
+    def u(x):
+        return f" [{x}]" if x and x != "-" else ""
+
+    rows = []
+    for a in answers:
+        row = {f"{k}{u(rs.units.get(k, ''))}": v for k, v in a["at"].items()}
+        if args.inversion == "window":
+            row[f"{args.solve} window{u(unit)}"] = " and ".join(fmt(iv, ".6g") for iv in a["intervals"]) or "none"
+        else:
+            row[f"{args.solve}{' limit' if args.inversion == 'limit' else ''}{u(unit)}"] = fmt(a["value"], ".6g")
+            row[f"predicted{u(runit)}"] = fmt(a["predicted"], ".6g")
+        if "bound" in a:
+            row[f"bound{u(runit)}"] = fmt(a["bound"], ".6g")
+        row["status"] = a["status"]
+        rows.append(row)
+    if args.inversion == "optimum":
+        print(f"optimum {args.solve} over a grid of {len(rows)} points")
+    else:
+        what = "limit" if args.inversion == "limit" else "window"
+        how = "" if conf is None else f" (upper {fmt(conf, 'g')} prediction bound)"
+        side = " (smallest feasible value)" if args.inversion == "limit" and args.side == "lower" else ""
+        print(f"{args.solve} {what}{side} for {rs.response} <= {fmt(target, 'g')} {runit}{how} "
+              f"over a grid of {len(rows)} points")
+    print(pd.DataFrame(rows).to_string(index=False))

@@ -1,10 +1,11 @@
 """``doe simulate STUDY.toml --set NAME=VALUE ...``: one point of a study, its peak efforts.
 
-``--set`` takes a factor name of the study (``friction``, ``mass``, ...) or any
-model parameter (``link1_mass``, ``dwell``, ``start=[1.3, 1.2, 1.0]``). The
-point is the study's fixed parameters, the factors at their centre, then the
-``--set`` values. ``--trace`` writes the sampled time history as CSV and
-``--export-mjcf`` the point's model as a self-contained MJCF file.
+--set takes a factor name of the study (friction, mass, ...) or any model
+parameter (link1_mass, dwell, start=[1.3,1.2,1.0]). The point is the study's
+fixed parameters, the factors at their centre, then the --set values. A value
+given as a list (mass=20,30,40) or a range (mass=20:40:3) simulates every point
+of the grid and prints a table. --trace writes the sampled time history as CSV
+and --export-mjcf the point's model as a self-contained MJCF file.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from doe.cli_values import fmt, parse_sets
+from doe.cli_values import fmt, grid_points, is_grid_value, parse_grid, parse_sets, to_json
 from doe.errors import CapabilityError, ParameterError
 from doe.outputs import atomic_path, write_csv
 from sim_backend.model import CAPABILITIES, Prepared, has_capability
@@ -22,13 +23,17 @@ def add_parser(sub, name: str) -> None:
     p = sub.add_parser(
         name,
         help="simulate one point of a study and print its peak efforts",
-        description=__doc__.split("\n\n")[0],
+        description="Simulate one point of a study (or every point of a grid) and print its peak efforts. "
+                    + " ".join(__doc__.split("\n\n")[1].split()),
     )
     p.add_argument("study", type=Path, help="study file (TOML)")
     p.add_argument(
         "--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
-        help="a factor or model parameter; repeatable (vectors as [x, y, z])",
+        help="a factor or model parameter; repeatable (vectors as [x,y,z]; a list v1,v2,... or a "
+             "range lo:hi:n for a table over the grid)",
     )
+    p.add_argument("--json", action="store_true",
+                   help="print the responses as JSON (a list over a grid) instead of text")
     p.add_argument("--trace", type=Path, metavar="CSV", help="write the time history here")
     p.add_argument("--export-mjcf", type=Path, metavar="XML", help="write this point's model here")
     p.set_defaults(func=run)
@@ -60,8 +65,14 @@ def run(args) -> int:
 
     study = load_study(args.study)
     backend = get_backend(study.model)
-    sets = parse_sets(args.sets)
-    unknown = [n for n in sets if n not in backend.parameters and n not in {f.name for f in study.factors}]
+    grid_items = [i for i in args.sets if is_grid_value(i.partition("=")[2])]
+    sets = parse_sets([i for i in args.sets if i not in grid_items])
+    grid, _ = parse_grid(grid_items)
+    twice = [n for n in grid if n in sets]
+    if twice:
+        raise ParameterError(f"--set gives {twice[0]!r} twice")
+    names = [*sets, *grid]
+    unknown = [n for n in names if n not in backend.parameters and n not in {f.name for f in study.factors}]
     if unknown:
         allowed = sorted({f.name for f in study.factors} | set(backend.parameters))
         raise ParameterError(
@@ -71,17 +82,26 @@ def run(args) -> int:
     for opt, path in (("--trace", args.trace), ("--export-mjcf", args.export_mjcf)):
         if path is not None and not path.resolve().parent.is_dir():
             raise ParameterError(f"{opt} {path}: folder {path.resolve().parent} does not exist")
+        if path is not None and grid:
+            raise ParameterError(f"{opt} writes one point's file: give every --set a single value")
     # what this command needs of the model, refused in one line before anything runs
     for capability, wanted in (("simulate", True), ("trace", args.trace is not None),
                                ("export_mjcf", args.export_mjcf is not None)):
         if wanted and not has_capability(backend, capability):
             raise CapabilityError(f"{args.study}: model {study.model!r} cannot "
                                   f"{CAPABILITIES[capability]}")
+    if grid:
+        return _run_grid(args, study, backend, sets, grid)
     point = point_for(study, sets)
     outcome = backend.simulate(point)
     if args.export_mjcf:
         with atomic_path(args.export_mjcf) as tmp:
             backend.export_mjcf(point, tmp)
+    events = (backend.events(Prepared({}, {}, ""), point)
+              if outcome.status == "done" and has_capability(backend, "events") else {})
+    if args.json:
+        print(to_json(_document(study, backend, sets, outcome, events)), end="")
+        return 0 if outcome.status == "done" else 1
     if outcome.status != "done":
         print(f"doe simulate: run failed: {outcome.reason}", file=sys.stderr)
         return 1
@@ -91,7 +111,46 @@ def run(args) -> int:
     for name, value in outcome.responses.items():
         unit = backend.responses.get(name, "")
         print(f"{name:<{width}}  {fmt(value, '10.3f')} {unit}")
-    if has_capability(backend, "events"):
-        for name, value in backend.events(Prepared({}, {}, ""), point).items():
-            print(f"{name:<{width}}  {fmt(value, '10.3f')} s")
+    for name, value in events.items():
+        print(f"{name:<{width}}  {fmt(value, '10.3f')} s")
     return 0
+
+
+def _document(study, backend, sets, outcome, events) -> dict:
+    """One point's --json answer: what was set, the responses with their units, the events [s]."""
+    return {"study": study.name, "model": study.model, "set": dict(sets), "status": outcome.status,
+            "reason": outcome.reason, "responses": dict(outcome.responses),
+            "units": {k: backend.responses.get(k, "") for k in outcome.responses},
+            "events": dict(events)}
+
+
+def _run_grid(args, study, backend, sets, grid) -> int:
+    """Every point of the --set grid: a table of responses (--json: a list), exit 1 if any run failed."""
+    import pandas as pd
+
+    docs, rows = [], []
+    for values in grid_points(grid):
+        given = {**sets, **values}
+        point = point_for(study, given)
+        outcome = backend.simulate(point)
+        events = (backend.events(Prepared({}, {}, ""), point)
+                  if outcome.status == "done" and has_capability(backend, "events") else {})
+        docs.append(_document(study, backend, given, outcome, events))
+        rows.append({**values, **outcome.responses, **events, "status": outcome.status})
+    if args.json:
+        print(to_json(docs), end="")
+    else:
+        def u(name):
+            unit = backend.responses.get(name) or ("s" if name not in grid else "")
+            if name in grid:
+                f = next((f for f in study.factors if f.name == name), None)
+                unit = f.units if f is not None else getattr(backend.parameters.get(name), "unit", "")
+            return f"{name} [{unit}]" if unit and unit != "-" else name
+
+        frame = pd.DataFrame(rows)
+        frame.columns = [c if c == "status" else u(c) for c in frame.columns]
+        print(frame.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+        for d in docs:
+            if d["status"] != "done":
+                print(f"doe simulate: run at {fmt(d['set'], 'g')} failed: {d['reason']}", file=sys.stderr)
+    return 0 if all(d["status"] == "done" for d in docs) else 1

@@ -12,6 +12,7 @@ task's own column, and whether ``doe run`` would accept the path.
 from __future__ import annotations
 
 import argparse
+import re
 from pathlib import Path
 
 from doe.cli_values import fmt
@@ -23,7 +24,8 @@ def add_parser(sub, name: str) -> argparse.ArgumentParser:
     p = sub.add_parser(
         name,
         help="draw the cooperative workspace of a study's task and print its singularity margins",
-        description=__doc__.split("\n\n")[0].strip("`") + ".",
+        # the docstring's reST markup (``code``, :func:) is not for a terminal
+        description=re.sub(r":\w+:`([^`]*)`", r"\1", __doc__.split("\n\n")[0]).replace("``", "").rstrip(".") + ".",
     )
     p.add_argument("study", type=Path, help="study file (TOML)")
     p.add_argument("--out", type=Path, metavar="DIR", help="folder for the maps (default: OUTPUT/workspace of the study)")
