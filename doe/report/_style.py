@@ -63,13 +63,22 @@ def new_figure(width: float = A4_WIDTH_IN, height: float = 4.0) -> Figure:
     return fig
 
 
+#: callables ``hook(fig, name)`` that :func:`save` calls on every figure before writing it
+#: (the report tests check each figure with :func:`doe.report.figcheck.clipped_texts`)
+SAVE_HOOKS: list = []
+
+
 def save(fig: Figure, folder: Path, name: str) -> bytes:
     """Write ``folder/name.png`` and ``folder/name.svg``; return the PNG bytes.
 
     The PNG bytes are what the HTML report embeds, so the file on disk and the
-    picture in the report are the same rendering.
+    picture in the report are the same rendering. Each of :data:`SAVE_HOOKS`
+    sees the figure first.
     """
     from doe.outputs import safe_child, write_bytes_atomic
+
+    for hook in SAVE_HOOKS:
+        hook(fig, name)
 
     if not isinstance(fig.canvas, FigureCanvasAgg):
         FigureCanvasAgg(fig)
@@ -85,8 +94,13 @@ def save(fig: Figure, folder: Path, name: str) -> bytes:
 
 
 def unit_label(name: str, unit: str | None) -> str:
-    """Axis label ``name [unit]`` (no brackets for dimensionless or unknown units)."""
-    pretty = name.replace("_", " ")
+    """Axis label ``name [unit]`` (no brackets for dimensionless or unknown units).
+
+    ``name`` is shown by its display name (:func:`doe.report.labels.display`).
+    """
+    from doe.report.labels import display
+
+    pretty = display(name)
     if unit and unit not in ("-", "1", ""):
         return f"{pretty} [{pretty_unit(unit)}]"
     return pretty
@@ -99,5 +113,7 @@ def pretty_unit(unit: str) -> str:
 
 def quantity(name: str, value: float, unit: str | None = "") -> str:
     """``name = value unit`` for labels, 4 significant digits, display units."""
+    from doe.report.labels import display
+
     u = pretty_unit(unit) if unit and unit not in ("-", "1") else ""
-    return f"{name.replace('_', ' ')} = {value:.4g} {u}".strip()
+    return f"{display(name)} = {value:.4g} {u}".strip()
