@@ -12,7 +12,7 @@ import importlib
 import os
 import sys
 
-from doe.errors import USER_ERRORS
+from doe.errors import loaded_user_errors
 
 #: subcommand name -> module under doe.commands; imported lazily so that
 #: ``doe --help`` and light commands do not pay for MuJoCo or statsmodels.
@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except USER_ERRORS as exc:
+    except loaded_user_errors() as exc:  # evaluated only when something was raised
         msg = " ".join(str(exc).split("\n"))
         print(f"doe {args.command}: error: {msg}", file=sys.stderr)
         return 2

@@ -14,8 +14,9 @@ code 2. Anything else is a bug and keeps its traceback.
 
 from __future__ import annotations
 
+import sys
+
 from sim_backend.errors import CapabilityError, ModelError, ParameterError, TrajectoryError
-from surrogate.errors import SurrogateError
 
 
 class HobmError(Exception):
@@ -48,8 +49,30 @@ class StoreError(HobmError):
 
 
 
-#: every exception class that reports a user's mistake (caught by the CLI)
-USER_ERRORS: tuple[type[Exception], ...] = (HobmError, ModelError, SurrogateError)
+def __getattr__(name: str):
+    # ``SurrogateError`` and ``USER_ERRORS`` import ``surrogate`` only when asked for:
+    # importing it costs the CLI's start-up ~1 s (statsmodels), and most commands never fit
+    if name == "SurrogateError":
+        from surrogate.errors import SurrogateError
+
+        return SurrogateError
+    if name == "USER_ERRORS":
+        #: every exception class that reports a user's mistake
+        from surrogate.errors import SurrogateError
+
+        return (HobmError, ModelError, SurrogateError)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def loaded_user_errors() -> tuple[type[Exception], ...]:
+    """:data:`USER_ERRORS` without importing ``surrogate``.
+
+    A :class:`SurrogateError` can only have been raised once ``surrogate`` is
+    imported, so a ``surrogate`` not yet imported has nothing to add. The CLI
+    evaluates this in its ``except`` clause, i.e. only when something was raised.
+    """
+    mod = sys.modules.get("surrogate.errors")
+    return (HobmError, ModelError) + ((mod.SurrogateError,) if mod is not None else ())
 
 __all__ = ["HobmError", "StudyError", "DesignError", "StoreError", "ModelError", "ParameterError",
            "TrajectoryError", "CapabilityError", "SurrogateError", "USER_ERRORS"]

@@ -20,10 +20,15 @@ from __future__ import annotations
 
 import math
 import traceback
-from typing import Any, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Iterator, Mapping, Sequence
 
 from doe.errors import HobmError
-from sim_backend.backend import RunOutcome
+
+if TYPE_CHECKING:  # imported where needed: the CLI's --help reads EXECUTORS without numpy
+    from sim_backend.backend import RunOutcome
+
+#: where the work runs (``[execution] executor``, ``doe run --executor``)
+EXECUTORS = ("local", "dask")
 
 
 def run_chunk(model, prepared: Any, points: Sequence[Mapping[str, float]], nthread: int,
@@ -43,6 +48,8 @@ def run_chunk(model, prepared: Any, points: Sequence[Mapping[str, float]], nthre
         if len(points) == 1:
             exc_line = traceback.format_exc().strip().splitlines()[-1]
             nan = {r: math.nan for r in model.responses}
+            from sim_backend.backend import RunOutcome
+
             return [RunOutcome("failed", nan, f"backend raised {exc_line}", 0)]
     return [run_chunk(model, prepared, [p], nthread, traces)[0] for p in points]
 

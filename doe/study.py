@@ -27,13 +27,12 @@ from typing import Any, Mapping
 
 from doe.designs import DesignSpec, read_design
 from doe.errors import StudyError
+from doe.execution import EXECUTORS  # noqa: F401  (re-exported: where the work runs)
 from doe.toml_table import TomlTable as _Table
 from doe.toml_table import kind as _kind
 
 #: default model of a study that names none
 DEFAULT_MODEL = "cable_lift_hobm"
-#: where the work runs (``[execution] executor``)
-EXECUTORS = ("local", "dask")
 #: [analysis] side: the largest ("upper") or smallest ("lower") feasible value of solve
 LIMIT_SIDES = ("upper", "lower")
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")

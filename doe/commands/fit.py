@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from doe.errors import SurrogateError
 
 
 def add_parser(sub, name: str) -> None:
@@ -31,6 +30,8 @@ def add_parser(sub, name: str) -> None:
 
 def parse_coding(text: str | None) -> dict[str, tuple[float, float]] | None:
     """``"a=0:10,b=1.5:3"`` -> ``{"a": (0.0, 10.0), "b": (1.5, 3.0)}``."""
+    from surrogate.errors import SurrogateError  # here: importing surrogate costs start-up
+
     if text is None:
         return None
     out: dict[str, tuple[float, float]] = {}
@@ -50,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
     import pandas as pd
 
     import surrogate
+    from surrogate.errors import SurrogateError
 
     try:
         table = pd.read_csv(args.table)

@@ -9,7 +9,6 @@ import argparse
 from pathlib import Path
 
 from doe.cli_values import fmt, parse_number, parse_sets
-from doe.errors import SurrogateError
 
 _HELP = {
     "limit": "largest value of a factor whose predicted response stays at or below a target",
@@ -38,6 +37,7 @@ def add_parser(sub, name: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import surrogate
+    from surrogate.errors import SurrogateError
 
     rs = surrogate.load(args.surrogate)
     fixed = parse_sets(args.set, numbers_only=True)

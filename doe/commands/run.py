@@ -9,7 +9,7 @@ from pathlib import Path
 
 from doe.cli_values import fmt
 from doe.errors import HobmError
-from doe.study import EXECUTORS
+from doe.execution import EXECUTORS
 
 
 def add_parser(sub, name: str) -> None:

@@ -14,7 +14,6 @@ from pathlib import Path
 
 from doe.cli_values import fmt, parse_sets
 from doe.errors import CapabilityError, ParameterError
-from sim_backend.model import CAPABILITIES, Prepared, has_capability
 
 
 def add_parser(sub, name: str) -> None:
@@ -48,6 +47,7 @@ def point_for(study, sets: dict[str, object]) -> dict[str, object]:
 
 
 def run(args) -> int:
+    from sim_backend.model import CAPABILITIES, Prepared, has_capability
     from doe.study import load_study
     from sim_backend.registry import get_backend
 

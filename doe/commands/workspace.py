@@ -15,8 +15,7 @@ import argparse
 from pathlib import Path
 
 from doe.cli_values import fmt
-from doe.errors import USER_ERRORS, ParameterError, StudyError
-from sim_backend.model import CAPABILITIES, has_capability
+from doe.errors import ParameterError, StudyError, loaded_user_errors
 
 
 def add_parser(sub, name: str) -> argparse.ArgumentParser:
@@ -41,6 +40,7 @@ def add_parser(sub, name: str) -> argparse.ArgumentParser:
 
 def task_of(study) -> dict:
     """The cooperative task of a loaded study, from its backend's ``task(prepared)``."""
+    from sim_backend.model import CAPABILITIES, has_capability
     from sim_backend.registry import get_backend
 
     backend = get_backend(study.model)
@@ -51,6 +51,7 @@ def task_of(study) -> dict:
 
 
 def run(args) -> int:
+    from sim_backend.model import CAPABILITIES, has_capability
     from doe.report.fig_workspace import write_workspace_maps
     from doe.runner import write_workspace_json
     from doe.study import load_study
@@ -113,7 +114,7 @@ def run(args) -> int:
     try:
         ws.check_task(task, hobm_min_margin=hmin, lwr_min_margin=lmin)
         print("doe run: the path is accepted")
-    except USER_ERRORS as exc:
+    except loaded_user_errors() as exc:
         print(f"doe run: the path is refused: {exc}")
     for name in ("workspace_top", "workspace_side"):
         print(f"wrote {out / name}.png, .svg")
