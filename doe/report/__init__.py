@@ -32,10 +32,12 @@ def build_report(folder) -> Path:
         If the folder is missing, holds nothing to report, or a file a present
         section needs is missing or unreadable (the message names the file).
     """
+    from doe.report._style import parallel_saves
     from doe.report.build import render
 
     sf = load_folder(folder)
-    html = render(sf)
+    with parallel_saves():  # figures are saved on every core while the next is drawn
+        html = render(sf)
     out = sf.path / "report.html"
     out.write_text(html, encoding="utf-8")
     return out

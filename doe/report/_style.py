@@ -3,12 +3,23 @@
 Figures are plain :class:`matplotlib.figure.Figure` objects drawn on an Agg
 canvas: no pyplot, so nothing here touches matplotlib's global figure manager
 and the library stays usable from any backend or thread.
+
+Saving is most of a report's time, so it can run in worker processes while the
+caller draws the next figure: inside ``with parallel_saves():`` every
+:func:`save_async` pickles the figure to a pool of forked processes (one per
+core) that lay it out once, write the PNG and the SVG and hand back the PNG
+bytes. Outside it (or where ``fork`` is not available) :func:`save_async` saves
+in the calling process. The files are the same either way.
 """
 
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import io
+import os
+import pickle
+from concurrent.futures import Future
 from pathlib import Path
 
 import matplotlib
@@ -34,6 +45,7 @@ RC = {
     "axes.spines.top": False,
     "axes.spines.right": False,
     "svg.fonttype": "none",
+    "svg.hashsalt": "hobm-doe",  # the SVG's element ids (uuid-salted by default): same figure, same file
     "savefig.dpi": 150,
     "hatch.color": "0.25",
     "hatch.linewidth": 0.6,
@@ -63,8 +75,11 @@ def save(fig: Figure, folder: Path, name: str) -> bytes:
     """Write ``folder/name.png`` and ``folder/name.svg``; return the PNG bytes.
 
     The PNG bytes are what the HTML report embeds, so the file on disk and the
-    picture in the report are the same rendering.
+    picture in the report are the same rendering. The layout (constrained
+    layout, the costliest part of a save) is solved once, for the PNG, and kept
+    for the SVG. The SVG carries no date, so the same figure gives the same files.
     """
+    folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     if not isinstance(fig.canvas, FigureCanvasAgg):
         FigureCanvasAgg(fig)
@@ -73,8 +88,63 @@ def save(fig: Figure, folder: Path, name: str) -> bytes:
         fig.savefig(buf, format="png", dpi=RC["savefig.dpi"])
         png = buf.getvalue()
         (folder / f"{name}.png").write_bytes(png)
-        fig.savefig(folder / f"{name}.svg", format="svg")
+        fig.set_layout_engine("none")  # keep the positions the PNG's draw solved
+        fig.savefig(folder / f"{name}.svg", format="svg", metadata={"Date": None})
     return png
+
+
+def _save_pickled(data: bytes, folder: str, name: str) -> bytes:
+    """:func:`save` of a pickled figure (what a worker process runs)."""
+    return save(pickle.loads(data), Path(folder), name)
+
+
+_POOL: contextvars.ContextVar = contextvars.ContextVar("hobm_doe_figure_pool", default=None)
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+@contextlib.contextmanager
+def parallel_saves(workers: int | None = None):
+    """Save figures in ``workers`` forked processes (default: one per core) inside the block.
+
+    Leaving the block waits for every save. Without ``fork`` (not POSIX) or with
+    one worker, figures are saved in this process.
+    """
+    import multiprocessing
+
+    n = _cores() if workers is None else int(workers)
+    if n < 2 or "fork" not in multiprocessing.get_all_start_methods() or _POOL.get() is not None:
+        yield
+        return
+    from concurrent.futures import ProcessPoolExecutor
+
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("fork"))
+    token = _POOL.set(pool)
+    try:
+        yield
+    finally:
+        _POOL.reset(token)
+        pool.shutdown(wait=True)
+
+
+def save_async(fig: Figure, folder: Path, name: str) -> Future:
+    """:func:`save` in a worker of :func:`parallel_saves` if one is open; a future of the PNG bytes."""
+    pool = _POOL.get()
+    if pool is not None:
+        try:
+            data = pickle.dumps(fig, protocol=pickle.HIGHEST_PROTOCOL)
+        except Exception:  # noqa: BLE001 - an artist that cannot be pickled: save it here
+            data = None
+        if data is not None:
+            return pool.submit(_save_pickled, data, str(folder), name)
+    done: Future = Future()
+    done.set_result(save(fig, Path(folder), name))
+    return done
 
 
 def unit_label(name: str, unit: str | None) -> str:

@@ -127,8 +127,9 @@ def contour_pair(rs, design, a: str, b: str, target: float) -> Figure:
                 ax.contourf(A, B, Z, levels=[target, max(zmax, target) + 1.0],
                             colors=[INFEASIBLE_COLOR], alpha=0.35)
                 tc = ax.contour(A, B, Z, levels=[target], colors=TARGET_COLOR, linewidths=2.2)
-                ax.clabel(tc, fmt=lambda v: f"{v:g} {pretty_unit(units.get(rs.response, ''))}".strip(),
-                          fontsize=7)
+                # a %-format, not a lambda: the figure is pickled to the process that saves it
+                unit = pretty_unit(units.get(rs.response, "")).replace("%", "%%")
+                ax.clabel(tc, fmt=f"%g {unit}".strip(), fontsize=7)
             if design is not None and {a, b}.issubset(design.columns):
                 if third and f"{third}_coded" in design.columns:
                     on = np.abs(design[f"{third}_coded"].to_numpy(float) - coded) < ON_SLICE

@@ -190,9 +190,12 @@ def write_workspace_maps(analysis, out: Path) -> list[Path]:
     list of Path
         ``workspace_top.png/.svg`` and ``workspace_side.png/.svg``.
     """
-    from doe.report._style import save
+    from doe.report._style import parallel_saves, save_async
 
     out = Path(out)
-    save(plot_top(analysis.maps, analysis.margins, analysis.placement), out, "workspace_top")
-    save(plot_side(analysis.maps, analysis.margins), out, "workspace_side")
+    with parallel_saves():  # both maps at once
+        pending = [save_async(plot_top(analysis.maps, analysis.margins, analysis.placement), out, "workspace_top"),
+                   save_async(plot_side(analysis.maps, analysis.margins), out, "workspace_side")]
+        for f in pending:
+            f.result()
     return [out / f"{name}.{ext}" for name in ("workspace_top", "workspace_side") for ext in ("png", "svg")]

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from doe.report._style import save
+from doe.report._style import save_async
 
 CSS = """
 body{font-family:-apple-system,"Segoe UI",Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;
@@ -94,20 +94,20 @@ class Page:
         return s
 
     def figure(self, sec: Section, name: str, fig: Figure, caption: str) -> None:
-        """Save ``fig`` as PNG and SVG and embed the PNG in ``sec``."""
-        png = save(fig, self.figures_dir, name)
+        """Save ``fig`` as PNG and SVG and embed the PNG in ``sec``.
+
+        The save may run in a worker process (:func:`doe.report._style.parallel_saves`);
+        the PNG is embedded when the page is rendered.
+        """
+        png = save_async(fig, self.figures_dir, name)
         self.figures.append(name)
-        b64 = base64.b64encode(png).decode("ascii")
-        sec.parts.append(
-            f'<figure id="fig-{html.escape(name)}"><img alt="{html.escape(caption)}" '
-            f'src="data:image/png;base64,{b64}"><figcaption><b>{html.escape(name)}</b> '
-            f"(figures/{html.escape(name)}.png, .svg): {html.escape(caption)}</figcaption></figure>"
-        )
+        sec.parts.append(_Figure(name, caption, png))
 
     def render(self) -> str:
+        """The page as HTML (waits for figures still being saved)."""
         toc = "".join(f'<li><a href="#{s.id}">{html.escape(s.title)}</a></li>' for s in self.sections)
         body = "".join(
-            f'<section id="{s.id}"><h2>{html.escape(s.title)}</h2>{"".join(s.parts)}</section>'
+            f'<section id="{s.id}"><h2>{html.escape(s.title)}</h2>{"".join(map(str, s.parts))}</section>'
             for s in self.sections
         )
         return (
@@ -116,6 +116,22 @@ class Page:
             f"<title>{html.escape(self.title)}</title><link rel=\"icon\" href=\"data:,\"><style>{CSS}</style></head>"
             f"<body><h1>{html.escape(self.title)}</h1>{self.intro}<nav><ul>{toc}</ul></nav>{body}</body></html>\n"
         )
+
+
+@dataclass
+class _Figure:
+    """A figure of the page whose PNG may still be being saved (a future of its bytes)."""
+
+    name: str
+    caption: str
+    png: object
+
+    def __str__(self) -> str:
+        b64 = base64.b64encode(self.png.result()).decode("ascii")
+        name, caption = html.escape(self.name), html.escape(self.caption)
+        return (f'<figure id="fig-{name}"><img alt="{caption}" '
+                f'src="data:image/png;base64,{b64}"><figcaption><b>{name}</b> '
+                f"(figures/{name}.png, .svg): {caption}</figcaption></figure>")
 
 
 def p(text: str) -> str:

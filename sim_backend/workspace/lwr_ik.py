@@ -59,6 +59,43 @@ class LwrKinematics:
         self._mj.mj_kinematics(self.model, self.data)
         return self.data.site_xpos[self.site].copy(), self.data.site_xmat[self.site].reshape(3, 3).copy()
 
+    def positions(self, q) -> np.ndarray:
+        """Flange positions (n, 3) [m] in the base frame for many joint vectors ``q`` (n, 6) at once.
+
+        MuJoCo's forward kinematics (``mj_kinematics``) of the serial chain from
+        the world to the flange site, evaluated in numpy over the whole batch: each
+        body's frame is its parent's composed with the body's offset and the
+        rotation of its hinges about their axes through their anchors, by
+        ``q - qpos0``. It agrees with :meth:`pose` to rounding (tests); a model with
+        other joint types is evaluated point by point with :meth:`pose`.
+        """
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        m = self.model
+        chain = []
+        b = int(m.site_bodyid[self.site])
+        while b > 0:
+            chain.append(b)
+            b = int(m.body_parentid[b])
+        chain.reverse()
+        joints = [j for j in range(m.njnt) if m.jnt_bodyid[j] in chain]
+        hinge = int(self._mj.mjtJoint.mjJNT_HINGE)
+        if any(int(m.jnt_type[j]) != hinge for j in joints) or any(int(m.body_mocapid[c]) >= 0 for c in chain):
+            return np.array([self.pose(qi)[0] for qi in q])
+        full = np.tile(np.asarray(m.qpos0, dtype=float), (q.shape[0], 1))
+        full[:, self.qadr] = q
+        n = q.shape[0]
+        pos = np.zeros((n, 3))
+        rot = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+        for body in chain:
+            pos = pos + rot @ m.body_pos[body]
+            rot = rot @ _quat_matrix(m.body_quat[body])
+            for j in (j for j in joints if m.jnt_bodyid[j] == body):
+                anchor = pos + rot @ m.jnt_pos[j]
+                a = int(m.jnt_qposadr[j])
+                rot = rot @ _axis_angle_matrix(m.jnt_axis[j], full[:, a] - m.qpos0[a])
+                pos = anchor - rot @ m.jnt_pos[j]
+        return pos + rot @ m.site_pos[self.site]
+
     def jacobian(self, q) -> np.ndarray:
         """Flange Jacobian ``[J_p; J_r]`` of shape (6, 6) [m/rad; -] at joints ``q``."""
         self.data.qpos[self.qadr] = q
@@ -139,6 +176,23 @@ class LwrKinematics:
             q0[0] = math.remainder(q0[0] + turn, 2 * math.pi)
         q, _, ok = self.solve(q0, target_p)
         return q, ok
+
+
+def _quat_matrix(quat) -> np.ndarray:
+    """Rotation matrix (3, 3) of a unit quaternion ``(w, x, y, z)`` (MuJoCo's order)."""
+    w, x, y, z = (float(v) for v in quat)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def _axis_angle_matrix(axis, angle) -> np.ndarray:
+    """Rotation matrices (n, 3, 3) about the unit ``axis`` by each of the ``angle`` (n,) [rad]."""
+    ax = np.asarray(axis, dtype=float)
+    ax = ax / np.linalg.norm(ax)
+    c, s = np.cos(angle)[:, None, None], np.sin(angle)[:, None, None]
+    k = np.array([[0.0, -ax[2], ax[1]], [ax[2], 0.0, -ax[0]], [-ax[1], ax[0], 0.0]])
+    return c * np.eye(3) + s * k + (1 - c) * np.outer(ax, ax)
 
 
 @functools.lru_cache(maxsize=1)

@@ -103,9 +103,7 @@ def lwr_reach(n_samples: int = 2**16, cell: float = 0.02, seed: int = 0) -> LwrR
     u = qmc.Sobol(4, seed=seed).random(n_samples)
     q = np.zeros((n_samples, 6))
     q[:, 1:5] = lo + u * (hi - lo)
-    pts = np.empty((n_samples, 3))
-    for i in range(n_samples):
-        pts[i] = kin.pose(q[i])[0]
+    pts = kin.positions(q)  # every sample at once (numpy forward kinematics)
     shoulder_z, _ = _shoulder(kin)
     rho = np.hypot(pts[:, 0], pts[:, 1])
     z = pts[:, 2]
