@@ -30,7 +30,8 @@ import pandas as pd
 
 from doe.design import (check_domain, design_table, make_design, points_for_backend, to_natural,
                         validation_points)
-from doe.errors import USER_ERRORS, HobmError, ParameterError, StudyError, TrajectoryError
+from doe import cache
+from doe.errors import HobmError, ParameterError, StudyError, TrajectoryError, loaded_user_errors
 from doe.store import ResultStore, StoredRun, run_key, write_csv, write_json
 from doe.study import Study, load_study
 from sim_backend.model import has_capability
@@ -72,6 +73,9 @@ class Plan:
     coded, natural : DataFrame of shape (n_runs, n_factors)
     table : DataFrame
         The ``design.csv`` table.
+    keys : dict of str to str
+        Content keys (:mod:`doe.cache`) of the task check (``"task_check"``) and
+        the design (``"design"``), for the folder's ledger.
     """
 
     study: Study
@@ -81,6 +85,7 @@ class Plan:
     coded: pd.DataFrame
     natural: pd.DataFrame
     table: pd.DataFrame
+    keys: dict = field(default_factory=dict)
 
     def write_design(self, out) -> Path:
         """Write ``design.csv`` into ``out`` (created if needed) and return its path."""
@@ -108,9 +113,14 @@ class RunSummary:
     files : list of Path
         Files written.
     surrogate : object or None
-        The fitted ``surrogate.ResponseSurface``.
+        The fitted ``surrogate.ResponseSurface``; None also when ``surrogate.json``
+        was kept because nothing it is made from changed (``surrogate.load`` it).
     workspace : sim_backend.workspace.WorkspaceAnalysis or None
-        The analysis behind ``workspace/workspace.json`` (models with a task).
+        The analysis behind ``workspace/workspace.json`` (models with a task);
+        None also when ``workspace.json`` was kept unchanged.
+    workspace_key : str or None
+        Content key of the workspace analysis (:mod:`doe.cache`): the maps drawn
+        from it are current if made from the same key.
     clock : Timings or None
         The campaign's timings, for whoever writes ``timings.json`` again later
         (``doe run`` adds the maps' and the report's seconds).
@@ -125,6 +135,14 @@ class RunSummary:
     surrogate: Any = None
     workspace: Any = None
     clock: Any = None
+    workspace_key: str | None = None
+
+
+#: ledger name (:mod:`doe.cache`) of the workspace maps, drawn by doe.pipeline from the analysis
+MAPS = "workspace_maps"
+
+#: phases of ``timings.json`` whose wall time is simulation (``simulation_seconds``)
+SIMULATION_PHASES = ("simulate", "limit_check")
 
 
 @dataclass
@@ -148,9 +166,16 @@ class Timings:
     counts: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        """``timings.json`` now: ``total`` is the time since ``t_start`` [s]."""
+        """``timings.json`` now: ``total`` is the time since ``t_start`` [s].
+
+        ``simulation_seconds`` is the wall time of the phases that simulate
+        (:data:`SIMULATION_PHASES`), so that the rest, ``total`` minus it, can be
+        measured [s].
+        """
+        sim = sum(v for k, v in self.phases.items() if k in SIMULATION_PHASES)
         return {"phases": {k: round(v, 6) for k, v in self.phases.items()},
                 "total": round(time.perf_counter() - self.t_start, 6),
+                "simulation_seconds": round(sim, 6),
                 **self.counts, "notes": self.notes}
 
     def write(self, out) -> Path:
@@ -158,7 +183,7 @@ class Timings:
         return write_json(self.to_dict(), Path(out) / "timings.json")
 
 
-def prepare_design(study, backend=None) -> Plan:
+def prepare_design(study, backend=None, reuse=None) -> Plan:
     """Validate ``study`` against its model and make its design; write nothing.
 
     Parameters
@@ -167,6 +192,10 @@ def prepare_design(study, backend=None) -> Plan:
         A loaded study or a study file.
     backend : Backend, optional
         Default: ``sim_backend.registry.get_backend(study.model)``.
+    reuse : doe.cache.Ledger, optional
+        The ledger of the folder the study will run in (only read): a task check
+        passed and a ``design.csv`` made there under the same content keys are not
+        redone (the design is read back from ``design.csv``, bit for bit).
 
     Raises
     ------
@@ -181,13 +210,18 @@ def prepare_design(study, backend=None) -> Plan:
         from sim_backend.registry import get_backend
 
         backend = get_backend(study.model)
+    keys: dict[str, str] = {}
     try:
         prepared = backend.prepare(dict(study.fixed))
         if has_capability(backend, "task"):
             # the HOBM and the LWR must both follow the path (paper §3): refuse it here
-            from sim_backend.workspace import check_task
+            task = backend.task(prepared)
+            keys["task_check"] = cache.key("task_check", task,
+                                           cache.code_digest("sim_backend.workspace"))
+            if reuse is None or not reuse.fresh("task_check", keys["task_check"]):
+                from sim_backend.workspace import check_task
 
-            check_task(backend.task(prepared))
+                check_task(task)
     except ParameterError as exc:
         # say it as a study-file error: the file and the key the value came from
         p = backend.parameters.get(exc.key) if exc.key else None
@@ -196,11 +230,47 @@ def prepare_design(study, backend=None) -> Plan:
         raise StudyError(study.path, f"{p.section}.{exc.key}", exc.detail) from None
     except TrajectoryError as exc:
         raise StudyError(study.path, "trajectory", str(exc)) from None
-    coded = make_design(study.design, study.factors, study.seed)
+    sd = study.to_dict()
+    keys["design"] = cache.key("design", sd["design"], sd["factors"], study.seed,
+                               cache.code_digest("doe.designs", "doe"), _package_version("pyDOE3"))
+    coded = None
+    if reuse is not None and reuse.fresh("design", keys["design"]):
+        coded = _coded_from_table(reuse.folder / "design.csv", study.factors)
+    if coded is None:
+        coded = make_design(study.design, study.factors, study.seed)
     natural = to_natural(coded, study.factors)
     check_domain(natural, study.factors, backend.parameters, study.design, study.path)
     return Plan(study, backend, prepared, backend.fingerprint(prepared), coded, natural,
-                design_table(coded, study.factors))
+                design_table(coded, study.factors), keys)
+
+
+def _package_version(name: str) -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return "none"
+
+
+def _natural_from_table(path: Path, factors) -> pd.DataFrame | None:
+    """The natural factor values read back from a current ``validation.csv`` (exact round trip)."""
+    try:
+        table = pd.read_csv(path)
+        return pd.DataFrame(table[[f.name for f in factors]].to_numpy(dtype=float),
+                            columns=[f.name for f in factors])
+    except (OSError, ValueError, KeyError, pd.errors.ParserError):
+        return None
+
+
+def _coded_from_table(path: Path, factors) -> pd.DataFrame | None:
+    """The coded design read back from a current ``design.csv`` (floats round-trip exactly)."""
+    try:
+        table = pd.read_csv(path)
+        coded = table[[f"{f.name}_coded" for f in factors]].to_numpy(dtype=float)
+    except (OSError, ValueError, KeyError, pd.errors.ParserError):
+        return None
+    return pd.DataFrame(coded, columns=[f.name for f in factors])
 
 
 def default_workers() -> int:
@@ -276,7 +346,7 @@ def _events_table(plan: Plan, points: Sequence[dict], run_ids: Sequence[int]) ->
     for rid, point in zip(run_ids, points):
         try:
             ev = plan.backend.events(plan.prepared, point)
-        except USER_ERRORS:  # a point the model refuses: its run failed, it has no trace
+        except loaded_user_errors():  # a point the model refuses: its run failed, it has no trace
             ev = {}
         rows.append({"run_id": rid, **ev})
     return pd.DataFrame(rows)
@@ -334,7 +404,14 @@ def run_campaign(study, out=None, workers: int | None = None, executor: str | No
         another run holds the folder.
     """
     clock = Timings(time.perf_counter())
-    plan = prepare_design(study, backend=backend) if not isinstance(study, Plan) else study
+    if not isinstance(study, (Study, Plan)):
+        study = load_study(study, backend=backend)
+    if isinstance(study, Plan):
+        plan = study
+    else:
+        where = Path(out) if out is not None else study.output
+        # what this folder already checked and designed under the same keys is not redone
+        plan = prepare_design(study, backend=backend, reuse=cache.Ledger(where) if where.is_dir() else None)
     study = plan.study
     clock.phases["import"] = time.perf_counter() - clock.t_start  # loading the model and its libraries
 
@@ -366,7 +443,12 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     camp = _Campaign(plan, store, exe, batch_size, progress)
 
     t = time.perf_counter()
+    ledger = cache.Ledger(out)
+    if "task_check" in plan.keys:
+        ledger.record("task_check", plan.keys["task_check"], [])
     files.append(plan.write_design(out))
+    if "design" in plan.keys:
+        ledger.record("design", plan.keys["design"], [out / "design.csv"])
     study_hash = study.hash(plan.fingerprint)
     info = {"study": study.to_dict(), "fingerprint": plan.fingerprint, "study_hash": study_hash}
     if hasattr(plan.backend, "declarations"):
@@ -404,6 +486,8 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     stored = camp.ensure(points, "design", force=force, on_chunk=on_chunk)
     if an.traces and has_capability(plan.backend, "events"):
         files.append(write_csv(_events_table(plan, points, run_ids), tdir / "events.csv"))
+    _remove_stale_traces(out, run_ids if an.traces else [], keep_events=an.traces and
+                         has_capability(plan.backend, "events"))
     results = _results_table(plan.natural, factors, study.responses, keys, stored)
     files.append(write_csv(results, out / "results.csv"))
     failed = [{"run_id": int(r.run_id), "reason": r.reason}
@@ -412,34 +496,78 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     # -- validation set ---------------------------------------------------
     validation = None
     if an.validation_runs and an.fit:  # held-out runs only serve to judge a surrogate
-        vnat = validation_points(factors, an.validation_runs, study.seed)
+        # the seeded validation points depend on the factors' ranges, their number and the seed
+        sd = study.to_dict()
+        vkey = cache.key("validation_points", sd["factors"], an.validation_runs, study.seed,
+                         cache.code_digest("doe"), _package_version("pyDOE3"))
+        vnat = None
+        if ledger.fresh("validation_points", vkey):
+            vnat = _natural_from_table(out / "validation.csv", factors)
+        if vnat is None:
+            vnat = validation_points(factors, an.validation_runs, study.seed)
         vpoints = points_for_backend(vnat, factors)
         vkeys = camp.keys(vpoints)
         vstored = camp.ensure(vpoints, "validation")
         validation = _results_table(vnat, factors, study.responses, vkeys, vstored)
         files.append(write_csv(validation, out / "validation.csv"))
+        ledger.record("validation_points", vkey, [out / "validation.csv"])
     phases["simulate"] = time.perf_counter() - t
 
     # -- surrogate --------------------------------------------------------
     t = time.perf_counter()
     rs = None
     if an.fit:
-        rs, more = _fit(plan, camp, results, validation, study_hash, out, notes, phases)
-        files.extend(more)
+        # made from the tables and everything else the study hash covers (the limit
+        # checks' runs too: the model's fingerprint is in it), and the code that fits
+        fit_key = cache.key("fit", study_hash, out / "results.csv",
+                            (out / "validation.csv") if validation is not None else None,
+                            cache.code_digest("surrogate", "doe"))
+        fit_files = [out / "surrogate.json"] + ([out / "limit_check.csv"] if an.limit_checks else [])
+        if ledger.fresh("fit", fit_key):
+            phases["limit_check"] = 0.0
+            notes.append("surrogate.json and limit_check.csv kept: made from these same tables")
+        else:
+            ledger.forget("fit")
+            rs, more = _fit(plan, camp, results, validation, study_hash, out, notes, phases)
+            files.extend(more)
+            ledger.record("fit", fit_key, fit_files)
+        if not an.limit_checks:
+            _unlink(out / "limit_check.csv")
     else:
         notes.append("fit skipped ([analysis] fit = false)")
+        # outputs of an earlier version of the study that fitted: never show them as this one's
+        ledger.forget("fit")
+        for name in ("surrogate.json", "limit_check.csv", "validation.csv"):
+            _unlink(out / name)
     phases["fit"] = time.perf_counter() - t - phases.get("limit_check", 0.0)
 
     if has_capability(plan.backend, "nominal_outputs"):
         files.extend(Path(p) for p in plan.backend.write_nominal_outputs(plan.prepared, out) or ())
 
     # -- workspace margins, areas and placement of the task (paper §3) ------
-    analysis = None
+    analysis = ws_key = None
     if has_capability(plan.backend, "task"):
         t = time.perf_counter()
-        analysis = analyse_workspace(plan.backend.task(plan.prepared), seed=study.seed)
-        files.append(write_workspace_json(analysis, out / "workspace"))
+        task = plan.backend.task(plan.prepared)
+        # the analysis depends on the task's geometry and the placement seed, not on the design
+        ws_key = workspace_key(task, study.seed)
+        # kept only with the maps drawn from it (whoever draws them, doe.pipeline, records MAPS)
+        if ledger.fresh("workspace", ws_key) and ledger.fresh(MAPS, ws_key):
+            notes.append("workspace/workspace.json kept: same task geometry")
+        else:
+            ledger.forget("workspace")
+            analysis = analyse_workspace(task, seed=study.seed)
+            written = write_workspace_json(analysis, out / "workspace")
+            files.append(written)
+            ledger.record("workspace", ws_key, [written])
         phases["workspace"] = time.perf_counter() - t
+    elif (out / "workspace").is_dir():
+        # maps of an earlier version of the study whose model had a task
+        import shutil
+
+        ledger.forget("workspace")
+        ledger.forget(MAPS)
+        shutil.rmtree(out / "workspace", ignore_errors=True)
 
     clock.counts = {
         "runs_total": len(points),
@@ -453,7 +581,45 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     }
     files.append(clock.write(out))
     return RunSummary(out, len(points), camp.runs_simulated, failed, clock.to_dict(), files, rs,
-                      analysis, clock)
+                      analysis, clock, ws_key)
+
+
+def workspace_key(task, seed: int) -> str:
+    """Content key (:mod:`doe.cache`) of the workspace analysis of ``task`` with placement ``seed``.
+
+    The analysis, ``workspace.json`` and the maps depend on the task's geometry
+    (path, HOBM and LWR), the thresholds and the placement seed, and on the code
+    of ``sim_backend.workspace`` and of the maps; not on the design.
+    """
+    return cache.key("workspace", task, int(seed),
+                     cache.code_digest("sim_backend.workspace", "sim_backend", "doe.report"))
+
+
+def _unlink(path: Path) -> None:
+    try:
+        path.unlink()
+    except FileNotFoundError:
+        pass
+
+
+def _remove_stale_traces(out: Path, run_ids: Sequence[int], keep_events: bool) -> None:
+    """Remove ``traces/`` files this study version did not write (all of them without traces).
+
+    A study that shrank, or no longer asks for traces, must not leave traces of
+    runs it does not have for the report to draw.
+    """
+    tdir = out / "traces"
+    if not tdir.is_dir():
+        return
+    keep = {f"{i}.csv" for i in run_ids} | ({"events.csv"} if keep_events else set())
+    for f in tdir.iterdir():
+        if f.is_file() and f.suffix == ".csv" and f.name not in keep:
+            f.unlink()
+    if not keep:
+        try:
+            tdir.rmdir()
+        except OSError:  # something of the user's is in there: leave it
+            pass
 
 
 def analyse_workspace(task, **options):

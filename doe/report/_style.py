@@ -99,6 +99,18 @@ def _save_pickled(data: bytes, folder: str, name: str) -> bytes:
 
 
 _POOL: contextvars.ContextVar = contextvars.ContextVar("hobm_doe_figure_pool", default=None)
+_SAVED: contextvars.ContextVar = contextvars.ContextVar("hobm_doe_figures_saved", default=None)
+
+
+@contextlib.contextmanager
+def track_saves():
+    """Collect the ``(folder, name)`` of every :func:`save_async` inside the block in the list yielded."""
+    saved: list[tuple[Path, str]] = []
+    token = _SAVED.set(saved)
+    try:
+        yield saved
+    finally:
+        _SAVED.reset(token)
 
 
 def _cores() -> int:
@@ -134,6 +146,9 @@ def parallel_saves(workers: int | None = None):
 
 def save_async(fig: Figure, folder: Path, name: str) -> Future:
     """:func:`save` in a worker of :func:`parallel_saves` if one is open; a future of the PNG bytes."""
+    saved = _SAVED.get()
+    if saved is not None:
+        saved.append((Path(folder), name))
     pool = _POOL.get()
     if pool is not None:
         try:
