@@ -38,27 +38,13 @@ def _points(n: int) -> list[dict]:
     ]
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--runs", type=int, default=400)
-    ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
-    ap.add_argument("--repeat", type=int, default=3)
-    args = ap.parse_args()
+def plain_rollout(prepared, points: list[dict], threads: int, repeat: int = 3) -> tuple[float, int]:
+    """The physics floor: best seconds of plain ``mujoco.rollout`` of ``points``, and its steps.
 
-    backend = CableLiftBackend()
-    prepared = backend.prepare({})
-    points = _points(args.runs)
-
-    # --- the runner ------------------------------------------------------------
-    backend.run_batch(prepared, points[:4], nthread=args.threads)  # compile + warm up
-    best_runner = np.inf
-    for _ in range(args.repeat):
-        t0 = time.perf_counter()
-        outs = backend.run_batch(prepared, points, nthread=args.threads)
-        best_runner = min(best_runner, time.perf_counter() - t0)
-    own_steps = sum(o.steps for o in outs)
-
-    # --- plain rollout of the same runs (same chunks, same step counts) ----------
+    The same runs as ``run_batch`` (per-run model copies with the runs' friction,
+    damping and payload, the same controls and step counts, the runner's chunks)
+    returning raw data only; everything else is prepared before the clock starts.
+    """
     resolved = [cable_lift.resolve({**prepared.fixed, **p}) for p in points]
     model = cable_lift._compiled(cable_lift._structural_key(resolved[0]))
     dt = model.opt.timestep
@@ -87,16 +73,46 @@ def main() -> None:
             controls.append(moves[i].sample(t)[0])
         simulated_steps += nstep * len(chunk)
         prepared_chunks.append((models, np.array(states), np.array(controls), nstep))
-    datas = [mujoco.MjData(model) for _ in range(args.threads)]
-    best_rollout = np.inf
-    for _ in range(args.repeat):
+    datas = [mujoco.MjData(model) for _ in range(threads)]
+    best = np.inf
+    for _ in range(repeat):
         t0 = time.perf_counter()
         for models, states, controls, nstep in prepared_chunks:
             mujoco.rollout.rollout(
                 models, datas, states, controls,
                 control_spec=mujoco.mjtState.mjSTATE_MOCAP_POS, nstep=nstep,
             )
-        best_rollout = min(best_rollout, time.perf_counter() - t0)
+        best = min(best, time.perf_counter() - t0)
+    return best, simulated_steps
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runs", type=int, default=400)
+    ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+
+    backend = CableLiftBackend()
+    prepared = backend.prepare({})
+    points = _points(args.runs)
+
+    # --- the runner ------------------------------------------------------------
+    backend.run_batch(prepared, points[:4], nthread=args.threads)  # compile + warm up
+    best_runner = np.inf
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        outs = backend.run_batch(prepared, points, nthread=args.threads)
+        best_runner = min(best_runner, time.perf_counter() - t0)
+    own_steps = sum(o.steps for o in outs)
+
+    # --- plain rollout of the same runs (same chunks, same step counts) ----------
+    best_rollout, simulated_steps = plain_rollout(prepared, points, args.threads, args.repeat)
+    resolved = [cable_lift.resolve({**prepared.fixed, **p}) for p in points]
+    model = cable_lift._compiled(cable_lift._structural_key(resolved[0]))
+    dt = model.opt.timestep
+    moves = [cable_lift.move_of(v) for v in resolved]
+    order = sorted(range(len(points)), key=lambda i: (cable_lift._nsample(moves[i], dt), i))
 
     # --- plain Python loop, one thread ----------------------------------------------
     sub = order[:: max(1, len(order) // 8)]
