@@ -16,7 +16,7 @@ Three things every file ``doe`` writes goes through:
 * **No stale output.** :class:`Manifest` (``<folder>/manifest.json``) records, for
   every derived file, a key of what it was made from (:func:`content_key` of the
   study hash, the store's rows, the surrogate, :func:`code_version`, ...) and the
-  file's size and modification time as written. :meth:`Manifest.is_fresh` says
+  file's size and sha256 as written. :meth:`Manifest.is_fresh` says
   whether a file can be reused; :meth:`Manifest.remove_stale` deletes derived
   files that were not made from the current inputs, so that a changed study run
   in an old folder never shows the old study's traces, surrogate or figures.
@@ -42,7 +42,8 @@ from typing import Any, Callable, Iterable, Iterator, Mapping
 from doe.errors import HobmError
 
 __all__ = ["OutputError", "write_bytes_atomic", "write_text_atomic", "write_csv", "write_json",
-           "atomic_path", "stage_files", "safe_name", "safe_child", "content_key", "code_version", "Manifest",
+           "atomic_path", "stage_files", "safe_name", "safe_child", "content_key", "code_version", "report_key",
+           "Manifest",
            "MANIFEST_NAME", "CAMPAIGN_OUTPUTS", "MAP_OUTPUTS", "REPORT_OUTPUTS", "DERIVED_OUTPUTS"]
 
 
@@ -95,10 +96,10 @@ def atomic_path(path) -> Iterator[Path]:
         raise _fail(path, exc) from None
     except BaseException as exc:
         _unlink_quietly(tmp)
-        from doe.errors import USER_ERRORS
+        from doe.errors import loaded_user_errors
 
         # a writer's own one-line error (surrogate's save) names the temporary file: name the real one
-        if isinstance(exc, USER_ERRORS) and str(tmp) in str(exc):
+        if isinstance(exc, loaded_user_errors()) and str(tmp) in str(exc):
             raise OutputError(str(exc).replace(str(tmp), str(path))) from None
         raise
 
@@ -315,8 +316,11 @@ def content_key(*parts: Any) -> str:
 
     Each part may be ``str`` or ``bytes`` (hashed as is), a :class:`pathlib.Path`
     (the file's bytes; a missing file hashes as missing), ``None``, or anything
-    :func:`json.dumps` can write with sorted keys (numbers, lists, dicts).
-    Parts are length-prefixed, so ``("ab", "c")`` and ``("a", "bc")`` differ.
+    :func:`json.dumps` can write with sorted keys (numbers, lists, dicts), in
+    which numpy arrays and scalars are hashed by dtype, shape and bytes (never
+    by a printed, possibly abbreviated form) and a nested ``Path`` by its
+    file's bytes. Floats are written exactly (``repr``). Parts are
+    length-prefixed, so ``("ab", "c")`` and ``("a", "bc")`` differ.
 
     Examples
     --------
@@ -334,10 +338,28 @@ def content_key(*parts: Any) -> str:
         elif isinstance(part, str):
             data = b"S" + part.encode("utf-8", "surrogatepass")
         else:
-            data = b"J" + json.dumps(part, sort_keys=True, default=str, allow_nan=True).encode()
+            data = b"J" + json.dumps(part, sort_keys=True, default=_json_part, allow_nan=True).encode()
         h.update(len(data).to_bytes(8, "little"))
         h.update(data)
     return h.hexdigest()
+
+
+def _json_part(obj: Any):
+    """What :func:`content_key` hashes for a value :func:`json.dumps` cannot write."""
+    if hasattr(obj, "dtype") and hasattr(obj, "tobytes"):  # numpy arrays and scalars
+        import numpy as np
+
+        a = np.ascontiguousarray(obj)
+        return {"ndarray": str(a.dtype), "shape": list(a.shape),
+                "sha256": hashlib.sha256(a.tobytes()).hexdigest()}
+    if isinstance(obj, Path):
+        try:
+            return {"file": hashlib.sha256(obj.read_bytes()).hexdigest()}
+        except FileNotFoundError:
+            return {"file": None}
+    if isinstance(obj, (set, frozenset)):
+        return sorted(obj, key=repr)
+    return str(obj)
 
 
 _CODE_VERSION: str | None = None
@@ -364,6 +386,30 @@ def code_version() -> str:
     return _CODE_VERSION
 
 
+#: files of a results folder the report is not made from: its own outputs, what changes on
+#: every invocation (timings.json), and what is internal (the store, its lock, the manifest)
+_NOT_REPORT_INPUTS = ("report.html", "figures/*", "timings.json", "runs.sqlite*", "runs.lock", MANIFEST_NAME)
+
+
+def report_key(folder) -> str:
+    """Content key of ``folder``'s report and figures: every file they may read, and the code.
+
+    Every file of the folder counts (tables, ``study.json``, surrogates, traces,
+    workspace maps...) except the report's own outputs (``report.html``,
+    ``figures/``), ``timings.json`` (rewritten by every invocation), the store,
+    its lock, the manifest and hidden files (temporary files of writers).
+    """
+    folder = Path(folder)
+    inputs = []
+    for p in sorted(folder.rglob("*")):
+        rel = p.relative_to(folder).as_posix()
+        if (not p.is_file() or any(part.startswith(".") for part in Path(rel).parts)
+                or any(fnmatch.fnmatchcase(rel, pat) for pat in _NOT_REPORT_INPUTS)):
+            continue
+        inputs.extend((rel, p))
+    return content_key("report", code_version(), *inputs)
+
+
 class Manifest:
     """``<folder>/manifest.json``: derived file -> key of what it was made from, and its study.
 
@@ -376,14 +422,16 @@ class Manifest:
 
     * ``key``: a :func:`content_key` of what the file was made from; a file is
       reused only while its key is unchanged (:meth:`is_fresh`);
-    * ``study``: the study hash of the session that wrote it;
+    * ``size``, ``mtime_ns`` and ``sha256`` of the file as written: a file is
+      fresh only while its size and sha256 are unchanged;
+    * ``study``: the study hash of the session that wrote it (or last reused it);
       :meth:`remove_foreign` removes every derived file of another study (or of
       none: a file the manifest does not know), so that a changed study run in
       an old folder never shows the old study's files, even if it stops half-way.
 
     A file counts as fresh only if the manifest holds the same key for it *and*
-    the file on disk has the size and modification time recorded when it was
-    written: a file replaced or edited by anything else is not reused. A
+    the file on disk has the size and sha256 recorded when it was written: a
+    file replaced or edited by anything else is not reused. A
     missing or unreadable manifest is an empty one (nothing is fresh).
     :meth:`save` merges this session's changes into the file as it is on disk,
     so two sessions (a run and the report it builds) can share a folder.
@@ -439,15 +487,26 @@ class Manifest:
             return None
         return {"size": st.st_size, "mtime_ns": st.st_mtime_ns}
 
+    @staticmethod
+    def _digest(p: Path) -> str | None:
+        try:
+            with open(p, "rb") as fh:
+                return hashlib.file_digest(fh, "sha256").hexdigest()
+        except OSError:
+            return None
+
     def _as_written(self, name: str) -> dict | None:
-        """The entry of ``name`` if the file on disk is still the one recorded."""
+        """The entry of ``name`` if the file on disk is still the one recorded (size and sha256)."""
         e = self.entries.get(name)
         if e is None:
             return None
         st = self._stat(self._file(name))
-        if st is None or st["size"] != e.get("size") or st["mtime_ns"] != e.get("mtime_ns"):
+        if st is None or st["size"] != e.get("size"):
             return None
-        return e
+        # the content, not the clock: an edit of the same size within one timestamp tick shows
+        if "sha256" in e:
+            return e if self._digest(self._file(name)) == e["sha256"] else None
+        return e if st["mtime_ns"] == e.get("mtime_ns") else None
 
     def key(self, name: str) -> str | None:
         """The key recorded for ``name`` (whether or not the file is still as written)."""
@@ -462,6 +521,37 @@ class Manifest:
         self.used.add(name)
         return True
 
+    def claim(self, name: str, key: str) -> bool:
+        """:meth:`is_fresh`, and if so record ``name`` as this session's (its study becomes this one's).
+
+        For a file reused across studies because what it is made from did not
+        change (a trace of the same run, maps of the same task geometry).
+        """
+        if not self.is_fresh(name, key):
+            return False
+        if self.entries[name].get("study") != self.study:
+            self.record(name, key)
+        return True
+
+    def all_fresh(self, names: Iterable[str], key: str) -> bool:
+        """Whether every one of ``names`` :meth:`is_fresh` under ``key`` (then all are :meth:`claim`-ed)."""
+        names = list(names)
+        if not names or not all(self._fresh_quiet(n, key) for n in names):
+            return False
+        for n in names:
+            self.claim(n, key)
+        return True
+
+    def names_with_key(self, key: str, patterns: Iterable[str] = DERIVED_OUTPUTS) -> list[str]:
+        """Names the manifest records under ``key`` that match ``patterns`` (existing or not), sorted."""
+        pats = list(patterns)
+        return sorted(n for n, e in self.entries.items()
+                      if e.get("key") == key and any(fnmatch.fnmatchcase(n, p) for p in pats))
+
+    def _fresh_quiet(self, name: str, key: str) -> bool:
+        e = self._as_written(name)
+        return e is not None and e.get("key") == key
+
     def derived_files(self, patterns: Iterable[str] = DERIVED_OUTPUTS) -> list[str]:
         """Names of the existing files in the folder that match ``patterns``, sorted."""
         found = set()
@@ -475,9 +565,10 @@ class Manifest:
     def record(self, name: str, key: str) -> None:
         """Note that ``name`` (already written) was made from ``key``; call :meth:`save` after."""
         st = self._stat(self._file(name))
-        if st is None:
+        digest = self._digest(self._file(name))
+        if st is None or digest is None:
             raise OutputError(f"{self._file(name)}: cannot record a file that does not exist")
-        e = {"key": key, "study": self.study, **st}
+        e = {"key": key, "study": self.study, **st, "sha256": digest}
         self.entries[name] = self._changes[name] = e
         self.used.add(name)
 

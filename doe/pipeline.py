@@ -6,6 +6,15 @@ and :func:`doe.report.build_report`, so that the campaign engine never imports
 the report. ``timings.json`` ends up as before: written before the report, so
 that the report shows this invocation's phases, and again after it with the
 report's own seconds.
+
+Nothing is drawn again that is current (``manifest.json``,
+:class:`doe.outputs.Manifest`): the maps are kept while the workspace
+analysis' key (the task geometry and the seed) is the one they were drawn
+from, and the report and its figures while every file they are made from
+(:func:`doe.outputs.report_key`: the folder's tables, surrogate, traces, maps
+and study, not ``timings.json``) and the code are unchanged. A rerun that
+changes nothing therefore draws nothing; the report then shows the timings of
+the invocation that rendered it.
 """
 
 from __future__ import annotations
@@ -14,7 +23,7 @@ import dataclasses
 import time
 from pathlib import Path
 
-from doe.errors import USER_ERRORS
+from doe.errors import loaded_user_errors
 from doe.runner import RunSummary, run_campaign
 
 
@@ -37,11 +46,11 @@ def run_study(study, out=None, workers: int | None = None, executor: str | None 
 
 def _maps_and_report(s: RunSummary) -> RunSummary:
     """The workspace maps and the report of a finished campaign (its folder still locked)."""
-    from doe.outputs import Manifest
+    from doe.outputs import REPORT_OUTPUTS, Manifest, report_key
 
     clock, files = s.clock, list(s.files)
     study_hash = clock.counts.get("study_hash")
-    man = Manifest(s.out, study=study_hash)  # what is drawn here is keyed to the study
+    man = Manifest(s.out, study=study_hash)  # what is drawn here is keyed to what it is drawn from
     if s.workspace is not None:
         from doe.report.fig_workspace import write_workspace_maps
 
@@ -49,21 +58,30 @@ def _maps_and_report(s: RunSummary) -> RunSummary:
         maps = write_workspace_maps(s.workspace, s.out / "workspace")
         files.extend(maps)
         for p in maps:
-            man.record(Path(p).relative_to(s.out).as_posix(), study_hash)
+            man.record(Path(p).relative_to(s.out).as_posix(), s.workspace_key)
         clock.phases["workspace"] = clock.phases.get("workspace", 0.0) + time.perf_counter() - t
         clock.write(s.out)  # the report shows this invocation's phases (all but its own)
+    man.save()
 
     t = time.perf_counter()
-    from doe.report import build_report
-
-    try:
-        written = build_report(s.out)
-    except USER_ERRORS as exc:
-        # the campaign's results are safe on disk; say why the report is missing
-        clock.notes.append(f"report failed: {exc}")
+    rkey = report_key(s.out)
+    kept = man.names_with_key(rkey, REPORT_OUTPUTS)
+    if "report.html" in kept and man.all_fresh(kept, rkey):
+        clock.notes.append("report.html kept: made from these same files")
     else:
-        if isinstance(written, (str, Path)):
-            files.append(Path(written))
+        from doe.report import build_report
+
+        try:
+            written = build_report(s.out, key=rkey)
+        except loaded_user_errors() as exc:
+            # the campaign's results are safe on disk; say why the report is missing, and
+            # leave no report of an earlier version of the folder looking current
+            clock.notes.append(f"report failed: {exc}")
+            man = Manifest(s.out, study=study_hash)
+            man.remove_stale(keep=(), patterns=REPORT_OUTPUTS)
+        else:
+            if isinstance(written, (str, Path)):
+                files.append(Path(written))
     clock.phases["report"] = time.perf_counter() - t
     clock.write(s.out)
     man.record("timings.json", study_hash)

@@ -15,7 +15,6 @@ from pathlib import Path
 from doe.cli_values import fmt, parse_sets
 from doe.errors import CapabilityError, ParameterError
 from doe.outputs import atomic_path, write_csv
-from sim_backend.model import CAPABILITIES, Prepared, has_capability
 
 
 def add_parser(sub, name: str) -> None:
@@ -55,6 +54,7 @@ def point_for(study, sets: dict[str, object]) -> dict[str, object]:
 
 
 def run(args) -> int:
+    from sim_backend.model import CAPABILITIES, Prepared, has_capability
     from doe.study import load_study
     from sim_backend.registry import get_backend
 
