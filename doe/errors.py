@@ -47,6 +47,10 @@ class StoreError(HobmError):
     """The result store is locked by another run or cannot be used."""
 
 
+class ResourceError(HobmError):
+    """The machine ran out of something (memory): its state, never a run's result."""
+
+
 
 
 def __getattr__(name: str):
@@ -74,5 +78,5 @@ def loaded_user_errors() -> tuple[type[Exception], ...]:
     mod = sys.modules.get("surrogate.errors")
     return (HobmError, ModelError) + ((mod.SurrogateError,) if mod is not None else ())
 
-__all__ = ["HobmError", "StudyError", "DesignError", "StoreError", "ModelError", "ParameterError",
+__all__ = ["HobmError", "StudyError", "DesignError", "StoreError", "ResourceError", "ModelError", "ParameterError",
            "TrajectoryError", "CapabilityError", "SurrogateError", "USER_ERRORS"]

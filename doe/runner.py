@@ -41,7 +41,7 @@ import pandas as pd
 
 from doe.design import (check_domain, design_blocks, design_table, make_design, points_for_backend, to_natural,
                         validation_points)
-from doe.errors import HobmError, ParameterError, StudyError, TrajectoryError, loaded_user_errors
+from doe.errors import HobmError, ParameterError, ResourceError, StudyError, TrajectoryError, loaded_user_errors
 from doe.limits import limit_checks, true_limit  # noqa: F401  (doe.runner.true_limit stays importable)
 from doe.outputs import (CAMPAIGN_OUTPUTS, Manifest, atomic_path, code_version, content_key, safe_child,
                          stage_files, write_csv, write_json)
@@ -151,6 +151,8 @@ class RunSummary:
     surrogate: Any = None
     workspace: Any = None
     clock: Any = None
+    #: why no surrogate could be fitted (too many failed runs, say); None when it was, or not asked for
+    fit_error: str | None = None
     workspace_key: str | None = None
 
     @property
@@ -259,11 +261,7 @@ def prepare_design(study, backend=None, reuse: Manifest | None = None) -> Plan:
 
                 check_task(task)
     except ParameterError as exc:
-        # say it as a study-file error: the file and the key the value came from
-        p = backend.parameters.get(exc.key) if exc.key else None
-        if p is None:
-            raise StudyError(study.path, None, str(exc)) from None
-        raise StudyError(study.path, f"{p.section}.{exc.key}", exc.detail) from None
+        raise _study_error(study, backend, exc) from None
     except TrajectoryError as exc:
         raise StudyError(study.path, "trajectory", str(exc)) from None
     sd = study.to_dict()
@@ -273,9 +271,19 @@ def prepare_design(study, backend=None, reuse: Manifest | None = None) -> Plan:
     if reuse is not None and reuse._fresh_quiet("design.csv", keys["design.csv"]):
         coded = _coded_from_table(reuse.folder / "design.csv", study.factors)
     if coded is None:
-        coded = make_design(study.design, study.factors, study.seed)
+        try:
+            coded = make_design(study.design, study.factors, study.seed)
+        except MemoryError:
+            raise StudyError(study.path, "design", "the design does not fit in this machine's memory; "
+                                                   "use fewer runs (see [execution] max_runs)") from None
     natural = to_natural(coded, study.factors)
     check_domain(natural, study.factors, backend.parameters, study.design, study.path)
+    if hasattr(backend, "check_run_sizes"):
+        # a run whose time history cannot be held is refused now, not stored as failed later
+        try:
+            backend.check_run_sizes(prepared, points_for_backend(natural, study.factors))
+        except ParameterError as exc:
+            raise _study_error(study, backend, exc) from None
     return Plan(study, backend, prepared, backend.fingerprint(prepared), coded, natural,
                 design_table(coded, study.factors, design_blocks(study.design, len(study.factors))),
                 keys, task)
@@ -318,6 +326,23 @@ def _coded_from_table(path: Path, factors) -> pd.DataFrame | None:
     except (OSError, ValueError, KeyError, pd.errors.ParserError):
         return None
     return pd.DataFrame(coded, columns=[f.name for f in factors])
+
+
+def _surrogate_error() -> type[Exception]:
+    """``surrogate.SurrogateError``, imported when asked for (a campaign that does not fit never is)."""
+    from surrogate.errors import SurrogateError
+
+    return SurrogateError
+
+
+def _study_error(study: Study, backend, exc: ParameterError) -> StudyError:
+    """A model's ParameterError said as a study-file error: the file and the key the value came from."""
+    p = backend.parameters.get(exc.key) if exc.key else None
+    if p is None:
+        return StudyError(study.path, None, str(exc))
+    factor = next((i for i, f in enumerate(study.factors) if f.parameter == exc.key), None)
+    key = f"factors[{factor}]" if factor is not None and exc.key not in study.fixed else f"{p.section}.{exc.key}"
+    return StudyError(study.path, key, exc.detail or str(exc))
 
 
 def default_workers() -> int:
@@ -369,7 +394,7 @@ class _Campaign:
             progress = None if quiet else self.progress
             if progress:
                 progress(ProgressEvent(kind, 0, len(idx), 0.0))
-            for c, outcomes in self.executor.map(chunks, traces=on_chunk is not None):
+            for c, outcomes in _out_of_memory_is_fatal(self.executor.map(chunks, traces=on_chunk is not None)):
                 if on_chunk is not None:
                     on_chunk(chunks_idx[c], outcomes)
                 rows = [StoredRun(keys[i], points[i], o.status, dict(o.responses), o.reason or "",
@@ -383,6 +408,19 @@ class _Campaign:
                 if progress:
                     progress(ProgressEvent(kind, done, len(idx), time.perf_counter() - t0))
         return stored
+
+
+def _out_of_memory_is_fatal(results):
+    """Yield ``results``; a MemoryError ends the campaign in one line (nothing is stored for its chunk).
+
+    Running out of memory is the machine's state, not the run's result: a run
+    stored as failed for it would never be simulated again.
+    """
+    try:
+        yield from results
+    except MemoryError:
+        raise ResourceError("out of memory while simulating: nothing was stored for the runs in progress; "
+                            "run again with fewer --workers or a smaller [execution] batch_size") from None
 
 
 def _events_table(plan: Plan, points: Sequence[dict], run_ids: Sequence[int]) -> pd.DataFrame:
@@ -576,7 +614,7 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
 
     # -- surrogate --------------------------------------------------------
     t = time.perf_counter()
-    rs = None
+    rs = fit_error = None
     if an.fit:
         # made from the tables and everything else the study hash covers (the limit
         # checks' and refinement's runs too: the model's fingerprint is in it), and the code
@@ -592,9 +630,15 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
                          f"{' (and the refinement)' if study.refine is not None else ''} kept: "
                          "made from these same tables")
         else:
-            rs, more = _fit(plan, camp, results, validation, study_hash, out, notes, phases)
-            files.extend(more)
-            made.update({Path(f).relative_to(out).as_posix(): fit_key for f in more})
+            try:
+                rs, more = _fit(plan, camp, results, validation, study_hash, out, notes, phases)
+            except _surrogate_error() as exc:  # evaluated only when something was raised
+                # the runs and their reasons are on disk; the report shows them, the command fails
+                fit_error = f"fit impossible: {exc}"
+                notes.append(fit_error)
+            else:
+                files.extend(more)
+                made.update({Path(f).relative_to(out).as_posix(): fit_key for f in more})
     else:
         notes.append("fit skipped ([analysis] fit = false)")
     phases["fit"] = (time.perf_counter() - t - phases.get("limit_check", 0.0)
@@ -640,7 +684,7 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     man.record("timings.json", study_hash)
     man.save()
     return RunSummary(out, len(points), camp.runs_simulated, failed, clock.to_dict(), files, rs,
-                      analysis, clock, ws_key)
+                      analysis, clock, fit_error, ws_key)
 
 
 def analyse_workspace(task, **options):

@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from doe.designs import DesignSpec, read_design
+from doe.designs import DesignSpec, design_runs, read_design
 from doe.errors import StudyError
 from doe.execution import EXECUTORS  # noqa: F401  (re-exported: where the work runs)
 from doe.toml_table import TomlTable as _Table
@@ -33,10 +33,17 @@ from doe.toml_table import kind as _kind
 
 #: default model of a study that names none
 DEFAULT_MODEL = "cable_lift_hobm"
+#: most runs a design or a validation set may have unless ``[execution] max_runs`` says otherwise:
+#: far beyond any response-surface study, far below what exhausts a machine's memory
+DEFAULT_MAX_RUNS = 100_000
 #: [analysis] side: the largest ("upper") or smallest ("lower") feasible value of solve
 LIMIT_SIDES = ("upper", "lower")
-_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
-_FACTOR_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+_FACTOR_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+#: columns every results table has besides factors and responses: no factor may take these names
+RESERVED_COLUMNS = ("run_id", "status", "reason")
+#: design.csv's suffix of a factor's coded column (``friction_coded``): no factor name may end in it
+CODED_SUFFIX = "_coded"
 
 
 @dataclass(frozen=True)
@@ -172,12 +179,17 @@ class Execution:
         Address of an existing Dask scheduler (``tcp://host:port``).
     batch_size : int or None
         Runs per committed batch; None: chosen from the worker count.
+    max_runs : int
+        Most runs the design, and the validation set, may have
+        (:data:`DEFAULT_MAX_RUNS`); a larger one is refused at load time,
+        before anything is allocated.
     """
 
     workers: int | None = None
     executor: str = "local"
     scheduler: str | None = None
     batch_size: int | None = None
+    max_runs: int = DEFAULT_MAX_RUNS
 
 
 @dataclass(frozen=True)
@@ -328,12 +340,15 @@ def load_study(path, backend=None) -> Study:
     st = _Table(path, "study", top.required("study"),
                 ("name", "description", "seed", "output", "model"))
     name = st.str("name", required=True)
-    if not _NAME_RE.match(name):
+    if not _NAME_RE.fullmatch(name):
         raise st.error("name", f"found {name!r}; a study name must be folder-safe: letters, "
                                "digits, '.', '_' or '-', starting with a letter or digit")
     description = st.str("description", "")
     seed = st.int("seed", 0, minimum=0)
-    output = Path(st.str("output", f"reports/{name}"))
+    output_text = st.str("output", f"reports/{name}")
+    if not output_text or any(ord(c) < 32 or ord(c) == 127 for c in output_text):
+        raise st.error("output", f"found {output_text!r}; a folder path, without control characters")
+    output = Path(output_text)
     model = st.str("model", DEFAULT_MODEL)
 
     factors = _factors(path, top)
@@ -404,6 +419,10 @@ def load_study(path, backend=None) -> Study:
         raise an.error("tune", f"found {tune!r}; must be one of the factors other than solve: "
                                f"{', '.join(repr(n) for n in names if n != solve)}")
     response = an.str("response", responses[0] if responses else getattr(defaults, "response", None))
+    if responses and response not in responses:
+        # results.csv holds the listed responses only: the fit would find no column
+        raise an.error("response", f"found {response!r}; must be one of the [[responses]]: "
+                                   f"{', '.join(repr(r) for r in responses)}")
     validation_runs = an.int("validation_runs", 20, minimum=0)
     fit = an.bool("fit", True)
     traces = an.bool("traces", False)
@@ -414,6 +433,7 @@ def load_study(path, backend=None) -> Study:
     limit_checks = _limit_checks(an, factors, solve)
 
     execution = _execution(path, top.data.get("execution", {}))
+    _check_sizes(path, design, len(factors), validation_runs, execution.max_runs)
 
     from doe.model_check import check_against_model
 
@@ -433,7 +453,8 @@ def load_study(path, backend=None) -> Study:
 
 def _execution(path: Path, raw: Any) -> Execution:
     """``[execution]``; ``backend`` is accepted as the old name of ``executor``, not both."""
-    ex = _Table(path, "execution", raw, ("workers", "executor", "backend", "scheduler", "batch_size"))
+    ex = _Table(path, "execution", raw, ("workers", "executor", "backend", "scheduler", "batch_size",
+                                         "max_runs"))
     if ex.has("executor") and ex.has("backend"):
         raise ex.error("backend", "'backend' is the old name of 'executor'; give only executor")
     key = "backend" if ex.has("backend") else "executor"
@@ -442,7 +463,21 @@ def _execution(path: Path, raw: Any) -> Execution:
         executor=ex.choice(key, EXECUTORS, "local"),
         scheduler=ex.str("scheduler", None),
         batch_size=ex.int("batch_size", None, minimum=1),
+        max_runs=ex.int("max_runs", DEFAULT_MAX_RUNS, minimum=1),
     )
+
+
+def _check_sizes(path: Path, design: DesignSpec, k: int, validation_runs: int, max_runs: int) -> None:
+    """Refuse a design or a validation set larger than ``max_runs``, before anything is allocated."""
+    n = design_runs(design, k)
+    if n is not None and n > max_runs:
+        raise StudyError(path, "design", f"{design.type} with {k} factors makes {n:,} runs, more than "
+                                         f"[execution] max_runs = {max_runs:,}; use fewer factors, levels, "
+                                         "centre points or runs (or raise max_runs)")
+    if validation_runs > max_runs:
+        raise StudyError(path, "analysis.validation_runs",
+                         f"found {validation_runs:,}, more than [execution] max_runs = {max_runs:,} "
+                         "(raise max_runs to allow it)")
 
 
 def _get_model(path: Path, model: str):
@@ -467,9 +502,13 @@ def _factors(path: Path, top: _Table) -> list[Factor]:
     for i, r in enumerate(raw):
         t = _Table(path, f"factors[{i}]", r, ("name", "units", "low", "high", "parameter", "bounds"))
         name = t.str("name", required=True)
-        if not _FACTOR_RE.match(name) or name in ("run_id", "status", "reason"):
+        # fullmatch: a trailing newline is not part of an identifier
+        if not _FACTOR_RE.fullmatch(name) or name in RESERVED_COLUMNS:
             raise t.error("name", f"found {name!r}; a factor name is an identifier (letters, "
                                   "digits, '_') and not run_id, status or reason")
+        if name.endswith(CODED_SUFFIX):
+            raise t.error("name", f"found {name!r}; a factor name may not end in {CODED_SUFFIX!r} "
+                                  "(design.csv names each factor's coded column <factor>_coded)")
         if any(f.name == name for f in factors):
             raise t.error("name", f"factor {name!r} is defined twice")
         units = t.str("units", "-")

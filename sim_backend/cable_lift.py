@@ -55,6 +55,11 @@ VERSION = "1"
 #: runs simulated per Batch call (bounds the recorded arrays' memory:
 #: 256 runs x 4000 steps x 11 sensors x 8 B = 90 MB)
 CHUNK = 256
+#: bytes a run holds per time step while simulated: 11 recorded sensors, the
+#: mocap control and the acceleration (3 each), cable pull, |F| and time
+BYTES_PER_STEP = 20 * 8
+#: most bytes the arrays of one batch may take: long runs are batched fewer at a time
+BATCH_BYTES = 1 << 30
 #: shortest cable the lift allows [m]
 MIN_CABLE = 0.1
 
@@ -205,6 +210,14 @@ def _path_verdict(key) -> tuple[float, float] | None:
 
 def _check_path(v: Mapping[str, Any], source: str) -> tuple[float, float]:
     move = move_of(v)
+    if not move.length < 1e3:
+        # no HOBM reaches that far: judge the end points alone (sampling the path would not end)
+        ends = np.array([move.start, move.end], dtype=float)
+        if not np.isfinite(ends).all() or not math.isfinite(move.length):
+            raise TrajectoryError(f"{source}: the path from {list(move.start)} to {list(move.end)} m "
+                                  "is not a finite length")
+        kinematics.check_path(ends, np.array([0.0, move.motion_time]), v["link1_length"], v["link2_length"],
+                              tuple(v["column"]), v["elbow"], v["min_margin"], what=source)
     n = max(2, int(math.ceil(move.length / 0.005)) + 1)
     s = np.linspace(0.0, move.length, n)
     pts = np.asarray(move.start) + s[:, None] * move.direction
@@ -310,6 +323,22 @@ class CableLiftBackend(Model):
     def _check(self, resolved: Mapping[str, Any]) -> None:
         check_path(resolved)
 
+    def check_study(self, fixed: Mapping[str, Any], factor_parameters: Sequence[str],
+                    responses: Sequence[str]) -> list[tuple[str, str]]:
+        """A factor that fixed per-joint values override; an after-stop response without a dwell."""
+        problems = []
+        for base in ("friction", "damping"):
+            joints = (base + "1", base + "2")
+            if base in factor_parameters and all(fixed.get(j) is not None for j in joints):
+                problems.append((base, f"the factor setting {base!r} has no effect: fixed {joints[0]} and "
+                                       f"{joints[1]} override it for both joints; vary {joints[0]} or "
+                                       f"{joints[1]}, or remove them from [model]"))
+        dwell = fixed.get("dwell", PARAMETERS["dwell"].default)
+        if "dwell" not in factor_parameters and dwell == 0 and "peak_effort_after_stop" in responses:
+            problems.append(("dwell", "dwell = 0 leaves no time after the stop, so response "
+                                      "'peak_effort_after_stop' is undefined; give a dwell > 0 or drop the response"))
+        return problems
+
     def _task(self, v: Mapping[str, Any]) -> dict:
         move = move_of(v)
         t = np.linspace(0.0, move.motion_time, 401)
@@ -325,6 +354,21 @@ class CableLiftBackend(Model):
             "lwr": {"base": tuple(v["lwr_base"]), "yaw": v["lwr_yaw"]},
             "path": {"t": t, "xyz": xyz},
         }
+
+    def _run_bytes(self, v: Mapping[str, Any]) -> tuple[float, str, str]:
+        move = move_of(v)
+        if not move.length < 1e3:
+            return 0.0, "", ""  # a path no HOBM follows: check_path says why
+        steps = move.duration / v["timestep"] + 1.0
+        if v["timestep"] < PARAMETERS["timestep"].default:
+            key = "timestep"
+        elif move.dwell >= move.motion_time:
+            key = "dwell"
+        else:
+            key = "acceleration" if move.peak_speed < move.cruise_speed else "cruise_speed"
+        why = (f"{steps:.3g} time steps of {v['timestep']:g} s over {move.motion_time:.4g} s of motion "
+               f"and {move.dwell:g} s of dwell")
+        return steps * BYTES_PER_STEP, key, why
 
     def _events(self, v: Mapping[str, Any]) -> dict[str, float]:
         return {"stop_time": move_of(v).motion_time}
@@ -362,8 +406,15 @@ class CableLiftBackend(Model):
             dt = model.opt.timestep
             # similar lengths together: less simulated time wasted past each run's end
             members.sort(key=lambda m: (_nsample(m[2], dt), m[0]))
-            for c in range(0, len(members), CHUNK):
-                chunk = members[c : c + CHUNK]
+            c = 0
+            while c < len(members):
+                # as many runs as fit in BATCH_BYTES (members are sorted by length)
+                size = CHUNK
+                while size > 1 and (min(size, len(members) - c) * BYTES_PER_STEP
+                                    * _nsample(members[min(c + size, len(members)) - 1][2], dt)) > BATCH_BYTES:
+                    size //= 2
+                chunk = members[c : c + size]
+                c += size
                 for (i, *_), out in zip(chunk, _simulate(model, chunk, nthread, traces)):
                     outcomes[i] = out
         return outcomes  # type: ignore[return-value]

@@ -46,6 +46,10 @@ RC = {
     "axes.spines.right": False,
     "svg.fonttype": "none",
     "svg.hashsalt": "hobm-doe",  # the SVG's element ids (uuid-salted by default): same figure, same file
+    # text is drawn as given: a "$" in a unit or a name from a study never starts
+    # mathtext (which could fail to parse); a figure that wants mathtext asks for it
+    # per text (parse_math=True)
+    "text.parse_math": False,
     "savefig.dpi": 150,
     "hatch.color": "0.25",
     "hatch.linewidth": 0.6,
