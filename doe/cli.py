@@ -13,7 +13,7 @@ import os
 import re
 import sys
 
-from doe.errors import USER_ERRORS
+from doe.errors import loaded_user_errors
 
 #: subcommand name -> module under doe.commands; imported lazily so that
 #: ``doe --help`` and light commands do not pay for MuJoCo or statsmodels.
@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(negative_values(list(sys.argv[1:] if argv is None else argv)))
     try:
         return int(args.func(args) or 0)
-    except USER_ERRORS as exc:
+    except loaded_user_errors() as exc:  # evaluated only when something was raised
         msg = " ".join(str(exc).split("\n"))
         print(f"doe {args.command}: error: {msg}", file=sys.stderr)
         return 2

@@ -14,6 +14,17 @@ Order of a campaign (nothing is written before the first four pass)::
     -> lock folder -> design.csv -> simulate missing design runs -> results.csv
     -> validation set -> validation.csv -> fit, validate, limit checks -> surrogate.json
     -> nominal outputs, traces -> workspace.json -> timings.json
+
+Nothing is made again that is current. Every derived file is keyed in
+``DIR/manifest.json`` (:class:`doe.outputs.Manifest`) to what it was made
+from: the design to the design table of the study, its factors, seed and the
+code; the traces to their run; the validation points to the factors, their
+number and the seed; the surrogate and limit checks (and refinement) to the
+study hash, ``results.csv``, ``validation.csv`` and the code; the workspace
+analysis and its maps to the task geometry, the seed and the code. A file is
+reused only while its key is unchanged and it is as written (the task check is
+skipped with it: a current ``workspace.json`` was made from the same task,
+which passed then); everything else of an earlier study is removed.
 """
 
 from __future__ import annotations
@@ -30,10 +41,9 @@ import pandas as pd
 
 from doe.design import (check_domain, design_blocks, design_table, make_design, points_for_backend, to_natural,
                         validation_points)
-from doe.errors import (USER_ERRORS, HobmError, ParameterError, ResourceError, StudyError, SurrogateError,
-                        TrajectoryError)
+from doe.errors import HobmError, ParameterError, ResourceError, StudyError, TrajectoryError, loaded_user_errors
 from doe.limits import limit_checks, true_limit  # noqa: F401  (doe.runner.true_limit stays importable)
-from doe.outputs import (CAMPAIGN_OUTPUTS, MAP_OUTPUTS, Manifest, atomic_path, safe_child,
+from doe.outputs import (CAMPAIGN_OUTPUTS, Manifest, atomic_path, code_version, content_key, safe_child,
                          stage_files, write_csv, write_json)
 from doe.store import ResultStore, StoredRun, run_key
 from doe.study import Study, load_study
@@ -76,6 +86,11 @@ class Plan:
     coded, natural : DataFrame of shape (n_runs, n_factors)
     table : DataFrame
         The ``design.csv`` table.
+    keys : dict of str to str
+        Content keys (:func:`doe.outputs.content_key`) of ``"design.csv"`` and,
+        for a model with a task, of the workspace analysis (``"workspace"``).
+    task : dict or None
+        The model's task (models with the ``task`` capability).
     """
 
     study: Study
@@ -85,6 +100,8 @@ class Plan:
     coded: pd.DataFrame
     natural: pd.DataFrame
     table: pd.DataFrame
+    keys: dict = field(default_factory=dict)
+    task: Any = None
 
     def write_design(self, out) -> Path:
         """Write ``design.csv`` into ``out`` (created if needed) and return its path."""
@@ -112,12 +129,17 @@ class RunSummary:
     files : list of Path
         Files written.
     surrogate : object or None
-        The fitted ``surrogate.ResponseSurface``.
+        The fitted ``surrogate.ResponseSurface``; None also when ``surrogate.json``
+        was kept because nothing it is made from changed (``surrogate.load`` it).
     workspace : sim_backend.workspace.WorkspaceAnalysis or None
-        The analysis behind ``workspace/workspace.json`` (models with a task).
+        The analysis behind ``workspace/workspace.json`` (models with a task);
+        None also when ``workspace.json`` and its maps were kept unchanged.
     clock : Timings or None
         The campaign's timings, for whoever writes ``timings.json`` again later
         (``doe run`` adds the maps' and the report's seconds).
+    workspace_key : str or None
+        Content key of the workspace analysis: the maps drawn from it are
+        recorded under it in ``manifest.json``.
     """
 
     out: Path
@@ -131,6 +153,7 @@ class RunSummary:
     clock: Any = None
     #: why no surrogate could be fitted (too many failed runs, say); None when it was, or not asked for
     fit_error: str | None = None
+    workspace_key: str | None = None
 
     @property
     def results(self):
@@ -148,6 +171,14 @@ class RunSummary:
                 f"{self.runs_simulated} simulated in this invocation, "
                 f"{float(self.timings.get('total', 0.0)):.3g} s</p>")
         return head + res.to_html(index=False, float_format=lambda v: f"{v:.6g}", max_rows=30)
+
+
+#: the workspace maps drawn from the analysis (by doe.pipeline), keyed as ``workspace.json``
+MAP_FILES = tuple(f"workspace/{n}.{e}" for n in ("workspace_top", "workspace_side") for e in ("png", "svg"))
+
+#: phases of ``timings.json`` whose wall time is simulation (``simulation_seconds``):
+#: the design and validation runs, the limit checks' root finding and the refinement's runs
+SIMULATION_PHASES = ("simulate", "limit_check", "refine")
 
 
 @dataclass
@@ -171,9 +202,16 @@ class Timings:
     counts: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        """``timings.json`` now: ``total`` is the time since ``t_start`` [s]."""
+        """``timings.json`` now: ``total`` is the time since ``t_start`` [s].
+
+        ``simulation_seconds`` is the wall time of the phases that simulate
+        (:data:`SIMULATION_PHASES`), so that the rest, ``total`` minus it, can be
+        measured [s].
+        """
+        sim = sum(v for k, v in self.phases.items() if k in SIMULATION_PHASES)
         return {"phases": {k: round(v, 6) for k, v in self.phases.items()},
                 "total": round(time.perf_counter() - self.t_start, 6),
+                "simulation_seconds": round(sim, 6),
                 **self.counts, "notes": self.notes}
 
     def write(self, out) -> Path:
@@ -181,7 +219,7 @@ class Timings:
         return write_json(self.to_dict(), Path(out) / "timings.json")
 
 
-def prepare_design(study, backend=None) -> Plan:
+def prepare_design(study, backend=None, reuse: Manifest | None = None) -> Plan:
     """Validate ``study`` against its model and make its design; write nothing.
 
     Parameters
@@ -190,6 +228,12 @@ def prepare_design(study, backend=None) -> Plan:
         A loaded study or a study file.
     backend : Backend, optional
         Default: ``sim_backend.registry.get_backend(study.model)``.
+    reuse : doe.outputs.Manifest, optional
+        The manifest of the folder the study will run in (only read): a
+        ``design.csv`` current under the design's key is read back instead of
+        made again (bit for bit), and the task check is skipped while
+        ``workspace/workspace.json`` is current under the workspace key (it was
+        made from this same task, which passed the check then).
 
     Raises
     ------
@@ -204,22 +248,34 @@ def prepare_design(study, backend=None) -> Plan:
         from sim_backend.registry import get_backend
 
         backend = get_backend(study.model)
+    keys: dict[str, str] = {}
+    task = None
     try:
         prepared = backend.prepare(dict(study.fixed))
         if has_capability(backend, "task"):
             # the HOBM and the LWR must both follow the path (paper §3): refuse it here
-            from sim_backend.workspace import check_task
+            task = backend.task(prepared)
+            keys["workspace"] = workspace_key(task, study.seed)
+            if reuse is None or not reuse._fresh_quiet("workspace/workspace.json", keys["workspace"]):
+                from sim_backend.workspace import check_task
 
-            check_task(backend.task(prepared))
+                check_task(task)
     except ParameterError as exc:
         raise _study_error(study, backend, exc) from None
     except TrajectoryError as exc:
         raise StudyError(study.path, "trajectory", str(exc)) from None
-    try:
-        coded = make_design(study.design, study.factors, study.seed)
-    except MemoryError:
-        raise StudyError(study.path, "design", "the design does not fit in this machine's memory; "
-                                               "use fewer runs (see [execution] max_runs)") from None
+    sd = study.to_dict()
+    keys["design.csv"] = content_key("design", sd["design"], sd["factors"], study.seed, code_version(),
+                                     _package_version("pyDOE3"))
+    coded = None
+    if reuse is not None and reuse._fresh_quiet("design.csv", keys["design.csv"]):
+        coded = _coded_from_table(reuse.folder / "design.csv", study.factors)
+    if coded is None:
+        try:
+            coded = make_design(study.design, study.factors, study.seed)
+        except MemoryError:
+            raise StudyError(study.path, "design", "the design does not fit in this machine's memory; "
+                                                   "use fewer runs (see [execution] max_runs)") from None
     natural = to_natural(coded, study.factors)
     check_domain(natural, study.factors, backend.parameters, study.design, study.path)
     if hasattr(backend, "check_run_sizes"):
@@ -229,7 +285,54 @@ def prepare_design(study, backend=None) -> Plan:
         except ParameterError as exc:
             raise _study_error(study, backend, exc) from None
     return Plan(study, backend, prepared, backend.fingerprint(prepared), coded, natural,
-                design_table(coded, study.factors, design_blocks(study.design, len(study.factors))))
+                design_table(coded, study.factors, design_blocks(study.design, len(study.factors))),
+                keys, task)
+
+
+def workspace_key(task, seed: int) -> str:
+    """Content key of the workspace analysis of ``task`` with placement ``seed``.
+
+    The analysis (``workspace.json``) and the maps drawn from it depend on the
+    task's geometry (path, HOBM and LWR), the placement seed and the code, not
+    on the design.
+    """
+    return content_key("workspace", task, int(seed), code_version())
+
+
+def _package_version(name: str) -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return "none"
+
+
+def _natural_from_table(path: Path, factors) -> pd.DataFrame | None:
+    """The natural factor values read back from a current ``validation.csv`` (floats round-trip)."""
+    try:
+        table = pd.read_csv(path)
+        return pd.DataFrame(table[[f.name for f in factors]].to_numpy(dtype=float),
+                            columns=[f.name for f in factors])
+    except (OSError, ValueError, KeyError, pd.errors.ParserError):
+        return None
+
+
+def _coded_from_table(path: Path, factors) -> pd.DataFrame | None:
+    """The coded design read back from a current ``design.csv`` (floats round-trip exactly)."""
+    try:
+        table = pd.read_csv(path)
+        coded = table[[f"{f.name}_coded" for f in factors]].to_numpy(dtype=float)
+    except (OSError, ValueError, KeyError, pd.errors.ParserError):
+        return None
+    return pd.DataFrame(coded, columns=[f.name for f in factors])
+
+
+def _surrogate_error() -> type[Exception]:
+    """``surrogate.SurrogateError``, imported when asked for (a campaign that does not fit never is)."""
+    from surrogate.errors import SurrogateError
+
+    return SurrogateError
 
 
 def _study_error(study: Study, backend, exc: ParameterError) -> StudyError:
@@ -330,7 +433,7 @@ def _events_table(plan: Plan, points: Sequence[dict], run_ids: Sequence[int]) ->
     for rid, point in zip(run_ids, points):
         try:
             ev = plan.backend.events(plan.prepared, point)
-        except USER_ERRORS:  # a point the model refuses: its run failed, it has no trace
+        except loaded_user_errors():  # a point the model refuses: its run failed, it has no trace
             ev = {}
         rows.append({"run_id": rid, **ev})
     return pd.DataFrame(rows)
@@ -388,7 +491,14 @@ def run_campaign(study, out=None, workers: int | None = None, executor: str | No
         another run holds the folder.
     """
     clock = Timings(time.perf_counter())
-    plan = prepare_design(study, backend=backend) if not isinstance(study, Plan) else study
+    if isinstance(study, Plan):
+        plan = study
+    else:
+        if not isinstance(study, Study):
+            study = load_study(study, backend=backend)
+        where = Path(out) if out is not None else study.output
+        # what this folder already designed (and checked) under the same keys is not redone
+        plan = prepare_design(study, backend=backend, reuse=Manifest(where) if where.is_dir() else None)
     study = plan.study
     clock.phases["import"] = time.perf_counter() - clock.t_start  # loading the model and its libraries
 
@@ -424,12 +534,19 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     # no file of another study survives this run, even if it stops half-way; a trace
     # stays while it belongs to the same run (its key), whatever study wrote it
     man = Manifest(out, study=study_hash)
-    trace_keys = ({f"traces/{i}.csv": k for i, k in enumerate(keys, 1)} if an.traces else {})
-    man.remove_foreign(study_hash, keys=trace_keys)
+    # files kept across studies while what they are made from is the same: a trace
+    # (its run), the workspace analysis and its maps (the task geometry and the seed)
+    carry = ({f"traces/{i}.csv": k for i, k in enumerate(keys, 1)} if an.traces else {})
+    ws_key = plan.keys.get("workspace")
+    if ws_key is not None:
+        carry.update({n: ws_key for n in ("workspace/workspace.json", *MAP_FILES)})
+    man.remove_foreign(study_hash, keys=carry)
     man.save()
+    made: dict[str, str] = {}  # file -> content key, for the files keyed by more than the study
 
     t = time.perf_counter()
     files.append(plan.write_design(out))
+    made["design.csv"] = plan.keys["design.csv"]
     info = {"study": study.to_dict(), "fingerprint": plan.fingerprint, "study_hash": study_hash}
     from doe.versions import software_versions
 
@@ -481,26 +598,49 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     # -- validation set ---------------------------------------------------
     validation = None
     if an.validation_runs and an.fit:  # held-out runs only serve to judge a surrogate
-        vnat = validation_points(factors, an.validation_runs, study.seed)
+        # the seeded validation points depend on the factors' ranges, their number and the seed
+        sd = study.to_dict()
+        vkey = content_key("validation_points", sd["factors"], an.validation_runs, study.seed,
+                           code_version(), _package_version("pyDOE3"))
+        vnat = (_natural_from_table(out / "validation.csv", factors)
+                if man.is_fresh("validation.csv", vkey) else None)
+        if vnat is None:
+            vnat = validation_points(factors, an.validation_runs, study.seed)
         vpoints = points_for_backend(vnat, factors)
         vkeys = camp.keys(vpoints)
         vstored = camp.ensure(vpoints, "validation")
         validation = _results_table(vnat, factors, study.responses, vkeys, vstored)
         files.append(write_csv(validation, out / "validation.csv"))
+        made["validation.csv"] = vkey
     phases["simulate"] = time.perf_counter() - t
 
     # -- surrogate --------------------------------------------------------
     t = time.perf_counter()
     rs = fit_error = None
     if an.fit:
-        try:
-            rs, more = _fit(plan, camp, results, validation, study_hash, out, notes, phases)
-        except SurrogateError as exc:
-            # the runs and their reasons are on disk; the report shows them, the command fails
-            fit_error = f"fit impossible: {exc}"
-            notes.append(fit_error)
+        # made from the tables and everything else the study hash covers (the limit
+        # checks' and refinement's runs too: the model's fingerprint is in it), and the code
+        fit_key = content_key("fit", study_hash, out / "results.csv",
+                              out / "validation.csv" if validation is not None else None, code_version())
+        fit_files = ["surrogate.json"] + (["limit_check.csv"] if an.limit_checks else []) + (
+            ["refine.csv", "limits.csv", "surrogate_quadratic.json"] if study.refine is not None else [])
+        if man.all_fresh(fit_files, fit_key):
+            phases["limit_check"] = 0.0
+            if study.refine is not None:
+                phases["refine"] = 0.0
+            notes.append(f"{' and '.join(n for n in fit_files if n in ('surrogate.json', 'limit_check.csv'))}"
+                         f"{' (and the refinement)' if study.refine is not None else ''} kept: "
+                         "made from these same tables")
         else:
-            files.extend(more)
+            try:
+                rs, more = _fit(plan, camp, results, validation, study_hash, out, notes, phases)
+            except _surrogate_error() as exc:  # evaluated only when something was raised
+                # the runs and their reasons are on disk; the report shows them, the command fails
+                fit_error = f"fit impossible: {exc}"
+                notes.append(fit_error)
+            else:
+                files.extend(more)
+                made.update({Path(f).relative_to(out).as_posix(): fit_key for f in more})
     else:
         notes.append("fit skipped ([analysis] fit = false)")
     phases["fit"] = (time.perf_counter() - t - phases.get("limit_check", 0.0)
@@ -513,19 +653,25 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
 
     # -- workspace margins, areas and placement of the task (paper §3) ------
     analysis = None
-    if has_capability(plan.backend, "task"):
+    if ws_key is not None:
         t = time.perf_counter()
-        analysis = analyse_workspace(plan.backend.task(plan.prepared), seed=study.seed)
-        files.append(write_workspace_json(analysis, out / "workspace"))
+        # kept only with the maps drawn from it (doe.pipeline draws and records them)
+        if man.all_fresh(("workspace/workspace.json", *MAP_FILES), ws_key):
+            notes.append("workspace/workspace.json and its maps kept: same task geometry")
+        else:
+            analysis = analyse_workspace(plan.task, seed=study.seed)
+            files.append(write_workspace_json(analysis, out / "workspace"))
+            made["workspace/workspace.json"] = ws_key
         phases["workspace"] = time.perf_counter() - t
 
     notes.extend(store.warnings)  # stored rows that could not be trusted were simulated again
-    # what this run made is keyed to its study; the rest of an earlier run goes (a
-    # surrogate after `fit = false`, traces of runs no longer in the design); the
-    # workspace maps are drawn after the campaign (doe.pipeline) and kept here
+    # what this run made is keyed to what it was made from (else to its study); the rest of
+    # an earlier run goes (a surrogate after `fit = false`, traces of runs no longer in the
+    # design, maps of an analysis made again: doe.pipeline draws them after the campaign)
     for f in files:
-        man.record(Path(f).relative_to(out).as_posix(), study_hash)
-    man.remove_stale(patterns=[p for p in CAMPAIGN_OUTPUTS if p not in MAP_OUTPUTS])
+        name = Path(f).relative_to(out).as_posix()
+        man.record(name, made.get(name, study_hash))
+    man.remove_stale(patterns=CAMPAIGN_OUTPUTS)
     clock.counts = {
         "runs_total": len(points),
         "runs_simulated": camp.runs_simulated,
@@ -540,7 +686,7 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     man.record("timings.json", study_hash)
     man.save()
     return RunSummary(out, len(points), camp.runs_simulated, failed, clock.to_dict(), files, rs,
-                      analysis, clock, fit_error)
+                      analysis, clock, fit_error, ws_key)
 
 
 def analyse_workspace(task, **options):

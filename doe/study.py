@@ -27,13 +27,12 @@ from typing import Any, Mapping
 
 from doe.designs import DesignSpec, design_runs, read_design
 from doe.errors import StudyError
+from doe.execution import EXECUTORS  # noqa: F401  (re-exported: where the work runs)
 from doe.toml_table import TomlTable as _Table
 from doe.toml_table import kind as _kind
 
 #: default model of a study that names none
 DEFAULT_MODEL = "cable_lift_hobm"
-#: where the work runs (``[execution] executor``)
-EXECUTORS = ("local", "dask")
 #: most runs a design or a validation set may have unless ``[execution] max_runs`` says otherwise:
 #: far beyond any response-surface study, far below what exhausts a machine's memory
 DEFAULT_MAX_RUNS = 100_000

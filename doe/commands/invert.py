@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 
 from doe.cli_values import fmt, grid_points, parse_grid, parse_number, to_json
-from doe.errors import SurrogateError
 
 _HELP = {
     "limit": "limit of a factor (largest feasible value, or with --side lower the smallest) keeping "
@@ -61,6 +60,8 @@ def _at(method, fixed: dict) -> dict:
         return {"at": dict(fixed)}
     clash = [f for f in fixed if f in params]
     if clash:
+        from surrogate.errors import SurrogateError  # surrogate is loaded by now
+
         raise SurrogateError(f"--set {clash[0]}: a factor named like an argument of {method.__name__}() "
                              "cannot be passed to this surrogate")
     return dict(fixed)
@@ -68,6 +69,7 @@ def _at(method, fixed: dict) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     import surrogate
+    from surrogate.errors import SurrogateError
 
     rs = surrogate.load(args.surrogate)
     values, is_grid = parse_grid(args.set)

@@ -16,7 +16,6 @@ from pathlib import Path
 from doe.cli_values import fmt, grid_points, is_grid_value, parse_grid, parse_sets, to_json
 from doe.errors import CapabilityError, ParameterError
 from doe.outputs import atomic_path, write_csv
-from sim_backend.model import CAPABILITIES, Prepared, has_capability
 
 
 def add_parser(sub, name: str) -> None:
@@ -60,6 +59,7 @@ def point_for(study, sets: dict[str, object]) -> dict[str, object]:
 
 
 def run(args) -> int:
+    from sim_backend.model import CAPABILITIES, Prepared, has_capability
     from doe.study import load_study
     from sim_backend.registry import get_backend
 
@@ -127,6 +127,8 @@ def _document(study, backend, sets, outcome, events) -> dict:
 def _run_grid(args, study, backend, sets, grid) -> int:
     """Every point of the --set grid: a table of responses (--json: a list), exit 1 if any run failed."""
     import pandas as pd
+
+    from sim_backend.model import Prepared, has_capability
 
     docs, rows = [], []
     for values in grid_points(grid):

@@ -15,20 +15,25 @@ from pathlib import Path
 
 from doe.report.inputs import ReportError, StudyFolder, load_folder
 
-#: the small files of a folder the report is drawn from (part of its manifest key)
-REPORT_INPUTS = ("study.json", "design.csv", "results.csv", "validation.csv", "limit_check.csv",
-                 "surrogate.json", "torques.csv", "workspace/workspace.json")
-
 __all__ = ["build_report", "ReportError", "StudyFolder", "load_folder"]
 
 
-def build_report(folder) -> Path:
+def build_report(folder, key: str | None = None) -> Path:
     """Write ``folder/report.html`` and ``folder/figures/*.png|svg``; return the HTML path.
+
+    Figures are saved in worker processes (one per core) while the next is
+    drawn (:func:`doe.report._style.parallel_saves`); each file is written
+    atomically under a safe name. ``manifest.json`` keys the report and every
+    figure to :func:`doe.outputs.report_key` of the folder; figures no longer
+    drawn are removed.
 
     Parameters
     ----------
     folder : str or Path
         A results folder written by ``doe run``.
+    key : str, optional
+        The folder's :func:`doe.outputs.report_key`, if the caller computed it
+        already (it must be computed before anything is drawn).
 
     Raises
     ------
@@ -36,19 +41,20 @@ def build_report(folder) -> Path:
         If the folder is missing, holds nothing to report, or a file a present
         section needs is missing or unreadable (the message names the file).
     """
-    from doe.outputs import (REPORT_OUTPUTS, Manifest, code_version, content_key, safe_name,
-                             write_text_atomic)
+    from doe.outputs import REPORT_OUTPUTS, Manifest, report_key, safe_name, write_text_atomic
+    from doe.report._style import parallel_saves
     from doe.report.build import render
 
     sf = load_folder(folder)
+    key = report_key(sf.path) if key is None else key
     drawn: list[str] = []
-    html = render(sf, drawn)
+    with parallel_saves():  # figures saved on every core while the next is drawn
+        html = render(sf, drawn)
     out = sf.path / "report.html"
     write_text_atomic(out, html)
     # key the report to what it was drawn from; figures no longer drawn (another
     # study's, or a section gone) are removed
     man = Manifest(sf.path, study=sf.study_hash)
-    key = content_key(code_version(), *(sf.path / n for n in REPORT_INPUTS))
     for name in drawn:
         for ext in (".png", ".svg"):
             man.record(f"figures/{safe_name(name)}{ext}", key)

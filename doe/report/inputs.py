@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from doe.errors import USER_ERRORS, HobmError
+from doe.errors import HobmError, loaded_user_errors
 
 
 
@@ -242,7 +242,7 @@ def _load_surrogates(folder: Path) -> dict[str, Any]:
     for p in paths:
         try:
             rs = surrogate.load(p)
-        except USER_ERRORS as exc:
+        except loaded_user_errors() as exc:
             raise ReportError(f"{p}: {exc}") from None
         out[rs.response] = rs
     # the study's first response first: surrogate.json is the primary one
