@@ -18,6 +18,7 @@ from statsmodels.stats.anova import anova_lm
 from statsmodels.stats.outliers_influence import OLSInfluence
 
 from surrogate._data import TrainingData
+from surrogate._influence import studentized_external
 from surrogate.base import KindSpec, Question, created_stamp
 from surrogate.errors import SurrogateError
 from surrogate._polynomial import (
@@ -311,7 +312,7 @@ def _build(res, terms: _Terms, td: TrainingData, study_hash, question) -> Respon
         lev = np.asarray(infl.hat_matrix_diag)
         cooks = np.asarray(infl.cooks_distance[0])
         stud = np.asarray(infl.resid_studentized_internal)
-        stud_ext = np.asarray(infl.resid_studentized_external)
+        stud_ext = studentized_external(infl)  # deletion identity, no n refits
         press = float(infl.ess_press) if np.all(lev < 1.0 - 1e-10) else float("nan")
     sst = float(res.centered_tss)
     rmse = float(np.sqrt(res.mse_resid)) if df > 0 else float("nan")

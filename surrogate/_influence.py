@@ -1,0 +1,48 @@
+"""Externally studentized residuals without n refits (the deletion identity).
+
+Deleting run ``i`` from a least-squares fit changes the residual sum of squares by
+``e_i² / (1 - h_ii)`` (Belsley, Kuh & Welsch 1980, eq. 2.8; Cook & Weisberg 1982,
+§2.2), so the leave-one-out residual variance is
+
+    s²_(i) = (SSE - e_i² / (1 - h_ii)) / (n - p - 1)
+
+and the externally studentized residual ``e_i / (s_(i) sqrt(1 - h_ii))``: O(n p)
+from the fit's residuals and leverages instead of statsmodels' n refits, O(n² p²).
+Small designs (at most :data:`LOO_REFITS_MAX` runs, every design the shipped studies
+use) keep statsmodels' refits, so their files stay bit for bit as they were; the two
+agree to about 1e-13 relative (``tests/surrogate/test_surrogate_speed.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Up to this many runs the externally studentized residuals come from n refits
+#: (statsmodels' ``OLSInfluence``); above, from the deletion identity.
+LOO_REFITS_MAX = 50
+
+
+def studentized_external(infl) -> np.ndarray:
+    """Externally studentized residuals of a statsmodels ``OLSInfluence``.
+
+    Parameters
+    ----------
+    infl : statsmodels.stats.outliers_influence.OLSInfluence
+
+    Returns
+    -------
+    ndarray, shape (n_runs,)
+        NaN where a run has leverage 1 or the deleted fit has no residual degrees of freedom.
+    """
+    if infl.nobs <= LOO_REFITS_MAX:
+        return np.asarray(infl.resid_studentized_external)
+    e = np.asarray(infl.resid, dtype=float)
+    h = np.asarray(infl.hat_matrix_diag, dtype=float)
+    res = infl.results
+    df = float(res.df_resid) - 1.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        one_minus_h = 1.0 - h
+        s2 = (float(res.ssr) - e * e / one_minus_h) / df if df > 0 else np.full_like(e, np.nan)
+        # a deleted fit with (numerically) zero residual has s_(i) = 0, as the refit would
+        s2 = np.maximum(s2, 0.0)
+        return e / np.sqrt(s2) / np.sqrt(one_minus_h)
