@@ -577,7 +577,7 @@ def limit_checks(plan: Plan, camp: _Campaign, rs) -> list[dict[str, Any]]:
         row.update(true_limit(plan, camp, point))
         if camp.progress:
             camp.progress(ProgressEvent("limit", k, len(an.limit_checks), time.perf_counter() - t0))
-        res = rs.limit(an.solve, target=an.target, side=an.side, **point)
+        res = rs.limit(an.solve, target=an.target, side=an.side, at=point)
         value = np.asarray(getattr(res, "value", res), dtype=float).reshape(-1)[0]
         row["surrogate_limit"] = float(value)
         status = getattr(res, "status", "")

@@ -90,3 +90,5 @@ def read(path) -> dict:
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise SurrogateError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    except RecursionError:
+        raise SurrogateError(f"{path}: not a surrogate file: JSON nested too deeply to read") from None

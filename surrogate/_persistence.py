@@ -37,15 +37,16 @@ def from_dict(doc: dict, source: str = "<dict>") -> Surrogate:
             f"(this hobm-doe reads version {FORMAT_VERSION})"
         )
     kind = doc.get("kind", "quadratic")
-    if kind not in KINDS:
+    if not isinstance(kind, str) or kind not in KINDS:
         raise SurrogateError(f"{source}: surrogate kind {kind!r} is unknown; this hobm-doe reads "
                              f"{', '.join(KINDS)}")
     try:
         return KINDS[kind].cls._from_document(doc)
     except SurrogateError as exc:
         raise SurrogateError(f"{source}: invalid {FORMAT_NAME} file: {exc}") from None
-    except (KeyError, TypeError, ValueError, IndexError) as exc:
-        what = f"missing key {exc}" if isinstance(exc, KeyError) else str(exc)
+    except (KeyError, TypeError, ValueError, IndexError, ArithmeticError, RecursionError) as exc:
+        # the kinds check their fields first (surrogate._schema); this is the last net
+        what = f"missing key {exc}" if isinstance(exc, KeyError) else str(exc).splitlines()[0]
         raise SurrogateError(f"{source}: invalid {FORMAT_NAME} file: {what}") from None
 
 

@@ -266,6 +266,31 @@ class Surrogate:
             raise SurrogateError(f"target must be finite, got {target!r}")
         return t
 
+    def _merge_at(self, at, fixed: dict) -> dict:
+        """Fixed factor values from ``at=`` (any name) and ``**fixed`` (ordinary names)."""
+        if at is None:
+            return fixed
+        if not isinstance(at, Mapping):
+            raise SurrogateError(
+                f"at must map factor -> value(s), got {type(at).__name__}; a factor named 'at' "
+                "goes in at={'at': ...}")
+        twice = [k for k in fixed if k in at]
+        if twice:
+            raise SurrogateError(f"factor {twice[0]!r} is given both in at= and as a keyword")
+        return {**dict(at), **fixed}
+
+    def _query(self, name, fixed, shape, scalar, *, target=None, side=None, confidence=None):
+        """The :class:`~surrogate.inversion.Query` a result carries (values broadcast to ``shape``)."""
+        others = [f for f in self.factors if f != name]
+        if scalar:
+            at = {f: float(np.asarray(fixed[f], dtype=float)) for f in others}
+            tv = None if target is None else float(target)
+        else:
+            at = {f: np.broadcast_to(np.asarray(fixed[f], dtype=float), shape) for f in others}
+            tv = None if target is None else np.broadcast_to(np.asarray(target, dtype=float), shape)
+        return inv.Query(name, self.units[name], at, {f: self.units[f] for f in others}, self.response,
+                         self.response_unit, tv, side, confidence)
+
     def _prepare(self, name: str, fixed: dict):
         """Checked, coded, broadcast values of the other factors, the free one at its centre."""
         if name not in self.factors:
@@ -382,6 +407,7 @@ class Surrogate:
         *,
         confidence: float | None = None,
         side: str | None = None,
+        at: Mapping | None = None,
         **fixed,
     ) -> inv.LimitResult:
         """Limit of factor ``name``: the end of the feasible stretch from the range's feasible end.
@@ -405,9 +431,12 @@ class Surrogate:
             conservative limit (``bound`` holds the bound at ``value``).
         side : {"upper", "lower"}, optional
             [default: the stored question's, else ``"upper"``].
+        at : mapping of str to float or array_like, optional
+            Values of the other factors by name; any name works here, including
+            ``name``, ``target``, ``side``, ``confidence`` and ``at``.
         **fixed : float or array_like
-            A value for every other factor; arrays broadcast (a grid of settings
-            is answered at once).
+            A value for every other factor (or the rest of them, with ``at``);
+            arrays broadcast (a grid of settings is answered at once).
 
         Returns
         -------
@@ -421,6 +450,7 @@ class Surrogate:
         if confidence is not None:
             self.check_support("interval", "confidence= (a conservative limit)")
             level = check_level(confidence, "confidence")
+        fixed = self._merge_at(at, fixed)
         k, coded, shape, scalar, extrap, outside = self._prepare(name, fixed)
         t = self._target_value(target)
         value, predicted, code, bound = self._limit(k, coded, t, side, level)
@@ -429,21 +459,26 @@ class Surrogate:
                              else (inv.LIMIT_STATUSES_LOWER, inv.LIMIT_REASONS_LOWER))
         status, reason, outcome = self._statuses(code, np.broadcast_to(extrap, shape), statuses,
                                                  reasons, scalar and t.ndim == 0, outside)
-        if scalar and t.ndim == 0:
-            return inv.LimitResult(float(value), float(predicted), status, reason, outcome, float(bound))
-        return inv.LimitResult(value, predicted, status, reason, outcome, bound)
+        scalar = scalar and t.ndim == 0
+        query = self._query(name, fixed, shape, scalar, target=t, side=side, confidence=level)
+        if scalar:
+            return inv.LimitResult(float(value), float(predicted), status, reason, outcome, float(bound),
+                                   query)
+        return inv.LimitResult(value, predicted, status, reason, outcome, bound, query)
 
-    def window(self, name: str | None = None, target: float | np.ndarray | None = None,
-               **fixed) -> inv.WindowResult:
+    def window(self, name: str | None = None, target: float | np.ndarray | None = None, *,
+               at: Mapping | None = None, **fixed) -> inv.WindowResult:
         """Interval(s) of factor ``name`` in its range where the prediction is <= ``target``.
 
-        Parameters as in :meth:`limit` (defaults from the stored question).
+        Parameters as in :meth:`limit` (defaults from the stored question;
+        ``at=`` for factor names such as ``name`` or ``target``).
 
         Returns
         -------
         WindowResult
         """
         name = self._solve_name(name)
+        fixed = self._merge_at(at, fixed)
         k, coded, shape, scalar, extrap, outside = self._prepare(name, fixed)
         t = self._target_value(target)
         iv, code, n = self._window(k, coded, t)
@@ -452,20 +487,24 @@ class Surrogate:
         status, reason, outcome = self._statuses(
             code, np.broadcast_to(extrap, np.shape(code)), inv.WINDOW_STATUSES, inv.WINDOW_REASONS,
             scalar, outside)
+        query = self._query(name, fixed, np.shape(code), scalar, target=t)
         if scalar:
             pieces = tuple((float(lo), float(hi)) for lo, hi in iv if not np.isnan(lo))
-            return inv.WindowResult(pieces, status, reason, outcome, int(n))
-        return inv.WindowResult(iv, status, reason, outcome, n)
+            return inv.WindowResult(pieces, status, reason, outcome, int(n), query)
+        return inv.WindowResult(iv, status, reason, outcome, n, query)
 
-    def optimum(self, name: str | None = None, **fixed) -> inv.OptimumResult:
+    def optimum(self, name: str | None = None, *, at: Mapping | None = None,
+                **fixed) -> inv.OptimumResult:
         """Value of factor ``name`` in its range that minimises the prediction.
 
         Parameters
         ----------
         name : str, optional
             [default: the stored question's ``solve``].
+        at : mapping of str to float or array_like, optional
+            Values of the other factors by name (any name, e.g. ``name``).
         **fixed : float or array_like
-            A value for every other factor.
+            A value for every other factor (or the rest, with ``at``).
 
         Returns
         -------
@@ -475,18 +514,21 @@ class Surrogate:
             outside its range.
         """
         name = self._solve_name(name)
+        fixed = self._merge_at(at, fixed)
         k, coded, shape, scalar, extrap, outside = self._prepare(name, fixed)
         u, predicted, code = self._optimum(k, coded)
         value = self._u_to_natural(u, k)
         status, reason, outcome = self._statuses(
             code, extrap, inv.OPTIMUM_STATUSES, inv.OPTIMUM_REASONS, scalar, outside)
+        query = self._query(name, fixed, np.shape(value), scalar)
         if scalar:
-            return inv.OptimumResult(float(value), float(predicted), status, reason, outcome)
-        return inv.OptimumResult(value, predicted, status, reason, outcome)
+            return inv.OptimumResult(float(value), float(predicted), status, reason, outcome, query)
+        return inv.OptimumResult(value, predicted, status, reason, outcome, query)
 
     def limit_grid(self, solve: str | None = None, *, target: float | None = None,
                    side: str | None = None, confidence: float | None = None,
-                   levels: int = GRID_LEVELS, **ranges_or_values) -> pd.DataFrame:
+                   levels: int = GRID_LEVELS, at: Mapping | None = None, units: bool = False,
+                   **ranges_or_values) -> pd.DataFrame:
         """Nominal and conservative limits of ``solve`` over a grid of the other factors.
 
         Parameters
@@ -498,6 +540,11 @@ class Surrogate:
             ``side="upper"``); without it the conservative columns are NaN.
         levels : int
             Levels of each other factor not given, evenly spaced over its range.
+        at : mapping of str to float or sequence of float, optional
+            The same as ``**ranges_or_values`` by name (any factor name).
+        units : bool
+            Column headers with units (``"limit [m/s^2]"``), for display; default
+            plain names with the units in ``df.attrs["units"]``.
         **ranges_or_values : float or sequence of float
             For any other factor: one value, or the values (levels) to use.
 
@@ -518,6 +565,7 @@ class Surrogate:
         if not isinstance(levels, (int, np.integer)) or levels < 1:
             raise SurrogateError(f"levels must be a positive integer, got {levels!r}")
         others = [f for f in self.factors if f != solve]
+        ranges_or_values = self._merge_at(at, ranges_or_values)
         unknown = [k for k in ranges_or_values if k not in others]
         if unknown:
             raise SurrogateError(f"unknown factor {unknown[0]!r} for the grid; other factors are {others}")
@@ -533,13 +581,13 @@ class Surrogate:
             axes.append(v)
         mesh = np.meshgrid(*axes, indexing="ij") if axes else []
         fixed = {f: m.ravel() for f, m in zip(others, mesh)}
-        nominal = self.limit(solve, t, side=side, **fixed)
+        nominal = self.limit(solve, t, side=side, at=fixed)
         out = pd.DataFrame(fixed)
         out["limit"] = np.asarray(nominal.value, dtype=float).ravel()
         out["predicted"] = np.asarray(nominal.predicted, dtype=float).ravel()
         out["status"] = np.asarray(nominal.status, dtype=object).ravel()
         if confidence is not None:
-            cons = self.limit(solve, t, side=side, confidence=confidence, **fixed)
+            cons = self.limit(solve, t, side=side, confidence=confidence, at=fixed)
             out["limit_conservative"] = np.asarray(cons.value, dtype=float).ravel()
             out["bound"] = np.asarray(cons.bound, dtype=float).ravel()
             out["status_conservative"] = np.asarray(cons.status, dtype=object).ravel()
@@ -551,6 +599,10 @@ class Surrogate:
                          units={**{f: self.units[f] for f in others}, "limit": self.units[solve],
                                 "limit_conservative": self.units[solve],
                                 "predicted": self.response_unit, "bound": self.response_unit})
+        if units:
+            from surrogate._display import with_units
+
+            return with_units(out)
         return out
 
     # ------------------------------------------------ generic inversion hooks
@@ -722,6 +774,18 @@ class Surrogate:
 
     def _trailer(self) -> dict:
         return {"validation": self.validation, "limit_check": self.limit_check}
+
+    # ------------------------------------------------------------ notebooks
+    #: ``(key in stats, label, unit)`` rows of the notebook view; unit ``"response"``
+    #: stands for the response's unit. Each kind lists its own.
+    html_statistics: ClassVar[tuple] = ()
+
+    def _repr_html_(self) -> str:
+        """Notebook view: kind, factors with ranges and units, response, fit statistics,
+        adequacy verdict, the stored question and the validation (all text escaped)."""
+        from surrogate._display import surrogate_html
+
+        return surrogate_html(self)
 
 
 def info_from_document(doc: dict, created_default=None) -> SurrogateInfo:

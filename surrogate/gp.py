@@ -24,7 +24,7 @@ from typing import ClassVar
 import numpy as np
 from scipy import stats
 
-from surrogate import _jsonio
+from surrogate import _jsonio, _schema
 from surrogate._data import TrainingData
 from surrogate.base import (KindSpec, Question, Surrogate, SurrogateInfo, created_stamp,
                             info_from_document, load_validation)
@@ -37,6 +37,9 @@ KERNEL = "ConstantKernel * Matern(nu=2.5), one length scale per factor (ARD), co
 _LENGTH_BOUNDS = (1e-2, 1e2)
 _CONSTANT_BOUNDS = (1e-3, 1e3)
 _PREDICT_CHUNK = 1 << 15
+# Statistics that are floats (null in the file means NaN).
+_FLOAT_STATS = ("signal_std", "y_mean", "y_std", "log_marginal_likelihood", "loo_rmse",
+                "loo_max_abs_error", "pred_r2")
 
 #: Options of the GP kind: name -> (default, description).
 OPTIONS = {
@@ -156,6 +159,11 @@ class GaussianProcessSurrogate(Surrogate):
 
     kind: ClassVar[str] = "gp"
     supports: ClassVar[dict[str, bool]] = {"std": True, "interval": True, "closed_form": False}
+    html_statistics: ClassVar[tuple] = (
+        ("loo_rmse", "leave-one-out RMSE", "response"),
+        ("loo_max_abs_error", "leave-one-out largest error", "response"),
+        ("pred_r2", "leave-one-out predicted R²", ""), ("signal_std", "signal standard deviation", "response"),
+        ("log_marginal_likelihood", "log-marginal likelihood", ""))
 
     def __init__(self, info: SurrogateInfo, model: GPFit, *, validation: dict | None = None,
                  limit_check: list | None = None):
@@ -328,12 +336,16 @@ class GaussianProcessSurrogate(Surrogate):
 
     @classmethod
     def _from_document(cls, doc: dict) -> "GaussianProcessSurrogate":
+        _schema.check_gp(doc, constant_bounds=_CONSTANT_BOUNDS, length_bounds=_LENGTH_BOUNDS)
         info = info_from_document(doc)
         model = doc["model"]
         k = len(info.factors)
         X = np.asarray(model["X_train_coded"], dtype=float).reshape(-1, k)
         y = np.asarray(model["y_train"], dtype=float)
-        stats_ = dict(doc.get("statistics") or {})
+        stats_ = {k: (_jsonio.nan(v) if k in _FLOAT_STATS else v)
+                  for k, v in (doc.get("statistics") or {}).items()}
+        for key in ("length_scale_coded", "length_scale_natural"):
+            stats_[key] = {f: _jsonio.nan(v) for f, v in stats_[key].items()}
         fit = GPFit(theta=np.asarray(model["theta"], dtype=float), X=X, y=y,
                     nugget=float(model["nugget"]), restarts=int(model["restarts"]),
                     random_state=int(model["random_state"]),

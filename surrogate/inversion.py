@@ -20,7 +20,7 @@ from the low end of the range to ``v``, never a value beyond an infeasible band.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -88,7 +88,69 @@ STATUS_TEXT: dict[str, dict[str, str]] = {
 
 
 @dataclass(frozen=True)
-class LimitResult:
+class Query:
+    """What an inversion was asked: the free factor, the fixed values, the target, the units.
+
+    Carried by every result (``result.query``) so that :meth:`LimitResult.to_frame`
+    can give one row per query point with units in the headers.
+
+    Attributes
+    ----------
+    solve : str
+        The factor solved for (``solve_unit`` its unit).
+    at : dict of str to float or ndarray
+        Values of the other factors, broadcast to the result's shape [natural units].
+    units : dict of str to str
+        Unit of each factor in ``at``.
+    response, response_unit : str
+    target : float or ndarray or None
+        Response threshold (None for an optimum) [response unit].
+    side : str or None
+        ``"upper"`` or ``"lower"`` for a limit.
+    confidence : float or None
+        Level of a conservative limit.
+    """
+
+    solve: str
+    solve_unit: str
+    at: dict
+    units: dict
+    response: str
+    response_unit: str
+    target: Any = None
+    side: str | None = None
+    confidence: float | None = None
+
+
+class _Tabular:
+    """``to_frame`` and ``_repr_html_`` of the results (see :mod:`surrogate._display`)."""
+
+    def to_frame(self, units: bool = True):
+        """One row per query point as a pandas DataFrame.
+
+        Parameters
+        ----------
+        units : bool
+            Column headers with units, ``"limit [m/s^2]"`` (default); plain names
+            (``"limit"``) with the units in ``df.attrs["units"]`` otherwise.
+
+        Returns
+        -------
+        DataFrame
+            The other factors' values, then the result's fields (see docs/surrogate.md).
+        """
+        from surrogate._display import result_frame
+
+        return result_frame(self, units=units)
+
+    def _repr_html_(self) -> str:
+        from surrogate._display import result_html
+
+        return result_html(self)
+
+
+@dataclass(frozen=True)
+class LimitResult(_Tabular):
     """Largest (``side="lower"``: smallest) value of one factor whose predicted response meets a target.
 
     Attributes
@@ -115,10 +177,11 @@ class LimitResult:
     reason: Any
     outcome: Any
     bound: Any
+    query: Query | None = field(default=None, repr=False, compare=False)
 
 
 @dataclass(frozen=True)
-class WindowResult:
+class WindowResult(_Tabular):
     """Interval(s) of one factor where the predicted response meets a target.
 
     Attributes
@@ -141,10 +204,11 @@ class WindowResult:
     reason: Any
     outcome: Any
     n_intervals: Any
+    query: Query | None = field(default=None, repr=False, compare=False)
 
 
 @dataclass(frozen=True)
-class OptimumResult:
+class OptimumResult(_Tabular):
     """Value of one factor that minimises the predicted response within its range.
 
     Attributes
@@ -165,6 +229,7 @@ class OptimumResult:
     status: Any
     reason: Any
     outcome: Any
+    query: Query | None = field(default=None, repr=False, compare=False)
 
 
 def quadratic_roots(a, b, c):

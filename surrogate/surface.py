@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 from scipy import special, stats
 
-from surrogate import _jsonio
+from surrogate import _jsonio, _schema
 from surrogate import inversion as inv
 from surrogate._polynomial import term_names
 from surrogate.base import Surrogate, SurrogateInfo, check_level, info_from_document, load_validation
@@ -150,6 +150,10 @@ class ResponseSurface(Surrogate):
 
     kind: ClassVar[str] = "quadratic"
     supports: ClassVar[dict[str, bool]] = {"std": True, "interval": True, "closed_form": True}
+    html_statistics: ClassVar[tuple] = (
+        ("p", "terms", ""), ("r2", "R²", ""), ("adj_r2", "adjusted R²", ""),
+        ("pred_r2", "predicted R² (PRESS)", ""), ("rmse", "residual standard error", "response"),
+        ("cv_percent", "C.V.", "%"), ("press", "PRESS", ""))
 
     def __init__(self, info: SurrogateInfo, model: QuadraticFit, *, validation: dict | None = None,
                  limit_check: list | None = None):
@@ -435,7 +439,8 @@ class ResponseSurface(Surrogate):
 
     @classmethod
     def _from_document(cls, doc: dict) -> "ResponseSurface":
-        """Rebuild from :meth:`_document` output (KeyError/TypeError/ValueError when invalid)."""
+        """Rebuild from :meth:`_document` output; every field is checked first (SurrogateError)."""
+        _schema.check_quadratic(doc)
         info = info_from_document(doc)
         resp, model = doc["response"], doc["model"]
         factors = list(info.factors)

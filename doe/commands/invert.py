@@ -69,14 +69,14 @@ def run(args: argparse.Namespace) -> int:
     runit = rs.response_unit
     where = fmt(fixed, "g")
     if args.inversion == "optimum":
-        res = rs.optimum(args.solve, **fixed)
+        res = rs.optimum(args.solve, at=fixed)
         print(f"optimum {args.solve} at {where}")
         print(f"value:     {fmt(res.value, '.10g')} {unit}".rstrip())
     else:
         target = parse_number(args.target, "--target")
         if args.inversion == "limit":
             conf = None if args.confidence is None else parse_number(args.confidence, "--confidence")
-            res = rs.limit(args.solve, target, confidence=conf, side=args.side, **fixed)
+            res = rs.limit(args.solve, target, confidence=conf, side=args.side, at=fixed)
             how = "" if conf is None else f" (upper {fmt(conf, 'g')} prediction bound)"
             which = "" if args.side == "upper" else " (smallest feasible value)"
             print(f"{args.solve} limit{which} for {rs.response} <= {fmt(target, 'g')} {runit}{how} at {where}")
@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
             if conf is not None:
                 print(f"bound:     {fmt(res.bound, '.10g')} {runit}")
         else:
-            res = rs.window(args.solve, target, **fixed)
+            res = rs.window(args.solve, target, at=fixed)
             print(f"{args.solve} window for {rs.response} <= {fmt(target, 'g')} {runit} at {where}")
             ivs = " and ".join(fmt(iv, ".10g") for iv in res.intervals) or "none"
             print(f"intervals: {ivs} {unit}".rstrip())

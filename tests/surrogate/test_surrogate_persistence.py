@@ -78,5 +78,5 @@ def test_bad_files_name_the_file(tmp_path):
         surrogate.load(other)
     cut = tmp_path / "cut.json"
     cut.write_text(json.dumps({"format": surrogate.FORMAT_NAME, "version": 1}))
-    with pytest.raises(SurrogateError, match="cut.json: invalid .* missing key"):
+    with pytest.raises(SurrogateError, match="cut.json: invalid .* response is missing"):
         surrogate.load(cut)

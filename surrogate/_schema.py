@@ -1,0 +1,342 @@
+"""Checks of a surrogate file's document before it is used (docs/surrogate.md, "JSON file format").
+
+A hand-edited or damaged ``surrogate.json`` must never give a confident wrong
+answer nor an unexplained exception: every field the surrogate reads is checked
+for its type, shape and range here, and the first problem is one line naming the
+field by its path (``model.df_resid``, ``factors[1].low``). Unknown extra fields
+are ignored (newer files may carry more). :func:`check_common` covers what every
+kind shares; :func:`check_quadratic` and :func:`check_gp` the kinds' models.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from surrogate.errors import SurrogateError
+
+TRANSFORMS = (None, "log", "boxcox")
+# Box-Cox lambda is searched on [-3, 3] (surrogate._fit); a fitted file stays inside.
+BOXCOX_RANGE = (-3.0, 3.0)
+# exp() of a larger model-scale value overflows a float.
+_EXP_MAX = 709.0
+_CANONICAL_KINDS = ("maximum", "minimum", "saddle", "ridge")
+_VALIDATION_KEYS = ("n", "n_dropped", "rmse", "max_abs_error", "mean_abs_error", "r2",
+                    "rmse_pct_of_range", "max_abs_error_pct_of_range")
+
+
+def _show(v) -> str:
+    text = repr(v)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _fail(path: str, what: str, v=...) -> None:
+    got = "" if v is ... else f", got {_show(v)}"
+    raise SurrogateError(f"{path} {what}{got}")
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def obj(doc, path: str) -> Mapping:
+    """``doc`` as a JSON object, else a one-line error naming ``path``."""
+    if not isinstance(doc, Mapping):
+        _fail(path, "must be an object", doc)
+    return doc
+
+
+def key(doc: Mapping, name: str, path: str):
+    """``doc[name]``, or an error naming the missing field ``path.name``."""
+    if name not in doc:
+        raise SurrogateError(f"{_join(path, name)} is missing")
+    return doc[name]
+
+
+def _join(path: str, name) -> str:
+    if isinstance(name, int):
+        return f"{path}[{name}]"
+    return f"{path}.{name}" if path else str(name)
+
+
+def number(v, path: str, *, finite: bool = True, nullable: bool = False, low=None,
+           positive: bool = False) -> float:
+    """A JSON number (``null`` = NaN when ``nullable``), finite and in range."""
+    if v is None and nullable:
+        return float("nan")
+    if not _is_number(v):
+        _fail(path, "must be a number" + (" or null" if nullable else ""), v)
+    x = float(v)
+    if finite and not math.isfinite(x):
+        _fail(path, "must be a finite number", v)
+    if low is not None and not x >= low:
+        _fail(path, f"must be >= {low:g}", v)
+    if positive and not x > 0:
+        _fail(path, "must be > 0", v)
+    return x
+
+
+def integer(v, path: str, *, low: int | None = 0) -> int:
+    """A JSON integer (not a boolean, not a float) >= ``low``."""
+    if not isinstance(v, int) or isinstance(v, bool):
+        _fail(path, "must be an integer" + (f" >= {low}" if low is not None else ""), v)
+    if low is not None and v < low:
+        _fail(path, f"must be an integer >= {low}", v)
+    return int(v)
+
+
+def text(v, path: str, *, nullable: bool = False, nonempty: bool = False) -> str | None:
+    if v is None and nullable:
+        return None
+    if not isinstance(v, str):
+        _fail(path, "must be a string" + (" or null" if nullable else ""), v)
+    if nonempty and not v:
+        _fail(path, "must not be empty")
+    return v
+
+
+def array(v, path: str, shape: tuple, *, nullable_items: bool = False) -> np.ndarray:
+    """A (nested) list of numbers of exactly ``shape`` (None in ``shape``: any length)."""
+
+    def walk(x, p, dims):
+        if not dims:
+            return number(x, p, nullable=nullable_items)
+        if not isinstance(x, list):
+            _fail(p, "must be a list", x)
+        if dims[0] is not None and len(x) != dims[0]:
+            _fail(p, f"must have {dims[0]} entries", f"{len(x)} entries")
+        return [walk(item, _join(p, i), dims[1:]) for i, item in enumerate(x)]
+
+    out = np.array(walk(v, path, list(shape)), dtype=float)
+    if out.size == 0:  # np.array([]) loses the trailing dimensions
+        out = out.reshape([0 if d is None else d for d in shape])
+    return out
+
+
+def table(v, path: str) -> None:
+    """A table ``{"index", "columns", "data"}`` of numbers or nulls, consistent shapes."""
+    obj(v, path)
+    index = key(v, "index", path)
+    columns = key(v, "columns", path)
+    if not isinstance(index, list) or not all(isinstance(i, (int, str)) and not isinstance(i, bool)
+                                              for i in index):
+        _fail(_join(path, "index"), "must be a list of integers or strings", index)
+    if not isinstance(columns, list) or not all(isinstance(c, str) for c in columns):
+        _fail(_join(path, "columns"), "must be a list of strings", columns)
+    array(key(v, "data", path), _join(path, "data"), (len(index), len(columns)), nullable_items=True)
+
+
+def check_common(doc: Mapping) -> tuple[list[str], dict]:
+    """What every kind's document shares: response, factors, provenance, question, validation.
+
+    Returns
+    -------
+    factors : list of str
+    response : dict
+    """
+    from surrogate.base import SIDES
+
+    resp = obj(key(doc, "response", ""), "response")
+    name = text(key(resp, "name", "response"), "response.name", nonempty=True)
+    if "unit" in resp:
+        text(resp["unit"], "response.unit", nullable=True)
+    rng = array(key(resp, "observed_range", "response"), "response.observed_range", (2,))
+    if not rng[0] <= rng[1]:
+        _fail("response.observed_range", "must be [min, max] with min <= max", resp["observed_range"])
+
+    facs = key(doc, "factors", "")
+    if not isinstance(facs, list) or not facs:
+        _fail("factors", "must be a non-empty list", facs)
+    names = []
+    for i, f in enumerate(facs):
+        p = _join("factors", i)
+        obj(f, p)
+        n = text(key(f, "name", p), _join(p, "name"), nonempty=True)
+        if n in names:
+            _fail(_join(p, "name"), "repeats an earlier factor", n)
+        if n == name:
+            _fail(_join(p, "name"), "is the response's name", n)
+        names.append(n)
+        if "unit" in f:
+            text(f["unit"], _join(p, "unit"), nullable=True)
+        lo = number(key(f, "low", p), _join(p, "low"))
+        hi = number(key(f, "high", p), _join(p, "high"))
+        if not lo < hi:
+            raise SurrogateError(f"{p} ({n!r}) needs low < high, got low = {lo!r}, high = {hi!r}")
+
+    if "coding" in doc and doc["coding"] is not None:
+        coding = obj(doc["coding"], "coding")
+        if "source" in coding:
+            text(coding["source"], "coding.source")
+    if "study_hash" in doc:
+        text(doc["study_hash"], "study_hash", nullable=True)
+    if doc.get("created") is not None:
+        obj(doc["created"], "created")
+    q = doc.get("question")
+    if q is not None:
+        obj(q, "question")
+        if q.get("target") is not None:
+            number(q["target"], "question.target")
+        if q.get("side") is not None and q["side"] not in SIDES:
+            _fail("question.side", "must be 'upper', 'lower' or null", q["side"])
+        if q.get("solve") is not None and q["solve"] not in names:
+            _fail("question.solve", f"must be a factor ({', '.join(map(repr, names))}) or null", q["solve"])
+        for k in ("response", "unit"):
+            if q.get(k) is not None:
+                text(q[k], _join("question", k))
+        if q.get("response") not in (None, name):
+            _fail("question.response", f"must be the fitted response {name!r}", q["response"])
+    v = doc.get("validation")
+    if v is not None:
+        obj(v, "validation")
+        for k in _VALIDATION_KEYS:
+            p = _join("validation", k)
+            if k in ("n", "n_dropped"):
+                integer(key(v, k, "validation"), p)
+            else:
+                number(key(v, k, "validation"), p, nullable=True)
+    lc = doc.get("limit_check")
+    if lc is not None and not isinstance(lc, list):
+        _fail("limit_check", "must be a list or null", lc)
+    return names, resp
+
+
+def check_quadratic(doc: Mapping) -> None:
+    """The quadratic kind's model, statistics and tables (see :func:`check_common`)."""
+    factors, resp = check_common(doc)
+    k = len(factors)
+    transform = resp.get("transform")
+    if transform not in TRANSFORMS:
+        _fail("response.transform", "must be null, 'log' or 'boxcox'", transform)
+    lam = resp.get("boxcox_lambda")
+    if transform == "boxcox":
+        lam = number(lam, "response.boxcox_lambda")
+        if not BOXCOX_RANGE[0] <= lam <= BOXCOX_RANGE[1]:
+            _fail("response.boxcox_lambda", f"must lie in [{BOXCOX_RANGE[0]:g}, {BOXCOX_RANGE[1]:g}]", lam)
+    elif lam is not None:
+        number(lam, "response.boxcox_lambda")
+
+    model = obj(key(doc, "model", ""), "model")
+    exps = key(model, "exponents", "model")
+    if not isinstance(exps, list) or not exps:
+        _fail("model.exponents", "must be a non-empty list of terms", exps)
+    for i, row in enumerate(exps):
+        p = _join("model.exponents", i)
+        if not isinstance(row, list) or len(row) != k:
+            _fail(p, f"must list {k} exponents (one per factor)", row)
+        for j, e in enumerate(row):
+            integer(e, _join(p, j))
+    if len({tuple(r) for r in exps}) != len(exps):
+        _fail("model.exponents", "lists a term twice")
+    m = len(exps)
+    terms = key(model, "terms", "model")
+    if not isinstance(terms, list) or len(terms) != m or not all(isinstance(t, str) for t in terms):
+        _fail("model.terms", f"must be a list of {m} names (one per term)", terms)
+    params = array(key(model, "coefficients_coded", "model"), "model.coefficients_coded", (m,))
+    cov = array(key(model, "covariance_coded", "model"), "model.covariance_coded", (m, m))
+    d = np.diag(cov)
+    if np.any(d < 0):
+        j = int(np.flatnonzero(d < 0)[0])
+        _fail(f"model.covariance_coded[{j}][{j}]", "is a variance and must be >= 0", float(d[j]))
+    bound = float(np.sum(np.abs(params)))  # largest |model-scale value| in the coded cube
+    if not math.isfinite(bound) or not math.isfinite(float(np.sum(np.abs(cov)))):
+        _fail("model.coefficients_coded", "overflow: the predictions are not finite in the design range")
+    if transform == "log" and bound > _EXP_MAX:
+        _fail("model.coefficients_coded", "overflow: exp() of the log-scale predictions is not finite")
+    number(key(model, "residual_variance", "model"), "model.residual_variance", low=0.0)
+    integer(key(model, "df_resid", "model"), "model.df_resid")
+    red = model.get("reduction")
+    if red is not None:
+        obj(red, "model.reduction")
+        removed = red.get("removed", [])
+        if not isinstance(removed, list):
+            _fail("model.reduction.removed", "must be a list", removed)
+        for i, r in enumerate(removed):
+            p = _join("model.reduction.removed", i)
+            obj(r, p)
+            text(key(r, "term", p), _join(p, "term"))
+            number(key(r, "p_value", p), _join(p, "p_value"), nullable=True)
+        number(key(red, "alpha", "model.reduction"), "model.reduction.alpha")
+
+    for t in ("coefficients", "natural_coefficients", "anova", "influence"):
+        table(key(doc, t, ""), t)
+    st = obj(key(doc, "statistics", ""), "statistics")
+    for s in ("n", "p", "df_resid"):
+        integer(key(st, s, "statistics"), _join("statistics", s))
+    for s in ("r2", "adj_r2", "pred_r2", "press", "rmse", "mean", "cv_percent", "f_value", "f_pvalue"):
+        number(key(st, s, "statistics"), _join("statistics", s), nullable=True)
+    if "alpha" in st:
+        number(st["alpha"], "statistics.alpha", nullable=True)
+    if "n_dropped" in st:
+        integer(st["n_dropped"], "statistics.n_dropped")
+    text(key(st, "lack_of_fit_note", "statistics"), "statistics.lack_of_fit_note")
+    lof = st.get("lack_of_fit")
+    if lof is not None:
+        obj(lof, "statistics.lack_of_fit")
+        for s in ("F", "p_value"):
+            number(key(lof, s, "statistics.lack_of_fit"), _join("statistics.lack_of_fit", s), nullable=True)
+    if "scale" in st:
+        text(st["scale"], "statistics.scale")
+    for s in ("replicates",):
+        if st.get(s) is not None:
+            obj(st[s], _join("statistics", s))
+
+    can = obj(key(doc, "canonical", ""), "canonical")
+    for s in ("stationary_coded", "stationary_natural"):
+        sp = obj(key(can, s, "canonical"), _join("canonical", s))
+        for f in factors:
+            number(key(sp, f, _join("canonical", s)), _join(_join("canonical", s), f), nullable=True)
+    array(key(can, "eigenvalues", "canonical"), "canonical.eigenvalues", (k,))
+    array(key(can, "eigenvectors", "canonical"), "canonical.eigenvectors", (k, k))
+    if key(can, "kind", "canonical") not in _CANONICAL_KINDS:
+        _fail("canonical.kind", f"must be one of {', '.join(_CANONICAL_KINDS)}", can["kind"])
+    if not isinstance(key(can, "inside", "canonical"), bool):
+        _fail("canonical.inside", "must be true or false", can["inside"])
+    if "note" in can:
+        text(can["note"], "canonical.note")
+    if "predicted" in can:
+        number(can["predicted"], "canonical.predicted", nullable=True)
+
+
+def check_gp(doc: Mapping, *, constant_bounds, length_bounds) -> None:
+    """The GP kind's state: hyperparameters inside the kernel's bounds, finite training data."""
+    factors, _ = check_common(doc)
+    k = len(factors)
+    model = obj(key(doc, "model", ""), "model")
+    theta = array(key(model, "theta", "model"), "model.theta", (1 + k,))
+    lows = np.log([constant_bounds[0]] + [length_bounds[0]] * k)
+    highs = np.log([constant_bounds[1]] + [length_bounds[1]] * k)
+    tol = 1e-9
+    for i, (t, lo, hi) in enumerate(zip(theta, lows, highs)):
+        if not lo - tol <= t <= hi + tol:
+            _fail(f"model.theta[{i}]", f"must lie in the kernel's bounds [{lo:.4g}, {hi:.4g}] (log scale)",
+                  float(t))
+    number(key(model, "nugget", "model"), "model.nugget", positive=True)
+    if key(model, "normalize_y", "model") is not True:
+        _fail("model.normalize_y", "must be true (the only form this hobm-doe fits)", model["normalize_y"])
+    integer(key(model, "restarts", "model"), "model.restarts")
+    integer(key(model, "random_state", "model"), "model.random_state", low=None)
+    number(key(model, "log_marginal_likelihood", "model"), "model.log_marginal_likelihood", nullable=True)
+    X = key(model, "X_train_coded", "model")
+    if not isinstance(X, list) or len(X) < 2:
+        _fail("model.X_train_coded", "must list at least 2 training runs", X)
+    array(X, "model.X_train_coded", (len(X), k))
+    array(key(model, "y_train", "model"), "model.y_train", (len(X),))
+    st = obj(key(doc, "statistics", ""), "statistics")
+    if "y_std" in st:
+        number(st["y_std"], "statistics.y_std", positive=True)
+    if "y_mean" in st:
+        number(st["y_mean"], "statistics.y_mean")
+    for s in ("signal_std", "loo_rmse", "loo_max_abs_error", "log_marginal_likelihood"):
+        number(key(st, s, "statistics"), _join("statistics", s), nullable=True)
+    number(key(st, "pred_r2", "statistics"), "statistics.pred_r2", nullable=True)
+    integer(key(st, "n", "statistics"), "statistics.n")
+    for s in ("length_scale_coded", "length_scale_natural"):
+        ls = obj(key(st, s, "statistics"), _join("statistics", s))
+        for f in factors:
+            number(key(ls, f, _join("statistics", s)), _join(_join("statistics", s), f), nullable=True)
+    notes = st.get("optimizer_notes")
+    if notes is not None and not (isinstance(notes, list) and all(isinstance(n, str) for n in notes)):
+        _fail("statistics.optimizer_notes", "must be a list of strings", notes)
