@@ -14,8 +14,6 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
-from surrogate import inversion as inv
-
 #: Rows shown by a result's ``_repr_html_`` before it abbreviates the table.
 HTML_MAX_ROWS = 20
 
@@ -57,7 +55,7 @@ def result_frame(res, units: bool = True) -> pd.DataFrame:
             cols.append((f, _flat(v, shape).astype(float), q.units.get(f, "")))
         if q.target is not None:
             cols.append(("target", _flat(q.target, shape).astype(float), runit))
-    if isinstance(res, inv.WindowResult):
+    if res.what == "window":
         if _scalar(res):
             k = max(2, len(res.intervals))
             iv = np.full((1, k, 2), np.nan)
@@ -70,12 +68,12 @@ def result_frame(res, units: bool = True) -> pd.DataFrame:
             cols.append((f"high_{i + 1}", iv[:, i, 1], solve_unit))
         cols.append(("n_intervals", _flat(res.n_intervals, shape).astype(int), ""))
     else:
-        what = "limit" if isinstance(res, inv.LimitResult) else "optimum"
+        what = res.what
         cols.append((what, _flat(res.value, shape).astype(float), solve_unit))
         cols.append(("predicted", _flat(res.predicted, shape).astype(float), runit))
     for f in ("status", "reason", "outcome"):
         cols.append((f, _flat(np.asarray(getattr(res, f), dtype=object), shape), ""))
-    if isinstance(res, inv.LimitResult) and q is not None and q.confidence is not None:
+    if res.what == "limit" and q is not None and q.confidence is not None:
         cols.append(("bound", _flat(res.bound, shape).astype(float), runit))
     # positional construction: a factor named like a result column stays a separate column
     df = pd.DataFrame({i: c[1] for i, c in enumerate(cols)})
@@ -112,7 +110,7 @@ def result_html(res) -> str:
     kind = type(res).__name__
     if q is None:
         title = kind
-    elif isinstance(res, inv.OptimumResult):
+    elif res.what == "optimum":
         title = f"{kind}: {q.solve} minimising {q.response}"
     else:
         side = f", {q.side} side" if q.side else ""

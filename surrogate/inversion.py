@@ -21,7 +21,7 @@ from the low end of the range to ``v``, never a value beyond an infeasible band.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -125,6 +125,8 @@ class Query:
 class _Tabular:
     """``to_frame`` and ``_repr_html_`` of the results (see :mod:`surrogate._display`)."""
 
+    what: ClassVar[str] = ""
+
     def to_frame(self, units: bool = True):
         """One row per query point as a pandas DataFrame.
 
@@ -171,6 +173,7 @@ class LimitResult(_Tabular):
         otherwise NaN.
     """
 
+    what: ClassVar[str] = "limit"
     value: Any
     predicted: Any
     status: Any
@@ -199,6 +202,7 @@ class WindowResult(_Tabular):
         Number of disjoint feasible intervals (0, 1 or 2).
     """
 
+    what: ClassVar[str] = "window"
     intervals: Any
     status: Any
     reason: Any
@@ -224,6 +228,7 @@ class OptimumResult(_Tabular):
         The status ignoring extrapolation.
     """
 
+    what: ClassVar[str] = "optimum"
     value: Any
     predicted: Any
     status: Any
