@@ -240,8 +240,10 @@ def check_quadratic(doc: Mapping) -> None:
     if np.any(d < 0):
         j = int(np.flatnonzero(d < 0)[0])
         _fail(f"model.covariance_coded[{j}][{j}]", "is a variance and must be >= 0", float(d[j]))
-    bound = float(np.sum(np.abs(params)))  # largest |model-scale value| in the coded cube
-    if not math.isfinite(bound) or not math.isfinite(float(np.sum(np.abs(cov)))):
+    with np.errstate(over="ignore"):  # an overflow is what this checks for
+        bound = float(np.sum(np.abs(params)))  # largest |model-scale value| in the coded cube
+        cov_sum = float(np.sum(np.abs(cov)))
+    if not math.isfinite(bound) or not math.isfinite(cov_sum):
         _fail("model.coefficients_coded", "overflow: the predictions are not finite in the design range")
     if transform == "log" and bound > _EXP_MAX:
         _fail("model.coefficients_coded", "overflow: exp() of the log-scale predictions is not finite")

@@ -799,11 +799,11 @@ def info_from_document(doc: dict, created_default=None) -> SurrogateInfo:
     if q is not None:
         if not isinstance(q, Mapping):
             raise ValueError("question must be an object")
-        question = make_question(factors, resp["name"], resp.get("unit", ""), q)
+        question = make_question(factors, resp["name"], resp.get("unit") or "", q)
     return SurrogateInfo(
-        factors=factors, response=resp["name"], response_unit=resp.get("unit", ""),
+        factors=factors, response=resp["name"], response_unit=resp.get("unit") or "",
         coding=coding, units=units, response_range=tuple(resp["observed_range"]),
-        coding_source=doc.get("coding", {}).get("source", "given"),
+        coding_source=(doc.get("coding") or {}).get("source", "given"),
         study_hash=doc.get("study_hash"), created=doc.get("created") or {}, question=question,
     )
 
