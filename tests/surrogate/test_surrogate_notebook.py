@@ -1,0 +1,152 @@
+"""Notebook use: to_frame() of results, _repr_html_ (escaped), and at= for any factor name."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import surrogate
+from surrogate.errors import SurrogateError
+
+
+def _grid3(names, coding, f):
+    pts = np.array(list(itertools.product((-1.0, 0.0, 1.0), repeat=3)))
+    lo = np.array([coding[n][0] for n in names])
+    hi = np.array([coding[n][1] for n in names])
+    d = pd.DataFrame((lo + hi) / 2 + (hi - lo) / 2 * pts, columns=names)
+    d["y"] = f(*(d[n] for n in names))
+    return d
+
+
+@pytest.fixture(scope="module")
+def hostile():
+    """Factors named like the inversion methods' own keywords; y = n + 2 t + 3 c exactly."""
+    names = ["name", "target", "confidence"]
+    coding = {n: (0.0, 2.0) for n in names}
+    d = _grid3(names, coding, lambda a, b, c: a + 2 * b + 3 * c)
+    return surrogate.fit(d, names, "y", coding=coding, units={"name": "m", "target": "s", "confidence": "kg"})
+
+
+def test_at_reaches_factors_named_like_keywords(hostile):
+    # y <= 10 at name = 1, target = 2: 3 c <= 5, so c = 5/3 (analytic)
+    lim = hostile.limit("confidence", 10.0, at={"name": 1.0, "target": 2.0})
+    assert lim.status == "inside"
+    np.testing.assert_allclose(lim.value, 5.0 / 3.0, rtol=1e-12)
+    # the solve factor may itself be called "target"; target= is still the threshold
+    lim = hostile.limit("target", 6.0, at={"name": 1.0, "confidence": 1.0})
+    np.testing.assert_allclose(lim.value, 1.0, rtol=1e-12)  # 1 + 2 t + 3 = 6
+    win = hostile.window("name", 8.0, at={"target": 1.0, "confidence": 1.0})  # n <= 3: all of [0, 2]
+    assert win.status == "all_feasible" and win.intervals == ((0.0, 2.0),)
+    opt = hostile.optimum("confidence", at={"name": 0.5, "target": 0.5})
+    assert opt.value == 0.0 and opt.status == "boundary"
+    g = hostile.limit_grid("confidence", target=10.0, at={"name": [1.0], "target": [2.0]})
+    np.testing.assert_allclose(g["limit"], [5.0 / 3.0], rtol=1e-12)
+
+
+def test_at_is_checked(hobm_fit):
+    with pytest.raises(SurrogateError, match="'mass' is given both in at= and as a keyword"):
+        hobm_fit.limit("acceleration", 120.0, at={"mass": 30.0}, mass=30.0, friction=10.0)
+    with pytest.raises(SurrogateError, match="at must map factor -> value"):
+        hobm_fit.limit("acceleration", 120.0, at=[30.0, 10.0])
+    both = hobm_fit.limit("acceleration", 120.0, at={"mass": 30.0}, friction=10.0)
+    kw = hobm_fit.limit("acceleration", 120.0, mass=30.0, friction=10.0)
+    assert (both.value, both.predicted, both.status) == (kw.value, kw.predicted, kw.status)
+
+
+def test_cli_sets_a_factor_named_target(tmp_path, hostile, capsys):
+    from doe.cli import main
+
+    path = tmp_path / "s.json"
+    hostile.save(path)
+    assert main(["limit", str(path), "--solve", "confidence", "--target", "10", "--set", "name=1",
+                 "--set", "target=2"]) == 0
+    assert f"value:     {5.0 / 3.0:.10g} kg" in capsys.readouterr().out
+
+
+def test_limit_to_frame_rows_are_the_result_arrays(hobm_fit):
+    F = np.array([2.0, 8.0, 14.0])
+    M = np.array([[15.0], [30.0], [45.0], [60.0]])  # 60 kg is outside: extrapolation rows
+    res = hobm_fit.limit("acceleration", 120.0, friction=F, mass=M, confidence=0.9)
+    df = res.to_frame()
+    assert list(df.columns) == ["friction [N*m*s/rad]", "mass [kg]", "target [N]", "limit [m/s^2]",
+                                "predicted [N]", "status", "reason", "outcome", "bound [N]"]
+    assert len(df) == res.value.size == 12
+    np.testing.assert_array_equal(df["limit [m/s^2]"], res.value.ravel())
+    np.testing.assert_array_equal(df["predicted [N]"], res.predicted.ravel())
+    np.testing.assert_array_equal(df["bound [N]"], res.bound.ravel())
+    np.testing.assert_array_equal(df["status"], res.status.ravel())
+    np.testing.assert_array_equal(df["friction [N*m*s/rad]"], np.broadcast_to(F, (4, 3)).ravel())
+    np.testing.assert_array_equal(df["mass [kg]"], np.broadcast_to(M, (4, 3)).ravel())
+    assert (df["status"] == "extrapolation").sum() == 3
+    # each row is the scalar answer at its point
+    for _, row in df.iterrows():
+        one = hobm_fit.limit("acceleration", 120.0, friction=row["friction [N*m*s/rad]"],
+                             mass=row["mass [kg]"], confidence=0.9)
+        assert one.value == row["limit [m/s^2]"] or (np.isnan(one.value) and np.isnan(row["limit [m/s^2]"]))
+    plain = res.to_frame(units=False)
+    assert list(plain.columns)[:4] == ["friction", "mass", "target", "limit"]
+    assert plain.attrs["units"]["limit"] == "m/s^2" and plain.attrs["solve"] == "acceleration"
+
+
+def test_scalar_window_and_optimum_frames(hobm_fit):
+    lim = hobm_fit.limit("acceleration", 120.0, friction=10.0, mass=30.0)
+    df = lim.to_frame()
+    assert len(df) == 1 and df["limit [m/s^2]"].iloc[0] == lim.value and df["status"].iloc[0] == lim.status
+    assert "bound [N]" not in df.columns  # no confidence asked
+    win = hobm_fit.window("friction", 120.0, mass=30.0, acceleration=[1.0, 1.5, 2.5])
+    wf = win.to_frame()
+    np.testing.assert_array_equal(wf[["low_1 [N*m*s/rad]", "high_1 [N*m*s/rad]"]].to_numpy(), win.intervals[:, 0])
+    np.testing.assert_array_equal(wf[["low_2 [N*m*s/rad]", "high_2 [N*m*s/rad]"]].to_numpy(), win.intervals[:, 1])
+    np.testing.assert_array_equal(wf["n_intervals"], win.n_intervals)
+    one = hobm_fit.window("friction", 120.0, mass=30.0, acceleration=1.5).to_frame()
+    assert (one["low_1 [N*m*s/rad]"].iloc[0], one["high_1 [N*m*s/rad]"].iloc[0]) == \
+        hobm_fit.window("friction", 120.0, mass=30.0, acceleration=1.5).intervals[0]
+    opt = hobm_fit.optimum("friction", mass=[20.0, 40.0], acceleration=1.5)
+    of = opt.to_frame()
+    np.testing.assert_array_equal(of["optimum [N*m*s/rad]"], opt.value)
+    np.testing.assert_array_equal(of["predicted [N]"], opt.predicted)
+
+
+def test_limit_grid_with_unit_headers(hobm_fit):
+    g = hobm_fit.limit_grid("acceleration", target=120.0, levels=3, confidence=0.9)
+    gu = hobm_fit.limit_grid("acceleration", target=120.0, levels=3, confidence=0.9, units=True)
+    assert list(gu.columns) == ["friction [N*m*s/rad]", "mass [kg]", "limit [m/s^2]", "predicted [N]",
+                                "status", "limit_conservative [m/s^2]", "bound [N]", "status_conservative"]
+    pd.testing.assert_frame_equal(gu.set_axis(g.columns, axis=1), g)
+    assert "<table" in gu._repr_html_() and gu.attrs["target"] == 120.0
+
+
+PAYLOAD = "<script>alert(1)</script>"
+
+
+def test_html_views_escape_every_name(tmp_path):
+    names = [PAYLOAD, "b&c", "d"]
+    coding = {n: (0.0, 1.0) for n in names}
+    d = _grid3(names, coding, lambda a, b, c: 1 + a + b * b + c)
+    d = d.rename(columns={"y": "y<img src=x onerror=alert(2)>"})
+    rs = surrogate.fit(d, names, "y<img src=x onerror=alert(2)>", coding=coding,
+                       units={PAYLOAD: "<b>u</b>", "b&c": "m", "d": "s"}, response_unit="<i>N</i>",
+                       study_hash="<svg onload=alert(3)>", target=2.5, solve="d")
+    pages = [rs._repr_html_(), rs.limit(at={PAYLOAD: 0.5, "b&c": 0.5})._repr_html_(),
+             rs.limit(at={PAYLOAD: [0.1, 0.9], "b&c": 0.5})._repr_html_(),
+             rs.window(at={PAYLOAD: 0.5, "b&c": 0.5})._repr_html_(),
+             rs.optimum(at={PAYLOAD: 0.5, "b&c": [0.2, 0.4]})._repr_html_()]
+    for page in pages:
+        for bad in ("<script", "<img", "<svg", "<b>u", "<i>N"):
+            assert bad not in page
+        assert "&lt;script&gt;" in page
+    assert "&lt;svg onload=alert(3)&gt;" in pages[0] and "Adequacy" in pages[0]
+    assert "largest d with" in pages[0]  # the stored question
+
+
+def test_html_of_a_gp_shows_its_statistics():
+    rng = np.random.default_rng(0)
+    d = pd.DataFrame({"x": rng.uniform(0, 1, 12), "z": rng.uniform(0, 1, 12)})
+    d["y"] = np.sin(3 * d.x) + d.z
+    gp = surrogate.fit(d, ["x", "z"], "y", kind="gp", coding={"x": (0, 1), "z": (0, 1)}, restarts=0)
+    page = gp._repr_html_()
+    assert "leave-one-out RMSE [N]" in page and "kind &#x27;gp&#x27;" in page
+    assert f"{gp.stats['loo_rmse']:.6g}" in page
