@@ -18,7 +18,7 @@ from statsmodels.stats.anova import anova_lm
 from statsmodels.stats.outliers_influence import OLSInfluence
 
 from surrogate._data import TrainingData
-from surrogate._influence import studentized_external
+from surrogate._influence import cell_means, studentized_external
 from surrogate.base import KindSpec, Question, created_stamp
 from surrogate.errors import SurrogateError
 from surrogate._polynomial import (
@@ -197,7 +197,7 @@ def _lack_of_fit(res, coded, eta):
             "Lack of fit is not estimable: no setting was replicated, so there is no pure "
             "error; the fit is judged on held-out points (the validation section) instead."
         )
-    cells = sm.OLS(eta, np.eye(m)[groups]).fit()
+    cells = cell_means(eta, groups, m)  # group means above 50 runs, not an n x m regression
     ss_pe = float(cells.ssr)
     if ss_pe <= _PURE_ERROR_RTOL * max(sst, np.finfo(float).tiny):
         return None, {**base, "ss_pure_error": ss_pe}, (

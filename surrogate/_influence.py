@@ -46,3 +46,37 @@ def studentized_external(infl) -> np.ndarray:
         # a deleted fit with (numerically) zero residual has s_(i) = 0, as the refit would
         s2 = np.maximum(s2, 0.0)
         return e / np.sqrt(s2) / np.sqrt(one_minus_h)
+
+
+class CellMeans:
+    """The cell-means (saturated) model of replicated settings, fitted by group means.
+
+    What lack of fit needs of it, as statsmodels' OLS on the ``n x m`` indicator
+    matrix gives it (``ssr``, ``df_resid``, ``compare_f_test``), in O(n) instead of
+    the O(n m²) of that regression.
+    """
+
+    def __init__(self, eta: np.ndarray, groups: np.ndarray, m: int):
+        eta = np.asarray(eta, dtype=float)
+        means = np.bincount(groups, weights=eta, minlength=m) / np.bincount(groups, minlength=m)
+        r = eta - means[groups]
+        self.ssr = float(r @ r)
+        self.df_resid = float(len(eta) - m)
+
+    def compare_f_test(self, restricted):
+        """F test of ``restricted`` (nested in the cell means), statsmodels' formula."""
+        from scipy import stats
+
+        df_diff = restricted.df_resid - self.df_resid
+        f_value = (restricted.ssr - self.ssr) / df_diff / self.ssr * self.df_resid
+        return f_value, stats.f.sf(f_value, df_diff, self.df_resid), df_diff
+
+
+def cell_means(eta, groups, m: int):
+    """The cell-means fit of lack of fit: statsmodels' OLS on indicators for small designs
+    (at most :data:`LOO_REFITS_MAX` runs, so their files stay as they were), else :class:`CellMeans`."""
+    if len(eta) <= LOO_REFITS_MAX:
+        import statsmodels.api as sm
+
+        return sm.OLS(eta, np.eye(m)[groups]).fit()
+    return CellMeans(eta, groups, m)

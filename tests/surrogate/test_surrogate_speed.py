@@ -76,3 +76,23 @@ def test_a_thousand_runs_give_the_standard_diagnostics():
     r = inf.studentized.to_numpy()
     np.testing.assert_allclose(inf.studentized_external, r * np.sqrt((n - p - 1) / (n - p - r ** 2)),
                                rtol=1e-9)
+
+
+def test_lack_of_fit_of_a_large_replicated_design_matches_the_indicator_regression():
+    d, lo, hi = _lhs(120, seed=9)
+    rep = d.iloc[:30].copy()
+    rep["y"] += np.random.default_rng(1).normal(0.0, 0.5, 30)
+    d = pd.concat([d, rep], ignore_index=True)
+    rs = surrogate.fit(d, list(HOBM_CODING), "y", coding=HOBM_CODING)
+    lof = rs.stats["lack_of_fit"]
+    # pure error: within-setting sums of squares (pandas), the textbook definition
+    ss_pe = float(d.groupby(list(HOBM_CODING))["y"].apply(lambda s: ((s - s.mean()) ** 2).sum()).sum())
+    np.testing.assert_allclose(lof["ss_pure_error"], ss_pe, rtol=1e-10)
+    assert lof["df_pure_error"] == 30 and lof["df_lack_of_fit"] == 120 - 10
+    # F and p as statsmodels' compare_f_test of the quadratic in the cell-means regression
+    X = design_matrix(to_coded(d[list(HOBM_CODING)].to_numpy(), lo, hi), quadratic_exponents(3))
+    y = d["y"].to_numpy()
+    _, groups = np.unique(X[:, 1:4].round(9), axis=0, return_inverse=True)
+    cells = sm.OLS(y, np.eye(groups.max() + 1)[groups.ravel()]).fit()
+    F, p, _ = cells.compare_f_test(sm.OLS(y, X).fit())
+    np.testing.assert_allclose([lof["F"], lof["p_value"]], [F, p], rtol=1e-9)
