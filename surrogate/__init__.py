@@ -16,7 +16,7 @@ scikit-learn, MuJoCo, matplotlib nor ``doe``.
 from surrogate._persistence import FORMAT_NAME, FORMAT_VERSION, load
 from surrogate.base import GRID_LEVELS, Question, Surrogate, SurrogateInfo
 from surrogate.gp import GaussianProcessSurrogate
-from surrogate.inversion import STATUS_TEXT, LimitResult, OptimumResult, WindowResult
+from surrogate.inversion import STATUS_TEXT, LimitResult, OptimumResult, Query, WindowResult
 from surrogate.kinds import KINDS, fit
 from surrogate.surface import ADEQUACY_THRESHOLDS, QuadraticFit, ResponseSurface
 
@@ -33,6 +33,7 @@ __all__ = [
     "LimitResult",
     "WindowResult",
     "OptimumResult",
+    "Query",
     "STATUS_TEXT",
     "ADEQUACY_THRESHOLDS",
     "GRID_LEVELS",

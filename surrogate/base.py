@@ -35,6 +35,7 @@ SIDES = ("upper", "lower")
 _EXTRAP_TOL = 1e-9
 #: Default number of levels of each other factor in :meth:`Surrogate.limit_grid`.
 GRID_LEVELS = 5
+_GRID_COLUMNS = ("limit", "predicted", "status", "limit_conservative", "bound", "status_conservative")
 
 
 @dataclass(frozen=True)
@@ -566,6 +567,10 @@ class Surrogate:
             raise SurrogateError(f"levels must be a positive integer, got {levels!r}")
         others = [f for f in self.factors if f != solve]
         ranges_or_values = self._merge_at(at, ranges_or_values)
+        clash = [f for f in others if f in _GRID_COLUMNS]
+        if clash:
+            raise SurrogateError(f"factor {clash[0]!r} has the name of a limit_grid column "
+                                 f"({', '.join(_GRID_COLUMNS)}); use limit(..., at=...).to_frame()")
         unknown = [k for k in ranges_or_values if k not in others]
         if unknown:
             raise SurrogateError(f"unknown factor {unknown[0]!r} for the grid; other factors are {others}")

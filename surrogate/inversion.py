@@ -171,6 +171,9 @@ class LimitResult(_Tabular):
     bound : float or ndarray
         With ``confidence``, the upper one-sided prediction bound at ``value``;
         otherwise NaN.
+    query : Query or None
+        What was asked (free factor, fixed values, target, units); used by
+        :meth:`to_frame` and the notebook view.
     """
 
     what: ClassVar[str] = "limit"
@@ -200,6 +203,9 @@ class WindowResult(_Tabular):
         The status ignoring extrapolation.
     n_intervals : int or ndarray of int
         Number of disjoint feasible intervals (0, 1 or 2).
+    query : Query or None
+        What was asked (free factor, fixed values, target, units); used by
+        :meth:`to_frame` and the notebook view.
     """
 
     what: ClassVar[str] = "window"
@@ -226,6 +232,9 @@ class OptimumResult(_Tabular):
     reason : str or ndarray of str
     outcome : str or ndarray of str
         The status ignoring extrapolation.
+    query : Query or None
+        What was asked (free factor, fixed values, target, units); used by
+        :meth:`to_frame` and the notebook view.
     """
 
     what: ClassVar[str] = "optimum"

@@ -150,3 +150,16 @@ def test_html_of_a_gp_shows_its_statistics():
     page = gp._repr_html_()
     assert "leave-one-out RMSE [N]" in page and "kind &#x27;gp&#x27;" in page
     assert f"{gp.stats['loo_rmse']:.6g}" in page
+
+
+def test_limit_grid_refuses_a_factor_named_like_its_columns():
+    names = ["limit", "b", "c"]
+    coding = {n: (0.0, 1.0) for n in names}
+    rs = surrogate.fit(_grid3(names, coding, lambda a, b, c: a + b + c), names, "y", coding=coding)
+    with pytest.raises(SurrogateError, match="factor 'limit' has the name of a limit_grid column"):
+        rs.limit_grid("c", target=2.0)
+    # the result's own table keeps both: the factor first, the answer after (positional)
+    df = rs.limit("c", 2.0, at={"limit": [0.2, 0.4], "b": 0.5}).to_frame(units=False)
+    assert list(df.columns[:2]) == ["limit", "b"] and df.columns[3] == "limit"
+    np.testing.assert_array_equal(df.iloc[:, 0], [0.2, 0.4])
+    np.testing.assert_allclose(df.iloc[:, 3], [1.0, 1.0])  # 0.2 + 0.5 + c = 2 -> c = 1.3 > 1: all of [0, 1]
