@@ -22,7 +22,6 @@ TRANSFORMS = (None, "log", "boxcox")
 BOXCOX_RANGE = (-3.0, 3.0)
 # exp() of a larger model-scale value overflows a float.
 _EXP_MAX = 709.0
-_CANONICAL_KINDS = ("maximum", "minimum", "saddle", "ridge")
 _VALIDATION_KEYS = ("n", "n_dropped", "rmse", "max_abs_error", "mean_abs_error", "r2",
                     "rmse_pct_of_range", "max_abs_error_pct_of_range")
 
@@ -292,8 +291,7 @@ def check_quadratic(doc: Mapping) -> None:
             number(key(sp, f, _join("canonical", s)), _join(_join("canonical", s), f), nullable=True)
     array(key(can, "eigenvalues", "canonical"), "canonical.eigenvalues", (k,))
     array(key(can, "eigenvectors", "canonical"), "canonical.eigenvectors", (k, k))
-    if key(can, "kind", "canonical") not in _CANONICAL_KINDS:
-        _fail("canonical.kind", f"must be one of {', '.join(_CANONICAL_KINDS)}", can["kind"])
+    text(key(can, "kind", "canonical"), "canonical.kind")  # maximum, minimum, saddle, ridge, ...
     if not isinstance(key(can, "inside", "canonical"), bool):
         _fail("canonical.inside", "must be true or false", can["inside"])
     if "note" in can:
