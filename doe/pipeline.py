@@ -37,12 +37,19 @@ def run_study(study, out=None, workers: int | None = None, executor: str | None 
 
 def _maps_and_report(s: RunSummary) -> RunSummary:
     """The workspace maps and the report of a finished campaign (its folder still locked)."""
+    from doe.outputs import Manifest
+
     clock, files = s.clock, list(s.files)
+    study_hash = clock.counts.get("study_hash")
+    man = Manifest(s.out, study=study_hash)  # what is drawn here is keyed to the study
     if s.workspace is not None:
         from doe.report.fig_workspace import write_workspace_maps
 
         t = time.perf_counter()
-        files.extend(write_workspace_maps(s.workspace, s.out / "workspace"))
+        maps = write_workspace_maps(s.workspace, s.out / "workspace")
+        files.extend(maps)
+        for p in maps:
+            man.record(Path(p).relative_to(s.out).as_posix(), study_hash)
         clock.phases["workspace"] = clock.phases.get("workspace", 0.0) + time.perf_counter() - t
         clock.write(s.out)  # the report shows this invocation's phases (all but its own)
 
@@ -59,4 +66,6 @@ def _maps_and_report(s: RunSummary) -> RunSummary:
             files.append(Path(written))
     clock.phases["report"] = time.perf_counter() - t
     clock.write(s.out)
+    man.record("timings.json", study_hash)
+    man.save()
     return dataclasses.replace(s, timings=clock.to_dict(), files=files)

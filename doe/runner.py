@@ -28,10 +28,13 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import pandas as pd
 
-from doe.design import (check_domain, design_table, make_design, points_for_backend, to_natural,
+from doe.design import (check_domain, design_blocks, design_table, make_design, points_for_backend, to_natural,
                         validation_points)
 from doe.errors import USER_ERRORS, HobmError, ParameterError, StudyError, TrajectoryError
-from doe.store import ResultStore, StoredRun, run_key, write_csv, write_json
+from doe.limits import limit_checks, true_limit  # noqa: F401  (doe.runner.true_limit stays importable)
+from doe.outputs import (CAMPAIGN_OUTPUTS, MAP_OUTPUTS, Manifest, atomic_path, safe_child,
+                         stage_files, write_csv, write_json)
+from doe.store import ResultStore, StoredRun, run_key
 from doe.study import Study, load_study
 from sim_backend.model import has_capability
 
@@ -126,6 +129,23 @@ class RunSummary:
     workspace: Any = None
     clock: Any = None
 
+    @property
+    def results(self):
+        """The design runs as a DataFrame (``results.csv``: factors, responses, status, reason)."""
+        import pandas as pd
+
+        return pd.read_csv(self.out / "results.csv")
+
+    def _repr_html_(self) -> str:
+        import html
+
+        res = self.results
+        failed = len(self.runs_failed)
+        head = (f"<p><b>{html.escape(str(self.out))}</b>: {self.runs_total} design runs, {failed} failed, "
+                f"{self.runs_simulated} simulated in this invocation, "
+                f"{float(self.timings.get('total', 0.0)):.3g} s</p>")
+        return head + res.to_html(index=False, float_format=lambda v: f"{v:.6g}", max_rows=30)
+
 
 @dataclass
 class Timings:
@@ -200,7 +220,7 @@ def prepare_design(study, backend=None) -> Plan:
     natural = to_natural(coded, study.factors)
     check_domain(natural, study.factors, backend.parameters, study.design, study.path)
     return Plan(study, backend, prepared, backend.fingerprint(prepared), coded, natural,
-                design_table(coded, study.factors))
+                design_table(coded, study.factors, design_blocks(study.design, len(study.factors))))
 
 
 def default_workers() -> int:
@@ -236,7 +256,9 @@ class _Campaign:
         reports per limit point instead).
         """
         keys = self.keys(points)
-        stored = self.store.get_many(keys)
+        # a stored row that fails its checksum or lacks a response counts as missing
+        stored = self.store.get_many(keys, require=(*self.plan.study.responses,
+                                                    self.plan.study.analysis.response))
         todo: dict[str, int] = {}  # key -> first index; repeated points are simulated once
         for i, k in enumerate(keys):
             if (k not in stored or (force is not None and force[i])) and k not in todo:
@@ -364,11 +386,22 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
     an = study.analysis
     files: list[Path] = []
     camp = _Campaign(plan, store, exe, batch_size, progress)
+    study_hash = study.hash(plan.fingerprint)
+    points = points_for_backend(plan.natural, factors)
+    keys = camp.keys(points)
+    # no file of another study survives this run, even if it stops half-way; a trace
+    # stays while it belongs to the same run (its key), whatever study wrote it
+    man = Manifest(out, study=study_hash)
+    trace_keys = ({f"traces/{i}.csv": k for i, k in enumerate(keys, 1)} if an.traces else {})
+    man.remove_foreign(study_hash, keys=trace_keys)
+    man.save()
 
     t = time.perf_counter()
     files.append(plan.write_design(out))
-    study_hash = study.hash(plan.fingerprint)
     info = {"study": study.to_dict(), "fingerprint": plan.fingerprint, "study_hash": study_hash}
+    from doe.versions import software_versions
+
+    info["versions"] = software_versions()  # what the report's conditions block names
     if hasattr(plan.backend, "declarations"):
         # what the model declares (defaults, report sections): the report reads it here
         info["model"] = plan.backend.declarations()
@@ -377,8 +410,6 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
 
     # -- design runs ------------------------------------------------------
     t = time.perf_counter()
-    points = points_for_backend(plan.natural, factors)
-    keys = camp.keys(points)
     run_ids = list(range(1, len(points) + 1))
     force = on_chunk = None
     if an.traces:
@@ -389,7 +420,7 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
         for rid, k in zip(run_ids, keys):
             ids_by_key.setdefault(k, []).append(rid)
         missing = {k for k, ids in ids_by_key.items()
-                   if not all((tdir / f"{i}.csv").exists() for i in ids)}
+                   if not all(man.is_fresh(f"traces/{i}.csv", k) for i in ids)}
         force = [k in missing for k in keys]
 
         def on_chunk(indices, outcomes):
@@ -399,12 +430,16 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
                 if trace is None:
                     continue
                 for rid in ids_by_key[keys[i]]:
-                    write_csv(trace, tdir / f"{rid}.csv")
+                    write_csv(trace, safe_child(tdir, str(rid), ".csv"))
+                    man.record(f"traces/{rid}.csv", keys[i])
+            man.save()
 
     stored = camp.ensure(points, "design", force=force, on_chunk=on_chunk)
     if an.traces and has_capability(plan.backend, "events"):
         files.append(write_csv(_events_table(plan, points, run_ids), tdir / "events.csv"))
     results = _results_table(plan.natural, factors, study.responses, keys, stored)
+    if "block" in plan.table.columns:  # a blocked design: the fit's block column
+        results.insert(1 + len(factors), "block", plan.table["block"].to_numpy())
     files.append(write_csv(results, out / "results.csv"))
     failed = [{"run_id": int(r.run_id), "reason": r.reason}
               for r in results.itertuples() if r.status != "done"]
@@ -428,10 +463,13 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
         files.extend(more)
     else:
         notes.append("fit skipped ([analysis] fit = false)")
-    phases["fit"] = time.perf_counter() - t - phases.get("limit_check", 0.0)
+    phases["fit"] = (time.perf_counter() - t - phases.get("limit_check", 0.0)
+                     - phases.get("refine", 0.0))
 
     if has_capability(plan.backend, "nominal_outputs"):
-        files.extend(Path(p) for p in plan.backend.write_nominal_outputs(plan.prepared, out) or ())
+        with stage_files(out) as staged:  # the backend writes plain files: rename them in whole
+            staged.extend(plan.backend.write_nominal_outputs(plan.prepared, staged.folder) or ())
+        files.extend(staged.final)
 
     # -- workspace margins, areas and placement of the task (paper §3) ------
     analysis = None
@@ -441,6 +479,13 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
         files.append(write_workspace_json(analysis, out / "workspace"))
         phases["workspace"] = time.perf_counter() - t
 
+    notes.extend(store.warnings)  # stored rows that could not be trusted were simulated again
+    # what this run made is keyed to its study; the rest of an earlier run goes (a
+    # surrogate after `fit = false`, traces of runs no longer in the design); the
+    # workspace maps are drawn after the campaign (doe.pipeline) and kept here
+    for f in files:
+        man.record(Path(f).relative_to(out).as_posix(), study_hash)
+    man.remove_stale(patterns=[p for p in CAMPAIGN_OUTPUTS if p not in MAP_OUTPUTS])
     clock.counts = {
         "runs_total": len(points),
         "runs_simulated": camp.runs_simulated,
@@ -452,6 +497,8 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
         "study_hash": study_hash,
     }
     files.append(clock.write(out))
+    man.record("timings.json", study_hash)
+    man.save()
     return RunSummary(out, len(points), camp.runs_simulated, failed, clock.to_dict(), files, rs,
                       analysis, clock)
 
@@ -484,106 +531,42 @@ def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_h
                        coding={f.name: (f.low, f.high) for f in study.factors},
                        units={f.name: f.units for f in study.factors},
                        response_unit=plan.backend.responses.get(an.response, ""),
-                       study_hash=study_hash)
+                       study_hash=study_hash, model=an.model,
+                       **({"block": "block"} if "block" in done.columns else {}))
     if validation is not None:
         vdone = validation[validation.status == "done"]
         rs.validate(vdone)
     files = []
     t = time.perf_counter()
+    truths: dict = {}
     if an.limit_checks:
-        checks = limit_checks(plan, camp, rs)
+        checks = limit_checks(plan, camp, rs, truths_out=truths)
         rs.limit_check = checks
         files.append(write_csv(pd.DataFrame(checks), out / "limit_check.csv"))
     phases["limit_check"] = time.perf_counter() - t
-    rs.save(out / "surrogate.json")
-    files.append(out / "surrogate.json")
-    return rs, files
+    if study.refine is None:
+        with atomic_path(out / "surrogate.json") as tmp:
+            rs.save(tmp)
+        files.append(out / "surrogate.json")
+        return rs, files
+    # [refine]: surrogate.json becomes the refined surrogate, the paper's quadratic is kept
+    from doe.refine import run_refinement
 
-
-def true_limit(plan: Plan, camp: _Campaign, point: dict[str, float]) -> dict[str, Any]:
-    """The simulator's own limit of the solve factor at ``point`` (the other factors).
-
-    The largest (``[analysis] side = "lower"``: smallest) value of
-    ``[analysis] solve`` within [low, high] whose response stays at or below
-    ``[analysis] target``, found by ``scipy.optimize.brentq`` on the simulator
-    (each evaluation one stored run). It assumes the response rises with the
-    solve factor (falls, with ``side = "lower"``), so the root is the limit.
-
-    Returns
-    -------
-    dict
-        ``true_limit`` (natural units, NaN when none), ``true_status`` ("inside",
-        "all_feasible" (the limit is the range's high end, or low end), "none_feasible", or
-        "simulation failed: ..." — the surrogate's vocabulary),
-        ``evaluations``.
-    """
-    from scipy.optimize import brentq
-
-    study, an = plan.study, plan.study.analysis
-    solve = study.factor(an.solve)
-    evals = [0]
-
-    def g(x: float) -> float:
-        nat = {f.name: (x if f.name == an.solve else point[f.name]) for f in study.factors}
-        params = {f.parameter: float(nat[f.name]) for f in study.factors}
-        run = camp.ensure([params], "limit", quiet=True)[run_key(plan.fingerprint, params)]
-        evals[0] += 1
-        if run.status != "done":
-            raise _SimFailed(run.reason)
-        return float(run.responses[an.response]) - an.target
-
-    # side "upper": the response rises with the factor, the limit is the largest
-    # feasible value; "lower": it falls, the limit is the smallest feasible value.
-    # `edge` is the limit when the whole range is feasible, `start` the other end.
-    upper = an.side == "upper"
-    edge = solve.high if upper else solve.low
-    try:
-        g_lo, g_hi = g(solve.low), g(solve.high)
-        g_edge, g_start = (g_hi, g_lo) if upper else (g_lo, g_hi)
-        if g_edge <= 0:
-            value, status = edge, "all_feasible"
-        elif g_start > 0:
-            value, status = math.nan, "none_feasible"
-        else:
-            value = brentq(g, solve.low, solve.high, xtol=1e-9 * (solve.high - solve.low),
-                           rtol=1e-12)
-            status = "inside"
-    except _SimFailed as exc:
-        value, status = math.nan, f"simulation failed: {exc}"
-    return {"true_limit": float(value), "true_status": status, "evaluations": evals[0]}
-
-
-class _SimFailed(Exception):
-    pass
-
-
-def limit_checks(plan: Plan, camp: _Campaign, rs) -> list[dict[str, Any]]:
-    """Surrogate limit against the simulator's at each ``[analysis] limit_checks`` point.
-
-    Returns
-    -------
-    list of dict
-        One per point: the other factors' values, ``true_limit``,
-        ``surrogate_limit``, ``error`` (surrogate - true, natural units of the
-        solve factor), ``true_status``, ``surrogate_status``, ``evaluations``.
-    """
-    an = plan.study.analysis
-    rows = []
-    t0 = time.perf_counter()
-    if camp.progress:
-        camp.progress(ProgressEvent("limit", 0, len(an.limit_checks), 0.0))
-    for k, point in enumerate(an.limit_checks, 1):
-        row: dict[str, Any] = dict(point)
-        row.update(true_limit(plan, camp, point))
-        if camp.progress:
-            camp.progress(ProgressEvent("limit", k, len(an.limit_checks), time.perf_counter() - t0))
-        res = rs.limit(an.solve, target=an.target, side=an.side, at=point)
-        value = np.asarray(getattr(res, "value", res), dtype=float).reshape(-1)[0]
-        row["surrogate_limit"] = float(value)
-        status = getattr(res, "status", "")
-        row["surrogate_status"] = str(np.asarray(status).reshape(-1)[0]) if status is not None else ""
-        row["error"] = row["surrogate_limit"] - row["true_limit"]
-        rows.append(row)
-    order = list(an.limit_checks[0]) + ["true_limit", "surrogate_limit", "error", "true_status",
-                                        "surrogate_status", "evaluations"]
-    return [{k: r[k] for k in order} for r in rows]
+    t = time.perf_counter()
+    seen = set(camp.keys(points_for_backend(done[names], study.factors)))
+    if validation is not None:
+        seen |= set(camp.keys(points_for_backend(vdone[names], study.factors)))
+    for tr in truths.values():
+        seen.update(tr["keys"])
+    res, more = run_refinement(
+        plan, camp, rs, done, vdone if validation is not None else None,
+        dict(coding={f.name: (f.low, f.high) for f in study.factors},
+             units={f.name: f.units for f in study.factors},
+             response_unit=plan.backend.responses.get(an.response, ""), study_hash=study_hash),
+        out, seen, known=truths)
+    files.extend(more)
+    notes.append(f"refinement ({study.refine.kind}) stopped at the {res.stop}: max relative "
+                 f"limit error {res.rounds.max_rel_error.iloc[-1]:.3g} on "
+                 f"{len(res.limits)} grid points after {res.rounds.refine_runs.iloc[-1]} new runs")
+    phases["refine"] = time.perf_counter() - t
+    return res.surrogate, files

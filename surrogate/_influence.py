@@ -72,11 +72,15 @@ class CellMeans:
         return f_value, stats.f.sf(f_value, df_diff, self.df_resid), df_diff
 
 
-def cell_means(eta, groups, m: int):
-    """The cell-means fit of lack of fit: statsmodels' OLS on indicators for small designs
-    (at most :data:`LOO_REFITS_MAX` runs, so their files stay as they were), else :class:`CellMeans`."""
-    if len(eta) <= LOO_REFITS_MAX:
+def cell_means(eta, groups, m: int, X=None):
+    """The cell-means fit of lack of fit.
+
+    ``X`` (the indicators beside block columns) is fitted by statsmodels' OLS; without
+    it, small designs (at most :data:`LOO_REFITS_MAX` runs, so their files stay as they
+    were) are fitted by OLS on the indicators and larger ones by :class:`CellMeans`.
+    """
+    if X is not None or len(eta) <= LOO_REFITS_MAX:
         import statsmodels.api as sm
 
-        return sm.OLS(eta, np.eye(m)[groups]).fit()
+        return sm.OLS(eta, np.eye(m)[groups] if X is None else X).fit()
     return CellMeans(eta, groups, m)

@@ -15,6 +15,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from surrogate._polynomial import MODEL_ORDERS
 from surrogate.errors import SurrogateError
 
 TRANSFORMS = (None, "log", "boxcox")
@@ -261,8 +262,17 @@ def check_quadratic(doc: Mapping) -> None:
             number(key(r, "p_value", p), _join(p, "p_value"), nullable=True)
         number(key(red, "alpha", "model.reduction"), "model.reduction.alpha")
 
+    order = model.get("order", "quadratic")
+    if order not in MODEL_ORDERS:
+        _fail("model.order", f"must be one of {', '.join(map(repr, MODEL_ORDERS))}", order)
+    blocks = model.get("blocks")
+    if blocks is not None:
+        _check_blocks(blocks, m)
+
     for t in ("coefficients", "natural_coefficients", "anova", "influence"):
         table(key(doc, t, ""), t)
+    if "anova_sequential" in doc:
+        table(doc["anova_sequential"], "anova_sequential")
     st = obj(key(doc, "statistics", ""), "statistics")
     for s in ("n", "p", "df_resid"):
         integer(key(st, s, "statistics"), _join("statistics", s))
@@ -298,6 +308,27 @@ def check_quadratic(doc: Mapping) -> None:
         text(can["note"], "canonical.note")
     if "predicted" in can:
         number(can["predicted"], "canonical.predicted", nullable=True)
+
+
+def _check_blocks(blocks, m: int) -> None:
+    """``model.blocks``: the block column, its levels and the full (terms + effects) fit."""
+    p = "model.blocks"
+    obj(blocks, p)
+    text(key(blocks, "column", p), _join(p, "column"), nonempty=True)
+    levels = key(blocks, "levels", p)
+    if (not isinstance(levels, list) or len(levels) < 2 or not all(isinstance(v, str) for v in levels)
+            or len(set(levels)) != len(levels)):
+        _fail(_join(p, "levels"), "must list at least 2 distinct block labels (strings)", levels)
+    full = m + len(levels) - 1
+    array(key(blocks, "params_full", p), _join(p, "params_full"), (full,))
+    cov = array(key(blocks, "covariance_full", p), _join(p, "covariance_full"), (full, full))
+    d = np.diag(cov)
+    if np.any(d < 0):
+        j = int(np.flatnonzero(d < 0)[0])
+        _fail(f"{p}.covariance_full[{j}][{j}]", "is a variance and must be >= 0", float(d[j]))
+    at = blocks.get("at")
+    if at is not None and at not in levels:
+        _fail(_join(p, "at"), "must be null or one of the levels", at)
 
 
 def check_gp(doc: Mapping, *, constant_bounds, length_bounds) -> None:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from doe.cli_values import fmt, parse_sets
 from doe.errors import CapabilityError, ParameterError
+from doe.outputs import atomic_path, write_csv
 from sim_backend.model import CAPABILITIES, Prepared, has_capability
 
 
@@ -42,8 +43,14 @@ def point_for(study, sets: dict[str, object]) -> dict[str, object]:
     by_name = {f.name: f for f in study.factors}
     for f in study.factors:
         point[f.parameter] = 0.5 * (f.low + f.high)
+    given: dict[str, str] = {}
     for name, value in sets.items():
-        point[by_name[name].parameter if name in by_name else name] = value
+        param = by_name[name].parameter if name in by_name else name
+        if param in given:  # a factor and the parameter it sets: which would win is a guess
+            raise ParameterError(f"--set {given[param]} and --set {name} both set model parameter "
+                                 f"{param!r}; give it once")
+        given[param] = name
+        point[param] = value
     return point
 
 
@@ -73,12 +80,13 @@ def run(args) -> int:
     point = point_for(study, sets)
     outcome = backend.simulate(point)
     if args.export_mjcf:
-        backend.export_mjcf(point, args.export_mjcf)
+        with atomic_path(args.export_mjcf) as tmp:
+            backend.export_mjcf(point, tmp)
     if outcome.status != "done":
         print(f"doe simulate: run failed: {outcome.reason}", file=sys.stderr)
         return 1
     if args.trace:
-        outcome.extra["trace"].to_csv(args.trace, index=False)
+        write_csv(outcome.extra["trace"], args.trace)
     width = max(len(k) for k in outcome.responses)
     for name, value in outcome.responses.items():
         unit = backend.responses.get(name, "")

@@ -27,6 +27,11 @@ For k factors: 2^k factorial points, centre points and 2k axial points.
     alpha = 1.
 ``center = n`` or ``[n_f0, n_a0]``
     centre points; an integer puts them all in the factorial block.
+``blocks = 2``
+    two blocks: block 1 the factorial points with their ``n_f0`` centre points,
+    block 2 the axial points with their ``n_a0`` (pyDOE3's two halves); a
+    ``block`` column is written and fitted as a categorical effect. With
+    ``alpha = "orthogonal"`` the block effect is orthogonal to the quadratic.
 
 Row order is pyDOE3's: factorial points, factorial-block centres, axial pairs,
 axial-block centres. Runs are numbered 1..N in that order (``run_id``).
@@ -55,6 +60,8 @@ OPTIONS = (
            "pyDOE3's orthogonal-blocking alpha"),
     Option("center", "integer >= 0, or [factorial, axial]", (1, 0), (),
            "centre points; an integer puts them all in the factorial block"),
+    Option("blocks", "1 or 2", None, (),
+           "2: a factorial block and an axial block, each with its centre points (1 or none: unblocked)"),
 )
 
 
@@ -76,7 +83,30 @@ def read(t, k: int) -> dict[str, Any]:
         if face == "faced" and alpha != 1.0:
             raise t.error("alpha", f"found {alpha!r}; a face-centred CCD has alpha = 1 "
                                    "(leave alpha out, or use face = 'circumscribed')")
-    return {"face": face, "alpha": alpha, "center": read_center(t, pair=True)}
+    return {"face": face, "alpha": alpha, "center": read_center(t, pair=True), "blocks": _blocks(t)}
+
+
+def _blocks(t) -> int | None:
+    """``blocks``: 1 (none) or 2 (factorial block + axial block, pyDOE3's two halves)."""
+    b = t.int("blocks", None, minimum=1)
+    if b is not None and b > 2:
+        raise t.error("blocks", f"found {b}; allowed 1 or 2 (the factorial points with the first "
+                                "centre count, the axial points with the second)")
+    return None if b in (None, 1) else b
+
+
+def record(options: Mapping[str, Any]) -> dict[str, Any]:
+    """What ``study.json`` holds and the study hash covers: ``blocks`` only when blocked,
+    so that unblocked studies keep the hash they had before blocks existed."""
+    return {k: v for k, v in options.items() if not (k == "blocks" and v is None)}
+
+
+def blocks_of(options: Mapping[str, Any], k: int) -> np.ndarray | None:
+    """Block (1 or 2) of each run in pyDOE3's row order, or None when unblocked."""
+    if not options.get("blocks"):
+        return None
+    nf0, na0 = options["center"]
+    return np.array([1] * (2**k + nf0) + [2] * (2 * k + na0), dtype=int)
 
 
 def read_center(t, pair: bool) -> tuple[int, int]:

@@ -166,7 +166,7 @@ def contour_figures(rs, design, target: float) -> dict[str, Figure]:
 
 
 def _limit(rs, solve, target, side="upper", **fixed):
-    res = rs.limit(solve, target=target, side=side, **fixed)
+    res = rs.limit(solve, target=target, side=side, at=fixed)
     value = np.asarray(res.value, dtype=float)
     status = np.asarray(res.status, dtype=object)
     return value, np.broadcast_to(status, value.shape)
@@ -283,11 +283,11 @@ def window_figure(rs, r: Roles, target: float) -> Figure:
                                     label="95 % prediction interval (centre)")
                 except (AttributeError, TypeError, ValueError):
                     pass
-                win = rs.window(r.tune, target=target, **kw)
+                win = rs.window(r.tune, target=target, at=kw)
                 for k, (a, b) in enumerate(_intervals(win)):
                     ax.axvspan(a, b, color=color, alpha=0.08, zorder=0,
                                label="feasible window (centre)" if k == 0 else None)
-            opt = rs.optimum(r.tune, **kw)
+            opt = rs.optimum(r.tune, at=kw)
             ov = float(np.asarray(opt.value))
             ax.plot([ov], [float(np.asarray(opt.predicted))], marker="D", color=color, mec="k", ms=6, ls="",
                     label="optimum " + quantity(r.tune, ov, units.get(r.tune)))

@@ -90,6 +90,8 @@ class StudyFolder:
     workspace: dict | None = None
     #: study.json's ``model`` entry (what the model declares); None: not looked up yet
     declarations: dict | None = None
+    #: study.json's ``versions``: the software the run used (None: an older folder)
+    versions: dict | None = None
 
     # -- study settings (study.json: the runner's copy of the validated study) --
     @property
@@ -224,6 +226,10 @@ def _declarations(model: str | None) -> dict:
 
 def _load_surrogates(folder: Path) -> dict[str, Any]:
     paths = sorted(folder.glob("surrogate*.json"))
+    if folder / "surrogate_quadratic.json" in paths:
+        # a refined folder ([refine]): the report's diagnostics are the paper's quadratic;
+        # surrogate.json holds the refined surrogate (refine.csv, limits.csv)
+        paths.remove(folder / "surrogate.json") if folder / "surrogate.json" in paths else None
     if not paths:
         return {}
     try:
@@ -239,6 +245,8 @@ def _load_surrogates(folder: Path) -> dict[str, Any]:
         out[rs.response] = rs
     # the study's first response first: surrogate.json is the primary one
     primary = folder / "surrogate.json"
+    if primary not in paths:
+        primary = folder / "surrogate_quadratic.json"
     if primary in paths:
         first = surrogate.load(primary).response
         out = {first: out[first], **{k: v for k, v in out.items() if k != first}}
@@ -270,6 +278,7 @@ def load_folder(folder) -> StudyFolder:
         if isinstance(info.get("model"), dict):
             sf.declarations = info["model"]
         sf.study_hash = info.get("study_hash")
+        sf.versions = info.get("versions")
 
     sf.surrogates = _load_surrogates(folder)
     trace_dir = folder / "traces"

@@ -10,6 +10,16 @@ import pytest
 
 import surrogate
 from surrogate.errors import SurrogateError
+from surrogate_cases import HOBM_CODING, face_centred_ccd, hobm_effort
+
+
+@pytest.fixture(scope="module")
+def hobm_fit():
+    """The HOBM-like CCD surface with every unit given (the response in N)."""
+    d = face_centred_ccd(HOBM_CODING, centre=3)
+    d["peak_force"] = hobm_effort(d.friction, d.mass, d.acceleration)
+    return surrogate.fit(d, list(HOBM_CODING), "peak_force", coding=HOBM_CODING, response_unit="N",
+                         units={"friction": "N*m*s/rad", "mass": "kg", "acceleration": "m/s^2"})
 
 
 def _grid3(names, coding, f):
@@ -146,7 +156,8 @@ def test_html_of_a_gp_shows_its_statistics():
     rng = np.random.default_rng(0)
     d = pd.DataFrame({"x": rng.uniform(0, 1, 12), "z": rng.uniform(0, 1, 12)})
     d["y"] = np.sin(3 * d.x) + d.z
-    gp = surrogate.fit(d, ["x", "z"], "y", kind="gp", coding={"x": (0, 1), "z": (0, 1)}, restarts=0)
+    gp = surrogate.fit(d, ["x", "z"], "y", kind="gp", coding={"x": (0, 1), "z": (0, 1)}, restarts=0,
+                       response_unit="N")
     page = gp._repr_html_()
     assert "leave-one-out RMSE [N]" in page and "kind &#x27;gp&#x27;" in page
     assert f"{gp.stats['loo_rmse']:.6g}" in page
