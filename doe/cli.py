@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import re
 import sys
 
 from doe.errors import USER_ERRORS
@@ -27,7 +28,12 @@ COMMANDS: dict[str, str] = {
     "report": "report",
     "workspace": "workspace",
     "init": "init",
+    "augment": "augment",
 }
+
+
+#: what argparse reads as a negative number rather than an option: -1, -1.5, -.5, -1e6, -2.5E-3
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -48,6 +54,9 @@ def _build_parser() -> argparse.ArgumentParser:
                 raise
             continue
         mod.add_parser(sub, name)
+    for p in (parser, *sub.choices.values()):
+        # argparse takes "-1e6" for an option (its test knows only -1 and -1.5): numbers in every form
+        p._negative_number_matcher = NEGATIVE_NUMBER
     return parser
 
 
@@ -58,8 +67,10 @@ def main(argv: list[str] | None = None) -> int:
     ``doe <command>: error: <message>`` on stderr and gives exit code 2, with
     no traceback.
     """
+    from doe.cli_values import negative_values
+
     parser = _build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(negative_values(list(sys.argv[1:] if argv is None else argv)))
     try:
         return int(args.func(args) or 0)
     except USER_ERRORS as exc:

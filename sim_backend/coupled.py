@@ -59,6 +59,9 @@ _HOBM_LINKS = ("hobm_link1", "hobm_link2", "hobm_link3")
 CHAIN_PREFIX = "chain/"
 
 _DEG = math.pi / 180.0
+#: bytes the trajectory holds per sample: joint angles, rates, accelerations, Jacobians,
+#: HOBM joints, forces and both torque sets (a generous bound, for refusing impossible runs)
+BYTES_PER_SAMPLE = 128 * 8
 
 
 def _p(name, default, unit, doc, low=-math.inf, high=math.inf, low_open=False, kind="scalar",
@@ -663,6 +666,14 @@ class CoupledBackend(Model):
     version = VERSION
     parameters = PARAMETERS
     responses = RESPONSES
+    labels = {
+        **{f"peak_tau{i}": f"peak LWR torque τ{i} without the HOBM" for i in range(1, 7)},
+        **{f"peak_tau{i}_hobm": f"peak LWR torque τ{i} with the HOBM" for i in range(1, 7)},
+        "peak_tau_max_hobm": "peak LWR joint torque with the HOBM",
+        "peak_force_hobm": "peak HOBM force on the LWR",
+        "min_hobm_margin": "smallest HOBM margin |sin φ2|",
+        "t_final": "motion time", "hobm_base_dx": "HOBM column offset", "payload_mass": "payload mass",
+    }
     sources = (lwr.LWR_XML, HOBM_XML)
     capabilities = frozenset({"simulate", "trace", "export_mjcf", "task", "nominal_outputs"})
     #: the shortest motion time keeping every LWR joint torque at or below
@@ -679,6 +690,11 @@ class CoupledBackend(Model):
 
     def _resolve(self, values: Mapping[str, Any], source: str) -> dict[str, Any]:
         return resolve(values, source)
+
+    def _run_bytes(self, v: Mapping[str, Any]) -> tuple[float, str, str]:
+        samples = v["t_final"] / v["sample_dt"] + 1.0
+        why = f"{samples:.3g} samples of {v['sample_dt']:g} s over {v['t_final']:g} s"
+        return samples * BYTES_PER_SAMPLE, "sample_dt", why
 
     def _check(self, resolved: Mapping[str, Any]) -> None:
         coupled_torques(resolved)  # the nominal path must be feasible

@@ -309,6 +309,6 @@ def profiler_html(rs, target: float, solve: str | None, side: str = "upper", des
         'against one factor with the others at their sliders; the red line marks the current setting, the '
         f'dashed line the target; all panels share one response scale. {html.escape(how)}</p>'
         f'<script type="application/json" id="profiler-data">{_safe_json(data)}</script>'
-        f"<script>{SCRIPT}</script></div>"
+        f'<script id="profiler-code">{SCRIPT}</script></div>'
     )
 
