@@ -18,6 +18,7 @@ from statsmodels.stats.anova import anova_lm
 from statsmodels.stats.outliers_influence import OLSInfluence
 
 from surrogate._data import TrainingData
+from surrogate._influence import cell_means, studentized_external
 from surrogate.anova import sequential_table
 from surrogate.blocks import block_map, block_term, block_weights
 from surrogate.base import KindSpec, Question, created_stamp
@@ -303,9 +304,9 @@ def _lack_of_fit(res, coded, eta, D=None):
     _, groups = np.unique(np.round(coded, _REPLICATE_DECIMALS), axis=0, return_inverse=True)
     groups = groups.ravel()
     m = int(groups.max()) + 1
-    cells_X = np.eye(m)[groups]
+    cells_X = None  # the n x m indicators are built only when needed (blocks, small designs)
     if D is not None:
-        cells_X = np.hstack([cells_X, D])
+        cells_X = np.hstack([np.eye(m)[groups], D])
         m = int(np.linalg.matrix_rank(cells_X))
     n = len(eta)
     df_pe = n - m
@@ -317,7 +318,7 @@ def _lack_of_fit(res, coded, eta, D=None):
             "Lack of fit is not estimable: no setting was replicated, so there is no pure "
             "error; the fit is judged on held-out points (the validation section) instead."
         )
-    cells = sm.OLS(eta, cells_X).fit()
+    cells = cell_means(eta, groups, m, cells_X)  # group means above 50 runs without blocks
     ss_pe = float(cells.ssr)
     if ss_pe <= _PURE_ERROR_RTOL * max(sst, np.finfo(float).tiny):
         return None, {**base, "ss_pure_error": ss_pe}, (
@@ -463,7 +464,7 @@ def _build(res, terms: _Terms, td: TrainingData, study_hash, question, order="qu
         lev = np.asarray(infl.hat_matrix_diag)
         cooks = np.asarray(infl.cooks_distance[0])
         stud = np.asarray(infl.resid_studentized_internal)
-        stud_ext = np.asarray(infl.resid_studentized_external)
+        stud_ext = studentized_external(infl)  # deletion identity, no n refits
         press = float(infl.ess_press) if np.all(lev < 1.0 - 1e-10) else float("nan")
     sst = float(res.centered_tss)
     rmse = float(np.sqrt(res.mse_resid)) if df > 0 else float("nan")

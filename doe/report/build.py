@@ -94,7 +94,7 @@ def summary(sf: StudyFolder, units: dict) -> str:
         nominal = {f: fs.centre(rs, f) for f in rs.factors}
         if r.solve and np.isfinite(target):
             fixed = {f: nominal[f] for f in rs.factors if f != r.solve}
-            lim = rs.limit(r.solve, target=target, side=r.side, **fixed)
+            lim = rs.limit(r.solve, target=target, side=r.side, at=fixed)
             where = ", ".join(_q(f, v, units) for f, v in fixed.items())
             at = f" at the nominal {where}" if where else ""
             st = str(_scalar(lim.status))
@@ -109,8 +109,8 @@ def summary(sf: StudyFolder, units: dict) -> str:
                              f'<span class="warn">none</span> ({esc(str(_scalar(lim.reason)))}).')
         if r.tune and np.isfinite(target):
             ofix = {f: nominal[f] for f in rs.factors if f != r.tune}
-            opt = rs.optimum(r.tune, **ofix)
-            win = rs.window(r.tune, target=target, **ofix)
+            opt = rs.optimum(r.tune, at=ofix)
+            win = rs.window(r.tune, target=target, at=ofix)
             ivs = fs._intervals(win)
             wtxt = (" and ".join(f"{prose(a)} to {prose(b)}{_u(units, r.tune)}" for a, b in ivs)
                     if ivs else f"none ({esc(str(_scalar(win.reason)))})")
@@ -277,7 +277,7 @@ def limit_grid_table(rs, r, target, units) -> str:
             if other:
                 kw[other] = lev
                 row[f"{other}{_unit(units, other)}"] = lev
-            res = rs.limit(r.solve, target=target, side=r.side, **kw)
+            res = rs.limit(r.solve, target=target, side=r.side, at=kw)
             row.update({f"{r.solve} limit{_unit(units, r.solve)}": float(_scalar(res.value)),
                         f"predicted{_unit(units, rs.response)}": float(_scalar(res.predicted)),
                         "status": str(_scalar(res.status))})
@@ -294,8 +294,8 @@ def optimum_table(rs, r, target, units) -> str:
         kw = dict(fixed)
         if r.solve:
             kw[r.solve] = val
-        opt = rs.optimum(r.tune, **kw)
-        win = rs.window(r.tune, target=target, **kw)
+        opt = rs.optimum(r.tune, at=kw)
+        win = rs.window(r.tune, target=target, at=kw)
         ivs = fs._intervals(win)
         row = {f"{k}{_unit(units, k)}": v for k, v in kw.items()}
         row.update({f"optimal {r.tune}{_unit(units, r.tune)}": float(_scalar(opt.value)),

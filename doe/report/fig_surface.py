@@ -173,7 +173,7 @@ def contour_figures(rs, design, target: float) -> dict[str, Figure]:
 
 
 def _limit(rs, solve, target, side="upper", **fixed):
-    res = rs.limit(solve, target=target, side=side, **fixed)
+    res = rs.limit(solve, target=target, side=side, at=fixed)
     value = np.asarray(res.value, dtype=float)
     status = np.asarray(res.status, dtype=object)
     return value, np.broadcast_to(status, value.shape)
@@ -300,7 +300,7 @@ def window_figure(rs, r: Roles, target: float) -> Figure:
             if r.solve:
                 kw[r.solve] = val
             y = np.asarray(rs.predict(**{r.tune: x}, **kw), dtype=float)
-            win = _intervals(rs.window(r.tune, target=target, **kw))
+            win = _intervals(rs.window(r.tune, target=target, at=kw))
             name = quantity(r.solve, val, units.get(r.solve)) if r.solve else "prediction"
             ax.plot(x, y, color=color, label=name + ("" if win else " (no feasible window)"))
             if label in ("centre", ""):
@@ -312,7 +312,7 @@ def window_figure(rs, r: Roles, target: float) -> Figure:
                 except (AttributeError, TypeError, ValueError):
                     pass
             bars.append((win, color, name))
-            opt = rs.optimum(r.tune, **kw)
+            opt = rs.optimum(r.tune, at=kw)
             ov = float(np.asarray(opt.value))
             ax.plot([ov], [float(np.asarray(opt.predicted))], marker="D", color=color, mec="k", ms=6, ls="",
                     zorder=5, label="optimum " + quantity(r.tune, ov, units.get(r.tune)))
@@ -356,8 +356,8 @@ def window_across(rs, r: Roles, target: float, n: int = 7) -> pd.DataFrame:
     """
     s = np.linspace(*rs.coding[r.solve], n)
     kw = {f: centre(rs, f) for f in r.others}
-    win = rs.window(r.tune, target=target, **{r.solve: s}, **kw)
-    opt = rs.optimum(r.tune, **{r.solve: s}, **kw)
+    win = rs.window(r.tune, target=target, at={r.solve: s, **kw})
+    opt = rs.optimum(r.tune, at={r.solve: s, **kw})
     iv = np.asarray(win.intervals, dtype=float).reshape(n, -1, 2)
     rows = []
     for i in range(n):
@@ -388,10 +388,10 @@ def window_exists(rs, r: Roles, target: float, n: int = 81) -> list[tuple[float,
     kw = {f: centre(rs, f) for f in r.others}
 
     def gap(v):
-        return float(np.asarray(rs.optimum(r.tune, **{r.solve: v}, **kw).predicted, float).ravel()[0]) - target
+        return float(np.asarray(rs.optimum(r.tune, at={r.solve: v, **kw}).predicted, float).ravel()[0]) - target
 
     s = np.linspace(*rs.coding[r.solve], n)
-    g = np.asarray(rs.optimum(r.tune, **{r.solve: s}, **kw).predicted, float).reshape(n) - target
+    g = np.asarray(rs.optimum(r.tune, at={r.solve: s, **kw}).predicted, float).reshape(n) - target
     ok = g <= 0.0
     out, i = [], 0
     while i < n:
@@ -422,7 +422,7 @@ def window_range_figure(rs, r: Roles, target: float) -> Figure:
     X, Y = np.meshgrid(xs, ys)
     kw = {f: centre(rs, f) for f in r.others}
     Z = np.asarray(rs.predict(**{r.solve: X, r.tune: Y}, **kw), dtype=float)
-    opt = rs.optimum(r.tune, **{r.solve: xs}, **kw)
+    opt = rs.optimum(r.tune, at={r.solve: xs, **kw})
     with style():
         fig = new_figure(height=4.0)
         ax = fig.subplots()
