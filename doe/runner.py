@@ -91,6 +91,9 @@ class Plan:
         for a model with a task, of the workspace analysis (``"workspace"``).
     task : dict or None
         The model's task (models with the ``task`` capability).
+    margins : sim_backend.workspace.TaskMargins or None
+        The path's margins found by the task check (None when the check was
+        skipped), reused by the workspace analysis.
     """
 
     study: Study
@@ -102,6 +105,7 @@ class Plan:
     table: pd.DataFrame
     keys: dict = field(default_factory=dict)
     task: Any = None
+    margins: Any = None
 
     def write_design(self, out) -> Path:
         """Write ``design.csv`` into ``out`` (created if needed) and return its path."""
@@ -249,7 +253,7 @@ def prepare_design(study, backend=None, reuse: Manifest | None = None) -> Plan:
 
         backend = get_backend(study.model)
     keys: dict[str, str] = {}
-    task = None
+    task = margins = None
     try:
         prepared = backend.prepare(dict(study.fixed))
         if has_capability(backend, "task"):
@@ -259,7 +263,7 @@ def prepare_design(study, backend=None, reuse: Manifest | None = None) -> Plan:
             if reuse is None or not reuse._fresh_quiet("workspace/workspace.json", keys["workspace"]):
                 from sim_backend.workspace import check_task
 
-                check_task(task)
+                margins = check_task(task)
     except ParameterError as exc:
         raise _study_error(study, backend, exc) from None
     except TrajectoryError as exc:
@@ -286,7 +290,7 @@ def prepare_design(study, backend=None, reuse: Manifest | None = None) -> Plan:
             raise _study_error(study, backend, exc) from None
     return Plan(study, backend, prepared, backend.fingerprint(prepared), coded, natural,
                 design_table(coded, study.factors, design_blocks(study.design, len(study.factors))),
-                keys, task)
+                keys, task, margins)
 
 
 def workspace_key(task, seed: int) -> str:
@@ -657,7 +661,8 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
         if man.all_fresh(("workspace/workspace.json", *MAP_FILES), ws_key):
             notes.append("workspace/workspace.json and its maps kept: same task geometry")
         else:
-            analysis = analyse_workspace(plan.task, seed=study.seed)
+            # the path check's margins are the analysis' (same task, default thresholds)
+            analysis = analyse_workspace(plan.task, seed=study.seed, margins=plan.margins)
             files.append(write_workspace_json(analysis, out / "workspace"))
             made["workspace/workspace.json"] = ws_key
         phases["workspace"] = time.perf_counter() - t

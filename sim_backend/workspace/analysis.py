@@ -74,7 +74,8 @@ class WorkspaceAnalysis:
 
 
 def analyse_workspace(task, *, hobm_min_margin: float | None = None, lwr_min_margin: float | None = None,
-                      objective: str = "margin", seed: int = 0) -> WorkspaceAnalysis:
+                      objective: str = "margin", seed: int = 0,
+                      margins: TaskMargins | None = None) -> WorkspaceAnalysis:
     """Margins along the path, the maps and the best column placement of a cooperative task.
 
     The one computation behind ``workspace/workspace.json`` and the maps, shared
@@ -90,11 +91,16 @@ def analyse_workspace(task, *, hobm_min_margin: float | None = None, lwr_min_mar
         What the column placement maximises (:func:`optimise_column`).
     seed : int
         Seed of the placement optimiser.
+    margins : TaskMargins, optional
+        The margins of this task with these thresholds, if already computed
+        (:func:`check_task` returns them): the path's inverse kinematics is then
+        not solved a second time.
     """
     hmin = HOBM_MIN_MARGIN if hobm_min_margin is None else hobm_min_margin
     lmin = LWR_MIN_MARGIN if lwr_min_margin is None else lwr_min_margin
     task = CooperativeTask.from_dict(task)
-    margins = analyse_task(task, hobm_min_margin=hmin, lwr_min_margin=lmin)
+    if margins is None:
+        margins = analyse_task(task, hobm_min_margin=hmin, lwr_min_margin=lmin)
     maps = workspace_maps(task, hobm_min_margin=hmin)
     placement = optimise_column(task, objective=objective, hobm_min_margin=hmin, seed=seed)
     return WorkspaceAnalysis(task, margins, maps, placement, hmin, lmin)
