@@ -118,7 +118,7 @@ def main() -> None:
 
     measure("paper: quadratic on the CCD", None)
     for kind in kinds:
-        name = kind + (" (sklearn prototype)" if kind == "gp" and prototype else "")
+        name = kind
         measure(f"{name}, no refinement", f'kind = "{kind}"\nbudget = 0')
         measure(f"{name}, refined", f'kind = "{kind}"\nbudget = {args.budget}\nbatch = {args.batch}'
                                      f"\ntolerance = {args.tolerance}")

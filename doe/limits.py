@@ -158,8 +158,9 @@ def _solve_line(f: _Line, low: float, high: float, upper: bool, hint: float | No
 
 def true_limits(plan, camp, points: Sequence[Mapping[str, float]],
                 hints: Sequence[float] | None = None, scan: int = SCAN_POINTS,
-                hint_width: float = HINT_WIDTH,
-                on_round: Callable[[int], None] | None = None) -> list[dict[str, Any]]:
+                hint_width: float | Sequence[float] = HINT_WIDTH,
+                on_round: Callable[[int], None] | None = None,
+                xtol: float = XTOL) -> list[dict[str, Any]]:
     """The simulator's first-crossing limit of ``[analysis] solve`` at each point.
 
     Parameters
@@ -174,10 +175,13 @@ def true_limits(plan, camp, points: Sequence[Mapping[str, float]],
         A guess of each limit (the surrogate's), bracketed first.
     scan : int
         Values of the solve factor scanned over its range (>= 2).
-    hint_width : float
-        Half-width of the bracket around a hint, as a fraction of the range.
+    hint_width : float or sequence of float
+        Half-width of the bracket around a hint, as a fraction of the range
+        (one for all points, or one per point).
     on_round : callable, optional
         Called with the number of points finished after each simulated round.
+    xtol : float
+        brentq's absolute tolerance on the limit, as a fraction of the range.
 
     Returns
     -------
@@ -195,7 +199,9 @@ def true_limits(plan, camp, points: Sequence[Mapping[str, float]],
         base = {f.parameter: float(p[f.name]) for f in study.factors if f.name != an.solve}
         lines.append(_Line(base, solve.parameter, plan.fingerprint, cache, an.response, an.target))
     hints = [None] * len(lines) if hints is None else list(hints)
-    xtol = XTOL * (solve.high - solve.low)
+    xtol = xtol * (solve.high - solve.low)
+    widths = ([float(hint_width)] * len(lines) if np.ndim(hint_width) == 0
+              else [float(w) for w in hint_width])
     results: list[tuple[float, str] | None] = [None] * len(lines)
     pending = list(range(len(lines)))
     while pending:
@@ -204,7 +210,7 @@ def true_limits(plan, camp, points: Sequence[Mapping[str, float]],
         for i in pending:
             try:
                 results[i] = _solve_line(lines[i], solve.low, solve.high, an.side == "upper",
-                                         hints[i], scan, hint_width, xtol)
+                                         hints[i], scan, widths[i], xtol)
             except _Need as exc:
                 still.append(i)
                 for x in exc.xs:
@@ -249,13 +255,15 @@ def point_key(point: Mapping[str, float]) -> tuple:
     return tuple(sorted((k, float(v)) for k, v in point.items()))
 
 
-def limit_checks(plan, camp, rs, truths_out: dict | None = None) -> list[dict[str, Any]]:
+def limit_checks(plan, camp, rs, truths_out: dict | None = None,
+                 known: Mapping[tuple, dict] | None = None) -> list[dict[str, Any]]:
     """Surrogate limit against the simulator's at each ``[analysis] limit_checks`` point.
 
     The simulator's limits of all points are found together (see
     :func:`true_limits`), each warm-started at the surrogate's limit.
     ``truths_out``, when given, receives each point's :func:`true_limits` row
-    (with its store keys) under :func:`point_key`.
+    (with its store keys) under :func:`point_key`; ``known`` (the same form)
+    gives simulator limits already found, reused at the points it covers.
 
     Returns
     -------
@@ -278,7 +286,11 @@ def limit_checks(plan, camp, rs, truths_out: dict | None = None) -> list[dict[st
         if camp.progress:
             camp.progress(ProgressEvent("limit", done, n, time.perf_counter() - t0))
 
-    truths = true_limits(plan, camp, checks, hints=list(values), on_round=on_round)
+    known = dict(known or {})
+    todo = [i for i, p in enumerate(checks) if point_key(p) not in known]
+    found = iter(true_limits(plan, camp, [checks[i] for i in todo],
+                             hints=[values[i] for i in todo], on_round=on_round))
+    truths = [known[point_key(p)] if point_key(p) in known else next(found) for p in checks]
     rows = []
     if truths_out is not None:
         truths_out.update((point_key(p), t) for p, t in zip(checks, truths))

@@ -50,6 +50,10 @@ import pandas as pd
 from doe.limits import point_key, surrogate_limits, true_limits
 from doe.store import run_key
 
+#: brentq's tolerance at a check point, as a fraction of ``tolerance`` x the solve range:
+#: the simulator's limit is found far more finely than the error it judges
+CHECK_XTOL = 0.01
+
 #: kind used when ``[refine] kind`` is left out and the surrogate package offers it
 PREFERRED_KIND = "gp"
 
@@ -99,6 +103,9 @@ class RefineResult:
         Store keys of every run refinement used (checks and new runs).
     training : DataFrame
         The runs the refined surrogate was fitted to.
+    truths : dict
+        The simulator's limit at each check point (:func:`doe.limits.point_key`
+        -> :func:`doe.limits.true_limits` row), for reuse by the limit checks.
     """
 
     surrogate: Any
@@ -107,6 +114,7 @@ class RefineResult:
     stop: str
     keys: set = field(default_factory=set)
     training: pd.DataFrame | None = None
+    truths: dict = field(default_factory=dict)
 
 
 def candidate_points(others, grid_levels: Sequence[int], check: Sequence[Mapping[str, float]]
@@ -144,13 +152,13 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     fit : callable
         ``fit(table) -> surrogate`` with ``limit(..., confidence=)``.
     seen_keys : set of str
-        Store keys of the study's runs so far (design, validation, limit
-        checks), for the ``simulations`` column.
+        Store keys of the study's runs so far (design, validation), for the
+        ``simulations`` column.
     known : mapping, optional
         Simulator limits already found (:func:`doe.limits.limit_checks`'s
         ``truths_out``), reused at the check points they cover.
     progress : callable, optional
-        ``progress(round, max_error)`` after each round.
+        ``progress(round, max_error)`` after each round (NaN before the check).
 
     Returns
     -------
@@ -165,17 +173,7 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     keys = set(seen_keys)
     names = study.factor_names
     train = training[names + [an.response]].reset_index(drop=True)
-
-    rs = fit(train)
     known = dict(known or {})
-    todo = [i for i, p in enumerate(check) if point_key(p) not in known]
-    v0, _ = surrogate_limits(rs, an, [check[i] for i in todo])
-    found = iter(true_limits(plan, camp, [check[i] for i in todo], hints=list(v0)))
-    truths = [known[point_key(p)] if point_key(p) in known else next(found) for p in check]
-    for t in truths:
-        keys.update(t["keys"])
-    L = np.array([t["true_limit"] for t in truths])
-    Ls = [t["true_status"] for t in truths]
 
     # coded coordinates of the other factors, for neighbourhoods and spreading
     def coded(points):
@@ -186,40 +184,60 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     near = (np.linalg.norm(Xa[:, None, :] - Xc[None, :, :], axis=2) <= step * 1.01
             if cands else np.zeros((0, len(check)), bool))
 
-    rows, refine_runs, rnd, stop = [], 0, 0, ""
-    added = 0
+    L: np.ndarray | None = None  # the simulator's limits on the check grid, once checked
+    Ls: list = []
+    truths: list = []
+    rows, preds, refine_runs, rnd, stop, added = [], [], 0, 0, "", 0
+    rs = fit(train)
     while True:
         v, s = surrogate_limits(rs, an, check)
-        err = relative_errors(v, L)
-        above = int(np.sum(err > rf.tolerance))
-        mism = int(sum(_kind_of(a) != _kind_of(b) for a, b in zip(s, Ls)))
-        row = {"round": rnd, "runs": added, "simulations": len(keys),
+        va, sa = surrogate_limits(rs, an, cands)
+        vca, _ = surrogate_limits(rs, an, cands, confidence=rf.confidence)
+        vcc, _ = surrogate_limits(rs, an, check, confidence=rf.confidence)
+        unc_a, unc_c = _uncertainty(va, vca, solve, an.side), _uncertainty(v, vcc, solve, an.side)
+        uncertainty = float(max(unc_a.max(initial=0.0), unc_c.max(initial=0.0)))
+        full = refine_runs + rf.batch > rf.budget
+        check_runs = 0
+        if L is None and (uncertainty <= rf.tolerance or full or not cands):
+            # the simulator check, once: warm-started at a surrogate that is already sure of
+            # itself, so a bracket of +-tolerance/2 around its limit usually holds
+            truths = _check(plan, camp, an, rf, solve, check, v, known)
+            before = len(keys)
+            for t in truths:
+                keys.update(t["keys"])
+            check_runs = len(keys) - before
+            L = np.array([t["true_limit"] for t in truths])
+            Ls = [t["true_status"] for t in truths]
+        row = {"round": rnd, "runs": added, "check_runs": check_runs, "simulations": len(keys),
                "refine_runs": refine_runs, "training_runs": len(train),
-               "max_rel_error": float(np.max(err)) if len(err) else 0.0,
-               "median_rel_error": float(np.median(err)) if len(err) else 0.0,
-               "points_above_tolerance": above, "status_mismatches": mism,
-               "stop": ""}
+               "max_rel_uncertainty": uncertainty, "checked": L is not None,
+               "max_rel_error": math.nan, "median_rel_error": math.nan,
+               "points_above_tolerance": -1, "status_mismatches": -1, "stop": ""}
         rows.append(row)
+        preds.append((v, s))
+        err = None
+        if L is not None:
+            err = relative_errors(v, L)
+            row.update(max_rel_error=float(np.max(err)) if len(err) else 0.0,
+                       median_rel_error=float(np.median(err)) if len(err) else 0.0)
+            above = int(np.sum(err > rf.tolerance))
+            mism = int(sum(_kind_of(a) != _kind_of(b) for a, b in zip(s, Ls)))
+            if above == 0 and mism == 0:
+                stop = "tolerance"
         if progress is not None:
             progress(rnd, row["max_rel_error"])
-        if above == 0 and mism == 0:
-            stop = "tolerance"
-        elif refine_runs + rf.batch > rf.budget:
+        if not stop and full:
             stop = "budget"
-        elif not cands:
+        elif not stop and not cands:
             stop = "no candidates"
         if stop:
             row["stop"] = stop
             break
 
         # -- choose the batch: uncertain limits, next to disagreeing checks, spread out
-        va, sa = surrogate_limits(rs, an, cands)
-        vc, _ = surrogate_limits(rs, an, cands, confidence=rf.confidence)
-        gap = np.abs(np.where(np.isnan(va), solve.low if an.side == "upper" else solve.high, va)
-                     - np.where(np.isnan(vc), solve.low if an.side == "upper" else solve.high, vc))
-        gap = gap / span
-        excess = np.where(np.isfinite(err), np.maximum(err - rf.tolerance, 0.0), 1.0)
-        score = gap + (near * excess[None, :]).max(axis=1)
+        excess = (np.zeros(len(check)) if err is None else
+                  np.where(np.isfinite(err), np.maximum(err - rf.tolerance, 0.0), 1.0))
+        score = (unc_a + (near * excess[None, :]).max(axis=1)) if len(cands) else np.zeros(0)
         new_points, new_keys = [], []
         weight = np.ones(len(cands))
         for _ in range(rf.batch):
@@ -260,7 +278,24 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
         rs = fit(train)
         rnd += 1
 
-    vn, sn = surrogate_limits(rs, an, check)
+    if L is None:  # stopped for want of new runs before the check was due
+        truths = _check(plan, camp, an, rf, solve, check, preds[-1][0], known)
+        before = len(keys)
+        for t in truths:
+            keys.update(t["keys"])
+        rows[-1].update(check_runs=len(keys) - before, simulations=len(keys), checked=True)
+        L = np.array([t["true_limit"] for t in truths])
+        Ls = [t["true_status"] for t in truths]
+    # the rounds before the check are judged against the same simulator limits afterwards
+    for row, (v, s) in zip(rows, preds):
+        if not row["checked"]:
+            err = relative_errors(v, L)
+            row.update(max_rel_error=float(np.max(err)) if len(err) else 0.0,
+                       median_rel_error=float(np.median(err)) if len(err) else 0.0)
+        err = relative_errors(v, L)
+        row["points_above_tolerance"] = int(np.sum(err > rf.tolerance))
+        row["status_mismatches"] = int(sum(_kind_of(a) != _kind_of(b) for a, b in zip(s, Ls)))
+    vn, sn = preds[-1]
     vcons, scons = surrogate_limits(rs, an, check, confidence=rf.confidence)
     err = relative_errors(vn, L)
     table = pd.DataFrame([dict(p) for p in check])
@@ -273,7 +308,29 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     table["rel_error"] = err
     table["confirmed"] = [bool(e <= rf.tolerance and _kind_of(a) == _kind_of(b))
                           for e, a, b in zip(err, sn, Ls)]
-    return RefineResult(rs, pd.DataFrame(rows), table, stop, keys, train)
+    return RefineResult(rs, pd.DataFrame(rows), table, stop, keys, train,
+                        {point_key(p): t for p, t in zip(check, truths)})
+
+
+def _uncertainty(nominal, conservative, solve, side) -> np.ndarray:
+    """|nominal - conservative limit| relative to the nominal one (the range's end when NaN)."""
+    end = solve.low if side == "upper" else solve.high
+    a = np.where(np.isnan(nominal), end, nominal)
+    b = np.where(np.isnan(conservative), end, conservative)
+    return np.abs(a - b) / np.maximum(np.abs(a), 1e-12 * (solve.high - solve.low))
+
+
+def _check(plan, camp, an, rf, solve, check, hints, known) -> list[dict]:
+    """The simulator's limits on the check grid (those in ``known`` reused), warm-started."""
+    span = solve.high - solve.low
+    todo = [i for i, p in enumerate(check) if point_key(p) not in known]
+    h = [float(hints[i]) for i in todo]
+    # bracket +-tolerance/2 of the hint: inside it the hint is confirmed at once
+    widths = [max(0.5 * rf.tolerance * abs(x), 1e-3 * span) / span if math.isfinite(x) else 0.0
+              for x in h]
+    found = iter(true_limits(plan, camp, [check[i] for i in todo], hints=h, hint_width=widths,
+                             xtol=CHECK_XTOL * rf.tolerance))
+    return [known[point_key(p)] if point_key(p) in known else next(found) for p in check]
 
 
 def _kind_of(status) -> str:
@@ -296,9 +353,13 @@ def _contour_value(value, status, solve, side) -> float:
 
 def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_done, fit_kw: dict,
                    out, seen_keys: set, known: Mapping | None = None):
-    """``doe run``'s refinement step: refine, then write its tables and both surrogates.
+    """``doe run``'s refinement step: refine, check the paper's quadratic, write the tables.
 
-    Writes ``refine.csv``, ``limits.csv``, ``surrogate.json`` (the refined
+    The simulator's limits found by refinement on its check grid are reused by
+    the paper's quadratic's ``[analysis] limit_checks`` (the same points by
+    default), so they are simulated once, warm-started at the refined limit.
+    Writes ``refine.csv``, ``limits.csv``, ``limit_check.csv`` (the paper's
+    quadratic against the simulator), ``surrogate.json`` (the refined
     surrogate: what ``surrogate.load`` of the folder gives) and
     ``surrogate_quadratic.json`` (the paper's quadratic on the design runs).
 
@@ -308,6 +369,7 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
     """
     from pathlib import Path
 
+    from doe.limits import limit_checks
     from doe.outputs import atomic_path, write_csv
 
     out = Path(out)
@@ -322,9 +384,14 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
         return fit_kind(rf.kind, table, names, an.response, **fit_kw)
 
     res = refine(plan, camp, training, fit, seen_keys, known=known)
+    files = []
+    if an.limit_checks:
+        checks = limit_checks(plan, camp, paper_rs, known={**dict(known or {}), **res.truths})
+        paper_rs.limit_check = checks
+        files.append(write_csv(pd.DataFrame(checks), out / "limit_check.csv"))
     rs = res.surrogate
     rs.limit_check = [{k: _plain(v) for k, v in r.items()} for r in res.limits.to_dict("records")]
-    files = [write_csv(res.rounds, out / "refine.csv"), write_csv(res.limits, out / "limits.csv")]
+    files += [write_csv(res.rounds, out / "refine.csv"), write_csv(res.limits, out / "limits.csv")]
     for model, name in ((paper_rs, "surrogate_quadratic.json"), (rs, "surrogate.json")):
         with atomic_path(out / name) as tmp:
             model.save(tmp)

@@ -527,19 +527,25 @@ def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_h
     left_out = results.run_id[results.status != "done"].tolist()
     if left_out:
         notes.append(f"fit leaves out failed runs {left_out}")
-    rs = surrogate.fit(done, names, an.response,
-                       coding={f.name: (f.low, f.high) for f in study.factors},
-                       units={f.name: f.units for f in study.factors},
-                       response_unit=plan.backend.responses.get(an.response, ""),
-                       study_hash=study_hash, model=an.model,
-                       **({"block": "block"} if "block" in done.columns else {}))
+    unit = plan.backend.responses.get(an.response, "")
+    # the study's question travels with every surrogate.json: doe limit/window/optimum default to it
+    question = None if an.solve is None else dict(target=an.target, side=an.side, solve=an.solve,
+                                                  response=an.response, unit=unit)
+    common = dict(coding={f.name: (f.low, f.high) for f in study.factors},
+                  units={f.name: f.units for f in study.factors},
+                  response_unit=unit, study_hash=study_hash, question=question)
+    if an.surrogate == "quadratic":
+        rs = surrogate.fit(done, names, an.response, model=an.model, **common,
+                           **({"block": "block"} if "block" in done.columns else {}))
+    else:
+        rs = surrogate.fit(done, names, an.response, kind=an.surrogate, **common)
     if validation is not None:
         vdone = validation[validation.status == "done"]
         rs.validate(vdone)
     files = []
     t = time.perf_counter()
     truths: dict = {}
-    if an.limit_checks:
+    if an.limit_checks and study.refine is None:
         checks = limit_checks(plan, camp, rs, truths_out=truths)
         rs.limit_check = checks
         files.append(write_csv(pd.DataFrame(checks), out / "limit_check.csv"))
@@ -556,13 +562,11 @@ def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_h
     seen = set(camp.keys(points_for_backend(done[names], study.factors)))
     if validation is not None:
         seen |= set(camp.keys(points_for_backend(vdone[names], study.factors)))
-    for tr in truths.values():
-        seen.update(tr["keys"])
+    # the limit checks of the paper's quadratic run after refinement, on the simulator limits it
+    # found (warm-started at the refined limit, so far fewer runs than at the quadratic's)
     res, more = run_refinement(
         plan, camp, rs, done, vdone if validation is not None else None,
-        dict(coding={f.name: (f.low, f.high) for f in study.factors},
-             units={f.name: f.units for f in study.factors},
-             response_unit=plan.backend.responses.get(an.response, ""), study_hash=study_hash),
+        common,
         out, seen, known=truths)
     files.extend(more)
     notes.append(f"refinement ({study.refine.kind}) stopped at the {res.stop}: max relative "

@@ -110,6 +110,11 @@ class Analysis:
         (default: the factor setting the model's ``analysis_defaults.tune``
         parameter, else None). It shapes only the report, so it is left out of
         :meth:`Study.hash`.
+    model : str
+        Model order of the quadratic kind.
+    surrogate : str
+        Surrogate kind fitted to the design (``surrogate.fit(..., kind=)``):
+        ``"quadratic"`` (default, the paper's) or ``"gp"``.
     """
 
     target: float = math.nan
@@ -123,6 +128,7 @@ class Analysis:
     tune: str | None = None
     #: Model order of the fitted surface: "quadratic", "first-order" or "interaction".
     model: str = "quadratic"
+    surrogate: str = "quadratic"
 
 
 @dataclass(frozen=True)
@@ -222,6 +228,8 @@ class Study:
         d["path"] = str(self.path)
         d["output"] = str(self.output)
         d["limit_checks"] = [dict(p) for p in self.analysis.limit_checks]
+        if d["analysis"]["surrogate"] == "quadratic":
+            d["analysis"].pop("surrogate")  # the default hashes as before the key existed
         if self.refine is None:
             d.pop("refine")  # a study without [refine] hashes as before the table existed
         else:
@@ -380,7 +388,7 @@ def load_study(path, backend=None) -> Study:
 
     an = _Table(path, "analysis", top.data.get("analysis", {}),
                 ("target", "solve", "response", "validation_runs", "limit_checks", "fit", "traces", "side",
-                 "tune", "model"))
+                 "tune", "model", "surrogate"))
     model_target = getattr(defaults, "target", None)
     if model_target is None and not an.has("target"):
         raise an.error("target", f"missing required key: model {model!r} declares no default target")
@@ -397,6 +405,12 @@ def load_study(path, backend=None) -> Study:
         raise an.error("limit_checks", "limit checks need [analysis] solve (the factor to "
                                        f"solve for); model {model!r} names no default among the factors")
     model_order = an.choice("model", MODEL_ORDERS, "quadratic")
+    from surrogate.kinds import KINDS as _SURROGATE_KINDS
+
+    surrogate_kind = an.choice("surrogate", tuple(_SURROGATE_KINDS), "quadratic")
+    if surrogate_kind != "quadratic" and an.has("model") and model_order != "quadratic":
+        raise an.error("model", f"model = {model_order!r} orders a polynomial; it needs "
+                                f"surrogate = \"quadratic\", found surrogate = {surrogate_kind!r}")
     tune = an.str("tune", None)
     if tune is None:
         tune = default_factor(getattr(defaults, "tune", None))
@@ -426,7 +440,8 @@ def load_study(path, backend=None) -> Study:
         responses=tuple(responses) or (response,),
         analysis=Analysis(target=target, solve=solve, response=response,
                           validation_runs=validation_runs, limit_checks=limit_checks,
-                          fit=fit, traces=traces, side=side, tune=tune, model=model_order),
+                          fit=fit, traces=traces, side=side, tune=tune, model=model_order,
+                          surrogate=surrogate_kind),
         execution=execution,
         refine=_refine(path, top, factors, solve, fit),
     )

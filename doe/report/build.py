@@ -70,28 +70,122 @@ def response_units(sf: StudyFolder) -> dict[str, str]:
 
 
 # -- summary ---------------------------------------------------------------
+def inadequate(rs) -> str:
+    """The surrogate's "NOT adequate" verdict (its validation), or "" when adequate or unjudged."""
+    ad = getattr(rs, "adequacy", None) if rs is not None else None
+    if isinstance(ad, dict):
+        return "" if ad.get("adequate") in (None, True) else f"NOT adequate: {ad.get('note', '')}".rstrip(": ")
+    text = str(ad or "")
+    return text if text.startswith("NOT adequate") else ""
+
+
+def _warning_line(rs, what: str) -> str:
+    """One line for a figure or a banner: ``Warning: <what> is NOT adequate (<reasons>)``."""
+    bad = inadequate(rs)
+    if not bad:
+        return ""
+    reasons = bad.split(":", 1)[1].strip() if ":" in bad else ""
+    return f"Warning: {what} is NOT adequate" + (f" ({reasons})" if reasons else "")
+
+
+def limit_accuracy(sf: StudyFolder) -> dict | None:
+    """The headline limit's error against the simulator, measured where it never trained.
+
+    From ``limits.csv`` for a refined folder, else from ``limit_check.csv``:
+    ``max``, ``median`` (relative errors), ``n`` (points), ``file``, and for a
+    refined folder ``tolerance``, ``stop`` (refine.csv's last row) and ``reached``.
+    """
+    if sf.refined is not None and sf.limits is not None and len(sf.limits):
+        err = sf.limits["rel_error"].to_numpy(float)
+        out = {"max": float(np.max(err)), "median": float(np.median(err)), "n": len(err),
+               "file": "limits.csv"}
+        tol = (sf.study.get("refine") or {}).get("tolerance")
+        stop = (str(sf.refine_rounds["stop"].iloc[-1])
+                if sf.refine_rounds is not None and len(sf.refine_rounds) else "")
+        out.update(tolerance=None if tol is None else float(tol), stop=stop,
+                   reached=stop == "tolerance")
+        return out
+    lc = sf.limit_check
+    if lc is not None and len(lc) and {"error", "true_limit"} <= set(lc.columns):
+        return {**_relative(lc), "file": "limit_check.csv"}
+    return None
+
+
+def _relative(lc: pd.DataFrame) -> dict:
+    """max/median |surrogate - simulator| / |simulator| of a limit_check table (NaN pairs: 0)."""
+    t = lc["true_limit"].to_numpy(float)
+    e = lc["error"].to_numpy(float)
+    s = lc["surrogate_limit"].to_numpy(float) if "surrogate_limit" in lc.columns else t + e
+    both = np.isnan(s) & np.isnan(t)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rel = np.where(both, 0.0, np.abs(e) / np.abs(t))
+    rel = np.where(np.isnan(rel), np.inf, rel)
+    return {"max": float(np.max(rel)), "median": float(np.median(rel)), "n": len(rel)}
+
+
+def _pct(x: float) -> str:
+    return "–" if not math.isfinite(x) else f"{100 * x:.2g} %"
+
+
+def headline_accuracy(sf: StudyFolder) -> str:
+    """The sentence beside the headline limit: the simulator-measured error, and the tolerance."""
+    acc = limit_accuracy(sf)
+    if acc is None:
+        return ""
+    grid = "grid points" if acc["file"] == "limits.csv" else "point(s)"
+    s = (f' <span id="summary-accuracy">Within <b>{_pct(acc["max"])}</b> of the simulator on '
+         f'{acc["n"]} {grid} it never trained on</span> (median {_pct(acc["median"])}; '
+         f'{acc["file"]}).')
+    if acc.get("tolerance") is not None and not acc.get("reached"):
+        s += (f' <span class="warn" id="summary-tolerance"><b>The tolerance of '
+              f'{_pct(acc["tolerance"])} was NOT reached</b>: refinement stopped at the '
+              f'{html.escape(acc.get("stop") or "budget")}; the limit may be off by the error stated.</span>')
+    elif acc.get("tolerance") is not None:
+        s += f' The refinement tolerance of {_pct(acc["tolerance"])} was reached.'
+    return s
+
+
+def headline_surrogate(sf: StudyFolder):
+    """The surrogate behind the headline: the refined one when the folder has it."""
+    return sf.refined if sf.refined is not None else sf.surrogate
+
+
 def summary(sf: StudyFolder, units: dict) -> str:
     items: list[str] = []
     rs = sf.surrogate
     target = sf.target
+    banner = ""
     if rs is not None:
         r = fs.roles(rs.factors, sf.solve_for, sf.side, sf.tune)
         nominal = {f: fs.centre(rs, f) for f in rs.factors}
+        head = headline_surrogate(sf)
+        what = (f"the refined surrogate ({head.kind})" if sf.refined is not None
+                else f"the surrogate ({getattr(head, 'kind', 'quadratic')})")
+        warning = _warning_line(head, what)
+        if warning:
+            banner = (f'<p class="warn" id="headline-warning" style="border:2px solid #a33;'
+                      f'padding:.4em .6em;background:#fdf0f0"><b>{html.escape(warning)}</b>: the '
+                      f"limits below come from it; check them against the simulator before use.</p>")
         if r.solve and np.isfinite(target):
             fixed = {f: nominal[f] for f in rs.factors if f != r.solve}
-            lim = rs.limit(r.solve, target=target, side=r.side, **fixed)
+            lim = head.limit(r.solve, target=target, side=r.side, **fixed)
             where = ", ".join(_q(f, v, units) for f, v in fixed.items())
             at = f" at the nominal {where}" if where else ""
             st = str(_scalar(lim.status))
+            by = f" ({what})" if sf.refined is not None else ""
             if np.isfinite(float(_scalar(lim.value))):
                 items.append(
-                    f"<b>{_cap(r.solve)} limit</b>{at}: "
+                    f"<b>{_cap(r.solve)} limit</b>{at}{by}: "
                     f'<b><span id="summary-limit">{prose(float(_scalar(lim.value)))}</span>{_u(units, r.solve)}</b> keeps the predicted '
                     f"{html.escape(rs.response.replace('_', ' '))} at or below {prose(target)}{_u(units, rs.response)} "
-                    f"(status {cond.status_title(st)}: {html.escape(str(_scalar(lim.reason)))}).")
+                    f"(status {cond.status_title(st)}: {html.escape(_status_words(st, lim))})."
+                    + headline_accuracy(sf))
             else:
-                items.append(f"<b>{_cap(r.solve)} limit</b>{at}: "
-                             f'<span class="warn">none</span> ({html.escape(str(_scalar(lim.reason)))}).')
+                items.append(f"<b>{_cap(r.solve)} limit</b>{at}{by}: "
+                             f'<span class="warn">none</span> ({html.escape(_status_words(st, lim))}).'
+                             + headline_accuracy(sf))
+            if sf.refined is not None:
+                items.append(methods_table(sf, r, target, units))
         if r.tune and np.isfinite(target):
             ofix = {f: nominal[f] for f in rs.factors if f != r.tune}
             opt = rs.optimum(r.tune, **ofix)
@@ -117,7 +211,46 @@ def summary(sf: StudyFolder, units: dict) -> str:
         msg = f"Campaign: {n} design runs, {n - nf} done, {nf} failed"
         items.append(msg + (" (left out of the fit; reasons in the campaign section)." if nf else "."))
     lis = "".join(f"<li>{i}</li>" for i in items if i)
-    return f'<div class="summary" id="summary"><h2>Summary</h2><ul>{lis}</ul></div>'
+    return f'<div class="summary" id="summary"><h2>Summary</h2>{banner}<ul>{lis}</ul></div>'
+
+
+def _status_words(status: str, res) -> str:
+    """The limit's reason, with the status's plain meaning (surrogate.STATUS_TEXT) when it differs."""
+    reason = str(_scalar(res.reason))
+    try:
+        from surrogate import STATUS_TEXT
+    except ImportError:  # pragma: no cover
+        return reason
+    meaning = STATUS_TEXT.get(status)
+    return reason if not meaning or meaning in reason else f"{reason}; {status} means {meaning}"
+
+
+def methods_table(sf: StudyFolder, r, target: float, units: dict) -> str:
+    """The paper's method beside the refined one: simulations, error vs simulator, centre limit."""
+    rows = []
+    centre = {f: fs.centre(sf.surrogate, f) for f in sf.surrogate.factors if f != r.solve}
+    n_paper = (0 if sf.results is None else len(sf.results)) + (
+        0 if sf.validation is None else len(sf.validation))
+    lim_col = f"limit at the centre{_u(units, r.solve)}"
+    paper = _relative(sf.limit_check) if sf.limit_check is not None and len(sf.limit_check) else None
+    for label, model, sims, acc in (
+            ("the paper's method: quadratic on the design runs", sf.surrogate, n_paper, paper),
+            (f"refined {sf.refined.kind} (the headline)", sf.refined,
+             int(sf.refine_rounds["simulations"].iloc[-1]) if sf.refine_rounds is not None else None,
+             limit_accuracy(sf))):
+        lim = model.limit(r.solve, target=target, side=r.side, **centre)
+        rows.append({"method": label, "simulations": sims,
+                     "max error vs simulator": _pct(acc["max"]) if acc else "–",
+                     "median error vs simulator": _pct(acc["median"]) if acc else "–",
+                     lim_col: float(_scalar(lim.value)),
+                     "status": str(_scalar(lim.status)),
+                     "verdict": "NOT adequate" if inadequate(model) else "adequate"})
+    return table(pd.DataFrame(rows), table_id="methods",
+                 caption="The paper's method and the refined surrogate, side by side. Simulations: "
+                         "every run each used (the paper's: design and validation; the refined: those "
+                         "plus its refinement runs and the simulator's limits on its check grid). "
+                         "Errors: relative limit errors against the simulator's own first-crossing "
+                         "limit at points neither trained on (limit_check.csv, limits.csv).")
 
 
 def _stat(stats_: dict, *names, default=math.nan):
@@ -227,15 +360,26 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
     if r.solve and r.sweep and np.isfinite(target):
         sec2 = page.section("limits", f"{_cap(r.solve)} limit for {fmt(target)}{_u(units, rs.response)}")
         per = f", for several {r.curves} values" if r.curves else ""
-        page.figure(sec2, "limit_vs_" + r.sweep, fs.limit_curves(rs, sf.design, r, target),
-                    f"{'Largest' if r.side == 'upper' else 'Smallest'} {r.solve} keeping the predicted "
+        warning = _warning_line(rs, "the paper's quadratic" if sf.refined is not None else "this surrogate")
+        caution = f"{warning}. " if warning else ""
+        fig = fs.limit_curves(rs, sf.design, r, target)
+        if warning:
+            fig.suptitle(warning, color="#a33", fontsize=9, fontweight="bold")
+        if warning:
+            sec2.parts.append(f'<p class="warn limit-warning"><b>{html.escape(warning)}</b>: its limits '
+                              "below may be far from the simulator's.</p>")
+        page.figure(sec2, "limit_vs_" + r.sweep, fig,
+                    f"{caution}{'Largest' if r.side == 'upper' else 'Smallest'} {r.solve} keeping the predicted "
                     f"{rs.response.replace('_', ' ')} at or below "
                     f"{fmt(target)}{_u(units, rs.response)} against {r.sweep}{per} "
                     "(paper Fig. 11). Dotted: the whole range meets the target (limit at the range's "
                     f"{'high' if r.side == 'upper' else 'low'} end).")
         if r.curves:
-            page.figure(sec2, "limit_map", fs.limit_map(rs, r, target),
-                        f"Map of the {r.solve} limit over ({r.sweep}, {r.curves}).")
+            fig = fs.limit_map(rs, r, target)
+            if warning:
+                fig.suptitle(warning, color="#a33", fontsize=9, fontweight="bold")
+            page.figure(sec2, "limit_map", fig,
+                        f"{caution}Map of the {r.solve} limit over ({r.sweep}, {r.curves}).")
         sec2.parts.append(limit_grid_table(rs, r, target, units))
     if r.tune and np.isfinite(target):
         sec3 = page.section("window", f"Feasible {r.tune} window and optimal {r.tune}")
@@ -243,6 +387,44 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
                     f"Predicted {rs.response.replace('_', ' ')} against {r.tune} at the nominal values of the other "
                     "factors: the feasible window (shaded) and the optimum (diamonds).")
         sec3.parts.append(optimum_table(rs, r, target, units))
+
+
+def refined_section(page: Page, sf: StudyFolder, units: dict) -> None:
+    """The refined limit on its check grid: nominal and conservative, against the simulator."""
+    from doe.report import fig_refine
+
+    rs = sf.refined
+    solve = sf.solve_for
+    others = [f for f in rs.factors if f != solve]
+    sec = page.section("refined", f"Refined {solve.replace('_', ' ')} limit against the simulator")
+    conf = (sf.study.get("refine") or {}).get("confidence")
+    acc = limit_accuracy(sf)
+    sec.parts.append(p(
+        f"The headline surrogate ({rs.kind}) was refined with simulations on its predicted "
+        f"{sf.target:g}{_u(units, rs.response)} contour until its limit agreed with the simulator's "
+        f"own first-crossing limit on a grid of {', '.join(o.replace('_', ' ') for o in others)} it "
+        f"never trained on (refine.csv; limits.csv). Largest error there: {_pct(acc['max'])}. The "
+        "conservative limit keeps the one-sided prediction bound"
+        + (f" at {100 * float(conf):g} %" if conf else "") + " under the target."))
+    warning = _warning_line(rs, "the refined surrogate")
+    if warning:
+        sec.parts.append(f'<p class="warn limit-warning"><b>{html.escape(warning)}</b>.</p>')
+    if others:
+        page.figure(sec, "limit_nominal_conservative",
+                    fig_refine.nominal_vs_conservative(sf.limits, others, solve, units,
+                                                       None if conf is None else float(conf), warning),
+                    (f"{warning}. " if warning else "")
+                    + f"Refined {solve} limit on its check grid: nominal (solid), conservative (dashed) "
+                      "and the simulator's own limit (crosses), from limits.csv.")
+    lim = sf.limits.copy()
+    lim["rel_error"] = [_pct(x) for x in lim["rel_error"]]
+    sec.parts.append(table(lim, table_id="limits",
+                           caption="limits.csv: the nominal and conservative limit, their statuses, "
+                                   "the simulator's limit, the relative error and whether the simulator "
+                                   "confirmed the limit within the tolerance"))
+    if sf.refine_rounds is not None:
+        sec.parts.append(table(sf.refine_rounds, table_id="refine-rounds",
+                               caption="refine.csv: one row per refinement round"))
 
 
 def limit_grid_table(rs, r, target, units) -> str:
@@ -488,6 +670,8 @@ def render(sf: StudyFolder, drawn: list | None = None) -> str:
         r = fs.roles(sf.surrogate.factors, sf.solve_for, sf.side, sf.tune)
         sec.parts.append(profiler_html(sf.surrogate, sf.target, r.solve, r.side, sf.design))
         surface_section(page, sf, units)
+        if sf.refined is not None and sf.limits is not None and sf.solve_for:
+            refined_section(page, sf, units)
         diagnostics_section(page, sf, units)
     if sf.has_traces:
         oscillation_section(page, sf, units)

@@ -80,6 +80,11 @@ class StudyFolder:
     validation: pd.DataFrame | None = None
     limit_check: pd.DataFrame | None = None
     surrogates: dict[str, Any] = field(default_factory=dict)
+    #: the refined surrogate (surrogate.json of a folder with [refine]); None: not refined
+    refined: Any = None
+    #: refine.csv (one row per refinement round) and limits.csv (the refined limit on its grid)
+    refine_rounds: pd.DataFrame | None = None
+    limits: pd.DataFrame | None = None
     timings: dict | None = None
     traces: dict[str, pd.DataFrame] = field(default_factory=dict)
     #: traces/events.csv: each run's instants the model names (e.g. stop_time) [s]
@@ -311,6 +316,18 @@ def load_folder(folder) -> StudyFolder:
         _text_reason(sf.validation)
     if (folder / "limit_check.csv").is_file():
         sf.limit_check = _read_csv(folder / "limit_check.csv")
+    if (folder / "surrogate_quadratic.json").is_file() and (folder / "surrogate.json").is_file():
+        import surrogate
+
+        try:
+            sf.refined = surrogate.load(folder / "surrogate.json")
+        except USER_ERRORS as exc:
+            raise ReportError(f"{folder / 'surrogate.json'}: {exc}") from None
+        if (folder / "refine.csv").is_file():
+            sf.refine_rounds = _read_csv(folder / "refine.csv", ("round", "simulations", "stop"))
+        if (folder / "limits.csv").is_file():
+            sf.limits = _read_csv(folder / "limits.csv", ("nominal_limit", "simulator_limit",
+                                                          "rel_error"))
     if (folder / "timings.json").is_file():
         sf.timings = _read_json(folder / "timings.json")
 

@@ -54,7 +54,9 @@ def test_quadratic_misses_the_kinked_limit_and_refinement_reaches_the_tolerance(
     assert rounds.stop.iloc[-1] == "tolerance" and rounds.stop.iloc[:-1].isna().all()
     assert rounds.max_rel_error.iloc[-1] <= 0.01 < rounds.max_rel_error.iloc[0]
     assert rounds.refine_runs.iloc[-1] <= 150
-    assert (rounds.simulations.diff().dropna() == rounds.runs.iloc[1:]).all()
+    # every simulation is counted: the new runs of each round, and the check runs once
+    assert (rounds.simulations.diff().dropna() == (rounds.runs + rounds.check_runs).iloc[1:]).all()
+    assert rounds.checked.iloc[-1] and rounds.check_runs.sum() > 0
     limits = pd.read_csv(out / "limits.csv")
     assert limits.confirmed.all() and len(limits) == 25
     assert limits.simulator_limit.to_numpy() == pytest.approx(exact, abs=1e-6)
