@@ -52,7 +52,14 @@ from doe.store import run_key
 
 #: brentq's tolerance at a check point, as a fraction of ``tolerance`` x the solve range:
 #: the simulator's limit is found far more finely than the error it judges
-CHECK_XTOL = 0.01
+CHECK_XTOL = 0.05
+#: values of the solve factor scanned at a check point below its bracket (range ends included):
+#: the resolution at which an infeasible band before the first crossing is seen
+CHECK_SCAN = 5
+#: refinement rounds run on the surrogate's own uncertainty until the largest relative gap
+#: between its nominal and conservative limit is at most this fraction of ``tolerance``;
+#: then the simulator checks the grid
+UNCERTAINTY_FRACTION = 0.5
 
 #: kind used when ``[refine] kind`` is left out and the surrogate package offers it
 PREFERRED_KIND = "gp"
@@ -198,7 +205,7 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
         uncertainty = float(max(unc_a.max(initial=0.0), unc_c.max(initial=0.0)))
         full = refine_runs + rf.batch > rf.budget
         check_runs = 0
-        if L is None and (uncertainty <= rf.tolerance or full or not cands):
+        if L is None and (uncertainty <= UNCERTAINTY_FRACTION * rf.tolerance or full or not cands):
             # the simulator check, once: warm-started at a surrogate that is already sure of
             # itself, so a bracket of +-tolerance/2 around its limit usually holds
             truths = _check(plan, camp, an, rf, solve, check, v, known)
@@ -329,7 +336,7 @@ def _check(plan, camp, an, rf, solve, check, hints, known) -> list[dict]:
     widths = [max(0.5 * rf.tolerance * abs(x), 1e-3 * span) / span if math.isfinite(x) else 0.0
               for x in h]
     found = iter(true_limits(plan, camp, [check[i] for i in todo], hints=h, hint_width=widths,
-                             xtol=CHECK_XTOL * rf.tolerance))
+                             scan=CHECK_SCAN, xtol=CHECK_XTOL * rf.tolerance))
     return [known[point_key(p)] if point_key(p) in known else next(found) for p in check]
 
 

@@ -278,7 +278,8 @@ def trust_sentence(sf: StudyFolder, units: dict) -> str:
                      f"largest error {prose(float(np.nanmax(err)))}{_u(units, sf.solve_for)}")
     adequacy = getattr(rs, "adequacy", None)
     ad = _adequacy_text(adequacy)
-    s = "<b>How far to trust the surrogate</b>: " + html.escape("; ".join(parts)) + "."
+    who = "the paper's quadratic" if sf.refined is not None else "the surrogate"
+    s = f"<b>How far to trust {who}</b>: " + html.escape("; ".join(parts)) + "."
     if ad:
         s += f" {ad}"
     return s
