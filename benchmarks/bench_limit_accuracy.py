@@ -66,6 +66,9 @@ def main() -> None:
     ap.add_argument("--tolerance", type=float, default=TOL,
                     help="[refine] tolerance (the 7 x 7 grid is always judged at 1 %%)")
     ap.add_argument("--kinds", default="quadratic,gp", help="kinds to compare (comma-separated)")
+    ap.add_argument("--truth", default=None,
+                    help="folder of a store to keep the baseline's runs in (reused when it holds "
+                         "them: the baseline's simulations are then read, not run again)")
     args = ap.parse_args()
 
     from doe.limits import surrogate_limits, true_limits
@@ -92,14 +95,15 @@ def main() -> None:
     # -- baseline: first-crossing root-finding on the simulator at every 7 x 7 point
     t0 = time.perf_counter()
     exe = make_executor("local", plan.backend, plan.prepared, args.workers or 2, None)
-    (tmp / "truth").mkdir()
+    truth_dir = Path(args.truth) if args.truth else tmp / "truth"
+    truth_dir.mkdir(parents=True, exist_ok=True)
     try:
-        with ResultStore(tmp / "truth") as store:
+        with ResultStore(truth_dir) as store:
             truth = true_limits(plan, _Campaign(plan, store, exe, None, None), grid7)
     finally:
         exe.close()
     L = np.array([t["true_limit"] for t in truth])
-    n_base = _runs(tmp / "truth")
+    n_base = _runs(truth_dir)
     t_base = time.perf_counter() - t0
 
     rows = [("direct root-finding (baseline)", n_base, 0.0, 0.0, 0, t_base)]

@@ -22,7 +22,7 @@ from refine_backend import max2_limit
 from refine_cases import study_text
 
 REPO = __import__("pathlib").Path(__file__).resolve().parents[2]
-REFINE = "\n[refine]\nbudget = 150\nbatch = 6\n"
+REFINE = "\n[refine]\nbudget = 150\nbatch = 12\n"
 
 
 @pytest.fixture
