@@ -48,6 +48,9 @@ TOLERANCES = {
                           "as for the simulated values it comes from"),
     "statistic": (0.0, 1e-6, "a fit statistic of the simulated runs: 1e-6 absolute, far below what a "
                              "changed design or model moves"),
+    "gp_limit": (1e-4, 1e-9, "a limit of the refined Gaussian process: its hyperparameters come from "
+                             "L-BFGS-B restarts, whose last digits can follow the BLAS; 1e-4 relative is "
+                             "still 100x below the refinement's 1 % tolerance"),
     "level": (0.0, 0.0, "a design level chosen by comparing simulated values: exact"),
     "status": (None, None, "a word: exact"),
 }
@@ -97,6 +100,23 @@ def headlines(folder: Path) -> dict[str, dict]:
         put(f"results.max({r})", done[r].max(), runits[r], "simulated")
 
     sur = folder / "surrogate.json"
+    # with [refine], surrogate.json is the refined surrogate and the paper's quadratic sits in
+    # surrogate_quadratic.json: its fit statistics are the ones pinned
+    quad = folder / "surrogate_quadratic.json"
+    if quad.exists():
+        import surrogate
+
+        rs = surrogate.load(sur)
+        solve = analysis.get("solve")
+        if solve in rs.factors:
+            fixed = {f: 0.5 * sum(rs.coding[f]) for f in rs.factors if f != solve}
+            lim = rs.limit(solve, target=analysis["target"], side=analysis.get("side", "upper"), at=fixed)
+            key = f"refined_limit[{', '.join(f'{f}={v:g}' for f, v in fixed.items())}]"
+            put(key + ".value", float(np.ravel(lim.value)[0]), units.get(solve, "-"), "gp_limit")
+            put(key + ".status", str(np.ravel(lim.status)[0]), "-", "status")
+        rounds = pd.read_csv(folder / "refine.csv")
+        put("refine.max_rel_error", float(rounds["max_rel_error"].iloc[-1]), "-", "gp_limit")
+        sur = quad
     if sur.exists():
         import surrogate
 
@@ -112,7 +132,7 @@ def headlines(folder: Path) -> dict[str, dict]:
         solve = analysis.get("solve")
         if solve in rs.factors:
             fixed = {f: 0.5 * sum(rs.coding[f]) for f in rs.factors if f != solve}
-            lim = rs.limit(solve, target=analysis["target"], side=analysis.get("side", "upper"), **fixed)
+            lim = rs.limit(solve, target=analysis["target"], side=analysis.get("side", "upper"), at=fixed)
             key = f"nominal_limit[{', '.join(f'{f}={v:g}' for f, v in fixed.items())}]"
             put(key + ".value", float(np.ravel(lim.value)[0]), units.get(solve, "-"), "limit")
             put(key + ".status", str(np.ravel(lim.status)[0]), "-", "status")
