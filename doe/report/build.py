@@ -242,7 +242,8 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
         sec3 = page.section("window", f"Feasible {r.tune} window and optimal {r.tune}")
         page.figure(sec3, "window_" + r.tune, fs.window_figure(rs, r, target),
                     f"Predicted {rs.response.replace('_', ' ')} against {r.tune} at the nominal values of the other "
-                    "factors: the feasible window (shaded) and the optimum (diamonds).")
+                    f"factors{f' and three levels of {r.solve}' if r.solve else ''}: each level's feasible "
+                    "window (the bar in its colour under the curves) and optimum (diamonds).")
         sec3.parts.append(optimum_table(rs, r, target, units))
         if r.solve:
             page.figure(sec3, f"window_range_{r.tune}", fs.window_range_figure(rs, r, target),
