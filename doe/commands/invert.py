@@ -46,6 +46,8 @@ def _at(method, fixed: dict) -> dict:
     ``target``); ``at=`` keeps them apart. A surrogate without ``at=`` gets
     ``**fixed``, and a clash is refused in one line instead of a TypeError.
     """
+    from surrogate.errors import SurrogateError  # here: importing surrogate costs start-up
+
     params = inspect.signature(method).parameters
     if "at" in params:
         return {"at": dict(fixed)}
