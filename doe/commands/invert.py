@@ -62,8 +62,6 @@ def _at(method, fixed: dict) -> dict:
         return {"at": dict(fixed)}
     clash = [f for f in fixed if f in params]
     if clash:
-        from surrogate.errors import SurrogateError  # surrogate is loaded by now
-
         raise SurrogateError(f"--set {clash[0]}: a factor named like an argument of {method.__name__}() "
                              "cannot be passed to this surrogate")
     return dict(fixed)
