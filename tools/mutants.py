@@ -315,11 +315,11 @@ FAULTS: list[Fault] = [
       (TRUE_LIMIT,), "a hint past an infeasible band (the surrogate's limit) would be trusted without "
       "scanning below it: the simulator's limit would be a later crossing"),
     F("refine-trains-on-check-grid", "inversion", "doe/refine.py",
-      '    L = np.array([t["true_limit"] for t in truths])\n',
-      '    L = np.array([t["true_limit"] for t in truths])\n'
-      '    train = pd.concat([train, pd.DataFrame([{**p, an.solve: x, an.response: an.target} '
+      '            L = np.array([t["true_limit"] for t in truths])\n            Ls = [',
+      '            L = np.array([t["true_limit"] for t in truths])\n'
+      '            train = pd.concat([train, pd.DataFrame([{**p, an.solve: x, an.response: an.target} '
       'for p, x in zip(check, L) if np.isfinite(x)])[names + [an.response]]], ignore_index=True)\n'
-      '    rs = fit(train)\n',
+      '            rs = fit(train)\n            Ls = [',
       (f"{REFINE}::test_quadratic_misses_the_kinked_limit_and_refinement_reaches_the_tolerance",),
       "refinement would train on the check grid's simulator limits: its errors there would no longer "
       "be out of sample and the tolerance would be met by construction"),
@@ -362,12 +362,12 @@ FAULTS: list[Fault] = [
       "a changed study run in an old folder would keep the old study's traces, surrogate and figures"),
     # ------------------------------------------------------------------- report
     F("limit-grid-at-target-plus-10", "report", "doe/report/build.py",
-      "            res = rs.limit(r.solve, target=target, side=r.side, **kw)\n",
-      "            res = rs.limit(r.solve, target=target + 10, side=r.side, **kw)\n",
+      "            res = rs.limit(r.solve, target=target, side=r.side, at=kw)\n",
+      "            res = rs.limit(r.solve, target=target + 10, side=r.side, at=kw)\n",
       (TABLES,), "the report's limit-grid table would answer for a 130 N target", fast=True, issue=True),
     F("optimum-table-window-target", "report", "doe/report/build.py",
-      "        win = rs.window(r.tune, target=target, **kw)\n",
-      "        win = rs.window(r.tune, target=1.1 * target, **kw)\n",
+      "        win = rs.window(r.tune, target=target, at=kw)\n",
+      "        win = rs.window(r.tune, target=1.1 * target, at=kw)\n",
       (TABLES,), "the report's feasible window would be for another target"),
     F("summary-limit-off-nominal", "report", "doe/report/build.py",
       "fixed = {f: nominal[f] for f in rs.factors if f != r.solve}",
