@@ -550,7 +550,8 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
 
     t = time.perf_counter()
     files.append(plan.write_design(out))
-    made["design.csv"] = plan.keys["design.csv"]
+    if "design.csv" in plan.keys:  # a plan made elsewhere (doe augment) may carry no content keys
+        made["design.csv"] = plan.keys["design.csv"]
     info = {"study": study.to_dict(), "fingerprint": plan.fingerprint, "study_hash": study_hash}
     from doe.versions import software_versions
 

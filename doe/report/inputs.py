@@ -170,7 +170,9 @@ class StudyFolder:
     def factor_names(self) -> list[str]:
         """Factor names in the design's column order."""
         if self.design is not None:
-            return [c for c in self.design.columns if c != "run_id" and not c.endswith("_coded")]
+            # a factor is a column with its coded twin (design.csv may also hold block, augment)
+            cols = set(self.design.columns)
+            return [c for c in self.design.columns if f"{c}_coded" in cols]
         return [f["name"] for f in self.study.get("factors", [])]
 
     @property
