@@ -99,6 +99,17 @@ def headlines(folder: Path) -> dict[str, dict]:
         put(f"results.mean({r})", done[r].mean(), runits[r], "simulated")
         put(f"results.max({r})", done[r].max(), runits[r], "simulated")
 
+    def put_centre_limit(rs, name, kind):
+        """The surrogate's limit of the solve factor with the other factors at their centres."""
+        solve = analysis.get("solve")
+        if solve not in rs.factors:
+            return
+        fixed = {f: 0.5 * sum(rs.coding[f]) for f in rs.factors if f != solve}
+        lim = rs.limit(solve, target=analysis["target"], side=analysis.get("side", "upper"), at=fixed)
+        key = f"{name}[{', '.join(f'{f}={v:g}' for f, v in fixed.items())}]"
+        put(key + ".value", float(np.ravel(lim.value)[0]), units.get(solve, "-"), kind)
+        put(key + ".status", str(np.ravel(lim.status)[0]), "-", "status")
+
     sur = folder / "surrogate.json"
     # with [refine], surrogate.json is the refined surrogate and the paper's quadratic sits in
     # surrogate_quadratic.json: its fit statistics are the ones pinned
@@ -106,14 +117,7 @@ def headlines(folder: Path) -> dict[str, dict]:
     if quad.exists():
         import surrogate
 
-        rs = surrogate.load(sur)
-        solve = analysis.get("solve")
-        if solve in rs.factors:
-            fixed = {f: 0.5 * sum(rs.coding[f]) for f in rs.factors if f != solve}
-            lim = rs.limit(solve, target=analysis["target"], side=analysis.get("side", "upper"), at=fixed)
-            key = f"refined_limit[{', '.join(f'{f}={v:g}' for f, v in fixed.items())}]"
-            put(key + ".value", float(np.ravel(lim.value)[0]), units.get(solve, "-"), "gp_limit")
-            put(key + ".status", str(np.ravel(lim.status)[0]), "-", "status")
+        put_centre_limit(surrogate.load(sur), "refined_limit", "gp_limit")
         rounds = pd.read_csv(folder / "refine.csv")
         put("refine.max_rel_error", float(rounds["max_rel_error"].iloc[-1]), "-", "gp_limit")
         sur = quad
@@ -128,14 +132,7 @@ def headlines(folder: Path) -> dict[str, dict]:
         for k in ("rmse", "max_abs_error"):
             if doc.get("validation"):
                 put(f"validation.{k}", doc["validation"][k], runits.get(resp, "-"), "statistic")
-        rs = surrogate.load(sur)
-        solve = analysis.get("solve")
-        if solve in rs.factors:
-            fixed = {f: 0.5 * sum(rs.coding[f]) for f in rs.factors if f != solve}
-            lim = rs.limit(solve, target=analysis["target"], side=analysis.get("side", "upper"), at=fixed)
-            key = f"nominal_limit[{', '.join(f'{f}={v:g}' for f, v in fixed.items())}]"
-            put(key + ".value", float(np.ravel(lim.value)[0]), units.get(solve, "-"), "limit")
-            put(key + ".status", str(np.ravel(lim.status)[0]), "-", "status")
+        put_centre_limit(surrogate.load(sur), "nominal_limit", "limit")
 
     lc = folder / "limit_check.csv"
     if lc.exists():
