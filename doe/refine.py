@@ -57,9 +57,16 @@ CHECK_XTOL = 0.05
 #: the resolution at which an infeasible band before the first crossing is seen
 CHECK_SCAN = 5
 #: refinement rounds run on the surrogate's own uncertainty until the largest relative gap
-#: between its nominal and conservative limit is at most this fraction of ``tolerance``;
+#: between its nominal and conservative limit, or the largest relative change of its limits
+#: on the check grid since the previous round, is at most this fraction of ``tolerance``;
 #: then the simulator checks the grid
 UNCERTAINTY_FRACTION = 0.5
+
+#: the surrogate's hyperparameters are re-optimised (warm-started at the last ones) when the
+#: training runs have grown by this factor since they were last optimised; in the rounds
+#: between, the new runs only condition the surrogate on its kept hyperparameters, which is
+#: cheap and keeps a round's accuracy from jumping with a new optimum of the likelihood
+REOPTIMISE_GROWTH = 1.5
 
 #: kind used when ``[refine] kind`` is left out and the surrogate package offers it
 PREFERRED_KIND = "gp"
@@ -157,7 +164,9 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     training : DataFrame
         Finished runs to start from: every factor (natural units) and the response.
     fit : callable
-        ``fit(table) -> surrogate`` with ``limit(..., confidence=)``.
+        ``fit(table, **options) -> surrogate`` with ``limit(..., confidence=)`` and
+        ``refit_options``; ``options`` are those ``refit_options`` gave (kept or
+        warm-started hyperparameters, see :data:`REOPTIMISE_GROWTH`).
     seen_keys : set of str
         Store keys of the study's runs so far (design, validation), for the
         ``simulations`` column.
@@ -179,7 +188,8 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     cands = candidate_points(others, rf.grid_levels, check) if rf.grid_levels else []
     keys = set(seen_keys)
     names = study.factor_names
-    train = training[names + [an.response]].reset_index(drop=True)
+    columns = names + [an.response] + [c for c in rf.components if c != an.response]
+    train = training[columns].reset_index(drop=True)
     known = dict(known or {})
 
     # coded coordinates of the other factors, for neighbourhoods and spreading
@@ -196,6 +206,7 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     truths: list = []
     rows, preds, refine_runs, rnd, stop, added = [], [], 0, 0, "", 0
     rs = fit(train)
+    optimised_at = len(train)
     while True:
         v, s = surrogate_limits(rs, an, check)
         va, sa = surrogate_limits(rs, an, cands)
@@ -205,7 +216,11 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
         uncertainty = float(max(unc_a.max(initial=0.0), unc_c.max(initial=0.0)))
         full = refine_runs + rf.batch > rf.budget
         check_runs = 0
-        if L is None and (uncertainty <= UNCERTAINTY_FRACTION * rf.tolerance or full or not cands):
+        # settled: the limits on the check grid moved by at most half the tolerance in a round
+        settled = (bool(preds) and len(check) > 0 and float(np.max(relative_errors(v, preds[-1][0])))
+                   <= UNCERTAINTY_FRACTION * rf.tolerance)
+        if L is None and (uncertainty <= UNCERTAINTY_FRACTION * rf.tolerance or settled or full
+                          or not cands):
             # the simulator check, once: warm-started at a surrogate that is already sure of
             # itself, so a bracket of +-tolerance/2 around its limit usually holds
             truths = _check(plan, camp, an, rf, solve, check, v, known)
@@ -277,12 +292,17 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
             if run.status != "done":
                 continue
             r = {f.name: p[f.parameter] for f in study.factors}
-            r[an.response] = float(run.responses[an.response])
+            for c in columns[len(names):]:
+                r[c] = float(run.responses.get(c, math.nan))
             new_rows.append(r)
         if new_rows:
-            train = pd.concat([train, pd.DataFrame(new_rows)[names + [an.response]]],
-                              ignore_index=True)
-        rs = fit(train)
+            train = pd.concat([train, pd.DataFrame(new_rows)[columns]], ignore_index=True)
+        # once the simulator has checked the limits, the hyperparameters stay: later rounds only
+        # add runs, so the checked accuracy cannot jump with a new optimum of the likelihood
+        reoptimise = L is None and len(train) >= REOPTIMISE_GROWTH * optimised_at
+        rs = fit(train, **rs.refit_options(optimize=reoptimise))
+        if reoptimise:
+            optimised_at = len(train)
         rnd += 1
 
     if L is None:  # stopped for want of new runs before the check was due
@@ -382,13 +402,14 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
     out = Path(out)
     study, an, rf = plan.study, plan.study.analysis, plan.study.refine
     names = study.factor_names
-    parts = [design_done[names + [an.response]]]
+    columns = names + [an.response] + list(rf.components)
+    parts = [design_done[columns]]
     if validation_done is not None and len(validation_done):
-        parts.append(validation_done[names + [an.response]])
+        parts.append(validation_done[columns])
     training = pd.concat(parts, ignore_index=True)
 
-    def fit(table):
-        return fit_kind(rf.kind, table, names, an.response, **fit_kw)
+    def fit(table, **options):
+        return fit_kind(rf.kind, table, names, an.response, **fit_kw, **{**rf.fit_options(), **options})
 
     res = refine(plan, camp, training, fit, seen_keys, known=known)
     files = []

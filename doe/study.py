@@ -156,9 +156,16 @@ class Refine:
         Levels per other factor when ``grid`` is a level grid; None for an
         explicit list of points.
     kind : str
-        Surrogate kind refined (``surrogate.fit(..., kind=kind)``).
+        Surrogate kind refined (``surrogate.fit(..., kind=kind)``). Default:
+        ``"maximum"`` when the model declares the response the largest of
+        components the study records (``Model.maxima``), else ``"gp"``.
     confidence : float
         Level of the conservative limit (``rs.limit(..., confidence=)``).
+    components : tuple of str
+        For ``kind = "maximum"``: the component responses (recorded responses);
+        default: the model's declaration.
+    component_kind : str
+        For ``kind = "maximum"``: the kind fitted to each component (``"gp"``).
     """
 
     tolerance: float = 0.01
@@ -168,6 +175,14 @@ class Refine:
     grid_levels: tuple[int, ...] | None = None
     kind: str = "quadratic"
     confidence: float = 0.95
+    components: tuple[str, ...] = ()
+    component_kind: str = "gp"
+
+    def fit_options(self) -> dict:
+        """The options ``surrogate.fit`` takes for :attr:`kind` (the maximum's components)."""
+        if self.kind != "maximum":
+            return {}
+        return {"components": list(self.components), "component_kind": self.component_kind}
 
 
 @dataclass(frozen=True)
@@ -254,6 +269,11 @@ class Study:
             d.pop("refine")  # a study without [refine] hashes as before the table existed
         else:
             d["refine"]["grid"] = [dict(p) for p in self.refine.grid]
+            if self.refine.kind != "maximum":  # hashed as before the keys existed
+                d["refine"].pop("components")
+                d["refine"].pop("component_kind")
+            else:
+                d["refine"]["components"] = list(self.refine.components)
         return d
 
     def hash(self, fingerprint: str = "") -> str:
@@ -476,7 +496,8 @@ def load_study(path, backend=None) -> Study:
                           fit=fit, traces=traces, side=side, tune=tune, model=model_order,
                           surrogate=surrogate_kind),
         execution=execution,
-        refine=_refine(path, top, factors, solve, fit),
+        refine=_refine(path, top, factors, solve, fit, backend=backend, response=response,
+                       recorded=listed),
     )
 
 
@@ -693,12 +714,14 @@ def _limit_checks(an: _Table, factors: list[Factor], solve: str | None,
 
 
 def _refine(path: Path, top: _Table, factors: list[Factor], solve: str | None,
-            fit: bool) -> Refine | None:
+            fit: bool, backend=None, response: str | None = None,
+            recorded: tuple = ()) -> Refine | None:
     """The ``[refine]`` table, or None when the study has none."""
     if "refine" not in top.data:
         return None
     t = _Table(path, "refine", top.data["refine"],
-               ("tolerance", "budget", "batch", "grid", "kind", "confidence"))
+               ("tolerance", "budget", "batch", "grid", "kind", "confidence", "components",
+                "component_kind"))
     if solve is None:
         raise StudyError(path, "refine", "refinement needs [analysis] solve (the factor whose "
                                          "limit is refined)")
@@ -716,7 +739,32 @@ def _refine(path: Path, top: _Table, factors: list[Factor], solve: str | None,
     from doe.refine import available_kinds, default_kind
 
     kinds = available_kinds()
-    kind = t.choice("kind", kinds, default_kind())
+    declared = tuple((getattr(backend, "maxima", None) or {}).get(response, ()))
+    # the model's declared components, when the study records every one of them
+    auto = declared if declared and all(c in recorded for c in declared) else ()
+    default = "maximum" if auto and "maximum" in kinds else default_kind()
+    kind = t.choice("kind", kinds, default)
+    components: tuple = ()
+    component_kind = "gp"
+    if kind == "maximum":
+        raw_c = t.data.get("components", list(declared))
+        if (not isinstance(raw_c, list) or len(raw_c) < 2
+                or not all(isinstance(c, str) for c in raw_c)):
+            raise t.error("components", "kind = \"maximum\" needs at least two component responses "
+                                        f"whose maximum {response!r} is, found {raw_c!r}")
+        unrecorded = [c for c in raw_c if c not in recorded]
+        if unrecorded:
+            raise t.error("components", f"{unrecorded[0]!r} is not a recorded response; add "
+                                        f"[[responses]] name = {unrecorded[0]!r} (recorded: "
+                                        f"{', '.join(recorded)})")
+        if response in raw_c or len(set(raw_c)) != len(raw_c):
+            raise t.error("components", f"components must be distinct responses other than "
+                                        f"{response!r}, found {raw_c!r}")
+        components = tuple(raw_c)
+        component_kind = t.choice("component_kind", tuple(k for k in kinds if k != "maximum"), "gp")
+    elif "components" in t.data or "component_kind" in t.data:
+        key = "components" if "components" in t.data else "component_kind"
+        raise t.error(key, f"only kind = \"maximum\" takes {key} (kind is {kind!r})")
     others = [f for f in factors if f.name != solve]
     if not others:
         raise StudyError(path, "refine", "refinement needs at least one factor besides "
@@ -742,4 +790,5 @@ def _refine(path: Path, top: _Table, factors: list[Factor], solve: str | None,
     else:
         raise bad
     return Refine(tolerance=tolerance, budget=budget, batch=batch, grid=grid,
-                  grid_levels=levels, kind=kind, confidence=confidence)
+                  grid_levels=levels, kind=kind, confidence=confidence,
+                  components=components, component_kind=component_kind)

@@ -51,7 +51,7 @@ MODEL_DIR = Path(__file__).parent / "models" / "cable_lift_hobm"
 MODEL_XML = MODEL_DIR / "cable_lift_hobm.xml"
 #: bump when the simulation or the response definitions change: it is part of
 #: every run's key in the result store
-VERSION = "1"
+VERSION = "2"  # 2: the phase peaks peak_effort_accelerating / _braking
 #: runs simulated per Batch call (bounds the recorded arrays' memory:
 #: 256 runs x 4000 steps x 11 sensors x 8 B = 90 MB)
 CHUNK = 256
@@ -115,6 +115,8 @@ RESPONSES = {
     "peak_effort_motion": "N",
     "peak_effort_after_stop": "N",
     "peak_effort_horizontal": "N",
+    "peak_effort_accelerating": "N",
+    "peak_effort_braking": "N",
 }
 #: columns of a trace, with units (documented in the README)
 TRACE_COLUMNS = {
@@ -290,7 +292,17 @@ class CableLiftBackend(Model):
     * ``peak_effort``: max |F(t)| over the whole cycle;
     * ``peak_effort_motion``: max |F| while the payload moves (t <= stop time);
     * ``peak_effort_after_stop``: max |F| during the dwell (t > stop time);
-    * ``peak_effort_horizontal``: max of the horizontal part sqrt(Fx^2 + Fy^2).
+    * ``peak_effort_horizontal``: max of the horizontal part sqrt(Fx^2 + Fy^2);
+    * ``peak_effort_accelerating``: max |F| while the payload speeds up
+      (t <= the end of the acceleration phase);
+    * ``peak_effort_braking``: max |F| from there to the stop (the cruise, if the
+      profile reaches it, and the deceleration).
+
+    The three phases partition the cycle, so ``peak_effort`` is exactly the
+    largest of ``peak_effort_accelerating``, ``peak_effort_braking`` and
+    ``peak_effort_after_stop`` (declared in :attr:`maxima`): each phase's peak is a
+    smooth function of the factors where the overall peak has a ridge (the two
+    mechanisms trading places), which a surrogate of the components can follow.
 
     Its trace (``simulate``, ``traces/``) has the columns of :data:`TRACE_COLUMNS`;
     its one event is ``stop_time``, the end of the payload's motion [s].
@@ -305,10 +317,14 @@ class CableLiftBackend(Model):
         "peak_effort_motion": "peak effort during the motion",
         "peak_effort_after_stop": "peak effort after the stop",
         "peak_effort_horizontal": "peak horizontal effort",
+        "peak_effort_accelerating": "peak effort while accelerating",
+        "peak_effort_braking": "peak effort while braking",
         "payload_mass": "payload mass",
     }
     sources = (MODEL_XML,)
     capabilities = frozenset({"simulate", "trace", "export_mjcf", "task", "events"})
+    #: the three phases partition the cycle: the overall peak is the largest phase peak
+    maxima = {"peak_effort": ("peak_effort_accelerating", "peak_effort_braking", "peak_effort_after_stop")}
     #: the paper's Fig. 11: the acceleration keeping the peak effort at or below
     #: 120 N, and the friction tuned for the feasible window and the optimum
     analysis_defaults = AnalysisDefaults(target=120.0, solve="acceleration", side="upper",
@@ -526,11 +542,14 @@ def _simulate(model: mujoco.MjModel, chunk, nthread: int, traces: bool) -> list[
             out.append(_failed("simulation diverged: non-finite state or force"))
             continue
         moving = t[:k] <= move.motion_time + 1e-12
+        accelerating = t[:k] <= move.accel_time + 1e-12
         responses = {
             "peak_effort": float(mag.max()),
             "peak_effort_motion": float(mag[moving].max()),
             "peak_effort_after_stop": float(mag[~moving].max()) if (~moving).any() else math.nan,
             "peak_effort_horizontal": float(np.hypot(f[:, 0], f[:, 1]).max()),
+            "peak_effort_accelerating": float(mag[accelerating].max()),
+            "peak_effort_braking": float(mag[moving & ~accelerating].max()),
         }
         extra: dict[str, Any] = {"stop_time": move.motion_time, "duration": (k - 1) * dt}
         if traces:

@@ -164,6 +164,11 @@ class Model:
     #: ``{"peak_tau_max_hobm": "largest LWR joint torque with the HOBM"}``; a name
     #: not listed is shown with its underscores as spaces
     labels: Mapping[str, str] = {}
+    #: responses that are exactly the largest of other responses the model reports, e.g.
+    #: ``{"peak_effort": ("peak_effort_accelerating", "peak_effort_braking", ...)}``: each
+    #: component is smooth where the maximum has a ridge, so a surrogate may fit the components
+    #: and take their maximum (``surrogate.fit(..., kind="maximum")``, ``[refine]``)
+    maxima: Mapping[str, tuple[str, ...]] = {}
     #: what the model can do, a subset of CAPABILITIES
     capabilities: frozenset[str] = frozenset()
     #: ``[analysis]`` defaults of a study of this model
@@ -371,6 +376,7 @@ class Model:
         return {
             "name": self.name,
             "capabilities": sorted(self.capabilities),
+            **({"maxima": {k: list(v) for k, v in self.maxima.items()}} if self.maxima else {}),
             "analysis_defaults": self.analysis_defaults.to_dict(),
             "report_sections": [s.to_dict() for s in self.report_sections],
             "readmes": list(self.readmes),

@@ -7,7 +7,8 @@
 >>> rs.save("surrogate.json"); surrogate.load("surrogate.json")      # doctest: +SKIP
 
 Kinds (:data:`KINDS`): ``"quadratic"`` (the paper's response surface, default)
-and ``"gp"`` (Gaussian-process kriging), behind one interface, :class:`Surrogate`.
+``"gp"`` (Gaussian-process kriging) and ``"maximum"`` (the largest of surrogates of
+component responses a model declares the response the maximum of), behind one interface, :class:`Surrogate`.
 See ``docs/surrogate.md`` for the JSON format and the inversion statuses
 (:data:`STATUS_TEXT`). Importing this package loads neither statsmodels' plotting,
 scikit-learn, MuJoCo, matplotlib nor ``doe``.
@@ -16,6 +17,7 @@ scikit-learn, MuJoCo, matplotlib nor ``doe``.
 from surrogate._persistence import FORMAT_NAME, FORMAT_VERSION, load
 from surrogate.base import GRID_LEVELS, Question, Surrogate, SurrogateInfo
 from surrogate.gp import GaussianProcessSurrogate
+from surrogate.maximum import MaximumSurrogate
 from surrogate.inversion import STATUS_TEXT, LimitResult, OptimumResult, Query, WindowResult
 from surrogate.kinds import KINDS, fit
 from surrogate.multi import Constraint, Desirability, constrained_limit, desirability, overlay
@@ -31,6 +33,7 @@ __all__ = [
     "ResponseSurface",
     "QuadraticFit",
     "GaussianProcessSurrogate",
+    "MaximumSurrogate",
     "LimitResult",
     "WindowResult",
     "OptimumResult",

@@ -200,6 +200,16 @@ class Surrogate:
         if not self.supports.get(capability, False):
             raise SurrogateError(f"a {self.kind} surrogate does not support {what}")
 
+    def refit_options(self, optimize: bool = True) -> dict:
+        """Fit options that refit this kind on more runs from this fit's hyperparameters.
+
+        ``optimize=False`` keeps them (the new runs only condition the model: cheap,
+        and the accuracy cannot jump with a new optimum); ``True`` starts the
+        optimiser from them (a warm start). Sequential refinement alternates the two.
+        A kind without hyperparameters (the quadratic) returns ``{}``.
+        """
+        return {}
+
     # ----------------------------------------------------------------- inputs
     def _values(self, data, kwargs: dict, names: list[str]) -> dict[str, np.ndarray]:
         """Numeric arrays for ``names`` from a DataFrame/mapping or keywords."""
@@ -642,7 +652,7 @@ class Surrogate:
         """Hook: ``value, predicted, code, bound`` (natural units; code into the status tables)."""
         h, shape, n = self._free_function(k, coded, t, level)
         mirror = -1.0 if side == "lower" else 1.0
-        u, code = inv.first_crossing(lambda v, sl: h(mirror * v, sl), n)
+        u, code = inv.first_crossing(lambda v, sl: h(mirror * v, sl), n, method="bracket")
         u = (mirror * u).reshape(shape)
         code = code.reshape(shape)
         value = self._u_to_natural(u, k)
@@ -859,9 +869,13 @@ class KindSpec:
         Option name -> (default, description), the keywords ``surrogate.fit`` accepts.
     check : callable or None
         ``check(**options)``: raises SurrogateError on a bad option, before the data are read.
+    needs_table : bool
+        The kind's fit also receives the whole table as ``data=`` (a kind built from
+        other columns, such as the maximum of component responses).
     """
 
     cls: type
     fit: Any
     options: Mapping[str, tuple[Any, str]]
     check: Any = None
+    needs_table: bool = False

@@ -46,16 +46,44 @@ OPTIONS = {
     "restarts": (5, "extra optimiser starts of the hyperparameters (log-uniform in their bounds)"),
     "random_state": (0, "seed of the extra starts; fixed, so a fit is deterministic"),
     "nugget": (1e-8, "variance added to the kernel's diagonal (normalised response), for conditioning"),
+    "theta": (None, "log-hyperparameters to start the optimiser from (a warm start: the 'theta' of an "
+                    "earlier fit's model), or to keep when optimize is false; default: the kernel's start"),
+    "optimize": (True, "false: keep theta as given (no optimisation; the GP is only conditioned on the runs)"),
 }
 
 
-def check_options(restarts=5, random_state=0, nugget=1e-8) -> None:
+def check_options(restarts=5, random_state=0, nugget=1e-8, theta=None, optimize=True) -> None:
     if not isinstance(restarts, (int, np.integer)) or isinstance(restarts, bool) or restarts < 0:
         raise SurrogateError(f"restarts must be an integer >= 0, got {restarts!r}")
     if not isinstance(random_state, (int, np.integer)) or isinstance(random_state, bool):
         raise SurrogateError(f"random_state must be an integer, got {random_state!r}")
     if not isinstance(nugget, (int, float)) or not (nugget > 0 and np.isfinite(nugget)):
         raise SurrogateError(f"nugget must be a positive number, got {nugget!r}")
+    if not isinstance(optimize, (bool, np.bool_)):
+        raise SurrogateError(f"optimize must be true or false, got {optimize!r}")
+    if theta is None:
+        if not optimize:
+            raise SurrogateError("optimize = false needs theta (the hyperparameters to keep)")
+        return
+    try:
+        t = np.asarray(theta, dtype=float)
+    except (TypeError, ValueError):
+        raise SurrogateError(f"theta must be a list of numbers, got {theta!r}") from None
+    if t.ndim != 1 or not np.all(np.isfinite(t)):
+        raise SurrogateError(f"theta must be a flat list of finite numbers, got {theta!r}")
+
+
+def _start_theta(theta, k: int) -> np.ndarray | None:
+    """``theta`` checked against ``k`` factors and clipped into the kernel's bounds."""
+    if theta is None:
+        return None
+    t = np.asarray(theta, dtype=float)
+    if t.shape != (1 + k,):
+        raise SurrogateError(f"theta needs {1 + k} values (log signal variance, then one log length "
+                             f"scale per factor), got {len(t)}")
+    lows = np.log([_CONSTANT_BOUNDS[0]] + [_LENGTH_BOUNDS[0]] * k)
+    highs = np.log([_CONSTANT_BOUNDS[1]] + [_LENGTH_BOUNDS[1]] * k)
+    return np.clip(t, lows, highs)
 
 
 def _kernel(n_factors: int):
@@ -110,23 +138,37 @@ class GPFit:
 
 
 def fit_gp(td: TrainingData, *, restarts: int = 5, random_state: int = 0, nugget: float = 1e-8,
+           theta=None, optimize: bool = True,
            study_hash: str | None = None, question: Question | None = None) -> "GaussianProcessSurrogate":
-    """Fit the GP kind (see the module docstring); ``surrogate.fit(..., kind="gp")`` calls it."""
+    """Fit the GP kind (see the module docstring); ``surrogate.fit(..., kind="gp")`` calls it.
+
+    ``theta`` starts the optimiser at an earlier fit's log-hyperparameters (a warm
+    start, plus ``restarts`` random starts); with ``optimize=False`` the GP keeps
+    ``theta`` and is only conditioned on the runs (one Cholesky factorisation):
+    what sequential refinement uses between hyperparameter updates.
+    """
     import sklearn
     from sklearn.exceptions import ConvergenceWarning
     from sklearn.gaussian_process import GaussianProcessRegressor
 
-    check_options(restarts, random_state, nugget)
+    check_options(restarts, random_state, nugget, theta, optimize)
     k = len(td.factors)
     if len(td.y) < 2:
         raise SurrogateError(f"{len(td.y)} complete runs cannot fit a Gaussian process; need at least 2")
     X, y = np.ascontiguousarray(td.coded, dtype=float), np.asarray(td.y, dtype=float)
+    start = _start_theta(theta, k)
+    kernel = _kernel(k) if start is None else _kernel(k).clone_with_theta(start)
     notes = []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ConvergenceWarning)
-        gpr = GaussianProcessRegressor(kernel=_kernel(k), alpha=float(nugget), normalize_y=True,
-                                       n_restarts_optimizer=int(restarts),
-                                       random_state=int(random_state)).fit(X, y)
+        if optimize:
+            gpr = GaussianProcessRegressor(kernel=kernel, alpha=float(nugget), normalize_y=True,
+                                           n_restarts_optimizer=int(restarts),
+                                           random_state=int(random_state)).fit(X, y)
+        else:
+            gpr = _regressor(start, X, y, float(nugget))
+            restarts = 0
+            notes.append("hyperparameters kept as given (not optimised on these runs)")
     for w in caught:
         if issubclass(w.category, ConvergenceWarning):
             notes.append(str(w.message).split("\n")[0])
@@ -187,6 +229,12 @@ class GaussianProcessSurrogate(Surrogate):
             m = self.model
             self._gpr = _regressor(m.theta, m.X, m.y, m.nugget)
         return self._gpr
+
+    def refit_options(self, optimize: bool = True) -> dict:
+        """``theta`` of this fit as a warm start (``optimize``, no random restarts) or kept as is."""
+        m = self.model
+        opts = {"theta": m.theta.tolist(), "nugget": m.nugget, "random_state": m.random_state}
+        return {**opts, "restarts": 0} if optimize else {**opts, "optimize": False}
 
     @property
     def length_scales(self) -> dict[str, float]:

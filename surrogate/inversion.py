@@ -338,7 +338,40 @@ def _chunks(n: int, grid: int):
         yield slice(start, min(n, start + step))
 
 
-def first_crossing(h, n: int, grid_n: int = SCAN_GRID, bisections: int = _BISECTIONS):
+def _polish(h, sl: slice, found: np.ndarray, lo_u: np.ndarray, hi_u: np.ndarray) -> np.ndarray:
+    """The crossing inside each bracketing cell by SciPy's Chandrupatla root finder.
+
+    Converges in a handful of evaluations where bisection takes 44; the value
+    returned is the bracket's feasible end (``h <= 0``), so a limit is never on
+    the infeasible side of the crossing, and a cell whose low end is a root
+    (SciPy calls that bracket invalid) returns that end.
+    """
+    from scipy.optimize import elementwise
+
+    rows = np.arange(sl.start, sl.stop)[found]
+    a, b = lo_u[found], hi_u[found]
+
+    def f(u, idx):
+        return h(u, idx.astype(np.intp))
+
+    res = elementwise.find_root(f, (a, b), args=(rows.astype(float),),
+                                tolerances={"xatol": _POLISH_XATOL, "xrtol": 0.0})
+    xl, xr = res.bracket
+    fl, fr = res.f_bracket
+    x = np.where(res.f_x <= 0.0, res.x, np.where(fl <= 0.0, xl, np.where(fr <= 0.0, xr, a)))
+    # an invalid bracket (h(a) == 0) or no convergence: keep the cell's feasible low end
+    x = np.where((res.status == 0) & np.isfinite(x), x, a)
+    out = lo_u.copy()
+    out[found] = np.clip(x, a, b)
+    return out
+
+
+#: absolute tolerance (coded units) of the crossing polished by :func:`_polish`
+_POLISH_XATOL = 1e-12
+
+
+def first_crossing(h, n: int, grid_n: int = SCAN_GRID, bisections: int = _BISECTIONS,
+                   method: str = "bisect"):
     """First crossing of ``h(u) <= 0`` from ``u = -1`` for ``n`` query points, by scan and bisection.
 
     Parameters
@@ -350,6 +383,11 @@ def first_crossing(h, n: int, grid_n: int = SCAN_GRID, bisections: int = _BISECT
         Number of query points.
     grid_n : int
         Scan points over [-1, 1].
+    method : {"bisect", "bracket"}
+        How the bracketing cell is refined: ``bisections`` halvings, or SciPy's
+        Chandrupatla root finder (:func:`scipy.optimize.elementwise.find_root`)
+        to 1e-12 coded, which needs far fewer evaluations of a costly ``h``
+        (a GP's prediction).
 
     Returns
     -------
@@ -374,11 +412,14 @@ def first_crossing(h, n: int, grid_n: int = SCAN_GRID, bisections: int = _BISECT
         j = np.clip(first_bad, 1, grid_n - 1)
         lo_u = np.where(found, grid[j - 1], 0.0)
         hi_u = np.where(found, grid[j], 0.0)
-        for _ in range(bisections):
-            mid = 0.5 * (lo_u + hi_u)
-            feas = h(np.where(found, mid, 0.0), sl) <= 0.0
-            lo_u = np.where(found & feas, mid, lo_u)
-            hi_u = np.where(found & ~feas, mid, hi_u)
+        if method == "bracket" and found.any():
+            lo_u = _polish(h, sl, found, lo_u, hi_u)
+        else:
+            for _ in range(bisections):
+                mid = 0.5 * (lo_u + hi_u)
+                feas = h(np.where(found, mid, 0.0), sl) <= 0.0
+                lo_u = np.where(found & feas, mid, lo_u)
+                hi_u = np.where(found & ~feas, mid, hi_u)
         u_out[sl] = np.where(lo_ok, np.where(found, lo_u, 1.0), np.nan)
         code[sl] = np.where(lo_ok, np.where(found, np.where(ok[:, -1], 2, 0), 1),
                             np.where(ok.any(axis=1), 4, 3))

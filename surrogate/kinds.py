@@ -10,7 +10,7 @@ from collections.abc import Mapping, Sequence
 
 import pandas as pd
 
-from surrogate import _fit, gp
+from surrogate import _fit, gp, maximum
 from surrogate._data import check_names, training_data
 from surrogate.base import KindSpec, Question, Surrogate, make_question
 from surrogate.errors import SurrogateError
@@ -19,6 +19,7 @@ from surrogate.errors import SurrogateError
 KINDS: dict[str, KindSpec] = {
     "quadratic": _fit.KIND,  # the paper's second-order response surface (closed-form inversion)
     "gp": gp.KIND,  # Gaussian-process (kriging) interpolator, Matérn 5/2 with ARD (scikit-learn)
+    "maximum": maximum.KIND,  # the largest of surrogates of component responses (a declared maximum)
 }
 
 
@@ -58,7 +59,8 @@ def fit(
     response : str
         Column name of the response.
     kind : str
-        A key of :data:`KINDS`: ``"quadratic"`` (default, the paper's) or ``"gp"``.
+        A key of :data:`KINDS`: ``"quadratic"`` (default, the paper's), ``"gp"``, or
+        ``"maximum"`` (the largest of surrogates of component responses).
     coding : mapping of str to (float, float), optional
         Factor -> (low, high) natural values mapped to coded -1 / +1 (the study's
         factor ranges, and the design range the inversions search). Default:
@@ -87,7 +89,9 @@ def fit(
         FO + TWI), ``block`` (a column of block labels: a categorical fixed
         effect, no squares or interactions of its own; see
         :meth:`~surrogate.surface.ResponseSurface.at_block`).
-        GP: see :mod:`surrogate.gp`.
+        GP: see :mod:`surrogate.gp`. Maximum: ``components`` (the columns whose
+        maximum the response is), ``component_kind`` ("gp"), ``component_options``;
+        see :mod:`surrogate.maximum`.
 
     Returns
     -------
@@ -108,7 +112,11 @@ def fit(
                        block=block)
     q = make_question(td.factors, td.response, td.response_unit, question,
                       target=target, side=side, solve=solve)
+    if spec.needs_table:
+        options["data"] = data
     return spec.fit(td, study_hash=study_hash, question=q, **options)
 
+
+maximum.bind(KINDS, fit)  # the maximum kind fits its components with the other kinds
 
 __all__ = ["KINDS", "fit", "kind_of"]
