@@ -68,7 +68,9 @@ class RefineBackend:
         "delay": Parameter("delay", 0.0, "s", "wall time per run (tests)", low=0.0),
         "fail_above": Parameter("fail_above", math.inf, "m/s^2", "runs above fail", low=0.0),
     }
-    responses = {"peak_effort": "N"}
+    responses = {"peak_effort": "N", "effort_accel": "N", "effort_brake": "N"}
+    #: max2's two mechanisms (NaN for dip, which is no maximum: a study of it must not record them)
+    maxima = {"peak_effort": ("effort_accel", "effort_brake")}
 
     def prepare(self, fixed):
         p = {k: v.default for k, v in self.parameters.items()}
@@ -80,7 +82,7 @@ class RefineBackend:
 
     def fingerprint(self, prepared):
         blob = json.dumps({k: repr(v) for k, v in sorted(prepared.items())})
-        return hashlib.sha256(("refine-fake-v1" + blob).encode()).hexdigest()
+        return hashlib.sha256(("refine-fake-v2" + blob).encode()).hexdigest()
 
     def run_batch(self, prepared, points, nthread=1, traces=False):
         out = []
@@ -91,11 +93,14 @@ class RefineBackend:
                 time.sleep(q["delay"])
             a = q["acceleration"]
             if a > q["fail_above"]:
-                out.append(RunOutcome("failed", {"peak_effort": math.nan}, "diverged", 10))
+                out.append(RunOutcome("failed", {r: math.nan for r in self.responses}, "diverged", 10))
                 continue
             if q["mirror"]:
                 a = A_LO + A_HI - a
             fn = dip if q["shape"] == "dip" else max2
-            out.append(RunOutcome("done", {"peak_effort": fn(q["friction"], q["payload_mass"], a)},
-                                  "", 10, {}))
+            f, m = q["friction"], q["payload_mass"]
+            parts = ((mech_accel(f, m, a), mech_brake(f, m, a)) if q["shape"] == "max2"
+                     else (math.nan, math.nan))
+            out.append(RunOutcome("done", {"peak_effort": fn(f, m, a), "effort_accel": parts[0],
+                                           "effort_brake": parts[1]}, "", 10, {}))
         return out

@@ -143,3 +143,43 @@ def test_grid_defaults_and_explicit_points(tmp_path):
     # a study without [refine] hashes as before the table existed
     plain = load_study(_max2(tmp_path, tail=""))
     assert plain.refine is None and "refine" not in plain.to_dict()
+
+
+def test_components_reach_the_tolerance_off_the_grid_too(tmp_path):
+    """The model declares peak_effort the larger of its two mechanisms: recording them makes
+    refinement fit each smooth mechanism ([refine] kind defaults to "maximum")."""
+    text = study_text(shape="max2", friction_high=30.0, validation=10, tail=REFINE)
+    text = text.replace('[[responses]]\nname = "peak_effort"\n',
+                        '[[responses]]\nname = "peak_effort"\n\n[[responses]]\nname = "effort_accel"\n'
+                        '\n[[responses]]\nname = "effort_brake"\n')
+    p = tmp_path / "m.toml"
+    p.write_text(text)
+    assert load_study(p).refine.kind == "maximum"
+    assert load_study(p).refine.components == ("effort_accel", "effort_brake")
+    s = run_study(p, out=tmp_path / "m", workers=2)
+    rounds = pd.read_csv(tmp_path / "m" / "refine.csv")
+    assert rounds.stop.iloc[-1] == "tolerance"
+    limits = pd.read_csv(tmp_path / "m" / "limits.csv")
+    exact = np.array([max2_limit(f, m) for f, m in zip(limits.friction, limits.mass)])
+    assert limits.simulator_limit.to_numpy() == pytest.approx(exact, abs=1e-6)
+    assert limits.confirmed.all() and (limits.rel_error <= 0.01).all()
+    # off the grid too, and tighter than the direct GP's 2 % (test above); the direct GP's
+    # cost for the same tolerance is measured by benchmarks/bench_limit_accuracy.py
+    f, m = np.meshgrid(np.linspace(6.0, 29.0, 6), np.linspace(25.5, 34.5, 6))
+    got = np.asarray(s.surrogate.limit("acceleration", target=120.0, friction=f, mass=m).value)
+    want = np.vectorize(max2_limit)(f, m)
+    assert np.max(np.abs(got - want) / want) < 0.01
+    assert s.surrogate.kind == "maximum" and s.surrogate.component_names == ["effort_accel", "effort_brake"]
+
+
+@pytest.mark.parametrize("tail, words", [
+    ('kind = "maximum"\ncomponents = ["effort_accel", "effort_brake"]', ["[refine.components]", "'effort_accel'",
+                                                                         "not a recorded response"]),
+    ('kind = "gp"\ncomponents = ["effort_accel", "effort_brake"]', ["[refine.components]", "only kind"]),
+    ('kind = "maximum"\ncomponents = ["peak_effort"]', ["[refine.components]", "at least two"]),
+])
+def test_component_mistakes_are_one_line_errors(tmp_path, capsys, tail, words):
+    study = _max2(tmp_path, tail="\n[refine]\n" + tail + "\n")
+    assert main(["design", str(study)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and all(w in err for w in words), err
