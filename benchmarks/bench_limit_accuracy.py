@@ -20,7 +20,9 @@ the simulations as a ratio of the baseline's. Target: max error <= 1 % with
 fewer simulations than the baseline.
 
 The Gaussian-process kind is ``surrogate``'s ``gp`` kind (scikit-learn,
-Matérn 5/2, ARD), fitted through ``surrogate.fit(..., kind="gp")``.
+Matérn 5/2, ARD), fitted through ``surrogate.fit(..., kind="gp")``; the
+``maximum`` kind fits one such GP to each phase peak the model declares
+``peak_effort`` the largest of (the shipped study's default ``[refine]`` kind).
 
 Run: ``python benchmarks/bench_limit_accuracy.py [--budget N] [--batch N]``
 """
@@ -60,12 +62,14 @@ def _runs(folder: Path) -> int:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--budget", type=int, default=120)
+    ap.add_argument("--budget", type=int, default=160, help="[refine] budget (the shipped study's: 160)")
     ap.add_argument("--batch", type=int, default=8)
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--tolerance", type=float, default=TOL,
                     help="[refine] tolerance (the 7 x 7 grid is always judged at 1 %%)")
-    ap.add_argument("--kinds", default="quadratic,gp", help="kinds to compare (comma-separated)")
+    ap.add_argument("--kinds", default="quadratic,gp,maximum",
+                    help="kinds to compare (comma-separated; maximum = the largest of GPs of the "
+                         "phase peaks the model declares peak_effort the maximum of)")
     ap.add_argument("--truth", default=None,
                     help="folder of a store to keep the baseline's runs in (reused when it holds "
                          "them: the baseline's simulations are then read, not run again)")

@@ -2,7 +2,8 @@
 
 The paper's quadratic on a 15-point CCD cannot follow a response that is the
 larger of two smooth mechanisms. Refinement fits a more flexible kind
-(``[refine] kind``) and adds simulations where its limit is least certain,
+(``[refine] kind``: by default the maximum of GPs of the mechanisms, when the
+model declares the response their maximum) and adds simulations where its limit is least certain,
 until the limit agrees with the simulator's own to ``tolerance`` on a grid of
 the other factors it never trained on, or ``budget`` runs are spent.
 
@@ -23,8 +24,14 @@ Two grids of the other factors are used, and kept apart:
 Each round (all deterministic: the same study gives the same numbers on any
 worker count, and a rerun after ``kill -9`` replays the stored runs):
 
-1. fit ``kind`` on the training runs (design, validation and earlier rounds);
-2. compare its limit with the simulator's on the check grid: the maximum and
+1. fit ``kind`` on the training runs (design, validation and earlier rounds); a
+   GP keeps its hyperparameters from round to round (the new runs only condition
+   it) and re-optimises them, warm-started, when the runs have grown by
+   :data:`REOPTIMISE_GROWTH`, never after the simulator's check;
+2. once the surrogate is sure of itself (its nominal and conservative limits, or
+   its limits from one round to the next, differ by at most half the tolerance),
+   find the simulator's limits on the check grid (once); then compare its limit
+   with the simulator's on the check grid: the maximum and
    median relative error, points above the tolerance, status mismatches (one
    row of ``refine.csv``); stop at the tolerance, or when the next batch would
    pass the budget;

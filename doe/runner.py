@@ -729,6 +729,9 @@ def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_h
     if an.surrogate == "quadratic":
         rs = surrogate.fit(done, names, an.response, model=an.model, **common,
                            **({"block": "block"} if "block" in done.columns else {}))
+    elif an.surrogate == "maximum":  # the components the model declares (checked at load)
+        rs = surrogate.fit(done, names, an.response, kind="maximum",
+                           components=list(plan.backend.maxima[an.response]), **common)
     else:
         rs = surrogate.fit(done, names, an.response, kind=an.surrogate, **common)
     if validation is not None:

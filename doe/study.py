@@ -484,6 +484,14 @@ def load_study(path, backend=None) -> Study:
     response = check_against_model(path, backend, factors, fixed, sections, responses, response)
 
     listed = tuple(responses) or (response,)
+    if surrogate_kind == "maximum":
+        declared = tuple((getattr(backend, "maxima", None) or {}).get(response, ()))
+        if not declared or not all(c in listed for c in declared):
+            why = (f"the model declares {response!r} the largest of {', '.join(declared)}: record "
+                   f"each as a [[responses]] entry" if declared else
+                   f"the model declares no components of {response!r}")
+            raise an.error("surrogate", f"surrogate = \"maximum\" needs the components of the "
+                                        f"response; {why}")
     constraints = _constraints(path, top.data.get("constraints", []), listed)
     desirability = _desirability(path, top.data.get("desirability", []), listed)
     return Study(

@@ -22,7 +22,13 @@ def add_parser(sub, name: str) -> None:
                    help="factor ranges mapped to coded -1/+1, e.g. friction=0:10,mass=10:50 "
                         "(default: each factor's min and max in the table)")
     p.add_argument("--kind", default="quadratic",
-                   help="surrogate kind: quadratic (default, the paper's) or gp (Gaussian process)")
+                   help="surrogate kind: quadratic (default, the paper's), gp (Gaussian process) or "
+                        "maximum (the largest of surrogates of --components)")
+    p.add_argument("--components", default=None,
+                   help="--kind maximum: comma-separated component columns whose maximum the response is, "
+                        "e.g. peak_effort_accelerating,peak_effort_braking,peak_effort_after_stop")
+    p.add_argument("--component-kind", default="gp",
+                   help="--kind maximum: the kind fitted to each component (default gp)")
     p.add_argument("--transform", choices=("log", "boxcox"), default=None,
                    help="response transform (quadratic only)")
     p.add_argument("--reduce", action="store_true",
@@ -108,6 +114,14 @@ def run(args: argparse.Namespace) -> int:
                    **({"model": args.model} if args.model != "quadratic" else {}),
                    **({"block": args.block} if args.block is not None else {}),
                    **({"collapse_replicates": False} if args.keep_replicates else {})}
+    if args.kind == "maximum":
+        if not args.components:
+            raise SurrogateError("--kind maximum needs --components (the columns whose maximum "
+                                 f"{args.response!r} is)")
+        options = {"components": [c.strip() for c in args.components.split(",") if c.strip()],
+                   "component_kind": args.component_kind}
+    elif args.components:
+        raise SurrogateError(f"--components is for --kind maximum, not --kind {args.kind}")
     rs = surrogate.fit(table, factors, args.response, kind=args.kind, coding=parse_coding(args.coding),
                        response_unit=args.response_unit, target=args.target, side=args.side,
                        solve=args.solve, **options)

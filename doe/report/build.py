@@ -202,9 +202,11 @@ def summary(sf: StudyFolder, units: dict) -> str:
             if sf.refined is not None:
                 items.append(methods_table(sf, r, target, units))
         if r.tune and np.isfinite(target):
+            # the headline surrogate's answers (the refined one with [refine]); only its limit is
+            # checked against the simulator, and the sentence says so
             ofix = {f: nominal[f] for f in rs.factors if f != r.tune}
-            opt = rs.optimum(r.tune, at=ofix)
-            win = rs.window(r.tune, target=target, at=ofix)
+            opt = head.optimum(r.tune, at=ofix)
+            win = head.window(r.tune, target=target, at=ofix)
             ivs = fs._intervals(win)
             wtxt = (" and ".join(f"{prose(a)} to {prose(b)}{_u(units, r.tune)}" for a, b in ivs)
                     if ivs else f"none ({esc(str(_scalar(win.reason)))})")
@@ -213,8 +215,9 @@ def summary(sf: StudyFolder, units: dict) -> str:
                 f"{', '.join(_q(f, v, units) for f, v in ofix.items())}: "
                 f'<b><span id="summary-best">{prose(float(_scalar(opt.value)))}</span>{_u(units, r.tune)}</b> (predicted '
                 f"{prose(float(_scalar(opt.predicted)))}{_u(units, rs.response)}, {esc(str(_scalar(opt.status)))}); "
-                f"{_words(r.tune)} keeping it at or below {prose(target)}{_u(units, rs.response)}: {wtxt}.")
-            items.append(window_range_sentence(rs, r, target, units))
+                f"{_words(r.tune)} keeping it at or below {prose(target)}{_u(units, rs.response)}: {wtxt}"
+                f" ({what}; the simulator checked its limits, not this optimum and window).")
+            items.append(window_range_sentence(head, r, target, units))
         items.append(trust_sentence(sf, units))
     if sf.has_traces and sf.results is not None:
         items.append(oscillation_sentence(sf, units))

@@ -65,7 +65,10 @@ def test_no_dwell_without_an_after_stop_response_is_fine(study_file, tmp_path):
     from doe.study import load_study
 
     study = study_file(("dwell = 3.0", "dwell = 0.0"), ('[[responses]]\nname = "peak_effort_after_stop"\n', ""))
-    assert load_study(study).responses == ("peak_effort", "peak_effort_motion", "peak_effort_horizontal")
+    assert load_study(study).responses == ("peak_effort", "peak_effort_motion", "peak_effort_horizontal",
+                                           "peak_effort_accelerating", "peak_effort_braking")
+    # without the after-stop peak the declared maximum is incomplete: refinement fits the peak itself
+    assert load_study(study).refine.kind == "gp"
 
 
 def test_a_factor_that_fixed_values_override_is_refused(study_file, refused, tmp_path):
