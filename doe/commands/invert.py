@@ -27,7 +27,9 @@ def add_parser(sub, name: str) -> None:
     p = sub.add_parser(name, help=_HELP[name], description=_HELP[name][:1].upper() + _HELP[name][1:] +
                        ", within the factor's design range, from a saved surrogate (JSON). Give a "
                        "--set value as a list v1,v2,... or a range lo:hi:n for a table over the grid.")
-    p.add_argument("surrogate", type=Path, help="surrogate file written by doe fit --out or doe run")
+    p.add_argument("surrogate", type=Path,
+                   help="surrogate file written by doe fit --out or doe run, or a doe run folder "
+                        "(its surrogate.json: the refined surrogate when the study has [refine])")
     p.add_argument("--solve", default=None,
                    help="factor to solve for (default: the question stored in the surrogate)")
     if name != "optimum":
@@ -71,7 +73,10 @@ def run(args: argparse.Namespace) -> int:
     import surrogate
     from surrogate.errors import SurrogateError
 
-    rs = surrogate.load(args.surrogate)
+    path = args.surrogate
+    if path.is_dir() and (path / "surrogate.json").is_file():
+        path = path / "surrogate.json"
+    rs = surrogate.load(path)
     values, is_grid = parse_grid(args.set)
     q = rs.question
     if args.solve is None:
