@@ -180,11 +180,6 @@ class RunSummary:
 #: the workspace maps drawn from the analysis (by doe.pipeline), keyed as ``workspace.json``
 MAP_FILES = tuple(f"workspace/{n}.{e}" for n in ("workspace_top", "workspace_side") for e in ("png", "svg"))
 
-#: phases of ``timings.json`` whose wall time is simulation (``simulation_seconds``):
-#: the design and validation runs, the limit checks' root finding and the refinement's runs
-SIMULATION_PHASES = ("simulate", "limit_check", "refine")
-
-
 @dataclass
 class Timings:
     """The content of ``timings.json`` as it grows: seconds per phase, counts, notes.
@@ -198,24 +193,29 @@ class Timings:
     notes : list of str
     counts : dict
         The campaign's counts (runs, steps, workers, executor, seed, study hash).
+    simulation : float
+        Wall time spent inside the executor's batches (every simulator run of the
+        design, the validation set, the limit checks and the refinement), summed
+        over this invocation by :meth:`_Campaign.ensure` [s].
     """
 
     t_start: float
     phases: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)
     counts: dict = field(default_factory=dict)
+    simulation: float = 0.0
 
     def to_dict(self) -> dict:
         """``timings.json`` now: ``total`` is the time since ``t_start`` [s].
 
-        ``simulation_seconds`` is the wall time of the phases that simulate
-        (:data:`SIMULATION_PHASES`), so that the rest, ``total`` minus it, can be
-        measured [s].
+        ``simulation_seconds`` is the wall time spent waiting on the executor's
+        batches (:attr:`simulation`), not whole phases: the fits, root-finding
+        bookkeeping, store commits and trace writing between batches are left
+        out, so ``total`` minus it is the time spent on everything else [s].
         """
-        sim = sum(v for k, v in self.phases.items() if k in SIMULATION_PHASES)
         return {"phases": {k: round(v, 6) for k, v in self.phases.items()},
                 "total": round(time.perf_counter() - self.t_start, 6),
-                "simulation_seconds": round(sim, 6),
+                "simulation_seconds": round(self.simulation, 6),
                 **self.counts, "notes": self.notes}
 
     def write(self, out) -> Path:
@@ -366,6 +366,8 @@ class _Campaign:
         self.batch_size, self.progress = batch_size, progress
         self.runs_simulated = 0
         self.steps_simulated = 0
+        #: wall time spent waiting on the executor's batches [s] (``simulation_seconds``)
+        self.simulation_seconds = 0.0
 
     def keys(self, points: Sequence[dict]) -> list[str]:
         return [run_key(self.plan.fingerprint, p) for p in points]
@@ -398,7 +400,8 @@ class _Campaign:
             progress = None if quiet else self.progress
             if progress:
                 progress(ProgressEvent(kind, 0, len(idx), 0.0))
-            for c, outcomes in _out_of_memory_is_fatal(self.executor.map(chunks, traces=on_chunk is not None)):
+            for c, outcomes in self._timed(_out_of_memory_is_fatal(
+                    self.executor.map(chunks, traces=on_chunk is not None))):
                 if on_chunk is not None:
                     on_chunk(chunks_idx[c], outcomes)
                 rows = [StoredRun(keys[i], points[i], o.status, dict(o.responses), o.reason or "",
@@ -412,6 +415,24 @@ class _Campaign:
                 if progress:
                     progress(ProgressEvent(kind, done, len(idx), time.perf_counter() - t0))
         return stored
+
+    def _timed(self, results):
+        """Yield ``results``, adding the wall time each item takes to arrive to :attr:`simulation_seconds`.
+
+        Only the executor's own time is counted (a local batch's run, a Dask
+        chunk's wait): what the caller does with each chunk between two items
+        (traces, store commits, progress) is not simulation.
+        """
+        it = iter(results)
+        while True:
+            t = time.perf_counter()
+            try:
+                item = next(it)
+            except StopIteration:
+                self.simulation_seconds += time.perf_counter() - t
+                return
+            self.simulation_seconds += time.perf_counter() - t
+            yield item
 
 
 def _out_of_memory_is_fatal(results):
@@ -678,6 +699,7 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
         name = Path(f).relative_to(out).as_posix()
         man.record(name, made.get(name, study_hash))
     man.remove_stale(patterns=CAMPAIGN_OUTPUTS)
+    clock.simulation = camp.simulation_seconds
     clock.counts = {
         "runs_total": len(points),
         "runs_simulated": camp.runs_simulated,
