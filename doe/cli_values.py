@@ -14,9 +14,8 @@ import itertools
 import json
 import math
 import re
+import sys
 from typing import Any, Mapping
-
-import numpy as np
 
 from doe.errors import HobmError
 
@@ -138,6 +137,8 @@ def _grid_values(name: str, text: str) -> list[float]:
         if n < 1 or (n == 1 and lo != hi):
             raise ArgumentError(f"{what}={text}: n in lo:hi:n must be at least 2 (1 when lo == hi)")
         # 12 digits: 0.6:2:3 gives 1.3, not linspace's 1.2999999999999998
+        import numpy as np
+
         return [float(f"{v:.12g}") for v in np.linspace(lo, hi, n)]
     items = [x.strip() for x in text.split(",")]
     if any(not x for x in items):
@@ -226,6 +227,17 @@ def plain(obj: Any) -> Any:
         return {str(k): plain(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [plain(v) for v in obj]
+    # no numpy object can exist before numpy is imported: the CLI does not import it for this
+    np = sys.modules.get("numpy")
+    if np is None:
+        if isinstance(obj, bool):
+            return bool(obj)
+        if isinstance(obj, int):
+            return int(obj)
+        if isinstance(obj, float):
+            v = float(obj)
+            return v if math.isfinite(v) else None
+        return obj
     if isinstance(obj, np.ndarray):
         return plain(obj.tolist())
     if isinstance(obj, (bool, np.bool_)):

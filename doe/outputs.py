@@ -460,20 +460,31 @@ class Manifest:
         self.folder = Path(folder)
         self.path = self.folder / MANIFEST_NAME
         self.study = study
-        self.entries: dict[str, dict] = self._load()
+        doc = self._read()
+        self.entries: dict[str, dict] = self._files_of(doc)
+        #: the run record of the last complete ``doe run`` (:mod:`doe.rerun`), or None
+        self.run_record: dict | None = doc.get("run") if isinstance(doc.get("run"), dict) else None
+        self._run_set = False
         self.used: set[str] = set()
         self._changes: dict[str, dict | None] = {}  # name -> new entry, or None: forgotten
 
-    def _load(self) -> dict[str, dict]:
+    def _read(self) -> dict:
         try:
             doc = json.loads(self.path.read_text(encoding="utf-8"))
         except (OSError, ValueError, RecursionError):
             return {}
-        files = doc.get("files") if isinstance(doc, dict) and doc.get("format") == MANIFEST_FORMAT else None
+        return doc if isinstance(doc, dict) and doc.get("format") == MANIFEST_FORMAT else {}
+
+    @staticmethod
+    def _files_of(doc: dict) -> dict[str, dict]:
+        files = doc.get("files")
         if not isinstance(files, dict):
             return {}
         return {k: v for k, v in files.items()
                 if isinstance(k, str) and isinstance(v, dict) and isinstance(v.get("key"), str)}
+
+    def _load(self) -> dict[str, dict]:
+        return self._files_of(self._read())
 
     # -- queries -----------------------------------------------------------
     def _file(self, name: str) -> Path:
@@ -652,9 +663,18 @@ class Manifest:
                      and not self._file(n).exists()]:
             self.forget(name)
 
+    def set_run(self, record: dict) -> None:
+        """Keep ``record`` as the folder's run record (:mod:`doe.rerun`) at the next :meth:`save`."""
+        self.run_record = record
+        self._run_set = True
+
     def save(self) -> None:
-        """Merge this session's changes into ``manifest.json`` (written atomically)."""
-        if not self._changes:
+        """Merge this session's changes into ``manifest.json`` (written atomically).
+
+        A session that changes anything without :meth:`set_run` drops the run
+        record: only a complete ``doe run`` vouches that nothing is left to do.
+        """
+        if not self._changes and not self._run_set:
             return
         entries = self._load()  # another session may have saved since this one loaded
         for name, e in self._changes.items():
@@ -664,6 +684,9 @@ class Manifest:
                 entries[name] = e
         doc = {"format": MANIFEST_FORMAT, "version": 1,
                "files": {k: entries[k] for k in sorted(entries)}}
+        if self._run_set and self.run_record is not None:
+            doc["run"] = self.run_record
         write_text_atomic(self.path, json.dumps(doc, indent=1) + "\n")
         self.entries = entries
         self._changes = {}
+        self._run_set = False  # what changes after this save is not vouched for

@@ -14,17 +14,22 @@ from, and the report and its figures while every file they are made from
 (:func:`doe.outputs.report_key`: the folder's tables, surrogate, traces, maps
 and study, not ``timings.json``) and the code are unchanged. A rerun that
 changes nothing therefore draws nothing; the report then shows the timings of
-the invocation that rendered it.
+the invocation that rendered it. Before any of that, :mod:`doe.rerun` checks
+the run record the last complete run left in ``manifest.json``: when the study
+file, the code, the library versions and every file of the folder are as they
+were, the run only writes its ``timings.json``, without importing the model,
+numpy, pandas, the surrogate or matplotlib.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from pathlib import Path
 
 from doe.errors import loaded_user_errors
-from doe.runner import RunSummary, run_campaign
+from doe.summary import RunSummary
 
 
 def run_study(study, out=None, workers: int | None = None, executor: str | None = None,
@@ -40,11 +45,23 @@ def run_study(study, out=None, workers: int | None = None, executor: str | None 
     RunSummary
         With ``timings`` the final ``timings.json`` and ``files`` every file written.
     """
+    t_start = time.perf_counter()
+    pr = None
+    if backend is None:
+        from doe import rerun
+
+        pr = rerun.probe(study, out, workers, executor, scheduler, batch_size)
+        done = rerun.reuse(pr, t_start) if pr is not None else None
+        if done is not None:
+            return done  # nothing to do: not even numpy is imported (doe.rerun)
+    from doe.runner import run_campaign
+
     return run_campaign(study, out=out, workers=workers, executor=executor, scheduler=scheduler,
-                        progress=progress, batch_size=batch_size, backend=backend, then=_maps_and_report)
+                        progress=progress, batch_size=batch_size, backend=backend,
+                        then=functools.partial(_maps_and_report, probe=pr))
 
 
-def _maps_and_report(s: RunSummary) -> RunSummary:
+def _maps_and_report(s: RunSummary, probe=None) -> RunSummary:
     """The workspace maps and the report of a finished campaign (its folder still locked)."""
     from doe.outputs import REPORT_OUTPUTS, Manifest, report_key
 
@@ -86,4 +103,8 @@ def _maps_and_report(s: RunSummary) -> RunSummary:
     clock.write(s.out)
     man.record("timings.json", study_hash)
     man.save()
+    if s.fit_error is None and not any(n.startswith("report failed") for n in clock.notes):
+        from doe import rerun
+
+        rerun.record(probe, man, clock.counts, s.workspace_key)  # the next doe run may have nothing to do
     return dataclasses.replace(s, timings=clock.to_dict(), files=files)

@@ -30,9 +30,8 @@ from doe.errors import StudyError
 from doe.execution import EXECUTORS  # noqa: F401  (re-exported: where the work runs)
 from doe.toml_table import TomlTable as _Table
 from doe.toml_table import kind as _kind
+from sim_backend.registry import DEFAULT_MODEL  # noqa: F401  (the model of a study that names none)
 
-#: default model of a study that names none
-DEFAULT_MODEL = "cable_lift_hobm"
 #: most runs a design or a validation set may have unless ``[execution] max_runs`` says otherwise:
 #: far beyond any response-surface study, far below what exhausts a machine's memory
 DEFAULT_MAX_RUNS = 100_000
@@ -429,9 +428,12 @@ def load_study(path, backend=None) -> Study:
         raise an.error("limit_checks", "limit checks need [analysis] solve (the factor to "
                                        f"solve for); model {model!r} names no default among the factors")
     model_order = an.choice("model", MODEL_ORDERS, "quadratic")
-    from surrogate.kinds import KINDS as _SURROGATE_KINDS
+    surrogate_kind = an.str("surrogate", "quadratic")
+    if surrogate_kind != "quadratic":  # "quadratic" is always a kind: only another needs the registry
+        # (surrogate.kinds imports statsmodels: ~1 s that a rerun of a finished folder never needs)
+        from surrogate.kinds import KINDS as _SURROGATE_KINDS
 
-    surrogate_kind = an.choice("surrogate", tuple(_SURROGATE_KINDS), "quadratic")
+        surrogate_kind = an.choice("surrogate", tuple(_SURROGATE_KINDS), "quadratic")
     if surrogate_kind != "quadratic" and an.has("model") and model_order != "quadratic":
         raise an.error("model", f"model = {model_order!r} orders a polynomial; it needs "
                                 f"surrogate = \"quadratic\", found surrogate = {surrogate_kind!r}")

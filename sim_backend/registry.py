@@ -10,6 +10,9 @@ import importlib
 
 from sim_backend.errors import ParameterError
 
+#: the model of a study whose ``[study]`` names none
+DEFAULT_MODEL = "cable_lift_hobm"
+
 #: study name of each model -> "module:class"
 BACKENDS: dict[str, str] = {
     "cable_lift_hobm": "sim_backend.cable_lift:CableLiftBackend",

@@ -11,8 +11,6 @@ import argparse
 import inspect
 from pathlib import Path
 
-import numpy as np
-
 from doe.cli_values import fmt, grid_points, parse_grid, parse_number, to_json
 
 _HELP = {
@@ -68,6 +66,8 @@ def _at(method, fixed: dict) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np  # here: importing numpy costs every doe command's start-up
+
     import surrogate
     from surrogate.errors import SurrogateError
 
@@ -125,6 +125,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _pick(v, i):
     """Element ``i`` of a result field over the grid (the field itself for one point)."""
+    import numpy as np  # here: importing numpy costs every doe command's start-up
+
     if i is None:
         return v
     a = np.asarray(v)
@@ -133,6 +135,8 @@ def _pick(v, i):
 
 def _answer(args, rs, res, point, i, target, conf) -> dict:
     """One answer as plain data (the --json document; the text output prints it)."""
+    import numpy as np  # here: importing numpy costs every doe command's start-up
+
     out = {"command": args.inversion, "solve": args.solve, "unit": rs.units.get(args.solve, ""),
            "response": rs.response, "response_unit": rs.response_unit, "at": dict(point)}
     if target is not None:
