@@ -24,6 +24,7 @@ numpy, pandas, the surrogate or matplotlib.
 from __future__ import annotations
 
 import dataclasses
+import fnmatch
 import functools
 import time
 from pathlib import Path
@@ -82,8 +83,10 @@ def _maps_and_report(s: RunSummary, probe=None) -> RunSummary:
 
     t = time.perf_counter()
     rkey = report_key(s.out)
-    kept = man.names_with_key(rkey, REPORT_OUTPUTS)
-    if "report.html" in kept and man.all_fresh(kept, rkey):
+    # figures are keyed by what each is drawn from (doe.report.build.figure_key): the report is
+    # kept while it is current and every figure it was built with is as written
+    figures = [n for n in man.entries if fnmatch.fnmatchcase(n, "figures/*")]
+    if man.all_fresh(["report.html"], rkey) and all(man.claim(n, man.key(n)) for n in figures):
         clock.notes.append("report.html kept: made from these same files")
     else:
         from doe.report import build_report

@@ -23,9 +23,12 @@ def build_report(folder, key: str | None = None) -> Path:
 
     Figures are saved in worker processes (one per core) while the next is
     drawn (:func:`doe.report._style.parallel_saves`); each file is written
-    atomically under a safe name. ``manifest.json`` keys the report and every
-    figure to :func:`doe.outputs.report_key` of the folder; figures no longer
-    drawn are removed.
+    atomically under a safe name. ``manifest.json`` keys the report to
+    :func:`doe.outputs.report_key` of the folder and each figure to what it is
+    drawn from (:func:`doe.report.build.figure_key`: its group of files, its
+    name and the code): a figure whose key is unchanged and whose files are as
+    written is embedded from its PNG, not drawn again. Figures no longer drawn
+    are removed.
 
     Parameters
     ----------
@@ -47,17 +50,30 @@ def build_report(folder, key: str | None = None) -> Path:
 
     sf = load_folder(folder)
     key = report_key(sf.path) if key is None else key
+    man = Manifest(sf.path, study=sf.study_hash)
+
+    def reuse(name: str, fkey: str) -> bytes | None:
+        # a figure is kept while both its files are as written under the key of what it is drawn from
+        png, svg = (f"figures/{safe_name(name)}{ext}" for ext in (".png", ".svg"))
+        if not (man.is_fresh(png, fkey) and man.is_fresh(svg, fkey)):
+            return None
+        try:
+            return (sf.path / png).read_bytes()
+        except OSError:
+            return None
+
     drawn: list[str] = []
+    keys: dict[str, str] = {}
     with parallel_saves():  # figures saved on every core while the next is drawn
-        html = render(sf, drawn)
+        html = render(sf, drawn, reuse=reuse, keys=keys)
     out = sf.path / "report.html"
     write_text_atomic(out, html)
-    # key the report to what it was drawn from; figures no longer drawn (another
-    # study's, or a section gone) are removed
-    man = Manifest(sf.path, study=sf.study_hash)
+    # key the report to what it was drawn from and each figure to what it is drawn from (the
+    # report's key for a figure that names none); figures no longer drawn (another study's, or
+    # a section gone) are removed
     for name in drawn:
         for ext in (".png", ".svg"):
-            man.record(f"figures/{safe_name(name)}{ext}", key)
+            man.record(f"figures/{safe_name(name)}{ext}", keys.get(name, key))
     man.record("report.html", key)
     man.remove_stale(patterns=REPORT_OUTPUTS)
     man.save()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from datetime import datetime, timezone
@@ -20,6 +21,32 @@ from doe.report.inputs import ReportError, StudyFolder, stop_time
 
 #: significance level of the Pareto chart's line and of the ANOVA reading
 ALPHA = 0.05
+
+#: what each group of figures is drawn from (folder-relative names or glob patterns): a figure
+#: is drawn again only when one of its group's files, the code or its name changes
+FIT_INPUTS = ("study.json", "design.csv", "results.csv", "validation.csv", "limit_check.csv", "limits.csv",
+              "refine.csv", "surrogate*.json")
+TRACE_INPUTS = ("study.json", "design.csv", "results.csv", "surrogate*.json", "traces/*")
+TORQUE_INPUTS = ("torques.csv",)
+
+
+def figure_key(sf: StudyFolder, name: str, inputs: tuple[str, ...]) -> str:
+    """Content key of figure ``name`` drawn from the files ``inputs`` of ``sf``'s folder, and the code.
+
+    Each name or glob pattern of ``inputs`` is hashed by the bytes of the files
+    it names (a missing file hashes as missing), with their names.
+    """
+    from doe.outputs import code_version, content_key
+
+    parts: list = []
+    for pat in inputs:
+        if any(c in pat for c in "*?["):
+            for f in sorted(sf.path.glob(pat)):
+                if f.is_file():
+                    parts.extend((f.relative_to(sf.path).as_posix(), f))
+        else:
+            parts.extend((pat, sf.path / pat))
+    return content_key("figure", name, code_version(), *parts)
 
 
 def _unit(units: dict, name: str) -> str:
@@ -368,48 +395,60 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
         f"Predicted {rs.response.replace('_', ' ')} of the fitted quadratic over each pair of factors, the remaining "
         f"factor at its low, centre and high level. The {fmt(target)}{_unit(units, rs.response)} target contour is "
         "drawn in red and the region above it hatched."))
-    for name, fig in fs.contour_figures(rs, sf.design, target).items():
-        a, b = next((x, y) for x, y in itertools.combinations(rs.factors, 2)
-                    if name == f"contour_{x}_{y}")
-        page.figure(sec, name, fig, f"Predicted {rs.response.replace('_', ' ')} over {a.replace('_', ' ')} and "
+    for a, b in itertools.combinations(rs.factors, 2):
+        name = f"contour_{a}_{b}"
+        page.figure(sec, name, functools.partial(fs.contour_pair, rs, sf.design, a, b, target),
+                    f"Predicted {rs.response.replace('_', ' ')} over {a.replace('_', ' ')} and "
                                     f"{b.replace('_', ' ')}; circles: design points on the slice, crosses: "
-                                    "design points of other slices, projected.")
+                                    "design points of other slices, projected.",
+                    key=figure_key(sf, name, FIT_INPUTS))
     if r.solve and r.sweep and np.isfinite(target):
         sec2 = page.section("limits", f"{_capital(r.solve)} limit for {fmt(target)}"
                                        f"{_unit(units, rs.response)}")
         per = f", for several {r.curves} values" if r.curves else ""
         warning = _warning_line(rs, "the paper's quadratic" if sf.refined is not None else "this surrogate")
         caution = f"{warning}. " if warning else ""
-        fig = fs.limit_curves(rs, sf.design, r, target)
-        if warning:
-            fig.suptitle(warning, color="#a33", fontsize=9, fontweight="bold")
+
+        def curves():
+            fig = fs.limit_curves(rs, sf.design, r, target)
+            if warning:
+                fig.suptitle(warning, color="#a33", fontsize=9, fontweight="bold")
+            return fig
+
         if warning:
             sec2.parts.append(f'<p class="warn limit-warning"><b>{esc(warning)}</b>: its limits '
                               "below may be far from the simulator's.</p>")
-        page.figure(sec2, "limit_vs_" + r.sweep, fig,
+        page.figure(sec2, "limit_vs_" + r.sweep, curves,
                     f"{caution}{'Largest' if r.side == 'upper' else 'Smallest'} {r.solve} keeping the predicted "
                     f"{rs.response.replace('_', ' ')} at or below "
                     f"{fmt(target)}{_unit(units, rs.response)} against {r.sweep}{per} "
                     "(paper Fig. 11). Dotted: the whole range meets the target (limit at the range's "
-                    f"{'high' if r.side == 'upper' else 'low'} end).")
+                    f"{'high' if r.side == 'upper' else 'low'} end).",
+                    key=figure_key(sf, "limit_vs_" + r.sweep, FIT_INPUTS))
         if r.curves:
-            fig = fs.limit_map(rs, r, target)
-            if warning:
-                fig.suptitle(warning, color="#a33", fontsize=9, fontweight="bold")
-            page.figure(sec2, "limit_map", fig,
-                        f"{caution}Map of the {r.solve} limit over ({r.sweep}, {r.curves}).")
+            def limit_map():
+                fig = fs.limit_map(rs, r, target)
+                if warning:
+                    fig.suptitle(warning, color="#a33", fontsize=9, fontweight="bold")
+                return fig
+
+            page.figure(sec2, "limit_map", limit_map,
+                        f"{caution}Map of the {r.solve} limit over ({r.sweep}, {r.curves}).",
+                        key=figure_key(sf, "limit_map", FIT_INPUTS))
         sec2.parts.append(limit_grid_table(rs, r, target, units))
     if r.tune and np.isfinite(target):
         sec3 = page.section("window", f"Feasible {r.tune} window and optimal {r.tune}")
-        page.figure(sec3, "window_" + r.tune, fs.window_figure(rs, r, target),
+        page.figure(sec3, "window_" + r.tune, functools.partial(fs.window_figure, rs, r, target),
                     f"Predicted {rs.response.replace('_', ' ')} against {r.tune} at the nominal values of the other "
                     f"factors{f' and three levels of {r.solve}' if r.solve else ''}: each level's feasible "
-                    "window (the bar in its colour under the curves) and optimum (diamonds).")
+                    "window (the bar in its colour under the curves) and optimum (diamonds).",
+                    key=figure_key(sf, "window_" + r.tune, FIT_INPUTS))
         sec3.parts.append(optimum_table(rs, r, target, units))
         if r.solve:
-            page.figure(sec3, f"window_range_{r.tune}", fs.window_range_figure(rs, r, target),
+            page.figure(sec3, f"window_range_{r.tune}", functools.partial(fs.window_range_figure, rs, r, target),
                         f"Feasible {r.tune} window (shaded) and optimal {r.tune} (line) across the whole "
-                        f"{r.solve} range, the other factors at their centre.")
+                        f"{r.solve} range, the other factors at their centre.",
+                        key=figure_key(sf, f"window_range_{r.tune}", FIT_INPUTS))
             sec3.parts.append(window_across_table(rs, r, target, units))
 
 
@@ -435,11 +474,12 @@ def refined_section(page: Page, sf: StudyFolder, units: dict) -> None:
         sec.parts.append(f'<p class="warn limit-warning"><b>{esc(warning)}</b>.</p>')
     if others:
         page.figure(sec, "limit_nominal_conservative",
-                    fig_refine.nominal_vs_conservative(sf.limits, others, solve, units,
-                                                       None if conf is None else float(conf), warning),
+                    functools.partial(fig_refine.nominal_vs_conservative, sf.limits, others, solve, units,
+                                      None if conf is None else float(conf), warning),
                     (f"{warning}. " if warning else "")
                     + f"Refined {solve} limit on its check grid: nominal (solid), conservative (dashed) "
-                      "and the simulator's own limit (crosses), from limits.csv.")
+                      "and the simulator's own limit (crosses), from limits.csv.",
+                    key=figure_key(sf, "limit_nominal_conservative", FIT_INPUTS))
     lim = sf.limits.copy()
     lim["rel_error"] = [_pct(x) for x in lim["rel_error"]]
     sec.parts.append(table(lim, table_id="limits",
@@ -537,13 +577,17 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
     adequacy = _adequacy_text(getattr(rs, "adequacy", None))
     if adequacy:
         sec.parts.append(f"<p>{adequacy}</p>")
-    page.figure(sec, "predicted_vs_simulated", fd.predicted_vs_simulated(rs, sf.results, sf.validation, sf.target),
-                "Surrogate prediction against the simulator for the design runs and the held-out validation runs.")
-    page.figure(sec, "residuals_vs_fitted", fd.residuals_vs_fitted(rs, sf.results),
-                "Residuals of the design runs against the fitted values.")
+    page.figure(sec, "predicted_vs_simulated",
+                functools.partial(fd.predicted_vs_simulated, rs, sf.results, sf.validation, sf.target),
+                "Surrogate prediction against the simulator for the design runs and the held-out validation runs.",
+                key=figure_key(sf, "predicted_vs_simulated", FIT_INPUTS))
+    page.figure(sec, "residuals_vs_fitted", functools.partial(fd.residuals_vs_fitted, rs, sf.results),
+                "Residuals of the design runs against the fitted values.",
+                key=figure_key(sf, "residuals_vs_fitted", FIT_INPUTS))
     try:
-        page.figure(sec, "normal_probability", fd.normal_probability(rs),
-                    "Normal probability plot of the studentized residuals.")
+        page.figure(sec, "normal_probability", functools.partial(fd.normal_probability, rs),
+                    "Normal probability plot of the studentized residuals.",
+                    key=figure_key(sf, "normal_probability", FIT_INPUTS))
     except KeyError:
         pass
     coefs = rs.coefficients
@@ -554,9 +598,10 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
     if df_resid is None:
         df_resid = len(sf.done) - len(coefs)
     t_crit = float(sstats.t.ppf(1 - ALPHA / 2, df_resid))
-    page.figure(sec, "pareto_effects", fd.pareto(eff, t_crit, ALPHA),
+    page.figure(sec, "pareto_effects", functools.partial(fd.pareto, eff, t_crit, ALPHA),
                 f"Pareto chart of standardised effects; terms beyond the line are significant at α = {ALPHA:g} "
-                f"({int(df_resid)} residual degrees of freedom).")
+                f"({int(df_resid)} residual degrees of freedom).",
+                key=figure_key(sf, "pareto_effects", FIT_INPUTS))
     sec.parts.append("<h3>Coefficients in coded units</h3>")
     sec.parts.append(table(cond.denoise_frame(coefs), table_id="coefficients", index=True,
                            caption="Coefficients of the quadratic in coded units (-1 = low, +1 = high)"))
@@ -598,15 +643,17 @@ def oscillation_section(page: Page, sf: StudyFolder, units: dict) -> None:
         ts, how = run_stop_time(sf, row, tr)
         runs.append((row, tr, ts))
     if runs:
-        page.figure(sec, "fig10_oscillation", fo.fig10(runs, factors, units),
+        page.figure(sec, "fig10_oscillation", functools.partial(fo.fig10, runs, factors, units),
                     "Angles of link 1 (a) and link 2 (b) of the HOBM after the robot stops, one curve per run "
-                    f"(paper Fig. 10); the stop time is taken from {how}.")
+                    f"(paper Fig. 10); the stop time is taken from {how}.",
+                    key=figure_key(sf, "fig10_oscillation", TRACE_INPUTS))
     declared = (sf.section("oscillation") or {}).get("responses", [])
     resp = [r for r in _responses(sf) if r in declared] or _responses(sf)
     if factors and resp:
         page.figure(sec, f"effort_vs_{factors[0]}",
-                    fo.effort_vs_factor(res, factors[0], resp, units, sf.target),
-                    f"Peak robot effort of each run against {factors[0]}.")
+                    functools.partial(fo.effort_vs_factor, res, factors[0], resp, units, sf.target),
+                    f"Peak robot effort of each run against {factors[0]}.",
+                    key=figure_key(sf, f"effort_vs_{factors[0]}", TRACE_INPUTS))
         cols = ["run_id", *factors, *resp]
         sec.parts.append(table(res[res["status"] == "done"][cols].sort_values(factors[0]),
                                table_id="oscillation-results", caption="Peak efforts per run (results.csv)"))
@@ -632,9 +679,9 @@ def coupled_section(page: Page, sf: StudyFolder, units: dict) -> None:
     from doe.report import fig_coupled
 
     try:
-        page.figure(sec, "fig9_torques", fig_coupled.fig9(sf.torques),
+        page.figure(sec, "fig9_torques", functools.partial(fig_coupled.fig9, sf.torques),
                     "Input torques of the LWR (a) without the HOBM and (b) with the HOBM's inertia "
-                    "(paper Fig. 9).")
+                    "(paper Fig. 9).", key=figure_key(sf, "fig9_torques", TORQUE_INPUTS))
         peaks = fig_coupled.peak_table(sf.torques)
     except (ValueError, KeyError) as exc:
         raise ReportError(f"{sf.path / 'torques.csv'}: {exc}") from None
@@ -719,10 +766,15 @@ def campaign_section(page: Page, sf: StudyFolder, units: dict) -> None:
                                    table_id="timings-counts", caption="Work done in this invocation (timings.json)"))
 
 
-def render(sf: StudyFolder, drawn: list | None = None) -> str:
-    """The report page of ``sf``; the names of the figures drawn are appended to ``drawn``."""
+def render(sf: StudyFolder, drawn: list | None = None, reuse=None, keys: dict | None = None) -> str:
+    """The report page of ``sf``; the names of the figures on it are appended to ``drawn``.
+
+    ``reuse(name, key)`` gives the PNG bytes of a figure still current under
+    its :func:`figure_key` (it is then not drawn again, its files are kept);
+    ``keys`` receives each keyed figure's key.
+    """
     units = response_units(sf)
-    page = Page(title=f"hobm-doe report: {sf.name}", figures_dir=sf.path / "figures")
+    page = Page(title=f"hobm-doe report: {sf.name}", figures_dir=sf.path / "figures", reuse=reuse)
     meta = f'<p class="meta">Results folder {esc(str(sf.path.resolve()))}; rendered ' \
            f'{datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}.</p>'
     desc = p(sf.description) if sf.description else ""
@@ -750,4 +802,6 @@ def render(sf: StudyFolder, drawn: list | None = None) -> str:
         campaign_section(page, sf, units)
     if drawn is not None:
         drawn.extend(page.figures)
+    if keys is not None:
+        keys.update(page.keys)
     return page.render().replace("</body>", cond.readme_appendix(sf) + "</body>", 1)

@@ -9,8 +9,10 @@ from __future__ import annotations
 import base64
 import html
 import math
+from concurrent.futures import Future
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import pandas as pd
@@ -108,18 +110,41 @@ class Page:
     intro: str = ""
     sections: list[Section] = field(default_factory=list)
     figures: list[str] = field(default_factory=list)
+    #: ``reuse(name, key)``: the PNG bytes of figure ``name`` if its files are current under ``key``, else None
+    reuse: Callable[[str, str], bytes | None] | None = None
+    #: figure name -> the key it was drawn (or kept) under, for the figures given one
+    keys: dict[str, str] = field(default_factory=dict)
+    #: names of the figures kept from an earlier report (not drawn again)
+    kept: list[str] = field(default_factory=list)
 
     def section(self, id: str, title: str) -> Section:
         s = Section(id, title)
         self.sections.append(s)
         return s
 
-    def figure(self, sec: Section, name: str, fig: Figure, caption: str) -> None:
+    def figure(self, sec: Section, name: str, fig: Figure | Callable[[], Figure], caption: str,
+               key: str | None = None) -> None:
         """Save ``fig`` as PNG and SVG and embed the PNG in ``sec``.
 
-        The save may run in a worker process (:func:`doe.report._style.parallel_saves`);
-        the PNG is embedded when the page is rendered.
+        ``fig`` may be a function drawing the figure; with a ``key`` (what the
+        figure is made from, :func:`doe.report.build.figure_key`) it is called
+        only when :attr:`reuse` finds no current copy under that key, and the
+        figure's files are otherwise kept as they are. The save may run in a
+        worker process (:func:`doe.report._style.parallel_saves`); the PNG is
+        embedded when the page is rendered.
         """
+        if key is not None:
+            self.keys[name] = key
+            png_bytes = self.reuse(name, key) if self.reuse is not None else None
+            if png_bytes is not None:
+                done: Future = Future()
+                done.set_result(png_bytes)
+                self.figures.append(name)
+                self.kept.append(name)
+                sec.parts.append(_Figure(name, caption, done))
+                return
+        if callable(fig) and not isinstance(fig, Figure):
+            fig = fig()
         png = save_async(fig, self.figures_dir, name)
         self.figures.append(name)
         sec.parts.append(_Figure(name, caption, png))

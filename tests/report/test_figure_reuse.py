@@ -1,0 +1,103 @@
+"""Per-figure reuse: a figure is drawn again exactly when what it is drawn from changes.
+
+A folder with a fitted surface (figures drawn from the tables and surrogates)
+and coupled torques (``fig9_torques``, drawn from ``torques.csv`` alone) is
+reported twice with one input changed in between. The figures of the changed
+input's group are drawn again (their drawing function is called, their files
+rewritten with new content); every other figure is not drawn, and its files
+keep their bytes and their modification time.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+
+import numpy as np
+import pandas as pd
+
+from doe.report import build_report
+from report_folders import fit_surrogate, make_ccd_folder
+
+
+def _torques(folder, amplitude=1.0, n=201):
+    t = np.linspace(0.0, 2.0, n)
+    shape = amplitude * np.sin(np.pi * t / 2.0)
+    cols = {"t": t, **{f"tau{i}": i * shape for i in range(1, 7)},
+            **{f"tau{i}_hobm": -3.0 * i * shape for i in range(1, 7)}}
+    pd.DataFrame(cols).to_csv(folder / "torques.csv", index=False)
+
+
+def _state(folder):
+    return {p.name: (p.stat().st_mtime_ns, hashlib.sha256(p.read_bytes()).hexdigest())
+            for p in sorted((folder / "figures").iterdir())}
+
+
+def _embedded(folder) -> dict[str, str]:
+    html = (folder / "report.html").read_text()
+    return dict(re.findall(r'<figure id="fig-([^"]+)"><img alt="[^"]*" src="([^"]+)"', html))
+
+
+def _count(monkeypatch, module, name, calls):
+    real = getattr(module, name)
+
+    def counted(*a, **k):
+        calls.append(name)
+        return real(*a, **k)
+
+    monkeypatch.setattr(module, name, counted)
+
+
+def test_a_figure_is_redrawn_when_its_input_changes_and_kept_when_another_does(tmp_path, monkeypatch):
+    from doe.report import fig_coupled, fig_diagnostics, fig_surface
+
+    folder = make_ccd_folder(tmp_path / "f")
+    fit_surrogate(folder)
+    study = json.loads((folder / "study.json").read_text())
+    study["study"].pop("model")  # sections by the files present: the surface and the torques
+    (folder / "study.json").write_text(json.dumps(study))
+    _torques(folder)
+    build_report(folder)
+    s0 = _state(folder)
+    assert {"fig9_torques.png", "fig9_torques.svg", "predicted_vs_simulated.png"} <= set(s0)
+    assert any(n.startswith("contour_") for n in s0)
+
+    calls: list[str] = []
+    _count(monkeypatch, fig_coupled, "fig9", calls)
+    _count(monkeypatch, fig_surface, "contour_pair", calls)
+    _count(monkeypatch, fig_diagnostics, "predicted_vs_simulated", calls)
+
+    # nothing changed: nothing is drawn, every figure keeps its bytes and time stamp
+    build_report(folder)
+    assert calls == [] and _state(folder) == s0
+
+    # torques.csv changes: fig9 alone is drawn again, with the new torques
+    png0 = _embedded(folder)["fig9_torques"]
+    _torques(folder, amplitude=2.0)
+    build_report(folder)
+    s1 = _state(folder)
+    assert calls == ["fig9"]
+    changed = {n for n in s0 if s1[n] != s0[n]}
+    assert changed == {"fig9_torques.png", "fig9_torques.svg"}
+    assert all(s1[n][1] != s0[n][1] for n in changed)  # new content, not the same bytes again
+    assert _embedded(folder)["fig9_torques"] != png0
+
+    # results.csv changes (a table the surface figures are drawn from): they are drawn again, fig9 is kept
+    calls.clear()
+    res = pd.read_csv(folder / "results.csv")
+    done = res.index[res.status == "done"][0]
+    res.loc[done, "peak_effort"] += 1.0
+    res.to_csv(folder / "results.csv", index=False)
+    build_report(folder)
+    s2 = _state(folder)
+    assert "fig9" not in calls and "contour_pair" in calls and "predicted_vs_simulated" in calls
+    assert s2["fig9_torques.png"] == s1["fig9_torques.png"] and s2["fig9_torques.svg"] == s1["fig9_torques.svg"]
+    assert s2["predicted_vs_simulated.png"][1] != s1["predicted_vs_simulated.png"][1]
+
+    # an edited figure file is never embedded: it is drawn again
+    calls.clear()
+    (folder / "figures" / "fig9_torques.png").write_bytes(b"not a png")
+    build_report(folder)
+    assert calls.count("fig9") == 1
+    assert (folder / "figures" / "fig9_torques.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
