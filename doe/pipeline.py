@@ -10,9 +10,11 @@ report's own seconds.
 Nothing is drawn again that is current (``manifest.json``,
 :class:`doe.outputs.Manifest`): the maps are kept while the workspace
 analysis' key (the task geometry and the seed) is the one they were drawn
-from, and the report and its figures while every file they are made from
+from, and the report while every file it is made from
 (:func:`doe.outputs.report_key`: the folder's tables, surrogate, traces, maps
-and study, not ``timings.json``) and the code are unchanged. A rerun that
+and study, not ``timings.json``) and the code are unchanged and its figures are
+as written. A report built again draws only the figures whose own inputs
+changed (:func:`doe.report.build.figure_key`). A rerun that
 changes nothing therefore draws nothing; the report then shows the timings of
 the invocation that rendered it. Before any of that, :mod:`doe.rerun` checks
 the run record the last complete run left in ``manifest.json``: when the study
