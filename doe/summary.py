@@ -46,7 +46,7 @@ class RunSummary:
     runs_total : int
         Design runs.
     runs_simulated : int
-        Simulations done in this invocation (design, validation and limit checks).
+        Simulations done in this invocation (design, validation, limit checks and refinement).
     runs_failed : list of dict
         ``{"run_id", "reason"}`` of each failed design run (left out of the fit).
     timings : dict
