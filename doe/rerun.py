@@ -188,17 +188,23 @@ def _as_recorded(folder: Path, rec: dict) -> bool:
 def reuse(pr: Probe, t_start: float) -> RunSummary | None:
     """Answer ``doe run`` from the run record if the folder is as the last complete run left it, else None.
 
-    Takes the folder's lock (a run in progress raises
-    :class:`doe.errors.StoreError`, as the full path would), writes
+    Takes the folder's lock (None when another run holds it: the full path
+    reports that, in its usual order of checks), writes
     ``timings.json`` (phase ``reuse``, nothing simulated) and records it in
     the manifest, the run record kept.
     """
     folder = pr.out
     if not (folder / MANIFEST_NAME).is_file() or not (folder / "runs.sqlite").is_file():
         return None
+    from doe.errors import StoreError
     from doe.store import FolderLock
 
-    with FolderLock(folder, create=False):
+    lock = FolderLock(folder, create=False)
+    try:
+        lock.acquire()
+    except StoreError:
+        return None  # a run holds the folder: the full path says so, after checking the study as ever
+    try:
         t = time.perf_counter()
         man = Manifest(folder)
         rec = man.run_record
@@ -218,5 +224,7 @@ def reuse(pr: Probe, t_start: float) -> RunSummary | None:
         man.record("timings.json", summary["study_hash"])
         man.set_run(rec)
         man.save()
+    finally:
+        lock.release()
     return RunSummary(folder, summary["runs_total"], 0, list(summary["runs_failed"]), clock.to_dict(),
                       [timings], None, None, clock, None, rec.get("workspace_key"))

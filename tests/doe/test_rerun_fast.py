@@ -124,6 +124,20 @@ def test_rerun_of_a_finished_folder_imports_nothing_heavy_and_keeps_every_byte(f
     assert t["study_hash"] == json.loads(before["timings.json"])["study_hash"]
 
 
+def test_a_folder_held_by_another_run_is_refused_as_before(finished):
+    from doe.store import FolderLock
+
+    study, out = finished
+    before = snapshot(out)
+    with FolderLock(out):  # a run in progress
+        p = subprocess.run([sys.executable, "-m", "doe", "run", str(study), "--out", str(out), "--quiet"],
+                           cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)}, capture_output=True,
+                           text=True, timeout=600)
+    assert p.returncode == 2 and "another doe run" in p.stderr and f"pid {os.getpid()}" in p.stderr
+    after = snapshot(out)
+    assert {n for n in before if after.get(n) != before[n]} <= {"runs.lock"}
+
+
 def test_an_edited_file_or_a_changed_study_takes_the_full_path(finished, tmp_path):
     study, out = finished
     # an edited table: the full path runs (it imports the model) and makes the table again
