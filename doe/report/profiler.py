@@ -9,10 +9,15 @@ For the quadratic the page carries the model itself, so every number is exact:
 the coded coefficients and term exponents, the coding (low, high) of each
 factor, the covariance of the coefficients s²(X'X)⁻¹, the residual variance s²
 and the two-sided t quantiles of the offered levels for the residual degrees of
-freedom; the limit is the closed form of ``rs.limit`` (the quadratic in the
-solve factor's coded value, its largest root in [-1, 1]). A surrogate kind
-without a closed form is shown from a dense grid of its predictions and
-intervals computed here (multilinear interpolation), and the page says so.
+freedom; the limit is the closed form of ``rs.limit`` (the first crossing of
+the target from the feasible end of the solve factor's range, as
+``surrogate.inversion.limit_coded``). A surrogate kind without a closed form
+is shown from a dense grid of its predictions and intervals computed here
+(multilinear interpolation, exact at the grid's nodes), and the page says so;
+its limit is the first crossing of the interpolated prediction, which is
+piecewise linear along the solve factor. For such kinds the sliders step
+through the grid's nodes (each grid cell is a whole number of slider steps),
+so a slider can sit exactly on a node.
 
 All data go into a ``<script type="application/json">`` element through
 :func:`json.dumps` with ``<``, ``>`` and ``&`` escaped, so no user text
@@ -30,8 +35,27 @@ from scipy import stats
 
 #: two-sided interval levels offered by the profiler
 LEVELS = (0.90, 0.95, 0.99)
-#: grid points per factor for kinds without a closed form
+#: grid points per factor for kinds without a closed form (at most; see :func:`grid_points`)
 GRID = 15
+#: most grid nodes in all for kinds without a closed form (the page carries five numbers per node)
+GRID_NODES = 20000
+#: about this many slider steps across a factor's range
+SLIDER_STEPS = 1000
+
+
+def grid_points(k: int) -> int:
+    """Grid points per factor for ``k`` factors: :data:`GRID`, fewer when GRID**k would pass :data:`GRID_NODES`."""
+    n = GRID
+    while n > 3 and n ** k > GRID_NODES:
+        n -= 1
+    return n
+
+
+def slider_steps(kind: str, n: int) -> int:
+    """Steps across a slider's range: :data:`SLIDER_STEPS`, or a multiple of the grid's ``n - 1`` cells."""
+    if kind == "quadratic":
+        return SLIDER_STEPS
+    return (n - 1) * max(1, round(SLIDER_STEPS / (n - 1)))
 
 
 def _safe_json(obj) -> str:
@@ -88,7 +112,7 @@ def profiler_data(rs, target: float, solve: str | None, side: str = "upper", des
 
 def _grid(rs, rng, factors) -> dict:
     """Predictions and 95 % intervals on a GRID^k lattice (kinds without a closed form)."""
-    axes = [np.linspace(*rng[f], GRID) for f in factors]
+    axes = [np.linspace(*rng[f], grid_points(len(factors))) for f in factors]
     mesh = np.meshgrid(*axes, indexing="ij")
     kw = {f: m.ravel() for f, m in zip(factors, mesh)}
     pred = np.asarray(rs.predict(**kw), float)
@@ -152,7 +176,7 @@ SCRIPT = r"""
         const b = (c >> i) & 1; wt *= b ? w[i] : 1 - w[i];
         off = off * D.axes[i].length + idx[i] + b;
       }
-      if (wt) s += wt * arr[off];
+      if (wt) { const v = arr[off]; if (v === null) return NaN; s += wt * v; }
     }
     return s;
   }
@@ -167,41 +191,65 @@ SCRIPT = r"""
     }
     return [interp('pred', xs), interp(kind + '_lo', xs), interp(kind + '_hi', xs)];
   }
-  const TOL = 1e-9;
+  const TOL = 1e-12, EXTRAP = 1e-9;  // surrogate.inversion._ROOT_TOL, surrogate.base._EXTRAP_TOL
   const inR = r => r >= -1 - TOL && r <= 1 + TOL;
-  function roots(a, b, c) {
-    const disc = b * b - 4 * a * c;
+  function roots(a, b, c) {  // surrogate.inversion.quadratic_roots
     if (a === 0) return b !== 0 ? [-c / b, NaN] : [NaN, NaN];
+    const disc = b * b - 4 * a * c;
     if (disc < 0) return [NaN, NaN];
     const q = -0.5 * (b + (b >= 0 ? 1 : -1) * Math.sqrt(disc));
     const x1 = q / a, x2 = q !== 0 ? c / q : 0;
     return [Math.min(x1, x2), Math.max(x1, x2)];
   }
-  function limit() {  // rs.limit(solve, target, side) at the other sliders, closed form
-    if (D.kind !== 'quadratic' || !D.solve || D.target === null) return null;
-    const s = F.indexOf(D.solve);
-    const at = u => { const xs = x.slice(); xs[s] = mid[s] + half[s] * u; return evalq(xs)[0]; };
-    const e0 = at(0), ep = at(1), em = at(-1);
-    const m = D.side === 'lower' ? -1 : 1;
-    const g = fwd(D.target);
-    const a = 0.5 * (ep + em) - e0, b = m * 0.5 * (ep - em), c = e0 - g;
+  function limitCoded(a, b, c) {  // surrogate.inversion.limit_coded: first crossing of a u^2 + b u + c <= 0 from u = -1
     const fhi = a + b + c, flo = a - b + c;
-    let fv = -Infinity;
-    if (a < 0) { const v = -b / (2 * a); if (inR(v)) fv = c - b * b / (4 * a); }
-    const fmax = Math.max(fhi, flo, fv);
     const [r1, r2] = roots(a, b, c);
-    let largest = inR(r2) ? r2 : (inR(r1) ? r1 : NaN);
-    if (isFinite(largest)) largest = Math.min(Math.max(largest, -1), 1);
+    const distinct = !isNaN(r2) && r1 < r2;
+    const up = a > 0 ? (distinct ? r2 : NaN) : a < 0 ? (distinct ? r1 : NaN) : (b > 0 ? r1 : NaN);
+    const hiOk = fhi <= 0;
+    const upIn = inR(up) && up < 1 && !(hiOk && up > 1 - TOL);
+    let fv = Infinity;
+    if (a > 0) { const v = -b / (2 * a); if (inR(v)) fv = c - b * b / (4 * a); }
+    const fmin = Math.min(fhi, flo, fv);
+    if (flo > 0) return [NaN, fmin <= 0 ? 4 : 3];
+    return upIn ? [Math.min(Math.max(up, -1), 1), hiOk ? 2 : 0] : [1, 1];
+  }
+  function crossing(us, hs) {  // first crossing of the piecewise-linear h(u) <= 0 through (us, hs), us increasing
+    if (hs.some(h => isNaN(h))) return [NaN, -1];
+    if (hs[0] > 0) return [NaN, hs.some(h => h <= 0) ? 4 : 3];
+    for (let j = 1; j < hs.length; j++) {
+      if (hs[j] > 0) {
+        const u = us[j - 1] + (us[j] - us[j - 1]) * (-hs[j - 1]) / (hs[j] - hs[j - 1]);
+        return [u, hs[hs.length - 1] <= 0 ? 2 : 0];
+      }
+    }
+    return [1, 1];
+  }
+  function limit() {  // rs.limit(solve, target, side) at the other sliders
+    if (!D.solve || D.target === null) return null;
+    const s = F.indexOf(D.solve);
+    const m = D.side === 'lower' ? -1 : 1;  // the lower limit is the upper limit in the mirrored u -> -u
     let u, code;
-    if (fhi <= 0) { u = 1; code = fmax <= 0 ? 1 : 2; } else { u = largest; code = isFinite(largest) ? 0 : 3; }
-    const names = D.side === 'lower' ? ['inside', 'all_feasible', 'low_feasible', 'none_feasible']
-                                     : ['inside', 'all_feasible', 'high_feasible', 'none_feasible'];
+    if (D.kind === 'quadratic') {
+      const at = v => { const xs = x.slice(); xs[s] = mid[s] + half[s] * v; return evalq(xs)[0]; };
+      const e0 = at(0), ep = at(1), em = at(-1);
+      const g = fwd(D.target);
+      [u, code] = limitCoded(0.5 * (ep + em) - e0, m * 0.5 * (ep - em), e0 - g);
+    } else {
+      // the interpolant is linear in the solve factor between its grid nodes: its crossing is exact
+      const nodes = D.axes[s].map(v => m * (v - mid[s]) / half[s]).filter(v => v > -1 && v < 1);
+      const us = [-1, ...nodes.sort((p, q) => p - q), 1];
+      const hs = us.map(v => { const xs = x.slice(); xs[s] = mid[s] + half[s] * m * v; return interp('pred', xs) - D.target; });
+      [u, code] = crossing(us, hs);
+    }
+    const names = D.side === 'lower' ? ['inside', 'all_feasible', 'low_feasible', 'none_feasible', 'high_infeasible']
+                                     : ['inside', 'all_feasible', 'high_feasible', 'none_feasible', 'low_infeasible'];
     u = m * u;
     let value = mid[s] + half[s] * u;
     if (u === -1) value = D.coding[D.solve][0];
     if (u === 1) value = D.coding[D.solve][1];
-    let status = names[code];
-    if (F.some((f, i) => i !== s && Math.abs((x[i] - mid[i]) / half[i]) > 1 + 1e-9)) status = 'extrapolation';
+    let status = code < 0 ? 'not available' : names[code];
+    if (F.some((f, i) => i !== s && Math.abs((x[i] - mid[i]) / half[i]) > 1 + EXTRAP)) status = 'extrapolation';
     return {value: isFinite(u) ? value : NaN, status: status};
   }
   const W = 240, H = 150, PAD = 52;
@@ -275,7 +323,8 @@ def profiler_html(rs, target: float, solve: str | None, side: str = "upper", des
     for i, f in enumerate(F):
         lo, hi = data["range"][f]
         c = 0.5 * (data["coding"][f][0] + data["coding"][f][1])
-        step = (hi - lo) / 1000.0
+        n = len(data["axes"][i]) if data["kind"] != "quadratic" else 0
+        step = (hi - lo) / slider_steps(data["kind"], n)
         cells.append(
             f'<div class="prof-cell"><svg id="profiler-trace-{i}" width="240" height="150" role="img" '
             f'aria-label="{html.escape(rs.response)} against {html.escape(f)}"></svg>'
@@ -285,18 +334,23 @@ def profiler_html(rs, target: float, solve: str | None, side: str = "upper", des
     lv = "".join(f'<option value="{v:g}"{" selected" if v == 0.95 else ""}>{v * 100:g} %</option>'
                  for v in data["levels"])
     limit = ""
-    if data["kind"] == "quadratic" and data["solve"] and data["target"] is not None:
+    if data["solve"] and data["target"] is not None:
         word = "largest" if side == "upper" else "smallest"
+        how_lim = "rs.limit" if data["kind"] == "quadratic" else "rs.limit of the interpolated prediction"
         limit = (f'<p>{html.escape(word.capitalize())} {html.escape(data["solve"])} with the predicted '
                  f'{html.escape(rs.response)} at or below {data["target"]:g}{ru} at the other sliders '
-                 f'(rs.limit): <b id="profiler-limit"></b>{unit(data["units"][data["solve"]])} '
+                 f'({how_lim}): <b id="profiler-limit"></b>{unit(data["units"][data["solve"]])} '
                  f'(status <span id="profiler-limit-status"></span>; its own slider does not change it).</p>')
+    kind = str(getattr(rs, "kind", "") or "this surrogate")
     how = ("Exact: the page computes the fitted quadratic from its coefficients in coded units, and the "
            "interval from the coefficients' covariance s²(X'X)⁻¹, s² and the t quantile of the residual "
            "degrees of freedom, as rs.predict and rs.predict_interval do."
            if data["kind"] == "quadratic" else
-           f"Approximate: this surrogate kind has no closed form, so the page interpolates a dense grid "
-           f"({GRID} points per factor) of its predictions and 95 % intervals computed when the report was written.")
+           f"Approximate: the {kind} surrogate has no closed form, so the page interpolates (multilinear) a "
+           f"grid of {len(data['axes'][0])} points per factor of its predictions and 95 % intervals computed "
+           "when the report was written; the numbers are exact on the grid's nodes (the sliders step onto "
+           "them) and between nodes off by at most h²/8 times the curvature along each factor, h the "
+           "node spacing.")
     return (
         '<div id="profiler" class="profiler">'
         f'<p>Predicted {html.escape(rs.response)}: <b id="profiler-prediction"></b>{ru}, '

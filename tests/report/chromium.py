@@ -87,3 +87,43 @@ def check_page(html_path: Path, workdir: Path, timeout: float = 60.0) -> PageChe
     raw = m.group(1).replace("&quot;", '"').replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&")
     info = json.loads(raw)
     return PageCheck(info["images"], info["broken"], info["errors"], info["overflow"], console, shot, dump.stdout)
+
+
+#: appended before </body>: sets every profiler slider to each setting in turn and records the readouts
+MOVE = """<script>
+window.addEventListener('load', () => {
+  const settings = %s, out = [];
+  for (const s of settings) {
+    const used = {};
+    document.querySelectorAll('#profiler input[type=range]').forEach(el => {
+      el.value = s[el.dataset.factor]; el.dispatchEvent(new Event('input'));
+      used[el.dataset.factor] = parseFloat(el.value);  // snapped to the slider's step
+    });
+    const txt = id => { const e = document.getElementById(id); return e ? e.textContent : null; };
+    out.push({x: used, y: txt('profiler-prediction'), lo: txt('profiler-lower'), hi: txt('profiler-upper'),
+              limit: txt('profiler-limit'), status: txt('profiler-limit-status')});
+  }
+  const pre = document.createElement('pre'); pre.id = '__moved'; pre.textContent = JSON.stringify(out);
+  document.body.appendChild(pre);
+});
+</script>"""
+
+
+def move_sliders(page: str, settings: list[dict], workdir: Path, timeout: float = 120.0) -> list[dict]:
+    """The profiler's readouts after its sliders are set to each of ``settings`` (factor -> value) in turn.
+
+    Each entry: ``x`` (the slider values the page used, snapped to their step),
+    ``y``, ``lo``, ``hi`` (prediction and interval as shown), ``limit`` and
+    ``status`` (None when the page shows no limit).
+    """
+    workdir.mkdir(parents=True, exist_ok=True)
+    probed = workdir / "moved.html"
+    probed.write_text(page.replace("</body>", MOVE % json.dumps(settings) + "</body>", 1), encoding="utf-8")
+    run = subprocess.run([executable(), *FLAGS, f"--user-data-dir={workdir / 'prof'}",
+                          "--virtual-time-budget=10000", "--dump-dom", probed.resolve().as_uri()],
+                         capture_output=True, text=True, timeout=timeout)
+    m = re.search(r'<pre id="__moved">(.*?)</pre>', run.stdout, re.S)
+    if not m:
+        raise AssertionError(f"the slider script did not run; chromium stderr: {run.stderr[-2000:]}")
+    return json.loads(m.group(1).replace("&quot;", '"').replace("&lt;", "<").replace("&gt;", ">")
+                      .replace("&amp;", "&"))

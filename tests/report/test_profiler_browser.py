@@ -2,35 +2,13 @@
 
 from __future__ import annotations
 
-import json
-import re
-import subprocess
-
 import numpy as np
 import pytest
 
 import surrogate
-from chromium import FLAGS, executable
+from chromium import executable, move_sliders
 
 pytestmark = pytest.mark.skipif(executable() is None, reason="chromium is not installed")
-
-MOVE = """<script>
-window.addEventListener('load', () => {
-  const settings = %s, out = [];
-  for (const s of settings) {
-    const used = {};
-    document.querySelectorAll('#profiler input[type=range]').forEach(el => {
-      el.value = s[el.dataset.factor]; el.dispatchEvent(new Event('input'));
-      used[el.dataset.factor] = parseFloat(el.value);  // snapped to the slider's step
-    });
-    const txt = id => document.getElementById(id).textContent;
-    out.push({x: used, y: txt('profiler-prediction'), lo: txt('profiler-lower'), hi: txt('profiler-upper'),
-              limit: txt('profiler-limit'), status: txt('profiler-limit-status')});
-  }
-  const pre = document.createElement('pre'); pre.id = '__moved'; pre.textContent = JSON.stringify(out);
-  document.body.appendChild(pre);
-});
-</script>"""
 
 
 def test_sliders_move_the_prediction_interval_and_limit_exactly(ccd_report, tmp_path):
@@ -46,14 +24,7 @@ def test_sliders_move_the_prediction_interval_and_limit_exactly(ccd_report, tmp_
             lo, hi = rs.coding[f]
             s[f] = float(np.round(rng.uniform(lo, hi), 3))
         settings.append(s)
-    probed = tmp_path / "moved.html"
-    probed.write_text(page.replace("</body>", MOVE % json.dumps(settings) + "</body>", 1), encoding="utf-8")
-    run = subprocess.run([executable(), *FLAGS, f"--user-data-dir={tmp_path / 'prof'}",
-                          "--virtual-time-budget=10000", "--dump-dom", probed.resolve().as_uri()],
-                         capture_output=True, text=True, timeout=120)
-    m = re.search(r'<pre id="__moved">(.*?)</pre>', run.stdout, re.S)
-    assert m, run.stderr[-2000:]
-    shown = json.loads(m.group(1).replace("&quot;", '"').replace("&amp;", "&"))
+    shown = move_sliders(page, settings, tmp_path)
     assert len(shown) == len(settings)
     for got in shown:
         x = got["x"]
