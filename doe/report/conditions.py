@@ -299,17 +299,68 @@ def design_text(sf) -> str:
     return ", ".join(html.escape(str(x)) for x in parts)
 
 
+def _component_name(c) -> str:
+    """A component's response name: a surrogate object's ``response``, a JSON document's ``response.name``."""
+    if isinstance(c, dict):
+        r = c.get("response")
+        return str(r.get("name") if isinstance(r, dict) else r)
+    return str(getattr(c, "response", c))
+
+
 def surrogate_text(rs) -> str:
+    """One surrogate in words: its kind (``rs.kind``), what it is, its response and its training runs.
+
+    Generic over kinds: the quadratic's terms and transform, a composite's
+    ``component_kind`` and ``components``, a kernel's name from its statistics;
+    the training-run count is ``stats["n"]`` (``n_dropped`` when some were left out).
+    """
     if rs is None:
         return "none fitted"
-    tr = getattr(rs, "transform", None)
-    kind = "quadratic response surface (least squares in coded units, statsmodels)"
-    if tr:
-        kind += f", {tr} transformed response"
-    red = getattr(rs, "reduction", None)
-    if red:
-        kind += ", reduced model"
-    return html.escape(f"{kind}, {len(rs.terms)} terms, fitted to {rs.response}")
+    kind = str(getattr(rs, "kind", "") or "quadratic")
+    stats_ = dict(getattr(rs, "stats", None) or {})
+    bits = [kind]
+    terms = getattr(rs, "terms", None)
+    comps = getattr(rs, "components", None)
+    if terms is not None:
+        what = "response surface (least squares in coded units, statsmodels)"
+        tr = getattr(rs, "transform", None)
+        if tr:
+            what += f", {tr} transformed response"
+        if getattr(rs, "reduction", None):
+            what += ", reduced model"
+        bits.append(f"{what}, {len(terms)} terms")
+    elif comps:
+        names = [_component_name(c) for c in comps]
+        ck = getattr(rs, "component_kind", None) or stats_.get("component_kind") or "?"
+        bits.append(f"the largest of {len(comps)} {ck} surrogates, one per component ({', '.join(names)})")
+    elif stats_.get("kernel"):
+        bits.append(f"kernel {stats_['kernel']}")
+    n = stats_.get("n")
+    runs = "" if n is None else f", trained on {int(n)} runs"
+    dropped = int(stats_.get("n_dropped") or 0)
+    if dropped:
+        runs += f" ({dropped} dropped: failed or non-finite)"
+    return html.escape(f"{bits[0]}: {'; '.join(bits[1:]) or 'surrogate'}, of {rs.response}{runs}")
+
+
+def surrogate_rows(sf) -> list[tuple[str, str]]:
+    """The surrogate(s) behind the report's numbers, each with its kind, runs and what it answers."""
+    if sf.surrogate is None:
+        return [("surrogate", "none fitted")]
+    rows = []
+    if sf.refined is not None:
+        rows.append(("surrogate behind the headline limit",
+                     surrogate_text(sf.refined) + " (the refined surrogate, surrogate.json: the summary's "
+                     "limit, the refinement section and limits.csv)"))
+        rows.append(("surrogate behind the other numbers",
+                     surrogate_text(sf.surrogate) + " (the paper's, surrogate_quadratic.json: the profiler, "
+                     "the surface maps, the window and optimum, the fit statistics and diagnostics)"))
+    else:
+        rows.append(("surrogate", surrogate_text(sf.surrogate)))
+    others = [rs for name, rs in sf.surrogates.items() if name != sf.surrogate.response]
+    if others:
+        rows.append(("surrogates of the other responses", "; ".join(surrogate_text(rs) for rs in others)))
+    return rows
 
 
 def conditions_block(sf, units: dict) -> str:
@@ -342,7 +393,7 @@ def conditions_block(sf, units: dict) -> str:
         for f in sf.study.get("factors", []))
     rows.append(("factors (design range)", facs))
     rows.append(("design", design_text(sf)))
-    rows.append(("surrogate", surrogate_text(sf.surrogate)))
+    rows.extend(surrogate_rows(sf))
     an = sf.analysis
     resp = an.get("response")
     tgt = sf.target

@@ -1,0 +1,93 @@
+"""The conditions block names every surrogate behind the report's numbers: kind and training runs.
+
+The kind and the run count are read back from the folder's JSON files (the
+``kind`` key, absent for the paper's quadratic; ``statistics.n``) and must be
+what the block states, for a plain folder, a refined one (the paper's quadratic
+in surrogate_quadratic.json beside the refined GP in surrogate.json) and a
+folder whose only surrogate is a GP.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import re
+import types
+
+import pandas as pd
+import pytest
+
+import surrogate
+from doe.report import conditions as cond
+from doe.report.inputs import load_folder
+from report_folders import FACTORS, make_ccd_folder, fit_surrogate
+
+
+def _rows(sf) -> dict[str, str]:
+    block = cond.conditions_block(sf, {})
+    cells = re.findall(r'<tr><th class="text">(.*?)</th><td class="text">(.*?)</td></tr>', block)
+    return {html.unescape(k): html.unescape(re.sub(r"<[^>]+>", "", v)) for k, v in cells}
+
+
+def _on_file(path) -> tuple[str, int]:
+    doc = json.loads(path.read_text())
+    return doc.get("kind", "quadratic"), int(doc["statistics"]["n"])
+
+
+def _gp(folder, with_validation: bool):
+    res = pd.read_csv(folder / "results.csv")
+    runs = res[res["status"] == "done"]
+    if with_validation:
+        val = pd.read_csv(folder / "validation.csv")
+        runs = pd.concat([runs, val[val["status"] == "done"]], ignore_index=True)
+    return surrogate.fit(runs, [f[0] for f in FACTORS], "peak_effort", kind="gp",
+                         coding={n: (lo, hi) for n, _, lo, hi in FACTORS},
+                         units={n: u for n, u, *_ in FACTORS} | {"peak_effort": "N"})
+
+
+def test_plain_folder_names_its_quadratic_and_runs(tmp_path):
+    folder = make_ccd_folder(tmp_path / "ccd")
+    fit_surrogate(folder)
+    kind, n = _on_file(folder / "surrogate.json")
+    rows = _rows(load_folder(folder))
+    assert rows["surrogate"].startswith(f"{kind}: ") and f"trained on {n} runs" in rows["surrogate"]
+    assert not any(k.startswith("surrogate behind") for k in rows)
+
+
+def test_refined_folder_names_both_surrogates_with_their_kinds_and_runs(tmp_path):
+    folder = make_ccd_folder(tmp_path / "ccd")
+    fit_surrogate(folder)
+    (folder / "surrogate.json").rename(folder / "surrogate_quadratic.json")
+    _gp(folder, with_validation=True).save(folder / "surrogate.json")  # the refined one trains on more runs
+    (kq, nq), (kr, nr) = _on_file(folder / "surrogate_quadratic.json"), _on_file(folder / "surrogate.json")
+    assert (kq, kr) == ("quadratic", "gp") and nr > nq
+    rows = _rows(load_folder(folder))
+    head, other = rows["surrogate behind the headline limit"], rows["surrogate behind the other numbers"]
+    assert head.startswith(f"{kr}: ") and f"trained on {nr} runs" in head and "surrogate.json" in head
+    assert other.startswith(f"{kq}: ") and f"trained on {nq} runs" in other
+    assert "surrogate_quadratic.json" in other
+
+
+def test_a_folder_whose_surrogate_is_a_gp_names_the_gp(tmp_path):
+    folder = make_ccd_folder(tmp_path / "ccd")
+    _gp(folder, with_validation=False).save(folder / "surrogate.json")
+    kind, n = _on_file(folder / "surrogate.json")
+    text = _rows(load_folder(folder))["surrogate"]
+    assert text.startswith(f"{kind}: kernel ") and f"trained on {n} runs" in text
+    assert "quadratic" not in text
+
+
+def test_a_composite_kind_names_its_component_kind_and_components(tmp_path):
+    # the attributes a composite kind carries (kind, component_kind, components, stats):
+    # two fitted GPs as its components
+    folder = make_ccd_folder(tmp_path / "ccd")
+    parts = [_gp(folder, with_validation=False) for _ in range(2)]
+    parts[1].response = "peak_effort_motion"
+    rs = types.SimpleNamespace(kind="maximum", component_kind="gp", components=parts, response="peak_effort",
+                               stats={"n": 15, "n_dropped": 1})
+    text = html.unescape(cond.surrogate_text(rs))
+    assert text == ("maximum: the largest of 2 gp surrogates, one per component (peak_effort, "
+                    "peak_effort_motion), of peak_effort, trained on 15 runs (1 dropped: failed or non-finite)")
+    # the same from the JSON document's components (response.name)
+    doc = types.SimpleNamespace(**{**vars(rs), "components": [p.to_dict() for p in parts]})
+    assert html.unescape(cond.surrogate_text(doc)) == text
