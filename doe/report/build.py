@@ -17,6 +17,7 @@ from doe.report import fig_surface as fs
 from doe.report._style import pretty_unit
 from doe.report.html import Page, esc, fmt, p, table
 from doe.report.inputs import ReportError, StudyFolder, stop_time
+from doe.report.labels import warning_title
 
 #: significance level of the Pareto chart's line and of the ANOVA reading
 ALPHA = 0.05
@@ -382,7 +383,7 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
         caution = f"{warning}. " if warning else ""
         fig = fs.limit_curves(rs, sf.design, r, target)
         if warning:
-            fig.suptitle(warning, color="#a33", fontsize=9, fontweight="bold")
+            warning_title(fig, warning)
         if warning:
             sec2.parts.append(f'<p class="warn limit-warning"><b>{esc(warning)}</b>: its limits '
                               "below may be far from the simulator's.</p>")
@@ -395,7 +396,7 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
         if r.curves:
             fig = fs.limit_map(rs, r, target)
             if warning:
-                fig.suptitle(warning, color="#a33", fontsize=9, fontweight="bold")
+                warning_title(fig, warning)
             page.figure(sec2, "limit_map", fig,
                         f"{caution}Map of the {r.solve} limit over ({r.sweep}, {r.curves}).")
         sec2.parts.append(limit_grid_table(rs, r, target, units))

@@ -7,6 +7,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from doe.report._style import new_figure, quantity, style, unit_label
+from doe.report.labels import warning_title
 
 
 def nominal_vs_conservative(limits: pd.DataFrame, others: list[str], solve: str, units: dict,
@@ -37,7 +38,7 @@ def nominal_vs_conservative(limits: pd.DataFrame, others: list[str], solve: str,
         ax.set_ylabel(unit_label(f"{solve} limit", units.get(solve)))
         ax.set_title(f"Refined {solve.replace('_', ' ')} limit: nominal, conservative and the simulator's")
         if warning:
-            fig.suptitle(warning, color="#a33", fontsize=9, fontweight="bold")
+            warning_title(fig, warning)
         fig.legend(loc="outside right upper", frameon=False)
     return fig
 

@@ -54,3 +54,18 @@ def wrap(text: str, length_in: float, fontsize: float) -> str:
     # "mass = 25 kg" stays on one line: no-break spaces (textwrap breaks at ASCII spaces only)
     text = re.sub(r"(\S+) = (\S+)( [^\s,;()]+)?", lambda m: m.group(0).replace(" ", "\u00a0"), text)
     return textwrap.fill(text, chars, break_long_words=False)
+
+
+#: colour and size of the warning a figure of an inadequate surrogate carries
+WARNING_COLOR = "#a33"
+WARNING_FONTSIZE = 9.0
+
+
+def warning_title(fig, text: str) -> None:
+    """``text`` as the figure's red, bold super-title, wrapped to the figure's width.
+
+    Bold glyphs are about a tenth wider than regular ones, so the line length
+    :func:`wrap` is given is the width at 1.1 times the font size.
+    """
+    fig.suptitle(wrap(text, 0.95 * fig.get_figwidth(), 1.1 * WARNING_FONTSIZE), color=WARNING_COLOR,
+                 fontsize=WARNING_FONTSIZE, fontweight="bold")

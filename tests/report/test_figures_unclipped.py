@@ -91,3 +91,29 @@ def test_images_decode_and_fit_in_chromium(checked, study, tmp_path):
     assert page.errors == []
     assert page.images >= len(seen)
     assert page.overflow == []
+
+
+def test_the_warning_of_an_inadequate_surrogate_is_not_clipped(tmp_path):
+    """Noisy runs make the quadratic NOT adequate: its limit figures carry the warning, wrapped, inside the canvas."""
+    from doe.report.build import inadequate
+    from report_folders import fit_surrogate, make_ccd_folder
+
+    folder = make_ccd_folder(tmp_path / "noisy", noise=40.0)
+    rs = fit_surrogate(folder)
+    assert inadequate(rs)  # the premise: predicted R² below the threshold
+    seen: dict[str, tuple[list[str], str]] = {}
+
+    def hook(fig: Figure, name: str) -> None:
+        title = fig._suptitle.get_text() if fig._suptitle is not None else ""
+        seen[name] = (clipped_texts(fig), title)
+
+    _style.SAVE_HOOKS.append(hook)
+    try:
+        build_report(folder)
+    finally:
+        _style.SAVE_HOOKS.remove(hook)
+    warned = {n: v for n, v in seen.items() if "NOT adequate" in v[1]}
+    assert {"limit_vs_friction", "limit_map"} <= set(warned)
+    for name, (clipped, title) in warned.items():
+        assert clipped == [], name
+        assert "\n" in title  # a warning longer than the figure is wide is broken into lines
