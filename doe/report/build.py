@@ -29,6 +29,12 @@ def _unit(units: dict, name: str) -> str:
     return f" {pretty_unit(u)}" if u and u not in ("-", "1") else ""
 
 
+def _head(text: str, units: dict, name: str) -> str:
+    """A table header: ``text`` and the unit of ``name`` in brackets (``mass [kg]``; "predicted N" read as a count)."""
+    u = _unit(units, name).strip()
+    return f"{text} [{u}]" if u else text
+
+
 def _u(units: dict, name: str) -> str:
     """`` unit`` of ``name`` as HTML, for prose."""
     return esc(_unit(units, name))
@@ -248,7 +254,7 @@ def methods_table(sf: StudyFolder, r, target: float, units: dict) -> str:
     centre = {f: fs.centre(sf.surrogate, f) for f in sf.surrogate.factors if f != r.solve}
     n_paper = (0 if sf.results is None else len(sf.results)) + (
         0 if sf.validation is None else len(sf.validation))
-    lim_col = f"limit at the centre{_u(units, r.solve)}"
+    lim_col = _head(f"{r.solve} limit at the centre", units, r.solve)
     paper = _relative(sf.limit_check) if sf.limit_check is not None and len(sf.limit_check) else None
     for label, model, sims, acc in (
             ("the paper's method: quadratic on the design runs", sf.surrogate, n_paper, paper),
@@ -458,13 +464,13 @@ def limit_grid_table(rs, r, target, units) -> str:
     for lev in (fs.other_levels(rs, other, 3) if other else [None]):
         for tv in fs.other_levels(rs, r.sweep, 5):
             kw = {r.sweep: tv, **{f: fs.centre(rs, f) for f in r.held}}
-            row = {f"{r.sweep}{_unit(units, r.sweep)}": tv}
+            row = {_head(r.sweep, units, r.sweep): tv}
             if other:
                 kw[other] = lev
-                row[f"{other}{_unit(units, other)}"] = lev
+                row[_head(other, units, other)] = lev
             res = rs.limit(r.solve, target=target, side=r.side, at=kw)
-            row.update({f"{r.solve} limit{_unit(units, r.solve)}": float(_scalar(res.value)),
-                        f"predicted{_unit(units, rs.response)}": float(_scalar(res.predicted)),
+            row.update({_head(f"{r.solve} limit", units, r.solve): float(_scalar(res.value)),
+                        _head(f"predicted {rs.response}", units, rs.response): float(_scalar(res.predicted)),
                         "status": str(_scalar(res.status))})
             rows.append(row)
     return table(pd.DataFrame(rows), table_id="limit-grid",
@@ -482,11 +488,11 @@ def optimum_table(rs, r, target, units) -> str:
         opt = rs.optimum(r.tune, at=kw)
         win = rs.window(r.tune, target=target, at=kw)
         ivs = fs._intervals(win)
-        row = {f"{k}{_unit(units, k)}": v for k, v in kw.items()}
-        row.update({f"optimal {r.tune}{_unit(units, r.tune)}": float(_scalar(opt.value)),
-                    f"predicted{_unit(units, rs.response)}": float(_scalar(opt.predicted)),
+        row = {_head(k, units, k): v for k, v in kw.items()}
+        row.update({_head(f"optimal {r.tune}", units, r.tune): float(_scalar(opt.value)),
+                    _head(f"predicted {rs.response}", units, rs.response): float(_scalar(opt.predicted)),
                     "optimum status": str(_scalar(opt.status)),
-                    f"feasible {r.tune} window": "; ".join(f"{fmt(a)} – {fmt(b)}" for a, b in ivs) or "none",
+                    _head(f"feasible {r.tune} window", units, r.tune): "; ".join(f"{fmt(a)} – {fmt(b)}" for a, b in ivs) or "none",
                     "window status": str(_scalar(win.status))})
         rows.append(row)
     return table(pd.DataFrame(rows), table_id="optimum",
@@ -517,12 +523,12 @@ def window_across_table(rs, r, target, units) -> str:
     """The tuned factor's window and optimum at seven levels of the solve factor (rs.window, rs.optimum)."""
     df = fs.window_across(rs, r, target)
     out = pd.DataFrame({
-        f"{r.solve}{_u(units, r.solve)}": df[r.solve],
-        f"feasible {r.tune} window{_u(units, r.tune)}": [
+        _head(r.solve, units, r.solve): df[r.solve],
+        _head(f"feasible {r.tune} window", units, r.tune): [
             "; ".join(f"{fmt(a)} – {fmt(b)}" for a, b in w) or "none" for w in df["window"]],
         "window status": df["window_status"],
-        f"optimal {r.tune}{_u(units, r.tune)}": df["optimum"],
-        f"predicted{_u(units, rs.response)}": df["predicted"],
+        _head(f"optimal {r.tune}", units, r.tune): df["optimum"],
+        _head(f"predicted {rs.response}", units, rs.response): df["predicted"],
         "optimum status": df["optimum_status"]})
     rest = ", ".join(_q(f, fs.centre(rs, f), units) for f in r.others)
     return table(out, table_id="window-across",

@@ -81,8 +81,8 @@ def test_friction_and_acceleration(tmp_path):
     assert {"limit_vs_friction", "window_friction", "window_range_friction"} <= drawn
     assert "limit_map" not in drawn  # one curve only: no second factor to map over
     grid = frame(html, "limit-grid")
-    u = _coded(grid["friction N·m"].map(number), *FRICTION[2:])
-    np.testing.assert_allclose(grid["acceleration limit m/s²"].map(number),
+    u = _coded(grid["friction [N·m]"].map(number), *FRICTION[2:])
+    np.testing.assert_allclose(grid["acceleration limit [m/s²]"].map(number),
                                _natural([_limit_a(x) for x in u], *ACCEL[2:]), rtol=1e-5)
 
     # the window exists where min over friction of the effort is <= target: with the optimum
@@ -95,10 +95,10 @@ def test_friction_and_acceleration(tmp_path):
     np.testing.assert_allclose(spans[0], (ACCEL[2], _natural(a_edge, *ACCEL[2:])), rtol=1e-7)
     assert "Friction window across the acceleration range" in html
     across = frame(html, "window-across")
-    a = _coded(across["acceleration m/s²"].map(number), *ACCEL[2:])
-    np.testing.assert_allclose(_coded(across["optimal friction N·m"].map(number), *FRICTION[2:]),
+    a = _coded(across["acceleration [m/s²]"].map(number), *ACCEL[2:])
+    np.testing.assert_allclose(_coded(across["optimal friction [N·m]"].map(number), *FRICTION[2:]),
                                (12.0 + 3.0 * a) / 28.0, atol=1e-5)
-    has = across["feasible friction window N·m"] != "none"
+    has = across["feasible friction window [N·m]"] != "none"
     np.testing.assert_array_equal(has.to_numpy(), a <= a_edge)
 
 
@@ -111,6 +111,6 @@ def test_mass_and_acceleration(tmp_path):
     assert not any(n.startswith("window") for n in drawn)
     assert 'id="window"' not in html and "Best mass" not in html
     grid = frame(html, "limit-grid")
-    u = _coded(grid["mass kg"].map(number), *MASS[2:])
-    np.testing.assert_allclose(grid["acceleration limit m/s²"].map(number),
+    u = _coded(grid["mass [kg]"].map(number), *MASS[2:])
+    np.testing.assert_allclose(grid["acceleration limit [m/s²]"].map(number),
                                _natural([_limit_a(x) for x in u], *ACCEL[2:]), rtol=1e-5)
