@@ -181,7 +181,7 @@ def summary(sf: StudyFolder, units: dict) -> str:
         r = fs.roles(rs.factors, sf.solve_for, sf.side, sf.tune)
         nominal = {f: fs.centre(rs, f) for f in rs.factors}
         head = headline_surrogate(sf)
-        what = (f"the refined surrogate ({head.kind})" if sf.refined is not None
+        what = (f"the refined {head.kind} surrogate" if sf.refined is not None
                 else f"the surrogate ({getattr(head, 'kind', 'quadratic')})")
         warning = _warning_line(head, what)
         if warning:
@@ -739,7 +739,11 @@ def render(sf: StudyFolder, drawn: list | None = None) -> str:
 
         sec = page.section("profiler", "Prediction profiler")
         r = fs.roles(sf.surrogate.factors, sf.solve_for, sf.side, sf.tune)
-        sec.parts.append(profiler_html(sf.surrogate, sf.target, r.solve, r.side, sf.design))
+        note = f"Surrogate: {cond.surrogate_text(sf.surrogate)}."
+        if sf.refined is not None:
+            note += (f" The summary's headline limit comes from the refined {esc(sf.refined.kind)} surrogate "
+                     "(conditions above), so it differs from the limit shown here.")
+        sec.parts.append(profiler_html(sf.surrogate, sf.target, r.solve, r.side, sf.design, note=note))
         surface_section(page, sf, units)
         if sf.refined is not None and sf.limits is not None and sf.solve_for:
             refined_section(page, sf, units)

@@ -41,6 +41,10 @@ STATUSES = {
     "low_feasible": "the low end of the range meets the target but some values above it do not; "
                     "see the window",
     "none_feasible": "no value in the design range meets the target",
+    "low_infeasible": "the low end of the range already exceeds the target and only values further up meet "
+                      "it: no limit from the low end; see the window",
+    "high_infeasible": "the high end of the range already exceeds the target and only values further down "
+                       "meet it: no limit from the high end; see the window",
     "boundary": "the prediction has no minimum inside the range; the better end of the range is given",
     "extrapolation": "a fixed factor lies outside its design range: answered anyway, trust it less",
 }
@@ -103,8 +107,8 @@ def glossary(sf) -> str:
     """The abbreviations and every status word the page uses, in plain words."""
     abbr = "".join(f"<dt>{k}</dt><dd>{html.escape(v)}</dd>" for k, v in ABBREVIATIONS.items())
     side = sf.side
-    words = [w for w in STATUSES if not (side == "upper" and w == "low_feasible")
-             and not (side == "lower" and w == "high_feasible")]
+    other_side = {"upper": ("low_feasible", "high_infeasible"), "lower": ("high_feasible", "low_infeasible")}
+    words = [w for w in STATUSES if w not in other_side.get(side, ())]
     st = "".join(f"<dt><code>{w}</code></dt><dd>{html.escape(STATUSES[w])}</dd>" for w in words)
     coded = ("<dt>coded units</dt><dd>each factor mapped so that its design range's low end is −1 and its "
              "high end +1; the coefficient tables use them</dd>")

@@ -33,6 +33,8 @@ import json
 import numpy as np
 from scipy import stats
 
+from doe.report._style import pretty_unit
+
 #: two-sided interval levels offered by the profiler
 LEVELS = (0.90, 0.95, 0.99)
 #: grid points per factor for kinds without a closed form (at most; see :func:`grid_points`)
@@ -84,6 +86,7 @@ def profiler_data(rs, target: float, solve: str | None, side: str = "upper", des
         "units": {f: rs.units.get(f, "") for f in factors},
         "response": rs.response,
         "response_unit": rs.units.get(rs.response, ""),
+        "response_unit_shown": pretty_unit(rs.units.get(rs.response, "") or ""),
         "coding": {f: [float(v) for v in rs.coding[f]] for f in factors},
         "range": rng,
         "target": float(target) if np.isfinite(target) else None,
@@ -136,6 +139,8 @@ SCRIPT = r"""
   const x = F.map((f, i) => mid[i]);
   const root = document.getElementById('profiler');
   const fmt = v => (v === null || !isFinite(v)) ? '\u2013' : Number(v.toPrecision(6)).toString();
+  const tick = v => (v === null || !isFinite(v)) ? '\u2013' : Number(v.toPrecision(4)).toString();  // axis ends
+  const RU = D.response_unit && D.response_unit !== '-' && D.response_unit !== '1' ? ' ' + D.response_unit_shown : '';
   function inv(eta) {
     if (D.transform === 'log') return Math.exp(eta);
     if (D.transform === 'boxcox') { const l = D.boxcox_lambda; return l === 0 ? Math.exp(eta) : Math.pow(l * eta + 1, 1 / l); }
@@ -282,10 +287,10 @@ SCRIPT = r"""
       if (D.target !== null) svg.appendChild(el('line', {x1: PAD, x2: W - 6, y1: sy(D.target), y2: sy(D.target), stroke: '#c0392b', 'stroke-dasharray': '4 3'}));
       svg.appendChild(el('line', {x1: sx(x[i]), x2: sx(x[i]), y1: 6, y2: H - 20, stroke: '#c00', 'stroke-width': 1}));
       const lab = (t, a) => { const e = el('text', a); e.textContent = t; svg.appendChild(e); };
-      lab(fmt(lo), {x: PAD, y: H - 6, 'font-size': 10});
-      lab(fmt(hi), {x: W - 6, y: H - 6, 'font-size': 10, 'text-anchor': 'end'});
-      if (i === 0) { lab(fmt(ymax), {x: PAD - 3, y: 14, 'font-size': 10, 'text-anchor': 'end'});
-                     lab(fmt(ymin), {x: PAD - 3, y: H - 22, 'font-size': 10, 'text-anchor': 'end'}); }
+      lab(tick(lo), {x: PAD, y: H - 6, 'font-size': 10});
+      lab(tick(hi), {x: W - 6, y: H - 6, 'font-size': 10, 'text-anchor': 'end'});
+      if (i === 0) { lab(tick(ymax) + RU, {x: PAD - 3, y: 14, 'font-size': 10, 'text-anchor': 'end'});
+                     lab(tick(ymin) + RU, {x: PAD - 3, y: H - 22, 'font-size': 10, 'text-anchor': 'end'}); }
     });
   }
   function update() {
@@ -308,14 +313,15 @@ SCRIPT = r"""
 """
 
 
-def profiler_html(rs, target: float, solve: str | None, side: str = "upper", design=None) -> str:
-    """The profiler's HTML: sliders, readouts, one trace per factor, the data and the script."""
+def profiler_html(rs, target: float, solve: str | None, side: str = "upper", design=None, note: str = "") -> str:
+    """The profiler's HTML: sliders, readouts, one trace per factor, the data and the script.
+
+    ``note``: HTML put first, e.g. which surrogate this is and where the report's other numbers come from.
+    """
     data = profiler_data(rs, target, solve, side, design)
     F = data["factors"]
 
     def unit(u):
-        from doe.report._style import pretty_unit
-
         return f" {html.escape(pretty_unit(u))}" if u and u not in ("-", "1") else ""
 
     ru = unit(data["response_unit"])
@@ -352,7 +358,7 @@ def profiler_html(rs, target: float, solve: str | None, side: str = "upper", des
            "them) and between nodes off by at most h²/8 times the curvature along each factor, h the "
            "node spacing.")
     return (
-        '<div id="profiler" class="profiler">'
+        '<div id="profiler" class="profiler">' + (f'<p id="profiler-surrogate">{note}</p>' if note else "") +
         f'<p>Predicted {html.escape(rs.response)}: <b id="profiler-prediction"></b>{ru}, '
         f'<select id="profiler-level" aria-label="interval level">{lv}</select> '
         '<select id="profiler-kind" aria-label="interval kind"><option value="confidence">confidence interval of '

@@ -91,3 +91,17 @@ def test_a_composite_kind_names_its_component_kind_and_components(tmp_path):
     # the same from the JSON document's components (response.name)
     doc = types.SimpleNamespace(**{**vars(rs), "components": [p.to_dict() for p in parts]})
     assert html.unescape(cond.surrogate_text(doc)) == text
+
+
+@pytest.mark.parametrize("side", ["upper", "lower"])
+def test_the_glossary_explains_every_limit_status_of_its_side(side):
+    # the statuses rs.limit can return (the surrogate package's tables) each have a plain meaning
+    from surrogate import inversion
+
+    statuses = inversion.LIMIT_STATUSES if side == "upper" else inversion.LIMIT_STATUSES_LOWER
+    text = cond.glossary(types.SimpleNamespace(side=side))
+    for st in statuses:
+        assert f"<dt><code>{st}</code></dt>" in text
+    wrong = inversion.LIMIT_STATUSES_LOWER if side == "upper" else inversion.LIMIT_STATUSES
+    for st in set(wrong) - set(statuses):  # the other side's words would only confuse
+        assert f"<code>{st}</code>" not in text
