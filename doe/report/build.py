@@ -449,8 +449,14 @@ def refined_section(page: Page, sf: StudyFolder, units: dict) -> None:
                       "and the simulator's own limit (crosses), from limits.csv.")
     lim = sf.limits.copy()
     lim["rel_error"] = [_pct(x) for x in lim["rel_error"]]
+    # headers in words with their units (limits.csv's own column names in the caption)
+    lim = lim.rename(columns={c: (_head(c, units, c) if c in rs.factors else
+                                  _head(c.replace("_", " "), units, solve) if c.endswith("_limit") else
+                                  "relative error" if c == "rel_error" else c.replace("_", " "))
+                              for c in lim.columns})
     sec.parts.append(table(lim, table_id="limits",
-                           caption="limits.csv: the nominal and conservative limit, their statuses, "
+                           caption="limits.csv (columns nominal_limit, conservative_limit, simulator_limit, "
+                                   "rel_error, ...): the nominal and conservative limit, their statuses, "
                                    "the simulator's limit, the relative error and whether the simulator "
                                    "confirmed the limit within the tolerance"))
     if sf.refine_rounds is not None:

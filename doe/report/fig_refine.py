@@ -20,7 +20,7 @@ def nominal_vs_conservative(limits: pd.DataFrame, others: list[str], solve: str,
     x = others[0]
     by = others[1] if len(others) > 1 else None
     with style():
-        fig = new_figure(height=3.8)
+        fig = new_figure(height=4.4)
         ax = fig.subplots()
         cmap = matplotlib.colormaps["plasma"]
         groups = list(limits.groupby(by, sort=True)) if by else [(None, limits)]
@@ -39,7 +39,8 @@ def nominal_vs_conservative(limits: pd.DataFrame, others: list[str], solve: str,
         ax.set_title(f"Refined {solve.replace('_', ' ')} limit: nominal, conservative and the simulator's")
         if warning:
             warning_title(fig, warning)
-        fig.legend(loc="outside right upper", frameon=False)
+        # below the axes: at the right it sat under the (wrapped) warning and the title
+        fig.legend(loc="outside lower center", ncols=4, frameon=False)
     return fig
 
 

@@ -117,3 +117,26 @@ def test_the_warning_of_an_inadequate_surrogate_is_not_clipped(tmp_path):
     for name, (clipped, title) in warned.items():
         assert clipped == [], name
         assert "\n" in title  # a warning longer than the figure is wide is broken into lines
+
+
+def test_refined_limit_figure_keeps_legend_off_the_warning_and_title():
+    """cable_lift_ccd's refined-limit figure had its legend at the right, over the wrapped warning and the title."""
+    import itertools
+
+    import pandas as pd
+
+    from doe.report.fig_refine import nominal_vs_conservative
+
+    rows = [{"friction": f, "mass": m, "nominal_limit": 2 - f / 50 - m / 100, "conservative_limit": 1.8 - f / 50 - m / 100,
+             "simulator_limit": 2 - f / 50 - m / 100} for f, m in itertools.product((15, 30, 45), (20, 25, 30, 35, 40))]
+    warning = ("Warning: the refined surrogate is NOT adequate (leave-one-out predicted R² = 0.773 < 0.80; "
+               "validation error 9.1 % of the response range)")
+    fig = nominal_vs_conservative(pd.DataFrame(rows), ["friction", "mass"], "acceleration",
+                                  {"friction": "N*m", "mass": "kg", "acceleration": "m/s^2"}, 0.95, warning)
+    assert clipped_texts(fig) == []
+    with _style.style():
+        fig.draw_without_rendering()
+        r = fig.canvas.get_renderer()
+        legend = fig.legends[0].get_window_extent(r)
+        for text in (fig._suptitle, fig.axes[0].title):
+            assert not legend.overlaps(text.get_window_extent(r)), text.get_text()
