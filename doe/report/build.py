@@ -460,7 +460,7 @@ def refined_section(page: Page, sf: StudyFolder, units: dict) -> None:
                                    "the simulator's limit, the relative error and whether the simulator "
                                    "confirmed the limit within the tolerance"))
     if sf.refine_rounds is not None:
-        sec.parts.append(table(sf.refine_rounds, table_id="refine-rounds",
+        sec.parts.append(table(sf.refine_rounds, table_id="refine-rounds", scroll=True,
                                caption="refine.csv: one row per refinement round"))
 
 
@@ -546,7 +546,7 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
     rs = sf.surrogate
     sec = page.section("diagnostics", "Fit diagnostics")
     st = dict(rs.stats)
-    sec.parts.append(cond.fit_stats_table(st))
+    sec.parts.append(cond.fit_stats_table(st, rs.response_unit))
     adequacy = _adequacy_text(getattr(rs, "adequacy", None))
     if adequacy:
         sec.parts.append(f"<p>{adequacy}</p>")
@@ -590,7 +590,7 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
     rsm_tables(sec, rs, units)  # sequential ANOVA; steepest paths when the optimum is on the edge
     if rs.validation:
         sec.parts.append("<h3>Validation on held-out runs</h3>")
-        sec.parts.append(cond.validation_table(dict(rs.validation)))
+        sec.parts.append(cond.validation_table(dict(rs.validation), rs.response_unit))
     if sf.limit_check is not None:
         sec.parts.append("<h3>Surrogate limit against the simulator</h3>")
         sec.parts.append(table(sf.limit_check, table_id="limit-check",

@@ -125,8 +125,16 @@ def status_title(status: str) -> str:
     return f'<abbr title="{html.escape(meaning)}">{html.escape(s)}</abbr>'
 
 
-def fit_stats_table(stats_: dict) -> str:
-    """The fit statistics with proper labels and a one-line meaning each."""
+def _with_unit(meaning: str, unit: str) -> str:
+    """``meaning`` with its placeholder "response unit" replaced by the response's unit, when it has one."""
+    if not unit or unit in ("-", "1"):
+        return meaning
+    u = pretty_unit(unit)
+    return meaning.replace("[response unit²]", f"[({u})²]").replace("[response unit]", f"[{u}]")
+
+
+def fit_stats_table(stats_: dict, unit: str = "") -> str:
+    """The fit statistics with proper labels and a one-line meaning each (``unit``: the response's)."""
     rows = []
     keys = [k for k in FIT_STATS if k in stats_] + [k for k in stats_ if k not in FIT_STATS]
     for key in keys:
@@ -134,19 +142,19 @@ def fit_stats_table(stats_: dict) -> str:
             continue
         label, meaning = FIT_STATS.get(key, (key.replace("_", " "), ""))
         v = stats_[key]
-        rows.append({"statistic": label, "value": v if not isinstance(v, str) else v, "meaning": meaning,
-                     "key": key})
+        rows.append({"statistic": label, "value": v if not isinstance(v, str) else v,
+                     "meaning": _with_unit(meaning, unit), "key": key})
     df = pd.DataFrame(rows, columns=["statistic", "value", "meaning", "key"])
     return _mixed_table(df, "fit-stats", "Fit statistics (surrogate.json statistics; key = its name there)")
 
 
-def validation_table(val: dict) -> str:
+def validation_table(val: dict, unit: str = "") -> str:
     rows = []
     for key, v in val.items():
         if isinstance(v, (list, dict)):
             continue
         label, meaning = VALIDATION_STATS.get(key, (key.replace("_", " "), ""))
-        rows.append({"quantity": label, "value": v, "meaning": meaning, "key": key})
+        rows.append({"quantity": label, "value": v, "meaning": _with_unit(meaning, unit), "key": key})
     df = pd.DataFrame(rows, columns=["quantity", "value", "meaning", "key"])
     return _mixed_table(df, "validation", "Out-of-sample error of the surrogate (surrogate.json validation)")
 

@@ -105,3 +105,14 @@ def test_the_glossary_explains_every_limit_status_of_its_side(side):
     wrong = inversion.LIMIT_STATUSES_LOWER if side == "upper" else inversion.LIMIT_STATUSES
     for st in set(wrong) - set(statuses):  # the other side's words would only confuse
         assert f"<code>{st}</code>" not in text
+
+
+def test_fit_statistics_name_the_response_unit(tmp_path):
+    folder = make_ccd_folder(tmp_path / "ccd")
+    rs = fit_surrogate(folder)
+    unit = json.loads((folder / "surrogate.json").read_text())["response"]["unit"]
+    assert unit == "N"
+    text = html.unescape(cond.fit_stats_table(rs.stats, rs.response_unit))
+    assert "typical misfit of a design run [N]" in text and "[(N)²]" in text and "response unit" not in text
+    text = html.unescape(cond.validation_table(dict(rs.validation), rs.response_unit))
+    assert "[N]" in text and "response unit" not in text
