@@ -571,13 +571,21 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
                 f"Pareto chart of standardised effects; terms beyond the line are significant at α = {ALPHA:g} "
                 f"({int(df_resid)} residual degrees of freedom).")
     sec.parts.append("<h3>Coefficients in coded units</h3>")
+    ru = _unit(units, rs.response).strip()
+    in_unit = (f"; coef, std_err, ci_low and ci_high in {ru}" if ru and not getattr(rs, "transform", None)
+               else "")
     sec.parts.append(table(cond.denoise_frame(coefs), table_id="coefficients", index=True,
-                           caption="Coefficients of the quadratic in coded units (-1 = low, +1 = high)"))
+                           caption=f"Coefficients of the quadratic in coded units (-1 = low, +1 = high){in_unit}"))
     nat = getattr(rs, "natural_coefficients", None)
     if nat is not None:
+        nat = cond.denoise_frame(nat)
+        tu = cond.term_units(rs)
+        if len(tu) == len(nat) and list(nat.index) == list(rs.terms):
+            nat = nat.assign(unit=tu)
         sec.parts.append("<h3>Coefficients in natural units</h3>")
-        sec.parts.append(table(cond.denoise_frame(nat), table_id="natural-coefficients", index=True,
-                               caption="Coefficients of the quadratic in natural units"))
+        sec.parts.append(table(nat, table_id="natural-coefficients", index=True,
+                               caption="Coefficients of the quadratic in natural units"
+                                       + ("; unit: of coef, std_err, ci_low and ci_high" if "unit" in nat else "")))
     sec.parts.append("<h3>Analysis of variance</h3>")
     sec.parts.append(table(cond.denoise_frame(rs.anova), table_id="anova", index=True, caption="ANOVA of the fitted quadratic"))
     note = _stat(st, "lack_of_fit_note", default="")

@@ -174,6 +174,43 @@ def _mixed_table(df: pd.DataFrame, table_id: str, caption: str) -> str:
             f"<tbody>{''.join(body)}</tbody></table>")
 
 
+def _power(u: str, e: int) -> str:
+    u = pretty_unit(u)
+    if e == 1:
+        return u
+    sup = {2: "²", 3: "³"}.get(e, f"^{e}")
+    return f"({u}){sup}" if any(c in u for c in "/·*") else f"{u}{sup}"
+
+
+def term_units(rs) -> list[str]:
+    """Unit of each natural-units coefficient of ``rs`` (response unit over the term's factor units), in term order.
+
+    Empty strings where a factor has no unit; an empty list for a transformed
+    response (its coefficients are in the transform's scale) or a kind without
+    term exponents.
+    """
+    exps = getattr(rs, "exponents", None)
+    if exps is None or getattr(rs, "transform", None):
+        return []
+    ru = rs.units.get(rs.response, "")
+    ru = pretty_unit(ru) if ru and ru not in ("-", "1") else "1"
+    out = []
+    for row in exps:
+        pieces = []
+        for f, e in zip(rs.factors, row):
+            u = rs.units.get(f, "")
+            if e and u and u not in ("-", "1"):
+                pieces.append(_power(u, int(e)))
+        if not pieces:
+            out.append("" if ru == "1" else ru)
+            continue
+        # a compound unit (N·m, m/s²) in parentheses wherever it could be misread
+        bare = [q if q.startswith("(") or not any(c in q for c in "/·*") else f"({q})" for q in pieces]
+        den = bare[0] if len(bare) == 1 else f"({'·'.join(bare)})"
+        out.append(f"{ru}/{den}" if ru != "1" else f"1/{den}")
+    return out
+
+
 def canonical_html(can, factors: list[str], units: dict) -> str:
     """Stationary point, its kind and the eigen-decomposition as a matrix (rows factors, columns eigenvalues)."""
     if not isinstance(can, dict):

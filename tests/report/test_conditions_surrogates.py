@@ -116,3 +116,14 @@ def test_fit_statistics_name_the_response_unit(tmp_path):
     assert "typical misfit of a design run [N]" in text and "[(N)²]" in text and "response unit" not in text
     text = html.unescape(cond.validation_table(dict(rs.validation), rs.response_unit))
     assert "[N]" in text and "response unit" not in text
+
+
+def test_natural_coefficients_carry_response_over_term_units(tmp_path):
+    # a natural-units coefficient times its term's factors gives the response: N / (their units)
+    folder = make_ccd_folder(tmp_path / "ccd")
+    rs = fit_surrogate(folder)  # friction N*m, mass kg, acceleration m/s^2, response N
+    got = dict(zip(rs.terms, cond.term_units(rs)))
+    assert got == {"Intercept": "N", "friction": "N/(N·m)", "mass": "N/kg", "acceleration": "N/(m/s²)",
+                   "friction*mass": "N/((N·m)·kg)", "friction*acceleration": "N/((N·m)·(m/s²))",
+                   "mass*acceleration": "N/(kg·(m/s²))", "friction^2": "N/(N·m)²", "mass^2": "N/kg²",
+                   "acceleration^2": "N/(m/s²)²"}
