@@ -449,11 +449,7 @@ def refined_section(page: Page, sf: StudyFolder, units: dict) -> None:
                       "and the simulator's own limit (crosses), from limits.csv.")
     lim = sf.limits.copy()
     lim["rel_error"] = [_pct(x) for x in lim["rel_error"]]
-    # headers in words with their units (limits.csv's own column names in the caption)
-    lim = lim.rename(columns={c: (_head(c, units, c) if c in rs.factors else
-                                  _head(c.replace("_", " "), units, solve) if c.endswith("_limit") else
-                                  "relative error" if c == "rel_error" else c.replace("_", " "))
-                              for c in lim.columns})
+    lim = lim.rename(columns=_limit_headers(lim, rs.factors, solve, units))
     sec.parts.append(table(lim, table_id="limits",
                            caption="limits.csv (columns nominal_limit, conservative_limit, simulator_limit, "
                                    "rel_error, ...): the nominal and conservative limit, their statuses, "
@@ -462,6 +458,25 @@ def refined_section(page: Page, sf: StudyFolder, units: dict) -> None:
     if sf.refine_rounds is not None:
         sec.parts.append(table(sf.refine_rounds, table_id="refine-rounds", scroll=True,
                                caption="refine.csv: one row per refinement round"))
+
+
+def _limit_headers(df: pd.DataFrame, factors, solve: str, units: dict) -> dict:
+    """limits.csv / limit_check.csv column -> header in words with its unit (the file's names go in the caption).
+
+    Factor columns and ``*_limit`` / ``error`` (a difference of limits) carry
+    their factor's unit; ``rel_error`` is a fraction, shown as a percentage.
+    """
+    out = {}
+    for c in df.columns:
+        if c in factors:
+            out[c] = _head(c, units, c)
+        elif c.endswith("_limit") or c == "error":
+            out[c] = _head(c.replace("_", " "), units, solve)
+        elif c == "rel_error":
+            out[c] = "relative error"
+        else:
+            out[c] = c.replace("_", " ")
+    return out
 
 
 def limit_grid_table(rs, r, target, units) -> str:
@@ -601,9 +616,11 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
         sec.parts.append(cond.validation_table(dict(rs.validation), rs.response_unit))
     if sf.limit_check is not None:
         sec.parts.append("<h3>Surrogate limit against the simulator</h3>")
-        sec.parts.append(table(sf.limit_check, table_id="limit-check",
+        chk = sf.limit_check.rename(columns=_limit_headers(sf.limit_check, rs.factors, sf.solve_for, units))
+        sec.parts.append(table(chk, table_id="limit-check",
                                caption=f"{sf.solve_for} limit found by root-finding on the simulator against the "
-                                       "surrogate's (limit_check.csv)"))
+                                       "surrogate's (limit_check.csv, columns true_limit, surrogate_limit, error, "
+                                       "...; error = surrogate − true)"))
 
 
 def oscillation_section(page: Page, sf: StudyFolder, units: dict) -> None:

@@ -81,8 +81,11 @@ def test_limit_check_table_equals_csv(report):
     ref = pd.read_csv(folder / "limit_check.csv")
     shown = frame(html, "limit-check")
     assert len(shown) == len(LIMIT_CHECKS)
-    for col in ("friction", "mass", "true_limit", "surrogate_limit", "error"):
-        np.testing.assert_allclose(shown[col].map(number), ref[col], rtol=1e-5)
+    # headers in words with units: the factor's, and the solve factor's for limits and their error
+    for col, head in (("friction", "friction [N·m]"), ("mass", "mass [kg]"),
+                      ("true_limit", "true limit [m/s²]"), ("surrogate_limit", "surrogate limit [m/s²]"),
+                      ("error", "error [m/s²]")):
+        np.testing.assert_allclose(shown[head].map(number), ref[col], rtol=1e-5)
 
 
 def test_campaign_table_equals_results_csv(report):
