@@ -17,7 +17,7 @@ from doe.report import fig_surface as fs
 from doe.report._style import pretty_unit
 from doe.report.html import Page, esc, fmt, p, table
 from doe.report.inputs import ReportError, StudyFolder, stop_time
-from doe.report.labels import warning_title
+from doe.report.labels import display, warning_title
 
 #: significance level of the Pareto chart's line and of the ANOVA reading
 ALPHA = 0.05
@@ -41,8 +41,9 @@ def _u(units: dict, name: str) -> str:
 
 
 def _words(name: str) -> str:
-    """A factor or response name as words (``motion_time`` -> ``motion time``), as HTML."""
-    return esc(str(name).replace("_", " "))
+    """A factor or response name as words, as HTML: the model's declared label, as the figures show it
+    (:func:`doe.report.labels.display`), else ``motion_time`` -> ``motion time``."""
+    return esc(display(name))
 
 
 def _q(name: str, value: float, units: dict) -> str:
@@ -60,7 +61,7 @@ def prose(v) -> str:
 
 def _capital(name: str) -> str:
     """``motion_time`` -> ``Motion time``, as plain text."""
-    n = str(name).replace("_", " ")
+    n = display(name)
     return n[:1].upper() + n[1:]
 
 
@@ -370,16 +371,16 @@ def _responses(sf: StudyFolder) -> list[str]:
 def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
     rs, target = sf.surrogate, sf.target
     r = fs.roles(rs.factors, sf.solve_for, sf.side, sf.tune)
-    sec = page.section("surface", f"Response surface of {rs.response.replace('_', ' ')}")
+    sec = page.section("surface", f"Response surface of {display(rs.response)}")
     sec.parts.append(p(
-        f"Predicted {rs.response.replace('_', ' ')} of the fitted quadratic over each pair of factors, the remaining "
+        f"Predicted {display(rs.response)} of the fitted quadratic over each pair of factors, the remaining "
         f"factor at its low, centre and high level. The {fmt(target)}{_unit(units, rs.response)} target contour is "
         "drawn in red and the region above it hatched."))
     for name, fig in fs.contour_figures(rs, sf.design, target).items():
         a, b = next((x, y) for x, y in itertools.combinations(rs.factors, 2)
                     if name == f"contour_{x}_{y}")
-        page.figure(sec, name, fig, f"Predicted {rs.response.replace('_', ' ')} over {a.replace('_', ' ')} and "
-                                    f"{b.replace('_', ' ')}; circles: design points on the slice, crosses: "
+        page.figure(sec, name, fig, f"Predicted {display(rs.response)} over {display(a)} and "
+                                    f"{display(b)}; circles: design points on the slice, crosses: "
                                     "design points of other slices, projected.")
     if r.solve and r.sweep and np.isfinite(target):
         sec2 = page.section("limits", f"{_capital(r.solve)} limit for {fmt(target)}"
@@ -395,7 +396,7 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
                               "below may be far from the simulator's.</p>")
         page.figure(sec2, "limit_vs_" + r.sweep, fig,
                     f"{caution}{'Largest' if r.side == 'upper' else 'Smallest'} {r.solve} keeping the predicted "
-                    f"{rs.response.replace('_', ' ')} at or below "
+                    f"{display(rs.response)} at or below "
                     f"{fmt(target)}{_unit(units, rs.response)} against {r.sweep}{per} "
                     "(paper Fig. 11). Dotted: the whole range meets the target (limit at the range's "
                     f"{'high' if r.side == 'upper' else 'low'} end).")
@@ -407,9 +408,9 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
                         f"{caution}Map of the {r.solve} limit over ({r.sweep}, {r.curves}).")
         sec2.parts.append(limit_grid_table(rs, r, target, units))
     if r.tune and np.isfinite(target):
-        sec3 = page.section("window", f"Feasible {r.tune} window and optimal {r.tune}")
+        sec3 = page.section("window", f"Feasible {display(r.tune)} window and optimal {display(r.tune)}")
         page.figure(sec3, "window_" + r.tune, fs.window_figure(rs, r, target),
-                    f"Predicted {rs.response.replace('_', ' ')} against {r.tune} at the nominal values of the other "
+                    f"Predicted {display(rs.response)} against {display(r.tune)} at the nominal values of the other "
                     f"factors{f' and three levels of {r.solve}' if r.solve else ''}: each level's feasible "
                     "window (the bar in its colour under the curves) and optimum (diamonds).")
         sec3.parts.append(optimum_table(rs, r, target, units))
@@ -427,13 +428,13 @@ def refined_section(page: Page, sf: StudyFolder, units: dict) -> None:
     rs = sf.refined
     solve = sf.solve_for
     others = [f for f in rs.factors if f != solve]
-    sec = page.section("refined", f"Refined {solve.replace('_', ' ')} limit against the simulator")
+    sec = page.section("refined", f"Refined {display(solve)} limit against the simulator")
     conf = (sf.study.get("refine") or {}).get("confidence")
     acc = limit_accuracy(sf)
     sec.parts.append(p(
         f"The headline surrogate ({rs.kind}) was refined with simulations on its predicted "
         f"{sf.target:g}{_u(units, rs.response)} contour until its limit agreed with the simulator's "
-        f"own first-crossing limit on a grid of {', '.join(o.replace('_', ' ') for o in others)} it "
+        f"own first-crossing limit on a grid of {', '.join(display(o) for o in others)} it "
         f"never trained on (refine.csv; limits.csv). Largest error there: {_pct(acc['max'])}. The "
         "conservative limit keeps the one-sided prediction bound"
         + (f" at {100 * float(conf):g} %" if conf else "") + " under the target."))

@@ -34,6 +34,7 @@ import numpy as np
 from scipy import stats
 
 from doe.report._style import pretty_unit
+from doe.report.labels import display
 
 #: two-sided interval levels offered by the profiler
 LEVELS = (0.90, 0.95, 0.99)
@@ -289,8 +290,9 @@ SCRIPT = r"""
       const lab = (t, a) => { const e = el('text', a); e.textContent = t; svg.appendChild(e); };
       lab(tick(lo), {x: PAD, y: H - 6, 'font-size': 10});
       lab(tick(hi), {x: W - 6, y: H - 6, 'font-size': 10, 'text-anchor': 'end'});
-      if (i === 0) { lab(tick(ymax) + RU, {x: PAD - 3, y: 14, 'font-size': 10, 'text-anchor': 'end'});
-                     lab(tick(ymin) + RU, {x: PAD - 3, y: H - 22, 'font-size': 10, 'text-anchor': 'end'}); }
+      if (i === 0) { lab(tick(ymax), {x: PAD - 3, y: 14, 'font-size': 10, 'text-anchor': 'end'});
+                     lab(tick(ymin), {x: PAD - 3, y: H - 22, 'font-size': 10, 'text-anchor': 'end'});
+                     if (RU) lab('[' + RU.trim() + ']', {x: PAD - 3, y: 28, 'font-size': 9, 'text-anchor': 'end'}); }
     });
   }
   function update() {
@@ -321,6 +323,9 @@ def profiler_html(rs, target: float, solve: str | None, side: str = "upper", des
     data = profiler_data(rs, target, solve, side, design)
     F = data["factors"]
 
+    def name(n):  # a factor or response as the figures name it (the model's label)
+        return html.escape(display(n))
+
     def unit(u):
         return f" {html.escape(pretty_unit(u))}" if u and u not in ("-", "1") else ""
 
@@ -333,8 +338,8 @@ def profiler_html(rs, target: float, solve: str | None, side: str = "upper", des
         step = (hi - lo) / slider_steps(data["kind"], n)
         cells.append(
             f'<div class="prof-cell"><svg id="profiler-trace-{i}" width="240" height="150" role="img" '
-            f'aria-label="{html.escape(rs.response)} against {html.escape(f)}"></svg>'
-            f'<label>{html.escape(f)} = <b id="profiler-value-{i}"></b>{unit(data["units"][f])}<br>'
+            f'aria-label="{name(rs.response)} against {name(f)}"></svg>'
+            f'<label>{name(f)} = <b id="profiler-value-{i}"></b>{unit(data["units"][f])}<br>'
             f'<input type="range" id="profiler-slider-{i}" data-factor="{html.escape(f)}" min="{lo!r}" '
             f'max="{hi!r}" step="{step!r}" value="{c!r}"></label></div>')
     lv = "".join(f'<option value="{v:g}"{" selected" if v == 0.95 else ""}>{v * 100:g} %</option>'
@@ -343,8 +348,8 @@ def profiler_html(rs, target: float, solve: str | None, side: str = "upper", des
     if data["solve"] and data["target"] is not None:
         word = "largest" if side == "upper" else "smallest"
         how_lim = "rs.limit" if data["kind"] == "quadratic" else "rs.limit of the interpolated prediction"
-        limit = (f'<p>{html.escape(word.capitalize())} {html.escape(data["solve"])} with the predicted '
-                 f'{html.escape(rs.response)} at or below {data["target"]:g}{ru} at the other sliders '
+        limit = (f'<p>{html.escape(word.capitalize())} {name(data["solve"])} with the predicted '
+                 f'{name(rs.response)} at or below {data["target"]:g}{ru} at the other sliders '
                  f'({how_lim}): <b id="profiler-limit"></b>{unit(data["units"][data["solve"]])} '
                  f'(status <span id="profiler-limit-status"></span>; its own slider does not change it).</p>')
     kind = str(getattr(rs, "kind", "") or "this surrogate")
@@ -359,13 +364,13 @@ def profiler_html(rs, target: float, solve: str | None, side: str = "upper", des
            "node spacing.")
     return (
         '<div id="profiler" class="profiler">' + (f'<p id="profiler-surrogate">{note}</p>' if note else "") +
-        f'<p>Predicted {html.escape(rs.response)}: <b id="profiler-prediction"></b>{ru}, '
+        f'<p>Predicted {name(rs.response)}: <b id="profiler-prediction"></b>{ru}, '
         f'<select id="profiler-level" aria-label="interval level">{lv}</select> '
         '<select id="profiler-kind" aria-label="interval kind"><option value="confidence">confidence interval of '
         'the mean</option><option value="prediction">prediction interval of a new run</option></select> '
         f'<span id="profiler-lower"></span> to <span id="profiler-upper"></span>{ru}.</p>{limit}'
         f'<div class="prof-grid">{"".join(cells)}</div>'
-        f'<p class="meta">Each panel: the predicted {html.escape(rs.response)} (line) and its interval (band) '
+        f'<p class="meta">Each panel: the predicted {name(rs.response)} (line) and its interval (band) '
         'against one factor with the others at their sliders; the red line marks the current setting, the '
         f'dashed line the target; all panels share one response scale. {html.escape(how)}</p>'
         f'<script type="application/json" id="profiler-data">{_safe_json(data)}</script>'
