@@ -385,7 +385,7 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
     if r.solve and r.sweep and np.isfinite(target):
         sec2 = page.section("limits", f"{_capital(r.solve)} limit for {fmt(target)}"
                                        f"{_unit(units, rs.response)}")
-        per = f", for several {r.curves} values" if r.curves else ""
+        per = f", for several {display(r.curves)} values" if r.curves else ""
         warning = _warning_line(rs, "the paper's quadratic" if sf.refined is not None else "this surrogate")
         caution = f"{warning}. " if warning else ""
         fig = fs.limit_curves(rs, sf.design, r, target)
@@ -395,9 +395,9 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
             sec2.parts.append(f'<p class="warn limit-warning"><b>{esc(warning)}</b>: its limits '
                               "below may be far from the simulator's.</p>")
         page.figure(sec2, "limit_vs_" + r.sweep, fig,
-                    f"{caution}{'Largest' if r.side == 'upper' else 'Smallest'} {r.solve} keeping the predicted "
+                    f"{caution}{'Largest' if r.side == 'upper' else 'Smallest'} {display(r.solve)} keeping the predicted "
                     f"{display(rs.response)} at or below "
-                    f"{fmt(target)}{_unit(units, rs.response)} against {r.sweep}{per} "
+                    f"{fmt(target)}{_unit(units, rs.response)} against {display(r.sweep)}{per} "
                     "(paper Fig. 11). Dotted: the whole range meets the target (limit at the range's "
                     f"{'high' if r.side == 'upper' else 'low'} end).")
         if r.curves:
@@ -405,19 +405,19 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
             if warning:
                 warning_title(fig, warning)
             page.figure(sec2, "limit_map", fig,
-                        f"{caution}Map of the {r.solve} limit over ({r.sweep}, {r.curves}).")
+                        f"{caution}Map of the {display(r.solve)} limit over ({display(r.sweep)}, {display(r.curves)}).")
         sec2.parts.append(limit_grid_table(rs, r, target, units))
     if r.tune and np.isfinite(target):
         sec3 = page.section("window", f"Feasible {display(r.tune)} window and optimal {display(r.tune)}")
         page.figure(sec3, "window_" + r.tune, fs.window_figure(rs, r, target),
                     f"Predicted {display(rs.response)} against {display(r.tune)} at the nominal values of the other "
-                    f"factors{f' and three levels of {r.solve}' if r.solve else ''}: each level's feasible "
+                    f"factors{f' and three levels of {display(r.solve)}' if r.solve else ''}: each level's feasible "
                     "window (the bar in its colour under the curves) and optimum (diamonds).")
         sec3.parts.append(optimum_table(rs, r, target, units))
         if r.solve:
             page.figure(sec3, f"window_range_{r.tune}", fs.window_range_figure(rs, r, target),
-                        f"Feasible {r.tune} window (shaded) and optimal {r.tune} (line) across the whole "
-                        f"{r.solve} range, the other factors at their centre.")
+                        f"Feasible {display(r.tune)} window (shaded) and optimal {display(r.tune)} (line) across the whole "
+                        f"{display(r.solve)} range, the other factors at their centre.")
             sec3.parts.append(window_across_table(rs, r, target, units))
 
 
