@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from doe.report._style import pretty_unit
 from doe.report.html import p, table
 
 #: distances [coded units] the path tables list (rsm's default step of 0.5)
@@ -42,5 +43,25 @@ def rsm_tables(sec, rs, units: dict) -> None:
     sec.parts.append(p(f"Shown because {why}: the best of the region lies on its edge, and these paths "
                        "(rsm's steepest: ridge analysis with curvature) say which way to move the design."))
     for name, t in (("ascent", up), ("descent", down)):
-        sec.parts.append(table(pd.DataFrame(t).reset_index(drop=True), table_id=f"steepest-{name}",
-                               caption=f"Path of steepest {name} from the centre, by distance in coded units"))
+        sec.parts.append(table(path_frame(rs, t, units), table_id=f"steepest-{name}",
+                               caption=f"Path of steepest {name} from the centre, by distance in coded units; "
+                                       "beyond the design range (any |coded| > 1) the quadratic extrapolates and "
+                                       "a setting may be physically impossible (negative, say)"))
+
+
+def path_frame(rs, path, units: dict) -> pd.DataFrame:
+    """A steepest path for the page: units on the natural columns and whether each point is inside the design range."""
+    df = pd.DataFrame(path).reset_index(drop=True)
+    coded = [c for c in (f"{f}_coded" for f in rs.factors) if c in df.columns]
+    if coded:
+        inside = (df[coded].abs() <= 1.0 + 1e-9).all(axis=1)
+        df["design range"] = np.where(inside, "inside", "outside: extrapolated")
+
+    def head(name: str, key: str) -> str:
+        u = units.get(key, "")
+        return f"{name} [{pretty_unit(u)}]" if u and u not in ("-", "1") else name
+
+    ren = {f: head(f, f) for f in rs.factors if f in df.columns}
+    if "yhat" in df.columns:
+        ren["yhat"] = head(f"predicted {rs.response}", rs.response)
+    return df.rename(columns=ren)
