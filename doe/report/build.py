@@ -677,6 +677,8 @@ def coupled_section(page: Page, sf: StudyFolder, units: dict) -> None:
         peaks = fig_coupled.peak_table(sf.torques)
     except (ValueError, KeyError) as exc:
         raise ReportError(f"{sf.path / 'torques.csv'}: {exc}") from None
+    peaks = peaks.rename(columns={"peak_without [N*m]": "peak without the HOBM [N·m]",
+                                  "peak_with [N*m]": "peak with the HOBM [N·m]", "ratio [-]": "ratio with / without [-]"})
     sec.parts.append(table(peaks, table_id="peak-torques", index=not isinstance(peaks.index, pd.RangeIndex),
                            caption="Peak |torque| per joint without and with the HOBM (torques.csv); the ratio is "
                                    "omitted (–) where the joint carries under 1 % of the largest torque without "

@@ -36,9 +36,9 @@ def test_peak_torques_and_fig9(tmp_path):
                  dict(re.findall(r'<figure id="fig-([^"]+)"><img alt="[^"]*" src="([^"]+)"', html)))
     peaks = frame(html, "peak-torques")
     assert list(peaks["joint"]) == [str(i) for i in range(1, 7)]
-    np.testing.assert_allclose(peaks["peak_without [N*m]"].map(number), np.arange(1, 7), rtol=1e-5)
-    np.testing.assert_allclose(peaks["peak_with [N*m]"].map(number), 3 * np.arange(1, 7), rtol=1e-5)
-    np.testing.assert_allclose(peaks["ratio [-]"].map(number), 3.0, rtol=1e-5)
+    np.testing.assert_allclose(peaks["peak without the HOBM [N·m]"].map(number), np.arange(1, 7), rtol=1e-5)
+    np.testing.assert_allclose(peaks["peak with the HOBM [N·m]"].map(number), 3 * np.arange(1, 7), rtol=1e-5)
+    np.testing.assert_allclose(peaks["ratio with / without [-]"].map(number), 3.0, rtol=1e-5)
 
 
 def test_torques_without_hobm_columns_is_named(tmp_path):
