@@ -104,11 +104,13 @@ def denoise_frame(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def glossary(sf) -> str:
-    """The abbreviations and every status word the page uses, in plain words."""
+    """The abbreviations and every status word the page uses (those of a surrogate's answers), in plain words."""
     abbr = "".join(f"<dt>{k}</dt><dd>{html.escape(v)}</dd>" for k, v in ABBREVIATIONS.items())
     side = sf.side
     other_side = {"upper": ("low_feasible", "high_infeasible"), "lower": ("high_feasible", "low_infeasible")}
-    words = [w for w in STATUSES if w not in other_side.get(side, ())]
+    # the status words are the answers of rs.limit / window / optimum: none without a surrogate
+    words = ([w for w in STATUSES if w not in other_side.get(side, ())]
+             if getattr(sf, "surrogate", None) is not None else [])
     st = "".join(f"<dt><code>{w}</code></dt><dd>{html.escape(STATUSES[w])}</dd>" for w in words)
     coded = ("<dt>coded units</dt><dd>each factor mapped so that its design range's low end is −1 and its "
              "high end +1; the coefficient tables use them</dd>")

@@ -99,12 +99,14 @@ def test_the_glossary_explains_every_limit_status_of_its_side(side):
     from surrogate import inversion
 
     statuses = inversion.LIMIT_STATUSES if side == "upper" else inversion.LIMIT_STATUSES_LOWER
-    text = cond.glossary(types.SimpleNamespace(side=side))
+    text = cond.glossary(types.SimpleNamespace(side=side, surrogate=object()))
     for st in statuses:
         assert f"<dt><code>{st}</code></dt>" in text
     wrong = inversion.LIMIT_STATUSES_LOWER if side == "upper" else inversion.LIMIT_STATUSES
     for st in set(wrong) - set(statuses):  # the other side's words would only confuse
         assert f"<code>{st}</code>" not in text
+    # a folder without a surrogate (the oscillation study) has no limit, window or optimum to explain
+    assert "<code>" not in cond.glossary(types.SimpleNamespace(side=side, surrogate=None))
 
 
 def test_fit_statistics_name_the_response_unit(tmp_path):
