@@ -69,16 +69,17 @@ def effort_vs_factor(results: pd.DataFrame, factor: str, responses: list[str],
         else:
             same.append(r)
     with style():
-        fig = new_figure(width=5.5, height=3.6)
+        fig = new_figure(width=5.5, height=4.0)
         ax = fig.subplots()
         markers = "osD^v<>"
         for g, m in zip(groups, markers):
             label = " = ".join(display(r) for r in g) + (" (identical)" if len(g) > 1 else "")
-            ax.plot(df[factor], df[g[0]], marker=m, ms=4, label=wrap(label, 3.2, 8))
+            ax.plot(df[factor], df[g[0]], marker=m, ms=4, label=wrap(label, 2.4, 8))
         unit = next((units[r] for r in responses if units.get(r)), "")
         if target is not None:
             ax.axhline(target, color=TARGET_COLOR, ls="--", lw=1.2, label=f"target {target:g} {pretty_unit(unit)}".strip())
         ax.set_xlabel(unit_label(factor, units.get(factor)))
         ax.set_ylabel(unit_label("peak robot effort", unit))
-        ax.legend(loc="best", frameon=False)
+        # below the axes: inside, the target line ran through the legend's text
+        fig.legend(loc="outside lower center", frameon=False, ncols=2)
     return fig

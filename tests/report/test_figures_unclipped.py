@@ -140,3 +140,25 @@ def test_refined_limit_figure_keeps_legend_off_the_warning_and_title():
         legend = fig.legends[0].get_window_extent(r)
         for text in (fig._suptitle, fig.axes[0].title):
             assert not legend.overlaps(text.get_window_extent(r)), text.get_text()
+
+
+def test_effort_vs_friction_legend_lies_outside_the_axes():
+    """The target line at 120 N ran through the legend's text when the legend sat inside the axes."""
+    import pandas as pd
+
+    from doe.report.fig_oscillation import effort_vs_factor
+
+    f = [0.0, 10.0, 20.0, 30.0, 40.0, 50.0]
+    peak = [134.8, 115.0, 96.3, 101.2, 104.5, 106.5]
+    df = pd.DataFrame({"status": "done", "friction": f, "peak_effort": peak, "peak_effort_motion": peak,
+                       "peak_effort_after_stop": [100.9, 72.5, 57.1, 50.6, 49.5, 44.1]})
+    fig = effort_vs_factor(df, "friction", ["peak_effort", "peak_effort_motion", "peak_effort_after_stop"],
+                           {"friction": "N*m", "peak_effort": "N"}, 120.0)
+    assert clipped_texts(fig) == []
+    with _style.style():
+        fig.draw_without_rendering()
+        r = fig.canvas.get_renderer()
+        (legend,) = fig.legends
+        assert not legend.get_window_extent(r).overlaps(fig.axes[0].get_window_extent(r))
+        labels = [t.get_text() for t in legend.get_texts()]
+    assert len(labels) == 3 and "(identical)" in labels[0]  # the hidden duplicate is named, not drawn
