@@ -35,6 +35,11 @@ def _head(text: str, units: dict, name: str) -> str:
     return f"{text} [{u}]" if u else text
 
 
+def _unit_headers(df: pd.DataFrame, units: dict) -> pd.DataFrame:
+    """``df`` with every factor or response column that has a unit headed ``name [unit]`` (CSV names kept)."""
+    return df.rename(columns={c: _head(c, units, c) for c in df.columns if isinstance(c, str) and c in units})
+
+
 def _u(units: dict, name: str) -> str:
     """`` unit`` of ``name`` as HTML, for prose."""
     return esc(_unit(units, name))
@@ -647,7 +652,7 @@ def oscillation_section(page: Page, sf: StudyFolder, units: dict) -> None:
                     fo.effort_vs_factor(res, factors[0], resp, units, sf.target),
                     f"Peak robot effort of each run against {factors[0]}.")
         cols = ["run_id", *factors, *resp]
-        sec.parts.append(table(res[res["status"] == "done"][cols].sort_values(factors[0]),
+        sec.parts.append(table(_unit_headers(res[res["status"] == "done"][cols].sort_values(factors[0]), units),
                                table_id="oscillation-results", caption="Peak efforts per run (results.csv)"))
 
 
@@ -726,19 +731,19 @@ def campaign_section(page: Page, sf: StudyFolder, units: dict) -> None:
     if nf:
         sec.parts.append("<h3>Failed runs</h3>")
         fcols = ["run_id", *[f for f in sf.factor_names if f in res.columns], "reason"]
-        sec.parts.append(table(sf.failed[fcols], table_id="failures", caption="Runs that failed and why"))
+        sec.parts.append(table(_unit_headers(sf.failed[fcols], units), table_id="failures", caption="Runs that failed and why"))
     coded = [c for c in des.columns if c.endswith("_coded")]
     merged = des[["run_id", *[f for f in sf.factor_names if f in des.columns], *coded]].merge(
         res.drop(columns=[c for c in sf.factor_names if c in res.columns]), on="run_id", how="left")
     merged["status"] = merged["status"].fillna("not run")
     merged["reason"] = merged["reason"].fillna("")
     sec.parts.append("<h3>Design and results</h3>")
-    sec.parts.append(table(merged, table_id="design-results", scroll=True,
+    sec.parts.append(table(_unit_headers(merged, units), table_id="design-results", scroll=True,
                            row_class=lambda r: "failed" if r["status"] != "done" else "",
                            caption="Each design run (design.csv) with its status and responses (results.csv)"))
     if sf.validation is not None:
         sec.parts.append("<h3>Validation runs</h3>")
-        sec.parts.append(table(sf.validation, table_id="validation-runs", scroll=True,
+        sec.parts.append(table(_unit_headers(sf.validation, units), table_id="validation-runs", scroll=True,
                                row_class=lambda r: "failed" if r["status"] != "done" else "",
                                caption="Seeded Latin-hypercube validation runs (validation.csv)"))
     if sf.timings:
@@ -756,7 +761,9 @@ def campaign_section(page: Page, sf: StudyFolder, units: dict) -> None:
             sec.parts.append("<ul>" + "".join(f"<li>{esc(n)}</li>" for n in notes) + "</ul>")
         other = {k: v for k, v in t.items() if k != "phases" and not isinstance(v, (dict, list))}
         if other:
-            sec.parts.append(table(pd.DataFrame({"quantity": list(other), "value": list(other.values())}),
+            # timings.json's "total" is the invocation's wall time in seconds
+            shown = ["total [s]" if k == "total" else k for k in other]
+            sec.parts.append(table(pd.DataFrame({"quantity": shown, "value": list(other.values())}),
                                    table_id="timings-counts", caption="Work done in this invocation (timings.json)"))
 
 

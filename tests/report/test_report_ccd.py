@@ -94,7 +94,7 @@ def test_campaign_table_equals_results_csv(report):
     shown = frame(html, "design-results")
     assert list(shown["run_id"].astype(int)) == list(res["run_id"])
     assert list(shown["status"]) == list(res["status"])
-    np.testing.assert_allclose(shown["peak_effort"].map(number), res["peak_effort"], rtol=1e-5, equal_nan=True)
+    np.testing.assert_allclose(shown["peak_effort [N]"].map(number), res["peak_effort"], rtol=1e-5, equal_nan=True)
     fails = frame(html, "failures")
     assert list(fails["reason"]) == list(res.loc[res.status != "done", "reason"])
     timings = json.loads((folder / "timings.json").read_text())

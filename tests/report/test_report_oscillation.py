@@ -41,8 +41,10 @@ def test_effort_table_equals_results_csv(osc_folder):
     assert len(shown) == len(res)
     for _, row in shown.iterrows():
         ref = res[res.run_id == int(row["run_id"])].iloc[0]
-        for col in ("friction", "peak_effort", "peak_effort_motion", "peak_effort_after_stop"):
-            assert number(row[col]) == pytest.approx(ref[col], rel=1e-5)
+        for col, head in (("friction", "friction [N·m]"), ("peak_effort", "peak_effort [N]"),
+                          ("peak_effort_motion", "peak_effort_motion [N]"),
+                          ("peak_effort_after_stop", "peak_effort_after_stop [N]")):
+            assert number(row[head]) == pytest.approx(ref[col], rel=1e-5)
     camp = frame(html, "design-results")
     assert list(camp["status"]) == list(res["status"])
 
