@@ -378,7 +378,7 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
     r = fs.roles(rs.factors, sf.solve_for, sf.side, sf.tune)
     sec = page.section("surface", f"Response surface of {display(rs.response)}")
     sec.parts.append(p(
-        f"Predicted {display(rs.response)} of the fitted quadratic over each pair of factors, the remaining "
+        f"Predicted {display(rs.response)} of the fitted {getattr(rs, 'kind', 'quadratic')} surrogate over each pair of factors, the remaining "
         f"factor at its low, centre and high level. The {fmt(target)}{_unit(units, rs.response)} target contour is "
         "drawn in red and the region above it hatched."))
     for name, fig in fs.contour_figures(rs, sf.design, target).items():
@@ -575,6 +575,26 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
                 "Surrogate prediction against the simulator for the design runs and the held-out validation runs.")
     page.figure(sec, "residuals_vs_fitted", fd.residuals_vs_fitted(rs, sf.results),
                 "Residuals of the design runs against the fitted values.")
+    if hasattr(rs, "coefficients"):
+        least_squares_diagnostics(page, sec, sf, rs, st, units)
+    else:
+        sec.parts.append(p(f"The {getattr(rs, 'kind', '')} surrogate has no coefficients: the least-squares "
+                           "diagnostics (studentized residuals, Pareto chart, coefficient, ANOVA and canonical "
+                           "tables) do not apply to it; the validation and the limit check below do."))
+    if rs.validation:
+        sec.parts.append("<h3>Validation on held-out runs</h3>")
+        sec.parts.append(cond.validation_table(dict(rs.validation), rs.response_unit))
+    if sf.limit_check is not None:
+        sec.parts.append("<h3>Surrogate limit against the simulator</h3>")
+        chk = sf.limit_check.rename(columns=_limit_headers(sf.limit_check, rs.factors, sf.solve_for, units))
+        sec.parts.append(table(chk, table_id="limit-check",
+                               caption=f"{sf.solve_for} limit found by root-finding on the simulator against the "
+                                       "surrogate's (limit_check.csv, columns true_limit, surrogate_limit, error, "
+                                       "...; error = surrogate − true)"))
+
+
+def least_squares_diagnostics(page: Page, sec, sf: StudyFolder, rs, st: dict, units: dict) -> None:
+    """The diagnostics of a fitted polynomial (the quadratic kind): residual plots, effects and its tables."""
     try:
         page.figure(sec, "normal_probability", fd.normal_probability(rs),
                     "Normal probability plot of the studentized residuals.")
@@ -617,16 +637,6 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
     from doe.report.sections_rsm import rsm_tables
 
     rsm_tables(sec, rs, units)  # sequential ANOVA; steepest paths when the optimum is on the edge
-    if rs.validation:
-        sec.parts.append("<h3>Validation on held-out runs</h3>")
-        sec.parts.append(cond.validation_table(dict(rs.validation), rs.response_unit))
-    if sf.limit_check is not None:
-        sec.parts.append("<h3>Surrogate limit against the simulator</h3>")
-        chk = sf.limit_check.rename(columns=_limit_headers(sf.limit_check, rs.factors, sf.solve_for, units))
-        sec.parts.append(table(chk, table_id="limit-check",
-                               caption=f"{sf.solve_for} limit found by root-finding on the simulator against the "
-                                       "surrogate's (limit_check.csv, columns true_limit, surrogate_limit, error, "
-                                       "...; error = surrogate − true)"))
 
 
 def oscillation_section(page: Page, sf: StudyFolder, units: dict) -> None:

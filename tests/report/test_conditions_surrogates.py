@@ -129,3 +129,17 @@ def test_natural_coefficients_carry_response_over_term_units(tmp_path):
                    "friction*mass": "N/((N·m)·kg)", "friction*acceleration": "N/((N·m)·(m/s²))",
                    "mass*acceleration": "N/(kg·(m/s²))", "friction^2": "N/(N·m)²", "mass^2": "N/kg²",
                    "acceleration^2": "N/(m/s²)²"}
+
+
+def test_a_gp_folder_renders_with_the_profilers_grid_and_without_least_squares_tables(tmp_path):
+    # [analysis] surrogate = "gp": the report took rs.terms and rs.influence of a quadratic and failed
+    from doe.report import build_report
+
+    folder = make_ccd_folder(tmp_path / "ccd")
+    _gp(folder, with_validation=False).save(folder / "surrogate.json")
+    page = build_report(folder).read_text()
+    data = json.loads(re.search(r'<script type="application/json" id="profiler-data">(.*?)</script>', page).group(1))
+    assert data["kind"] == "grid" and "Approximate: the gp surrogate has no closed form" in page
+    assert "the least-squares diagnostics" in page
+    assert 'id="coefficients"' not in page and 'id="fig-pareto_effects"' not in page
+    assert 'id="fig-contour_friction_mass"' in page  # the surface maps need only rs.predict
