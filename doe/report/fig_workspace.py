@@ -103,8 +103,10 @@ def plot_top(maps, margins=None, placement=None, title: str | None = None) -> Fi
         ax = fig.subplots()
         _shade(fig, ax, maps.x, maps.y, maps.top_margin, maps.hobm_threshold)
         if lw is not None:
-            _outline(ax, maps.x, maps.y, maps.top_lwr, LWR_COLOR, "-")
             _outline(ax, maps.x, maps.y, maps.top_coop, COOP_COLOR, "-", lw=1.6, hatch="..")
+            # the reach over the white outline: where the two coincide (the LWR's reach inside the
+            # HOBM's) a white line on top hid the reach the legend names
+            _outline(ax, maps.x, maps.y, maps.top_lwr, LWR_COLOR, "-")
             ax.plot(*lw.base[:2], "s", color=LWR_COLOR, ms=7, label="LWR base")
         ax.plot(*h.base, "k^", ms=8, label="HOBM column")
         _draw_path(ax, task.xyz[:, 0], task.xyz[:, 1], margins, "payload path")
@@ -173,8 +175,10 @@ def plot_side(maps, margins=None, title: str | None = None) -> Figure:
         ax = fig.subplots()
         _shade(fig, ax, maps.s, maps.zs, maps.side_margin, maps.hobm_threshold, shrink=0.7)
         if lw is not None:
-            _outline(ax, maps.s, maps.zs, maps.side_lwr, LWR_COLOR, "-")
             _outline(ax, maps.s, maps.zs, maps.side_coop, COOP_COLOR, "-", lw=1.6, hatch="..")
+            # the reach over the white outline: where the two coincide (the LWR's reach inside the
+            # HOBM's) a white line on top hid the reach the legend names
+            _outline(ax, maps.s, maps.zs, maps.side_lwr, LWR_COLOR, "-")
             ax.plot(maps.lwr_offset, lw.base[2], "s", color=LWR_COLOR, ms=7, label="LWR base")
         ax.axvline(0.0, color="k", lw=2.5, label="HOBM column")
         _draw_path(ax, s_path, task.xyz[:, 2], margins, "payload path (distance from column)")

@@ -10,6 +10,7 @@ Chromium: every image decodes and fits the column it sits in.
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
@@ -162,3 +163,26 @@ def test_effort_vs_friction_legend_lies_outside_the_axes():
         assert not legend.get_window_extent(r).overlaps(fig.axes[0].get_window_extent(r))
         labels = [t.get_text() for t in legend.get_texts()]
     assert len(labels) == 3 and "(identical)" in labels[0]  # the hidden duplicate is named, not drawn
+
+
+def test_the_lwr_reach_is_drawn_over_the_cooperative_outline():
+    """cable_lift_ccd: the LWR's reach lies inside the HOBM's, so the cooperative workspace's white
+    outline coincides with it; drawn last, the white line hid the reach the legend names."""
+    from matplotlib.colors import to_rgba
+
+    from doe.report.fig_workspace import COOP_COLOR, LWR_COLOR, plot_side, plot_top
+
+    a = workspace_analysis("cable_lift_ccd")
+    assert a.maps.top_lwr.any() and a.maps.top_coop.any()
+    for fig in (plot_top(a.maps, a.margins, a.placement), plot_side(a.maps, a.margins)):
+        ax = fig.axes[0]
+        colours = []
+        for art in ax.get_children():  # in drawing order (same zorder: order of creation)
+            ec = getattr(art, "get_edgecolor", None)
+            if type(art).__name__ in ("QuadContourSet", "ContourSet", "PathCollection") and ec is not None:
+                e = np.atleast_2d(ec())
+                if len(e) and e.shape[1] == 4:
+                    colours.append(tuple(np.round(e[0], 3)))
+        lwr, coop = tuple(np.round(to_rgba(LWR_COLOR), 3)), tuple(np.round(to_rgba(COOP_COLOR), 3))
+        assert lwr in colours and coop in colours
+        assert max(i for i, c in enumerate(colours) if c == lwr) > max(i for i, c in enumerate(colours) if c == coop)
