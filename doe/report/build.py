@@ -700,6 +700,17 @@ def coupled_section(page: Page, sf: StudyFolder, units: dict) -> None:
                                    "the HOBM, and round-off below 1e-9 of the largest is shown as 0"))
 
 
+#: what each workspace map shows (doe.report.fig_workspace draws them)
+WORKSPACE_CAPTIONS = {
+    "workspace_top": "top view at the task height: the HOBM's singularity margin |sin φ2| (colour; dashed "
+                     "where it falls to the threshold), the LWR's reach (blue), the cooperative workspace both "
+                     "reach (dotted, white outline), the payload path with its smallest HOBM and LWR margins, and "
+                     "the best column placement with the HOBM's reach from there.",
+    "workspace_side": "side view through the HOBM column towards the LWR (s: signed distance from the column): "
+                      "the HOBM's margin, the LWR's reach and the cooperative workspace against height.",
+}
+
+
 def workspace_section(page: Page, sf: StudyFolder) -> None:
     import base64
 
@@ -729,8 +740,9 @@ def workspace_section(page: Page, sf: StudyFolder) -> None:
     for img in sf.workspace_images:
         b64 = base64.b64encode(img.read_bytes()).decode("ascii")
         sec.parts.append(f'<figure><img alt="{esc(img.stem)}" src="data:image/png;base64,{b64}">'
-                         f"<figcaption>{esc(img.stem.replace('_', ' '))} (workspace/{esc(img.name)})"
-                         "</figcaption></figure>")
+                         f"<figcaption><b>{esc(img.stem)}</b> (workspace/{esc(img.name)})"
+                         + (f": {esc(WORKSPACE_CAPTIONS[img.stem])}" if img.stem in WORKSPACE_CAPTIONS else "")
+                         + "</figcaption></figure>")
 
 
 def campaign_section(page: Page, sf: StudyFolder, units: dict) -> None:
