@@ -18,6 +18,7 @@ from doe.report import fig_surface as fs
 from doe.report._style import pretty_unit
 from doe.report.html import Page, esc, fmt, p, table
 from doe.report.inputs import ReportError, StudyFolder, stop_time
+from doe.report.labels import display, warning_title
 
 #: significance level of the Pareto chart's line and of the ANOVA reading
 ALPHA = 0.05
@@ -55,14 +56,26 @@ def _unit(units: dict, name: str) -> str:
     return f" {pretty_unit(u)}" if u and u not in ("-", "1") else ""
 
 
+def _head(text: str, units: dict, name: str) -> str:
+    """A table header: ``text`` and the unit of ``name`` in brackets (``mass [kg]``; "predicted N" read as a count)."""
+    u = _unit(units, name).strip()
+    return f"{text} [{u}]" if u else text
+
+
+def _unit_headers(df: pd.DataFrame, units: dict) -> pd.DataFrame:
+    """``df`` with every factor or response column that has a unit headed ``name [unit]`` (CSV names kept)."""
+    return df.rename(columns={c: _head(c, units, c) for c in df.columns if isinstance(c, str) and c in units})
+
+
 def _u(units: dict, name: str) -> str:
     """`` unit`` of ``name`` as HTML, for prose."""
     return esc(_unit(units, name))
 
 
 def _words(name: str) -> str:
-    """A factor or response name as words (``motion_time`` -> ``motion time``), as HTML."""
-    return esc(str(name).replace("_", " "))
+    """A factor or response name as words, as HTML: the model's declared label, as the figures show it
+    (:func:`doe.report.labels.display`), else ``motion_time`` -> ``motion time``."""
+    return esc(display(name))
 
 
 def _q(name: str, value: float, units: dict) -> str:
@@ -80,7 +93,7 @@ def prose(v) -> str:
 
 def _capital(name: str) -> str:
     """``motion_time`` -> ``Motion time``, as plain text."""
-    n = str(name).replace("_", " ")
+    n = display(name)
     return n[:1].upper() + n[1:]
 
 
@@ -201,7 +214,7 @@ def summary(sf: StudyFolder, units: dict) -> str:
         r = fs.roles(rs.factors, sf.solve_for, sf.side, sf.tune)
         nominal = {f: fs.centre(rs, f) for f in rs.factors}
         head = headline_surrogate(sf)
-        what = (f"the refined surrogate ({head.kind})" if sf.refined is not None
+        what = (f"the refined {head.kind} surrogate" if sf.refined is not None
                 else f"the surrogate ({getattr(head, 'kind', 'quadratic')})")
         warning = _warning_line(head, what)
         if warning:
@@ -277,7 +290,7 @@ def methods_table(sf: StudyFolder, r, target: float, units: dict) -> str:
     centre = {f: fs.centre(sf.surrogate, f) for f in sf.surrogate.factors if f != r.solve}
     n_paper = (0 if sf.results is None else len(sf.results)) + (
         0 if sf.validation is None else len(sf.validation))
-    lim_col = f"limit at the centre{_u(units, r.solve)}"
+    lim_col = _head(f"{r.solve} limit at the centre", units, r.solve)
     paper = _relative(sf.limit_check) if sf.limit_check is not None and len(sf.limit_check) else None
     for label, model, sims, acc in (
             ("the paper's method: quadratic on the design runs", sf.surrogate, n_paper, paper),
@@ -393,38 +406,38 @@ def _responses(sf: StudyFolder) -> list[str]:
 def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
     rs, target = sf.surrogate, sf.target
     r = fs.roles(rs.factors, sf.solve_for, sf.side, sf.tune)
-    sec = page.section("surface", f"Response surface of {rs.response.replace('_', ' ')}")
+    sec = page.section("surface", f"Response surface of {display(rs.response)}")
     sec.parts.append(p(
-        f"Predicted {rs.response.replace('_', ' ')} of the fitted quadratic over each pair of factors, the remaining "
+        f"Predicted {display(rs.response)} of the fitted {getattr(rs, 'kind', 'quadratic')} surrogate over each pair of factors, the remaining "
         f"factor at its low, centre and high level. The {fmt(target)}{_unit(units, rs.response)} target contour is "
         "drawn in red and the region above it hatched."))
     for a, b in itertools.combinations(rs.factors, 2):
         name = f"contour_{a}_{b}"
         page.figure(sec, name, functools.partial(fs.contour_pair, rs, sf.design, a, b, target),
-                    f"Predicted {rs.response.replace('_', ' ')} over {a.replace('_', ' ')} and "
-                                    f"{b.replace('_', ' ')}; circles: design points on the slice, crosses: "
-                                    "design points of other slices, projected.",
+                    f"Predicted {display(rs.response)} over {display(a)} and "
+                    f"{display(b)}; circles: design points on the slice, crosses: "
+                    "design points of other slices, projected.",
                     key=figure_key(sf, name, FIT_INPUTS))
     if r.solve and r.sweep and np.isfinite(target):
         sec2 = page.section("limits", f"{_capital(r.solve)} limit for {fmt(target)}"
                                        f"{_unit(units, rs.response)}")
-        per = f", for several {r.curves} values" if r.curves else ""
+        per = f", for several {display(r.curves)} values" if r.curves else ""
         warning = _warning_line(rs, "the paper's quadratic" if sf.refined is not None else "this surrogate")
         caution = f"{warning}. " if warning else ""
 
         def curves():
             fig = fs.limit_curves(rs, sf.design, r, target)
             if warning:
-                fig.suptitle(warning, color="#a33", fontsize=9, fontweight="bold")
+                warning_title(fig, warning)
             return fig
 
         if warning:
             sec2.parts.append(f'<p class="warn limit-warning"><b>{esc(warning)}</b>: its limits '
                               "below may be far from the simulator's.</p>")
         page.figure(sec2, "limit_vs_" + r.sweep, curves,
-                    f"{caution}{'Largest' if r.side == 'upper' else 'Smallest'} {r.solve} keeping the predicted "
-                    f"{rs.response.replace('_', ' ')} at or below "
-                    f"{fmt(target)}{_unit(units, rs.response)} against {r.sweep}{per} "
+                    f"{caution}{'Largest' if r.side == 'upper' else 'Smallest'} {display(r.solve)} keeping the predicted "
+                    f"{display(rs.response)} at or below "
+                    f"{fmt(target)}{_unit(units, rs.response)} against {display(r.sweep)}{per} "
                     "(paper Fig. 11). Dotted: the whole range meets the target (limit at the range's "
                     f"{'high' if r.side == 'upper' else 'low'} end).",
                     key=figure_key(sf, "limit_vs_" + r.sweep, FIT_INPUTS))
@@ -432,25 +445,25 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
             def limit_map():
                 fig = fs.limit_map(rs, r, target)
                 if warning:
-                    fig.suptitle(warning, color="#a33", fontsize=9, fontweight="bold")
+                    warning_title(fig, warning)
                 return fig
 
             page.figure(sec2, "limit_map", limit_map,
-                        f"{caution}Map of the {r.solve} limit over ({r.sweep}, {r.curves}).",
+                        f"{caution}Map of the {display(r.solve)} limit over ({display(r.sweep)}, {display(r.curves)}).",
                         key=figure_key(sf, "limit_map", FIT_INPUTS))
         sec2.parts.append(limit_grid_table(rs, r, target, units))
     if r.tune and np.isfinite(target):
-        sec3 = page.section("window", f"Feasible {r.tune} window and optimal {r.tune}")
+        sec3 = page.section("window", f"Feasible {display(r.tune)} window and optimal {display(r.tune)}")
         page.figure(sec3, "window_" + r.tune, functools.partial(fs.window_figure, rs, r, target),
-                    f"Predicted {rs.response.replace('_', ' ')} against {r.tune} at the nominal values of the other "
-                    f"factors{f' and three levels of {r.solve}' if r.solve else ''}: each level's feasible "
+                    f"Predicted {display(rs.response)} against {display(r.tune)} at the nominal values of the other "
+                    f"factors{f' and three levels of {display(r.solve)}' if r.solve else ''}: each level's feasible "
                     "window (the bar in its colour under the curves) and optimum (diamonds).",
                     key=figure_key(sf, "window_" + r.tune, FIT_INPUTS))
         sec3.parts.append(optimum_table(rs, r, target, units))
         if r.solve:
             page.figure(sec3, f"window_range_{r.tune}", functools.partial(fs.window_range_figure, rs, r, target),
-                        f"Feasible {r.tune} window (shaded) and optimal {r.tune} (line) across the whole "
-                        f"{r.solve} range, the other factors at their centre.",
+                        f"Feasible {display(r.tune)} window (shaded) and optimal {display(r.tune)} (line) across the whole "
+                        f"{display(r.solve)} range, the other factors at their centre.",
                         key=figure_key(sf, f"window_range_{r.tune}", FIT_INPUTS))
             sec3.parts.append(window_across_table(rs, r, target, units))
 
@@ -462,13 +475,13 @@ def refined_section(page: Page, sf: StudyFolder, units: dict) -> None:
     rs = sf.refined
     solve = sf.solve_for
     others = [f for f in rs.factors if f != solve]
-    sec = page.section("refined", f"Refined {solve.replace('_', ' ')} limit against the simulator")
+    sec = page.section("refined", f"Refined {display(solve)} limit against the simulator")
     conf = (sf.study.get("refine") or {}).get("confidence")
     acc = limit_accuracy(sf)
     sec.parts.append(p(
         f"The headline surrogate ({rs.kind}) was refined with simulations on its predicted "
         f"{sf.target:g}{_u(units, rs.response)} contour until its limit agreed with the simulator's "
-        f"own first-crossing limit on a grid of {', '.join(o.replace('_', ' ') for o in others)} it "
+        f"own first-crossing limit on a grid of {', '.join(display(o) for o in others)} it "
         f"never trained on (refine.csv; limits.csv). Largest error there: {_pct(acc['max'])}. The "
         "conservative limit keeps the one-sided prediction bound"
         + (f" at {100 * float(conf):g} %" if conf else "") + " under the target."))
@@ -485,13 +498,34 @@ def refined_section(page: Page, sf: StudyFolder, units: dict) -> None:
                     key=figure_key(sf, "limit_nominal_conservative", FIT_INPUTS))
     lim = sf.limits.copy()
     lim["rel_error"] = [_pct(x) for x in lim["rel_error"]]
+    lim = lim.rename(columns=_limit_headers(lim, rs.factors, solve, units))
     sec.parts.append(table(lim, table_id="limits",
-                           caption="limits.csv: the nominal and conservative limit, their statuses, "
+                           caption="limits.csv (columns nominal_limit, conservative_limit, simulator_limit, "
+                                   "rel_error, ...): the nominal and conservative limit, their statuses, "
                                    "the simulator's limit, the relative error and whether the simulator "
                                    "confirmed the limit within the tolerance"))
     if sf.refine_rounds is not None:
-        sec.parts.append(table(sf.refine_rounds, table_id="refine-rounds",
+        sec.parts.append(table(sf.refine_rounds, table_id="refine-rounds", scroll=True,
                                caption="refine.csv: one row per refinement round"))
+
+
+def _limit_headers(df: pd.DataFrame, factors, solve: str, units: dict) -> dict:
+    """limits.csv / limit_check.csv column -> header in words with its unit (the file's names go in the caption).
+
+    Factor columns and ``*_limit`` / ``error`` (a difference of limits) carry
+    their factor's unit; ``rel_error`` is a fraction, shown as a percentage.
+    """
+    out = {}
+    for c in df.columns:
+        if c in factors:
+            out[c] = _head(c, units, c)
+        elif c.endswith("_limit") or c == "error":
+            out[c] = _head(c.replace("_", " "), units, solve)
+        elif c == "rel_error":
+            out[c] = "relative error"
+        else:
+            out[c] = c.replace("_", " ")
+    return out
 
 
 def limit_grid_table(rs, r, target, units) -> str:
@@ -500,13 +534,13 @@ def limit_grid_table(rs, r, target, units) -> str:
     for lev in (fs.other_levels(rs, other, 3) if other else [None]):
         for tv in fs.other_levels(rs, r.sweep, 5):
             kw = {r.sweep: tv, **{f: fs.centre(rs, f) for f in r.held}}
-            row = {f"{r.sweep}{_unit(units, r.sweep)}": tv}
+            row = {_head(r.sweep, units, r.sweep): tv}
             if other:
                 kw[other] = lev
-                row[f"{other}{_unit(units, other)}"] = lev
+                row[_head(other, units, other)] = lev
             res = rs.limit(r.solve, target=target, side=r.side, at=kw)
-            row.update({f"{r.solve} limit{_unit(units, r.solve)}": float(_scalar(res.value)),
-                        f"predicted{_unit(units, rs.response)}": float(_scalar(res.predicted)),
+            row.update({_head(f"{r.solve} limit", units, r.solve): float(_scalar(res.value)),
+                        _head(f"predicted {rs.response}", units, rs.response): float(_scalar(res.predicted)),
                         "status": str(_scalar(res.status))})
             rows.append(row)
     return table(pd.DataFrame(rows), table_id="limit-grid",
@@ -524,11 +558,11 @@ def optimum_table(rs, r, target, units) -> str:
         opt = rs.optimum(r.tune, at=kw)
         win = rs.window(r.tune, target=target, at=kw)
         ivs = fs._intervals(win)
-        row = {f"{k}{_unit(units, k)}": v for k, v in kw.items()}
-        row.update({f"optimal {r.tune}{_unit(units, r.tune)}": float(_scalar(opt.value)),
-                    f"predicted{_unit(units, rs.response)}": float(_scalar(opt.predicted)),
+        row = {_head(k, units, k): v for k, v in kw.items()}
+        row.update({_head(f"optimal {r.tune}", units, r.tune): float(_scalar(opt.value)),
+                    _head(f"predicted {rs.response}", units, rs.response): float(_scalar(opt.predicted)),
                     "optimum status": str(_scalar(opt.status)),
-                    f"feasible {r.tune} window": "; ".join(f"{fmt(a)} – {fmt(b)}" for a, b in ivs) or "none",
+                    _head(f"feasible {r.tune} window", units, r.tune): "; ".join(f"{fmt(a)} – {fmt(b)}" for a, b in ivs) or "none",
                     "window status": str(_scalar(win.status))})
         rows.append(row)
     return table(pd.DataFrame(rows), table_id="optimum",
@@ -559,12 +593,12 @@ def window_across_table(rs, r, target, units) -> str:
     """The tuned factor's window and optimum at seven levels of the solve factor (rs.window, rs.optimum)."""
     df = fs.window_across(rs, r, target)
     out = pd.DataFrame({
-        f"{r.solve}{_u(units, r.solve)}": df[r.solve],
-        f"feasible {r.tune} window{_u(units, r.tune)}": [
+        _head(r.solve, units, r.solve): df[r.solve],
+        _head(f"feasible {r.tune} window", units, r.tune): [
             "; ".join(f"{fmt(a)} – {fmt(b)}" for a, b in w) or "none" for w in df["window"]],
         "window status": df["window_status"],
-        f"optimal {r.tune}{_u(units, r.tune)}": df["optimum"],
-        f"predicted{_u(units, rs.response)}": df["predicted"],
+        _head(f"optimal {r.tune}", units, r.tune): df["optimum"],
+        _head(f"predicted {rs.response}", units, rs.response): df["predicted"],
         "optimum status": df["optimum_status"]})
     rest = ", ".join(_q(f, fs.centre(rs, f), units) for f in r.others)
     return table(out, table_id="window-across",
@@ -576,7 +610,7 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
     rs = sf.surrogate
     sec = page.section("diagnostics", "Fit diagnostics")
     st = dict(rs.stats)
-    sec.parts.append(cond.fit_stats_table(st))
+    sec.parts.append(cond.fit_stats_table(st, rs.response_unit))
     adequacy = _adequacy_text(getattr(rs, "adequacy", None))
     if adequacy:
         sec.parts.append(f"<p>{adequacy}</p>")
@@ -587,6 +621,26 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
     page.figure(sec, "residuals_vs_fitted", functools.partial(fd.residuals_vs_fitted, rs, sf.results),
                 "Residuals of the design runs against the fitted values.",
                 key=figure_key(sf, "residuals_vs_fitted", FIT_INPUTS))
+    if hasattr(rs, "coefficients"):
+        least_squares_diagnostics(page, sec, sf, rs, st, units)
+    else:
+        sec.parts.append(p(f"The {getattr(rs, 'kind', '')} surrogate has no coefficients: the least-squares "
+                           "diagnostics (studentized residuals, Pareto chart, coefficient, ANOVA and canonical "
+                           "tables) do not apply to it; the validation and the limit check below do."))
+    if rs.validation:
+        sec.parts.append("<h3>Validation on held-out runs</h3>")
+        sec.parts.append(cond.validation_table(dict(rs.validation), rs.response_unit))
+    if sf.limit_check is not None:
+        sec.parts.append("<h3>Surrogate limit against the simulator</h3>")
+        chk = sf.limit_check.rename(columns=_limit_headers(sf.limit_check, rs.factors, sf.solve_for, units))
+        sec.parts.append(table(chk, table_id="limit-check",
+                               caption=f"{sf.solve_for} limit found by root-finding on the simulator against the "
+                                       "surrogate's (limit_check.csv, columns true_limit, surrogate_limit, error, "
+                                       "...; error = surrogate − true)"))
+
+
+def least_squares_diagnostics(page: Page, sec, sf: StudyFolder, rs, st: dict, units: dict) -> None:
+    """The diagnostics of a fitted polynomial (the quadratic kind): residual plots, effects and its tables."""
     try:
         page.figure(sec, "normal_probability", functools.partial(fd.normal_probability, rs),
                     "Normal probability plot of the studentized residuals.",
@@ -606,13 +660,21 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
                 f"({int(df_resid)} residual degrees of freedom).",
                 key=figure_key(sf, "pareto_effects", FIT_INPUTS))
     sec.parts.append("<h3>Coefficients in coded units</h3>")
+    ru = _unit(units, rs.response).strip()
+    in_unit = (f"; coef, std_err, ci_low and ci_high in {ru}" if ru and not getattr(rs, "transform", None)
+               else "")
     sec.parts.append(table(cond.denoise_frame(coefs), table_id="coefficients", index=True,
-                           caption="Coefficients of the quadratic in coded units (-1 = low, +1 = high)"))
+                           caption=f"Coefficients of the quadratic in coded units (-1 = low, +1 = high){in_unit}"))
     nat = getattr(rs, "natural_coefficients", None)
     if nat is not None:
+        nat = cond.denoise_frame(nat)
+        tu = cond.term_units(rs)
+        if len(tu) == len(nat) and list(nat.index) == list(rs.terms):
+            nat = nat.assign(unit=tu)
         sec.parts.append("<h3>Coefficients in natural units</h3>")
-        sec.parts.append(table(cond.denoise_frame(nat), table_id="natural-coefficients", index=True,
-                               caption="Coefficients of the quadratic in natural units"))
+        sec.parts.append(table(nat, table_id="natural-coefficients", index=True,
+                               caption="Coefficients of the quadratic in natural units"
+                                       + ("; unit: of coef, std_err, ci_low and ci_high" if "unit" in nat else "")))
     sec.parts.append("<h3>Analysis of variance</h3>")
     sec.parts.append(table(cond.denoise_frame(rs.anova), table_id="anova", index=True, caption="ANOVA of the fitted quadratic"))
     note = _stat(st, "lack_of_fit_note", default="")
@@ -623,14 +685,6 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
     from doe.report.sections_rsm import rsm_tables
 
     rsm_tables(sec, rs, units)  # sequential ANOVA; steepest paths when the optimum is on the edge
-    if rs.validation:
-        sec.parts.append("<h3>Validation on held-out runs</h3>")
-        sec.parts.append(cond.validation_table(dict(rs.validation)))
-    if sf.limit_check is not None:
-        sec.parts.append("<h3>Surrogate limit against the simulator</h3>")
-        sec.parts.append(table(sf.limit_check, table_id="limit-check",
-                               caption=f"{sf.solve_for} limit found by root-finding on the simulator against the "
-                                       "surrogate's (limit_check.csv)"))
 
 
 def oscillation_section(page: Page, sf: StudyFolder, units: dict) -> None:
@@ -658,7 +712,7 @@ def oscillation_section(page: Page, sf: StudyFolder, units: dict) -> None:
                     f"Peak robot effort of each run against {factors[0]}.",
                     key=figure_key(sf, f"effort_vs_{factors[0]}", TRACE_INPUTS))
         cols = ["run_id", *factors, *resp]
-        sec.parts.append(table(res[res["status"] == "done"][cols].sort_values(factors[0]),
+        sec.parts.append(table(_unit_headers(res[res["status"] == "done"][cols].sort_values(factors[0]), units),
                                table_id="oscillation-results", caption="Peak efforts per run (results.csv)"))
 
 
@@ -688,10 +742,23 @@ def coupled_section(page: Page, sf: StudyFolder, units: dict) -> None:
         peaks = fig_coupled.peak_table(sf.torques)
     except (ValueError, KeyError) as exc:
         raise ReportError(f"{sf.path / 'torques.csv'}: {exc}") from None
+    peaks = peaks.rename(columns={"peak_without [N*m]": "peak without the HOBM [N·m]",
+                                  "peak_with [N*m]": "peak with the HOBM [N·m]", "ratio [-]": "ratio with / without [-]"})
     sec.parts.append(table(peaks, table_id="peak-torques", index=not isinstance(peaks.index, pd.RangeIndex),
                            caption="Peak |torque| per joint without and with the HOBM (torques.csv); the ratio is "
                                    "omitted (–) where the joint carries under 1 % of the largest torque without "
                                    "the HOBM, and round-off below 1e-9 of the largest is shown as 0"))
+
+
+#: what each workspace map shows (doe.report.fig_workspace draws them)
+WORKSPACE_CAPTIONS = {
+    "workspace_top": "top view at the task height: the HOBM's singularity margin |sin φ2| (colour; dashed "
+                     "where it falls to the threshold), the LWR's reach (blue), the cooperative workspace both "
+                     "reach (dotted, white outline), the payload path with its smallest HOBM and LWR margins, and "
+                     "the best column placement with the HOBM's reach from there.",
+    "workspace_side": "side view through the HOBM column towards the LWR (s: signed distance from the column): "
+                      "the HOBM's margin, the LWR's reach and the cooperative workspace against height.",
+}
 
 
 def workspace_section(page: Page, sf: StudyFolder) -> None:
@@ -723,8 +790,9 @@ def workspace_section(page: Page, sf: StudyFolder) -> None:
     for img in sf.workspace_images:
         b64 = base64.b64encode(img.read_bytes()).decode("ascii")
         sec.parts.append(f'<figure><img alt="{esc(img.stem)}" src="data:image/png;base64,{b64}">'
-                         f"<figcaption>{esc(img.stem.replace('_', ' '))} (workspace/{esc(img.name)})"
-                         "</figcaption></figure>")
+                         f"<figcaption><b>{esc(img.stem)}</b> (workspace/{esc(img.name)})"
+                         + (f": {esc(WORKSPACE_CAPTIONS[img.stem])}" if img.stem in WORKSPACE_CAPTIONS else "")
+                         + "</figcaption></figure>")
 
 
 def campaign_section(page: Page, sf: StudyFolder, units: dict) -> None:
@@ -735,19 +803,19 @@ def campaign_section(page: Page, sf: StudyFolder, units: dict) -> None:
     if nf:
         sec.parts.append("<h3>Failed runs</h3>")
         fcols = ["run_id", *[f for f in sf.factor_names if f in res.columns], "reason"]
-        sec.parts.append(table(sf.failed[fcols], table_id="failures", caption="Runs that failed and why"))
+        sec.parts.append(table(_unit_headers(sf.failed[fcols], units), table_id="failures", caption="Runs that failed and why"))
     coded = [c for c in des.columns if c.endswith("_coded")]
     merged = des[["run_id", *[f for f in sf.factor_names if f in des.columns], *coded]].merge(
         res.drop(columns=[c for c in sf.factor_names if c in res.columns]), on="run_id", how="left")
     merged["status"] = merged["status"].fillna("not run")
     merged["reason"] = merged["reason"].fillna("")
     sec.parts.append("<h3>Design and results</h3>")
-    sec.parts.append(table(merged, table_id="design-results", scroll=True,
+    sec.parts.append(table(_unit_headers(merged, units), table_id="design-results", scroll=True,
                            row_class=lambda r: "failed" if r["status"] != "done" else "",
                            caption="Each design run (design.csv) with its status and responses (results.csv)"))
     if sf.validation is not None:
         sec.parts.append("<h3>Validation runs</h3>")
-        sec.parts.append(table(sf.validation, table_id="validation-runs", scroll=True,
+        sec.parts.append(table(_unit_headers(sf.validation, units), table_id="validation-runs", scroll=True,
                                row_class=lambda r: "failed" if r["status"] != "done" else "",
                                caption="Seeded Latin-hypercube validation runs (validation.csv)"))
     if sf.timings:
@@ -765,7 +833,9 @@ def campaign_section(page: Page, sf: StudyFolder, units: dict) -> None:
             sec.parts.append("<ul>" + "".join(f"<li>{esc(n)}</li>" for n in notes) + "</ul>")
         other = {k: v for k, v in t.items() if k != "phases" and not isinstance(v, (dict, list))}
         if other:
-            sec.parts.append(table(pd.DataFrame({"quantity": list(other), "value": list(other.values())}),
+            # timings.json's "total" is the invocation's wall time in seconds
+            shown = ["total [s]" if k == "total" else k for k in other]
+            sec.parts.append(table(pd.DataFrame({"quantity": shown, "value": list(other.values())}),
                                    table_id="timings-counts", caption="Work done in this invocation (timings.json)"))
 
 
@@ -787,7 +857,11 @@ def render(sf: StudyFolder, drawn: list | None = None, reuse=None, keys: dict | 
 
         sec = page.section("profiler", "Prediction profiler")
         r = fs.roles(sf.surrogate.factors, sf.solve_for, sf.side, sf.tune)
-        sec.parts.append(profiler_html(sf.surrogate, sf.target, r.solve, r.side, sf.design))
+        note = f"Surrogate: {cond.surrogate_text(sf.surrogate)}."
+        if sf.refined is not None:
+            note += (f" The summary's headline limit comes from the refined {esc(sf.refined.kind)} surrogate "
+                     "(conditions above), so it differs from the limit shown here.")
+        sec.parts.append(profiler_html(sf.surrogate, sf.target, r.solve, r.side, sf.design, note=note))
         surface_section(page, sf, units)
         if sf.refined is not None and sf.limits is not None and sf.solve_for:
             refined_section(page, sf, units)

@@ -41,6 +41,10 @@ STATUSES = {
     "low_feasible": "the low end of the range meets the target but some values above it do not; "
                     "see the window",
     "none_feasible": "no value in the design range meets the target",
+    "low_infeasible": "the low end of the range already exceeds the target and only values further up meet "
+                      "it: no limit from the low end; see the window",
+    "high_infeasible": "the high end of the range already exceeds the target and only values further down "
+                       "meet it: no limit from the high end; see the window",
     "boundary": "the prediction has no minimum inside the range; the better end of the range is given",
     "extrapolation": "a fixed factor lies outside its design range: answered anyway, trust it less",
 }
@@ -100,11 +104,13 @@ def denoise_frame(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def glossary(sf) -> str:
-    """The abbreviations and every status word the page uses, in plain words."""
+    """The abbreviations and every status word the page uses (those of a surrogate's answers), in plain words."""
     abbr = "".join(f"<dt>{k}</dt><dd>{html.escape(v)}</dd>" for k, v in ABBREVIATIONS.items())
     side = sf.side
-    words = [w for w in STATUSES if not (side == "upper" and w == "low_feasible")
-             and not (side == "lower" and w == "high_feasible")]
+    other_side = {"upper": ("low_feasible", "high_infeasible"), "lower": ("high_feasible", "low_infeasible")}
+    # the status words are the answers of rs.limit / window / optimum: none without a surrogate
+    words = ([w for w in STATUSES if w not in other_side.get(side, ())]
+             if getattr(sf, "surrogate", None) is not None else [])
     st = "".join(f"<dt><code>{w}</code></dt><dd>{html.escape(STATUSES[w])}</dd>" for w in words)
     coded = ("<dt>coded units</dt><dd>each factor mapped so that its design range's low end is −1 and its "
              "high end +1; the coefficient tables use them</dd>")
@@ -121,8 +127,16 @@ def status_title(status: str) -> str:
     return f'<abbr title="{html.escape(meaning)}">{html.escape(s)}</abbr>'
 
 
-def fit_stats_table(stats_: dict) -> str:
-    """The fit statistics with proper labels and a one-line meaning each."""
+def _with_unit(meaning: str, unit: str) -> str:
+    """``meaning`` with its placeholder "response unit" replaced by the response's unit, when it has one."""
+    if not unit or unit in ("-", "1"):
+        return meaning
+    u = pretty_unit(unit)
+    return meaning.replace("[response unit²]", f"[({u})²]").replace("[response unit]", f"[{u}]")
+
+
+def fit_stats_table(stats_: dict, unit: str = "") -> str:
+    """The fit statistics with proper labels and a one-line meaning each (``unit``: the response's)."""
     rows = []
     keys = [k for k in FIT_STATS if k in stats_] + [k for k in stats_ if k not in FIT_STATS]
     for key in keys:
@@ -130,19 +144,19 @@ def fit_stats_table(stats_: dict) -> str:
             continue
         label, meaning = FIT_STATS.get(key, (key.replace("_", " "), ""))
         v = stats_[key]
-        rows.append({"statistic": label, "value": v if not isinstance(v, str) else v, "meaning": meaning,
-                     "key": key})
+        rows.append({"statistic": label, "value": v if not isinstance(v, str) else v,
+                     "meaning": _with_unit(meaning, unit), "key": key})
     df = pd.DataFrame(rows, columns=["statistic", "value", "meaning", "key"])
     return _mixed_table(df, "fit-stats", "Fit statistics (surrogate.json statistics; key = its name there)")
 
 
-def validation_table(val: dict) -> str:
+def validation_table(val: dict, unit: str = "") -> str:
     rows = []
     for key, v in val.items():
         if isinstance(v, (list, dict)):
             continue
         label, meaning = VALIDATION_STATS.get(key, (key.replace("_", " "), ""))
-        rows.append({"quantity": label, "value": v, "meaning": meaning, "key": key})
+        rows.append({"quantity": label, "value": v, "meaning": _with_unit(meaning, unit), "key": key})
     df = pd.DataFrame(rows, columns=["quantity", "value", "meaning", "key"])
     return _mixed_table(df, "validation", "Out-of-sample error of the surrogate (surrogate.json validation)")
 
@@ -160,6 +174,43 @@ def _mixed_table(df: pd.DataFrame, table_id: str, caption: str) -> str:
         body.append(f"<tr>{''.join(cells)}</tr>")
     return (f'<table id="{table_id}"><caption>{html.escape(caption)}</caption><thead><tr>{head}</tr></thead>'
             f"<tbody>{''.join(body)}</tbody></table>")
+
+
+def _power(u: str, e: int) -> str:
+    u = pretty_unit(u)
+    if e == 1:
+        return u
+    sup = {2: "²", 3: "³"}.get(e, f"^{e}")
+    return f"({u}){sup}" if any(c in u for c in "/·*") else f"{u}{sup}"
+
+
+def term_units(rs) -> list[str]:
+    """Unit of each natural-units coefficient of ``rs`` (response unit over the term's factor units), in term order.
+
+    Empty strings where a factor has no unit; an empty list for a transformed
+    response (its coefficients are in the transform's scale) or a kind without
+    term exponents.
+    """
+    exps = getattr(rs, "exponents", None)
+    if exps is None or getattr(rs, "transform", None):
+        return []
+    ru = rs.units.get(rs.response, "")
+    ru = pretty_unit(ru) if ru and ru not in ("-", "1") else "1"
+    out = []
+    for row in exps:
+        pieces = []
+        for f, e in zip(rs.factors, row):
+            u = rs.units.get(f, "")
+            if e and u and u not in ("-", "1"):
+                pieces.append(_power(u, int(e)))
+        if not pieces:
+            out.append("" if ru == "1" else ru)
+            continue
+        # a compound unit (N·m, m/s²) in parentheses wherever it could be misread
+        bare = [q if q.startswith("(") or not any(c in q for c in "/·*") else f"({q})" for q in pieces]
+        den = bare[0] if len(bare) == 1 else f"({'·'.join(bare)})"
+        out.append(f"{ru}/{den}" if ru != "1" else f"1/{den}")
+    return out
 
 
 def canonical_html(can, factors: list[str], units: dict) -> str:
@@ -299,17 +350,68 @@ def design_text(sf) -> str:
     return ", ".join(html.escape(str(x)) for x in parts)
 
 
+def _component_name(c) -> str:
+    """A component's response name: a surrogate object's ``response``, a JSON document's ``response.name``."""
+    if isinstance(c, dict):
+        r = c.get("response")
+        return str(r.get("name") if isinstance(r, dict) else r)
+    return str(getattr(c, "response", c))
+
+
 def surrogate_text(rs) -> str:
+    """One surrogate in words: its kind (``rs.kind``), what it is, its response and its training runs.
+
+    Generic over kinds: the quadratic's terms and transform, a composite's
+    ``component_kind`` and ``components``, a kernel's name from its statistics;
+    the training-run count is ``stats["n"]`` (``n_dropped`` when some were left out).
+    """
     if rs is None:
         return "none fitted"
-    tr = getattr(rs, "transform", None)
-    kind = "quadratic response surface (least squares in coded units, statsmodels)"
-    if tr:
-        kind += f", {tr} transformed response"
-    red = getattr(rs, "reduction", None)
-    if red:
-        kind += ", reduced model"
-    return html.escape(f"{kind}, {len(rs.terms)} terms, fitted to {rs.response}")
+    kind = str(getattr(rs, "kind", "") or "quadratic")
+    stats_ = dict(getattr(rs, "stats", None) or {})
+    bits = [kind]
+    terms = getattr(rs, "terms", None)
+    comps = getattr(rs, "components", None)
+    if terms is not None:
+        what = "response surface (least squares in coded units, statsmodels)"
+        tr = getattr(rs, "transform", None)
+        if tr:
+            what += f", {tr} transformed response"
+        if getattr(rs, "reduction", None):
+            what += ", reduced model"
+        bits.append(f"{what}, {len(terms)} terms")
+    elif comps:
+        names = [_component_name(c) for c in comps]
+        ck = getattr(rs, "component_kind", None) or stats_.get("component_kind") or "?"
+        bits.append(f"the largest of {len(comps)} {ck} surrogates, one per component ({', '.join(names)})")
+    elif stats_.get("kernel"):
+        bits.append(f"kernel {stats_['kernel']}")
+    n = stats_.get("n")
+    runs = "" if n is None else f", trained on {int(n)} runs"
+    dropped = int(stats_.get("n_dropped") or 0)
+    if dropped:
+        runs += f" ({dropped} dropped: failed or non-finite)"
+    return html.escape(f"{bits[0]}: {'; '.join(bits[1:]) or 'surrogate'}, of {rs.response}{runs}")
+
+
+def surrogate_rows(sf) -> list[tuple[str, str]]:
+    """The surrogate(s) behind the report's numbers, each with its kind, runs and what it answers."""
+    if sf.surrogate is None:
+        return [("surrogate", "none fitted")]
+    rows = []
+    if sf.refined is not None:
+        rows.append(("surrogate behind the headline limit",
+                     surrogate_text(sf.refined) + " (the refined surrogate, surrogate.json: the summary's "
+                     "limit, the refinement section and limits.csv)"))
+        rows.append(("surrogate behind the other numbers",
+                     surrogate_text(sf.surrogate) + " (the paper's, surrogate_quadratic.json: the profiler, "
+                     "the surface maps, the window and optimum, the fit statistics and diagnostics)"))
+    else:
+        rows.append(("surrogate", surrogate_text(sf.surrogate)))
+    others = [rs for name, rs in sf.surrogates.items() if name != sf.surrogate.response]
+    if others:
+        rows.append(("surrogates of the other responses", "; ".join(surrogate_text(rs) for rs in others)))
+    return rows
 
 
 def conditions_block(sf, units: dict) -> str:
@@ -342,7 +444,7 @@ def conditions_block(sf, units: dict) -> str:
         for f in sf.study.get("factors", []))
     rows.append(("factors (design range)", facs))
     rows.append(("design", design_text(sf)))
-    rows.append(("surrogate", surrogate_text(sf.surrogate)))
+    rows.extend(surrogate_rows(sf))
     an = sf.analysis
     resp = an.get("response")
     tgt = sf.target

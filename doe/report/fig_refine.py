@@ -7,6 +7,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from doe.report._style import new_figure, quantity, style, unit_label
+from doe.report.labels import warning_title
 
 
 def nominal_vs_conservative(limits: pd.DataFrame, others: list[str], solve: str, units: dict,
@@ -19,7 +20,7 @@ def nominal_vs_conservative(limits: pd.DataFrame, others: list[str], solve: str,
     x = others[0]
     by = others[1] if len(others) > 1 else None
     with style():
-        fig = new_figure(height=3.8)
+        fig = new_figure(height=4.4)
         ax = fig.subplots()
         cmap = matplotlib.colormaps["plasma"]
         groups = list(limits.groupby(by, sort=True)) if by else [(None, limits)]
@@ -37,8 +38,9 @@ def nominal_vs_conservative(limits: pd.DataFrame, others: list[str], solve: str,
         ax.set_ylabel(unit_label(f"{solve} limit", units.get(solve)))
         ax.set_title(f"Refined {solve.replace('_', ' ')} limit: nominal, conservative and the simulator's")
         if warning:
-            fig.suptitle(warning, color="#a33", fontsize=9, fontweight="bold")
-        fig.legend(loc="outside right upper", frameon=False)
+            warning_title(fig, warning)
+        # below the axes: at the right it sat under the (wrapped) warning and the title
+        fig.legend(loc="outside lower center", ncols=4, frameon=False)
     return fig
 
 

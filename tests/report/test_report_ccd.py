@@ -81,8 +81,11 @@ def test_limit_check_table_equals_csv(report):
     ref = pd.read_csv(folder / "limit_check.csv")
     shown = frame(html, "limit-check")
     assert len(shown) == len(LIMIT_CHECKS)
-    for col in ("friction", "mass", "true_limit", "surrogate_limit", "error"):
-        np.testing.assert_allclose(shown[col].map(number), ref[col], rtol=1e-5)
+    # headers in words with units: the factor's, and the solve factor's for limits and their error
+    for col, head in (("friction", "friction [N·m]"), ("mass", "mass [kg]"),
+                      ("true_limit", "true limit [m/s²]"), ("surrogate_limit", "surrogate limit [m/s²]"),
+                      ("error", "error [m/s²]")):
+        np.testing.assert_allclose(shown[head].map(number), ref[col], rtol=1e-5)
 
 
 def test_campaign_table_equals_results_csv(report):
@@ -91,7 +94,7 @@ def test_campaign_table_equals_results_csv(report):
     shown = frame(html, "design-results")
     assert list(shown["run_id"].astype(int)) == list(res["run_id"])
     assert list(shown["status"]) == list(res["status"])
-    np.testing.assert_allclose(shown["peak_effort"].map(number), res["peak_effort"], rtol=1e-5, equal_nan=True)
+    np.testing.assert_allclose(shown["peak_effort [N]"].map(number), res["peak_effort"], rtol=1e-5, equal_nan=True)
     fails = frame(html, "failures")
     assert list(fails["reason"]) == list(res.loc[res.status != "done", "reason"])
     timings = json.loads((folder / "timings.json").read_text())
