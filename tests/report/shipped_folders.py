@@ -53,6 +53,12 @@ def shipped_like_folder(study_name: str, out: Path) -> Path:
     responses = list(study.responses)
     for j, r in enumerate(responses):
         res[r] = _response(coded, study, 1.0 - 0.1 * j)
+    from sim_backend.registry import get_backend
+
+    # a response the model declares the largest of others is exactly that, as the model reports it
+    for r, parts in getattr(get_backend(study.model), "maxima", {}).items():
+        if r in res and all(c in res for c in parts):
+            res[r] = res[list(parts)].max(axis=1)
     res["status"] = "done"
     res["reason"] = ""
     res.to_csv(out / "results.csv", index=False)
