@@ -90,6 +90,7 @@ E2E = "tests/doe/test_end_to_end.py"
 COUPLED = "tests/coupled/test_coupled.py"
 COUPLED_DOCS = "tests/coupled/test_coupled_docs.py"
 CLI_OK = "tests/cli/test_cli_success.py"
+MAXK = "tests/surrogate/test_maximum_kind.py"
 
 F = Fault
 FAULTS: list[Fault] = [
@@ -386,6 +387,24 @@ FAULTS: list[Fault] = [
       "fixed = {f: nominal[f] for f in rs.factors if f != r.solve}",
       "fixed = {f: rs.coding[f][0] for f in rs.factors if f != r.solve}",
       (REPORT_CCD,), "the summary's headline limit would be at the low corner, not the nominal point"),
+    F("braking-peak-includes-acceleration", "physics", "sim_backend/cable_lift.py",
+      '"peak_effort_braking": float(mag[moving & ~accelerating].max())',
+      '"peak_effort_braking": float(mag[moving].max())',
+      (SIM,), "the braking peak would include the acceleration's: the two mechanisms the maximum kind "
+      "separates would be one"),
+    F("maximum-kind-takes-min", "inversion", "surrogate/maximum.py",
+      "        return self._stack(coded).max(axis=0)\n", "        return self._stack(coded).min(axis=0)\n",
+      (MAXK,), "the maximum kind would predict the smaller mechanism: limits far above the simulator's",
+      fast=True),
+    F("maximum-kind-no-bonferroni", "inversion", "surrogate/maximum.py",
+      "        return 1.0 - (1.0 - float(level)) / len(self.components)\n", "        return float(level)\n",
+      (MAXK,), "the maximum's intervals and conservative limits would cover less than their stated level"),
+    F("refine-reoptimises-after-check", "inversion", "doe/refine.py",
+      "reoptimise = L is None and len(train) >= REOPTIMISE_GROWTH * optimised_at",
+      "reoptimise = True",
+      (f"{REFINE}::test_components_reach_the_tolerance_off_the_grid_too",),
+      "every round would refit the hyperparameters: the checked accuracy jumps with each new optimum "
+      "(the shipped study ended at 7.6 % this way)"),
     F("oscillation-best-is-worst", "report", "doe/report/build.py",
       "idxmin()", "idxmax()",
       (REPORT_OSC,), "the summary would name the worst simulated friction as the best"),

@@ -101,6 +101,16 @@ def test_peak_responses_are_the_traces_maxima_split_at_the_closed_form_stop(run)
     assert r["peak_effort_horizontal"] == pytest.approx(np.hypot(f[:, 0], f[:, 1]).max(), rel=1e-12)
     # the two halves are different numbers here: the split itself is tested
     assert abs(r["peak_effort_motion"] - r["peak_effort_after_stop"]) > 0.5
+    # the phase peaks, split at the closed-form end of the acceleration: v_peak / a
+    ta = min(p["cruise_speed"], np.sqrt(p["acceleration"] * float(np.linalg.norm(END - START)))) / p["acceleration"]
+    speeding = t <= ta
+    assert speeding.sum() > 50 and (moving & ~speeding).sum() > 50
+    assert r["peak_effort_accelerating"] == pytest.approx(mag[speeding].max(), rel=1e-12)
+    assert r["peak_effort_braking"] == pytest.approx(mag[moving & ~speeding].max(), rel=1e-12)
+    # the phases partition the cycle, so the overall peak is exactly their largest (Model.maxima)
+    parts = B.maxima["peak_effort"]
+    assert r["peak_effort"] == max(r[c] for c in parts)
+    assert abs(r["peak_effort_accelerating"] - r["peak_effort_braking"]) > 0.5
 
 
 def _joint_residual(tr, dt):
