@@ -402,10 +402,10 @@ def surrogate_rows(sf) -> list[tuple[str, str]]:
     if sf.refined is not None:
         rows.append(("surrogate behind the headline limit",
                      surrogate_text(sf.refined) + " (the refined surrogate, surrogate.json: the summary's "
-                     "limit, the refinement section and limits.csv)"))
+                     "limit, optimum and window, the refinement section and limits.csv)"))
         rows.append(("surrogate behind the other numbers",
                      surrogate_text(sf.surrogate) + " (the paper's, surrogate_quadratic.json: the profiler, "
-                     "the surface maps, the window and optimum, the fit statistics and diagnostics)"))
+                     "the surface maps, the window and optimum sections, the fit statistics and diagnostics)"))
     else:
         rows.append(("surrogate", surrogate_text(sf.surrogate)))
     others = [rs for name, rs in sf.surrogates.items() if name != sf.surrogate.response]
