@@ -214,6 +214,9 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     rows, preds, refine_runs, rnd, stop, added = [], [], 0, 0, "", 0
     rs = fit(train)
     optimised_at = len(train)
+    # what the current surrogate's hyperparameters are (refine.csv): "optimised" by the first fit,
+    # then "kept" or "re-optimised" (warm-started); "fitted" for a kind without any (the quadratic)
+    hyper = "optimised" if rs.refit_options() else "fitted"
     while True:
         v, s = surrogate_limits(rs, an, check)
         va, sa = surrogate_limits(rs, an, cands)
@@ -238,7 +241,7 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
             L = np.array([t["true_limit"] for t in truths])
             Ls = [t["true_status"] for t in truths]
         row = {"round": rnd, "runs": added, "check_runs": check_runs, "simulations": len(keys),
-               "refine_runs": refine_runs, "training_runs": len(train),
+               "refine_runs": refine_runs, "training_runs": len(train), "hyperparameters": hyper,
                "max_rel_uncertainty": uncertainty, "checked": L is not None,
                "max_rel_error": math.nan, "median_rel_error": math.nan,
                "points_above_tolerance": -1, "status_mismatches": -1, "stop": ""}
@@ -307,7 +310,9 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
         # once the simulator has checked the limits, the hyperparameters stay: later rounds only
         # add runs, so the checked accuracy cannot jump with a new optimum of the likelihood
         reoptimise = L is None and len(train) >= REOPTIMISE_GROWTH * optimised_at
-        rs = fit(train, **rs.refit_options(optimize=reoptimise))
+        options = rs.refit_options(optimize=reoptimise)
+        rs = fit(train, **options)
+        hyper = "fitted" if not options else ("re-optimised" if reoptimise else "kept")
         if reoptimise:
             optimised_at = len(train)
         rnd += 1

@@ -170,6 +170,20 @@ def test_components_reach_the_tolerance_off_the_grid_too(tmp_path):
     want = np.vectorize(max2_limit)(f, m)
     assert np.max(np.abs(got - want) / want) < 0.01
     assert s.surrogate.kind == "maximum" and s.surrogate.component_names == ["effort_accel", "effort_brake"]
+    _hyperparameters_follow_the_documented_schedule(rounds)
+
+
+def _hyperparameters_follow_the_documented_schedule(rounds):
+    """docs/outputs.md: optimised at round 0, re-optimised when the runs grew 1.5 times since the
+    last optimisation and the simulator has not checked yet, kept otherwise (never after the check)."""
+    last, checked = rounds.training_runs.iloc[0], False
+    assert rounds.hyperparameters.iloc[0] == "optimised"
+    for _, row in rounds.iloc[1:].iterrows():
+        want = "re-optimised" if not checked and row.training_runs >= 1.5 * last else "kept"
+        assert row.hyperparameters == want, (row["round"], row.hyperparameters, want)
+        if want == "re-optimised":
+            last = row.training_runs
+        checked = checked or bool(row.checked)
 
 
 @pytest.mark.parametrize("tail, words", [
