@@ -11,7 +11,7 @@ the command simulated (read back from its ``runs.sqlite``), best of three.
   ``simulation_seconds``, the wall time outside simulation, and wall / floor;
 * the same command on the finished folder (nothing to simulate): wall time,
   and whether every table is byte-identical to the fresh run's;
-* a ``--lhs N``-run (default 1000) LHS of the same study, end to end: wall /
+* a ``--lhs N``-run (default 1000) LHS of the same study without its ``[refine]`` (the campaign engine, not the refinement's GP fits), end to end: wall /
   ``simulation_seconds`` and wall / floor;
 * with ``--dask N`` (e.g. 10000): an N-run LHS simulated by a local Dask
   cluster (a scheduler and 2 one-thread workers on 127.0.0.1, started and
@@ -86,8 +86,10 @@ def _lhs_study(tmp: Path, runs: int, name: str, executor: str = "") -> Path:
     lines, out, skip = STUDY.read_text().splitlines(), [], False
     for line in lines:  # the [design] table replaced by an LHS of `runs` points
         if line.startswith("["):
-            skip = line.strip() == "[design]"
-            if skip:
+            # the campaign engine is measured: no [refine] (its Gaussian-process fits grow as n^3
+            # with the runs; the study refuses one past doe.study.MAX_GP_TRAINING)
+            skip = line.strip() in ("[design]", "[refine]")
+            if line.strip() == "[design]":
                 out += ["[design]", 'type = "lhs"', f"runs = {runs}", ""]
         if not skip:
             out.append(line)

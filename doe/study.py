@@ -507,7 +507,7 @@ def load_study(path, backend=None) -> Study:
                           surrogate=surrogate_kind),
         execution=execution,
         refine=_refine(path, top, factors, solve, fit, backend=backend, response=response,
-                       recorded=listed),
+                       recorded=listed, planned=(design_runs(design, len(factors)) or 0) + validation_runs),
     )
 
 
@@ -723,9 +723,14 @@ def _limit_checks(an: _Table, factors: list[Factor], solve: str | None,
     return tuple(points)
 
 
+#: most training runs refinement fits a Gaussian-process kind to: each fit costs O(n^3) per
+#: likelihood evaluation, about 4 min of a round's fits on 1,000 runs of three components
+MAX_GP_TRAINING = 2000
+
+
 def _refine(path: Path, top: _Table, factors: list[Factor], solve: str | None,
             fit: bool, backend=None, response: str | None = None,
-            recorded: tuple = ()) -> Refine | None:
+            recorded: tuple = (), planned: int = 0) -> Refine | None:
     """The ``[refine]`` table, or None when the study has none."""
     if "refine" not in top.data:
         return None
@@ -799,6 +804,13 @@ def _refine(path: Path, top: _Table, factors: list[Factor], solve: str | None,
         levels = None
     else:
         raise bad
+    gp_like = kind == "gp" or (kind == "maximum" and component_kind == "gp")
+    if gp_like and planned + budget > MAX_GP_TRAINING:
+        raise t.error("kind", f"{kind!r} fits Gaussian processes to every training run: "
+                              f"{planned:,} design and validation runs + budget {budget:,} = "
+                              f"{planned + budget:,}, more than {MAX_GP_TRAINING:,} (each fit grows as "
+                              "n^3: hours here); use a smaller design or budget, kind = \"quadratic\", "
+                              "or no [refine]")
     return Refine(tolerance=tolerance, budget=budget, batch=batch, grid=grid,
                   grid_levels=levels, kind=kind, confidence=confidence,
                   components=components, component_kind=component_kind)

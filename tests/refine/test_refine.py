@@ -197,3 +197,18 @@ def test_component_mistakes_are_one_line_errors(tmp_path, capsys, tail, words):
     assert main(["design", str(study)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and all(w in err for w in words), err
+
+
+def test_a_gp_refinement_too_large_to_fit_is_refused_at_load(tmp_path, capsys):
+    """A GP's fit grows as n^3: 2,500 LHS runs + the budget would take hours; refused before anything runs."""
+    text = study_text(shape="max2", friction_high=30.0, validation=10, tail=REFINE)
+    text = text.replace('type = "ccd"\nface = "faced"', 'type = "lhs"\nruns = 2500')
+    study = tmp_path / "big.toml"
+    study.write_text(text)
+    assert main(["run", str(study), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "[refine.kind]" in err and "2,660" in err, err
+    assert not (tmp_path / "out").exists()
+    # the paper's quadratic refines any size
+    study.write_text(text.replace("[refine]\n", '[refine]\nkind = "quadratic"\n'))
+    assert load_study(study).refine.kind == "quadratic"
