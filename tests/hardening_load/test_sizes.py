@@ -42,7 +42,10 @@ def test_a_24_factor_ccd_is_refused(study_file, refused, tmp_path):
 def test_max_runs_can_be_raised_on_purpose(study_file, tmp_path):
     from doe.cli import main
 
+    # the shipped study's GP refinement would be refused at this size (docs/study_files.md):
+    # the paper's quadratic refines any size
     study = study_file(('executor = "local"', 'executor = "local"\nmax_runs = 200000'),
+                       ("[refine]\n", '[refine]\nkind = "quadratic"\n'),
                        design='type = "box-behnken"\ncenter = 100000')
     assert main(["design", str(study), "--out", str(tmp_path / "d")]) == 0
     assert len(pd.read_csv(tmp_path / "d" / "design.csv")) == 100_012
