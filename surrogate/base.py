@@ -741,6 +741,14 @@ class Surrogate:
         self.validation = result
         return result
 
+    def _validation_lines(self, u: str) -> list[str]:
+        """The summary's line of the held-out validation (none before :meth:`validate`); ``u`` the unit suffix."""
+        v = self.validation
+        if not v:
+            return []
+        return [f"Validation on {v['n']} held-out runs: RMSE {v['rmse']:.4g}{u} "
+                f"({v['rmse_pct_of_range']:.1f}% of range), largest error {v['max_abs_error']:.4g}{u}"]
+
     def _validation_problems(self, th: Mapping[str, float]) -> list[str]:
         v = self.validation
         problems = []

@@ -349,10 +349,7 @@ class GaussianProcessSurrogate(Surrogate):
                    f"predicted R² {s['pred_r2']:.4f}")
         for n in s.get("optimizer_notes") or []:
             out.append(f"Optimiser note: {n}")
-        v = self.validation
-        if v:
-            out.append(f"Validation on {v['n']} held-out runs: RMSE {v['rmse']:.4g}{u} "
-                       f"({v['rmse_pct_of_range']:.1f}% of range), largest error {v['max_abs_error']:.4g}{u}")
+        out += self._validation_lines(u)
         out.append(f"Verdict: {self.adequacy}")
         return "\n".join(out) + "\n"
 

@@ -265,10 +265,7 @@ class MaximumSurrogate(Surrogate):
                f"Training runs: {s.get('n')} ({s.get('n_dropped', 0)} dropped)"]
         for c in self.components:
             out.append(f"  {c.response}: largest on {wins.get(c.response, 0)} training runs")
-        v = self.validation
-        if v:
-            out.append(f"Validation on {v['n']} held-out runs: RMSE {v['rmse']:.4g}{u} "
-                       f"({v['rmse_pct_of_range']:.1f}% of range), largest error {v['max_abs_error']:.4g}{u}")
+        out += self._validation_lines(u)
         out.append(f"Verdict: {self.adequacy}")
         out.append("")
         for c in self.components:
