@@ -793,6 +793,17 @@ class Surrogate:
             doc["question"] = self.question.to_dict()
         return doc
 
+    def _plain_doc(self, coding_rule: str) -> dict:
+        """The header, response, factors and coding every kind without a transform writes."""
+        doc = self._header()
+        doc.update({
+            "response": {"name": self.response, "unit": self.response_unit,
+                         "observed_range": list(self.response_range)},
+            "factors": self._factors_doc(),
+            "coding": {"source": self.coding_source, "rule": coding_rule},
+        })
+        return doc
+
     def _factors_doc(self) -> list:
         return [{"name": f, "unit": self.units[f], "low": self.coding[f][0], "high": self.coding[f][1]}
                 for f in self.factors]

@@ -357,12 +357,8 @@ class GaussianProcessSurrogate(Surrogate):
         import sklearn  # noqa: F401 - the version is part of the record
 
         m = self.model
-        doc = self._header()
+        doc = self._plain_doc(CODING_RULE)
         doc.update({
-            "response": {"name": self.response, "unit": self.response_unit,
-                         "observed_range": list(self.response_range)},
-            "factors": self._factors_doc(),
-            "coding": {"source": self.coding_source, "rule": CODING_RULE},
             "model": {
                 "kernel": KERNEL,
                 "theta": m.theta.tolist(),

@@ -274,12 +274,8 @@ class MaximumSurrogate(Surrogate):
         return "\n".join(out) + "\n"
 
     def _document(self) -> dict:
-        doc = self._header()
+        doc = self._plain_doc(CODING_RULE)
         doc.update({
-            "response": {"name": self.response, "unit": self.response_unit,
-                         "observed_range": list(self.response_range)},
-            "factors": self._factors_doc(),
-            "coding": {"source": self.coding_source, "rule": CODING_RULE},
             "component_kind": self.component_kind,
             "components": [c._document() for c in self.components],
             "statistics": self.stats,
