@@ -120,8 +120,8 @@ def fit_maximum(td: TrainingData, *, data: pd.DataFrame, components: Sequence[st
     if off.any():
         i = int(np.flatnonzero(off)[0])
         raise SurrogateError(
-            f"{response!r} is not the largest of {components} (row {rows.index[i]!r}: {y[i]!r} vs "
-            f"{top[i]!r}); the maximum kind needs a response that is exactly their maximum")
+            f"{response!r} is not the largest of {components} (row {rows.index[i]!r}: {y[i]:.9g} vs "
+            f"{top[i]:.9g}); the maximum kind needs a response that is exactly their maximum")
     coding = dict(td.coding)
     units = {f: td.units.get(f, "") for f in factors}
     parts = []
