@@ -375,6 +375,11 @@ FAULTS: list[Fault] = [
       "if not (man.is_fresh(png, fkey) and man.is_fresh(svg, fkey)):", "if not man.is_fresh(svg, fkey):",
       ("tests/report/test_figure_reuse.py",),
       "an edited or broken figure PNG would be embedded in a rebuilt report instead of being drawn again"),
+    F("figure-worker-shares-font-offsets", "report", "doe/report/_style.py",
+      ",\n                               initializer=_own_file_offsets)", ")",
+      ("tests/report/test_parallel_saves.py",),
+      "forked figure workers would read each other's glyphs through shared font file offsets: a "
+      "figure's bytes would depend on timing (stray glyph fragments, shifted labels)"),
     F("limit-grid-at-target-plus-10", "report", "doe/report/build.py",
       "            res = rs.limit(r.solve, target=target, side=r.side, at=kw)\n",
       "            res = rs.limit(r.solve, target=target + 10, side=r.side, at=kw)\n",

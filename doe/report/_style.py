@@ -119,6 +119,51 @@ def _save_pickled(data: bytes, folder: str, name: str) -> bytes:
     return save(pickle.loads(data), Path(folder), name, hooks=False)
 
 
+def _own_file_offsets() -> None:
+    """Give this freshly forked worker its own offset in every read-only file it inherited.
+
+    A forked child shares each open file description, and so its file offset,
+    with its parent and its siblings. Matplotlib clears its main font cache at a
+    fork, but its mathtext caches keep FT2Font objects, which read their font
+    file by ``seek`` then ``read``: two workers drawing text at once then read
+    each other's glyphs, and a figure's bytes depend on the timing (seen as
+    stray glyph fragments and a shifted axis label, a few figures in a hundred).
+    Each such descriptor is re-opened in place (same number, same file, a
+    description of the child's own); the mathtext caches are emptied too, so
+    fonts are loaded afresh here. Linux only (``/proc/self/fd``); elsewhere the
+    caches are still emptied.
+    """
+    import gc
+
+    from matplotlib import mathtext
+
+    mathtext.MathTextParser._parse_cached.cache_clear()
+    gc.collect()  # the dropped font objects close their files now, not at some later collection
+    fd_dir = Path("/proc/self/fd")
+    if not fd_dir.is_dir():
+        return
+    import fcntl
+    import stat
+
+    for entry in list(fd_dir.iterdir()):
+        try:
+            fd = int(entry.name)
+            target = os.readlink(entry)
+            st = os.fstat(fd)
+            if not stat.S_ISREG(st.st_mode) or fcntl.fcntl(fd, fcntl.F_GETFL) & os.O_ACCMODE != os.O_RDONLY:
+                continue
+            same = os.stat(target)
+            if (same.st_dev, same.st_ino) != (st.st_dev, st.st_ino):
+                continue  # replaced on disk since: leave it
+            new = os.open(target, os.O_RDONLY | os.O_CLOEXEC)
+        except (OSError, ValueError):
+            continue
+        try:
+            os.dup2(new, fd, inheritable=False)
+        finally:
+            os.close(new)
+
+
 _POOL: contextvars.ContextVar = contextvars.ContextVar("hobm_doe_figure_pool", default=None)
 
 
@@ -144,7 +189,8 @@ def parallel_saves(workers: int | None = None):
         return
     from concurrent.futures import ProcessPoolExecutor
 
-    pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("fork"))
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("fork"),
+                               initializer=_own_file_offsets)
     token = _POOL.set(pool)
     try:
         yield

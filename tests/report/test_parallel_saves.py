@@ -49,3 +49,57 @@ def test_report_built_in_parallel_embeds_the_figure_files(ccd_report):
     assert len(found) >= 5
     for name, b64 in found:
         assert base64.b64decode(b64) == (folder / "figures" / f"{name}.png").read_bytes()
+
+
+def _font_fds() -> list[int]:
+    import os
+
+    out = []
+    for name in os.listdir("/proc/self/fd"):
+        try:
+            if os.readlink(f"/proc/self/fd/{name}").endswith((".ttf", ".otf")):
+                out.append(int(name))
+        except OSError:
+            continue
+    return out
+
+
+def _move_offsets(fds: list[int]) -> list[int]:
+    """In a worker: seek each of ``fds`` to a mark; return the ones that are open here."""
+    import os
+
+    moved = []
+    for fd in fds:
+        try:
+            os.lseek(fd, 4321, os.SEEK_SET)
+            moved.append(fd)
+        except OSError:
+            continue
+    return moved
+
+
+def test_a_worker_never_shares_a_font_files_offset_with_this_process(tmp_path):
+    """The cause of figure bytes that depended on timing: a forked worker shares each open file
+    description (and its offset) with its parent and siblings; matplotlib's mathtext caches keep
+    fonts open across the fork, which read their glyphs by seek-then-read. Two workers drawing at
+    once read each other's glyphs. Here: once this process has drawn mathtext, a worker that moves
+    the offsets of the font files it holds leaves this process's offsets where they were."""
+    import os
+    import sys
+
+    import pytest
+
+    from doe.report import _style
+
+    if not os.path.isdir("/proc/self/fd") or sys.platform != "linux":
+        pytest.skip("needs /proc/self/fd")
+    fig = _figure()
+    fig.text(0.1, 0.1, r"$\mathdefault{10^{2}}\ \alpha_{x}$", parse_math=True)
+    save(fig, tmp_path, "f")
+    fds = _font_fds()
+    assert fds, "drawing mathtext keeps font files open (the precondition of this test)"
+    before = {fd: os.lseek(fd, 0, os.SEEK_CUR) for fd in fds}
+    with parallel_saves(workers=2):
+        moved = _style._POOL.get().submit(_move_offsets, fds).result()
+    after = {fd: os.lseek(fd, 0, os.SEEK_CUR) for fd in fds}
+    assert after == before, f"a worker moved this process's font file offsets (fds {moved})"
