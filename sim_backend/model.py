@@ -289,7 +289,12 @@ class Model:
         ParameterError
             Naming the parameter that sets the size (``key``), the estimate and the limit.
         """
+        seen: set = set()
         for i, point in enumerate(points):
+            key = tuple(sorted((k, tuple(x) if isinstance(x, (list, tuple)) else x) for k, x in point.items()))
+            if key in seen:  # a replicate (a design's centre runs) needs what its first copy needs
+                continue
+            seen.add(key)
             v = self._resolve({**prepared.fixed, **point}, "point")
             need, key, why = self._run_bytes(v)
             if not need <= self.max_run_bytes:  # NaN and inf too

@@ -5,6 +5,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+#: a design of up to this many runs is printed whole
+PRINT_ALL = 200
+#: rows printed of a larger design: its first and last runs, half each
+PRINT_ENDS = 20
+
 
 def add_parser(sub, name: str) -> None:
     p = sub.add_parser(name, help="write the study's design (design.csv) and print it",
@@ -25,6 +30,8 @@ def run(args: argparse.Namespace) -> int:
 
     with FolderLock(out, create=False):  # a live doe run in that folder is left alone
         path = plan.write_design(out)
-    print(plan.table.to_string(index=False))
-    print(f"wrote {path} ({len(plan.table)} runs)")
+    n = len(plan.table)
+    # every run up to PRINT_ALL; a larger design prints its first and last runs (all are in the file)
+    print(plan.table.to_string(index=False, max_rows=PRINT_ALL, min_rows=PRINT_ENDS))
+    print(f"wrote {path} ({n:,} runs{'' if n <= PRINT_ALL else f'; {PRINT_ENDS} of them printed'})")
     return 0

@@ -39,7 +39,7 @@ def test_a_24_factor_ccd_is_refused(study_file, refused, tmp_path):
     refused(["design", study, "--out", tmp_path / "out"], "[design]", "24 factors", f"{2**24 + 2 * 24 + 1:,} runs")  # 2^24 + 2 x 24 + the shipped study's one centre point
 
 
-def test_max_runs_can_be_raised_on_purpose(study_file, tmp_path):
+def test_max_runs_can_be_raised_on_purpose(study_file, tmp_path, capsys):
     from doe.cli import main
 
     # the shipped study's GP refinement would be refused at this size (docs/study_files.md):
@@ -49,6 +49,10 @@ def test_max_runs_can_be_raised_on_purpose(study_file, tmp_path):
                        design='type = "box-behnken"\ncenter = 100000')
     assert main(["design", str(study), "--out", str(tmp_path / "d")]) == 0
     assert len(pd.read_csv(tmp_path / "d" / "design.csv")) == 100_012
+    # the terminal gets the design's first and last runs, not 100,012 lines
+    out = capsys.readouterr().out.splitlines()
+    assert out[-1].endswith("(100,012 runs; 20 of them printed)") and len(out) < 30
+    assert out[1].split()[0] == "1" and out[-2].split()[0] == "100012"
 
 
 def test_validation_runs_beyond_max_runs_are_refused(study_file, refused, tmp_path):
