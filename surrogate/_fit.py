@@ -6,16 +6,14 @@ The fitting half of the ``"quadratic"`` kind (:class:`surrogate.surface.Response
 
 from __future__ import annotations
 
+# statsmodels and scipy are imported where a fit needs them, not with the module: loading a
+# surrogate file and answering a limit (``doe limit``) needs neither (about 1 s of imports).
+# statsmodels' submodules, not ``statsmodels.api`` (its graphics and datasets: 0.4 s more).
+
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-import statsmodels
-import statsmodels.api as sm
-import statsmodels.formula.api as smf
-from scipy import optimize, special
-from statsmodels.stats.anova import anova_lm
-from statsmodels.stats.outliers_influence import OLSInfluence
 
 from surrogate._data import TrainingData
 from surrogate._influence import cell_means, studentized_external
@@ -119,6 +117,8 @@ def fit_quadratic(td: TrainingData, *, transform: str | None = None, reduce: boo
         else:
             X0 = design_matrix(coded, exps)
             lam = _boxcox_lambda(y, X0 if blk is None else np.hstack([X0, blk.D]))
+            from scipy import special
+
             eta = special.boxcox(y, lam)
     else:
         eta = y
@@ -217,7 +217,9 @@ def _ols(coded, eta, exps, D=None, factors=None):
             f"the design cannot estimate all {X.shape[1]} terms of the model (rank {rank}): "
             + _rank_cause(X, exps, factors, D, np.asarray(coded, dtype=float))
         )
-    return smf.ols(formula, data=frame).fit()
+    from statsmodels.formula.api import ols
+
+    return ols(formula, data=frame).fit()
 
 
 def _rank_cause(X, exps, factors, D, coded):
@@ -267,12 +269,17 @@ def _fit_ols(coded, eta, exps, reduce, alpha, factors, D=None):
 def _profile_loglik(lam, y, X):
     # Box & Cox (1964): profile log-likelihood of lambda for the regression,
     # -n/2 log(SSE/n) + (lambda - 1) sum(log y).
+    from scipy import special
+    from statsmodels.regression.linear_model import OLS
+
     z = special.boxcox(y, lam)
-    sse = float(np.sum(sm.OLS(z, X).fit().resid ** 2))
+    sse = float(np.sum(OLS(z, X).fit().resid ** 2))
     return -0.5 * len(y) * np.log(sse / len(y)) + (lam - 1.0) * np.sum(np.log(y))
 
 
 def _boxcox_lambda(y, X):
+    from scipy import optimize
+
     opt = optimize.minimize_scalar(
         lambda lam: -_profile_loglik(lam, y, X), bounds=_BOXCOX_BOUNDS, method="bounded",
         options={"xatol": 1e-6},
@@ -346,13 +353,17 @@ def _lack_of_fit(res, coded, eta, D=None):
 
 
 def _anova(res, exps, names, lof, blk=None, coded=None, eta=None):
+    from statsmodels.stats.anova import anova_lm
+
     typ3 = anova_lm(res, typ=3)
     rows = []
     if blk is not None:
         # the block effects together, partial: the drop in fit without any of them
         from scipy import stats
 
-        reduced = sm.OLS(eta, design_matrix(coded, exps)).fit()
+        from statsmodels.regression.linear_model import OLS
+
+        reduced = OLS(eta, design_matrix(coded, exps)).fit()
         ss = float(reduced.ssr) - float(res.ssr)
         dfb = float(blk.D.shape[1])
         F = (ss / dfb) / float(res.mse_resid)
@@ -459,6 +470,8 @@ def _build(res, terms: _Terms, td: TrainingData, study_hash, question, order="qu
         raise SurrogateError("the reduced model is not hierarchical; natural coefficients are undefined") from None
     lof, lof_base, lof_note = _lack_of_fit(res, coded, eta, None if blk is None else blk.D)
 
+    from statsmodels.stats.outliers_influence import OLSInfluence
+
     with np.errstate(divide="ignore", invalid="ignore"):
         infl = OLSInfluence(res)
         lev = np.asarray(infl.hat_matrix_diag)
@@ -521,6 +534,8 @@ def _build(res, terms: _Terms, td: TrainingData, study_hash, question, order="qu
         sequential_anova=sequential_table(coded, eta, exps, factors, None if blk is None else blk.D,
                                           None if blk is None else blk.column, lof),
     )
+    import statsmodels
+
     info = td.info(created=created_stamp(statsmodels=statsmodels.__version__),
                    study_hash=study_hash, question=question)
     surface = ResponseSurface(info, model)

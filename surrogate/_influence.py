@@ -80,7 +80,7 @@ def cell_means(eta, groups, m: int, X=None):
     were) are fitted by OLS on the indicators and larger ones by :class:`CellMeans`.
     """
     if X is not None or len(eta) <= LOO_REFITS_MAX:
-        import statsmodels.api as sm
+        from statsmodels.regression.linear_model import OLS
 
-        return sm.OLS(eta, np.eye(m)[groups] if X is None else X).fit()
+        return OLS(eta, np.eye(m)[groups] if X is None else X).fit()
     return CellMeans(eta, groups, m)

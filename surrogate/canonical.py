@@ -29,7 +29,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy import optimize
 
 from surrogate._polynomial import to_natural
 from surrogate.errors import SurrogateError
@@ -207,6 +206,8 @@ def ridge(rs, radii=None, ascent: bool = True) -> pd.DataFrame:
             hi = lam1 + 2.0 * (hi - lam1)
         while radius(lo) < 0:
             lo = lam1 + 0.5 * (lo - lam1)
+        from scipy import optimize
+
         gamma = optimize.brentq(radius, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=500)
         X[n] = evecs @ (0.5 * bt / (gamma - evals))
     return _path_frame(rs, r, X)

@@ -22,7 +22,6 @@ from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
-from scipy import stats
 
 from surrogate import _jsonio, _schema
 from surrogate._data import TrainingData
@@ -50,6 +49,15 @@ OPTIONS = {
                     "earlier fit's model), or to keep when optimize is false; default: the kernel's start"),
     "optimize": (True, "false: keep theta as given (no optimisation; the GP is only conditioned on the runs)"),
 }
+
+
+def _norm_ppf(q):
+    """The standard normal quantile: ``scipy.stats.norm.ppf(q)``, the same numbers, without
+    importing scipy.stats."""
+    from scipy import special
+
+    return special.ndtri(q)
+
 
 
 def check_options(restarts=5, random_state=0, nugget=1e-8, theta=None, optimize=True) -> None:
@@ -271,13 +279,13 @@ class GaussianProcessSurrogate(Surrogate):
     def _interval(self, coded, kind, level):
         mean, std = self._mean_std(coded, True)
         var = std ** 2 + (self._noise_variance() if kind == "prediction" else 0.0)
-        half = stats.norm.ppf(0.5 + 0.5 * level) * np.sqrt(var)
+        half = _norm_ppf(0.5 + 0.5 * level) * np.sqrt(var)
         return mean - half, mean + half
 
     def _bound(self, coded, level):
         # the upper one-sided prediction bound of a new run, as for the quadratic
         mean, std = self._mean_std(coded, True)
-        return mean + stats.norm.ppf(level) * np.sqrt(std ** 2 + self._noise_variance())
+        return mean + _norm_ppf(level) * np.sqrt(std ** 2 + self._noise_variance())
 
     def _statistics(self, n_dropped: int, notes: list) -> dict:
         """Leave-one-out residuals in closed form (Rasmussen & Williams, eq. 5.12), normalisation."""

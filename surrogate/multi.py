@@ -39,7 +39,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
-from scipy import optimize
 
 from surrogate.errors import SurrogateError
 
@@ -230,6 +229,8 @@ def _first_crossing(g, lo: float, hi: float, side: str, n: int) -> tuple[float, 
     a, b = vs[j - 1], vs[j]
     if gv[j - 1] == 0:
         return float(a), "inside"
+    from scipy import optimize
+
     root = optimize.brentq(g, min(a, b), max(a, b), xtol=1e-12 * (hi - lo), rtol=1e-14)
     return float(root), "inside"
 
@@ -358,6 +359,8 @@ def desirability(surfaces, specs, *, starts: int | None = None, polish: int = 5,
 
     def neg(v):
         return -float(overall_desirability(surf, specs, **{f: v[i] for i, f in enumerate(free)}, **held)[0])
+
+    from scipy import optimize
 
     best_x, best_d = grid[order[0]], float(D[order[0]])
     for i in order:

@@ -18,7 +18,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 import pandas as pd
-from scipy import special, stats
 
 from surrogate import _jsonio, _schema
 from surrogate import inversion as inv
@@ -44,6 +43,16 @@ _BISECTIONS = 42
 # Statistics that are floats (null in the file means NaN); others may be null.
 _FLOAT_STATS = ("r2", "adj_r2", "pred_r2", "press", "rmse", "mean", "cv_percent",
                 "f_value", "f_pvalue", "alpha")
+
+
+def _t_ppf(q, df):
+    """Student's t quantile: ``scipy.stats.t.ppf(q, df)``, the same numbers, without importing
+    scipy.stats (its import builds docstrings for a second; a surrogate answering a limit
+    from its file never needs the rest of it)."""
+    from scipy import special
+
+    return special.stdtrit(df, q)
+
 
 
 @dataclass(frozen=True)
@@ -282,6 +291,8 @@ class ResponseSurface(Surrogate):
         with np.errstate(divide="ignore", invalid="ignore"):
             if self.transform == "log":
                 return np.log(y)
+            from scipy import special
+
             return special.boxcox(y, self.boxcox_lambda)
 
     def _inverse(self, eta):
@@ -291,6 +302,8 @@ class ResponseSurface(Surrogate):
             return eta
         if self.transform == "log":
             return np.exp(eta)
+        from scipy import special
+
         return special.inv_boxcox(eta, self.boxcox_lambda)
 
     def _terms_at(self, coded: list[np.ndarray], skip: int | None = None) -> list[np.ndarray]:
@@ -343,7 +356,7 @@ class ResponseSurface(Surrogate):
         var = self._variance_of_fit(coded)
         if kind == "prediction":
             var = var + self.scale
-        half = stats.t.ppf(0.5 + 0.5 * level, self.df_resid) * np.sqrt(var)
+        half = _t_ppf(0.5 + 0.5 * level, self.df_resid) * np.sqrt(var)
         return self._inverse(eta - half), self._inverse(eta + half)
 
     def _predict_std(self, coded):
@@ -357,7 +370,7 @@ class ResponseSurface(Surrogate):
         if self.df_resid <= 0:
             raise SurrogateError("no residual degrees of freedom: a prediction bound cannot be computed")
         var = self._variance_of_fit(coded) + self.scale
-        return self._inverse(self._eta(coded) + stats.t.ppf(level, self.df_resid) * np.sqrt(var))
+        return self._inverse(self._eta(coded) + _t_ppf(level, self.df_resid) * np.sqrt(var))
 
     # --------------------------------------------------------------- inversion
     def _free_quadratic(self, k: int, coded: list[np.ndarray]):
@@ -411,7 +424,7 @@ class ResponseSurface(Surrogate):
         """
         if self.df_resid <= 0:
             raise SurrogateError("no residual degrees of freedom: a prediction bound cannot be computed")
-        tq = stats.t.ppf(level, self.df_resid)
+        tq = _t_ppf(level, self.df_resid)
         e = self.exponents[:, k]
         W = np.stack([np.broadcast_to(col, a.shape).ravel() for col in cols], axis=1)
         # x(u)' C x(u) is a quartic in u: collect its coefficients once per point.

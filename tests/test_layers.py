@@ -72,3 +72,36 @@ def test_import_surrogate_pulls_in_no_simulator_plot_or_doe():
     assert "surrogate" in loaded
     assert not loaded & {"mujoco", "matplotlib", "doe", "sim_backend"}, sorted(loaded & {
         "mujoco", "matplotlib", "doe", "sim_backend"})
+
+
+def test_answering_a_limit_from_a_file_imports_no_fitting_library(tmp_path):
+    """``doe limit`` on a saved surrogate: loading it, inverting it and its interval need numpy
+    and scipy's special functions, never statsmodels or scipy.stats (about 1 s of imports). The
+    answers are those of the fitted object in this process, bit for bit."""
+    import numpy as np
+    import pandas as pd
+
+    import surrogate
+
+    rng = np.random.default_rng(3)
+    x = rng.uniform(-1, 1, size=(20, 2))
+    d = pd.DataFrame({"a": x[:, 0], "b": x[:, 1], "y": 1 + x[:, 0] + 2 * x[:, 1] + 0.5 * x[:, 1] ** 2
+                      + rng.normal(0, 0.1, 20)})
+    rs = surrogate.fit(d, ["a", "b"], "y")
+    rs.save(tmp_path / "s.json")
+    code = ("import sys, json, surrogate; rs = surrogate.load(sys.argv[1]); "
+            "r = rs.limit('b', target=2.0, at={'a': 0.1}, confidence=0.95); lo, hi = rs.predict_interval(a=0.2, b=0.3); "
+            "print(json.dumps({'mods': sorted(m for m in sys.modules if m.startswith(('statsmodels', 'scipy.stats'))), "
+            "'limit': float(r.value), 'interval': [float(lo), float(hi)]}))")
+    res = subprocess.run([sys.executable, "-c", code, str(tmp_path / "s.json")], capture_output=True, text=True,
+                         cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": ""}, check=True)
+    out = json.loads(res.stdout)
+    assert out["mods"] == []
+    lo, hi = rs.predict_interval(a=0.2, b=0.3)
+    assert 0.0 < out["limit"] == float(rs.limit("b", target=2.0, at={"a": 0.1}, confidence=0.95).value) < 1.0
+    assert out["interval"] == [float(lo), float(hi)]
+    # the half-width is the textbook t(0.975, df) times the standard error (scipy.stats' quantile)
+    from scipy import stats
+
+    half = stats.t.ppf(0.975, rs.stats["df_resid"]) * float(rs.predict_std(a=0.2, b=0.3))
+    assert (out["interval"][1] - out["interval"][0]) / 2 == pytest.approx(half, rel=1e-12)
