@@ -18,6 +18,7 @@ import time
 from doe_cases import REPO
 from doe.cli import main
 from doe.pipeline import run_study
+from doe.runner import run_campaign
 from real_study import CRASH_STUDY
 
 
@@ -68,7 +69,8 @@ def test_kill_9_then_rerun_completes_with_identical_results(tmp_path, capsys):
     assert con.execute("SELECT COUNT(*), COUNT(DISTINCT key) FROM runs").fetchone() == (1000, 1000)
     con.close()
 
-    run_study(study, out=ref, workers=1, batch_size=97)  # other chunking, other thread count
+    # other chunking, other thread count; the campaign alone (its tables are what is compared)
+    run_campaign(study, out=ref, workers=1, batch_size=97)
     assert (out / "results.csv").read_bytes() == (ref / "results.csv").read_bytes()
     lines = (out / "results.csv").read_text().splitlines()
     assert len(lines) == 1001 and len({ln.split(",")[0] for ln in lines[1:]}) == 1000

@@ -17,6 +17,7 @@ import pytest
 import sim_backend
 
 from doe.pipeline import run_study
+from doe.runner import run_campaign
 from real_study import CRASH_STUDY
 from sim_backend.cable_lift import CableLiftBackend
 from sim_backend.coupled import CoupledBackend
@@ -87,7 +88,7 @@ def test_changed_fixed_parameter_re_simulates_the_real_cable_lift(tmp_path):
     again = run_study(changed, out=out, workers=1)
     assert again.runs_simulated == 8
     after = pd.read_csv(out / "results.csv")
-    fresh = run_study(changed, out=tmp_path / "fresh", workers=1)
+    fresh = run_campaign(changed, out=tmp_path / "fresh", workers=1)  # tables only, no report
     assert fresh.runs_simulated == 8
     assert (out / "results.csv").read_bytes() == (tmp_path / "fresh" / "results.csv").read_bytes()
     assert (after.peak_effort_after_stop != before.peak_effort_after_stop).all()
@@ -132,6 +133,6 @@ def test_changed_fixed_parameter_re_simulates_the_real_coupled_model(tmp_path):
     path.write_text(COUPLED_STUDY.format(blend=0.3))  # longer blends: gentler accelerations
     assert run_study(path, out=out, workers=1).runs_simulated == 3
     after = pd.read_csv(out / "results.csv")
-    run_study(path, out=tmp_path / "fresh", workers=1)
+    run_campaign(path, out=tmp_path / "fresh", workers=1)  # tables only, no report
     assert (out / "results.csv").read_bytes() == (tmp_path / "fresh" / "results.csv").read_bytes()
     assert (after.peak_tau_max_hobm != before.peak_tau_max_hobm).all()

@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 from doe.pipeline import run_study
+from doe.runner import run_campaign
 from refine_cases import study_text
 
 HERE = Path(__file__).resolve().parent
@@ -65,7 +66,7 @@ def test_kill_9_during_refinement_then_rerun(tmp_path):
     assert before <= after  # nothing finished is lost ...
     assert s.runs_simulated == len(after) - len(before)  # ... nor simulated twice
 
-    run_study(study, out=ref, workers=1)  # uninterrupted, one thread
+    run_campaign(study, out=ref, workers=1)  # uninterrupted, one thread; tables only, no report
     for name in ("refine.csv", "limits.csv", "limit_check.csv", "results.csv", "validation.csv"):
         assert (out / name).read_bytes() == (ref / name).read_bytes(), name
     assert _rows(ref / "runs.sqlite") == after
