@@ -115,13 +115,19 @@ def array(v, path: str, shape: tuple, *, nullable_items: bool = False) -> np.nda
     return out
 
 
-def table(v, path: str) -> None:
-    """A table ``{"index", "columns", "data"}`` of numbers or nulls, consistent shapes."""
+def table(v, path: str, names: bool = False) -> None:
+    """A table ``{"index", "columns", "data"}`` of numbers or nulls, consistent shapes.
+
+    ``names``: the index names things (terms, sources of variation), so it is strings only.
+    """
     obj(v, path)
     index = key(v, "index", path)
     columns = key(v, "columns", path)
-    if not isinstance(index, list) or not all(isinstance(i, (int, str)) and not isinstance(i, bool)
-                                              for i in index):
+    if names:
+        if not isinstance(index, list) or not all(isinstance(i, str) for i in index):
+            _fail(_join(path, "index"), "must be a list of strings (term names)", index)
+    elif not isinstance(index, list) or not all(isinstance(i, (int, str)) and not isinstance(i, bool)
+                                                for i in index):
         _fail(_join(path, "index"), "must be a list of integers or strings", index)
     if not isinstance(columns, list) or not all(isinstance(c, str) for c in columns):
         _fail(_join(path, "columns"), "must be a list of strings", columns)
@@ -270,9 +276,9 @@ def check_quadratic(doc: Mapping) -> None:
         _check_blocks(blocks, m)
 
     for t in ("coefficients", "natural_coefficients", "anova", "influence"):
-        table(key(doc, t, ""), t)
+        table(key(doc, t, ""), t, names=t != "influence")  # influence: one row per run
     if "anova_sequential" in doc:
-        table(doc["anova_sequential"], "anova_sequential")
+        table(doc["anova_sequential"], "anova_sequential", names=True)
     st = obj(key(doc, "statistics", ""), "statistics")
     for s in ("n", "p", "df_resid"):
         integer(key(st, s, "statistics"), _join("statistics", s))

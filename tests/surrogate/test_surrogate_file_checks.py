@@ -82,6 +82,9 @@ VARIANTS = [
     ("quadratic", _set(["kind"], ["gp"]), "surrogate kind ['gp'] is unknown"),
     ("quadratic", _set(["canonical", "eigenvectors", 0], [1.0]), "canonical.eigenvectors[0] must have 3 entries"),
     ("quadratic", _set(["influence", "data", 0, 0], "x"), "influence.data[0][0] must be a number or null"),
+    # found by the property test below: a term name edited into a number loaded, then summary() crashed
+    ("quadratic", _set(["coefficients", "index", 0], 0), "coefficients.index must be a list of strings"),
+    ("quadratic", _set(["anova", "index", 1], 2), "anova.index must be a list of strings"),
     ("gp", _set(["model", "theta", 1], 800.0), "model.theta[1] must lie in the kernel's bounds"),
     ("gp", _set(["model", "X_train_coded", 3, 1], None), "model.X_train_coded[3][1] must be a number"),
     ("gp", _set(["model", "nugget"], 0.0), "model.nugget must be > 0"),
