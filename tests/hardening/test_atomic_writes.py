@@ -126,9 +126,10 @@ def test_doe_fit_on_full_disk_is_one_line_and_keeps_old_surrogate(write_study, t
 
 
 def test_report_on_full_disk_names_the_file(write_study, tmp_path, small_disk, capsys):
+    from doe.runner import run_campaign
+
     src = tmp_path / "out"
-    assert main(["run", str(write_study(replace=[("fit = false", "fit = true")])), "--out", str(src),
-                 "--quiet"]) == 0
+    run_campaign(write_study(replace=[("fit = false", "fit = true")]), out=src)  # the tables it copies
     folder = small_disk / "folder"
     folder.mkdir()
     for name in ("study.json", "design.csv", "results.csv", "validation.csv", "surrogate.json"):
