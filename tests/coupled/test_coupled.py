@@ -269,7 +269,7 @@ def test_lower_side_limit_against_the_simulator(tmp_path):
     """
     import pandas as pd
 
-    from doe.pipeline import run_study
+    from doe.runner import run_campaign
     from doe.study import load_study
     from sim_backend.coupled import CoupledBackend
 
@@ -277,7 +277,7 @@ def test_lower_side_limit_against_the_simulator(tmp_path):
     study = tmp_path / "lower.toml"
     study.write_text((repo / "studies" / "coupled_torques.toml").read_text().replace(
         "[analysis]", "[analysis]\nvalidation_runs = 0\nlimit_checks = [[25.0, 0.0]]"))
-    run_study(study, out=tmp_path / "out", workers=1)
+    run_campaign(study, out=tmp_path / "out", workers=1)  # limit_check.csv; no maps, no report
     row = pd.read_csv(tmp_path / "out" / "limit_check.csv").iloc[0]
     assert row.true_status == "inside" and row.surrogate_status == "inside"
     b = CoupledBackend()

@@ -9,6 +9,7 @@ import pytest
 
 from doe.cli import main
 from doe.pipeline import run_study
+from doe.runner import run_campaign
 from real_study import CRASH_STUDY
 
 CCD = (CRASH_STUDY.replace('name = "crash_ff"', 'name = "e2e_ccd"')
@@ -66,7 +67,7 @@ def test_dask_on_127_0_0_1_gives_the_same_results_as_local_threads(tmp_path):
     distributed = pytest.importorskip("distributed")
     study = tmp_path / "ff.toml"
     study.write_text(CRASH_STUDY.format(levels=3))
-    run_study(study, out=tmp_path / "local", workers=2)
+    run_campaign(study, out=tmp_path / "local", workers=2)  # the reference table
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
                                   protocol="tcp://", host="127.0.0.1",
                                   dashboard_address=None) as cluster:

@@ -16,7 +16,7 @@ import pandas as pd
 import pytest
 
 from doe.cli import main
-from doe.pipeline import run_study
+from doe.runner import run_campaign
 from doe.study import load_study
 from refine_backend import max2_limit
 from refine_cases import study_text
@@ -41,7 +41,7 @@ def _max2(tmp_path, name="s.toml", tail=REFINE):
 
 def test_quadratic_misses_the_kinked_limit_and_refinement_reaches_the_tolerance(tmp_path, gp_kind):
     study = _max2(tmp_path)
-    s = run_study(study, out=tmp_path / "a", workers=2)
+    s = run_campaign(study, out=tmp_path / "a", workers=2)  # tables: the report is test_refine_report's
     out = tmp_path / "a"
     checks = pd.read_csv(out / "limit_check.csv")
     exact = np.array([max2_limit(f, m) for f, m in zip(checks.friction, checks.mass)])
@@ -80,7 +80,7 @@ def test_quadratic_misses_the_kinked_limit_and_refinement_reaches_the_tolerance(
     assert np.max(np.abs(got - want) / want) < 0.02
 
     # the same study on one worker: the same tables, byte for byte
-    run_study(study, out=tmp_path / "b", workers=1)
+    run_campaign(study, out=tmp_path / "b", workers=1)
     for name in ("refine.csv", "limits.csv", "limit_check.csv", "results.csv"):
         assert (out / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
 
@@ -96,7 +96,7 @@ def test_relative_error_is_against_the_simulator():
 
 def test_budget_stops_a_surrogate_that_cannot_follow_the_kink(tmp_path):
     study = _max2(tmp_path, tail='\n[refine]\nkind = "quadratic"\nbudget = 12\nbatch = 6\n')
-    run_study(study, out=tmp_path / "q", workers=2)
+    run_campaign(study, out=tmp_path / "q", workers=2)
     rounds = pd.read_csv(tmp_path / "q" / "refine.csv")
     assert rounds.stop.iloc[-1] == "budget" and rounds.refine_runs.iloc[-1] == 12
     assert rounds.max_rel_error.iloc[-1] > 0.01
@@ -156,7 +156,7 @@ def test_components_reach_the_tolerance_off_the_grid_too(tmp_path):
     p.write_text(text)
     assert load_study(p).refine.kind == "maximum"
     assert load_study(p).refine.components == ("effort_accel", "effort_brake")
-    s = run_study(p, out=tmp_path / "m", workers=2)
+    s = run_campaign(p, out=tmp_path / "m", workers=2)
     rounds = pd.read_csv(tmp_path / "m" / "refine.csv")
     assert rounds.stop.iloc[-1] == "tolerance"
     limits = pd.read_csv(tmp_path / "m" / "limits.csv")
