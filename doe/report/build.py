@@ -9,7 +9,6 @@ from datetime import datetime, timezone
 
 import numpy as np
 import pandas as pd
-from scipy import stats as sstats
 
 from doe.report import conditions as cond
 from doe.report import fig_diagnostics as fd
@@ -654,7 +653,9 @@ def least_squares_diagnostics(page: Page, sec, sf: StudyFolder, rs, st: dict, un
     df_resid = _stat(st, "df_resid", "df_residual", "dof_resid", default=None)
     if df_resid is None:
         df_resid = len(sf.done) - len(coefs)
-    t_crit = float(sstats.t.ppf(1 - ALPHA / 2, df_resid))
+    from scipy import special  # scipy.stats.t.ppf is special.stdtrit: no scipy.stats import for a report
+
+    t_crit = float(special.stdtrit(df_resid, 1 - ALPHA / 2))
     page.figure(sec, "pareto_effects", functools.partial(fd.pareto, eff, t_crit, ALPHA),
                 f"Pareto chart of standardised effects; terms beyond the line are significant at α = {ALPHA:g} "
                 f"({int(df_resid)} residual degrees of freedom).",

@@ -375,25 +375,28 @@ def window_exists(rs, r: Roles, target: float, n: int = 81) -> list[tuple[float,
 
     The other factors are at their centre. A window exists where the smallest
     prediction over the tuned factor's range (:meth:`optimum`) is at or below
-    the target; the ends of each stretch are found by root-finding (brentq) on
-    that minimum between the ``n`` levels of a scan.
+    the target; the ends of each stretch are found by root-finding on that
+    minimum between the ``n`` levels of a scan, every end at once (SciPy's
+    Chandrupatla finder, :func:`scipy.optimize.elementwise.find_root`: each of
+    its steps is one vectorised :meth:`optimum`, where a scalar root finder per
+    end called a Gaussian process's prediction a thousand times).
 
     Returns
     -------
     list of (low, high)
         In the solve factor's natural units, low to high; empty when no level has a window.
     """
-    from scipy.optimize import brentq
-
     kw = {f: centre(rs, f) for f in r.others}
 
     def gap(v):
-        return float(np.asarray(rs.optimum(r.tune, at={r.solve: v, **kw}).predicted, float).ravel()[0]) - target
+        v = np.asarray(v, float)
+        return np.asarray(rs.optimum(r.tune, at={r.solve: v.ravel(), **kw}).predicted,
+                          float).reshape(v.shape) - target
 
     s = np.linspace(*rs.coding[r.solve], n)
-    g = np.asarray(rs.optimum(r.tune, at={r.solve: s, **kw}).predicted, float).reshape(n) - target
-    ok = g <= 0.0
-    out, i = [], 0
+    ok = gap(s) <= 0.0
+    spans, brackets = [], []  # (i, j) level indices of each stretch; (a, b) of each end to find
+    i = 0
     while i < n:
         if not ok[i]:
             i += 1
@@ -401,10 +404,25 @@ def window_exists(rs, r: Roles, target: float, n: int = 81) -> list[tuple[float,
         j = i
         while j + 1 < n and ok[j + 1]:
             j += 1
-        lo = s[i] if i == 0 else brentq(gap, s[i - 1], s[i], xtol=1e-12 * max(1.0, abs(s[i])))
-        hi = s[j] if j == n - 1 else brentq(gap, s[j], s[j + 1], xtol=1e-12 * max(1.0, abs(s[j])))
-        out.append((float(lo), float(hi)))
+        spans.append((i, j))
+        if i > 0:
+            brackets.append((s[i - 1], s[i]))
+        if j < n - 1:
+            brackets.append((s[j], s[j + 1]))
         i = j + 1
+    roots = iter(())
+    if brackets:
+        from scipy.optimize import elementwise
+
+        a, b = (np.array(x) for x in zip(*brackets))
+        res = elementwise.find_root(gap, (a, b), tolerances={
+            "xatol": 1e-12 * max(1.0, float(np.max(np.abs(s)))), "xrtol": 0.0})
+        roots = iter(np.clip(res.x, a, b))
+    out = []
+    for i, j in spans:
+        lo = s[i] if i == 0 else next(roots)
+        hi = s[j] if j == n - 1 else next(roots)
+        out.append((float(lo), float(hi)))
     return out
 
 
