@@ -406,18 +406,19 @@ def window_exists(rs, r: Roles, target: float, n: int = 81) -> list[tuple[float,
             j += 1
         spans.append((i, j))
         if i > 0:
-            brackets.append((s[i - 1], s[i]))
+            brackets.append((s[i - 1], s[i], s[i]))  # (a, b, its feasible end)
         if j < n - 1:
-            brackets.append((s[j], s[j + 1]))
+            brackets.append((s[j], s[j + 1], s[j]))
         i = j + 1
     roots = iter(())
     if brackets:
         from scipy.optimize import elementwise
 
-        a, b = (np.array(x) for x in zip(*brackets))
+        a, b, feasible = (np.array(x) for x in zip(*brackets))
         res = elementwise.find_root(gap, (a, b), tolerances={
             "xatol": 1e-12 * max(1.0, float(np.max(np.abs(s)))), "xrtol": 0.0})
-        roots = iter(np.clip(res.x, a, b))
+        # a bracket the finder did not close keeps the scan's feasible level
+        roots = iter(np.where((res.status == 0) & np.isfinite(res.x), np.clip(res.x, a, b), feasible))
     out = []
     for i, j in spans:
         lo = s[i] if i == 0 else next(roots)
