@@ -218,10 +218,12 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     # then "kept" or "re-optimised" (warm-started); "fitted" for a kind without any (the quadratic)
     hyper = "optimised" if rs.refit_options() else "fitted"
     while True:
-        v, s = surrogate_limits(rs, an, check)
-        va, sa = surrogate_limits(rs, an, cands)
+        # the conservative limits first: their scans predict the mean and the standard deviation,
+        # and the nominal scans at the same points reuse that mean (a GP keeps its last predictions)
         vca, _ = surrogate_limits(rs, an, cands, confidence=rf.confidence)
         vcc, _ = surrogate_limits(rs, an, check, confidence=rf.confidence)
+        v, s = surrogate_limits(rs, an, check)
+        va, sa = surrogate_limits(rs, an, cands)
         unc_a, unc_c = _uncertainty(va, vca, solve, an.side), _uncertainty(v, vcc, solve, an.side)
         uncertainty = float(max(unc_a.max(initial=0.0), unc_c.max(initial=0.0)))
         full = refine_runs + rf.batch > rf.budget

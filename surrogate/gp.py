@@ -17,6 +17,8 @@ scikit-learn is imported only when a GP is fitted or evaluated.
 
 from __future__ import annotations
 
+import collections
+import hashlib
 import warnings
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -36,6 +38,10 @@ KERNEL = "ConstantKernel * Matern(nu=2.5), one length scale per factor (ARD), co
 _LENGTH_BOUNDS = (1e-2, 1e2)
 _CONSTANT_BOUNDS = (1e-3, 1e3)
 _PREDICT_CHUNK = 1 << 15
+#: predictions kept for a repeated call (:meth:`GaussianProcessSurrogate._mean_std`), and the
+#: smallest call kept
+_RECENT = 4
+_RECENT_MIN_ROWS = 1024
 # Statistics that are floats (null in the file means NaN).
 _FLOAT_STATS = ("signal_std", "y_mean", "y_std", "log_marginal_likelihood", "loo_rmse",
                 "loo_max_abs_error", "pred_r2")
@@ -225,6 +231,8 @@ class GaussianProcessSurrogate(Surrogate):
         self.model = model
         self.stats = model.stats
         self._gpr = None
+        # the last few predictions, keyed by their inputs' bytes (see _mean_std)
+        self._recent: collections.OrderedDict = collections.OrderedDict()
 
     def __repr__(self) -> str:
         return (f"GaussianProcessSurrogate(response={self.response!r}, factors={self.factors!r}, "
@@ -253,9 +261,24 @@ class GaussianProcessSurrogate(Surrogate):
 
     # ------------------------------------------------------------- hooks
     def _mean_std(self, coded, want_std: bool):
+        """Posterior mean (and standard deviation) at ``coded``, in the response's units.
+
+        A conservative limit's scan and the nominal limit's scan at the same points
+        ask for the same predictions (the bound needs the mean and the standard
+        deviation, the nominal limit the mean): the last :data:`_RECENT` results
+        are kept, keyed by the inputs' bytes, and handed out as copies. The mean
+        is the same number either way (scikit-learn computes it before, and
+        independently of, the standard deviation).
+        """
         arrays = np.broadcast_arrays(*coded)
         shape = arrays[0].shape
         X = np.stack([a.ravel() for a in arrays], axis=1) if arrays else np.empty((1, 0))
+        key = (X.shape, hashlib.blake2b(np.ascontiguousarray(X).tobytes(), digest_size=16).digest())
+        kept = self._recent.get(key)
+        if kept is not None and (kept[1] is not None or not want_std):
+            self._recent.move_to_end(key)
+            mean, std = kept
+            return mean.reshape(shape).copy(), (std.reshape(shape).copy() if want_std else None)
         mean = np.empty(len(X))
         std = np.empty(len(X)) if want_std else None
         gpr = self.regressor
@@ -265,6 +288,10 @@ class GaussianProcessSurrogate(Surrogate):
                 mean[sl], std[sl] = gpr.predict(X[sl], return_std=True)
             else:
                 mean[sl] = gpr.predict(X[sl])
+        if len(X) >= _RECENT_MIN_ROWS:  # a scan's worth: small calls are cheaper than their key
+            self._recent[key] = (mean.copy(), None if std is None else std.copy())
+            while len(self._recent) > _RECENT:
+                self._recent.popitem(last=False)
         return mean.reshape(shape), (std.reshape(shape) if want_std else None)
 
     def _predict(self, coded):

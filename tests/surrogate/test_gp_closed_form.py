@@ -102,3 +102,29 @@ def test_gp_leave_one_out_residuals_are_refits_without_the_run(gp):
     assert rs.stats["loo_max_abs_error"] == pytest.approx(np.max(np.abs(loo)), rel=1e-5)
     sst = np.sum((y - y.mean()) ** 2)
     assert rs.stats["pred_r2"] == pytest.approx(1.0 - np.sum(loo ** 2) / sst, rel=1e-6)
+
+
+def test_repeated_predictions_are_the_kriging_formulas_in_any_order(gp):
+    """The GP keeps its last large predictions for a repeated call (a conservative limit's scan and
+    the nominal one's): mean-only, mean-and-std and repeated calls at the same 3,000 points, in
+    every order, give the closed-form posterior, and a caller that edits what it got back does not
+    change the next answer."""
+    data, fitted, _ = gp
+    variance, ell, nugget = _state(fitted)
+    X, y = data[["a", "b"]].to_numpy(), data["y"].to_numpy()
+    rng = np.random.default_rng(8)
+    Xs = np.column_stack([rng.uniform(*CODING["a"], 3000), rng.uniform(*CODING["b"], 3000)])
+    mean, sd, _ = posterior(X, y, Xs, ell, variance, nugget)
+    first_sd = fitted.predict_std(a=Xs[:, 0], b=Xs[:, 1])  # kept with its mean
+    got = fitted.predict(a=Xs[:, 0], b=Xs[:, 1])  # answered from what was kept
+    assert np.max(np.abs(got - mean)) <= 1e-6 * np.ptp(y)
+    # (near a training run the closed form's variance is a difference of near-equal numbers)
+    assert first_sd == pytest.approx(sd, rel=1e-5, abs=1e-6 * y.std())
+    got[:] = 0.0  # the caller's copy
+    again = fitted.predict(a=Xs[:, 0], b=Xs[:, 1])
+    assert np.max(np.abs(again - mean)) <= 1e-6 * np.ptp(y)
+    # the same numbers, bit for bit, as scikit-learn's own prediction at those coded points
+    coded = np.column_stack([(Xs[:, i] - np.mean(CODING[f])) / (0.5 * np.ptp(CODING[f]))
+                             for i, f in enumerate(["a", "b"])])
+    m_sk, s_sk = fitted.regressor.predict(coded, return_std=True)
+    assert np.array_equal(again, m_sk) and np.array_equal(fitted.predict_std(a=Xs[:, 0], b=Xs[:, 1]), s_sk)
