@@ -18,4 +18,5 @@ python -m pytest -n 2 --dist loadscope "$@"
 if [ "$#" -eq 0 ]; then
     # the suite has just passed on this tree: no need for the check's own baseline run
     python tools/mutants.py --fast --skip-baseline
+    python tools/mutants.py --stale  # every fault of the list still applies (a refactor can stale one)
 fi
