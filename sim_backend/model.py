@@ -291,10 +291,10 @@ class Model:
         """
         seen: set = set()
         for i, point in enumerate(points):
-            key = tuple(sorted((k, tuple(x) if isinstance(x, (list, tuple)) else x) for k, x in point.items()))
-            if key in seen:  # a replicate (a design's centre runs) needs what its first copy needs
+            same = tuple(sorted((k, tuple(x) if isinstance(x, (list, tuple)) else x) for k, x in point.items()))
+            if same in seen:  # a replicate (a design's centre runs) needs what its first copy needs
                 continue
-            seen.add(key)
+            seen.add(same)
             v = self._resolve({**prepared.fixed, **point}, "point")
             need, key, why = self._run_bytes(v)
             if not need <= self.max_run_bytes:  # NaN and inf too

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from surrogate._polynomial import design_matrix
+from surrogate.quantiles import f_sf
 
 #: Group labels of the sequential table, in the order they enter the model.
 GROUPS = (("FO", "first-order terms"), ("TWI", "two-factor interactions"), ("PQ", "pure quadratic terms"))
@@ -82,13 +83,11 @@ def sequential_table(coded, eta, exps, factors, D=None, block=None, lof=None) ->
     p = sum(c.shape[1] for c in cols)
     df_res = n - p
     ms_res = prev / df_res if df_res > 0 else np.nan
-    from scipy import special  # scipy.stats.f.sf's own function, without importing scipy.stats
-
     out = []
     for name, ss, df in rows:
         ms = ss / df
         F = ms / ms_res if df_res > 0 else np.nan
-        out.append((name, ss, df, ms, F, float(special.fdtrc(df, df_res, F)) if df_res > 0 else np.nan))
+        out.append((name, ss, df, ms, F, float(f_sf(F, df, df_res)) if df_res > 0 else np.nan))
     out.append(("Residual", prev, float(df_res), ms_res, np.nan, np.nan))
     if lof is not None:
         out.append(("Lack of fit", lof["ss_lack_of_fit"], float(lof["df_lack_of_fit"]),

@@ -30,6 +30,7 @@ from surrogate._data import TrainingData
 from surrogate.base import (KindSpec, Question, Surrogate, SurrogateInfo, created_stamp,
                             info_from_document, load_validation)
 from surrogate.errors import SurrogateError
+from surrogate.quantiles import norm_ppf
 from surrogate.surface import ADEQUACY_THRESHOLDS, CODING_RULE
 
 KERNEL = "ConstantKernel * Matern(nu=2.5), one length scale per factor (ARD), coded units"
@@ -55,15 +56,6 @@ OPTIONS = {
                     "earlier fit's model), or to keep when optimize is false; default: the kernel's start"),
     "optimize": (True, "false: keep theta as given (no optimisation; the GP is only conditioned on the runs)"),
 }
-
-
-def _norm_ppf(q):
-    """The standard normal quantile: ``scipy.stats.norm.ppf(q)``, the same numbers, without
-    importing scipy.stats."""
-    from scipy import special
-
-    return special.ndtri(q)
-
 
 
 def check_options(restarts=5, random_state=0, nugget=1e-8, theta=None, optimize=True) -> None:
@@ -306,13 +298,13 @@ class GaussianProcessSurrogate(Surrogate):
     def _interval(self, coded, kind, level):
         mean, std = self._mean_std(coded, True)
         var = std ** 2 + (self._noise_variance() if kind == "prediction" else 0.0)
-        half = _norm_ppf(0.5 + 0.5 * level) * np.sqrt(var)
+        half = norm_ppf(0.5 + 0.5 * level) * np.sqrt(var)
         return mean - half, mean + half
 
     def _bound(self, coded, level):
         # the upper one-sided prediction bound of a new run, as for the quadratic
         mean, std = self._mean_std(coded, True)
-        return mean + _norm_ppf(level) * np.sqrt(std ** 2 + self._noise_variance())
+        return mean + norm_ppf(level) * np.sqrt(std ** 2 + self._noise_variance())
 
     def _statistics(self, n_dropped: int, notes: list) -> dict:
         """Leave-one-out residuals in closed form (Rasmussen & Williams, eq. 5.12), normalisation."""

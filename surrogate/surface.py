@@ -21,6 +21,7 @@ import pandas as pd
 
 from surrogate import _jsonio, _schema
 from surrogate import inversion as inv
+from surrogate.quantiles import t_ppf
 from surrogate._polynomial import term_names
 from surrogate.blocks import block_map, block_weights
 from surrogate.base import Surrogate, SurrogateInfo, check_level, info_from_document, load_validation
@@ -43,16 +44,6 @@ _BISECTIONS = 42
 # Statistics that are floats (null in the file means NaN); others may be null.
 _FLOAT_STATS = ("r2", "adj_r2", "pred_r2", "press", "rmse", "mean", "cv_percent",
                 "f_value", "f_pvalue", "alpha")
-
-
-def _t_ppf(q, df):
-    """Student's t quantile: ``scipy.stats.t.ppf(q, df)``, the same numbers, without importing
-    scipy.stats (its import builds docstrings for a second; a surrogate answering a limit
-    from its file never needs the rest of it)."""
-    from scipy import special
-
-    return special.stdtrit(df, q)
-
 
 
 @dataclass(frozen=True)
@@ -356,7 +347,7 @@ class ResponseSurface(Surrogate):
         var = self._variance_of_fit(coded)
         if kind == "prediction":
             var = var + self.scale
-        half = _t_ppf(0.5 + 0.5 * level, self.df_resid) * np.sqrt(var)
+        half = t_ppf(0.5 + 0.5 * level, self.df_resid) * np.sqrt(var)
         return self._inverse(eta - half), self._inverse(eta + half)
 
     def _predict_std(self, coded):
@@ -370,7 +361,7 @@ class ResponseSurface(Surrogate):
         if self.df_resid <= 0:
             raise SurrogateError("no residual degrees of freedom: a prediction bound cannot be computed")
         var = self._variance_of_fit(coded) + self.scale
-        return self._inverse(self._eta(coded) + _t_ppf(level, self.df_resid) * np.sqrt(var))
+        return self._inverse(self._eta(coded) + t_ppf(level, self.df_resid) * np.sqrt(var))
 
     # --------------------------------------------------------------- inversion
     def _free_quadratic(self, k: int, coded: list[np.ndarray]):
@@ -424,7 +415,7 @@ class ResponseSurface(Surrogate):
         """
         if self.df_resid <= 0:
             raise SurrogateError("no residual degrees of freedom: a prediction bound cannot be computed")
-        tq = _t_ppf(level, self.df_resid)
+        tq = t_ppf(level, self.df_resid)
         e = self.exponents[:, k]
         W = np.stack([np.broadcast_to(col, a.shape).ravel() for col in cols], axis=1)
         # x(u)' C x(u) is a quartic in u: collect its coefficients once per point.

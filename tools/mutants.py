@@ -247,8 +247,8 @@ FAULTS: list[Fault] = [
       "sst = float(np.sum((y - y.mean()) ** 2))", "sst = float(np.sum(y ** 2))",
       (ADEQ,), "the out-of-sample R² would be about zero instead of the held-out mean"),
     F("interval-uses-normal-quantile", "statistics", "surrogate/surface.py",
-      "half = _t_ppf(0.5 + 0.5 * level, self.df_resid) * np.sqrt(var)",
-      "half = _t_ppf(0.5 + 0.5 * level, 1e9) * np.sqrt(var)",  # t with infinite df: the normal
+      "half = t_ppf(0.5 + 0.5 * level, self.df_resid) * np.sqrt(var)",
+      "half = t_ppf(0.5 + 0.5 * level, 1e9) * np.sqrt(var)",  # t with infinite df: the normal
       (TEXTBOOK,), "confidence and prediction intervals would be too narrow for few residual degrees of freedom"),
     F("sequential-anova-not-sequential", "statistics", "surrogate/anova.py",
       "ssr = _ssr(np.hstack(cols), eta)", "ssr = _ssr(np.hstack([cols[0], M]), eta)",
@@ -290,7 +290,7 @@ FAULTS: list[Fault] = [
       "hi1 = np.where(m, np.where(np.isnan(r2), r1, r2), hi1)", "hi1 = np.where(m, r1, hi1)",
       (CLI_SUR,), "the feasible friction window would collapse to a point"),
     F("confidence-bound-quantile", "inversion", "surrogate/surface.py",
-      "tq = _t_ppf(level, self.df_resid)", "tq = _t_ppf(1.0 - level, self.df_resid)",
+      "tq = t_ppf(level, self.df_resid)", "tq = t_ppf(1.0 - level, self.df_resid)",
       (INV,), "the 'conservative' limit would be optimistic"),
     F("range-end-reported-as-centre", "inversion", "surrogate/base.py",
       "return np.where(u == 1.0, self._high[k], z)", "return np.where(u == 1.0, 0.5 * (self._low[k] + self._high[k]), z)",

@@ -18,6 +18,7 @@ from doe.report._style import pretty_unit
 from doe.report.html import Page, esc, fmt, p, table
 from doe.report.inputs import ReportError, StudyFolder, stop_time
 from doe.report.labels import display, warning_title
+from surrogate.quantiles import t_ppf
 
 #: significance level of the Pareto chart's line and of the ANOVA reading
 ALPHA = 0.05
@@ -653,9 +654,7 @@ def least_squares_diagnostics(page: Page, sec, sf: StudyFolder, rs, st: dict, un
     df_resid = _stat(st, "df_resid", "df_residual", "dof_resid", default=None)
     if df_resid is None:
         df_resid = len(sf.done) - len(coefs)
-    from scipy import special  # scipy.stats.t.ppf is special.stdtrit: no scipy.stats import for a report
-
-    t_crit = float(special.stdtrit(df_resid, 1 - ALPHA / 2))
+    t_crit = float(t_ppf(1 - ALPHA / 2, df_resid))
     page.figure(sec, "pareto_effects", functools.partial(fd.pareto, eff, t_crit, ALPHA),
                 f"Pareto chart of standardised effects; terms beyond the line are significant at α = {ALPHA:g} "
                 f"({int(df_resid)} residual degrees of freedom).",
