@@ -12,6 +12,8 @@ The fitted state (:class:`GPFit`) is plain numbers: the log-hyperparameters
 normalisation. The predictor is always rebuilt from that state (scikit-learn
 refits the Cholesky factor with the optimiser off), for the fitted surrogate and
 for one read back from JSON alike, so both predict bit for bit the same; no pickle.
+Predictions evaluate that regressor's posterior with scikit-learn's own
+arithmetic but without its per-call overhead (:class:`_Posterior`).
 scikit-learn is imported only when a GP is fitted or evaluated.
 """
 
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import collections
 import hashlib
+import math
 import warnings
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -38,7 +41,9 @@ KERNEL = "ConstantKernel * Matern(nu=2.5), one length scale per factor (ARD), co
 # half-range, signal variance of the normalised response from 1e-3 to 1e3.
 _LENGTH_BOUNDS = (1e-2, 1e2)
 _CONSTANT_BOUNDS = (1e-3, 1e3)
-_PREDICT_CHUNK = 1 << 15
+#: rows per posterior evaluation: a chunk's kernel matrix (rows x training runs) stays in the
+#: cache and its memory is reused; 2048 rows measured 2.2 times faster than 32768 (same numbers)
+_PREDICT_CHUNK = 2048
 #: predictions kept for a repeated call (:meth:`GaussianProcessSurrogate._mean_std`), and the
 #: smallest call kept
 _RECENT = 4
@@ -106,6 +111,65 @@ def _regressor(theta: np.ndarray, X: np.ndarray, y: np.ndarray, nugget: float):
     kernel = _kernel(X.shape[1]).clone_with_theta(np.asarray(theta, dtype=float))
     return GaussianProcessRegressor(kernel=kernel, alpha=nugget, normalize_y=True,
                                     optimizer=None).fit(X, y)
+
+
+class _Posterior:
+    """The posterior mean and standard deviation of a fitted ``GaussianProcessRegressor``.
+
+    The same arithmetic as ``GaussianProcessRegressor.predict`` (scikit-learn
+    1.x: the Matérn 5/2 kernel on ``cdist`` of the length-scaled inputs, times
+    the constant, ``K @ alpha_``, ``solve_triangular(L_, K.T)``, the normalisation
+    undone), in the same order, so the numbers are bit for bit scikit-learn's
+    (``tests/surrogate/test_gp_closed_form.py`` compares them on every call
+    shape). What it leaves out is the per-call input validation and kernel
+    dispatch, which cost more than the arithmetic for the small calls a root
+    finder makes (0.25 ms a call against 0.02 ms for 25 rows), and its
+    temporaries: the kernel is evaluated in place.
+    """
+
+    _SQRT5 = math.sqrt(5)
+
+    def __init__(self, gpr):
+        k1, k2 = gpr.kernel_.k1, gpr.kernel_.k2  # ConstantKernel * Matern(nu=2.5), as _kernel builds
+        if getattr(k2, "nu", None) != 2.5 or not hasattr(k1, "constant_value"):
+            raise SurrogateError(f"unexpected GP kernel {gpr.kernel_!r}")
+        self.length_scale = np.squeeze(np.asarray(k2.length_scale, dtype=float)).astype(float)
+        self.train = gpr.X_train_ / self.length_scale
+        self.constant = k1.constant_value
+        self.alpha = gpr.alpha_
+        self.L = gpr.L_
+        self.y_mean = gpr._y_train_mean
+        self.y_std = gpr._y_train_std
+
+    def kernel(self, X: np.ndarray) -> np.ndarray:
+        from scipy.spatial.distance import cdist
+
+        K = cdist(X / self.length_scale, self.train, metric="euclidean")
+        K *= self._SQRT5
+        e = np.negative(K)
+        np.exp(e, out=e)
+        q = np.square(K)
+        q /= 3.0
+        K += 1.0
+        K += q
+        K *= e
+        K *= self.constant
+        return K
+
+    def __call__(self, X: np.ndarray, want_std: bool):
+        K = self.kernel(np.asarray(X, dtype=float))
+        mean = K @ self.alpha
+        mean = self.y_std * mean + self.y_mean
+        if not want_std:
+            return mean, None
+        from scipy.linalg import solve_triangular
+
+        V = solve_triangular(self.L, K.T, lower=True, check_finite=False)
+        var = np.full(len(X), self.constant)
+        var -= np.einsum("ij,ji->i", V.T, V)
+        var[var < 0] = 0.0  # rounding (scikit-learn warns and does the same)
+        var = np.outer(var, self.y_std ** 2).reshape(-1)
+        return mean, np.sqrt(var)
 
 
 @dataclass(frozen=True)
@@ -223,6 +287,7 @@ class GaussianProcessSurrogate(Surrogate):
         self.model = model
         self.stats = model.stats
         self._gpr = None
+        self._posterior = None
         # the last few predictions, keyed by their inputs' bytes (see _mean_std)
         self._recent: collections.OrderedDict = collections.OrderedDict()
 
@@ -237,6 +302,13 @@ class GaussianProcessSurrogate(Surrogate):
             m = self.model
             self._gpr = _regressor(m.theta, m.X, m.y, m.nugget)
         return self._gpr
+
+    @property
+    def posterior(self) -> _Posterior:
+        """The regressor's posterior mean and standard deviation (:class:`_Posterior`)."""
+        if self._posterior is None:
+            self._posterior = _Posterior(self.regressor)
+        return self._posterior
 
     def refit_options(self, optimize: bool = True) -> dict:
         """``theta`` of this fit as a warm start (``optimize``, no random restarts) or kept as is."""
@@ -273,13 +345,13 @@ class GaussianProcessSurrogate(Surrogate):
             return mean.reshape(shape).copy(), (std.reshape(shape).copy() if want_std else None)
         mean = np.empty(len(X))
         std = np.empty(len(X)) if want_std else None
-        gpr = self.regressor
+        post = self.posterior
         for s in range(0, len(X), _PREDICT_CHUNK):
             sl = slice(s, s + _PREDICT_CHUNK)
             if want_std:
-                mean[sl], std[sl] = gpr.predict(X[sl], return_std=True)
+                mean[sl], std[sl] = post(X[sl], True)
             else:
-                mean[sl] = gpr.predict(X[sl])
+                mean[sl] = post(X[sl], False)[0]
         if len(X) >= _RECENT_MIN_ROWS:  # a scan's worth: small calls are cheaper than their key
             self._recent[key] = (mean.copy(), None if std is None else std.copy())
             while len(self._recent) > _RECENT:

@@ -402,6 +402,11 @@ FAULTS: list[Fault] = [
       "return mean.reshape(shape), (std.reshape(shape) if want_std else None)",
       ("tests/surrogate/test_gp_closed_form.py",),
       "a caller editing a GP's prediction would change the GP's next answer at the same points"),
+    F("gp-posterior-unit-prior-variance", "statistics", "surrogate/gp.py",
+      "var = np.full(len(X), self.constant)", "var = np.ones(len(X))",
+      (f"{GP}::test_predictions_are_scikit_learns_bit_for_bit_at_any_call_size",),
+      "the GP's own posterior would start the variance from 1 instead of the fitted signal variance: "
+      "its standard deviations, conservative limits and intervals would be wrong"),
     F("maximum-kind-takes-min", "inversion", "surrogate/maximum.py",
       "        return self._stack(coded).max(axis=0)\n", "        return self._stack(coded).min(axis=0)\n",
       (MAXK,), "the maximum kind would predict the smaller mechanism: limits far above the simulator's",

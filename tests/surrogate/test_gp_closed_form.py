@@ -124,7 +124,42 @@ def test_repeated_predictions_are_the_kriging_formulas_in_any_order(gp):
     again = fitted.predict(a=Xs[:, 0], b=Xs[:, 1])
     assert np.max(np.abs(again - mean)) <= 1e-6 * np.ptp(y)
     # the same numbers, bit for bit, as scikit-learn's own prediction at those coded points
+    # (in the chunks the GP predicts in)
+    from surrogate import gp as gp_module
+
     coded = np.column_stack([(Xs[:, i] - np.mean(CODING[f])) / (0.5 * np.ptp(CODING[f]))
                              for i, f in enumerate(["a", "b"])])
-    m_sk, s_sk = fitted.regressor.predict(coded, return_std=True)
+    step = gp_module._PREDICT_CHUNK
+    parts = [fitted.regressor.predict(coded[a:a + step], return_std=True) for a in range(0, len(coded), step)]
+    m_sk, s_sk = (np.concatenate([p[i] for p in parts]) for i in (0, 1))
     assert np.array_equal(again, m_sk) and np.array_equal(fitted.predict_std(a=Xs[:, 0], b=Xs[:, 1]), s_sk)
+
+
+@pytest.mark.parametrize("rows", [1, 2, 25, 2047, 2048, 2049, 6000])
+def test_predictions_are_scikit_learns_bit_for_bit_at_any_call_size(gp, rows):
+    """The GP predicts with its own evaluation of scikit-learn's posterior (no per-call input
+    checks) in chunks of ``gp._PREDICT_CHUNK`` rows: each chunk's numbers are scikit-learn's
+    ``predict`` of that chunk to the last bit, at every call size, at the training runs
+    themselves (where rounding can make the variance negative and both set it to 0) and far
+    outside the coded cube. (A row's last bits can depend on the rows it is computed with, in
+    scikit-learn too: BLAS takes other paths for other shapes; one call at once agrees to 1e-12 in the mean.)"""
+    from surrogate import gp as gp_module
+
+    _, fitted, back = gp
+    rng = np.random.default_rng(rows)
+    coded = rng.uniform(-3.0, 3.0, (rows, 2))
+    coded[: min(rows, len(fitted.model.X))] = fitted.model.X[: min(rows, len(fitted.model.X))]
+    step = gp_module._PREDICT_CHUNK
+    parts = [fitted.regressor.predict(coded[a:a + step], return_std=True) for a in range(0, rows, step)]
+    m_sk, s_sk = (np.concatenate([p[i] for p in parts]) for i in (0, 1))
+    m_all, s_all = fitted.regressor.predict(coded, return_std=True)
+    for rs in (fitted, back):
+        rs._recent.clear()
+        mean, std = rs._mean_std([coded[:, 0], coded[:, 1]], True)
+        assert np.array_equal(mean, m_sk) and np.array_equal(std, s_sk)
+        rs._recent.clear()
+        assert np.array_equal(rs._mean_std([coded[:, 0], coded[:, 1]], False)[0], m_sk)
+        assert np.max(np.abs(mean - m_all)) <= 1e-12 * np.max(np.abs(m_all))
+        # at a training run the variance is a difference of near-equal numbers: its square root
+        # carries about sqrt(eps) of the signal's scale
+        assert np.max(np.abs(std - s_all)) <= 1e-7 * rs.stats["y_std"]
