@@ -376,10 +376,15 @@ FAULTS: list[Fault] = [
       ("tests/report/test_figure_reuse.py",),
       "an edited or broken figure PNG would be embedded in a rebuilt report instead of being drawn again"),
     F("figure-worker-shares-font-offsets", "report", "doe/report/_style.py",
-      ",\n                               initializer=_own_file_offsets)", ")",
+      "    _own_file_offsets()\n\n\ndef _own_file_offsets", "\n\ndef _own_file_offsets",
       ("tests/report/test_parallel_saves.py",),
       "forked figure workers would read each other's glyphs through shared font file offsets: a "
       "figure's bytes would depend on timing (stray glyph fragments, shifted labels)"),
+    F("figure-worker-keeps-stale-transform-ids", "report", "doe/report/_style.py",
+      "    TransformNode.__setstate__ = _rekey_transform_parents\n", "",
+      ("tests/report/test_parallel_saves.py::test_a_worker_registers_each_unpickled_transform_under_its_own_id",),
+      "an unpickled figure's transforms would keep the pickling process's ids as their parents' keys: "
+      "now and then a worker's SVG would keep tick label offsets of the 150-dpi PNG"),
     F("limit-grid-at-target-plus-10", "report", "doe/report/build.py",
       "            res = rs.limit(r.solve, target=target, side=r.side, at=kw)\n",
       "            res = rs.limit(r.solve, target=target + 10, side=r.side, at=kw)\n",

@@ -19,6 +19,7 @@ import contextvars
 import io
 import os
 import pickle
+import weakref
 from concurrent.futures import Future
 from pathlib import Path
 
@@ -119,6 +120,36 @@ def _save_pickled(data: bytes, folder: str, name: str) -> bytes:
     return save(pickle.loads(data), Path(folder), name, hooks=False)
 
 
+def _rekey_transform_parents(self, state: dict) -> None:
+    """``TransformNode.__setstate__`` that keys each parent by its ``id`` in this process.
+
+    Matplotlib (3.11) registers a transform's parents, to invalidate them when it
+    changes, in a dict keyed by ``id(parent)``; its ``__setstate__`` keeps the
+    keys of the process that pickled the figure. In the worker those stale
+    numbers can equal the id of a node created later (a tick's label offset,
+    made at the first draw): the new registration overwrites the unpickled
+    parent's, which then misses the invalidation when the SVG is drawn at 72 dpi
+    after the PNG at 150. Seen as tick labels of a figure's SVG shifted by
+    7 pt x (150/72 - 1) in about one report in three, depending on the memory
+    layout. Here each parent is keyed by its own id, and a dead parent's
+    callback removes its entry from this dict (matplotlib's binds the old one).
+    """
+    self.__dict__ = state
+    parents: dict = {}
+    for node in state["_parents"].values():
+        if node is not None:
+            parents[id(node)] = weakref.ref(node, lambda _, pop=parents.pop, k=id(node): pop(k, None))
+    self._parents = parents
+
+
+def _worker_start() -> None:
+    """Initializer of a figure worker: its own file offsets, transforms unpickled keyed right."""
+    from matplotlib.transforms import TransformNode
+
+    TransformNode.__setstate__ = _rekey_transform_parents
+    _own_file_offsets()
+
+
 def _own_file_offsets() -> None:
     """Give this freshly forked worker its own offset in every read-only file it inherited.
 
@@ -190,7 +221,7 @@ def parallel_saves(workers: int | None = None):
     from concurrent.futures import ProcessPoolExecutor
 
     pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("fork"),
-                               initializer=_own_file_offsets)
+                               initializer=_worker_start)
     token = _POOL.set(pool)
     try:
         yield

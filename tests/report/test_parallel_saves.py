@@ -103,3 +103,46 @@ def test_a_worker_never_shares_a_font_files_offset_with_this_process(tmp_path):
         moved = _style._POOL.get().submit(_move_offsets, fds).result()
     after = {fd: os.lseek(fd, 0, os.SEEK_CUR) for fd in fds}
     assert after == before, f"a worker moved this process's font file offsets (fds {moved})"
+
+
+def _stale_parent_keys(data: bytes) -> tuple[int, int]:
+    """Unpickle a figure; (transform nodes with parents, parents registered under another id)."""
+    import gc
+    import pickle
+
+    from matplotlib.transforms import TransformNode
+
+    fig = pickle.loads(data)
+    nodes = []
+    seen, todo = set(), [fig]
+    while todo:  # every object reachable from the figure
+        o = todo.pop()
+        if id(o) in seen or isinstance(o, (str, bytes, int, float, type(None))):
+            continue
+        seen.add(id(o))
+        if isinstance(o, TransformNode):
+            nodes.append(o)
+        todo.extend(gc.get_referents(o))
+    stale = sum(1 for n in nodes for k, ref in n._parents.items() if ref() is not None and k != id(ref()))
+    return sum(1 for n in nodes if n._parents), stale
+
+
+def test_a_worker_registers_each_unpickled_transform_under_its_own_id():
+    """The cause of SVGs whose tick labels moved by 7 pt x (150/72 - 1), one report in three:
+    matplotlib keys the parents a transform invalidates by their ``id``, and unpickling keeps the
+    pickling process's numbers. A node made in the worker whose id equals a stale key overwrites
+    that registration, and the parent then keeps its 150-dpi offset in the 72-dpi SVG. In a worker
+    every unpickled transform's parents are keyed by their own ids; unpickled as matplotlib does it
+    (here, where the pickled originals are still alive) they are not."""
+    import pickle
+
+    from doe.report import _style
+
+    fig = _figure()
+    fig.subplots(1, 2)
+    data = pickle.dumps(fig, protocol=pickle.HIGHEST_PROTOCOL)
+    nodes, stale_here = _stale_parent_keys(data)
+    assert nodes > 0 and stale_here > 0  # the premise: matplotlib's own unpickling keeps old ids
+    with parallel_saves(workers=2):
+        nodes_there, stale_there = _style._POOL.get().submit(_stale_parent_keys, data).result()
+    assert nodes_there == nodes and stale_there == 0
