@@ -42,7 +42,8 @@ KERNEL = "ConstantKernel * Matern(nu=2.5), one length scale per factor (ARD), co
 _LENGTH_BOUNDS = (1e-2, 1e2)
 _CONSTANT_BOUNDS = (1e-3, 1e3)
 #: rows per posterior evaluation: a chunk's kernel matrix (rows x training runs) stays in the
-#: cache and its memory is reused; 2048 rows measured 2.2 times faster than 32768 (same numbers)
+#: cache and its memory is reused; 2048 rows measured 1.75-2.2 times faster than 32768 (a row's last
+#: bits can depend on the chunk it is in; the default study's outputs did not change)
 _PREDICT_CHUNK = 2048
 #: predictions kept for a repeated call (:meth:`GaussianProcessSurrogate._mean_std`), and the
 #: smallest call kept
@@ -120,7 +121,7 @@ class _Posterior:
     1.x: the Matérn 5/2 kernel on ``cdist`` of the length-scaled inputs, times
     the constant, ``K @ alpha_``, ``solve_triangular(L_, K.T)``, the normalisation
     undone), in the same order, so the numbers are bit for bit scikit-learn's
-    (``tests/surrogate/test_gp_closed_form.py`` compares them on every call
+    for the same rows (``tests/surrogate/test_gp_closed_form.py`` compares them on every call
     shape). What it leaves out is the per-call input validation and kernel
     dispatch, which cost more than the arithmetic for the small calls a root
     finder makes (0.25 ms a call against 0.02 ms for 25 rows), and its
