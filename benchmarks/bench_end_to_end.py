@@ -13,6 +13,15 @@ the command simulated (read back from its ``runs.sqlite``), best of three.
   and whether every table is byte-identical to the fresh run's;
 * a ``--lhs N``-run (default 1000) LHS of the same study without its ``[refine]`` (the campaign engine, not the refinement's GP fits), end to end: wall /
   ``simulation_seconds`` and wall / floor;
+* for both: a lower bound on the wall time outside simulation that no
+  scheduling can beat on these cores: the interpreter starting and importing
+  every module the run imported (measured in a fresh interpreter), plus the
+  core-seconds of saving the report's figures as PNG and SVG (each figure
+  built, then saved one after another in one process) divided by the cores.
+  Simulation keeps every core busy, so those saves cannot hide behind it
+  without slowing it by as much; the workspace maps, the fits, the
+  refinement's arithmetic and the report's text are left out, so the true
+  floor is higher;
 * with ``--dask N`` (e.g. 10000): an N-run LHS simulated by a local Dask
   cluster (a scheduler and 2 one-thread workers on 127.0.0.1, started and
   stopped here) against local threads: simulate-phase throughput ratio, peak
@@ -100,6 +109,84 @@ def _lhs_study(tmp: Path, runs: int, name: str, executor: str = "") -> Path:
     return path
 
 
+_MODULES = """
+import os, runpy, sys
+sys.argv = ["doe", *sys.argv[2:]]
+try:
+    runpy.run_module("doe", run_name="__main__")
+except SystemExit:
+    pass
+with open(os.environ["BENCH_MODULES_OUT"], "w") as f:
+    f.write("\\n".join(sorted(m for m in sys.modules if m != "__main__" and not m.startswith("__"))))
+"""
+
+_IMPORT_ALL = """
+import importlib, sys
+for name in open(sys.argv[1]).read().split():
+    try:
+        importlib.import_module(name)
+    except Exception:  # a module that only its parent can load (it was loaded with it)
+        pass
+"""
+
+_FIGURE_SAVES = """
+import sys, time
+import doe.report._style as st
+
+seconds, count = 0.0, 0
+save = st.save
+def timed(fig, folder, name, hooks=True):
+    global seconds, count
+    t = time.process_time()
+    try:
+        return save(fig, folder, name, hooks)
+    finally:
+        seconds += time.process_time() - t
+        count += 1
+st.save = timed
+st._cores = lambda: 1  # every save in this process, one after another
+from doe.report import build_report
+build_report(sys.argv[1])
+print(seconds, count)
+"""
+
+
+def _outside_floor(folder: Path, study: Path, tmp: Path, repeat: int) -> tuple[float, float, int]:
+    """(start-up and imports of the run [s], core-seconds of its report's figure saves, figures).
+
+    The modules are those a fresh ``doe run`` of ``study`` had loaded when it
+    finished (it runs once more, into a scratch folder, to list them); the
+    saves are timed (process CPU time) on a copy of ``folder`` with its
+    figures removed, so that every figure is drawn.
+    """
+    import shutil
+
+    listing = tmp / "modules.txt"
+    subprocess.run([sys.executable, "-c", _MODULES, "doe", "run", str(study), "--out",
+                    str(tmp / "modules_run"), "--quiet"], check=True, cwd=ROOT, stdout=subprocess.DEVNULL,
+                   env={**_env(), "BENCH_MODULES_OUT": str(listing)})
+    imports = statistics.median(_wall([sys.executable, "-c", _IMPORT_ALL, str(listing)]) for _ in range(repeat))
+    copy = tmp / "figure_floor"
+    shutil.rmtree(copy, ignore_errors=True)
+    shutil.copytree(folder, copy)
+    shutil.rmtree(copy / "figures", ignore_errors=True)
+    (copy / "report.html").unlink(missing_ok=True)
+    out = subprocess.run([sys.executable, "-c", _FIGURE_SAVES, str(copy)], check=True, cwd=ROOT,
+                         env=_env(), capture_output=True, text=True).stdout.split()
+    return imports, float(out[-2]), int(out[-1])
+
+
+def _print_floor(folder: Path, study: Path, tmp: Path, repeat: int, cores: int, sim: float,
+                 target_outside: float, target_label: str) -> None:
+    imports, saves, n = _outside_floor(folder, study, tmp, repeat)
+    bound = imports + saves / cores
+    _row("  floor outside simulation: start-up + imports", f"{imports:.3f} s")
+    _row(f"  floor outside simulation: {n} figure saves", f"{saves:.3f} s", f"core-seconds, / {cores} cores")
+    _row("  floor outside simulation (lower bound)", f"{bound:.3f} s",
+         f"target {target_label}: {'reachable' if bound <= target_outside else 'NOT reachable on these cores'}")
+    _row("  floor of the whole run (+ simulation_seconds)", f"{bound + sim:.3f} s")
+
+
 def _row(what: str, value: str, ratio: str = "") -> None:
     print(f"  {what:<52s} {value:>12s}   {ratio}")
 
@@ -144,6 +231,7 @@ def main() -> None:
         _row("fresh doe run, wall", f"{med(fresh):.3f} s", f"{med(fresh) / floor:.2f} x floor (target <= 3 s)")
         _row("  simulation_seconds", f"{med(sims):.3f} s", f"{med(sims) / floor:.2f} x floor")
         _row("  wall outside simulation", f"{med(outside):.3f} s", "(target <= 1.5 s)")
+        _print_floor(out, STUDY, tmp, args.repeat, threads, med(sims), 1.5, "<= 1.5 s outside, <= 3 s in all")
         _row("rerun on the finished folder, wall", f"{med(reruns):.3f} s",
              f"{med(reruns) / floor:.2f} x floor (target <= 1 s); tables byte-identical: {same}")
 
@@ -161,6 +249,8 @@ def main() -> None:
             _row("  simulation_seconds", f"{t['simulation_seconds']:.3f} s", f"{t['simulation_seconds'] / floor:.2f} x floor")
             for phase, sec in t["phases"].items():
                 _row(f"  phase {phase}", f"{sec:.3f} s")
+            sim = t["simulation_seconds"]
+            _print_floor(out, study, tmp, args.repeat, threads, sim, 0.25 * sim, f"<= 0.25 x {sim:.2f} s")
 
         # -- Dask --------------------------------------------------------------------------
         if args.dask:
