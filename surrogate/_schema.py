@@ -115,10 +115,22 @@ def array(v, path: str, shape: tuple, *, nullable_items: bool = False) -> np.nda
     return out
 
 
-def table(v, path: str, names: bool = False) -> None:
+#: the columns of each table of a response-surface document that the code reads (what
+#: :func:`surrogate.fit` writes); a hand-edited file may add columns, not drop or rename these
+TABLE_COLUMNS = {
+    "coefficients": ("coef", "std_err", "t", "p_value", "ci_low", "ci_high"),
+    "natural_coefficients": ("coef", "std_err", "t", "p_value", "ci_low", "ci_high"),
+    "anova": ("sum_sq", "df", "mean_sq", "F", "p_value"),
+    "influence": ("observed", "fitted", "residual", "leverage", "cooks_d", "studentized",
+                  "studentized_external"),
+}
+
+
+def table(v, path: str, names: bool = False, required: tuple[str, ...] = ()) -> None:
     """A table ``{"index", "columns", "data"}`` of numbers or nulls, consistent shapes.
 
     ``names``: the index names things (terms, sources of variation), so it is strings only.
+    ``required``: columns it must have (the code reads them); column names are distinct.
     """
     obj(v, path)
     index = key(v, "index", path)
@@ -131,6 +143,12 @@ def table(v, path: str, names: bool = False) -> None:
         _fail(_join(path, "index"), "must be a list of integers or strings", index)
     if not isinstance(columns, list) or not all(isinstance(c, str) for c in columns):
         _fail(_join(path, "columns"), "must be a list of strings", columns)
+    if len(set(columns)) != len(columns):
+        _fail(_join(path, "columns"), "names a column twice", columns)
+    missing = [c for c in required if c not in columns]
+    if missing:
+        _fail(_join(path, "columns"), f"must include {', '.join(map(repr, required))} "
+              f"(missing {', '.join(map(repr, missing))})", columns)
     array(key(v, "data", path), _join(path, "data"), (len(index), len(columns)), nullable_items=True)
 
 
@@ -276,9 +294,10 @@ def check_quadratic(doc: Mapping) -> None:
         _check_blocks(blocks, m)
 
     for t in ("coefficients", "natural_coefficients", "anova", "influence"):
-        table(key(doc, t, ""), t, names=t != "influence")  # influence: one row per run
+        table(key(doc, t, ""), t, names=t != "influence",  # influence: one row per run
+              required=TABLE_COLUMNS[t])
     if "anova_sequential" in doc:
-        table(doc["anova_sequential"], "anova_sequential", names=True)
+        table(doc["anova_sequential"], "anova_sequential", names=True, required=TABLE_COLUMNS["anova"])
     st = obj(key(doc, "statistics", ""), "statistics")
     for s in ("n", "p", "df_resid"):
         integer(key(st, s, "statistics"), _join("statistics", s))

@@ -85,6 +85,12 @@ VARIANTS = [
     # found by the property test below: a term name edited into a number loaded, then summary() crashed
     ("quadratic", _set(["coefficients", "index", 0], 0), "coefficients.index must be a list of strings"),
     ("quadratic", _set(["anova", "index", 1], 2), "anova.index must be a list of strings"),
+    # found by it too: a column the summary reads renamed away loaded, then summary() crashed
+    ("quadratic", _set(["natural_coefficients", "columns", 0], ""),
+     "natural_coefficients.columns must include 'coef'"),
+    ("quadratic", _set(["anova", "columns", 4], "PR(>F)"), "anova.columns must include 'sum_sq'"),
+    ("quadratic", _set(["influence", "columns", 3], "hat"), "(missing 'leverage')"),
+    ("quadratic", _set(["coefficients", "columns", 1], "coef"), "coefficients.columns names a column twice"),
     ("gp", _set(["model", "theta", 1], 800.0), "model.theta[1] must lie in the kernel's bounds"),
     ("gp", _set(["model", "X_train_coded", 3, 1], None), "model.X_train_coded[3][1] must be a number"),
     ("gp", _set(["model", "nugget"], 0.0), "model.nugget must be > 0"),
