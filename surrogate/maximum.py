@@ -30,7 +30,7 @@ from typing import ClassVar
 import numpy as np
 import pandas as pd
 
-from surrogate import _jsonio, _schema
+from surrogate import _schema
 from surrogate._data import TrainingData, training_data
 from surrogate.base import (KindSpec, Question, Surrogate, SurrogateInfo, info_from_document,
                             load_validation)
@@ -302,12 +302,38 @@ class MaximumSurrogate(Surrogate):
             except SurrogateError as exc:
                 raise SurrogateError(f"components[{i}]: {exc}") from None
         info = info_from_document(doc)
-        st = _schema.obj(doc.get("statistics") or {}, "statistics")
-        stats = dict(st)
-        if "pred_r2_min" in stats:
-            stats["pred_r2_min"] = _jsonio.nan(stats["pred_r2_min"])
+        stats = _check_statistics(doc, [c.response for c in comps])
         return cls(info, kind, comps, validation=load_validation(doc), limit_check=doc.get("limit_check"),
                    stats=stats)
+
+
+def _check_statistics(doc: dict, names: list[str]) -> dict:
+    """The document's ``statistics`` (what :meth:`MaximumSurrogate._statistics` writes), checked.
+
+    The summary and the verdict read ``n``, ``n_dropped``, ``pred_r2_min`` and
+    how often each component is the largest, so each must be of its type (a
+    one-line error naming the field otherwise); ``pred_r2_min`` may be null (NaN).
+    """
+    p = "statistics"
+    st = dict(_schema.obj(_schema.key(doc, p, ""), p))
+    _schema.integer(_schema.key(st, "n", p), f"{p}.n")
+    if "n_dropped" in st:
+        _schema.integer(st["n_dropped"], f"{p}.n_dropped")
+    st["pred_r2_min"] = _schema.number(_schema.key(st, "pred_r2_min", p), f"{p}.pred_r2_min",
+                                       finite=False, nullable=True)
+    for field, kind in (("largest_on_training_runs", "integer"), ("component_pred_r2", "number")):
+        if field not in st:
+            continue
+        sub = _schema.obj(st[field], f"{p}.{field}")
+        for name, v in sub.items():
+            if name not in names:
+                _schema._fail(f"{p}.{field}", f"names {name!r}, which is not a component "
+                              f"({', '.join(map(repr, names))})")
+            if kind == "integer":
+                _schema.integer(v, f"{p}.{field}.{name}")
+            else:
+                _schema.number(v, f"{p}.{field}.{name}", finite=False, nullable=True)
+    return st
 
 
 #: The registry entry of this kind (see :data:`surrogate.kinds.KINDS`).

@@ -32,7 +32,13 @@ def docs(hobm_fit):
                        target=120.0, solve="acceleration")
     q = copy.deepcopy(hobm_fit)
     q.validate(d)
-    return {"quadratic": q.to_dict(), "gp": gp.to_dict()}
+    # the kind the shipped study writes: the largest of GPs of two component responses
+    d["accel_phase"] = d["peak_force"]
+    d["brake_phase"] = 0.8 * d["peak_force"] - 0.1 * d["friction"]
+    mx = surrogate.fit(d, list(HOBM_CODING), "peak_force", kind="maximum",
+                       components=["accel_phase", "brake_phase"], component_options={"restarts": 0},
+                       coding=HOBM_CODING, target=120.0, solve="acceleration")
+    return {"quadratic": q.to_dict(), "gp": gp.to_dict(), "maximum": mx.to_dict()}
 
 
 def _set(path, value):
@@ -97,6 +103,16 @@ VARIANTS = [
     ("gp", _set(["model", "normalize_y"], False), "model.normalize_y must be true"),
     ("gp", _delete(["model", "y_train", 0]), "model.y_train must have 14 entries"),
     ("gp", _set(["statistics", "y_std"], -2.0), "statistics.y_std must be > 0"),
+    # the kind the shipped study writes; the property test found the first three (a crash in summary())
+    ("maximum", _set(["statistics"], None), "statistics must be an object"),
+    ("maximum", _set(["statistics", "pred_r2_min"], []), "statistics.pred_r2_min must be a number or null"),
+    ("maximum", _set(["statistics", "largest_on_training_runs"], True),
+     "statistics.largest_on_training_runs must be an object"),
+    ("maximum", _set(["statistics", "largest_on_training_runs", "accel_phase"], 2.5),
+     "statistics.largest_on_training_runs.accel_phase must be an integer"),
+    ("maximum", _set(["statistics", "component_pred_r2"], {"nope": 0.9}), "names 'nope', which is not a component"),
+    ("maximum", _set(["components", 1, "model", "nugget"], 0.0), "components[1]: model.nugget must be > 0"),
+    ("maximum", _set(["component_kind"], "maximum"), "component_kind 'maximum' is unknown"),
 ]
 
 
