@@ -146,7 +146,9 @@ def _warning_line(rs, what: str) -> str:
 def limit_accuracy(sf: StudyFolder) -> dict | None:
     """The headline limit's error against the simulator, measured where it never trained.
 
-    From ``limits.csv`` for a refined folder, else from ``limit_check.csv``:
+    From ``limits.csv`` for a refined folder (None when it holds no grid point: the
+    folder's ``limit_check.csv`` checks the paper's quadratic, not the headline), else from
+    ``limit_check.csv``:
     ``max``, ``median`` (relative errors), ``n`` (points), ``file``, and for a
     refined folder ``tolerance``, ``stop`` (refine.csv's last row) and ``reached``.
     """
@@ -160,6 +162,9 @@ def limit_accuracy(sf: StudyFolder) -> dict | None:
         out.update(tolerance=None if tol is None else float(tol), stop=stop,
                    reached=stop == "tolerance")
         return out
+    if sf.refined is not None:
+        # limit_check.csv of a refined folder checks the paper's quadratic, not the headline
+        return None
     lc = sf.limit_check
     if lc is not None and len(lc) and {"error", "true_limit"} <= set(lc.columns):
         return {**_relative(lc), "file": "limit_check.csv"}
@@ -478,11 +483,13 @@ def refined_section(page: Page, sf: StudyFolder, units: dict) -> None:
     sec = page.section("refined", f"Refined {display(solve)} limit against the simulator")
     conf = (sf.study.get("refine") or {}).get("confidence")
     acc = limit_accuracy(sf)
+    largest = (_pct(acc["max"]) if acc is not None and acc["file"] == "limits.csv"
+               else "– (limits.csv holds no grid points)")
     sec.parts.append(p(
         f"The headline surrogate ({rs.kind}) was refined with simulations on its predicted "
         f"{sf.target:g}{_u(units, rs.response)} contour until its limit agreed with the simulator's "
         f"own first-crossing limit on a grid of {', '.join(display(o) for o in others)} it "
-        f"never trained on (refine.csv; limits.csv). Largest error there: {_pct(acc['max'])}. The "
+        f"never trained on (refine.csv; limits.csv). Largest error there: {largest}. The "
         "conservative limit keeps the one-sided prediction bound"
         + (f" at {100 * float(conf):g} %" if conf else "") + " under the target."))
     warning = _warning_line(rs, "the refined surrogate")
@@ -781,7 +788,8 @@ def workspace_section(page: Page, sf: StudyFolder) -> None:
                        for g in w["segments"]), ""),
             ("cooperative area at the task height [m²]", w["cooperative_area"], f"z = {w['z']:.3f} m", ""),
             (f"best column placement ({pl['objective']})", pl["best_value"],
-             f"column [{', '.join(f'{v:.3f}' for v in pl['best_base'])}] m, gain {pl['gain']:+.3f} over "
+             f"column [{', '.join(f'{v:.3f}' for v in pl['best_base'])}] m, gain "
+             f"{'–' if pl['gain'] is None else format(pl['gain'], '+.3f')} over "
              f"[{', '.join(f'{v:.3f}' for v in pl['naive_base'])}] m", ""),
         ]
         sec.parts.append(table(pd.DataFrame(rows, columns=["quantity", "value", "where", "threshold"]),

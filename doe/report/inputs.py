@@ -303,10 +303,12 @@ def load_folder(folder) -> StudyFolder:
     if sf.surrogates or trace_files or has_results:
         because = "the surrogate's diagnostics" if sf.surrogates else (
             "the oscillation traces" if trace_files else "the campaign")
-        sf.results = _read_csv(_need(folder, "results.csv", because), ("run_id", "status"))
+        sf.results = _rows(_read_csv(_need(folder, "results.csv", because), ("run_id", "status")),
+                           folder / "results.csv", "one per run of the design")
         sf.results["run_id"] = sf.results["run_id"].astype(str)
         _text_reason(sf.results)
-        sf.design = _read_csv(_need(folder, "design.csv", "the campaign"), ("run_id",))
+        sf.design = _rows(_read_csv(_need(folder, "design.csv", "the campaign"), ("run_id",)),
+                          folder / "design.csv", "one per run")
         sf.design["run_id"] = sf.design["run_id"].astype(str)
     if sf.surrogates:
         rs = sf.surrogate
@@ -317,13 +319,18 @@ def load_folder(folder) -> StudyFolder:
             raise ReportError(f"{folder / 'results.csv'}: missing response column {rs.response}")
 
     if (folder / "validation.csv").is_file():
-        sf.validation = _read_csv(folder / "validation.csv", ("status",))
+        needs = ("status",) + ((*sf.surrogate.factors, sf.surrogate.response) if sf.surrogates else ())
+        sf.validation = _read_csv(folder / "validation.csv", needs)
         _text_reason(sf.validation)
+    ranges = {f.get("name"): (f.get("low"), f.get("high")) for f in sf.study.get("factors", [])}
+    responses = list(dict.fromkeys([*sf.study.get("responses", []), *sf.surrogates]))
     for name, df in (("design.csv", sf.design), ("results.csv", sf.results), ("validation.csv", sf.validation)):
         if df is not None:
-            _numeric_factors(df, sf.factor_names, folder / name)
+            _numeric_factors(df, sf.factor_names, folder / name, ranges)
+            _numeric_columns(df, responses, folder / name, "response column")
     if (folder / "limit_check.csv").is_file():
-        sf.limit_check = _read_csv(folder / "limit_check.csv")
+        sf.limit_check = _read_csv(folder / "limit_check.csv", ("true_limit", "error"))
+        _numeric_columns(sf.limit_check, ("true_limit", "surrogate_limit", "error"), folder / "limit_check.csv")
     if (folder / "surrogate_quadratic.json").is_file() and (folder / "surrogate.json").is_file():
         import surrogate
 
@@ -332,10 +339,14 @@ def load_folder(folder) -> StudyFolder:
         except USER_ERRORS as exc:
             raise ReportError(f"{folder / 'surrogate.json'}: {exc}") from None
         if (folder / "refine.csv").is_file():
-            sf.refine_rounds = _read_csv(folder / "refine.csv", ("round", "simulations", "stop"))
+            sf.refine_rounds = _rows(_read_csv(folder / "refine.csv", ("round", "simulations", "stop")),
+                                     folder / "refine.csv", "one per refinement round")
+            _numeric_columns(sf.refine_rounds, ("round", "simulations"), folder / "refine.csv")
         if (folder / "limits.csv").is_file():
-            sf.limits = _read_csv(folder / "limits.csv", ("nominal_limit", "simulator_limit",
-                                                          "rel_error"))
+            grid = tuple(f for f in sf.refined.factors if f != sf.solve_for)
+            limits = ("nominal_limit", "conservative_limit", "simulator_limit", "rel_error")
+            sf.limits = _read_csv(folder / "limits.csv", grid + limits)
+            _numeric_columns(sf.limits, grid + limits, folder / "limits.csv")
     if (folder / "timings.json").is_file():
         sf.timings = _read_json(folder / "timings.json")
         check_timings_json(sf.timings, folder / "timings.json")
@@ -348,6 +359,7 @@ def load_folder(folder) -> StudyFolder:
         sf.workspace_images = sorted(ws.glob("*.png"))
         if (ws / "workspace.json").is_file():
             sf.workspace = _read_json(ws / "workspace.json")
+            check_workspace_json(sf.workspace, ws / "workspace.json")
 
     if not (sf.surrogates or sf.results is not None or sf.torques is not None):
         raise ReportError(f"{folder}: results.csv not found (nothing to report)")
@@ -417,6 +429,9 @@ def check_study_json(info: Any, path: Path) -> None:
     _expect(an.get("target"), _NUMBER + (type(None),), "study.analysis.target", path)
     for k in ("solve", "tune", "side", "response"):
         _expect(an.get(k), (str, type(None)), f"study.analysis.{k}", path)
+    versions = _expect(info.get("versions"), (dict, type(None)), "versions", path) or {}
+    for k, v in versions.items():
+        _expect(v, (str, type(None)), f"versions.{k}", path)
     model = info.get("model")
     if model is not None:
         _expect(model, dict, "model", path)
@@ -433,6 +448,47 @@ def check_study_json(info: Any, path: Path) -> None:
                 _expect(v, str, f"{where}.roles.{k}", path)
 
 
+def _numbers(v, where: str, path: Path, n: int | None = None) -> list:
+    _expect(v, list, where, path)
+    if n is not None and len(v) != n:
+        raise ReportError(f"{path}: {where} must list {n} numbers, found {json.dumps(v)[:60]}")
+    for i, x in enumerate(v):
+        _expect(x, _NUMBER, f"{where}[{i}]", path)
+    return v
+
+
+def check_workspace_json(w: Any, path: Path) -> None:
+    """Refuse a ``workspace/workspace.json`` whose entries the report's workspace section reads are misshapen."""
+    _expect(w, dict, "the file", path)
+
+    def need(d: dict, k: str, where: str):
+        if k not in d:
+            raise ReportError(f"{path}: {where}{k} is missing")
+        return d[k]
+
+    for m in ("hobm", "lwr"):
+        for k in ("min_margin", "threshold"):
+            _expect(need(w, f"{m}_{k}", ""), _NUMBER + (type(None),), f"{m}_{k}", path)
+        t = _expect(need(w, f"{m}_min_time", ""), _NUMBER + (type(None),), f"{m}_min_time", path)
+        xyz = need(w, f"{m}_min_xyz", "")
+        if t is not None or xyz is not None:
+            _numbers(xyz, f"{m}_min_xyz", path, 3)
+    for i, g in enumerate(_expect(need(w, "segments", ""), list, "segments", path)):
+        _expect(g, dict, f"segments[{i}]", path)
+        for k in ("machine", "kind"):
+            _expect(need(g, k, f"segments[{i}]."), str, f"segments[{i}].{k}", path)
+        for k in ("t_start", "t_end"):
+            _expect(need(g, k, f"segments[{i}]."), _NUMBER, f"segments[{i}].{k}", path)
+    _expect(need(w, "z", ""), _NUMBER, "z", path)
+    _expect(need(w, "cooperative_area", ""), _NUMBER + (type(None),), "cooperative_area", path)
+    pl = _expect(need(w, "placement", ""), dict, "placement", path)
+    _expect(need(pl, "objective", "placement."), str, "placement.objective", path)
+    for k in ("best_value", "gain"):  # null: not computed (NaN)
+        _expect(need(pl, k, "placement."), _NUMBER + (type(None),), f"placement.{k}", path)
+    for k in ("best_base", "naive_base"):
+        _numbers(need(pl, k, "placement."), f"placement.{k}", path)
+
+
 def check_timings_json(t: Any, path: Path) -> None:
     """Refuse a ``timings.json`` whose phases, notes or counts have the wrong shape."""
     _expect(t, dict, "the file", path)
@@ -443,11 +499,52 @@ def check_timings_json(t: Any, path: Path) -> None:
     _expect(t.get("study_hash"), (str, type(None)), "study_hash", path)
 
 
-def _numeric_factors(df: pd.DataFrame, factors, path: Path) -> None:
-    """Factor columns hold numbers (a failed run still has its point)."""
-    for f in factors:
+#: largest |coded value| of a run the report accepts: no design of this tool goes beyond
+#: about 3 (a rotatable CCD of 6 factors has alpha = 2.83); a value past 10 is a typing error
+MAX_CODED = 10.0
+
+
+def _numeric_factors(df: pd.DataFrame, factors, path: Path, ranges: dict | None = None) -> None:
+    """Factor columns (and their ``_coded`` copies) hold finite numbers near the study's ranges.
+
+    Every run has its point, a failed one too, so no cell is empty; ``ranges``
+    (factor -> (low, high), from ``study.json``) bounds how far outside them a
+    run may lie (:data:`MAX_CODED`).
+    """
+    factors = list(factors)
+    _numeric_columns(df, factors, path, "factor column")
+    _numeric_columns(df, [f"{f}_coded" for f in factors], path, "coded column")
+    for f in factors + [f"{f}_coded" for f in factors]:
+        if f not in df.columns:
+            continue
+        x = pd.to_numeric(df[f], errors="coerce").to_numpy(float)
+        bad = np.flatnonzero(~np.isfinite(x))
+        if bad.size:
+            raise ReportError(f"{path}: column {f!r} must hold a finite number in every row, found "
+                              f"{'an empty cell' if np.isnan(x[bad[0]]) else repr(x[bad[0]])} (row {int(bad[0]) + 1})")
+        lo, hi = (ranges or {}).get(f, (None, None))
+        if isinstance(lo, (int, float)) and isinstance(hi, (int, float)) and hi > lo and len(x):
+            coded = np.abs(x - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
+            j = int(np.argmax(coded))
+            if coded[j] > MAX_CODED:
+                raise ReportError(f"{path}: factor column {f!r} holds {x[j]!r} (row {j + 1}), far outside the "
+                                  f"study's range {lo:g}-{hi:g} (more than {MAX_CODED:g} half-ranges from its centre)")
+
+
+def _numeric_columns(df: pd.DataFrame, columns, path: Path, what: str = "column") -> None:
+    """Each of ``columns`` that ``df`` has holds numbers (empty cells, ``nan`` and ``inf`` allowed)."""
+    for f in columns:
         if f in df.columns and not pd.api.types.is_numeric_dtype(df[f]):
-            bad = pd.to_numeric(df[f], errors="coerce").isna()
-            row = int(np.flatnonzero(bad.to_numpy())[0]) if bad.any() else 0
-            raise ReportError(f"{path}: factor column {f!r} must hold numbers, found {df[f].iloc[row]!r} "
+            bad = pd.to_numeric(df[f], errors="coerce").isna() & df[f].notna()
+            if not bad.any():  # no rows, or only empty cells
+                continue
+            row = int(np.flatnonzero(bad.to_numpy())[0])
+            raise ReportError(f"{path}: {what} {f!r} must hold numbers, found {df[f].iloc[row]!r} "
                               f"(row {row + 1})")
+
+
+def _rows(df: pd.DataFrame, path: Path, what: str) -> pd.DataFrame:
+    """``df``, refused when it has no rows (the writer puts ``what`` in it)."""
+    if not len(df):
+        raise ReportError(f"{path}: no rows (it holds {what})")
+    return df
