@@ -394,6 +394,17 @@ FAULTS: list[Fault] = [
       ("tests/report/test_parallel_saves.py::test_a_worker_registers_each_unpickled_transform_under_its_own_id",),
       "an unpickled figure's transforms would keep the pickling process's ids as their parents' keys: "
       "now and then a worker's SVG would keep tick label offsets of the 150-dpi PNG"),
+    F("refined-accuracy-borrows-limit-check", "report", "doe/report/build.py",
+      "    if sf.refined is not None:\n        # limit_check.csv of a refined folder",
+      "    if False:\n        # limit_check.csv of a refined folder",
+      ("tests/hardening_load/test_folder_edits.py::"
+       "test_a_refined_folder_never_borrows_the_quadratics_limit_check_as_its_accuracy",),
+      "a refined folder without grid points would print the paper's quadratic's limit error as the "
+      "refined headline's accuracy"),
+    F("report-folder-factor-range-unchecked", "report", "doe/report/inputs.py",
+      "            if coded[j] > MAX_CODED:\n", "            if False:\n",
+      ("tests/hardening_load/test_folder_edits.py::test_an_edited_table_is_one_line",),
+      "a factor value typed wrong by orders of magnitude would end doe report in a matplotlib traceback"),
     F("limit-grid-at-target-plus-10", "report", "doe/report/build.py",
       "            res = rs.limit(r.solve, target=target, side=r.side, at=kw)\n",
       "            res = rs.limit(r.solve, target=target + 10, side=r.side, at=kw)\n",
