@@ -342,6 +342,7 @@ def load_folder(folder) -> StudyFolder:
             sf.refine_rounds = _rows(_read_csv(folder / "refine.csv", ("round", "simulations", "stop")),
                                      folder / "refine.csv", "one per refinement round")
             _numeric_columns(sf.refine_rounds, ("round", "simulations"), folder / "refine.csv")
+            _finite_columns(sf.refine_rounds, ("round", "simulations"), folder / "refine.csv")
         if (folder / "limits.csv").is_file():
             grid = tuple(f for f in sf.refined.factors if f != sf.solve_for)
             limits = ("nominal_limit", "conservative_limit", "simulator_limit", "rel_error")
@@ -514,14 +515,11 @@ def _numeric_factors(df: pd.DataFrame, factors, path: Path, ranges: dict | None 
     factors = list(factors)
     _numeric_columns(df, factors, path, "factor column")
     _numeric_columns(df, [f"{f}_coded" for f in factors], path, "coded column")
-    for f in factors + [f"{f}_coded" for f in factors]:
+    _finite_columns(df, factors + [f"{f}_coded" for f in factors], path)
+    for f in factors:
         if f not in df.columns:
             continue
         x = pd.to_numeric(df[f], errors="coerce").to_numpy(float)
-        bad = np.flatnonzero(~np.isfinite(x))
-        if bad.size:
-            raise ReportError(f"{path}: column {f!r} must hold a finite number in every row, found "
-                              f"{'an empty cell' if np.isnan(x[bad[0]]) else repr(x[bad[0]])} (row {int(bad[0]) + 1})")
         lo, hi = (ranges or {}).get(f, (None, None))
         if isinstance(lo, (int, float)) and isinstance(hi, (int, float)) and hi > lo and len(x):
             coded = np.abs(x - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
@@ -541,6 +539,18 @@ def _numeric_columns(df: pd.DataFrame, columns, path: Path, what: str = "column"
             row = int(np.flatnonzero(bad.to_numpy())[0])
             raise ReportError(f"{path}: {what} {f!r} must hold numbers, found {df[f].iloc[row]!r} "
                               f"(row {row + 1})")
+
+
+def _finite_columns(df: pd.DataFrame, columns, path: Path) -> None:
+    """Each of ``columns`` that ``df`` has holds a finite number in every row (numbers already checked)."""
+    for f in columns:
+        if f not in df.columns:
+            continue
+        x = pd.to_numeric(df[f], errors="coerce").to_numpy(float)
+        bad = np.flatnonzero(~np.isfinite(x))
+        if bad.size:
+            raise ReportError(f"{path}: column {f!r} must hold a finite number in every row, found "
+                              f"{'an empty cell' if np.isnan(x[bad[0]]) else repr(x[bad[0]])} (row {int(bad[0]) + 1})")
 
 
 def _rows(df: pd.DataFrame, path: Path, what: str) -> pd.DataFrame:

@@ -119,6 +119,7 @@ CSV_EDITS = [
     ("refine.csv", lambda d: d.iloc[:0], "no rows"),
     ("refine.csv", lambda d: _set(d, "simulations", "many") if len(d) > 2 else d.assign(simulations="many"),
      "column 'simulations' must hold numbers"),
+    ("refine.csv", lambda d: d.assign(simulations=np.nan), "'simulations' must hold a finite number in every row"),
     ("limits.csv", lambda d: d.drop(columns="conservative_limit"), "missing column(s) conservative_limit"),
     ("limits.csv", lambda d: d.rename(columns={"friction": "mu"}), "missing column(s) friction"),
     ("limits.csv", lambda d: _set(d, "rel_error", "small"), "column 'rel_error' must hold numbers"),
