@@ -467,9 +467,9 @@ def check_workspace_json(w: Any, path: Path) -> None:
             raise ReportError(f"{path}: {where}{k} is missing")
         return d[k]
 
+    for k in ("hobm_min_margin", "hobm_threshold", "lwr_min_margin", "lwr_threshold"):
+        _expect(need(w, k, ""), _NUMBER + (type(None),), k, path)
     for m in ("hobm", "lwr"):
-        for k in ("min_margin", "threshold"):
-            _expect(need(w, f"{m}_{k}", ""), _NUMBER + (type(None),), f"{m}_{k}", path)
         t = _expect(need(w, f"{m}_min_time", ""), _NUMBER + (type(None),), f"{m}_min_time", path)
         xyz = need(w, f"{m}_min_xyz", "")
         if t is not None or xyz is not None:
@@ -529,7 +529,7 @@ def _numeric_factors(df: pd.DataFrame, factors, path: Path, ranges: dict | None 
                                   f"study's range {lo:g}-{hi:g} (more than {MAX_CODED:g} half-ranges from its centre)")
 
 
-def _numeric_columns(df: pd.DataFrame, columns, path: Path, what: str = "column") -> None:
+def _numeric_columns(df: pd.DataFrame, columns, path: Path, what: str = "table column") -> None:
     """Each of ``columns`` that ``df`` has holds numbers (empty cells, ``nan`` and ``inf`` allowed)."""
     for f in columns:
         if f in df.columns and not pd.api.types.is_numeric_dtype(df[f]):
