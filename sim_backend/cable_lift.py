@@ -42,7 +42,7 @@ import mujoco.batch
 import numpy as np
 
 from sim_backend.errors import ParameterError, TrajectoryError
-from sim_backend import kinematics
+from sim_backend import kinematics, peaks
 from sim_backend.backend import Parameter, RunOutcome, resolve_parameters
 from sim_backend.model import AnalysisDefaults, Model, Prepared, ReportSection, failed_outcome
 from sim_backend.trajectory import TrapezoidalMove
@@ -51,7 +51,7 @@ MODEL_DIR = Path(__file__).parent / "models" / "cable_lift_hobm"
 MODEL_XML = MODEL_DIR / "cable_lift_hobm.xml"
 #: bump when the simulation or the response definitions change: it is part of
 #: every run's key in the result store
-VERSION = "2"  # 2: the phase peaks peak_effort_accelerating / _braking
+VERSION = "3"
 #: runs simulated per Batch call (bounds the recorded arrays' memory:
 #: 256 runs x 4000 steps x 11 sensors x 8 B = 90 MB)
 CHUNK = 256
@@ -304,6 +304,11 @@ class CableLiftBackend(Model):
     smooth function of the factors where the overall peak has a ridge (the two
     mechanisms trading places), which a surrogate of the components can follow.
 
+    Each phase's peak is read from the phase's own smooth piece of F(t), its ends
+    extrapolated from inside the phase and a peak between steps located by a
+    parabola (:func:`sim_backend.peaks.phase_peaks`), so it does not jump when the
+    phase boundaries cross a time step.
+
     Its trace (``simulate``, ``traces/``) has the columns of :data:`TRACE_COLUMNS`;
     its one event is ``stop_time``, the end of the payload's motion [s].
     """
@@ -541,15 +546,21 @@ def _simulate(model: mujoco.MjModel, chunk, nthread: int, traces: bool) -> list[
         if not np.isfinite(mag).all():  # any non-finite state reaches the force
             out.append(_failed("simulation diverged: non-finite state or force"))
             continue
-        moving = t[:k] <= move.motion_time + 1e-12
-        accelerating = t[:k] <= move.accel_time + 1e-12
+        ta, tm = move.accel_time, move.motion_time
+        tc = tm - ta
+        corners, pieces = ([ta, tm], [0, 1, 2]) if tc <= ta + peaks.EPS else ([ta, tc, tm], [0, 1, 1, 2])
+        accelerating, braking, after = peaks.phase_peaks(t[:k], f, corners, pieces)
+        if move.dwell <= 0.0:
+            after = math.nan
+        (horizontal,) = peaks.phase_peaks(t[:k], f[:, :2], corners, [0] * len(pieces))
+        motion = max(accelerating, braking)
         responses = {
-            "peak_effort": float(mag.max()),
-            "peak_effort_motion": float(mag[moving].max()),
-            "peak_effort_after_stop": float(mag[~moving].max()) if (~moving).any() else math.nan,
-            "peak_effort_horizontal": float(np.hypot(f[:, 0], f[:, 1]).max()),
-            "peak_effort_accelerating": float(mag[accelerating].max()),
-            "peak_effort_braking": float(mag[moving & ~accelerating].max()),
+            "peak_effort": motion if math.isnan(after) else max(motion, after),
+            "peak_effort_motion": motion,
+            "peak_effort_after_stop": after,
+            "peak_effort_horizontal": horizontal,
+            "peak_effort_accelerating": accelerating,
+            "peak_effort_braking": braking,
         }
         extra: dict[str, Any] = {"stop_time": move.motion_time, "duration": (k - 1) * dt}
         if traces:

@@ -44,11 +44,11 @@ import mujoco
 import numpy as np
 
 from sim_backend.errors import ParameterError, TrajectoryError
-from sim_backend import kinematics, lwr
+from sim_backend import kinematics, lwr, peaks
 from sim_backend.backend import Parameter, RunOutcome, resolve_parameters
 from sim_backend.model import AnalysisDefaults, Model, Prepared, ReportSection, failed_outcome
 
-VERSION = "1"
+VERSION = "2"
 HOBM_XML = Path(__file__).resolve().parent / "models" / "telescopic_hobm" / "telescopic_hobm.xml"
 HOBM_JOINTS = ("hobm_phi1", "hobm_phi2", "hobm_s")
 HOBM_SITE = "hobm_payload_point"
@@ -619,12 +619,54 @@ def torques_frame(result: CoupledResult):
     return pd.DataFrame(cols)
 
 
-def responses_of(result: CoupledResult) -> dict[str, float]:
-    """Peak responses of one run (see :data:`RESPONSES`)."""
-    out = {f"peak_tau{i + 1}": float(np.abs(result.tau_lm[:, i]).max()) for i in range(6)}
-    out.update({f"peak_tau{i + 1}_hobm": float(np.abs(result.tau[:, i]).max()) for i in range(6)})
-    out["peak_tau_max_hobm"] = float(np.abs(result.tau).max())
-    out["peak_force_hobm"] = float(np.linalg.norm(result.force_hobm, axis=1).max())
+#: how far beside a corner of the blended ramp its one-sided values are taken [s]
+CORNER_OFFSET = 1e-9
+
+
+def corner_result(v: Mapping[str, Any]) -> CoupledResult:
+    """The run at both sides of each corner of the ramp, where the acceleration jumps.
+
+    The torques jump with the acceleration and often peak right at a corner, which
+    the sample grid misses by up to a sample's worth of their slope; these four
+    points give the peak read-out the values at the corners themselves.
+    """
+    tau, tf = v["tau_blend"], v["t_final"]
+    t = [tau - CORNER_OFFSET, tau + CORNER_OFFSET, tf - tau - CORNER_OFFSET, tf - tau + CORNER_OFFSET]
+    return coupled_torques(v, t=np.clip(t, 0.0, tf))
+
+
+def responses_of(result: CoupledResult, corners: CoupledResult | None = None) -> dict[str, float]:
+    """Peak responses of one run (see :data:`RESPONSES`).
+
+    With ``corners`` (:func:`corner_result` of the same parameters) each peak is read
+    from the smooth pieces between the ramp's corners (:func:`sim_backend.peaks.phase_peaks`):
+    the corner values themselves, and a peak between samples located by a parabola, so
+    the peaks move smoothly with the motion time instead of with where the samples fall.
+    """
+    if corners is None:
+        t, order, bounds, pieces = result.t, slice(None), [], [0]
+    else:
+        # samples much nearer a corner than their spacing are left out: the corner's own
+        # values stand there, and nodes a nanosecond apart would make the parabolas ill-posed
+        gap = 0.25 * float(np.diff(result.t).min()) if result.t.size > 1 else 0.0
+        near = np.abs(result.t[:, None] - corners.t[None, :]).min(axis=1) < gap
+        keep = np.concatenate([np.flatnonzero(~near), result.t.size + np.arange(corners.t.size)])
+        t = np.concatenate([result.t, corners.t])[keep]
+        order = keep[np.argsort(t, kind="stable")]
+        t = np.concatenate([result.t, corners.t])[order]
+        bounds = [float(corners.t[0] + CORNER_OFFSET), float(corners.t[2] + CORNER_OFFSET)]
+        pieces = [0, 0, 0]
+
+    def peak(name: str, i: slice) -> float:
+        series = getattr(result, name)[:, i]
+        if corners is not None:
+            series = np.concatenate([series, getattr(corners, name)[:, i]])[order]
+        return float(peaks.phase_peaks(t, series, bounds, pieces)[0])
+
+    out = {f"peak_tau{i + 1}": peak("tau_lm", slice(i, i + 1)) for i in range(6)}
+    out.update({f"peak_tau{i + 1}_hobm": peak("tau", slice(i, i + 1)) for i in range(6)})
+    out["peak_tau_max_hobm"] = max(out[f"peak_tau{i}_hobm"] for i in range(1, 7))
+    out["peak_force_hobm"] = peak("force_hobm", slice(None))
     out["min_hobm_margin"] = float(result.margin.min())
     return out
 
@@ -771,9 +813,10 @@ def _evaluate(prepared: Prepared, points: Sequence[Mapping[str, float]], traces:
         try:
             v = resolve({**prepared.fixed, **point}, f"run {i}")
             result = coupled_torques(v)
+            corners = corner_result(v)
         except (ParameterError, TrajectoryError) as exc:
             outcomes.append(failed_outcome(RESPONSES, str(exc)))
             continue
         extra = {"trace": trace_frame(result)} if traces else {}
-        outcomes.append(RunOutcome("done", responses_of(result), "", int(result.t.size), extra))
+        outcomes.append(RunOutcome("done", responses_of(result, corners), "", int(result.t.size), extra))
     return outcomes

@@ -70,10 +70,14 @@ def test_printed_peaks_are_the_trace_maxima_split_at_the_closed_form_stop(simula
     f = tr[["fx", "fy", "fz"]].to_numpy()
     mag = np.linalg.norm(f, axis=1)
     moving = t <= tm
-    for name, want in (("peak_effort", mag.max()), ("peak_effort_motion", mag[moving].max()),
-                       ("peak_effort_after_stop", mag[~moving].max()),
-                       ("peak_effort_horizontal", np.hypot(f[:, 0], f[:, 1]).max())):
-        assert printed[name] == pytest.approx(want, abs=5e-4), name  # printed with 3 decimals
+    # each peak is at least its phase's largest sample, and more by at most a step of its slope
+    # (a peak at a phase boundary between two steps is read from inside the phase)
+    hmag = np.hypot(f[:, 0], f[:, 1])
+    for name, series, inside in (("peak_effort", mag, slice(None)), ("peak_effort_motion", mag, moving),
+                                 ("peak_effort_after_stop", mag, ~moving),
+                                 ("peak_effort_horizontal", hmag, slice(None))):
+        sampled, slope = series[inside].max(), np.abs(np.diff(series[inside])).max()
+        assert sampled - 5e-4 <= printed[name] <= sampled + slope + 5e-4, name  # printed with 3 decimals
     assert t[-1] == pytest.approx(tm + 1.5, abs=0.002)
 
 
@@ -99,15 +103,19 @@ def test_exported_mjcf_reproduces_the_peak_effort_with_plain_mujoco(simulated):
     pos, acc, _ = _trapezoid(t, START, [2.3, -0.6, 1.0], 1.6, 2.0)
     g = np.array([0.0, 0.0, -9.81])
     tip, grip = m.site("tip").id, m.site("grip").id
-    peak = 0.0
+    mags = np.empty(len(t))
     for k in range(len(t)):
         d.mocap_pos[0] = pos[k]
         mujoco.mj_step(m, d)  # sensors and site positions: the state the step started from
         cable = d.site_xpos[tip] - d.site_xpos[grip]
         tension = -d.actuator_force[0]
         force = mass * (acc[k] - g) - tension * cable / np.linalg.norm(cable)
-        peak = max(peak, float(np.linalg.norm(force)))
-    assert peak == pytest.approx(printed["peak_effort"], abs=5e-4)
+        mags[k] = float(np.linalg.norm(force))
+    # plain MuJoCo's samples are the trace's; the peak is at least their largest, and more by at
+    # most a step of their slope (where the peak falls between two steps)
+    np.testing.assert_allclose(mags, np.linalg.norm(tr[["fx", "fy", "fz"]].to_numpy(), axis=1), rtol=0, atol=2e-3)
+    slope = np.abs(np.diff(mags)).max()
+    assert mags.max() - 5e-4 <= printed["peak_effort"] <= mags.max() + slope + 5e-4
 
 
 def test_design_writes_the_textbook_ccd(tmp_path, capsys):

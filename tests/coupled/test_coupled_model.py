@@ -23,11 +23,21 @@ def test_simulate_gives_the_responses_and_the_time_history_of_the_method():
     np.testing.assert_array_equal(tr["t"], res.t)
     np.testing.assert_array_equal(tr[[f"tau{i}_hobm" for i in range(1, 7)]].to_numpy(), res.tau)
     np.testing.assert_array_equal(tr[[f"tau{i}" for i in range(1, 7)]].to_numpy(), res.tau_lm)
-    # the trace's peaks are the responses
-    assert tr["tau1_hobm"].abs().max() == out.responses["peak_tau1_hobm"]
+    # the peaks are at least the trace's, and they are the method's own peaks: those of the same
+    # run sampled 25 times more densely (the torques jump at the ramp's corners, where the
+    # sample grid falls wherever the motion time puts it)
+    fine = coupled_torques({**params, "sample_dt": 0.0002})
     assert tr["hobm_margin"].min() == out.responses["min_hobm_margin"]
     f = np.linalg.norm(tr[["force_hobm_x", "force_hobm_y", "force_hobm_z"]].to_numpy(), axis=1)
-    assert f.max() == pytest.approx(out.responses["peak_force_hobm"], rel=1e-12)
+    pairs = [("tau1_hobm", out.responses["peak_tau1_hobm"], np.abs(fine.tau[:, 0]).max()),
+             ("tau2", out.responses["peak_tau2"], np.abs(fine.tau_lm[:, 1]).max()),
+             ("force", out.responses["peak_force_hobm"], np.linalg.norm(fine.force_hobm, axis=1).max())]
+    coarse = {"tau1_hobm": tr["tau1_hobm"].abs().max(), "tau2": tr["tau2"].abs().max(), "force": f.max()}
+    for name, peak, dense in pairs:
+        assert peak >= coarse[name] - 1e-12, name
+        # the dense grid comes within 0.2 ms of each corner: a few 1e-3 N*m of the slope there
+        assert peak == pytest.approx(dense, abs=0.02), name
+    assert abs(coarse["tau1_hobm"] - np.abs(fine.tau[:, 0]).max()) > 0.1  # the grid alone misses the corner
 
 
 def test_exported_closed_chain_starts_with_the_flange_on_the_payload_point(tmp_path):

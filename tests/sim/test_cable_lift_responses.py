@@ -85,32 +85,60 @@ def test_force_law_from_the_trace_columns(run):
     assert np.abs(pull[:, :2]).max() > 1.0
 
 
-def test_peak_responses_are_the_traces_maxima_split_at_the_closed_form_stop(run):
+def _phase_bound(mag, t, lo, hi):
+    """The sampled maximum of a phase [lo, hi) and the most a peak between its samples or at its
+    ends can exceed it: one step of the steepest slope between its samples (a smooth piece)."""
+    inside = (t >= lo - 1e-12) & (t < hi - 1e-12)
+    m = mag[inside]
+    slope = np.abs(np.diff(m)).max() if m.size > 1 else 0.0
+    return m.max(), 1.5 * slope
+
+
+def test_peak_responses_are_the_phases_peaks_split_at_the_closed_form_corners(run):
+    """Each phase's peak is at least its largest sample and exceeds it by at most a step's worth of
+    its own slope: the peak at a phase boundary that falls between steps is read from inside the
+    phase (the jump of the prescribed acceleration at the boundary never leaks in)."""
     p, out = run
     tr = out.extra["trace"]
     t = tr.t.to_numpy()
     _, _, _, tm = trapezoid(t, p["acceleration"], p["cruise_speed"])
     f = cols(tr, "fx", "fy", "fz")
     mag = np.linalg.norm(f, axis=1)
-    moving = t <= tm
-    assert (~moving).sum() > 100 and moving.sum() > 100
+    assert ((t > tm).sum() > 100) and ((t <= tm).sum() > 100)
     r = out.responses
-    assert r["peak_effort"] == pytest.approx(mag.max(), rel=1e-12)
-    assert r["peak_effort_motion"] == pytest.approx(mag[moving].max(), rel=1e-12)
-    assert r["peak_effort_after_stop"] == pytest.approx(mag[~moving].max(), rel=1e-12)
-    assert r["peak_effort_horizontal"] == pytest.approx(np.hypot(f[:, 0], f[:, 1]).max(), rel=1e-12)
-    # the two halves are different numbers here: the split itself is tested
-    assert abs(r["peak_effort_motion"] - r["peak_effort_after_stop"]) > 0.5
-    # the phase peaks, split at the closed-form end of the acceleration: v_peak / a
     ta = min(p["cruise_speed"], np.sqrt(p["acceleration"] * float(np.linalg.norm(END - START)))) / p["acceleration"]
-    speeding = t <= ta
-    assert speeding.sum() > 50 and (moving & ~speeding).sum() > 50
-    assert r["peak_effort_accelerating"] == pytest.approx(mag[speeding].max(), rel=1e-12)
-    assert r["peak_effort_braking"] == pytest.approx(mag[moving & ~speeding].max(), rel=1e-12)
+    for name, lo, hi in (("peak_effort_accelerating", 0.0, ta), ("peak_effort_braking", ta, tm),
+                         ("peak_effort_after_stop", tm, np.inf)):
+        sampled, step = _phase_bound(mag, t, lo, hi)
+        assert sampled - 1e-12 <= r[name] <= sampled + step, name
+    hmag = np.hypot(f[:, 0], f[:, 1])
+    assert hmag.max() - 1e-12 <= r["peak_effort_horizontal"] <= hmag.max() + 1.5 * np.abs(np.diff(hmag)).max()
     # the phases partition the cycle, so the overall peak is exactly their largest (Model.maxima)
     parts = B.maxima["peak_effort"]
     assert r["peak_effort"] == max(r[c] for c in parts)
+    assert r["peak_effort_motion"] == max(r["peak_effort_accelerating"], r["peak_effort_braking"])
+    # the phases are different numbers here: the split itself is tested
+    assert abs(r["peak_effort_motion"] - r["peak_effort_after_stop"]) > 0.5
     assert abs(r["peak_effort_accelerating"] - r["peak_effort_braking"]) > 0.5
+
+
+def test_phase_peaks_converge_to_the_finely_sampled_peaks(run):
+    """The peaks read at the study's 2 ms step agree with the largest samples of the same run at a
+    step 8 times smaller (where a sample falls within 0.25 ms of every boundary) far better than the
+    2 ms samples themselves do: the read-out, not the step, sets where a boundary peak is seen."""
+    p, out = run
+    fine = B.simulate({**p, "timestep": 0.00025})
+    tr = fine.extra["trace"]
+    t = tr.t.to_numpy()
+    mag = np.linalg.norm(cols(tr, "fx", "fy", "fz"), axis=1)
+    _, _, _, tm = trapezoid(t, p["acceleration"], p["cruise_speed"])
+    coarse = out.extra["trace"]
+    tc_, magc = coarse.t.to_numpy(), np.linalg.norm(cols(coarse, "fx", "fy", "fz"), axis=1)
+    ta = min(p["cruise_speed"], np.sqrt(p["acceleration"] * float(np.linalg.norm(END - START)))) / p["acceleration"]
+    for name, lo, hi in (("peak_effort_accelerating", 0.0, ta), ("peak_effort_braking", ta, tm)):
+        ref = mag[(t < hi - 1e-12) & (t >= lo - 1e-12)].max()
+        sampled = magc[(tc_ < hi - 1e-12) & (tc_ >= lo - 1e-12)].max()
+        assert abs(out.responses[name] - ref) <= 0.02 + 0.25 * abs(sampled - ref), name
 
 
 def _joint_residual(tr, dt):

@@ -1,0 +1,111 @@
+"""Peaks of a sampled response that move smoothly with the parameters.
+
+A simulated response is known only at the steps t_k = k dt, while the
+trajectory's phase boundaries (the end of the acceleration, the start of the
+deceleration, the stop) fall between steps wherever the parameters put them.
+Inside a phase the response is smooth, but it jumps at a boundary (the
+prescribed acceleration does), and its peak often sits right at one: the arm
+lags most at the end of the acceleration and overshoots most just before the
+stop. The largest *sample* of a phase then jumps by up to dt |dF/dt| each time
+a boundary crosses a step, so a peak read off the samples is a sawtooth in the
+parameters.
+
+:func:`phase_peaks` reads each phase's peak from the phase's own smooth piece:
+
+* the values at the phase's two ends are extrapolated from the phase's own
+  samples (a quadratic through the nearest three, each vector component
+  separately, then the norm), so the jump at a boundary never leaks in;
+* a peak between two samples inside the phase is located by the parabola
+  through the largest sample and its two neighbours.
+
+Both corrections are of the order dt^3 per phase; they make the peak a smooth
+function of where the boundaries fall.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+#: times closer than this to a boundary count as on it [s]
+EPS = 1e-12
+
+
+def _extrapolated_norm(t: np.ndarray, f: np.ndarray, at: float) -> float:
+    """|p(at)| for the Lagrange polynomial p through the samples (t, f), component-wise."""
+    n = t.size
+    out = np.zeros(f.shape[1])
+    for j in range(n):
+        w = 1.0
+        for i in range(n):
+            if i != j:
+                w *= (at - t[i]) / (t[j] - t[i])
+        out += w * f[j]
+    return float(np.sqrt(out @ out))
+
+
+def _vertex(t: np.ndarray, y: np.ndarray) -> float:
+    """The top of the parabola through three points whose middle one is the largest."""
+    h0, h1 = t[1] - t[0], t[2] - t[1]
+    d0, d1 = (y[1] - y[0]) / h0, (y[2] - y[1]) / h1
+    curv = (d1 - d0) / (h0 + h1)  # half the second derivative
+    if not curv < 0.0:
+        return float(y[1])
+    slope = d0 + curv * h0  # at t[1]
+    return float(y[1] - slope * slope / (4.0 * curv))
+
+
+def _piece_peak(t: np.ndarray, f: np.ndarray, mag: np.ndarray, start: float, end: float | None) -> float:
+    """Peak of |f| over one smooth piece [start, end) sampled at ``t`` (ascending, non-empty)."""
+    best = float(mag.max())
+    i = int(mag.argmax())
+    if 0 < i < mag.size - 1:
+        best = max(best, _vertex(t[i - 1 : i + 2], mag[i - 1 : i + 2]))
+    if t[0] > start + EPS:
+        best = max(best, _extrapolated_norm(t[:3], f[:3], start))
+    if end is not None:
+        best = max(best, _extrapolated_norm(t[-3:], f[-3:], end))
+    return best
+
+
+def phase_peaks(t: np.ndarray, f: np.ndarray, boundaries: Sequence[float],
+                phases: Sequence[int]) -> list[float]:
+    """The peak of |f| in each phase, read from the phase's smooth pieces.
+
+    Parameters
+    ----------
+    t : ndarray of shape (n,)
+        Ascending sample times [s], from the start of the cycle.
+    f : ndarray of shape (n, d)
+        The response's vector (or, with d = 1, scalar) samples.
+    boundaries : sequence of float
+        Ascending times [s] where the response may jump (the trajectory's
+        corners). A sample exactly on a boundary belongs to the piece that
+        starts there, as the trajectory's acceleration does.
+    phases : sequence of int
+        For each of the ``len(boundaries) + 1`` pieces, the phase it belongs to
+        (0, 1, ...): pieces of one phase are combined.
+
+    Returns
+    -------
+    list of float
+        The peak of |f| in each phase (``max(phases) + 1`` values); NaN for a
+        phase none of whose pieces holds a sample.
+    """
+    t = np.asarray(t, dtype=float)
+    f = np.asarray(f, dtype=float).reshape(t.size, -1)
+    mag = np.sqrt(np.einsum("tk,tk->t", f, f))
+    cuts = np.searchsorted(t, np.asarray(boundaries, dtype=float) - EPS, side="left")
+    edges = [0, *cuts.tolist(), t.size]
+    starts = [float(t[0]) if t.size else 0.0, *map(float, boundaries)]
+    ends = [*map(float, boundaries), None]
+    peaks = [np.nan] * (max(phases) + 1)
+    for piece, phase in enumerate(phases):
+        a, b = edges[piece], edges[piece + 1]
+        if b <= a:
+            continue
+        value = _piece_peak(t[a:b], f[a:b], mag[a:b], starts[piece], ends[piece])
+        if not value <= peaks[phase]:  # NaN-aware max
+            peaks[phase] = value
+    return peaks
