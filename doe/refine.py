@@ -75,6 +75,10 @@ UNCERTAINTY_FRACTION = 0.5
 #: cheap and keeps a round's accuracy from jumping with a new optimum of the likelihood
 REOPTIMISE_GROWTH = 1.5
 
+#: the stream of the fresh verification points' generator beside ``[study] seed``
+#: (the refinement's grids are deterministic; this keeps the draw apart from any other)
+VERIFY_STREAM = 0x7E51F1ED
+
 #: kind used when ``[refine] kind`` is left out and the surrogate package offers it
 PREFERRED_KIND = "gp"
 
@@ -127,6 +131,8 @@ class RefineResult:
     truths : dict
         The simulator's limit at each check point (:func:`doe.limits.point_key`
         -> :func:`doe.limits.true_limits` row), for reuse by the limit checks.
+    verification : dict or None
+        The refined surrogate's verification record (:func:`verify`), once made.
     """
 
     surrogate: Any
@@ -136,6 +142,7 @@ class RefineResult:
     keys: set = field(default_factory=set)
     training: pd.DataFrame | None = None
     truths: dict = field(default_factory=dict)
+    verification: dict | None = None
 
 
 def candidate_points(others, grid_levels: Sequence[int], check: Sequence[Mapping[str, float]]
@@ -347,10 +354,90 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     table["simulator_limit"] = L
     table["simulator_status"] = Ls
     table["rel_error"] = err
+    table["simulator_tolerance"] = root_tolerance(rf, solve)
     table["confirmed"] = [bool(e <= rf.tolerance and _kind_of(a) == _kind_of(b))
                           for e, a, b in zip(err, sn, Ls)]
     return RefineResult(rs, pd.DataFrame(rows), table, stop, keys, train,
                         {point_key(p): t for p, t in zip(check, truths)})
+
+
+def fresh_points(study, n: int) -> list[dict[str, float]]:
+    """``n`` space-filling points of the other factors, drawn afresh from the study's seed.
+
+    A Latin hypercube (scipy.stats.qmc) over the design ranges of the factors
+    other than ``[analysis] solve``, seeded from ``[study] seed`` and a constant
+    of its own, so that they are the same on every run of the study and share
+    nothing with the refinement's grids.
+    """
+    from scipy.stats import qmc
+
+    others = [f for f in study.factors if f.name != study.analysis.solve]
+    if n <= 0 or not others:
+        return []
+    rng = np.random.default_rng([int(study.seed), VERIFY_STREAM])
+    u = qmc.LatinHypercube(d=len(others), rng=rng).random(n)
+    return [{f.name: float(f.low + x * (f.high - f.low)) for f, x in zip(others, row)} for row in u]
+
+
+def verify(plan, camp, rs, res: RefineResult) -> tuple[pd.DataFrame, dict]:
+    """Check the refined limit at fresh points nobody trained on (``[refine] verify``).
+
+    The simulator's first crossing is found at :func:`fresh_points`, warm-started
+    at the refined limit, with the check grid's root tolerance. The check's
+    record (:func:`surrogate.verification.summarise`) calibrates the safe limit
+    on every point the simulator has checked (grid and fresh) and states what the
+    fresh points support about the region.
+
+    Returns
+    -------
+    (DataFrame, dict)
+        ``verify.csv``'s table and the surrogate's ``verification`` record.
+    """
+    from surrogate import verification as ver
+
+    study, an, rf = plan.study, plan.study.analysis, plan.study.refine
+    solve = study.factor(an.solve)
+    pts = fresh_points(study, rf.verify)
+    v, s = surrogate_limits(rs, an, pts)
+    truths = _check(plan, camp, an, rf, solve, pts, v, {}) if pts else []
+    res.keys.update(k for t in truths for k in t["keys"])
+    L = np.array([t["true_limit"] for t in truths], dtype=float)
+    Ls = [t["true_status"] for t in truths]
+    counted = np.array([_kind_of(x) == "inside" for x in Ls], dtype=bool)
+    status_ok = np.array([_kind_of(a) == _kind_of(b) for a, b in zip(s, Ls)], dtype=bool)
+    grid = res.limits
+    record = ver.summarise(
+        side=an.side, tolerance=rf.tolerance, nominal_fresh=v, truth_fresh=L, counted=counted,
+        status_ok=status_ok,
+        nominal_checked=np.concatenate([grid["nominal_limit"].to_numpy(float), v]),
+        truth_checked=np.concatenate([grid["simulator_limit"].to_numpy(float), L]),
+        resolution=_relative_resolution(rf, solve, np.concatenate([grid["simulator_limit"].to_numpy(float), L])),
+        reached=res.stop == "tolerance",
+        against=(f"the simulator's first crossing at {len(pts)} fresh Latin-hypercube points of "
+                 f"{', '.join(f.name for f in study.factors if f.name != an.solve)} (seeded from "
+                 f"[study] seed) and the {len(grid)}-point check grid"),
+        stop=res.stop)
+    table = pd.DataFrame(pts, columns=[f.name for f in study.factors if f.name != an.solve])
+    table["nominal_limit"] = v
+    table["safe_limit"] = np.where(np.isfinite(v), ver.safe_value(np.nan_to_num(v), record["safe_margin"],
+                                                                  an.side), np.nan)
+    table["status"] = [str(x) for x in s]
+    table["simulator_limit"] = L
+    table["simulator_status"] = Ls
+    table["rel_error"] = relative_errors(v, L) if len(pts) else np.zeros(0)
+    table["signed_rel_error"] = ver.signed_errors(v, L, an.side)
+    table["counted"] = counted
+    table["within_tolerance"] = counted & status_ok & (table["rel_error"].to_numpy() <= rf.tolerance)
+    table["safe_is_safe"] = ~(ver.signed_errors(table["safe_limit"].to_numpy(float), L, an.side) > 0)
+    table["simulator_tolerance"] = root_tolerance(rf, solve)
+    return table, record
+
+
+def _relative_resolution(rf, solve, truths) -> float:
+    """The root tolerance relative to the smallest finite simulator limit (0 when none)."""
+    t = np.abs(np.asarray(truths, float))
+    t = t[np.isfinite(t) & (t > 0)]
+    return float(root_tolerance(rf, solve) / t.min()) if t.size else 0.0
 
 
 def _uncertainty(nominal, conservative, solve, side) -> np.ndarray:
@@ -359,6 +446,19 @@ def _uncertainty(nominal, conservative, solve, side) -> np.ndarray:
     a = np.where(np.isnan(nominal), end, nominal)
     b = np.where(np.isnan(conservative), end, conservative)
     return np.abs(a - b) / np.maximum(np.abs(a), 1e-12 * (solve.high - solve.low))
+
+
+def root_tolerance(rf, solve) -> float:
+    """The simulator root finder's absolute tolerance on a limit [solve factor's unit].
+
+    :data:`CHECK_XTOL` of ``tolerance`` relative to the smallest limit the range
+    holds (its low end, or a thousandth of the range when that is 0), so that at
+    every limit the simulator's own resolution is at most a twentieth of the
+    tolerance it judges.
+    """
+    span = solve.high - solve.low
+    smallest = max(min(abs(solve.low), abs(solve.high)), 1e-3 * span)
+    return CHECK_XTOL * rf.tolerance * smallest
 
 
 def _check(plan, camp, an, rf, solve, check, hints, known) -> list[dict]:
@@ -370,7 +470,7 @@ def _check(plan, camp, an, rf, solve, check, hints, known) -> list[dict]:
     widths = [max(0.5 * rf.tolerance * abs(x), 1e-3 * span) / span if math.isfinite(x) else 0.0
               for x in h]
     found = iter(true_limits(plan, camp, [check[i] for i in todo], hints=h, hint_width=widths,
-                             scan=CHECK_SCAN, xtol=CHECK_XTOL * rf.tolerance))
+                             scan=CHECK_SCAN, xtol=root_tolerance(rf, solve) / span))
     return [known[point_key(p)] if point_key(p) in known else next(found) for p in check]
 
 
@@ -433,7 +533,10 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
         files.append(write_csv(pd.DataFrame(checks), out / "limit_check.csv"))
     rs = res.surrogate
     rs.limit_check = [{k: _plain(v) for k, v in r.items()} for r in res.limits.to_dict("records")]
-    files += [write_csv(res.rounds, out / "refine.csv"), write_csv(res.limits, out / "limits.csv")]
+    fresh, rs.verification = verify(plan, camp, rs, res)
+    res.verification = rs.verification
+    files += [write_csv(res.rounds, out / "refine.csv"), write_csv(res.limits, out / "limits.csv"),
+              write_csv(fresh, out / "verify.csv")]
     for model, name in ((paper_rs, "surrogate_quadratic.json"), (rs, "surrogate.json")):
         with atomic_path(out / name) as tmp:
             model.save(tmp)

@@ -524,7 +524,7 @@ def _campaign(plan: Plan, store: ResultStore, exe, out: Path, batch_size, progre
         fit_key = content_key("fit", study_hash, out / "results.csv",
                               out / "validation.csv" if validation is not None else None, code_version())
         fit_files = ["surrogate.json"] + (["limit_check.csv"] if an.limit_checks else []) + (
-            ["refine.csv", "limits.csv", "surrogate_quadratic.json"] if study.refine is not None else [])
+            ["refine.csv", "limits.csv", "verify.csv", "surrogate_quadratic.json"] if study.refine is not None else [])
         if man.all_fresh(fit_files, fit_key):
             phases["limit_check"] = 0.0
             if study.refine is not None:
@@ -665,6 +665,9 @@ def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_h
     notes.append(f"refinement ({study.refine.kind}) stopped at the {res.stop}: max relative "
                  f"limit error {res.rounds.max_rel_error.iloc[-1]:.3g} on "
                  f"{len(res.limits)} grid points after {res.rounds.refine_runs.iloc[-1]} new runs")
+    from surrogate.verification import statement
+
+    notes.append(f"headline surrogate.json {statement(res.verification)}")
     phases["refine"] = time.perf_counter() - t
     return res.surrogate, files
 

@@ -165,6 +165,9 @@ class Refine:
         default: the model's declaration.
     component_kind : str
         For ``kind = "maximum"``: the kind fitted to each component (``"gp"``).
+    verify : int
+        Fresh space-filling points of the other factors where the refined limit is
+        checked against the simulator after refinement stops (``verify.csv``).
     """
 
     tolerance: float = 0.01
@@ -176,6 +179,7 @@ class Refine:
     confidence: float = 0.95
     components: tuple[str, ...] = ()
     component_kind: str = "gp"
+    verify: int = 25
 
     def fit_options(self) -> dict:
         """The options ``surrogate.fit`` takes for :attr:`kind` (the maximum's components)."""
@@ -726,6 +730,8 @@ def _limit_checks(an: _Table, factors: list[Factor], solve: str | None,
 #: most training runs refinement fits a Gaussian-process kind to: each fit costs O(n^3) per
 #: likelihood evaluation, about 4 min of a round's fits on 1,000 runs of three components
 MAX_GP_TRAINING = 2000
+#: most fresh verification points ``[refine] verify`` takes
+MAX_VERIFY = 10_000
 
 
 def _refine(path: Path, top: _Table, factors: list[Factor], solve: str | None,
@@ -736,7 +742,7 @@ def _refine(path: Path, top: _Table, factors: list[Factor], solve: str | None,
         return None
     t = _Table(path, "refine", top.data["refine"],
                ("tolerance", "budget", "batch", "grid", "kind", "confidence", "components",
-                "component_kind"))
+                "component_kind", "verify"))
     if solve is None:
         raise StudyError(path, "refine", "refinement needs [analysis] solve (the factor whose "
                                          "limit is refined)")
@@ -748,6 +754,10 @@ def _refine(path: Path, top: _Table, factors: list[Factor], solve: str | None,
                                    f"found {tolerance:g}")
     budget = t.int("budget", 200, minimum=0)
     batch = t.int("batch", 8, minimum=1)
+    verify = t.int("verify", 25, minimum=0)
+    if verify > MAX_VERIFY:
+        raise t.error("verify", f"expected at most {MAX_VERIFY:,} fresh points (each is a root search "
+                                f"of about 7 simulations), found {verify:,}")
     confidence = t.number("confidence", 0.95)
     if not 0.5 < confidence < 1.0:
         raise t.error("confidence", f"expected a level in (0.5, 1), e.g. 0.95, found {confidence:g}")
@@ -813,4 +823,4 @@ def _refine(path: Path, top: _Table, factors: list[Factor], solve: str | None,
                               "or no [refine]")
     return Refine(tolerance=tolerance, budget=budget, batch=batch, grid=grid,
                   grid_levels=levels, kind=kind, confidence=confidence,
-                  components=components, component_kind=component_kind)
+                  components=components, component_kind=component_kind, verify=verify)

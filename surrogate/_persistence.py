@@ -13,6 +13,7 @@ from surrogate._jsonio import FORMAT_NAME, FORMAT_VERSION
 from surrogate.base import Surrogate
 from surrogate.errors import SurrogateError
 from surrogate.kinds import KINDS
+from surrogate._schema import check_verification
 from surrogate.surface import CODING_RULE
 
 
@@ -41,7 +42,9 @@ def from_dict(doc: dict, source: str = "<dict>") -> Surrogate:
         raise SurrogateError(f"{source}: surrogate kind {kind!r} is unknown; this hobm-doe reads "
                              f"{', '.join(KINDS)}")
     try:
-        return KINDS[kind].cls._from_document(doc)
+        rs = KINDS[kind].cls._from_document(doc)
+        rs.verification = check_verification(doc.get("verification"))
+        return rs
     except SurrogateError as exc:
         raise SurrogateError(f"{source}: invalid {FORMAT_NAME} file: {exc}") from None
     except (KeyError, TypeError, ValueError, IndexError, ArithmeticError, RecursionError) as exc:

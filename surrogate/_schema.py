@@ -396,3 +396,34 @@ def check_gp(doc: Mapping, *, constant_bounds, length_bounds) -> None:
     notes = st.get("optimizer_notes")
     if notes is not None and not (isinstance(notes, list) and all(isinstance(n, str) for n in notes)):
         _fail("statistics.optimizer_notes", "must be a list of strings", notes)
+
+
+#: fields of a ``verification`` record (:func:`surrogate.verification.summarise`) the code reads
+_VERIFICATION_NUMBERS = ("tolerance", "safe_margin")
+_VERIFICATION_OPTIONAL = ("max_rel_error", "median_rel_error", "share_within", "share_lower_bound")
+_VERIFICATION_COUNTS = ("n_fresh", "n_counted", "n_within")
+
+
+def check_verification(v) -> dict | None:
+    """The ``verification`` record of a surrogate file, checked; None when absent or null."""
+    if v is None:
+        return None
+    path = "verification"
+    obj(v, path)
+    status = key(v, "status", path)
+    if status not in ("verified", "unverified"):
+        _fail(_join(path, "status"), "must be 'verified' or 'unverified'", status)
+    for k in _VERIFICATION_NUMBERS:
+        number(key(v, k, path), _join(path, k), low=0.0)
+    if not float(v["tolerance"]) > 0:
+        _fail(_join(path, "tolerance"), "must be > 0", v["tolerance"])
+    for k in _VERIFICATION_OPTIONAL:
+        if k in v:
+            number(v[k], _join(path, k), nullable=True, low=0.0)
+    for k in _VERIFICATION_COUNTS:
+        if k in v:
+            integer(v[k], _join(path, k))
+    for k in ("claim", "against", "stop"):
+        if k in v:
+            text(v[k], _join(path, k))
+    return dict(v)

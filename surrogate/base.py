@@ -26,6 +26,7 @@ import pandas as pd
 
 from surrogate import _jsonio
 from surrogate import inversion as inv
+from surrogate import verification
 from surrogate._polynomial import to_coded, to_natural
 from surrogate._version import __version__ as hobm_version
 from surrogate.errors import SurrogateError
@@ -192,6 +193,9 @@ class Surrogate:
         self.question = info.question
         self.validation = validation
         self.limit_check = limit_check
+        #: the simulator's verdict on this surrogate's limit (:mod:`surrogate.verification`);
+        #: set by the DOE engine, stored in ``surrogate.json``; None: never checked
+        self.verification: dict | None = None
         self._low = np.array([self.coding[f][0] for f in self.factors])
         self._high = np.array([self.coding[f][1] for f in self.factors])
 
@@ -474,10 +478,35 @@ class Surrogate:
                                                  reasons, scalar and t.ndim == 0, outside)
         scalar = scalar and t.ndim == 0
         query = self._query(name, fixed, shape, scalar, target=t, side=side, confidence=level)
+        checked = self._verification_for(name, t, side)
+        safe = np.full(shape, np.nan)
+        if checked is not None and level is None:
+            finite = np.isfinite(value)
+            safe = np.where(finite, verification.safe_value(np.where(finite, value, 0.0),
+                                                              float(checked["safe_margin"]), side), np.nan)
+        trust = verification.VERIFIED if verification.is_verified(checked) else verification.UNVERIFIED
+        if checked is not None or not self.verification or self.question is None:
+            note = verification.statement(checked)
+        else:
+            q = self.question
+            note = ("unverified: the simulator checked this surrogate's limit of "
+                    f"{q.solve} at {q.response} = {q.target:g} {self.response_unit} (side {q.side}), "
+                    "not this question")
+        extra = {"verification": trust, "verification_note": note}
         if scalar:
             return inv.LimitResult(float(value), float(predicted), status, reason, outcome, float(bound),
-                                   query)
-        return inv.LimitResult(value, predicted, status, reason, outcome, bound, query)
+                                   query, safe=float(safe), **extra)
+        return inv.LimitResult(value, predicted, status, reason, outcome, bound, query, safe=safe, **extra)
+
+    def _verification_for(self, name: str, target, side: str) -> dict | None:
+        """The verification record when the question asked is the one it was made for."""
+        v, q = self.verification, self.question
+        if not v or q is None or q.target is None:
+            return None
+        same_target = np.ndim(target) == 0 and float(target) == float(q.target)
+        if name != q.solve or side != (q.side or "upper") or not same_target:
+            return None
+        return v
 
     def window(self, name: str | None = None, target: float | np.ndarray | None = None, *,
                at: Mapping | None = None, **fixed) -> inv.WindowResult:
@@ -809,7 +838,8 @@ class Surrogate:
                 for f in self.factors]
 
     def _trailer(self) -> dict:
-        return {"validation": self.validation, "limit_check": self.limit_check}
+        return {"validation": self.validation, "limit_check": self.limit_check,
+                "verification": self.verification}
 
     # ------------------------------------------------------------ notebooks
     #: ``(key in stats, label, unit)`` rows of the notebook view; unit ``"response"``

@@ -20,6 +20,8 @@ from the low end of the range to ``v``, never a value beyond an infeasible band.
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -174,6 +176,17 @@ class LimitResult(_Tabular):
     query : Query or None
         What was asked (free factor, fixed values, target, units); used by
         :meth:`to_frame` and the notebook view.
+    safe : float or ndarray
+        The safe limit: ``value`` moved towards the feasible end by the margin
+        calibrated on every simulator check (:mod:`surrogate.verification`);
+        NaN when the surrogate was never checked against the simulator, or the
+        question asked is not the one it was checked on (another target, side
+        or solve factor).
+    verification : str
+        ``"verified"`` when the surrogate's answer to this question agrees with
+        the simulator to its tolerance at fresh points, else ``"unverified"``.
+    verification_note : str
+        :func:`surrogate.verification.statement`: what the check found, in one line.
     """
 
     what: ClassVar[str] = "limit"
@@ -184,6 +197,9 @@ class LimitResult(_Tabular):
     outcome: Any
     bound: Any
     query: Query | None = field(default=None, repr=False, compare=False)
+    safe: Any = math.nan
+    verification: str = "unverified"
+    verification_note: str = ""
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,169 @@
+"""Whether a surrogate's limit agrees with the simulator, and what that supports.
+
+A limit is an answer only when the simulator agrees with it. The DOE engine
+checks a surrogate's limit against the simulator's own first crossing at
+points of the other factors the surrogate never trained on, and stores what
+it found as the surrogate's :attr:`~surrogate.base.Surrogate.verification`
+(``surrogate.json``'s ``verification``). This module turns those checks into
+the statements the product prints:
+
+* **the claim** about the region, from the *fresh* points (drawn at random,
+  space-filling, after refinement stopped): with k of n points within the
+  tolerance, the share of the region within it is at least the one-sided
+  Clopper–Pearson bound at 95 % confidence; with k = n this is 0.05^(1/n)
+  (88.7 % for 25 points, 95 % for 59). Points where the simulator finds the
+  whole range feasible say nothing about a limit and do not count;
+* **the safe limit**: the nominal limit moved towards the feasible end by the
+  smallest relative margin that puts it at or below (``side="lower"``: at or
+  above) the simulator's limit at every point the simulator has checked, plus
+  the simulator's own root tolerance. The same order-statistic argument gives
+  its confidence: with 95 % confidence the share of the region where even the
+  safe limit is unsafe is at most 1 − 0.05^(1/n) for the n fresh points;
+* **the verdict**: verified (refinement reached its tolerance and every fresh
+  point is within it) or ``unverified``, with the numbers that say by how much.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+#: the confidence of every statement made here
+CONFIDENCE = 0.95
+
+VERIFIED = "verified"
+UNVERIFIED = "unverified"
+
+
+def share_lower_bound(k: int, n: int, confidence: float = CONFIDENCE) -> float:
+    """Lower ``confidence`` bound on a share from k successes in n random trials.
+
+    The one-sided Clopper–Pearson bound: the share p with P(X >= k | p) = 1 - confidence
+    for X ~ Binomial(n, p); ``(1 - confidence)^(1/n)`` when k = n, 0 when k = 0 or n = 0.
+    """
+    if n <= 0 or k <= 0:
+        return 0.0
+    if k >= n:
+        return float((1.0 - confidence) ** (1.0 / n))
+    from scipy.special import betaincinv
+
+    return float(betaincinv(k, n - k + 1, 1.0 - confidence))
+
+
+def signed_errors(nominal, truth, side: str) -> np.ndarray:
+    """How far each nominal limit lies on the unsafe side of the simulator's, relative to it.
+
+    Positive where the nominal limit is unsafe: above the simulator's limit for
+    ``side="upper"``, below it for ``"lower"``. NaN where either is missing.
+    """
+    v, t = np.asarray(nominal, float), np.asarray(truth, float)
+    sign = 1.0 if side == "upper" else -1.0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return sign * (v - t) / np.abs(t)
+
+
+def safe_margin(nominal, truth, side: str, resolution: float = 0.0) -> float:
+    """The smallest relative margin m with which every checked nominal limit becomes safe.
+
+    ``safe = nominal (1 - m)`` (``side="upper"``) or ``nominal (1 + m)``
+    (``"lower"``) is at or beyond the simulator's limit at every point where
+    both are finite; ``resolution`` (the simulator's relative root tolerance)
+    is added so that the margin holds by more than the simulator resolves.
+    """
+    v, t = np.asarray(nominal, float), np.asarray(truth, float)
+    ok = np.isfinite(v) & np.isfinite(t) & (np.abs(v) > 0)
+    if not ok.any():
+        return float(resolution)
+    sign = 1.0 if side == "upper" else -1.0
+    need = sign * (v[ok] - t[ok]) / np.abs(v[ok])
+    return float(max(0.0, float(need.max())) + resolution)
+
+
+def safe_value(nominal, margin: float, side: str):
+    """The safe limit: ``nominal`` moved towards the feasible end by ``margin`` (relative)."""
+    v = np.asarray(nominal, float)
+    out = v * (1.0 - margin) if side == "upper" else v * (1.0 + margin)
+    return float(out) if out.ndim == 0 else out
+
+
+def claim(n_counted: int, n_within: int, tolerance: float, confidence: float = CONFIDENCE) -> str:
+    """The sentence a check of fresh points supports."""
+    if n_counted <= 0:
+        return "no fresh point had a limit inside the range: nothing is claimed about the region"
+    share = share_lower_bound(n_within, n_counted, confidence)
+    return (f"with {confidence:.0%} confidence at least {share:.1%} of the region is within "
+            f"{tolerance:.2%} of the simulator ({n_within} of {n_counted} fresh points)")
+
+
+def summarise(*, side: str, tolerance: float, nominal_fresh: Sequence[float],
+              truth_fresh: Sequence[float], counted: Sequence[bool], status_ok: Sequence[bool],
+              nominal_checked: Sequence[float], truth_checked: Sequence[float],
+              resolution: float, reached: bool, against: str, stop: str = "") -> dict[str, Any]:
+    """The ``verification`` record of a surrogate (see the module docstring).
+
+    Parameters
+    ----------
+    side, tolerance : the question's side and the relative tolerance.
+    nominal_fresh, truth_fresh : nominal and simulator limits at the fresh points.
+    counted : whether each fresh point counts (the simulator found a limit inside the range).
+    status_ok : whether each fresh point's status agrees with the simulator's.
+    nominal_checked, truth_checked : every point the simulator checked (grid and fresh).
+    resolution : the simulator's relative root tolerance.
+    reached : whether the stopping rule reached the tolerance.
+    against : what the limit was checked against, in words.
+    """
+    vf, tf = np.asarray(nominal_fresh, float), np.asarray(truth_fresh, float)
+    cnt, sok = np.asarray(counted, bool), np.asarray(status_ok, bool)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        err = np.abs(vf - tf) / np.abs(tf)
+    within = cnt & sok & (err <= tolerance)
+    n_counted, n_within = int(cnt.sum()), int(within.sum())
+    margin = safe_margin(nominal_checked, truth_checked, side, resolution)
+    safe_fresh = np.asarray(safe_value(vf, margin, side), float)
+    unsafe_nominal = int(np.sum(cnt & (signed_errors(vf, tf, side) > 0)))
+    unsafe_safe = int(np.sum(cnt & (signed_errors(safe_fresh, tf, side) > 0)))
+    errs = err[cnt]
+    ok = bool(reached and n_counted > 0 and n_within == n_counted and not np.any(cnt & ~sok))
+    return {
+        "status": VERIFIED if ok else UNVERIFIED,
+        "against": against,
+        "stop": stop,
+        "tolerance": float(tolerance),
+        "confidence": CONFIDENCE,
+        "n_fresh": int(vf.size),
+        "n_counted": n_counted,
+        "n_all_feasible": int(vf.size - n_counted),
+        "n_within": n_within,
+        "share_within": (n_within / n_counted) if n_counted else None,
+        "share_lower_bound": share_lower_bound(n_within, n_counted),
+        "max_rel_error": float(errs.max()) if errs.size and np.isfinite(errs).all() else None,
+        "median_rel_error": float(np.median(errs)) if errs.size and np.isfinite(errs).all() else None,
+        "unsafe_nominal": unsafe_nominal,
+        "unsafe_safe": unsafe_safe,
+        "safe_margin": margin,
+        "resolution": float(resolution),
+        "claim": claim(n_counted, n_within, tolerance),
+        "safe_claim": (f"with {CONFIDENCE:.0%} confidence the safe limit is safe on at least "
+                       f"{share_lower_bound(n_counted, n_counted):.1%} of the region"
+                       if n_counted else "the safe limit is calibrated on the checked points only"),
+    }
+
+
+def statement(v: Mapping[str, Any] | None) -> str:
+    """One line for a verification record (or its absence)."""
+    if not v:
+        return "unverified: this limit was never checked against the simulator"
+    err = v.get("max_rel_error")
+    err_s = "n/a" if err is None else f"{err:.2%}"
+    if v.get("status") == VERIFIED:
+        return f"verified: {v.get('claim')}; largest error {err_s}"
+    why = v.get("stop") or ""
+    why = f" (refinement stopped at the {why})" if why and why != "tolerance" else ""
+    return (f"unverified{why}: largest error {err_s} against a tolerance of "
+            f"{float(v.get('tolerance', math.nan)):.2%} at {v.get('n_counted', 0)} fresh points")
+
+
+def is_verified(v: Mapping[str, Any] | None) -> bool:
+    return bool(v) and v.get("status") == VERIFIED
