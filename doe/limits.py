@@ -250,6 +250,26 @@ def surrogate_limits(rs, an, points: Sequence[Mapping[str, float]], confidence: 
     return value, status
 
 
+def grid_verification(plan, checks: Sequence[Mapping[str, Any]], tolerance: float = 0.01) -> dict:
+    """The ``verification`` record of a surrogate from its limit checks alone (no fresh points).
+
+    ``checks`` are :func:`limit_checks` rows; the root tolerance is this module's
+    :data:`XTOL` of the solve range, relative to the smallest simulator limit.
+    """
+    from surrogate.verification import summarise_grid
+
+    an = plan.study.analysis
+    solve = plan.study.factor(an.solve)
+    truth = np.array([float(c["true_limit"]) for c in checks], dtype=float)
+    nominal = np.array([float(c["surrogate_limit"]) for c in checks], dtype=float)
+    finite = np.abs(truth[np.isfinite(truth) & (truth != 0)])
+    resolution = XTOL * (solve.high - solve.low) / finite.min() if finite.size else 0.0
+    return summarise_grid(side=an.side, tolerance=tolerance, nominal=nominal, truth=truth,
+                          resolution=float(resolution),
+                          against=f"the simulator's first crossing at the {len(checks)} points of "
+                                  "[analysis] limit_checks")
+
+
 def point_key(point: Mapping[str, float]) -> tuple:
     """A hashable form of a point of the other factors (for reusing truths)."""
     return tuple(sorted((k, float(v)) for k, v in point.items()))

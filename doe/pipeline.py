@@ -108,8 +108,14 @@ def _maps_and_report(s: RunSummary, probe=None) -> RunSummary:
     clock.write(s.out)
     man.record("timings.json", study_hash)
     man.save()
+    answer = None
+    if s.fit_error is None:
+        from doe.answer import headline_answer
+
+        answer = headline_answer(s.out)
     if s.fit_error is None and not any(n.startswith("report failed") for n in clock.notes):
         from doe import rerun
 
-        rerun.record(probe, man, clock.counts, s.workspace_key)  # the next doe run may have nothing to do
-    return dataclasses.replace(s, timings=clock.to_dict(), files=files)
+        # the next doe run may have nothing to do
+        rerun.record(probe, man, clock.counts, s.workspace_key, answer)
+    return dataclasses.replace(s, timings=clock.to_dict(), files=files, answer=answer)

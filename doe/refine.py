@@ -510,7 +510,7 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
     """
     from pathlib import Path
 
-    from doe.limits import limit_checks
+    from doe.limits import grid_verification, limit_checks
     from doe.outputs import atomic_path, write_csv
 
     out = Path(out)
@@ -530,6 +530,7 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
     if an.limit_checks:
         checks = limit_checks(plan, camp, paper_rs, known={**dict(known or {}), **res.truths})
         paper_rs.limit_check = checks
+        paper_rs.verification = grid_verification(plan, checks, rf.tolerance)
         files.append(write_csv(pd.DataFrame(checks), out / "limit_check.csv"))
     rs = res.surrogate
     rs.limit_check = [{k: _plain(v) for k, v in r.items()} for r in res.limits.to_dict("records")]

@@ -148,7 +148,8 @@ def _sha256(p: Path) -> str:
         return hashlib.file_digest(fh, "sha256").hexdigest()
 
 
-def record(pr: Probe | None, man: Manifest, counts: dict, workspace_key: str | None) -> bool:
+def record(pr: Probe | None, man: Manifest, counts: dict, workspace_key: str | None,
+           answer: dict | None = None) -> bool:
     """Store the run record of the complete run ``pr`` in ``man`` (saved); False when none is kept.
 
     Called by :func:`doe.pipeline.run_study` at the very end of a complete run,
@@ -166,7 +167,7 @@ def record(pr: Probe | None, man: Manifest, counts: dict, workspace_key: str | N
         return False
     summary = {k: counts[k] for k in ("runs_total", "runs_failed", "workers", "executor", "seed", "study_hash")}
     man.set_run({"version": _RECORD_VERSION, "key": pr.key, "files": files, "summary": summary,
-                 "workspace_key": workspace_key})
+                 "workspace_key": workspace_key, "answer": answer})
     man.save()
     return True
 
@@ -226,5 +227,7 @@ def reuse(pr: Probe, t_start: float) -> RunSummary | None:
         man.save()
     finally:
         lock.release()
+    answer = rec.get("answer")
     return RunSummary(folder, summary["runs_total"], 0, list(summary["runs_failed"]), clock.to_dict(),
-                      [timings], None, None, clock, None, rec.get("workspace_key"))
+                      [timings], None, None, clock, None, rec.get("workspace_key"),
+                      answer if isinstance(answer, dict) else None)

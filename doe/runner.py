@@ -42,7 +42,7 @@ import pandas as pd
 from doe.design import (check_domain, design_blocks, design_table, make_design, points_for_backend, to_natural,
                         validation_points)
 from doe.errors import HobmError, ParameterError, ResourceError, StudyError, TrajectoryError, loaded_user_errors
-from doe.limits import limit_checks, true_limit  # noqa: F401  (doe.runner.true_limit stays importable)
+from doe.limits import grid_verification, limit_checks, true_limit  # noqa: F401  (doe.runner.true_limit stays importable)
 from doe.outputs import (CAMPAIGN_OUTPUTS, Manifest, atomic_path, code_version, content_key, safe_child,
                          stage_files, write_csv, write_json)
 from doe.store import ResultStore, StoredRun, run_key
@@ -640,6 +640,7 @@ def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_h
     if an.limit_checks and study.refine is None:
         checks = limit_checks(plan, camp, rs, truths_out=truths)
         rs.limit_check = checks
+        rs.verification = grid_verification(plan, checks)
         files.append(write_csv(pd.DataFrame(checks), out / "limit_check.csv"))
     phases["limit_check"] = time.perf_counter() - t
     files.extend(_fit_other_responses(plan, done, validation, study_hash, out))

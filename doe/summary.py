@@ -65,6 +65,8 @@ class RunSummary:
     workspace_key : str or None
         Content key of the workspace analysis: the maps drawn from it are
         recorded under it in ``manifest.json``.
+    answer : dict or None
+        The headline answer (:func:`doe.answer.headline_answer`); None without a question.
     """
 
     out: Path
@@ -79,6 +81,7 @@ class RunSummary:
     #: why no surrogate could be fitted (too many failed runs, say); None when it was, or not asked for
     fit_error: str | None = None
     workspace_key: str | None = None
+    answer: dict | None = None
 
     @property
     def results(self):

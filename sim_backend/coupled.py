@@ -723,6 +723,9 @@ class CoupledBackend(Model):
     #: the HOBM column offset tuned
     analysis_defaults = AnalysisDefaults(target=150.0, solve="t_final", side="lower",
                                          tune="hobm_base_dx", response="peak_tau_max_hobm")
+    #: the largest joint torque is exactly the largest of the joints' peaks (responses_of):
+    #: each joint's peak is smooth where the largest has a ridge (two joints trading places)
+    maxima = {"peak_tau_max_hobm": tuple(f"peak_tau{i}_hobm" for i in range(1, 7))}
     #: the paper's Fig. 9 from torques.csv
     report_sections = (ReportSection("coupled_torques"),)
 

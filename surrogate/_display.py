@@ -154,7 +154,11 @@ def surrogate_html(rs) -> str:
             stats.append((header(label, u), rs.stats[key]))
     if stats:
         parts.append(_rows(stats))
-    parts.append(f"<p><strong>Adequacy:</strong> {e(rs.adequacy)}</p>")
+    verdict = rs.adequacy
+    colour = "#1a7f37" if verdict.startswith("adequate") else "#b42318"
+    parts.append(f"<p><strong>Adequacy:</strong> <span style='color:{colour}'>{e(verdict)}</span></p>")
+    if verdict != rs.fit_adequacy:
+        parts.append(f"<p><strong>Fit diagnostics:</strong> {e(rs.fit_adequacy)}</p>")
     qn = rs.question
     if qn is None:
         parts.append("<p><strong>Question:</strong> none stored</p>")

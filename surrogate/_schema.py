@@ -401,7 +401,7 @@ def check_gp(doc: Mapping, *, constant_bounds, length_bounds) -> None:
 #: fields of a ``verification`` record (:func:`surrogate.verification.summarise`) the code reads
 _VERIFICATION_NUMBERS = ("tolerance", "safe_margin")
 _VERIFICATION_OPTIONAL = ("max_rel_error", "median_rel_error", "share_within", "share_lower_bound")
-_VERIFICATION_COUNTS = ("n_fresh", "n_counted", "n_within")
+_VERIFICATION_COUNTS = ("n_fresh", "n_counted", "n_within", "n_grid")
 
 
 def check_verification(v) -> dict | None:

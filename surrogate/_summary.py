@@ -173,4 +173,6 @@ def summary_text(rs) -> str:
                 out.append(f"  {row}")
     out.append("")
     out.append(f"Adequacy: {rs.adequacy}")
+    if rs.adequacy != rs.fit_adequacy:
+        out.append(f"Fit diagnostics: {rs.fit_adequacy}")
     return "\n".join(out) + "\n"

@@ -199,6 +199,32 @@ class Surrogate:
         self._low = np.array([self.coding[f][0] for f in self.factors])
         self._high = np.array([self.coding[f][1] for f in self.factors])
 
+    @property
+    def fit_adequacy(self) -> str:
+        """The fit's own diagnostics in one line (R², predicted R², held-out validation)."""
+        return "no fit diagnostics for this kind"
+
+    @property
+    def adequacy(self) -> str:
+        """The verdict on the answer this surrogate gives.
+
+        For a surrogate that answers a limit question (a stored ``solve`` and
+        ``target``) it is the simulator's check of that limit
+        (:attr:`verification`): adequate only when verified at fresh points. A
+        good fit can still put the limit in the wrong place, so R² and predicted
+        R² stay diagnostics (:attr:`fit_adequacy`). Without a limit question it
+        is :attr:`fit_adequacy`.
+        """
+        q = self.question
+        if q is None or q.solve is None or q.target is None:
+            return self.fit_adequacy
+        v = self.verification
+        if verification.is_verified(v):
+            return "adequate: the limit is " + verification.statement(v)
+        if v is None:
+            return "not verified: the limit was never checked against the simulator"
+        return "NOT adequate: the limit is " + verification.statement(v)
+
     def check_support(self, capability: str, what: str) -> None:
         """Refuse, in one line, a method the kind does not declare in ``supports``."""
         if not self.supports.get(capability, False):

@@ -408,7 +408,7 @@ class GaussianProcessSurrogate(Surrogate):
 
     # -------------------------------------------------------------- verdict
     @property
-    def adequacy(self) -> str:
+    def fit_adequacy(self) -> str:
         """Plain-language verdict: leave-one-out predicted R² and, once set, the validation."""
         th = ADEQUACY_THRESHOLDS
         pr2 = self.stats.get("pred_r2")
@@ -451,6 +451,8 @@ class GaussianProcessSurrogate(Surrogate):
             out.append(f"Optimiser note: {n}")
         out += self._validation_lines(u)
         out.append(f"Verdict: {self.adequacy}")
+        if self.adequacy != self.fit_adequacy:
+            out.append(f"Fit diagnostics: {self.fit_adequacy}")
         return "\n".join(out) + "\n"
 
     def _document(self) -> dict:

@@ -236,11 +236,11 @@ class MaximumSurrogate(Surrogate):
         }
 
     @property
-    def adequacy(self) -> str:
+    def fit_adequacy(self) -> str:
         """Plain-language verdict: every component's own verdict, then the validation of the maximum."""
         problems = []
         for c in self.components:
-            verdict = getattr(c, "adequacy", "")
+            verdict = c.fit_adequacy
             if verdict.startswith("NOT adequate"):
                 problems.append(f"component {c.response}: {verdict.removeprefix('NOT adequate: ')}")
         problems += self._validation_problems(ADEQUACY_THRESHOLDS)
@@ -267,6 +267,8 @@ class MaximumSurrogate(Surrogate):
             out.append(f"  {c.response}: largest on {wins.get(c.response, 0)} training runs")
         out += self._validation_lines(u)
         out.append(f"Verdict: {self.adequacy}")
+        if self.adequacy != self.fit_adequacy:
+            out.append(f"Fit diagnostics: {self.fit_adequacy}")
         out.append("")
         for c in self.components:
             out.append(f"--- component {c.response} ---")

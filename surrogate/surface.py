@@ -451,7 +451,7 @@ class ResponseSurface(Surrogate):
 
     # -------------------------------------------------------------- validation
     @property
-    def adequacy(self) -> str:
+    def fit_adequacy(self) -> str:
         """Plain-language verdict: ``"adequate ..."`` or ``"NOT adequate: <reasons>"``.
 
         The thresholds are :data:`ADEQUACY_THRESHOLDS`: predicted R² at least 0.80

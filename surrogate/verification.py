@@ -151,6 +151,34 @@ def summarise(*, side: str, tolerance: float, nominal_fresh: Sequence[float],
     }
 
 
+def summarise_grid(*, side: str, tolerance: float, nominal: Sequence[float], truth: Sequence[float],
+                   resolution: float, against: str) -> dict[str, Any]:
+    """The ``verification`` record of a surrogate checked only on a grid (no fresh points).
+
+    A fixed grid says nothing about the region between its points (a ridge of the
+    response can pass between them unseen), so the record is ``unverified``
+    whatever the errors; its safe margin covers the grid's points.
+    """
+    v, t = np.asarray(nominal, float), np.asarray(truth, float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        err = np.abs(v - t) / np.abs(t)
+    both = np.isfinite(v) & np.isfinite(t)
+    return {
+        "status": UNVERIFIED, "against": against, "stop": "", "tolerance": float(tolerance),
+        "confidence": CONFIDENCE, "n_fresh": 0, "n_counted": 0, "n_all_feasible": 0, "n_within": 0,
+        "n_grid": int(v.size),
+        "share_within": None, "share_lower_bound": 0.0,
+        "max_rel_error": float(err[both].max()) if both.any() else None,
+        "median_rel_error": float(np.median(err[both])) if both.any() else None,
+        "unsafe_nominal": int(np.sum(both & (signed_errors(v, t, side) > 0))),
+        "unsafe_safe": 0,
+        "safe_margin": safe_margin(v, t, side, resolution),
+        "resolution": float(resolution),
+        "claim": "no fresh points were checked: nothing is claimed about the region between the grid's points",
+        "safe_claim": "the safe limit is calibrated on the grid's points only",
+    }
+
+
 def statement(v: Mapping[str, Any] | None) -> str:
     """One line for a verification record (or its absence)."""
     if not v:
@@ -159,6 +187,10 @@ def statement(v: Mapping[str, Any] | None) -> str:
     err_s = "n/a" if err is None else f"{err:.2%}"
     if v.get("status") == VERIFIED:
         return f"verified: {v.get('claim')}; largest error {err_s}"
+    if not v.get("n_fresh"):
+        return (f"unverified: checked against the simulator only on {v.get('n_grid', 0)} grid points "
+                f"(largest error {err_s}, tolerance {float(v.get('tolerance', math.nan)):.2%}), "
+                "never at fresh points")
     why = v.get("stop") or ""
     why = f" (refinement stopped at the {why})" if why and why != "tolerance" else ""
     return (f"unverified{why}: largest error {err_s} against a tolerance of "

@@ -45,6 +45,8 @@ def add_parser(sub, name: str) -> None:
                         "mass=20:40:5 gives a table over the grid; repeat for each factor")
     p.add_argument("--json", action="store_true",
                    help="print the answer as JSON (a list of answers over a grid) instead of text")
+    p.add_argument("--digits", type=int, default=4, metavar="N",
+                   help="significant digits of the printed numbers (default 4; --json prints every digit)")
     p.set_defaults(func=run, inversion=name)
 
 
@@ -117,8 +119,17 @@ def run(args: argparse.Namespace) -> int:
         res = rs.limit(args.solve, target, confidence=conf, side=args.side, **_at(rs.limit, fixed))
     else:
         res = rs.window(args.solve, target, **_at(rs.window, fixed))
+    if not 1 <= args.digits <= 17:
+        raise SurrogateError(f"--digits {args.digits}: expected 1 to 17 significant digits")
+    trust, note = _verification(args, rs, res)
     answers = [_answer(args, rs, res, points[i], i if is_grid else None, target, conf)
                for i in range(len(points) if is_grid else 1)]
+    for a in answers:
+        a["verification"] = {"status": trust, "note": note, "record": rs.verification}
+    if trust != "verified":
+        import sys
+
+        print(f"warning: {args.surrogate}: {args.inversion} {note}", file=sys.stderr)
     if args.json:
         print(to_json(answers if is_grid else answers[0]), end="")
     elif is_grid:
@@ -126,6 +137,17 @@ def run(args: argparse.Namespace) -> int:
     else:
         _print_one(args, rs, answers[0], target, conf)
     return 0
+
+
+def _verification(args, rs, res) -> tuple[str, str]:
+    """The answer's verification status and its one-line note."""
+    if args.inversion == "limit":
+        return res.verification, res.verification_note
+    from surrogate.verification import statement
+
+    limit = statement(rs.verification).split(":", 1)[0]
+    return "unverified", (f"unverified: the simulator checks this surrogate's limit (it is {limit}), "
+                          f"not its {args.inversion}")
 
 
 def _pick(v, i):
@@ -157,37 +179,52 @@ def _answer(args, rs, res, point, i, target, conf) -> dict:
         out["predicted"] = float(_pick(res.predicted, i))
     if args.inversion == "limit" and conf is not None:
         out["bound"] = float(_pick(res.bound, i))
+    if args.inversion == "limit":
+        safe = float(_pick(res.safe, i))
+        out["safe"] = safe if safe == safe else None
     out["status"] = str(_pick(res.status, i))
     out["reason"] = str(_pick(res.reason, i))
     return out
 
 
+def _num(v, digits: int, unit: str = "", none: str = "none") -> str:
+    """A number with ``digits`` significant digits and its unit; ``none`` for a missing value."""
+    if v is None or v != v:
+        return none
+    return f"{fmt(v, f'.{digits}g')} {unit}".rstrip()
+
+
 def _print_one(args, rs, a, target, conf) -> None:
+    d = args.digits
     unit, runit = a["unit"], a["response_unit"]
     where = fmt(a["at"], "g")
     if args.inversion == "optimum":
         print(f"optimum {args.solve} at {where}")
-        print(f"value:     {fmt(a['value'], '.10g')} {unit}".rstrip())
+        print(f"value:     {_num(a['value'], d, unit)}")
     elif args.inversion == "limit":
         how = "" if conf is None else f" (upper {fmt(conf, 'g')} prediction bound)"
         which = "" if args.side == "upper" else " (smallest feasible value)"
         print(f"{args.solve} limit{which} for {rs.response} <= {fmt(target, 'g')} {runit}{how} at {where}")
-        print(f"value:     {fmt(a['value'], '.10g')} {unit}".rstrip())
+        print(f"value:     {_num(a['value'], d, unit, 'none (no value of the range is feasible)')}")
+        if a.get("safe") is not None:
+            print(f"safe:      {_num(a['safe'], d, unit)}")
         if conf is not None:
-            print(f"bound:     {fmt(a['bound'], '.10g')} {runit}")
+            print(f"bound:     {_num(a['bound'], d, runit)}")
     else:
         print(f"{args.solve} window for {rs.response} <= {fmt(target, 'g')} {runit} at {where}")
-        ivs = " and ".join(fmt(iv, ".10g") for iv in a["intervals"]) or "none"
-        print(f"intervals: {ivs} {unit}".rstrip())
+        ivs = " and ".join(fmt(iv, f".{d}g") for iv in a["intervals"]) or "none"
+        print(f"intervals: {ivs} {unit if a['intervals'] else ''}".rstrip())
     if "predicted" in a:
-        print(f"predicted: {fmt(a['predicted'], '.10g')} {runit}")
+        print(f"predicted: {_num(a['predicted'], d, runit)}")
     print(f"status:    {a['status']}")
     print(f"reason:    {a['reason']}")
+    print(f"check:     {a['verification']['note']}")
 
 
 def _print_table(args, rs, answers, target, conf) -> None:
     import pandas as pd
 
+    d = args.digits
     unit, runit = answers[0]["unit"], answers[0]["response_unit"]
 
     def u(x):
@@ -197,12 +234,14 @@ def _print_table(args, rs, answers, target, conf) -> None:
     for a in answers:
         row = {f"{k}{u(rs.units.get(k, ''))}": v for k, v in a["at"].items()}
         if args.inversion == "window":
-            row[f"{args.solve} window{u(unit)}"] = " and ".join(fmt(iv, ".6g") for iv in a["intervals"]) or "none"
+            row[f"{args.solve} window{u(unit)}"] = " and ".join(fmt(iv, f".{d}g") for iv in a["intervals"]) or "none"
         else:
-            row[f"{args.solve}{' limit' if args.inversion == 'limit' else ''}{u(unit)}"] = fmt(a["value"], ".6g")
-            row[f"predicted{u(runit)}"] = fmt(a["predicted"], ".6g")
+            row[f"{args.solve}{' limit' if args.inversion == 'limit' else ''}{u(unit)}"] = _num(a["value"], d)
+            if a.get("safe") is not None:
+                row[f"safe{u(unit)}"] = _num(a["safe"], d)
+            row[f"predicted{u(runit)}"] = _num(a["predicted"], d)
         if "bound" in a:
-            row[f"bound{u(runit)}"] = fmt(a["bound"], ".6g")
+            row[f"bound{u(runit)}"] = _num(a["bound"], d)
         row["status"] = a["status"]
         rows.append(row)
     if args.inversion == "optimum":
@@ -214,3 +253,4 @@ def _print_table(args, rs, answers, target, conf) -> None:
         print(f"{args.solve} {what}{side} for {rs.response} <= {fmt(target, 'g')} {runit}{how} "
               f"over a grid of {len(rows)} points")
     print(pd.DataFrame(rows).to_string(index=False))
+    print(f"check: {answers[0]['verification']['note']}")

@@ -92,48 +92,17 @@ def run(args: argparse.Namespace) -> int:
         print(f"doe run: error: {s.fit_error}; results.csv and report.html show every run and why it failed",
               file=sys.stderr)
         return 1
-    verified = _print_answer(s.out)
+    answer = s.answer or {}
+    for line in answer.get("lines", ()):
+        print(line)
     report = s.out / "report.html"
     if report.is_file():
         print(f"report: {report}")
-    if verified is False:
+    if answer.get("verified") is False:
+        print(f"doe run: warning: {answer.get('warning')}; exit code {EXIT_UNVERIFIED}", file=sys.stderr)
         return EXIT_UNVERIFIED
     return 0
 
 
 #: ``doe run``'s exit code when refinement ended without its limit verified (everything is written)
 EXIT_UNVERIFIED = 3
-
-
-def _print_answer(out: Path) -> bool | None:
-    """The headline answer at the nominal point; whether a refined headline is verified.
-
-    None when the folder has no headline limit question, or was not refined.
-    """
-    import surrogate
-    from surrogate import verification as ver
-
-    path = out / "surrogate.json"
-    if not path.is_file():
-        return None
-    rs = surrogate.load(path)
-    q = rs.question
-    if q is None or q.target is None or q.solve is None:
-        return None
-    at = {f: 0.5 * (lo + hi) for f, (lo, hi) in rs.coding.items() if f != q.solve}
-    lim = rs.limit(at=at)
-    u = rs.units.get(q.solve, "")
-    where = ", ".join(f"{f} = {fmt(v, '.4g')} {rs.units.get(f, '')}".rstrip() for f, v in at.items())
-    cmp = "<=" if (q.side or "upper") == "upper" else ">="
-    safe = f"; safe {fmt(lim.safe, '.4g')} {u}" if lim.safe == lim.safe else ""
-    print(f"answer: {q.solve} limit {fmt(lim.value, '.4g')} {u} at {where} "
-          f"({rs.response} {cmp} {fmt(q.target, 'g')} {rs.response_unit}; {lim.reason}){safe}")
-    print(f"  {lim.verification_note}")
-    v = rs.verification
-    if v is None or not v.get("stop"):
-        return None
-    if not ver.is_verified(v):
-        print(f"doe run: warning: {path}: the headline surrogate is not verified: {ver.statement(v)}; "
-              f"exit code {EXIT_UNVERIFIED}", file=sys.stderr)
-        return False
-    return True

@@ -205,6 +205,15 @@ def headline_accuracy(sf: StudyFolder) -> str:
     return s
 
 
+def verification_sentence(lim) -> str:
+    """The headline's verification statement: green when verified, red and bold when not."""
+    note = str(lim.verification_note)
+    if str(lim.verification) == "verified":
+        return f' <span class="ok" id="summary-verification" style="color:#1a7f37">{esc(note[:1].upper() + note[1:])}.</span>'
+    return (f' <span class="warn" id="summary-verification" style="color:#b42318"><b>'
+            f'{esc(note[:1].upper() + note[1:])}.</b></span>')
+
+
 def headline_surrogate(sf: StudyFolder):
     """The surrogate behind the headline: the refined one when the folder has it."""
     return sf.refined if sf.refined is not None else sf.surrogate
@@ -234,12 +243,16 @@ def summary(sf: StudyFolder, units: dict) -> str:
             st = str(_scalar(lim.status))
             by = f" ({what})" if sf.refined is not None else ""
             if np.isfinite(float(_scalar(lim.value))):
+                safe = float(_scalar(lim.safe))
+                safe_txt = (f'; safe limit <b><span id="summary-safe">{safe:.4g}</span>{_u(units, r.solve)}</b>'
+                            if np.isfinite(safe) else "; no safe limit (never checked against the simulator)")
                 items.append(
                     f"<b>{_cap(r.solve)} limit</b>{at}{by}: "
-                    f'<b><span id="summary-limit">{prose(float(_scalar(lim.value)))}</span>{_u(units, r.solve)}</b> keeps the predicted '
+                    f'<b><span id="summary-limit">{float(_scalar(lim.value)):.4g}</span>{_u(units, r.solve)}</b>'
+                    f"{safe_txt} keeps the predicted "
                     f"{_words(rs.response)} at or below {prose(target)}{_u(units, rs.response)} "
                     f"(status {cond.status_title(st)}: {esc(_status_words(st, lim))})."
-                    + headline_accuracy(sf))
+                    + verification_sentence(lim) + headline_accuracy(sf))
             else:
                 items.append(f"<b>{_cap(r.solve)} limit</b>{at}{by}: "
                              f'<span class="warn">none</span> ({esc(_status_words(st, lim))}).'

@@ -54,7 +54,7 @@ def test_headline_states_the_measured_error_and_the_missed_tolerance(refined):
     assert "The tolerance of 1 % was NOT reached" in head and "stopped at the budget" in head
     # the headline limit is the refined surrogate's (surrogate.json), not the paper's quadratic
     centre = s.surrogate.limit("acceleration", target=120.0, friction=17.5, mass=30.0).value
-    assert re.search(r'id="summary-limit">([^<]+)<', page).group(1) == f"{float(centre):.3g}"
+    assert re.search(r'id="summary-limit">([^<]+)<', page).group(1) == f"{float(centre):.4g}"
     # the paper's method stays, side by side
     assert "the paper&#x27;s method" in page or "the paper's method" in page
     assert 'id="methods"' in page and 'id="fig-limit_nominal_conservative"' in page
