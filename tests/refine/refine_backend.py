@@ -54,6 +54,11 @@ def max2_limit(friction, payload_mass, target=120.0):
     return min(a, A_HI)
 
 
+def ripple(friction, payload_mass, a):
+    """A deterministic stand-in for noise in [-1, 1]: fast in every factor, repeatable at a point."""
+    return math.sin(97.0 * a + 13.0 * friction + 7.0 * payload_mass)
+
+
 class RefineBackend:
     name = "refine_fake"
     analysis_defaults = AnalysisDefaults(target=120.0, solve="acceleration", side="upper",
@@ -67,6 +72,8 @@ class RefineBackend:
         "mirror": Parameter("mirror", 0.0, "-", "1: reflect the acceleration range", low=0.0),
         "delay": Parameter("delay", 0.0, "s", "wall time per run (tests)", low=0.0),
         "fail_above": Parameter("fail_above", math.inf, "m/s^2", "runs above fail", low=0.0),
+        "noise": Parameter("noise", 0.0, "N", "amplitude of a deterministic ripple added to the response",
+                           low=0.0),
     }
     responses = {"peak_effort": "N", "effort_accel": "N", "effort_brake": "N"}
     #: max2's two mechanisms (NaN for dip, which is no maximum: a study of it must not record them)
@@ -101,6 +108,7 @@ class RefineBackend:
             f, m = q["friction"], q["payload_mass"]
             parts = ((mech_accel(f, m, a), mech_brake(f, m, a)) if q["shape"] == "max2"
                      else (math.nan, math.nan))
-            out.append(RunOutcome("done", {"peak_effort": fn(f, m, a), "effort_accel": parts[0],
+            out.append(RunOutcome("done", {"peak_effort": fn(f, m, a) + q["noise"] * ripple(f, m, a),
+                                           "effort_accel": parts[0],
                                            "effort_brake": parts[1]}, "", 10, {}))
         return out
