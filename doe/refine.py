@@ -167,7 +167,9 @@ def relative_errors(values: np.ndarray, truths: np.ndarray) -> np.ndarray:
 
 def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any],
            seen_keys: set, known: Mapping[tuple, dict] | None = None,
-           progress: Callable[[int, float], None] | None = None) -> RefineResult:
+           progress: Callable[[int, float], None] | None = None,
+           extra_checks: Sequence[Mapping[str, float]] = (), budget: int | None = None,
+           first_round: int = 0) -> RefineResult:
     """Run the refinement rounds of ``plan.study.refine`` (see the module docstring).
 
     Parameters
@@ -189,6 +191,13 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
         ``truths_out``), reused at the check points they cover.
     progress : callable, optional
         ``progress(round, max_error)`` after each round (NaN before the check).
+    extra_checks : sequence of dict
+        Points checked beside the grid (earlier verification points that are no
+        longer fresh); their simulator limits should be in ``known``.
+    budget : int, optional
+        New runs this call may add [default: ``[refine] budget``].
+    first_round : int
+        Number of the first round (``refine.csv``'s ``round`` runs on across calls).
 
     Returns
     -------
@@ -198,7 +207,8 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     solve = study.factor(an.solve)
     others = [f for f in study.factors if f.name != an.solve]
     span = solve.high - solve.low
-    check = list(rf.grid)
+    check = list(rf.grid) + [dict(p) for p in extra_checks]
+    budget = rf.budget if budget is None else int(budget)
     cands = candidate_points(others, rf.grid_levels, check) if rf.grid_levels else []
     keys = set(seen_keys)
     names = study.factor_names
@@ -218,7 +228,7 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     L: np.ndarray | None = None  # the simulator's limits on the check grid, once checked
     Ls: list = []
     truths: list = []
-    rows, preds, refine_runs, rnd, stop, added = [], [], 0, 0, "", 0
+    rows, preds, refine_runs, rnd, stop, added = [], [], 0, first_round, "", 0
     rs = fit(train)
     optimised_at = len(train)
     # what the current surrogate's hyperparameters are (refine.csv): "optimised" by the first fit,
@@ -233,7 +243,7 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
         va, sa = surrogate_limits(rs, an, cands)
         unc_a, unc_c = _uncertainty(va, vca, solve, an.side), _uncertainty(v, vcc, solve, an.side)
         uncertainty = float(max(unc_a.max(initial=0.0), unc_c.max(initial=0.0)))
-        full = refine_runs + rf.batch > rf.budget
+        full = refine_runs + rf.batch > budget
         check_runs = 0
         # settled: the limits on the check grid moved by at most half the tolerance in a round
         settled = (bool(preds) and len(check) > 0 and float(np.max(relative_errors(v, preds[-1][0])))
@@ -347,6 +357,7 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     vcons, scons = surrogate_limits(rs, an, check, confidence=rf.confidence)
     err = relative_errors(vn, L)
     table = pd.DataFrame([dict(p) for p in check])
+    table["origin"] = ["grid"] * len(rf.grid) + ["verify"] * (len(check) - len(rf.grid))
     table["nominal_limit"] = vn
     table["conservative_limit"] = vcons
     table["status"] = [str(x) for x in sn]
@@ -361,25 +372,25 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
                         {point_key(p): t for p, t in zip(check, truths)})
 
 
-def fresh_points(study, n: int) -> list[dict[str, float]]:
+def fresh_points(study, n: int, stream: int = 0) -> list[dict[str, float]]:
     """``n`` space-filling points of the other factors, drawn afresh from the study's seed.
 
     A Latin hypercube (scipy.stats.qmc) over the design ranges of the factors
     other than ``[analysis] solve``, seeded from ``[study] seed`` and a constant
     of its own, so that they are the same on every run of the study and share
-    nothing with the refinement's grids.
+    nothing with the refinement's grids; ``stream`` numbers successive draws.
     """
     from scipy.stats import qmc
 
     others = [f for f in study.factors if f.name != study.analysis.solve]
     if n <= 0 or not others:
         return []
-    rng = np.random.default_rng([int(study.seed), VERIFY_STREAM])
+    rng = np.random.default_rng([int(study.seed), VERIFY_STREAM, int(stream)])
     u = qmc.LatinHypercube(d=len(others), rng=rng).random(n)
     return [{f.name: float(f.low + x * (f.high - f.low)) for f, x in zip(others, row)} for row in u]
 
 
-def verify(plan, camp, rs, res: RefineResult) -> tuple[pd.DataFrame, dict]:
+def verify(plan, camp, rs, res: RefineResult, stream: int = 0) -> tuple[pd.DataFrame, dict, dict]:
     """Check the refined limit at fresh points nobody trained on (``[refine] verify``).
 
     The simulator's first crossing is found at :func:`fresh_points`, warm-started
@@ -390,14 +401,15 @@ def verify(plan, camp, rs, res: RefineResult) -> tuple[pd.DataFrame, dict]:
 
     Returns
     -------
-    (DataFrame, dict)
-        ``verify.csv``'s table and the surrogate's ``verification`` record.
+    (DataFrame, dict, dict)
+        ``verify.csv``'s table, the surrogate's ``verification`` record, and the
+        simulator's limit at each point (:func:`doe.limits.point_key` -> row).
     """
     from surrogate import verification as ver
 
     study, an, rf = plan.study, plan.study.analysis, plan.study.refine
     solve = study.factor(an.solve)
-    pts = fresh_points(study, rf.verify)
+    pts = fresh_points(study, rf.verify, stream)
     v, s = surrogate_limits(rs, an, pts)
     truths = _check(plan, camp, an, rf, solve, pts, v, {}) if pts else []
     res.keys.update(k for t in truths for k in t["keys"])
@@ -430,7 +442,7 @@ def verify(plan, camp, rs, res: RefineResult) -> tuple[pd.DataFrame, dict]:
     table["within_tolerance"] = counted & status_ok & (table["rel_error"].to_numpy() <= rf.tolerance)
     table["safe_is_safe"] = ~(ver.signed_errors(table["safe_limit"].to_numpy(float), L, an.side) > 0)
     table["simulator_tolerance"] = root_tolerance(rf, solve)
-    return table, record
+    return table, record, {point_key(p): t for p, t in zip(pts, truths)}
 
 
 def _relative_resolution(rf, solve, truths) -> float:
@@ -525,7 +537,7 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
     def fit(table, **options):
         return fit_kind(rf.kind, table, names, an.response, **fit_kw, **{**rf.fit_options(), **options})
 
-    res = refine(plan, camp, training, fit, seen_keys, known=known)
+    res, fresh = _refine_and_verify(plan, camp, training, fit, seen_keys, known)
     files = []
     if an.limit_checks:
         checks = limit_checks(plan, camp, paper_rs, known={**dict(known or {}), **res.truths})
@@ -534,8 +546,7 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
         files.append(write_csv(pd.DataFrame(checks), out / "limit_check.csv"))
     rs = res.surrogate
     rs.limit_check = [{k: _plain(v) for k, v in r.items()} for r in res.limits.to_dict("records")]
-    fresh, rs.verification = verify(plan, camp, rs, res)
-    res.verification = rs.verification
+    rs.verification = res.verification
     files += [write_csv(res.rounds, out / "refine.csv"), write_csv(res.limits, out / "limits.csv"),
               write_csv(fresh, out / "verify.csv")]
     for model, name in ((paper_rs, "surrogate_quadratic.json"), (rs, "surrogate.json")):
@@ -543,6 +554,46 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
             model.save(tmp)
     files += [out / "surrogate_quadratic.json", out / "surrogate.json"]
     return res, files
+
+
+#: most draws of fresh verification points: a failed draw's points join the checks and refinement
+#: goes on (within the budget) before the next draw
+MAX_VERIFY_DRAWS = 3
+
+
+def _refine_and_verify(plan, camp, training, fit, seen_keys, known) -> tuple[RefineResult, pd.DataFrame]:
+    """Refine to the tolerance on the checks, then verify at fresh points; repeat while it fails.
+
+    A draw of fresh points that finds the limit outside the tolerance is no longer
+    fresh: its points join the check points (their simulator limits known), and
+    refinement goes on from the runs it has, within what is left of the budget. The
+    next draw is new (another stream of the study's seed), so the claim rests on
+    points that never drove the stopping rule.
+    """
+    rf = plan.study.refine
+    res = refine(plan, camp, training, fit, seen_keys, known=known)
+    rs = res.surrogate
+    fresh, record, truths = verify(plan, camp, rs, res)
+    extra: list[dict] = []
+    rounds, limits = [res.rounds], res.limits
+    used = int(res.rounds["refine_runs"].iloc[-1])
+    draw = 1
+    while (record["status"] != "verified" and draw < MAX_VERIFY_DRAWS and len(fresh)
+           and used + rf.batch <= rf.budget):
+        others = [f.name for f in plan.study.factors if f.name != plan.study.analysis.solve]
+        extra += [{n: float(r[n]) for n in others} for _, r in fresh.iterrows()]
+        res = refine(plan, camp, res.training, fit, res.keys, known={**res.truths, **truths},
+                     extra_checks=extra, budget=rf.budget - used,
+                     first_round=int(rounds[-1]["round"].iloc[-1]) + 1)
+        res.rounds["refine_runs"] += used
+        rounds.append(res.rounds)
+        used = int(res.rounds["refine_runs"].iloc[-1])
+        rs = res.surrogate
+        fresh, record, truths = verify(plan, camp, rs, res, stream=draw)
+        draw += 1
+    res.rounds = pd.concat(rounds, ignore_index=True)
+    res.verification = {**record, "draws": draw}
+    return res, fresh
 
 
 def _plain(v):

@@ -665,7 +665,7 @@ def _fit(plan: Plan, camp: _Campaign, results: pd.DataFrame, validation, study_h
     files.extend(more)
     notes.append(f"refinement ({study.refine.kind}) stopped at the {res.stop}: max relative "
                  f"limit error {res.rounds.max_rel_error.iloc[-1]:.3g} on "
-                 f"{len(res.limits)} grid points after {res.rounds.refine_runs.iloc[-1]} new runs")
+                 f"{len(res.limits)} check points after {res.rounds.refine_runs.iloc[-1]} new runs")
     from surrogate.verification import statement
 
     notes.append(f"headline surrogate.json {statement(res.verification)}")
