@@ -801,8 +801,9 @@ class CoupledBackend(Model):
         return _evaluate(prepared, points, traces)
 
 
-#: batches at least this large are spread over worker processes
-PARALLEL_MIN_POINTS = 64
+#: batches at least this large are spread over worker processes: a round of the limit check's
+#: root-finding (one run per check point) is this large, and the workers persist between rounds
+PARALLEL_MIN_POINTS = 8
 
 
 def _evaluate(prepared: Prepared, points: Sequence[Mapping[str, float]], traces: bool,
