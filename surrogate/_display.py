@@ -75,6 +75,9 @@ def result_frame(res, units: bool = True) -> pd.DataFrame:
         cols.append((f, _flat(np.asarray(getattr(res, f), dtype=object), shape), ""))
     if res.what == "limit" and q is not None and q.confidence is not None:
         cols.append(("bound", _flat(res.bound, shape).astype(float), runit))
+    if res.what == "limit":
+        cols.append(("safe", _flat(res.safe, shape).astype(float), solve_unit))
+        cols.append(("verification", np.full(n, str(res.verification), dtype=object), ""))
     # positional construction: a factor named like a result column stays a separate column
     df = pd.DataFrame({i: c[1] for i, c in enumerate(cols)})
     df.columns = [c[0] for c in cols]
@@ -124,6 +127,8 @@ def result_html(res) -> str:
         if res.outcome != res.status:
             rows.append(("outcome", res.outcome))
         rows.append(("in plain words", res.reason))
+        if res.what == "limit" and res.verification_note:
+            rows.append(("check", res.verification_note))
         return f"<div><strong>{title_html}</strong>{_rows(rows)}</div>"
     frame = result_frame(res, units=True)
     counts = pd.Series(np.asarray(res.status, dtype=object).ravel()).value_counts()

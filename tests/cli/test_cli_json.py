@@ -99,7 +99,8 @@ def test_limit_over_a_grid_table_and_json(surrogate_file):
     code, text, _ = run("limit", surrogate_file, "--set", "x=-4,-3,-2", "--target", "130")
     assert code == 0
     lines = text.splitlines()
-    assert "over a grid of 3 points" in lines[0] and len(lines) == 5  # title, header, 3 rows
+    # title, header, 3 rows, the check line
+    assert "over a grid of 3 points" in lines[0] and len(lines) == 6 and lines[-1].startswith("check: unverified")
     for line, x in zip(lines[2:], (-4.0, -3.0, -2.0)):
         cells = line.split()
         assert float(cells[0]) == x

@@ -58,28 +58,29 @@ def exact(saved):
 
 
 def test_limit_window_optimum_commands_give_the_closed_form_answers(exact, capsys):
+    """At 10 significant digits (--digits 10; the default prints 4)."""
     # truth = 40 + 2 f + 0.9 m a + 9 a + 0.12 (f - 8)^2 + 0.004 m^2; at f = 10, m = 30 it is
     # 64.08 + 36 a, so the 120 N limit is a = 55.92 / 36
     assert main(["limit", exact, "--solve", "acceleration", "--target", "120", "--set", "friction=10",
-                 "--set", "mass=30"]) == 0
+                 "--set", "mass=30", "--digits", "10"]) == 0
     text = capsys.readouterr().out
     assert float(_printed(text, "value")) == pytest.approx(55.92 / 36, rel=1e-9)
     assert _printed(text, "status") == "inside" and _printed(text, "predicted") == "120 N"
     # an exact fit has (almost) no residual: the 95 % bound moves the limit by nothing visible
     assert main(["limit", exact, "--solve", "acceleration", "--target", "120", "--set", "friction=10",
-                 "--set", "mass=30", "--confidence", "0.95"]) == 0
+                 "--set", "mass=30", "--confidence", "0.95", "--digits", "10"]) == 0
     text = capsys.readouterr().out
     assert float(_printed(text, "value")) == pytest.approx(55.92 / 36, rel=1e-6)
     assert _printed(text, "bound") == "120 N"
     # at m = 30, a = 1.5: y(f) = 97.6 + 2 f + 0.12 (f - 8)^2 <= 120 for f up to the root of
     # 0.12 f^2 + 0.08 f - 14.72
     assert main(["window", exact, "--solve", "friction", "--target", "120", "--set", "mass=30",
-                 "--set", "acceleration=1.5"]) == 0
+                 "--set", "acceleration=1.5", "--digits", "10"]) == 0
     text = capsys.readouterr().out
     lo, hi = (float(x) for x in _printed(text, "intervals").strip("[]").split(","))
     assert lo == 0.0 and hi == pytest.approx((-0.08 + np.sqrt(0.08**2 + 4 * 0.12 * 14.72)) / 0.24, rel=1e-8)
     # dy/df = 2 + 0.24 (f - 8) > 0 on [0, 20]: the best friction is the low end, y(0) = 105.28 N
-    assert main(["optimum", exact, "--solve", "friction", "--set", "mass=30", "--set", "acceleration=1.5"]) == 0
+    assert main(["optimum", exact, "--solve", "friction", "--set", "mass=30", "--set", "acceleration=1.5", "--digits", "10"]) == 0
     text = capsys.readouterr().out
     assert float(_printed(text, "value")) == 0.0 and _printed(text, "predicted") == "105.28 N"
     assert _printed(text, "status") == "boundary"
@@ -135,7 +136,7 @@ def test_inversion_defaults_to_the_stored_question(saved, capsys, tmp_path):
     capsys.readouterr()
     rs = surrogate.load(out)
     assert (rs.question.target, rs.question.side, rs.question.solve) == (110.0, "upper", "acceleration")
-    assert main(["limit", str(out), "--set", "friction=10", "--set", "mass=30"]) == 0
+    assert main(["limit", str(out), "--set", "friction=10", "--set", "mass=30", "--digits", "10"]) == 0
     text = capsys.readouterr().out
     lim = rs.limit("acceleration", 110.0, friction=10.0, mass=30.0)
     assert "peak_force <= 110" in text and f"value:     {lim.value:.10g}" in text

@@ -73,7 +73,7 @@ def test_cli_sets_a_factor_named_target(tmp_path, hostile, capsys):
     hostile.save(path)
     assert main(["limit", str(path), "--solve", "confidence", "--target", "10", "--set", "name=1",
                  "--set", "target=2"]) == 0
-    assert f"value:     {5.0 / 3.0:.10g} kg" in capsys.readouterr().out
+    assert f"value:     {5.0 / 3.0:.4g} kg" in capsys.readouterr().out  # 4 significant digits by default
 
 
 def test_limit_to_frame_rows_are_the_result_arrays(hobm_fit):
@@ -82,7 +82,10 @@ def test_limit_to_frame_rows_are_the_result_arrays(hobm_fit):
     res = hobm_fit.limit("acceleration", 120.0, friction=F, mass=M, confidence=0.9)
     df = res.to_frame()
     assert list(df.columns) == ["friction [N*m*s/rad]", "mass [kg]", "target [N]", "limit [m/s^2]",
-                                "predicted [N]", "status", "reason", "outcome", "bound [N]"]
+                                "predicted [N]", "status", "reason", "outcome", "bound [N]", "safe [m/s^2]",
+                                "verification"]
+    # never checked against a simulator: no safe limit, and the answer says unverified
+    assert df["safe [m/s^2]"].isna().all() and (df["verification"] == "unverified").all()
     assert len(df) == res.value.size == 12
     np.testing.assert_array_equal(df["limit [m/s^2]"], res.value.ravel())
     np.testing.assert_array_equal(df["predicted [N]"], res.predicted.ravel())
