@@ -69,6 +69,10 @@ CHECK_SCAN = 5
 #: then the simulator checks the grid
 UNCERTAINTY_FRACTION = 0.5
 
+#: refinement stops when every check point is within this fraction of ``tolerance``: the fresh
+#: verification points see the region between the checks, where the error is larger
+STOP_FRACTION = 0.5
+
 #: the surrogate's hyperparameters are re-optimised (warm-started at the last ones) when the
 #: training runs have grown by this factor since they were last optimised; in the rounds
 #: between, the new runs only condition the surrogate on its kept hyperparameters, which is
@@ -273,7 +277,7 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
                        median_rel_error=float(np.median(err)) if len(err) else 0.0)
             above = int(np.sum(err > rf.tolerance))
             mism = int(sum(_kind_of(a) != _kind_of(b) for a, b in zip(s, Ls)))
-            if above == 0 and mism == 0:
+            if mism == 0 and float(np.max(err, initial=0.0)) <= STOP_FRACTION * rf.tolerance:
                 stop = "tolerance"
         if progress is not None:
             progress(rnd, row["max_rel_error"])
