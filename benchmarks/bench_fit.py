@@ -2,7 +2,7 @@
 
 For n = 16, 100, 1000, 10000 runs of a 3-factor Latin hypercube (a smooth
 effort-like response plus noise), it times what ``doe run`` does after the
-simulations (``doe/runner.py``'s ``_fit``): ``surrogate.fit`` (OLS, ANOVA, lack of
+simulations (``doe/campaign/fit.py``): ``surrogate.fit`` (OLS, ANOVA, lack of
 fit, influence measures, PRESS, canonical analysis), ``validate`` on 50 held-out
 runs, ``summary`` and ``save``. The baseline, measured in the same run on the same
 data, is ``numpy.linalg.lstsq`` on the 10-term quadratic design matrix (building

@@ -76,17 +76,19 @@ def main() -> None:
     args = ap.parse_args()
 
     from doe.limits import surrogate_limits, true_limits
-    from doe.refine import available_kinds, relative_errors
-    from doe.pipeline import run_study
-    from doe.runner import _Campaign, prepare_design
+    from doe.campaign.plan import prepare_design
+    from doe.campaign.simulation import SimulationService
     from doe.execution import make_executor
-    from doe.store import ResultStore
-    from doe.study import grid_points
+    from doe.folder.store import ResultStore
+    from doe.grids import grid_points
+    from doe.pipeline import run_study
+    from doe.refine import relative_errors
+    from surrogate import KINDS
 
     kinds = args.kinds.split(",")
-    missing = [k for k in kinds if k not in available_kinds()]
+    missing = [k for k in kinds if k not in KINDS]
     if missing:
-        raise SystemExit(f"unknown surrogate kind(s) {missing}; available: {available_kinds()}")
+        raise SystemExit(f"unknown surrogate kind(s) {missing}; available: {tuple(KINDS)}")
 
     tmp = Path(tempfile.mkdtemp(prefix="bench_limit_accuracy."))
     base_toml = tmp / "paper.toml"
@@ -103,7 +105,7 @@ def main() -> None:
     truth_dir.mkdir(parents=True, exist_ok=True)
     try:
         with ResultStore(truth_dir) as store:
-            truth = true_limits(plan, _Campaign(plan, store, exe, None, None), grid7)
+            truth = true_limits(plan, SimulationService.for_plan(plan, store, exe), grid7)
     finally:
         exe.close()
     L = np.array([t["true_limit"] for t in truth])

@@ -2,7 +2,7 @@
 
 1. A 1000-run study of the cable-lift backend (10 x 10 x 10 full factorial over
    the ranges of ``studies/cable_lift_ccd.toml``): the ``simulate`` phase of
-   :func:`doe.runner.run_campaign` (store keys, chunking, commits, progress)
+   :func:`doe.campaign.run.run_campaign` (store keys, chunking, commits, progress)
    against a plain batched ``mujoco.rollout`` of the same runs on the same
    cores, measured in the same process, interleaved, best of ``--repeat``.
    Target: ratio <= 1.1.
@@ -84,12 +84,12 @@ def plain_rollout(plan, workers: int) -> tuple[float, int]:
     import mujoco
     from mujoco import rollout
 
-    from doe.design import points_for_backend
+    from doe.design import points_for_model
     from sim_backend import cable_lift as cl
 
     prep = plan.prepared
     runs = []
-    for p in points_for_backend(plan.natural, plan.study.factors):
+    for p in points_for_model(plan.natural, plan.study.factors):
         v = cl.resolve({**prep.fixed, **p})
         runs.append((v, cl.move_of(v), cl.check_path(v)))
     model = cl._compiled(cl._structural_key(runs[0][0]))
@@ -140,7 +140,8 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-e2e", action="store_true", help="only the overhead comparison")
     args = ap.parse_args(argv)
 
-    from doe.runner import default_workers, prepare_design
+    from doe.campaign.plan import prepare_design
+    from doe.campaign.run import default_workers
 
     workers = args.workers or default_workers()
     with tempfile.TemporaryDirectory() as tmp:

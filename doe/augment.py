@@ -204,10 +204,10 @@ def augmented_plan(plan, history: list[dict], model: str | None = None):
 
     ``history`` are records as :func:`new_runs` returns them (``runs`` is set
     here); ``model`` replaces ``[analysis] model`` (the order fitted to the
-    augmented design). Returns the new :class:`doe.runner.Plan` and the completed records.
+    augmented design). Returns the new :class:`doe.campaign.plan.Plan` and the completed records.
     """
     from doe.design import check_domain, design_table, to_natural
-    from doe.runner import Plan
+    from doe.campaign.plan import Plan
 
     study = plan.study
     factors = study.factors
@@ -267,7 +267,7 @@ def augment_folder(folder, add: str, alpha=None, study=None, model: str | None =
     workers : int, optional
         Simulation threads (default: the study's).
     progress : callable, optional
-        :func:`doe.runner.run_campaign`'s progress callback.
+        :func:`doe.campaign.run.run_campaign`'s progress callback.
     report : bool
         Draw the maps and rebuild the report (what ``doe run`` does after the campaign).
 
@@ -282,7 +282,8 @@ def augment_folder(folder, add: str, alpha=None, study=None, model: str | None =
         that differs from the folder's, a design the augmentation does not fit,
         new runs outside the physical domain.
     """
-    from doe.runner import prepare_design, run_campaign
+    from doe.campaign.plan import prepare_design
+    from doe.campaign.run import run_campaign
 
     folder = Path(folder)
     aug = parse_add(add, alpha)
@@ -316,9 +317,9 @@ def augment_folder(folder, add: str, alpha=None, study=None, model: str | None =
     new, _ = augmented_plan(plan, history + [aug], model if model is not None else was)
     kw = {} if workers is None else {"workers": workers}
     if report:
-        from doe.pipeline import _maps_and_report
+        from doe.pipeline import draw_workspace_maps, finish_with_report
 
-        kw["then"] = _maps_and_report
+        kw.update(then=finish_with_report, draw_maps=draw_workspace_maps)
     return run_campaign(new, out=folder, progress=progress, **kw)
 
 

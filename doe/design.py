@@ -180,6 +180,3 @@ def points_for_model(natural: pd.DataFrame, factors: Sequence) -> list[dict[str,
     cols = [natural[f.name].to_numpy(dtype=float) for f in factors]
     return [{f.parameter: float(c[i]) for f, c in zip(factors, cols)} for i in range(len(natural))]
 
-
-#: the former name of :func:`points_for_model`
-points_for_backend = points_for_model

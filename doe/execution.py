@@ -1,7 +1,8 @@
 """Where simulations run: local threads, or an existing Dask cluster.
 
 Both executors take chunks of points and yield ``(chunk index, outcomes)`` as
-chunks finish; the runner commits each chunk to the store as it arrives.
+chunks finish; the simulation service (:mod:`doe.campaign.simulation`) commits each chunk to
+the store as it arrives.
 The executor is what runs the work; the simulation model (a
 :class:`sim_backend.backend.Backend`) is what is run. Because a model's results
 depend only on the point and the prepared model (see :mod:`sim_backend.backend`),
@@ -20,7 +21,7 @@ from __future__ import annotations
 
 import math
 import traceback
-from typing import TYPE_CHECKING, Any, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Iterator, Mapping, Protocol, Sequence
 
 from doe.errors import HobmError
 
@@ -29,6 +30,31 @@ if TYPE_CHECKING:  # imported where needed: the CLI's --help reads EXECUTORS wit
 
 #: where the work runs (``[execution] executor``, ``doe run --executor``)
 EXECUTORS = ("local", "dask")
+
+
+class Executor(Protocol):
+    """What runs a campaign's simulations (what :class:`doe.campaign.simulation.SimulationService` uses).
+
+    Attributes
+    ----------
+    name : str
+        The executor's name (``timings.json``'s ``executor``).
+    workers : int
+        Simulations it runs at once (``timings.json``'s ``workers``).
+    """
+
+    name: str
+    workers: int
+
+    def default_batch_size(self, n_runs: int) -> int:
+        """Runs per committed chunk when ``[execution] batch_size`` is not set."""
+
+    def map(self, chunks: Sequence[Sequence[Mapping[str, float]]], traces: bool = False
+            ) -> Iterator[tuple[int, list[RunOutcome]]]:
+        """Yield ``(chunk index, outcomes)`` as chunks finish (any order); ``traces`` asks for traces."""
+
+    def close(self) -> None:
+        """Release what the executor holds (threads, a cluster connection)."""
 
 
 def run_chunk(model, prepared: Any, points: Sequence[Mapping[str, float]], nthread: int,

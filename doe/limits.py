@@ -50,11 +50,15 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any, Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from doe.store import run_key
+from doe.folder.store import run_key
+from doe.summary import ProgressEvent
+
+if TYPE_CHECKING:
+    from doe.campaign.simulation import SimulationService
 
 #: evenly spaced values of the solve factor scanned at each point (range ends included)
 SCAN_POINTS = 9
@@ -156,7 +160,7 @@ def _solve_line(f: _Line, low: float, high: float, upper: bool, hint: float | No
     return float(b), "all_feasible"
 
 
-def true_limits(plan, camp, points: Sequence[Mapping[str, float]],
+def true_limits(plan, sim: SimulationService, points: Sequence[Mapping[str, float]],
                 hints: Sequence[float] | None = None, scan: int = SCAN_POINTS,
                 hint_width: float | Sequence[float] = HINT_WIDTH,
                 on_round: Callable[[int], None] | None = None,
@@ -166,9 +170,9 @@ def true_limits(plan, camp, points: Sequence[Mapping[str, float]],
     Parameters
     ----------
     plan : Plan
-        The study's plan (``doe.runner.prepare_design``).
-    camp : campaign
-        Its ``ensure(points, kind, quiet=True)`` simulates what the store lacks.
+        The study's plan (:func:`doe.campaign.plan.prepare_design`).
+    sim : SimulationService
+        Its ``ensure(points, "limit", quiet=True)`` gives every run.
     points : sequence of dict
         Values of the other factors (factor name -> natural value).
     hints : sequence of float, optional
@@ -217,7 +221,7 @@ def true_limits(plan, camp, points: Sequence[Mapping[str, float]],
                     prm = lines[i].params(x)
                     need.setdefault(run_key(plan.fingerprint, prm), prm)
         if need:
-            cache.update(camp.ensure(list(need.values()), "limit", quiet=True))
+            cache.update(sim.ensure(list(need.values()), "limit", quiet=True))
         pending = still
         if on_round is not None:
             on_round(len(lines) - len(pending))
@@ -225,9 +229,9 @@ def true_limits(plan, camp, points: Sequence[Mapping[str, float]],
              "keys": list(ln.used)} for (v, s), ln in zip(results, lines)]
 
 
-def true_limit(plan, camp, point: Mapping[str, float], hint: float | None = None) -> dict[str, Any]:
+def true_limit(plan, sim: SimulationService, point: Mapping[str, float], hint: float | None = None) -> dict[str, Any]:
     """:func:`true_limits` at one point (``true_limit``, ``true_status``, ``evaluations``)."""
-    row = true_limits(plan, camp, [point], None if hint is None else [hint])[0]
+    row = true_limits(plan, sim, [point], None if hint is None else [hint])[0]
     row.pop("keys")
     return row
 
@@ -255,7 +259,7 @@ def point_key(point: Mapping[str, float]) -> tuple:
     return tuple(sorted((k, float(v)) for k, v in point.items()))
 
 
-def limit_checks(plan, camp, rs, truths_out: dict | None = None,
+def limit_checks(plan, sim: SimulationService, rs, truths_out: dict | None = None,
                  known: Mapping[tuple, dict] | None = None) -> list[dict[str, Any]]:
     """Surrogate limit against the simulator's at each ``[analysis] limit_checks`` point.
 
@@ -272,23 +276,20 @@ def limit_checks(plan, camp, rs, truths_out: dict | None = None,
         ``surrogate_limit``, ``error`` (surrogate - true, natural units of the
         solve factor), ``true_status``, ``surrogate_status``, ``evaluations``.
     """
-    from doe.runner import ProgressEvent
-
     an = plan.study.analysis
     checks = list(an.limit_checks)
     values, statuses = surrogate_limits(rs, an, checks)
     t0 = time.perf_counter()
     n = len(checks)
-    if camp.progress:
-        camp.progress(ProgressEvent("limit", 0, n, 0.0))
+    if sim.progress:
+        sim.progress(ProgressEvent("limit", 0, n, 0.0))
 
     def on_round(done):
-        if camp.progress:
-            camp.progress(ProgressEvent("limit", done, n, time.perf_counter() - t0))
+        sim.tell("limit", done, n, t0)
 
     known = dict(known or {})
     todo = [i for i, p in enumerate(checks) if point_key(p) not in known]
-    found = iter(true_limits(plan, camp, [checks[i] for i in todo],
+    found = iter(true_limits(plan, sim, [checks[i] for i in todo],
                              hints=[values[i] for i in todo], on_round=on_round))
     truths = [known[point_key(p)] if point_key(p) in known else next(found) for p in checks]
     rows = []

@@ -46,16 +46,19 @@ worker count, and a rerun after ``kill -9`` replays the stored runs):
 
 from __future__ import annotations
 
-import inspect
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
+from doe.folder.store import run_key
+from doe.grids import grid_points
 from doe.limits import point_key, surrogate_limits, true_limits
-from doe.store import run_key
+
+if TYPE_CHECKING:
+    from doe.campaign.simulation import SimulationService
 
 #: brentq's tolerance at a check point, as a fraction of ``tolerance`` x the solve range:
 #: the simulator's limit is found far more finely than the error it judges
@@ -74,37 +77,6 @@ UNCERTAINTY_FRACTION = 0.5
 #: between, the new runs only condition the surrogate on its kept hyperparameters, which is
 #: cheap and keeps a round's accuracy from jumping with a new optimum of the likelihood
 REOPTIMISE_GROWTH = 1.5
-
-#: kind used when ``[refine] kind`` is left out and the surrogate package offers it
-PREFERRED_KIND = "gp"
-
-
-def available_kinds() -> tuple[str, ...]:
-    """Surrogate kinds ``surrogate.fit`` offers (``"quadratic"`` always)."""
-    import surrogate
-
-    for attr in ("KINDS", "kinds"):
-        k = getattr(surrogate, attr, None)
-        if k:
-            return tuple(k() if callable(k) else k)
-    if "kind" in inspect.signature(surrogate.fit).parameters:
-        return ("quadratic", PREFERRED_KIND)
-    return ("quadratic",)
-
-
-def default_kind() -> str:
-    """``"gp"`` once the surrogate package has it, else ``"quadratic"``."""
-    return PREFERRED_KIND if PREFERRED_KIND in available_kinds() else "quadratic"
-
-
-def fit_kind(kind: str, data: pd.DataFrame, factors: Sequence[str], response: str, **kw):
-    """``surrogate.fit`` of one kind; the quadratic is called exactly as before kinds existed."""
-    import surrogate
-
-    if kind == "quadratic":
-        return surrogate.fit(data, list(factors), response, **kw)
-    return surrogate.fit(data, list(factors), response, kind=kind, **kw)
-
 
 @dataclass
 class RefineResult:
@@ -141,8 +113,6 @@ class RefineResult:
 def candidate_points(others, grid_levels: Sequence[int], check: Sequence[Mapping[str, float]]
                      ) -> list[dict[str, float]]:
     """The (4 n - 3)-level grid of the other factors without the check points."""
-    from doe.study import grid_points
-
     fine = grid_points(others, tuple(4 * n - 3 for n in grid_levels))
     taken = {tuple(round(p[f.name], 12) for f in others) for p in check}
     return [p for p in fine if tuple(round(p[f.name], 12) for f in others) not in taken]
@@ -158,7 +128,7 @@ def relative_errors(values: np.ndarray, truths: np.ndarray) -> np.ndarray:
     return np.where(both, 0.0, np.where(one, np.inf, err))
 
 
-def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any],
+def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any],
            seen_keys: set, known: Mapping[tuple, dict] | None = None,
            progress: Callable[[int, float], None] | None = None) -> RefineResult:
     """Run the refinement rounds of ``plan.study.refine`` (see the module docstring).
@@ -166,8 +136,8 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     Parameters
     ----------
     plan : Plan
-    camp : campaign
-        Simulates what the store lacks (``ensure``).
+    sim : SimulationService
+        Gives every run (``ensure``).
     training : DataFrame
         Finished runs to start from: every factor (natural units) and the response.
     fit : callable
@@ -235,7 +205,7 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
                           or not cands):
             # the simulator check, once: warm-started at a surrogate that is already sure of
             # itself, so a bracket of +-tolerance/2 around its limit usually holds
-            truths = _check(plan, camp, an, rf, solve, check, v, known)
+            truths = _check(plan, sim, an, rf, solve, check, v, known)
             before = len(keys)
             for t in truths:
                 keys.update(t["keys"])
@@ -294,7 +264,7 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
         if not new_points:
             row["stop"] = stop = "no candidates"
             break
-        stored = camp.ensure(new_points, "refine")
+        stored = sim.ensure(new_points, "refine")
         keys.update(new_keys)
         refine_runs += len(new_points)
         added = len(new_points)
@@ -320,7 +290,7 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
         rnd += 1
 
     if L is None:  # stopped for want of new runs before the check was due
-        truths = _check(plan, camp, an, rf, solve, check, preds[-1][0], known)
+        truths = _check(plan, sim, an, rf, solve, check, preds[-1][0], known)
         before = len(keys)
         for t in truths:
             keys.update(t["keys"])
@@ -361,7 +331,7 @@ def _uncertainty(nominal, conservative, solve, side) -> np.ndarray:
     return np.abs(a - b) / np.maximum(np.abs(a), 1e-12 * (solve.high - solve.low))
 
 
-def _check(plan, camp, an, rf, solve, check, hints, known) -> list[dict]:
+def _check(plan, sim, an, rf, solve, check, hints, known) -> list[dict]:
     """The simulator's limits on the check grid (those in ``known`` reused), warm-started."""
     span = solve.high - solve.low
     todo = [i for i, p in enumerate(check) if point_key(p) not in known]
@@ -369,7 +339,7 @@ def _check(plan, camp, an, rf, solve, check, hints, known) -> list[dict]:
     # bracket +-tolerance/2 of the hint: inside it the hint is confirmed at once
     widths = [max(0.5 * rf.tolerance * abs(x), 1e-3 * span) / span if math.isfinite(x) else 0.0
               for x in h]
-    found = iter(true_limits(plan, camp, [check[i] for i in todo], hints=h, hint_width=widths,
+    found = iter(true_limits(plan, sim, [check[i] for i in todo], hints=h, hint_width=widths,
                              scan=CHECK_SCAN, xtol=CHECK_XTOL * rf.tolerance))
     return [known[point_key(p)] if point_key(p) in known else next(found) for p in check]
 
@@ -392,7 +362,7 @@ def _contour_value(value, status, solve, side) -> float:
     return min(max(float(value), solve.low), solve.high) if str(status) != "all_feasible" else other_end
 
 
-def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_done, fit_kw: dict,
+def run_refinement(plan, sim: SimulationService, paper_rs, design_done: pd.DataFrame, validation_done, fit_kw: dict,
                    out, seen_keys: set, known: Mapping | None = None):
     """``doe run``'s refinement step: refine, check the paper's quadratic, write the tables.
 
@@ -411,7 +381,7 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
     from pathlib import Path
 
     from doe.limits import limit_checks
-    from doe.outputs import atomic_path, write_csv
+    from doe.folder.atomic import atomic_path, write_csv
 
     out = Path(out)
     study, an, rf = plan.study, plan.study.analysis, plan.study.refine
@@ -422,13 +392,16 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
         parts.append(validation_done[columns])
     training = pd.concat(parts, ignore_index=True)
 
-    def fit(table, **options):
-        return fit_kind(rf.kind, table, names, an.response, **fit_kw, **{**rf.fit_options(), **options})
+    import surrogate
 
-    res = refine(plan, camp, training, fit, seen_keys, known=known)
+    def fit(table, **options):
+        return surrogate.fit(table, names, an.response, kind=rf.kind, **fit_kw,
+                             **{**rf.fit_options(), **options})
+
+    res = refine(plan, sim, training, fit, seen_keys, known=known)
     files = []
     if an.limit_checks:
-        checks = limit_checks(plan, camp, paper_rs, known={**dict(known or {}), **res.truths})
+        checks = limit_checks(plan, sim, paper_rs, known={**dict(known or {}), **res.truths})
         paper_rs.limit_check = checks
         files.append(write_csv(pd.DataFrame(checks), out / "limit_check.csv"))
     rs = res.surrogate

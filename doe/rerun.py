@@ -42,7 +42,7 @@ from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 
-from doe.outputs import MANIFEST_NAME, Manifest, code_version, content_key
+from doe.folder.manifest import MANIFEST_NAME, Manifest, code_version, content_key
 from doe.summary import RunSummary, Timings
 
 #: distributions whose versions may change a number, a table or a figure of a folder
@@ -197,7 +197,7 @@ def reuse(pr: Probe, t_start: float) -> RunSummary | None:
     if not (folder / MANIFEST_NAME).is_file() or not (folder / "runs.sqlite").is_file():
         return None
     from doe.errors import StoreError
-    from doe.store import FolderLock
+    from doe.folder.store import FolderLock
 
     lock = FolderLock(folder, create=False)
     try:

@@ -27,6 +27,7 @@ from typing import Any, Mapping
 
 from doe.designs import DesignSpec, design_runs, read_design
 from doe.errors import StudyError
+from doe.grids import GRID_LEVELS, grid_points
 from doe.execution import EXECUTORS  # noqa: F401  (re-exported: where the work runs)
 from doe.toml_table import TomlTable as _Table
 from doe.toml_table import kind as _kind
@@ -257,26 +258,19 @@ class Study:
         d["path"] = str(self.path)
         d["output"] = str(self.output)
         d["limit_checks"] = [dict(p) for p in self.analysis.limit_checks]
-        for key in ("constraints", "desirability"):  # absent: hashed as before the tables existed
-            if not d[key]:
-                d.pop(key)
-            else:
-                d[key] = [dict(c) for c in d[key]]
-        if d["analysis"]["surrogate"] == "quadratic":
-            d["analysis"].pop("surrogate")  # the default hashes as before the key existed
-        if self.refine is None:
-            d.pop("refine")  # a study without [refine] hashes as before the table existed
-        else:
+        d["constraints"] = [dict(c) for c in self.constraints]
+        d["desirability"] = [dict(c) for c in self.desirability]
+        if self.refine is not None:
             d["refine"]["grid"] = [dict(p) for p in self.refine.grid]
-            if self.refine.kind != "maximum":  # hashed as before the keys existed
-                d["refine"].pop("components")
-                d["refine"].pop("component_kind")
-            else:
-                d["refine"]["components"] = list(self.refine.components)
+            d["refine"]["components"] = list(self.refine.components)
         return d
 
     def hash(self, fingerprint: str = "") -> str:
         """sha256 of everything that shapes the study's results (not where it is written).
+
+        The canonical form hashed is :data:`HASH_VERSION` with :meth:`to_dict`
+        less what does not shape a result (the paths, the description, the
+        execution and ``[analysis] tune``, which only the report reads).
 
         Parameters
         ----------
@@ -287,20 +281,18 @@ class Study:
         d = self.to_dict()
         for volatile in ("path", "output", "description", "execution"):
             d.pop(volatile)
-        d["analysis"].pop("tune")  # only the report's roles: results do not depend on it
-        _drop_new_defaults(d)
-        blob = json.dumps([d, fingerprint], sort_keys=True, default=str)
+        d["analysis"].pop("tune")
+        blob = json.dumps({"hash_version": HASH_VERSION, "study": d, "fingerprint": fingerprint},
+                          sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()
 
 
+#: version of the canonical form :meth:`Study.hash` hashes: bump it whenever a change of the
+#: schema changes :meth:`Study.to_dict` (a new key, a new default), so that every study hashes anew
+HASH_VERSION = 2
+
 #: Model orders of ``[analysis] model`` (surrogate.fit's ``model=``).
 MODEL_ORDERS = ("quadratic", "first-order", "interaction")
-
-
-def _drop_new_defaults(d: dict) -> None:
-    """Keys added after studies were first hashed leave the hash alone at their defaults."""
-    if d.get("analysis", {}).get("model") == "quadratic":
-        d["analysis"].pop("model")
 
 
 class StudyWarning(UserWarning):
@@ -655,37 +647,6 @@ def _factors(path: Path, top: _Table) -> list[Factor]:
     return factors
 
 
-#: levels of each other factor in the default limit-check and refinement grids
-GRID_LEVELS = 5
-
-
-def grid_points(factors, levels: int | tuple[int, ...] = GRID_LEVELS) -> tuple[dict[str, float], ...]:
-    """Full-factorial grid over the design ranges of ``factors`` (first factor slowest).
-
-    Parameters
-    ----------
-    factors : sequence of Factor
-    levels : int or tuple of int
-        Evenly spaced levels from ``low`` to ``high`` (ends included), per factor.
-
-    Returns
-    -------
-    tuple of dict
-        Factor name -> natural value; empty when ``factors`` is.
-    """
-    import itertools
-
-    import numpy as np
-
-    factors = list(factors)
-    if not factors:
-        return ()
-    if isinstance(levels, int):
-        levels = (levels,) * len(factors)
-    axes = [[float(v) for v in np.linspace(f.low, f.high, n)] for f, n in zip(factors, levels)]
-    return tuple({f.name: v for f, v in zip(factors, combo)} for combo in itertools.product(*axes))
-
-
 def _limit_checks(an: _Table, factors: list[Factor], solve: str | None,
                   name: str = "limit_checks") -> tuple[dict[str, float], ...]:
     if solve is None:
@@ -723,6 +684,8 @@ def _limit_checks(an: _Table, factors: list[Factor], solve: str | None,
     return tuple(points)
 
 
+#: ``[refine] kind`` when left out and the model declares no maximum the study records
+DEFAULT_REFINE_KIND = "gp"
 #: most training runs refinement fits a Gaussian-process kind to: each fit costs O(n^3) per
 #: likelihood evaluation, about 4 min of a round's fits on 1,000 runs of three components
 MAX_GP_TRAINING = 2000
@@ -751,13 +714,13 @@ def _refine(path: Path, top: _Table, factors: list[Factor], solve: str | None,
     confidence = t.number("confidence", 0.95)
     if not 0.5 < confidence < 1.0:
         raise t.error("confidence", f"expected a level in (0.5, 1), e.g. 0.95, found {confidence:g}")
-    from doe.refine import available_kinds, default_kind
+    from surrogate.kinds import KINDS
 
-    kinds = available_kinds()
+    kinds = tuple(KINDS)
     declared = tuple((getattr(backend, "maxima", None) or {}).get(response, ()))
     # the model's declared components, when the study records every one of them
     auto = declared if declared and all(c in recorded for c in declared) else ()
-    default = "maximum" if auto and "maximum" in kinds else default_kind()
+    default = "maximum" if auto else DEFAULT_REFINE_KIND
     kind = t.choice("kind", kinds, default)
     components: tuple = ()
     component_kind = "gp"

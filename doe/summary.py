@@ -2,7 +2,7 @@
 
 Kept free of numpy, pandas and the models, so that a rerun of a finished
 folder (:mod:`doe.rerun`) can answer with a :class:`RunSummary` and write
-``timings.json`` without importing them; :mod:`doe.runner` re-exports all three.
+``timings.json`` without importing them.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from doe.outputs import write_json
+from doe.folder.atomic import write_json
 
 
 @dataclass(frozen=True)
@@ -114,7 +114,7 @@ class Timings:
     simulation : float
         Wall time spent inside the executor's batches (every simulator run of the
         design, the validation set, the limit checks and the refinement), summed
-        over this invocation by :meth:`_Campaign.ensure` [s].
+        over this invocation by :meth:`doe.campaign.simulation.SimulationService.ensure` [s].
     """
 
     t_start: float

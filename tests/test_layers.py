@@ -1,12 +1,15 @@
 """The packages import one way: doe uses sim_backend and surrogate, never the reverse.
 
-Checked on the source with ``ast`` (every import statement, also those inside
-functions), and by importing ``surrogate`` in a fresh interpreter.
+Inside each package the modules import one way too: no import circle (every
+import statement counts, also those inside functions or under TYPE_CHECKING),
+and the campaign engine never imports the report. Checked on the source with
+``ast``, and by importing ``surrogate`` in a fresh interpreter.
 """
 
 from __future__ import annotations
 
 import ast
+import graphlib
 import json
 import subprocess
 import sys
@@ -32,6 +35,53 @@ def _top(name: str) -> str:
     return name.split(".")[0]
 
 
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def module_imports(package: str) -> dict[str, set[str]]:
+    """Module of ``package`` -> the modules of ``package`` it imports (``from a import b``: ``a.b`` when a module)."""
+    modules = {_module_name(p): p for p in sorted((ROOT / package).rglob("*.py"))}
+    graph: dict[str, set[str]] = {}
+    for name, path in modules.items():
+        deps = set()
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            if isinstance(node, ast.Import):
+                deps.update(a.name for a in node.names if a.name in modules)
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                base = node.module if node.level == 0 else ".".join(
+                    name.split(".")[:len(name.split(".")) - node.level + (path.name == "__init__.py")]
+                    + [node.module])
+                subs = {f"{base}.{a.name}" for a in node.names if f"{base}.{a.name}" in modules}
+                deps.update(subs or ({base} if base in modules else set()))
+        graph[name] = deps - {name}
+    return graph
+
+
+@pytest.mark.parametrize("package", ["doe", "surrogate", "sim_backend"])
+def test_no_import_circle_inside_a_package(package):
+    graph = module_imports(package)
+    assert len(graph) > 5  # the walk saw the package's modules
+    try:
+        tuple(graphlib.TopologicalSorter(graph).static_order())
+    except graphlib.CycleError as exc:
+        pytest.fail(f"import circle in {package}: {' -> '.join(exc.args[1])}")
+
+
+def test_the_circle_check_sees_a_circle(tmp_path, monkeypatch):
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a.py").write_text("def f():\n    from pkg.b import g\n")
+    (pkg / "b.py").write_text("from pkg import a\n")
+    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
+    graph = module_imports("pkg")
+    assert graph["pkg.a"] == {"pkg.b"} and graph["pkg.b"] == {"pkg.a"}
+    with pytest.raises(graphlib.CycleError):
+        tuple(graphlib.TopologicalSorter(graph).static_order())
+
+
 @pytest.mark.parametrize("package", ["sim_backend", "surrogate"])
 def test_lower_packages_never_import_doe(package):
     offenders = {str(p.relative_to(ROOT)): sorted(m for m in imported_modules(p) if _top(m) == "doe")
@@ -50,8 +100,18 @@ def test_surrogate_and_sim_backend_do_not_import_each_other():
 
 
 def test_campaign_engine_does_not_import_the_report():
-    mods = imported_modules(ROOT / "doe" / "runner.py")
-    assert not [m for m in mods if m.startswith("doe.report")], sorted(mods)
+    """Only doe.pipeline (``doe run``) and the commands compose the campaign with the report."""
+    engine = [ROOT / "doe" / "runner.py", ROOT / "doe" / "limits.py", ROOT / "doe" / "refine.py",
+              *sorted((ROOT / "doe" / "campaign").glob("*.py")), *sorted((ROOT / "doe" / "folder").glob("*.py"))]
+    for p in engine:
+        mods = imported_modules(p)
+        assert not [m for m in mods if m.startswith("doe.report")], (p.name, sorted(mods))
+
+
+@pytest.mark.parametrize("package", ["campaign", "folder"])
+def test_importing_a_doe_subpackage_imports_none_of_its_modules(package):
+    """The CLI's start-up stays light: ``doe.campaign`` and ``doe.folder`` only document their modules."""
+    assert not imported_modules(ROOT / "doe" / package / "__init__.py")
 
 
 def test_report_does_not_rebuild_the_model():

@@ -22,11 +22,11 @@ def add_parser(sub, name: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from doe.runner import prepare_design
+    from doe.campaign.plan import prepare_design
 
     plan = prepare_design(args.study)
     out = args.out if args.out is not None else plan.study.output
-    from doe.store import FolderLock
+    from doe.folder.store import FolderLock
 
     with FolderLock(out, create=False):  # a live doe run in that folder is left alone
         path = plan.write_design(out)

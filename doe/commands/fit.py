@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from doe.outputs import atomic_path
+from doe.folder.atomic import atomic_path
 
 
 def add_parser(sub, name: str) -> None:

@@ -12,7 +12,7 @@ from importlib import resources
 from pathlib import Path
 
 from doe.errors import HobmError
-from doe.outputs import write_text_atomic
+from doe.folder.atomic import write_text_atomic
 
 #: the study `doe init` writes when none is named
 DEFAULT_STUDY = "cable_lift_ccd"

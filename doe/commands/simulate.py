@@ -15,7 +15,7 @@ from pathlib import Path
 
 from doe.cli_values import fmt, grid_points, is_grid_value, parse_grid, parse_sets, to_json
 from doe.errors import CapabilityError, ParameterError
-from doe.outputs import atomic_path, write_csv
+from doe.folder.atomic import atomic_path, write_csv
 
 
 def add_parser(sub, name: str) -> None:

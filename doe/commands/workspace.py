@@ -55,7 +55,7 @@ def task_of(study) -> dict:
 def run(args) -> int:
     from sim_backend.model import CAPABILITIES, has_capability
     from doe.report.fig_workspace import write_workspace_maps
-    from doe.runner import write_workspace_json
+    from doe.campaign.workspace import write_workspace_json
     from doe.study import load_study
     from sim_backend import workspace as ws
 

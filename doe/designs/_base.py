@@ -20,8 +20,6 @@ and optionally:
 
 ``domain_advice(options) -> str or None``
     Advice appended when design points leave a factor's physical domain.
-``record(options) -> dict``
-    The options as written to ``study.json`` and hashed (default: as they are).
 ``runs(options, k) -> int``
     How many runs ``coded`` will make, computed without making them, so that
     a design too large to hold is refused before anything is allocated
@@ -31,16 +29,7 @@ and optionally:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Mapping
-
-#: the ``[design]`` record before design plug-ins: every option of the four
-#: built-in types at its default. Each spec's record starts from it, so that the
-#: study hash (``study.json``, ``surrogate.json``) of an existing study is unchanged.
-LEGACY_RECORD: Mapping[str, Any] = {
-    "face": "circumscribed", "alpha": None, "center": (1, 0), "levels": None,
-    "runs": None, "seed": None, "criterion": None,
-}
-
+from typing import Any
 
 @dataclass(frozen=True)
 class Option:
@@ -89,9 +78,5 @@ class DesignSpec:
     options: dict[str, Any] = field(default_factory=dict)
 
     def record(self) -> dict[str, Any]:
-        """The JSON-ready description written to ``study.json`` and hashed."""
-        from doe.designs import get_design
-
-        plugin = get_design(self.type)
-        own = plugin.record(self.options) if hasattr(plugin, "record") else dict(self.options)
-        return {**LEGACY_RECORD, "type": self.type, **own}
+        """The JSON-ready description written to ``study.json`` and hashed: the type and every option."""
+        return {"type": self.type, **self.options}

@@ -37,7 +37,3 @@ def runs(options: Mapping[str, Any], k: int) -> int:
     """Four edge midpoints per pair of factors, then the centre points."""
     return 2 * k * (k - 1) + options["center"]
 
-
-def record(options: Mapping[str, Any]) -> dict[str, Any]:
-    """The record stored the centre count as ``(n, 0)`` before plug-ins; kept for the study hash."""
-    return {**options, "center": (options["center"], 0)}

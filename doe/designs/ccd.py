@@ -95,12 +95,6 @@ def _blocks(t) -> int | None:
     return None if b in (None, 1) else b
 
 
-def record(options: Mapping[str, Any]) -> dict[str, Any]:
-    """What ``study.json`` holds and the study hash covers: ``blocks`` only when blocked,
-    so that unblocked studies keep the hash they had before blocks existed."""
-    return {k: v for k, v in options.items() if not (k == "blocks" and v is None)}
-
-
 def blocks_of(options: Mapping[str, Any], k: int) -> np.ndarray | None:
     """Block (1 or 2) of each run in pyDOE3's row order, or None when unblocked."""
     if not options.get("blocks"):

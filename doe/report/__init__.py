@@ -44,7 +44,8 @@ def build_report(folder, key: str | None = None) -> Path:
         If the folder is missing, holds nothing to report, or a file a present
         section needs is missing or unreadable (the message names the file).
     """
-    from doe.outputs import REPORT_OUTPUTS, Manifest, report_key, safe_name, write_text_atomic
+    from doe.folder.atomic import safe_name, write_text_atomic
+    from doe.folder.manifest import Manifest, REPORT_OUTPUTS, report_key
     from doe.report._style import parallel_saves
     from doe.report.build import render
 

@@ -90,7 +90,7 @@ def save(fig: Figure, folder: Path, name: str, hooks: bool = True) -> bytes:
     a save) is solved once, for the PNG, and kept for the SVG. The SVG carries no
     date, so the same figure gives the same files.
     """
-    from doe.outputs import safe_child, write_bytes_atomic
+    from doe.folder.atomic import safe_child, write_bytes_atomic
 
     if not isinstance(fig.canvas, FigureCanvasAgg):  # an unpickled figure has a bare canvas
         FigureCanvasAgg(fig)

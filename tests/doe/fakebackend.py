@@ -1,4 +1,4 @@
-"""A cheap, deterministic stand-in for the cable-lift backend (same protocol, same names).
+"""A cheap, deterministic stand-in for the cable-lift model (a :class:`~sim_backend.model.Model`, same names).
 
 Its response is a closed-form function of the point, so tests know every
 number the engine should store without running MuJoCo. ``delay`` slows each
@@ -8,23 +8,21 @@ acceleration fail, like a diverged simulation.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import time
 
 import numpy as np
 import pandas as pd
 
-from doe.errors import ParameterError
 from sim_backend.backend import Parameter, RunOutcome
-from sim_backend.model import AnalysisDefaults
+from sim_backend.model import AnalysisDefaults, Model
 
 G = 9.81
 
 
-class FakeBackend:
+class FakeBackend(Model):
     name = "fake_hobm"
+    capabilities = frozenset({"trace"})
     parameters = {
         "friction": Parameter("friction", 5.0, "N*m", "joint dry friction", low=0.0),
         "payload_mass": Parameter("payload_mass", 30.0, "kg", "payload mass", low=0.0),
@@ -35,25 +33,13 @@ class FakeBackend:
         "start": Parameter("start", [1.0, 0.5, 0.3], "m", "start point", kind="vector3",
                            section="trajectory"),
         "integrator": Parameter("integrator", "implicitfast", "-", "MuJoCo integrator",
-                                choices=("euler", "implicitfast")),
+                                choices=("euler", "implicitfast"), kind="text"),
         "delay": Parameter("delay", 0.0, "s", "wall time per run (tests)", low=0.0),
         "fail_above": Parameter("fail_above", math.inf, "m/s^2", "runs above fail", low=0.0),
     }
     responses = {"peak_force": "N", "residual_oscillation": "rad"}
     analysis_defaults = AnalysisDefaults(target=120.0, solve="acceleration", tune="friction",
                                          response="peak_force")
-
-    def prepare(self, fixed):
-        p = {k: v.default for k, v in self.parameters.items()}
-        for k, v in fixed.items():
-            if k not in p:
-                raise ParameterError(f"unknown parameter {k!r}")
-            p[k] = v
-        return p
-
-    def fingerprint(self, prepared):
-        blob = json.dumps({k: repr(v) for k, v in sorted(prepared.items())})
-        return hashlib.sha256(("fake-v1" + blob).encode()).hexdigest()
 
     @staticmethod
     def force(friction, payload_mass, acceleration, cruise_speed=0.5):
@@ -64,7 +50,7 @@ class FakeBackend:
     def run_batch(self, prepared, points, nthread=1, traces=False):
         out = []
         for pt in points:
-            q = dict(prepared)
+            q = dict(prepared.resolved)
             q.update(pt)
             if q["delay"]:
                 time.sleep(q["delay"])

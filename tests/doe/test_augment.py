@@ -10,7 +10,7 @@ import pytest
 
 from doe.augment import AugmentError, new_runs, parse_add
 from doe.cli import main
-from doe.store import ResultStore
+from doe.folder.store import ResultStore
 
 FACTORIAL = [('type = "ccd"\nface = "circumscribed"\nalpha = "rotatable"\ncenter = 1',
               'type = "full-factorial"\nlevels = 2'),

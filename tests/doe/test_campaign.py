@@ -10,7 +10,7 @@ import pytest
 from doe.cli import main
 from doe.errors import StoreError
 from doe.pipeline import run_study
-from doe.store import ResultStore
+from doe.folder.store import ResultStore
 from doe.study import load_study
 from fakebackend import FakeBackend
 

@@ -41,7 +41,7 @@ def test_loader_reads_and_checks_constraints_and_desirability(write_study):
     st = load_study(write_study(name="m.toml", replace=MULTI).read_text() + TABLES)
     assert st.constraints[1] == {"response": "residual_oscillation", "op": "<=", "value": 0.012}
     assert st.desirability[1]["importance"] == 2.0 and st.desirability[0]["weight"] == 1.0
-    assert plain.constraints == () and "constraints" not in plain.to_dict()  # hash as before
+    assert plain.constraints == () and plain.to_dict()["constraints"] == []
     assert plain.hash() != st.hash()
     base = write_study(name="b.toml", replace=MULTI).read_text()
     for extra, msg in [

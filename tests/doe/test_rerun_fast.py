@@ -125,7 +125,7 @@ def test_rerun_of_a_finished_folder_imports_nothing_heavy_and_keeps_every_byte(f
 
 
 def test_a_folder_held_by_another_run_is_refused_as_before(finished):
-    from doe.store import FolderLock
+    from doe.folder.store import FolderLock
 
     study, out = finished
     before = snapshot(out)

@@ -1,4 +1,4 @@
-"""Study-file keys of the RSM additions: [analysis] model (and the hash rule for new keys)."""
+"""Study-file keys of response-surface studies: [analysis] model, blocked designs."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ def test_analysis_model_is_read_and_checked(write_study):
         load_study(write_study(replace=[("target = 120.0", 'target = 120.0\nmodel = "cubic"')]))
 
 
-def test_default_model_leaves_the_study_hash_alone(write_study):
+def test_a_default_given_or_left_out_hashes_alike(write_study):
     plain = load_study(write_study())
     explicit = load_study(write_study(replace=[("target = 120.0", 'target = 120.0\nmodel = "quadratic"')]))
     other = load_study(write_study(replace=[("target = 120.0", 'target = 120.0\nmodel = "interaction"')]))

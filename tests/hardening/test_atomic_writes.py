@@ -11,8 +11,7 @@ import pandas as pd
 import pytest
 
 from doe.cli import main
-from doe.outputs import (OutputError, atomic_path, write_bytes_atomic, write_csv, write_json,
-                         write_text_atomic)
+from doe.folder.atomic import OutputError, atomic_path, write_bytes_atomic, write_csv, write_json, write_text_atomic
 
 
 def fill(disk, leave: int = 0) -> None:
@@ -97,12 +96,6 @@ def test_csv_bytes_are_pandas_own(tmp_path):
     write_csv(df, tmp_path / "a.csv")
     df.to_csv(tmp_path / "b.csv", index=False)
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
-
-
-def test_store_keeps_the_old_import_path():
-    from doe import outputs, store
-
-    assert store.write_csv is outputs.write_csv and store.write_json is outputs.write_json
 
 
 def test_doe_fit_on_full_disk_is_one_line_and_keeps_old_surrogate(write_study, tmp_path, small_disk,

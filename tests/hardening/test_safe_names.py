@@ -9,7 +9,7 @@ import shutil
 import pytest
 
 from doe.cli import main
-from doe.outputs import OutputError, safe_child, safe_name, write_text_atomic
+from doe.folder.atomic import OutputError, safe_child, safe_name, write_text_atomic
 
 
 @pytest.mark.parametrize("name", ["contour_friction_payload_mass", "limit_vs_acceleration",

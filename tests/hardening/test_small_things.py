@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from doe.cli import main
-from doe.store import LOCK_NAME, FolderLock, ResultStore
+from doe.folder.store import LOCK_NAME, FolderLock, ResultStore
 
 
 def test_design_refuses_a_folder_a_run_holds(write_study, tmp_path, capsys):

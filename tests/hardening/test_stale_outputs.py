@@ -9,7 +9,8 @@ import time
 
 import pytest
 
-from doe.outputs import MANIFEST_NAME, Manifest, content_key, write_text_atomic
+from doe.folder.atomic import write_text_atomic
+from doe.folder.manifest import MANIFEST_NAME, Manifest, content_key
 from doe.pipeline import run_study
 
 #: files whose content legitimately differs between two runs (clock, folder path, run counts)

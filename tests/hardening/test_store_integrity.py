@@ -13,7 +13,7 @@ import pytest
 from doe.cli import main
 from doe.errors import StoreError
 from doe.pipeline import run_study
-from doe.store import ResultStore, StoredRun, row_checksum
+from doe.folder.store import ResultStore, StoredRun, row_checksum
 
 
 def run(path, out, capsys=None):

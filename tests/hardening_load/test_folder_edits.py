@@ -41,7 +41,7 @@ def refined_template(tmp_path_factory, workspace_analysis):
     surrogate_quadratic.json, the headline surrogate in surrogate.json, refine.csv, limits.csv,
     limit_check.csv and workspace/workspace.json."""
     from doe.report.fig_workspace import write_workspace_maps
-    from doe.runner import write_workspace_json
+    from doe.campaign.workspace import write_workspace_json
 
     folder = rf.make_ccd_folder(tmp_path_factory.mktemp("tpl") / "ccd")
     rs = rf.fit_surrogate(folder)

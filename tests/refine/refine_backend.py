@@ -12,13 +12,10 @@ slows each run (for the kill -9 test).
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import time
 
-from doe.errors import ParameterError
-from sim_backend.model import AnalysisDefaults
+from sim_backend.model import AnalysisDefaults, Model
 from sim_backend.backend import Parameter, RunOutcome
 
 A_LO, A_HI = 0.5, 3.0
@@ -54,8 +51,9 @@ def max2_limit(friction, payload_mass, target=120.0):
     return min(a, A_HI)
 
 
-class RefineBackend:
+class RefineBackend(Model):
     name = "refine_fake"
+    version = "2"
     analysis_defaults = AnalysisDefaults(target=120.0, solve="acceleration", side="upper",
                                          tune="friction", response="peak_effort")
     parameters = {
@@ -63,7 +61,7 @@ class RefineBackend:
         "payload_mass": Parameter("payload_mass", 30.0, "kg", "payload mass", low=0.0),
         "acceleration": Parameter("acceleration", 1.0, "m/s^2", "payload acceleration",
                                   low=0.0, low_open=True, section="trajectory"),
-        "shape": Parameter("shape", "dip", "-", "closed-form response", choices=("dip", "max2")),
+        "shape": Parameter("shape", "dip", "-", "closed-form response", choices=("dip", "max2"), kind="text"),
         "mirror": Parameter("mirror", 0.0, "-", "1: reflect the acceleration range", low=0.0),
         "delay": Parameter("delay", 0.0, "s", "wall time per run (tests)", low=0.0),
         "fail_above": Parameter("fail_above", math.inf, "m/s^2", "runs above fail", low=0.0),
@@ -72,22 +70,10 @@ class RefineBackend:
     #: max2's two mechanisms (NaN for dip, which is no maximum: a study of it must not record them)
     maxima = {"peak_effort": ("effort_accel", "effort_brake")}
 
-    def prepare(self, fixed):
-        p = {k: v.default for k, v in self.parameters.items()}
-        for k, v in fixed.items():
-            if k not in p:
-                raise ParameterError(f"unknown parameter {k!r}")
-            p[k] = v
-        return p
-
-    def fingerprint(self, prepared):
-        blob = json.dumps({k: repr(v) for k, v in sorted(prepared.items())})
-        return hashlib.sha256(("refine-fake-v2" + blob).encode()).hexdigest()
-
     def run_batch(self, prepared, points, nthread=1, traces=False):
         out = []
         for pt in points:
-            q = dict(prepared)
+            q = dict(prepared.resolved)
             q.update(pt)
             if q["delay"]:
                 time.sleep(q["delay"])

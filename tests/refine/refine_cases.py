@@ -59,16 +59,17 @@ def study_text(shape="dip", mirror=0.0, side="upper", validation=0, model_extra=
 
 @contextlib.contextmanager
 def campaign(study_path: Path, out: Path, workers: int = 2):
-    """(plan, campaign) of a study, with its store open in ``out``."""
+    """(plan, simulation service) of a study, with its store open in ``out``."""
     from doe.execution import make_executor
-    from doe.runner import _Campaign, prepare_design
-    from doe.store import ResultStore
+    from doe.campaign.plan import prepare_design
+    from doe.campaign.simulation import SimulationService
+    from doe.folder.store import ResultStore
 
     plan = prepare_design(study_path)
     exe = make_executor("local", plan.backend, plan.prepared, workers, None)
     out.mkdir(parents=True, exist_ok=True)
     try:
         with ResultStore(out) as store:
-            yield plan, _Campaign(plan, store, exe, None, None)
+            yield plan, SimulationService.for_plan(plan, store, exe)
     finally:
         exe.close()

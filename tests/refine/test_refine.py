@@ -28,9 +28,9 @@ REFINE = "\n[refine]\nbudget = 150\nbatch = 12\n"
 @pytest.fixture
 def gp_kind():
     """Refinement refines surrogate's "gp" kind (the default [refine] kind)."""
-    import doe.refine
+    import doe.study
 
-    assert doe.refine.default_kind() == "gp"
+    assert doe.study.DEFAULT_REFINE_KIND == "gp"
 
 
 def _max2(tmp_path, name="s.toml", tail=REFINE):
@@ -140,9 +140,9 @@ def test_grid_defaults_and_explicit_points(tmp_path):
     s = load_study(_max2(tmp_path, tail="\n[refine]\ngrid = [[10.0, 30.0], {friction = 20.0, mass = 26.0}]\n"))
     assert s.refine.grid == ({"friction": 10.0, "mass": 30.0}, {"friction": 20.0, "mass": 26.0})
     assert s.refine.grid_levels is None
-    # a study without [refine] hashes as before the table existed
+    # a study without [refine] says so in its canonical form, and hashes unlike one with it
     plain = load_study(_max2(tmp_path, tail=""))
-    assert plain.refine is None and "refine" not in plain.to_dict()
+    assert plain.refine is None and plain.to_dict()["refine"] is None and plain.hash() != s.hash()
 
 
 def test_components_reach_the_tolerance_off_the_grid_too(tmp_path):

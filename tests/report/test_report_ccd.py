@@ -134,7 +134,7 @@ def test_workspace_margins_table_equals_workspace_json(tmp_path):
     from report_folders import make_ccd_folder
     from sim_backend.cable_lift import CableLiftBackend
     from doe.report.fig_workspace import write_workspace_maps
-    from doe.runner import write_workspace_json
+    from doe.campaign.workspace import write_workspace_json
     from sim_backend.workspace import analyse_workspace
 
     folder = make_ccd_folder(tmp_path / "ccd")

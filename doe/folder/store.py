@@ -45,7 +45,6 @@ from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
 from doe.errors import StoreError
-from doe.outputs import write_csv, write_json  # noqa: F401  (their historical import path)
 
 SCHEMA_VERSION = 2
 LOCK_NAME = "runs.lock"

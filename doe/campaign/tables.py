@@ -1,0 +1,52 @@
+"""The tables a campaign writes from stored runs: ``results.csv``, ``validation.csv``, ``traces/events.csv``."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+
+from doe.errors import loaded_user_errors
+from doe.folder.store import StoredRun
+
+
+def results_table(natural: pd.DataFrame, factors, responses: Sequence[str], keys: list[str],
+                  stored: dict[str, StoredRun]) -> pd.DataFrame:
+    """One row per run: ``run_id``, the factors (natural units), the responses, ``status``, ``reason``."""
+    table = pd.DataFrame({"run_id": np.arange(1, len(natural) + 1)})
+    for f in factors:
+        table[f.name] = natural[f.name].to_numpy(dtype=float)
+    for r in responses:
+        table[r] = [float(stored[k].responses.get(r, math.nan)) for k in keys]
+    table["status"] = [stored[k].status for k in keys]
+    table["reason"] = [stored[k].reason for k in keys]
+    return table
+
+
+def events_table(backend, prepared, points: Sequence[dict], run_ids: Sequence[int]) -> pd.DataFrame:
+    """``traces/events.csv``: each design run's instants the model names (e.g. ``stop_time``) [s].
+
+    The model computes them from the point alone (``model.events``), so the
+    report can mark them on the traces without knowing how the model moves.
+    """
+    rows = []
+    for rid, point in zip(run_ids, points):
+        try:
+            ev = backend.events(prepared, point)
+        except loaded_user_errors():  # a point the model refuses: its run failed, it has no trace
+            ev = {}
+        rows.append({"run_id": rid, **ev})
+    return pd.DataFrame(rows)
+
+
+def natural_from_table(path: Path, factors) -> pd.DataFrame | None:
+    """The natural factor values read back from a current ``validation.csv`` (floats round-trip)."""
+    try:
+        table = pd.read_csv(path)
+        return pd.DataFrame(table[[f.name for f in factors]].to_numpy(dtype=float),
+                            columns=[f.name for f in factors])
+    except (OSError, ValueError, KeyError, pd.errors.ParserError):
+        return None

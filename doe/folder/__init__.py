@@ -1,0 +1,5 @@
+"""A results folder: atomic writes (:mod:`~doe.folder.atomic`), the manifest of derived files
+(:mod:`~doe.folder.manifest`) and the crash-safe store of runs (:mod:`~doe.folder.store`).
+
+Importing this package imports none of its modules.
+"""
