@@ -4,11 +4,11 @@ Both executors take chunks of points and yield ``(chunk index, outcomes)`` as
 chunks finish; the simulation service (:mod:`doe.campaign.simulation`) commits each chunk to
 the store as it arrives.
 The executor is what runs the work; the simulation model (a
-:class:`sim_backend.backend.Backend`) is what is run. Because a model's results
-depend only on the point and the prepared model (see :mod:`sim_backend.backend`),
+:class:`sim_backend.model.Model`) is what is run. Because a model's results
+depend only on the point and the prepared model (see :mod:`sim_backend.model`),
 the chunking, the thread count and the order in which chunks finish never
-change a number. ``[execution] executor`` (old name ``backend``) and
-``doe run --executor`` (old name ``--backend``) choose one:
+change a number. ``[execution] executor`` (also accepted as ``backend``) and
+``doe run --executor`` (also accepted as ``--backend``) choose one:
 
 * :class:`LocalExecutor` hands each chunk to ``model.run_batch`` with
   ``nthread = workers`` (MuJoCo's batched rollout threads do the parallel work).
@@ -87,7 +87,7 @@ class LocalExecutor:
 
     Parameters
     ----------
-    model : Backend
+    model : sim_backend.model.Model
         The simulation model.
     prepared : object
         ``model.prepare(study.fixed)``.
@@ -119,7 +119,7 @@ class DaskExecutor:
 
     Parameters
     ----------
-    model : Backend
+    model : sim_backend.model.Model
         The simulation model, sent once to the workers (it must pickle).
     prepared : object
         Sent once to the workers.
@@ -195,7 +195,7 @@ def make_executor(kind: str, model, prepared: Any, workers: int, scheduler: str 
     ----------
     kind : {"local", "dask"}
         ``[execution] executor`` or ``--executor``.
-    model : Backend
+    model : sim_backend.model.Model
         The simulation model.
     prepared : object
         ``model.prepare(study.fixed)``.

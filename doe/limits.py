@@ -245,8 +245,8 @@ def surrogate_limits(rs, an, points: Sequence[Mapping[str, float]], confidence: 
     kw = {n: np.array([float(p[n]) for p in points]) for n in names}
     extra = {} if confidence is None else {"confidence": confidence}
     res = rs.limit(an.solve, target=an.target, side=an.side, at=kw, **extra)
-    value = np.asarray(getattr(res, "value", res), dtype=float).reshape(-1)
-    status = np.asarray(getattr(res, "status", ""), dtype=object).reshape(-1)
+    value = np.asarray(res.value, dtype=float).reshape(-1)
+    status = np.asarray(res.status, dtype=object).reshape(-1)
     if value.size == 1 and len(points) > 1:
         value = np.full(len(points), value[0])
     if status.size == 1 and len(points) > 1:

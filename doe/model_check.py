@@ -55,7 +55,7 @@ def check_against_model(
     ----------
     path : Path
         The study file (for messages).
-    model : Backend
+    model : sim_backend.model.Model
         The simulation model the study names.
     factors : sequence of Factor
     fixed : mapping of str to object
@@ -143,12 +143,9 @@ def check_against_model(
 def _check_combinations(path: Path, model, factors: Sequence, fixed: Mapping[str, Any],
                         sections: Mapping[str, str], responses: Sequence[str], response: str | None) -> None:
     """The model's own verdict on the study's combination of settings (``Model.check_study``)."""
-    hook = getattr(model, "check_study", None)
-    if hook is None:
-        return
     measured = list(responses) or ([response] if response else list(model.responses)[:1])
-    problems = hook(dict(fixed), [f.parameter for f in factors], measured)
-    for name, message in problems or ():
+    problems = model.check_study(dict(fixed), [f.parameter for f in factors], measured)
+    for name, message in problems:
         raise StudyError(path, _key_of(name, factors, fixed, sections, responses), message)
 
 

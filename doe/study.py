@@ -330,7 +330,7 @@ def load_study(path, backend=None) -> Study:
         newline or a ``[`` table header); or the parsed tables as a dict
         (``{"study": {...}, "factors": [...], ...}``). Messages about a string
         or a dict name ``<string>`` / ``<dict>`` as the file.
-    backend : Backend, optional
+    backend : sim_backend.model.Model, optional
         The simulation model to validate against; by default the one named in
         ``[study] model`` is taken from :mod:`sim_backend.registry`.
 
@@ -414,7 +414,7 @@ def load_study(path, backend=None) -> Study:
     # and the [analysis] defaults it declares (sim_backend.model.AnalysisDefaults)
     if backend is None:
         backend = _get_model(path, model)
-    defaults = getattr(backend, "analysis_defaults", None)
+    defaults = backend.analysis_defaults
     by_parameter = {f.parameter: f.name for f in factors}
 
     def default_factor(parameter):
@@ -424,12 +424,12 @@ def load_study(path, backend=None) -> Study:
     an = _Table(path, "analysis", top.data.get("analysis", {}),
                 ("target", "solve", "response", "validation_runs", "limit_checks", "fit", "traces", "side",
                  "tune", "model", "surrogate"))
-    model_target = getattr(defaults, "target", None)
+    model_target = defaults.target
     if model_target is None and not an.has("target"):
         raise an.error("target", f"missing required key: model {model!r} declares no default target")
     target = an.number("target", model_target)
     solve = an.str("solve", None)
-    default_solve = default_factor(getattr(defaults, "solve", None))
+    default_solve = default_factor(defaults.solve)
     if solve is None:
         # the model's default applies when its parameter is a factor of the study
         solve = default_solve
@@ -451,12 +451,12 @@ def load_study(path, backend=None) -> Study:
                                 f"surrogate = \"quadratic\", found surrogate = {surrogate_kind!r}")
     tune = an.str("tune", None)
     if tune is None:
-        tune = default_factor(getattr(defaults, "tune", None))
+        tune = default_factor(defaults.tune)
         tune = None if tune == solve else tune
     elif tune not in names or tune == solve:
         raise an.error("tune", f"found {tune!r}; must be one of the factors other than solve: "
                                f"{', '.join(repr(n) for n in names if n != solve)}")
-    response = an.str("response", responses[0] if responses else getattr(defaults, "response", None))
+    response = an.str("response", responses[0] if responses else defaults.response)
     if responses and response not in responses:
         # results.csv holds the listed responses only: the fit would find no column
         raise an.error("response", f"found {response!r}; must be one of the [[responses]]: "
@@ -466,7 +466,7 @@ def load_study(path, backend=None) -> Study:
     traces = an.bool("traces", False)
     # the model's side goes with the model's solve factor; any other limit is "upper" unless set
     side = an.choice("side", LIMIT_SIDES,
-                     getattr(defaults, "side", "upper") if solve is not None and solve == default_solve
+                     defaults.side if solve is not None and solve == default_solve
                      else "upper")
     limit_checks = _limit_checks(an, factors, solve)
 
@@ -479,7 +479,7 @@ def load_study(path, backend=None) -> Study:
 
     listed = tuple(responses) or (response,)
     if surrogate_kind == "maximum":
-        declared = tuple((getattr(backend, "maxima", None) or {}).get(response, ()))
+        declared = tuple(backend.maxima.get(response, ()))
         if not declared or not all(c in listed for c in declared):
             why = (f"the model declares {response!r} the largest of {', '.join(declared)}: record "
                    f"each as a [[responses]] entry" if declared else
@@ -717,7 +717,7 @@ def _refine(path: Path, top: _Table, factors: list[Factor], solve: str | None,
     from surrogate.kinds import KINDS
 
     kinds = tuple(KINDS)
-    declared = tuple((getattr(backend, "maxima", None) or {}).get(response, ()))
+    declared = tuple(backend.maxima.get(response, ()))
     # the model's declared components, when the study records every one of them
     auto = declared if declared and all(c in recorded for c in declared) else ()
     default = "maximum" if auto else DEFAULT_REFINE_KIND

@@ -1,20 +1,14 @@
-"""What every simulation backend offers the DOE engine.
+"""The values a simulation model declares and returns: :class:`Parameter` and :class:`RunOutcome`.
 
-A backend is one physical model (the cable-lift HOBM, the coupled LWR + HOBM)
-seen as a function from a point (factor values) to responses. The DOE engine
-knows nothing else about it:
+A model (:class:`sim_backend.model.Model`, the one contract every model
+follows) declares each settable parameter as a :class:`Parameter`, with its
+default, unit and allowed domain (:func:`resolve_parameters` checks values
+against them), and returns one :class:`RunOutcome` per evaluated point. A run
+that fails (MuJoCo warning, divergence, a point the trajectory cannot take) is
+an outcome with ``status="failed"`` and a reason, never an exception that
+stops the batch.
 
-* :attr:`Backend.parameters` names every settable parameter with its default,
-  unit and allowed domain (a study's ``[model]``/``[trajectory]`` keys and
-  factors' ``parameter`` must be among them);
-* :meth:`Backend.prepare` validates the study's fixed parameters once and
-  returns an opaque, picklable object (refusing bad paths before anything runs);
-* :meth:`Backend.run_batch` evaluates many points and returns one
-  :class:`RunOutcome` each, in order. A run that fails (MuJoCo warning,
-  divergence, a point the trajectory cannot take) is an outcome with
-  ``status="failed"`` and a reason, never an exception that stops the batch.
-
-Results must depend only on the point and the prepared object, never on which
+Results must depend only on the point and the prepared model, never on which
 other points share the batch or on the thread count, so that campaigns are
 bit-for-bit reproducible on any number of workers.
 """
@@ -23,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Protocol, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -156,46 +150,3 @@ class RunOutcome:
     reason: str = ""
     steps: int = 0
     extra: Mapping[str, Any] = field(default_factory=dict)
-
-
-class Backend(Protocol):
-    """A simulation model the DOE engine can run (see the module docstring)."""
-
-    name: str
-    #: every settable parameter, by name
-    parameters: Mapping[str, Parameter]
-    #: response name -> unit
-    responses: Mapping[str, str]
-
-    def prepare(self, fixed: Mapping[str, Any]) -> Any:
-        """Validate fixed parameters (defaults filled in) and return a prepared model."""
-        ...
-
-    def fingerprint(self, prepared: Any) -> str:
-        """Hex digest of everything that affects a run besides the point.
-
-        The model's source (MJCF text and backend version), the fixed parameters
-        and the integration settings. The result store keys each run by this
-        digest plus the point, so a changed study never reuses stale runs.
-        """
-        ...
-
-    def run_batch(
-        self,
-        prepared: Any,
-        points: Sequence[Mapping[str, float]],
-        nthread: int = 1,
-        traces: bool = False,
-    ) -> list[RunOutcome]:
-        """Evaluate points (parameter name -> value overrides) and return outcomes in order.
-
-        With ``traces=True`` each done outcome carries its sampled time history
-        as a pandas DataFrame in ``outcome.extra["trace"]`` (SI units in the
-        column names' documentation).
-        """
-        ...
-
-
-# What a model can do beyond run_batch (a cooperative task, events, MJCF export,
-# nominal outputs) it declares in ``capabilities``; :class:`sim_backend.model.Model`
-# implements the shared parts once and checks each capability before using it.

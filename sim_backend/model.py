@@ -134,11 +134,6 @@ class Prepared:
     fingerprint: str
 
 
-def has_capability(model: Any, name: str) -> bool:
-    """Whether ``model`` declares capability ``name`` (see :data:`CAPABILITIES`)."""
-    return name in getattr(model, "capabilities", ())
-
-
 def failed_outcome(responses: Mapping[str, str] | Sequence[str], reason: str) -> RunOutcome:
     """The outcome of a failed run: every response NaN, and why."""
     return RunOutcome("failed", {k: math.nan for k in responses}, reason)

@@ -59,7 +59,7 @@ def point_for(study, sets: dict[str, object]) -> dict[str, object]:
 
 
 def run(args) -> int:
-    from sim_backend.model import CAPABILITIES, Prepared, has_capability
+    from sim_backend.model import CAPABILITIES, Prepared
     from doe.study import load_study
     from sim_backend.registry import get_backend
 
@@ -87,7 +87,7 @@ def run(args) -> int:
     # what this command needs of the model, refused in one line before anything runs
     for capability, wanted in (("simulate", True), ("trace", args.trace is not None),
                                ("export_mjcf", args.export_mjcf is not None)):
-        if wanted and not has_capability(backend, capability):
+        if wanted and not capability in backend.capabilities:
             raise CapabilityError(f"{args.study}: model {study.model!r} cannot "
                                   f"{CAPABILITIES[capability]}")
     if grid:
@@ -98,7 +98,7 @@ def run(args) -> int:
         with atomic_path(args.export_mjcf) as tmp:
             backend.export_mjcf(point, tmp)
     events = (backend.events(Prepared({}, {}, ""), point)
-              if outcome.status == "done" and has_capability(backend, "events") else {})
+              if outcome.status == "done" and "events" in backend.capabilities else {})
     if args.json:
         print(to_json(_document(study, backend, sets, outcome, events)), end="")
         return 0 if outcome.status == "done" else 1
@@ -128,7 +128,7 @@ def _run_grid(args, study, backend, sets, grid) -> int:
     """Every point of the --set grid: a table of responses (--json: a list), exit 1 if any run failed."""
     import pandas as pd
 
-    from sim_backend.model import Prepared, has_capability
+    from sim_backend.model import Prepared
 
     docs, rows = [], []
     for values in grid_points(grid):
@@ -136,7 +136,7 @@ def _run_grid(args, study, backend, sets, grid) -> int:
         point = point_for(study, given)
         outcome = backend.simulate(point)
         events = (backend.events(Prepared({}, {}, ""), point)
-                  if outcome.status == "done" and has_capability(backend, "events") else {})
+                  if outcome.status == "done" and "events" in backend.capabilities else {})
         docs.append(_document(study, backend, given, outcome, events))
         rows.append({**values, **outcome.responses, **events, "status": outcome.status})
     if args.json:

@@ -42,18 +42,17 @@ def add_parser(sub, name: str) -> argparse.ArgumentParser:
 
 def task_of(study) -> dict:
     """The cooperative task of a loaded study, from its backend's ``task(prepared)``."""
-    from sim_backend.model import CAPABILITIES, has_capability
+    from sim_backend.model import CAPABILITIES
     from sim_backend.registry import get_backend
 
     backend = get_backend(study.model)
-    if not has_capability(backend, "task"):
+    if "task" not in backend.capabilities:
         raise StudyError(study.path, "study.model",
                          f"model {study.model!r} cannot {CAPABILITIES['task']}")
     return backend.task(backend.prepare(study.fixed))
 
 
 def run(args) -> int:
-    from sim_backend.model import CAPABILITIES, has_capability
     from doe.report.fig_workspace import write_workspace_maps
     from doe.campaign.workspace import write_workspace_json
     from doe.study import load_study

@@ -228,7 +228,7 @@ def _declarations(model: str | None) -> dict:
         from sim_backend import registry
 
         backend = registry.get_backend(model)
-        return backend.declarations() if hasattr(backend, "declarations") else {}
+        return backend.declarations()
     except Exception:  # noqa: BLE001 - an unknown or broken model: no model-specific sections
         return {}
 
