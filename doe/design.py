@@ -52,8 +52,8 @@ def design_blocks(spec, k: int) -> np.ndarray | None:
     """
     from doe.designs import get_design
 
-    hook = getattr(get_design(spec.type), "blocks_of", None)
-    return hook(spec.options, k) if hook is not None else None
+    blocks_of = get_design(spec.type).blocks_of
+    return blocks_of(spec.options, k) if blocks_of is not None else None
 
 
 def to_natural(coded: pd.DataFrame, factors: Sequence) -> pd.DataFrame:
@@ -129,8 +129,8 @@ def _domain_advice(spec) -> str:
         return ""
     from doe.designs import get_design
 
-    hook = getattr(get_design(spec.type), "domain_advice", None)
-    advice = hook(spec.options) if hook is not None else None
+    domain_advice = get_design(spec.type).domain_advice
+    advice = domain_advice(spec.options) if domain_advice is not None else None
     return advice if advice is not None else "; narrow the range (or use a face-centred or inscribed CCD)"
 
 

@@ -21,17 +21,22 @@ from __future__ import annotations
 
 import math
 import traceback
-from typing import TYPE_CHECKING, Any, Iterator, Mapping, Protocol, Sequence
+from typing import TYPE_CHECKING, Any, Iterator, Mapping, Protocol, Sequence, runtime_checkable
 
 from doe.errors import HobmError
+from doe.registry import Registry
 
 if TYPE_CHECKING:  # imported where needed: the CLI's --help reads EXECUTORS without numpy
     from sim_backend.backend import RunOutcome
 
-#: where the work runs (``[execution] executor``, ``doe run --executor``)
-EXECUTORS = ("local", "dask")
+#: where the work runs (``[execution] executor``, ``doe run --executor``): name -> executor class
+EXECUTORS = Registry("executor", {
+    "local": "doe.execution:LocalExecutor",
+    "dask": "doe.execution:DaskExecutor",
+}, HobmError)
 
 
+@runtime_checkable
 class Executor(Protocol):
     """What runs a campaign's simulations (what :class:`doe.campaign.simulation.SimulationService` uses).
 
@@ -45,6 +50,10 @@ class Executor(Protocol):
 
     name: str
     workers: int
+
+    @classmethod
+    def from_options(cls, model, prepared: Any, workers: int, scheduler: str | None) -> "Executor":
+        """The executor for a study, from the options it reads (``--workers``, ``--scheduler``)."""
 
     def default_batch_size(self, n_runs: int) -> int:
         """Runs per committed chunk when ``[execution] batch_size`` is not set."""
@@ -100,6 +109,11 @@ class LocalExecutor:
     def __init__(self, model, prepared: Any, workers: int):
         self.model, self.prepared, self.workers = model, prepared, workers
 
+    @classmethod
+    def from_options(cls, model, prepared: Any, workers: int, scheduler: str | None) -> "LocalExecutor":
+        """``workers`` threads (a scheduler is not used)."""
+        return cls(model, prepared, workers)
+
     def default_batch_size(self, n_runs: int) -> int:
         """Runs per chunk: large enough to keep every thread busy, small enough to commit often."""
         return max(1, min(n_runs, 32 * self.workers))
@@ -152,6 +166,14 @@ class DaskExecutor:
         self._model_f, self._prepared_f = self.client.scatter([model, prepared], broadcast=True)
         self.workers = max(1, sum(self.client.nthreads().values()))
 
+    @classmethod
+    def from_options(cls, model, prepared: Any, workers: int, scheduler: str | None) -> "DaskExecutor":
+        """The cluster at ``scheduler`` (required; its workers decide the parallelism)."""
+        if not scheduler:
+            raise HobmError("the dask executor needs the address of a running scheduler: "
+                            "--scheduler tcp://HOST:PORT (or [execution] scheduler)")
+        return cls(model, prepared, scheduler)
+
     def default_batch_size(self, n_runs: int) -> int:
         """About four tasks per worker thread, at most 32 runs each, to balance load."""
         return max(1, min(32, math.ceil(n_runs / (4 * self.workers))))
@@ -193,8 +215,8 @@ def make_executor(kind: str, model, prepared: Any, workers: int, scheduler: str 
 
     Parameters
     ----------
-    kind : {"local", "dask"}
-        ``[execution] executor`` or ``--executor``.
+    kind : str
+        ``[execution] executor`` or ``--executor``: a name of :data:`EXECUTORS`.
     model : sim_backend.model.Model
         The simulation model.
     prepared : object
@@ -204,11 +226,4 @@ def make_executor(kind: str, model, prepared: Any, workers: int, scheduler: str 
     scheduler : str or None
         Required for dask.
     """
-    if kind == "local":
-        return LocalExecutor(model, prepared, workers)
-    if kind == "dask":
-        if not scheduler:
-            raise HobmError("the dask executor needs the address of a running scheduler: "
-                            "--scheduler tcp://HOST:PORT (or [execution] scheduler)")
-        return DaskExecutor(model, prepared, scheduler)
-    raise HobmError(f"unknown executor {kind!r}; allowed: 'local', 'dask'")
+    return EXECUTORS.load(kind).from_options(model, prepared, workers, scheduler)

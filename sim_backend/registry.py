@@ -1,11 +1,15 @@
-"""The simulation models a study can name in ``[study] model``.
+"""The simulation models a study can name in ``[study] model``: name -> ``"module:Class"``.
 
-Backends are imported lazily: naming one costs nothing until it is used, and a
-study of one model never imports another's code.
+The same shape as ``doe``'s registries (:class:`doe.registry.Registry`): a
+model is imported when first asked for (a study of one model never imports
+another's code), and an unknown name is refused in one line listing the
+registered names, the closest first. Registering a model is one line in
+:data:`BACKENDS`.
 """
 
 from __future__ import annotations
 
+import difflib
 import importlib
 
 from sim_backend.errors import ParameterError
@@ -35,9 +39,10 @@ def get_backend(name: str):
     """
     try:
         target = BACKENDS[name]
-    except KeyError:
-        raise ParameterError(
-            f"unknown model {name!r}; allowed: {', '.join(repr(n) for n in names())}"
-        ) from None
+    except (KeyError, TypeError):
+        close = difflib.get_close_matches(str(name), names(), n=3, cutoff=0.6)
+        hint = f"did you mean {' or '.join(repr(c) for c in close)}? " if close else ""
+        raise ParameterError(f"unknown model {name!r}; {hint}allowed: {', '.join(repr(n) for n in names())}"
+                             ) from None
     module, cls = target.split(":")
     return getattr(importlib.import_module(module), cls)()

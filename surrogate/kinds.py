@@ -6,6 +6,7 @@ fit function and its options, exported as ``KIND``) plus a line in :data:`KINDS`
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Mapping, Sequence
 
 import pandas as pd
@@ -28,7 +29,9 @@ def kind_of(name: str) -> KindSpec:
     try:
         return KINDS[name]
     except (KeyError, TypeError):
-        raise SurrogateError(f"surrogate kind {name!r} is unknown; allowed: {', '.join(KINDS)}") from None
+        close = difflib.get_close_matches(str(name), list(KINDS), n=3, cutoff=0.6)
+        hint = f"did you mean {' or '.join(repr(c) for c in close)}? " if close else ""
+        raise SurrogateError(f"surrogate kind {name!r} is unknown; {hint}allowed: {', '.join(KINDS)}") from None
 
 
 def fit(

@@ -2,9 +2,9 @@
 
 Each module (:mod:`~doe.designs.ccd`, :mod:`~doe.designs.box_behnken`,
 :mod:`~doe.designs.full_factorial`, :mod:`~doe.designs.lhs`) declares its
-options and makes its coded design with pyDOE3; the contract is in
-:mod:`doe.designs._base`. Adding a design type is one module plus one line in
-:data:`DESIGNS`. The study loader hands the ``[design]`` table to
+options and makes its coded design with pyDOE3; the contract is
+:class:`doe.designs._base.DesignType`. Adding a design type is one module plus
+one line in :data:`DESIGNS` (a :class:`doe.registry.Registry`). The study loader hands the ``[design]`` table to
 :func:`read_design`, which picks the plug-in named by ``type``; the plug-in
 validates its own options. :func:`doe.design.make_design` turns the spec into
 the design matrix.
@@ -15,37 +15,34 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from doe.designs import box_behnken, ccd, full_factorial, lhs
-from doe.designs._base import DesignSpec, Option
+from doe.designs._base import DesignSpec, DesignType, Option
 from doe.errors import DesignError, StudyError
+from doe.registry import Registry
 from doe.toml_table import TomlTable, kind, nearest_names
 
-#: ``[design] type`` -> plug-in module
-DESIGNS: dict[str, Any] = {
-    "ccd": ccd,
-    "box-behnken": box_behnken,
-    "full-factorial": full_factorial,
-    "lhs": lhs,
-}
+#: ``[design] type`` -> its :class:`DesignType`, imported when first used
+DESIGNS = Registry("design type", {
+    "ccd": "doe.designs.ccd:DESIGN",
+    "box-behnken": "doe.designs.box_behnken:DESIGN",
+    "full-factorial": "doe.designs.full_factorial:DESIGN",
+    "lhs": "doe.designs.lhs:DESIGN",
+}, DesignError)
 
 
-def get_design(name: str):
-    """The plug-in registered as ``name``.
+def get_design(name: str) -> DesignType:
+    """The design type registered as ``name``.
 
     Raises
     ------
     DesignError
         ``name`` is not registered; the message lists the registered types.
     """
-    try:
-        return DESIGNS[name]
-    except (KeyError, TypeError):
-        raise DesignError(f"unknown design type {name!r}; {nearest_names(str(name), DESIGNS)}") from None
+    return DESIGNS.load(name)
 
 
 def option_names(name: str) -> tuple[str, ...]:
     """The keys design type ``name`` accepts besides ``type``."""
-    return tuple(o.name for o in get_design(name).OPTIONS)
+    return tuple(o.name for o in get_design(name).options)
 
 
 def read_design(path: Path, raw: Any, k: int) -> DesignSpec:
@@ -77,18 +74,18 @@ def read_design(path: Path, raw: Any, k: int) -> DesignSpec:
     if not isinstance(typ, str) or typ not in DESIGNS:
         raise StudyError(path, "design.type", f"unknown design type {typ!r}; "
                          + nearest_names(str(typ), DESIGNS))
-    plugin = DESIGNS[typ]
+    plugin = DESIGNS.load(typ)
     table = TomlTable(path, "design", raw, ("type",) + option_names(typ))
-    if k < plugin.MIN_FACTORS:
-        raise StudyError(path, "factors", f"{plugin.TITLE} needs at least {plugin.MIN_FACTORS} "
+    if k < plugin.min_factors:
+        raise StudyError(path, "factors", f"{plugin.title} needs at least {plugin.min_factors} "
                                           f"factors, found {k}")
     return DesignSpec(typ, dict(plugin.read(table, k)))
 
 
 def design_runs(spec: DesignSpec, k: int) -> int | None:
     """How many runs ``spec`` makes for ``k`` factors, without making it (None: the plug-in cannot tell)."""
-    hook = getattr(get_design(spec.type), "runs", None)
-    return None if hook is None else int(hook(spec.options, k))
+    runs = get_design(spec.type).runs
+    return None if runs is None else int(runs(spec.options, k))
 
 
 def design_spec(type: str, **options: Any) -> DesignSpec:
@@ -108,8 +105,8 @@ def design_spec(type: str, **options: Any) -> DesignSpec:
         if name not in names:
             raise DesignError(f"design type {type!r} has no option {name!r}; "
                               f"{nearest_names(name, names)}")
-    return DesignSpec(type, {o.name: options.get(o.name, o.default) for o in plugin.OPTIONS})
+    return DesignSpec(type, {o.name: options.get(o.name, o.default) for o in plugin.options})
 
 
-__all__ = ["DESIGNS", "DesignSpec", "Option", "design_runs", "design_spec", "get_design", "option_names",
+__all__ = ["DESIGNS", "DesignSpec", "DesignType", "Option", "design_runs", "design_spec", "get_design", "option_names",
            "read_design"]

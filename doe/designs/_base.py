@@ -1,35 +1,19 @@
-"""What every design plug-in shares: the declaration of an option and the design spec.
+"""What every design plug-in shares: the contract :class:`DesignType`, an option, the design spec.
 
-A design plug-in is a module (or any object) with these attributes:
-
-``TITLE`` : str
-    How messages name the design ("a CCD").
-``MIN_FACTORS`` : int
-    Fewest factors it can be made for.
-``OPTIONS`` : tuple of :class:`Option`
-    Every key it accepts in ``[design]`` besides ``type``.
-``read(table, k) -> dict``
-    Validate the ``[design]`` table (a :class:`~doe.toml_table.TomlTable` that
-    already refused unknown keys) for ``k`` factors and return a value for every
-    declared option; raise ``table.error(key, message)`` on a mistake.
-``coded(options, k, seed) -> ndarray of shape (n_runs, k)``
-    The design matrix in coded units (-1 = ``low``, +1 = ``high``), rows in
-    run order; ``seed`` is the study's seed.
-
-and optionally:
-
-``domain_advice(options) -> str or None``
-    Advice appended when design points leave a factor's physical domain.
-``runs(options, k) -> int``
-    How many runs ``coded`` will make, computed without making them, so that
-    a design too large to hold is refused before anything is allocated
-    (``[execution] max_runs``); a plug-in without it is checked once made.
+A design type is one module that ends with ``DESIGN = DesignType(...)``,
+registered in :data:`doe.designs.DESIGNS` by one line
+(``"name": "package.module:DESIGN"``). What it can do beyond reading its
+options and making its matrix it declares by giving the optional hooks
+(``runs``, ``blocks_of``, ``domain_advice``); a hook left out is None, and the
+engine asks for it, never probes the plug-in.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable, Mapping
+
+import numpy as np
 
 @dataclass(frozen=True)
 class Option:
@@ -80,3 +64,47 @@ class DesignSpec:
     def record(self) -> dict[str, Any]:
         """The JSON-ready description written to ``study.json`` and hashed: the type and every option."""
         return {"type": self.type, **self.options}
+
+
+@dataclass(frozen=True)
+class DesignType:
+    """A design type (see the module docstring).
+
+    Attributes
+    ----------
+    title : str
+        How messages name the design ("a CCD").
+    min_factors : int
+        Fewest factors it can be made for.
+    options : tuple of Option
+        Every key it accepts in ``[design]`` besides ``type``.
+    read : callable
+        ``read(table, k) -> dict``: validate the ``[design]`` table (a
+        :class:`~doe.toml_table.TomlTable` that already refused unknown keys) for
+        ``k`` factors and return a value for every declared option; raise
+        ``table.error(key, message)`` on a mistake.
+    coded : callable
+        ``coded(options, k, seed) -> ndarray of shape (n_runs, k)``: the design
+        matrix in coded units (-1 = ``low``, +1 = ``high``), rows in run order;
+        ``seed`` is the study's seed.
+    runs : callable or None
+        ``runs(options, k) -> int``: how many runs ``coded`` will make, computed
+        without making them, so that a design too large to hold is refused
+        before anything is allocated (``[execution] max_runs``); None: the
+        design is checked once made.
+    blocks_of : callable or None
+        ``blocks_of(options, k) -> ndarray of shape (n_runs,) or None``: the block
+        of each run of a blocked design; None: never blocked.
+    domain_advice : callable or None
+        ``domain_advice(options) -> str or None``: advice appended when design
+        points leave a factor's physical domain; None: the generic advice.
+    """
+
+    title: str
+    min_factors: int
+    options: tuple[Option, ...]
+    read: Callable[[Any, int], dict]
+    coded: Callable[[Mapping[str, Any], int, int], np.ndarray]
+    runs: Callable[[Mapping[str, Any], int], int] | None = None
+    blocks_of: Callable[[Mapping[str, Any], int], np.ndarray | None] | None = None
+    domain_advice: Callable[[Mapping[str, Any]], str | None] | None = None

@@ -10,7 +10,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from doe.designs._base import Option
+from doe.designs._base import DesignType, Option
 from doe.designs.ccd import read_center
 
 TITLE = "a Box-Behnken design"
@@ -37,3 +37,5 @@ def runs(options: Mapping[str, Any], k: int) -> int:
     """Four edge midpoints per pair of factors, then the centre points."""
     return 2 * k * (k - 1) + options["center"]
 
+
+DESIGN = DesignType(TITLE, MIN_FACTORS, OPTIONS, read, coded, runs=runs)

@@ -44,7 +44,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from doe.designs._base import Option
+from doe.designs._base import DesignType, Option
 
 TITLE = "a CCD"
 MIN_FACTORS = 2
@@ -168,3 +168,7 @@ def domain_advice(options: Mapping[str, Any]) -> str | None:
         return ("; the axial points of a circumscribed CCD lie outside [low, high]: use "
                 "face = \"faced\" or face = \"inscribed\", or narrow the range")
     return None
+
+
+DESIGN = DesignType(TITLE, MIN_FACTORS, OPTIONS, read, coded, runs=runs, blocks_of=blocks_of,
+                    domain_advice=domain_advice)

@@ -11,7 +11,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from doe.designs._base import Option
+from doe.designs._base import DesignType, Option
 
 TITLE = "a full factorial design"
 MIN_FACTORS = 1
@@ -49,3 +49,6 @@ def coded(options: Mapping[str, Any], k: int, seed: int) -> np.ndarray:
     levels = list(options["levels"])
     idx = pyDOE3.fullfact(levels)
     return -1.0 + 2.0 * idx / (np.asarray(levels, dtype=float) - 1.0)
+
+
+DESIGN = DesignType(TITLE, MIN_FACTORS, OPTIONS, read, coded, runs=runs)

@@ -6,7 +6,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from doe.designs._base import Option
+from doe.designs._base import DesignType, Option
 
 TITLE = "an LHS design"
 MIN_FACTORS = 1
@@ -41,3 +41,6 @@ def coded(options: Mapping[str, Any], k: int, seed: int) -> np.ndarray:
     s = options["seed"] if options["seed"] is not None else seed
     unit = pyDOE3.lhs(k, samples=options["runs"], criterion=options["criterion"], seed=s)
     return 2.0 * unit - 1.0
+
+
+DESIGN = DesignType(TITLE, MIN_FACTORS, OPTIONS, read, coded, runs=runs)

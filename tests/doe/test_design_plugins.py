@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import types
-
 import numpy as np
 import pandas as pd
 import pytest
 
 from doe.cli import main
-from doe.designs import DESIGNS, Option, design_spec, get_design, option_names, read_design
+from doe.designs import DESIGNS, DesignType, Option, design_spec, get_design, option_names, read_design
 from doe.errors import DesignError, StudyError
 from doe.runner import prepare_design
 from doe.study import load_study
@@ -19,23 +17,24 @@ BUILT_IN = ("ccd", "box-behnken", "full-factorial", "lhs")
 
 
 def test_the_four_built_in_types_are_registered_one_module_each():
-    assert tuple(DESIGNS) == BUILT_IN
-    modules = {DESIGNS[t].__name__ for t in BUILT_IN}
+    assert set(BUILT_IN) <= set(DESIGNS)
+    modules = {get_design(t).read.__module__ for t in BUILT_IN}
     assert modules == {"doe.designs.ccd", "doe.designs.box_behnken", "doe.designs.full_factorial",
                        "doe.designs.lhs"}
+    assert all(isinstance(get_design(t), DesignType) for t in BUILT_IN)
 
 
 @pytest.mark.parametrize("name", BUILT_IN)
 def test_each_plugin_declares_its_options_and_fills_their_defaults(name, tmp_path):
     plugin = get_design(name)
-    assert plugin.OPTIONS and all(isinstance(o, Option) and o.doc and o.type for o in plugin.OPTIONS)
-    for o in plugin.OPTIONS:
+    assert plugin.options and all(isinstance(o, Option) and o.doc and o.type for o in plugin.options)
+    for o in plugin.options:
         assert not o.choices or o.default is None or o.default in o.choices
     # an empty [design] (the required options given) reads to the declared defaults
-    given = {o.name: 10 for o in plugin.OPTIONS if o.required}
+    given = {o.name: 10 for o in plugin.options if o.required}
     spec = read_design(tmp_path / "s.toml", {"type": name, **given}, 3)
     assert set(spec.options) == set(option_names(name))
-    for o in plugin.OPTIONS:
+    for o in plugin.options:
         if o.required:
             continue
         expect = o.default
@@ -64,7 +63,7 @@ def test_unknown_type_is_refused_with_the_registered_types(tmp_path):
         read_design(tmp_path / "s.toml", {"type": "doehlert"}, 3)
     msg = str(exc.value)
     assert "[design.type]" in msg and "unknown design type 'doehlert'" in msg
-    assert "allowed: 'box-behnken', 'ccd', 'full-factorial', 'lhs'" in msg
+    assert "allowed: " in msg and all(repr(t) in msg.split("allowed: ")[1] for t in BUILT_IN)
     with pytest.raises(DesignError, match="has no option 'levels'"):
         design_spec("ccd", levels=3)
 
@@ -76,12 +75,8 @@ def test_a_plugin_knows_how_many_factors_it_needs(tmp_path):
 
 # -- a new design type, defined here and registered with one line -------------------------------
 
-def _star() -> types.ModuleType:
+def _star() -> DesignType:
     """A star design: n0 centre points, then +-1 on each factor's axis (2k + n0 runs)."""
-    star = types.ModuleType("star")
-    star.TITLE = "a star design"
-    star.MIN_FACTORS = 1
-    star.OPTIONS = (Option("center", "integer >= 0", 1, (), "centre points first"),)
 
     def read(t: TomlTable, k: int) -> dict:
         return {"center": t.int("center", 1, minimum=0)}
@@ -90,8 +85,8 @@ def _star() -> types.ModuleType:
         axial = np.vstack([s * np.eye(k)[i] for i in range(k) for s in (-1.0, 1.0)])
         return np.vstack([np.zeros((options["center"], k)), axial])
 
-    star.read, star.coded = read, coded
-    return star
+    return DesignType("a star design", 1, (Option("center", "integer >= 0", 1, (), "centre points first"),),
+                      read, coded)
 
 
 @pytest.fixture
