@@ -11,9 +11,10 @@ engine asks for it, never probes the plug-in.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Mapping
 
-import numpy as np
+if TYPE_CHECKING:  # the study loader reads design specs without numpy (a rerun of a finished folder)
+    import numpy as np
 
 @dataclass(frozen=True)
 class Option:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 
-import doe.study
+import doe.study.schema
 from doe.study import load_study
 
 
@@ -23,7 +23,7 @@ def test_the_hash_is_the_sha256_of_the_versioned_canonical_form(write_study):
 def test_a_new_hash_version_hashes_every_study_anew(write_study, monkeypatch):
     st = load_study(write_study())
     before = st.hash("fp")
-    monkeypatch.setattr(doe.study, "HASH_VERSION", doe.study.HASH_VERSION + 1)
+    monkeypatch.setattr(doe.study.schema, "HASH_VERSION", doe.study.HASH_VERSION + 1)
     assert st.hash("fp") != before
 
 

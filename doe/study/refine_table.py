@@ -1,0 +1,106 @@
+"""The ``[refine]`` table: sequential refinement against the simulator (:mod:`doe.refine` runs it)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from doe.errors import StudyError
+from doe.grids import GRID_LEVELS, grid_points
+from doe.study.schema import Factor, Refine
+from doe.study.tables import read_limit_checks
+from doe.toml_table import TomlTable as _Table
+
+
+#: ``[refine] kind`` when left out and the model declares no maximum the study records
+DEFAULT_REFINE_KIND = "gp"
+#: most training runs refinement fits a Gaussian-process kind to: each fit costs O(n^3) per
+#: likelihood evaluation, about 4 min of a round's fits on 1,000 runs of three components
+MAX_GP_TRAINING = 2000
+
+
+def read_refine(path: Path, top: _Table, factors: list[Factor], solve: str | None,
+            fit: bool, backend=None, response: str | None = None,
+            recorded: tuple = (), planned: int = 0) -> Refine | None:
+    """The ``[refine]`` table, or None when the study has none."""
+    if "refine" not in top.data:
+        return None
+    t = _Table(path, "refine", top.data["refine"],
+               ("tolerance", "budget", "batch", "grid", "kind", "confidence", "components",
+                "component_kind"))
+    if solve is None:
+        raise StudyError(path, "refine", "refinement needs [analysis] solve (the factor whose "
+                                         "limit is refined)")
+    if not fit:
+        raise StudyError(path, "refine", "refinement needs [analysis] fit = true")
+    tolerance = t.number("tolerance", 0.01)
+    if not 0.0 < tolerance < 1.0:
+        raise t.error("tolerance", f"expected a relative error in (0, 1), e.g. 0.01 for 1 %, "
+                                   f"found {tolerance:g}")
+    budget = t.int("budget", 200, minimum=0)
+    batch = t.int("batch", 8, minimum=1)
+    confidence = t.number("confidence", 0.95)
+    if not 0.5 < confidence < 1.0:
+        raise t.error("confidence", f"expected a level in (0.5, 1), e.g. 0.95, found {confidence:g}")
+    from surrogate.kinds import KINDS
+
+    kinds = tuple(KINDS)
+    declared = tuple(backend.maxima.get(response, ()))
+    # the model's declared components, when the study records every one of them
+    auto = declared if declared and all(c in recorded for c in declared) else ()
+    default = "maximum" if auto else DEFAULT_REFINE_KIND
+    kind = t.choice("kind", kinds, default)
+    components: tuple = ()
+    component_kind = "gp"
+    if kind == "maximum":
+        raw_c = t.data.get("components", list(declared))
+        if (not isinstance(raw_c, list) or len(raw_c) < 2
+                or not all(isinstance(c, str) for c in raw_c)):
+            raise t.error("components", "kind = \"maximum\" needs at least two component responses "
+                                        f"whose maximum {response!r} is, found {raw_c!r}")
+        unrecorded = [c for c in raw_c if c not in recorded]
+        if unrecorded:
+            raise t.error("components", f"{unrecorded[0]!r} is not a recorded response; add "
+                                        f"[[responses]] name = {unrecorded[0]!r} (recorded: "
+                                        f"{', '.join(recorded)})")
+        if response in raw_c or len(set(raw_c)) != len(raw_c):
+            raise t.error("components", f"components must be distinct responses other than "
+                                        f"{response!r}, found {raw_c!r}")
+        components = tuple(raw_c)
+        component_kind = t.choice("component_kind", tuple(k for k in kinds if k != "maximum"), "gp")
+    elif "components" in t.data or "component_kind" in t.data:
+        key = "components" if "components" in t.data else "component_kind"
+        raise t.error(key, f"only kind = \"maximum\" takes {key} (kind is {kind!r})")
+    others = [f for f in factors if f.name != solve]
+    if not others:
+        raise StudyError(path, "refine", "refinement needs at least one factor besides "
+                                         f"[analysis] solve = {solve!r}")
+    raw = t.data.get("grid", GRID_LEVELS)
+    bad = t.error("grid", f"expected a level count >= 2, one per other factor "
+                          f"({', '.join(f.name for f in others)}), or an array of points, "
+                          f"found {raw!r}")
+    if isinstance(raw, bool):
+        raise bad
+    if isinstance(raw, int):
+        raw = [raw] * len(others)
+    if isinstance(raw, list) and raw and all(isinstance(x, int) and not isinstance(x, bool)
+                                             for x in raw):
+        if len(raw) != len(others) or any(x < 2 for x in raw):
+            raise bad
+        levels = tuple(raw)
+        grid = grid_points(others, levels)
+    elif isinstance(raw, list) and raw:
+        # explicit points, as [analysis] limit_checks takes them
+        grid = read_limit_checks(t, factors, solve, name="grid")
+        levels = None
+    else:
+        raise bad
+    gp_like = kind == "gp" or (kind == "maximum" and component_kind == "gp")
+    if gp_like and planned + budget > MAX_GP_TRAINING:
+        raise t.error("kind", f"{kind!r} fits Gaussian processes to every training run: "
+                              f"{planned:,} design and validation runs + budget {budget:,} = "
+                              f"{planned + budget:,}, more than {MAX_GP_TRAINING:,} (each fit grows as "
+                              "n^3: hours here); use a smaller design or budget, kind = \"quadratic\", "
+                              "or no [refine]")
+    return Refine(tolerance=tolerance, budget=budget, batch=batch, grid=grid,
+                  grid_levels=levels, kind=kind, confidence=confidence,
+                  components=components, component_kind=component_kind)
