@@ -3,7 +3,7 @@
 Each kind writes its own document (``Surrogate._document``) with the helpers of
 :mod:`surrogate._jsonio` and reads it back in its ``_from_document``; this module
 checks the format and version and dispatches on the document's ``kind``
-(absent: the paper's quadratic, as in every file written before kinds existed).
+(absent: the paper's quadratic).
 """
 
 from __future__ import annotations

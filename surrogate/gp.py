@@ -42,8 +42,8 @@ KERNEL = "ConstantKernel * Matern(nu=2.5), one length scale per factor (ARD), co
 _LENGTH_BOUNDS = (1e-2, 1e2)
 _CONSTANT_BOUNDS = (1e-3, 1e3)
 #: rows per posterior evaluation: a chunk's kernel matrix (rows x training runs) stays in the
-#: cache and its memory is reused; 2048 rows measured 1.75-2.2 times faster than 32768 (a row's last
-#: bits can depend on the chunk it is in; the default study's outputs did not change)
+#: cache and its memory is reused (benchmarks/README.md); a row's last bits can depend on the
+#: chunk it is in, so changing it can change a limit in its last digits
 _PREDICT_CHUNK = 2048
 #: predictions kept for a repeated call (:meth:`GaussianProcessSurrogate._mean_std`), and the
 #: smallest call kept

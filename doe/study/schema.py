@@ -177,7 +177,7 @@ class Execution:
         Simulation threads (local) or concurrent tasks (dask); None: all cores.
     executor : {"local", "dask"}
         What runs the simulations: threads of this process, or tasks on a Dask
-        cluster (``[execution] executor``; ``backend`` is its old name).
+        cluster (``[execution] executor``, also accepted as ``backend``).
     scheduler : str or None
         Address of an existing Dask scheduler (``tcp://host:port``).
     batch_size : int or None

@@ -83,7 +83,7 @@ def read_desirability(path: Path, raw: Any, responses: tuple) -> tuple:
 
 
 def read_execution(path: Path, raw: Any) -> Execution:
-    """``[execution]``; ``backend`` is accepted as the old name of ``executor``, not both."""
+    """``[execution]``; ``backend`` is accepted for ``executor``, not both."""
     ex = _Table(path, "execution", raw, ("workers", "executor", "backend", "scheduler", "batch_size",
                                          "max_runs"))
     if ex.has("executor") and ex.has("backend"):

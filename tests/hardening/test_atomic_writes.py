@@ -1,4 +1,4 @@
-"""Atomic writes (issue 13 item 9): a full disk leaves the old file intact and names the file."""
+"""Atomic writes: a full disk leaves the old file intact and names the file."""
 
 from __future__ import annotations
 

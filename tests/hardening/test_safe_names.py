@@ -1,4 +1,4 @@
-"""No writes outside the folder (issue 13 item 2): names from user text stay file names in the folder."""
+"""No writes outside the folder: names from user text stay file names in the folder."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Issue 13 item 12: doe design respects a live run's lock; a duplicate --set is refused."""
+"""doe design respects a live run's lock; a duplicate --set is refused."""
 
 from __future__ import annotations
 

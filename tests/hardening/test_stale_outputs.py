@@ -1,4 +1,4 @@
-"""No stale output (issue 13 item 3, issue 14 item 2): a changed study run in an old folder
+"""No stale output: a changed study run in an old folder
 ends with the same files, with the same contents, as the study run in a fresh folder."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Store integrity (issue 13 item 8): a row that cannot be trusted is simulated again, never
+"""Store integrity: a row that cannot be trusted is simulated again, never
 reported; every SQLite error is one line naming runs.sqlite."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Numbers on the command line in every form, and fixed values that share a name with an argument (item 12)."""
+"""Numbers on the command line in every form, and fixed values that share a name with an argument ."""
 
 from __future__ import annotations
 

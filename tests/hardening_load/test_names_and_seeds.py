@@ -1,4 +1,4 @@
-"""Names that cannot collide in the tables, and every documented seed (issue 13 items 4, 5)."""
+"""Names that cannot collide in the tables, and every documented seed."""
 
 from __future__ import annotations
 
@@ -42,7 +42,7 @@ def test_any_documented_seed_makes_the_design_and_the_workspace(study_file, tmp_
         assert (tmp_path / "ws" / "workspace.json").is_file()
 
 
-# -- inconsistencies found before simulating (issue 13 item 7) -------------------------------
+# -- inconsistencies found before simulating -------------------------------
 def test_analysis_response_not_among_the_responses_is_refused(study_file, refused, tmp_path):
     study = study_file(('response = "peak_effort"', 'response = "peak_effort_typo"'))
     refused(["run", study, "--out", tmp_path / "out", "--quiet"], str(study), "[analysis.response]",

@@ -1,4 +1,4 @@
-"""Inputs that used to end in a traceback: one line, exit 2, nothing written (issue 13 item 6's list)."""
+"""Inputs a user gets wrong: one line, exit 2, nothing written, never a traceback."""
 
 from __future__ import annotations
 

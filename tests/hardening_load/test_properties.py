@@ -1,4 +1,4 @@
-"""Property-based hardening (Hypothesis): generated study files and tables against the CLI (item 13).
+"""Property-based hardening (Hypothesis): generated study files and tables against the CLI.
 
 Every generated input must end in one of two ways: exit 0 with a correct
 table, or exit 2 with one line on stderr and nothing written. Any other

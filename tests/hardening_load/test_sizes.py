@@ -1,4 +1,4 @@
-"""Sizes beyond the machine are refused at load; running out of memory is never a run's result (item 6)."""
+"""Sizes beyond the machine are refused at load; running out of memory is never a run's result."""
 
 from __future__ import annotations
 
@@ -163,7 +163,7 @@ def test_memory_exhaustion_is_one_line_on_the_command_line(tmp_path, capsys, mon
     assert len(err) == 1 and "out of memory" in err[0]
 
 
-# -- a fit made impossible by failed runs is still reported (issue 13 item 11) ---------------
+# -- a fit made impossible by failed runs is still reported ---------------
 class MostlyFailingModel(OutOfMemoryModel):
     """Runs above x = 0.3 fail (a diverged simulation, say): two of five remain for a three-term fit."""
 

@@ -257,7 +257,7 @@ def test_identical_runs_count_once_and_real_replicates_stay():
 
 
 def test_diagnostics_name_the_run_id_not_the_row_position():
-    """Issue 12 item 8: "Cook's distance 0.888 (run 2)" named a 0-based row; it must be results.csv's run_id."""
+    """An influential run is named by results.csv's run_id, not by a 0-based row."""
     from surrogate_cases import HOBM_CODING, face_centred_ccd, hobm_effort
 
     d = face_centred_ccd(HOBM_CODING, centre=1)
