@@ -160,7 +160,6 @@ def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[
     study, an, rf = plan.study, plan.study.analysis, plan.study.refine
     solve = study.factor(an.solve)
     others = [f for f in study.factors if f.name != an.solve]
-    span = solve.high - solve.low
     check = list(rf.grid)
     cands = candidate_points(others, rf.grid_levels, check) if rf.grid_levels else []
     keys = set(seen_keys)
@@ -242,25 +241,8 @@ def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[
         excess = (np.zeros(len(check)) if err is None else
                   np.where(np.isfinite(err), np.maximum(err - rf.tolerance, 0.0), 1.0))
         score = (unc_a + (near * excess[None, :]).max(axis=1)) if len(cands) else np.zeros(0)
-        new_points, new_keys = [], []
-        weight = np.ones(len(cands))
-        for _ in range(rf.batch):
-            order = np.argsort(-(score * weight), kind="stable")
-            pick = None
-            for j in order:
-                x = _contour_value(va[j], sa[j], solve, an.side)
-                p = {f.parameter: float(cands[j][f.name]) for f in others}
-                p[solve.parameter] = float(x)
-                k = run_key(plan.fingerprint, p)
-                if k not in keys and k not in new_keys:
-                    pick = j
-                    break
-            if pick is None:
-                break
-            new_points.append(p)
-            new_keys.append(k)
-            d = np.linalg.norm(Xa - Xa[pick], axis=1)
-            weight *= np.minimum(1.0, d / (2.0 * step))
+        new_points, new_keys = _choose_batch(plan, cands, others, solve, an.side, va, sa, score, Xa, step,
+                                             keys, rf.batch)
         if not new_points:
             row["stop"] = stop = "no candidates"
             break
@@ -268,15 +250,7 @@ def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[
         keys.update(new_keys)
         refine_runs += len(new_points)
         added = len(new_points)
-        new_rows = []
-        for p, k in zip(new_points, new_keys):
-            run = stored[k]
-            if run.status != "done":
-                continue
-            r = {f.name: p[f.parameter] for f in study.factors}
-            for c in columns[len(names):]:
-                r[c] = float(run.responses.get(c, math.nan))
-            new_rows.append(r)
+        new_rows = _training_rows(study.factors, columns[len(names):], new_points, new_keys, stored)
         if new_rows:
             train = pd.concat([train, pd.DataFrame(new_rows)[columns]], ignore_index=True)
         # once the simulator has checked the limits, the hyperparameters stay: later rounds only
@@ -297,16 +271,70 @@ def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[
         rows[-1].update(check_runs=len(keys) - before, simulations=len(keys), checked=True)
         L = np.array([t["true_limit"] for t in truths])
         Ls = [t["true_status"] for t in truths]
-    # the rounds before the check are judged against the same simulator limits afterwards
+    _judge_rounds(rows, preds, L, Ls, rf.tolerance)
+    table = _limits_table(rs, an, rf, check, preds[-1], L, Ls)
+    return RefineResult(rs, pd.DataFrame(rows), table, stop, keys, train,
+                        {point_key(p): t for p, t in zip(check, truths)})
+
+
+def _choose_batch(plan, cands, others, solve, side, va, sa, score, Xa, step, keys, batch
+                  ) -> tuple[list[dict], list[str]]:
+    """Up to ``batch`` new runs, greedily by ``score``, each pick discounting its neighbours.
+
+    A run is placed at its candidate's predicted limit (:func:`_contour_value`);
+    a run already simulated (in ``keys``) or picked is passed over.
+    """
+    new_points, new_keys = [], []
+    weight = np.ones(len(cands))
+    for _ in range(batch):
+        order = np.argsort(-(score * weight), kind="stable")
+        pick = None
+        for j in order:
+            x = _contour_value(va[j], sa[j], solve, side)
+            p = {f.parameter: float(cands[j][f.name]) for f in others}
+            p[solve.parameter] = float(x)
+            k = run_key(plan.fingerprint, p)
+            if k not in keys and k not in new_keys:
+                pick = j
+                break
+        if pick is None:
+            break
+        new_points.append(p)
+        new_keys.append(k)
+        d = np.linalg.norm(Xa - Xa[pick], axis=1)
+        weight *= np.minimum(1.0, d / (2.0 * step))
+    return new_points, new_keys
+
+
+def _training_rows(factors, responses, points, keys, stored) -> list[dict]:
+    """The finished runs among ``points`` as training rows: factors (natural units) and ``responses``."""
+    rows = []
+    for p, k in zip(points, keys):
+        run = stored[k]
+        if run.status != "done":
+            continue
+        r = {f.name: p[f.parameter] for f in factors}
+        for c in responses:
+            r[c] = float(run.responses.get(c, math.nan))
+        rows.append(r)
+    return rows
+
+
+def _judge_rounds(rows, preds, L, Ls, tolerance) -> None:
+    """Fill each round's errors against the simulator's limits ``L`` (those before the check too)."""
     for row, (v, s) in zip(rows, preds):
         if not row["checked"]:
             err = relative_errors(v, L)
             row.update(max_rel_error=float(np.max(err)) if len(err) else 0.0,
                        median_rel_error=float(np.median(err)) if len(err) else 0.0)
         err = relative_errors(v, L)
-        row["points_above_tolerance"] = int(np.sum(err > rf.tolerance))
+        row["points_above_tolerance"] = int(np.sum(err > tolerance))
         row["status_mismatches"] = int(sum(_kind_of(a) != _kind_of(b) for a, b in zip(s, Ls)))
-    vn, sn = preds[-1]
+
+
+def _limits_table(rs, an, rf, check, last, L, Ls) -> pd.DataFrame:
+    """``limits.csv``: the refined surrogate's nominal and conservative limits against the simulator's."""
+    vn, sn = last
     vcons, scons = surrogate_limits(rs, an, check, confidence=rf.confidence)
     err = relative_errors(vn, L)
     table = pd.DataFrame([dict(p) for p in check])
@@ -319,8 +347,7 @@ def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[
     table["rel_error"] = err
     table["confirmed"] = [bool(e <= rf.tolerance and _kind_of(a) == _kind_of(b))
                           for e, a, b in zip(err, sn, Ls)]
-    return RefineResult(rs, pd.DataFrame(rows), table, stop, keys, train,
-                        {point_key(p): t for p, t in zip(check, truths)})
+    return table
 
 
 def _uncertainty(nominal, conservative, solve, side) -> np.ndarray:

@@ -105,7 +105,7 @@ def prepare_design(study, backend=None, reuse: Manifest | None = None) -> Plan:
             # the HOBM and the LWR must both follow the path (paper §3): refuse it here
             task = backend.task(prepared)
             keys["workspace"] = workspace_key(task, study.seed)
-            if reuse is None or not reuse._fresh_quiet("workspace/workspace.json", keys["workspace"]):
+            if reuse is None or not reuse.is_current("workspace/workspace.json", keys["workspace"]):
                 from sim_backend.workspace import check_task
 
                 margins = check_task(task)
@@ -115,7 +115,7 @@ def prepare_design(study, backend=None, reuse: Manifest | None = None) -> Plan:
         raise StudyError(study.path, "trajectory", str(exc)) from None
     keys["design.csv"] = design_key(study)
     coded = None
-    if reuse is not None and reuse._fresh_quiet("design.csv", keys["design.csv"]):
+    if reuse is not None and reuse.is_current("design.csv", keys["design.csv"]):
         coded = _coded_from_table(reuse.folder / "design.csv", study.factors)
     if coded is None:
         try:

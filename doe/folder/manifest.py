@@ -280,7 +280,7 @@ class Manifest:
     def all_fresh(self, names: Iterable[str], key: str) -> bool:
         """Whether every one of ``names`` :meth:`is_fresh` under ``key`` (then all are :meth:`claim`-ed)."""
         names = list(names)
-        if not names or not all(self._fresh_quiet(n, key) for n in names):
+        if not names or not all(self.is_current(n, key) for n in names):
             return False
         for n in names:
             self.claim(n, key)
@@ -292,7 +292,8 @@ class Manifest:
         return sorted(n for n, e in self.entries.items()
                       if e.get("key") == key and any(fnmatch.fnmatchcase(n, p) for p in pats))
 
-    def _fresh_quiet(self, name: str, key: str) -> bool:
+    def is_current(self, name: str, key: str) -> bool:
+        """:meth:`is_fresh` without counting ``name`` as used (a look before deciding)."""
         e = self._as_written(name)
         return e is not None and e.get("key") == key
 

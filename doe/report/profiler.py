@@ -97,7 +97,7 @@ def profiler_data(rs, target: float, solve: str | None, side: str = "upper", des
     }
     df = int(getattr(rs, "df_resid", 0) or 0)
     data["t"] = {f"{lv:g}": float(stats.t.ppf(0.5 + 0.5 * lv, df)) for lv in LEVELS} if df > 0 else {}
-    closed = all(hasattr(rs, k) for k in ("exponents", "params", "cov_params", "scale"))
+    closed = rs.supports["closed_form"]  # the quadratic: its coefficients and their covariance
     if closed:
         data.update({
             "kind": "quadratic",

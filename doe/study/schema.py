@@ -1,6 +1,6 @@
 """What a study is: a tree of frozen dataclasses, and its versioned hash.
 
-:class:`Study` holds :class:`Factor`\ s, the ``[design]`` spec, the fixed
+:class:`Study` holds its :class:`Factor` tuple, the ``[design]`` spec, the fixed
 parameters, the responses, :class:`Analysis`, :class:`Execution` and
 :class:`Refine`; :meth:`Study.hash` is the sha256 of its canonical form
 (:data:`HASH_VERSION`). :func:`doe.study.load_study` makes one from a file.

@@ -1,0 +1,44 @@
+"""Fixtures every test folder may use: the fake model (tests/doe/fakebackend.py) and the study writer.
+
+The fake model is registered as ``"fake_hobm"`` by the :func:`fake_model`
+fixture (autouse in the folders whose studies name it); :func:`write_study`
+writes ``tests/doe/doe_cases.FAKE_STUDY``, or any text, with replacements.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+DOE_TESTS = Path(__file__).resolve().parent / "doe"
+if str(DOE_TESTS) not in sys.path:
+    sys.path.insert(0, str(DOE_TESTS))
+
+from doe_cases import FAKE_STUDY  # noqa: E402
+
+
+@pytest.fixture
+def fake_model(monkeypatch):
+    """Register the fake model as ``"fake_hobm"`` for the test."""
+    from sim_backend import registry
+
+    monkeypatch.setitem(registry.BACKENDS, "fake_hobm", "fakebackend:FakeBackend")
+
+
+@pytest.fixture
+def write_study(tmp_path):
+    """Write a study file (``text``, or FAKE_STUDY) with ``replace`` pairs applied into tmp_path."""
+
+    def _write(text: str | None = None, name: str = "study.toml", replace=()) -> Path:
+        body = FAKE_STUDY if text is None else text
+        for old, new in replace:
+            if old not in body:
+                raise KeyError(old)  # a test typo, not a user mistake
+            body = body.replace(old, new)
+        p = tmp_path / name
+        p.write_text(body)
+        return p
+
+    return _write
