@@ -1,13 +1,14 @@
 """Where simulations run: local threads, or an existing Dask cluster.
 
 Both executors take chunks of points and yield ``(chunk index, outcomes)`` as
-chunks finish; the runner commits each chunk to the store as it arrives.
+chunks finish; the simulation service (:mod:`doe.campaign.simulation`) commits each chunk to
+the store as it arrives.
 The executor is what runs the work; the simulation model (a
-:class:`sim_backend.backend.Backend`) is what is run. Because a model's results
-depend only on the point and the prepared model (see :mod:`sim_backend.backend`),
+:class:`sim_backend.model.Model`) is what is run. Because a model's results
+depend only on the point and the prepared model (see :mod:`sim_backend.model`),
 the chunking, the thread count and the order in which chunks finish never
-change a number. ``[execution] executor`` (old name ``backend``) and
-``doe run --executor`` (old name ``--backend``) choose one:
+change a number. ``[execution] executor`` (also accepted as ``backend``) and
+``doe run --executor`` (also accepted as ``--backend``) choose one:
 
 * :class:`LocalExecutor` hands each chunk to ``model.run_batch`` with
   ``nthread = workers`` (MuJoCo's batched rollout threads do the parallel work).
@@ -20,15 +21,49 @@ from __future__ import annotations
 
 import math
 import traceback
-from typing import TYPE_CHECKING, Any, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Iterator, Mapping, Protocol, Sequence, runtime_checkable
 
 from doe.errors import HobmError
+from doe.registry import Registry
 
 if TYPE_CHECKING:  # imported where needed: the CLI's --help reads EXECUTORS without numpy
     from sim_backend.backend import RunOutcome
 
-#: where the work runs (``[execution] executor``, ``doe run --executor``)
-EXECUTORS = ("local", "dask")
+#: where the work runs (``[execution] executor``, ``doe run --executor``): name -> executor class
+EXECUTORS = Registry("executor", {
+    "local": "doe.execution:LocalExecutor",
+    "dask": "doe.execution:DaskExecutor",
+}, HobmError)
+
+
+@runtime_checkable
+class Executor(Protocol):
+    """What runs a campaign's simulations (what :class:`doe.campaign.simulation.SimulationService` uses).
+
+    Attributes
+    ----------
+    name : str
+        The executor's name (``timings.json``'s ``executor``).
+    workers : int
+        Simulations it runs at once (``timings.json``'s ``workers``).
+    """
+
+    name: str
+    workers: int
+
+    @classmethod
+    def from_options(cls, model, prepared: Any, workers: int, scheduler: str | None) -> "Executor":
+        """The executor for a study, from the options it reads (``--workers``, ``--scheduler``)."""
+
+    def default_batch_size(self, n_runs: int) -> int:
+        """Runs per committed chunk when ``[execution] batch_size`` is not set."""
+
+    def map(self, chunks: Sequence[Sequence[Mapping[str, float]]], traces: bool = False
+            ) -> Iterator[tuple[int, list[RunOutcome]]]:
+        """Yield ``(chunk index, outcomes)`` as chunks finish (any order); ``traces`` asks for traces."""
+
+    def close(self) -> None:
+        """Release what the executor holds (threads, a cluster connection)."""
 
 
 def run_chunk(model, prepared: Any, points: Sequence[Mapping[str, float]], nthread: int,
@@ -61,7 +96,7 @@ class LocalExecutor:
 
     Parameters
     ----------
-    model : Backend
+    model : sim_backend.model.Model
         The simulation model.
     prepared : object
         ``model.prepare(study.fixed)``.
@@ -73,6 +108,11 @@ class LocalExecutor:
 
     def __init__(self, model, prepared: Any, workers: int):
         self.model, self.prepared, self.workers = model, prepared, workers
+
+    @classmethod
+    def from_options(cls, model, prepared: Any, workers: int, scheduler: str | None) -> "LocalExecutor":
+        """``workers`` threads (a scheduler is not used)."""
+        return cls(model, prepared, workers)
 
     def default_batch_size(self, n_runs: int) -> int:
         """Runs per chunk: large enough to keep every thread busy, small enough to commit often."""
@@ -93,7 +133,7 @@ class DaskExecutor:
 
     Parameters
     ----------
-    model : Backend
+    model : sim_backend.model.Model
         The simulation model, sent once to the workers (it must pickle).
     prepared : object
         Sent once to the workers.
@@ -125,6 +165,14 @@ class DaskExecutor:
         # scattered once, so a thousand tasks do not each carry the model
         self._model_f, self._prepared_f = self.client.scatter([model, prepared], broadcast=True)
         self.workers = max(1, sum(self.client.nthreads().values()))
+
+    @classmethod
+    def from_options(cls, model, prepared: Any, workers: int, scheduler: str | None) -> "DaskExecutor":
+        """The cluster at ``scheduler`` (required; its workers decide the parallelism)."""
+        if not scheduler:
+            raise HobmError("the dask executor needs the address of a running scheduler: "
+                            "--scheduler tcp://HOST:PORT (or [execution] scheduler)")
+        return cls(model, prepared, scheduler)
 
     def default_batch_size(self, n_runs: int) -> int:
         """About four tasks per worker thread, at most 32 runs each, to balance load."""
@@ -167,9 +215,9 @@ def make_executor(kind: str, model, prepared: Any, workers: int, scheduler: str 
 
     Parameters
     ----------
-    kind : {"local", "dask"}
-        ``[execution] executor`` or ``--executor``.
-    model : Backend
+    kind : str
+        ``[execution] executor`` or ``--executor``: a name of :data:`EXECUTORS`.
+    model : sim_backend.model.Model
         The simulation model.
     prepared : object
         ``model.prepare(study.fixed)``.
@@ -178,11 +226,4 @@ def make_executor(kind: str, model, prepared: Any, workers: int, scheduler: str 
     scheduler : str or None
         Required for dask.
     """
-    if kind == "local":
-        return LocalExecutor(model, prepared, workers)
-    if kind == "dask":
-        if not scheduler:
-            raise HobmError("the dask executor needs the address of a running scheduler: "
-                            "--scheduler tcp://HOST:PORT (or [execution] scheduler)")
-        return DaskExecutor(model, prepared, scheduler)
-    raise HobmError(f"unknown executor {kind!r}; allowed: 'local', 'dask'")
+    return EXECUTORS.load(kind).from_options(model, prepared, workers, scheduler)

@@ -46,16 +46,19 @@ worker count, and a rerun after ``kill -9`` replays the stored runs):
 
 from __future__ import annotations
 
-import inspect
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
+from doe.folder.store import run_key
+from doe.grids import grid_points
 from doe.limits import point_key, surrogate_limits, true_limits
-from doe.store import run_key
+
+if TYPE_CHECKING:
+    from doe.campaign.simulation import SimulationService
 
 #: brentq's tolerance at a check point, as a fraction of ``tolerance`` x the solve range:
 #: the simulator's limit is found far more finely than the error it judges
@@ -82,36 +85,6 @@ REOPTIMISE_GROWTH = 1.5
 #: the stream of the fresh verification points' generator beside ``[study] seed``
 #: (the refinement's grids are deterministic; this keeps the draw apart from any other)
 VERIFY_STREAM = 0x7E51F1ED
-
-#: kind used when ``[refine] kind`` is left out and the surrogate package offers it
-PREFERRED_KIND = "gp"
-
-
-def available_kinds() -> tuple[str, ...]:
-    """Surrogate kinds ``surrogate.fit`` offers (``"quadratic"`` always)."""
-    import surrogate
-
-    for attr in ("KINDS", "kinds"):
-        k = getattr(surrogate, attr, None)
-        if k:
-            return tuple(k() if callable(k) else k)
-    if "kind" in inspect.signature(surrogate.fit).parameters:
-        return ("quadratic", PREFERRED_KIND)
-    return ("quadratic",)
-
-
-def default_kind() -> str:
-    """``"gp"`` once the surrogate package has it, else ``"quadratic"``."""
-    return PREFERRED_KIND if PREFERRED_KIND in available_kinds() else "quadratic"
-
-
-def fit_kind(kind: str, data: pd.DataFrame, factors: Sequence[str], response: str, **kw):
-    """``surrogate.fit`` of one kind; the quadratic is called exactly as before kinds existed."""
-    import surrogate
-
-    if kind == "quadratic":
-        return surrogate.fit(data, list(factors), response, **kw)
-    return surrogate.fit(data, list(factors), response, kind=kind, **kw)
 
 
 @dataclass
@@ -152,8 +125,6 @@ class RefineResult:
 def candidate_points(others, grid_levels: Sequence[int], check: Sequence[Mapping[str, float]]
                      ) -> list[dict[str, float]]:
     """The (4 n - 3)-level grid of the other factors without the check points."""
-    from doe.study import grid_points
-
     fine = grid_points(others, tuple(4 * n - 3 for n in grid_levels))
     taken = {tuple(round(p[f.name], 12) for f in others) for p in check}
     return [p for p in fine if tuple(round(p[f.name], 12) for f in others) not in taken]
@@ -169,7 +140,7 @@ def relative_errors(values: np.ndarray, truths: np.ndarray) -> np.ndarray:
     return np.where(both, 0.0, np.where(one, np.inf, err))
 
 
-def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any],
+def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any],
            seen_keys: set, known: Mapping[tuple, dict] | None = None,
            progress: Callable[[int, float], None] | None = None,
            extra_checks: Sequence[Mapping[str, float]] = (), budget: int | None = None,
@@ -179,8 +150,8 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     Parameters
     ----------
     plan : Plan
-    camp : campaign
-        Simulates what the store lacks (``ensure``).
+    sim : SimulationService
+        Gives every run (``ensure``).
     training : DataFrame
         Finished runs to start from: every factor (natural units) and the response.
     fit : callable
@@ -210,7 +181,6 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     study, an, rf = plan.study, plan.study.analysis, plan.study.refine
     solve = study.factor(an.solve)
     others = [f for f in study.factors if f.name != an.solve]
-    span = solve.high - solve.low
     check = list(rf.grid) + [dict(p) for p in extra_checks]
     budget = rf.budget if budget is None else int(budget)
     cands = candidate_points(others, rf.grid_levels, check) if rf.grid_levels else []
@@ -256,7 +226,7 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
                           or not cands):
             # the simulator check, once: warm-started at a surrogate that is already sure of
             # itself, so a bracket of +-tolerance/2 around its limit usually holds
-            truths = _check(plan, camp, an, rf, solve, check, v, known)
+            truths = _check(plan, sim, an, rf, solve, check, v, known)
             before = len(keys)
             for t in truths:
                 keys.update(t["keys"])
@@ -293,41 +263,16 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
         excess = (np.zeros(len(check)) if err is None else
                   np.where(np.isfinite(err), np.maximum(err - rf.tolerance, 0.0), 1.0))
         score = (unc_a + (near * excess[None, :]).max(axis=1)) if len(cands) else np.zeros(0)
-        new_points, new_keys = [], []
-        weight = np.ones(len(cands))
-        for _ in range(rf.batch):
-            order = np.argsort(-(score * weight), kind="stable")
-            pick = None
-            for j in order:
-                x = _contour_value(va[j], sa[j], solve, an.side)
-                p = {f.parameter: float(cands[j][f.name]) for f in others}
-                p[solve.parameter] = float(x)
-                k = run_key(plan.fingerprint, p)
-                if k not in keys and k not in new_keys:
-                    pick = j
-                    break
-            if pick is None:
-                break
-            new_points.append(p)
-            new_keys.append(k)
-            d = np.linalg.norm(Xa - Xa[pick], axis=1)
-            weight *= np.minimum(1.0, d / (2.0 * step))
+        new_points, new_keys = _choose_batch(plan, cands, others, solve, an.side, va, sa, score, Xa, step,
+                                             keys, rf.batch)
         if not new_points:
             row["stop"] = stop = "no candidates"
             break
-        stored = camp.ensure(new_points, "refine")
+        stored = sim.ensure(new_points, "refine")
         keys.update(new_keys)
         refine_runs += len(new_points)
         added = len(new_points)
-        new_rows = []
-        for p, k in zip(new_points, new_keys):
-            run = stored[k]
-            if run.status != "done":
-                continue
-            r = {f.name: p[f.parameter] for f in study.factors}
-            for c in columns[len(names):]:
-                r[c] = float(run.responses.get(c, math.nan))
-            new_rows.append(r)
+        new_rows = _training_rows(study.factors, columns[len(names):], new_points, new_keys, stored)
         if new_rows:
             train = pd.concat([train, pd.DataFrame(new_rows)[columns]], ignore_index=True)
         # once the simulator has checked the limits, the hyperparameters stay: later rounds only
@@ -341,23 +286,77 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
         rnd += 1
 
     if L is None:  # stopped for want of new runs before the check was due
-        truths = _check(plan, camp, an, rf, solve, check, preds[-1][0], known)
+        truths = _check(plan, sim, an, rf, solve, check, preds[-1][0], known)
         before = len(keys)
         for t in truths:
             keys.update(t["keys"])
         rows[-1].update(check_runs=len(keys) - before, simulations=len(keys), checked=True)
         L = np.array([t["true_limit"] for t in truths])
         Ls = [t["true_status"] for t in truths]
-    # the rounds before the check are judged against the same simulator limits afterwards
+    _judge_rounds(rows, preds, L, Ls, rf.tolerance)
+    table = _limits_table(rs, an, rf, solve, check, preds[-1], L, Ls)
+    return RefineResult(rs, pd.DataFrame(rows), table, stop, keys, train,
+                        {point_key(p): t for p, t in zip(check, truths)})
+
+
+def _choose_batch(plan, cands, others, solve, side, va, sa, score, Xa, step, keys, batch
+                  ) -> tuple[list[dict], list[str]]:
+    """Up to ``batch`` new runs, greedily by ``score``, each pick discounting its neighbours.
+
+    A run is placed at its candidate's predicted limit (:func:`_contour_value`);
+    a run already simulated (in ``keys``) or picked is passed over.
+    """
+    new_points, new_keys = [], []
+    weight = np.ones(len(cands))
+    for _ in range(batch):
+        order = np.argsort(-(score * weight), kind="stable")
+        pick = None
+        for j in order:
+            x = _contour_value(va[j], sa[j], solve, side)
+            p = {f.parameter: float(cands[j][f.name]) for f in others}
+            p[solve.parameter] = float(x)
+            k = run_key(plan.fingerprint, p)
+            if k not in keys and k not in new_keys:
+                pick = j
+                break
+        if pick is None:
+            break
+        new_points.append(p)
+        new_keys.append(k)
+        d = np.linalg.norm(Xa - Xa[pick], axis=1)
+        weight *= np.minimum(1.0, d / (2.0 * step))
+    return new_points, new_keys
+
+
+def _training_rows(factors, responses, points, keys, stored) -> list[dict]:
+    """The finished runs among ``points`` as training rows: factors (natural units) and ``responses``."""
+    rows = []
+    for p, k in zip(points, keys):
+        run = stored[k]
+        if run.status != "done":
+            continue
+        r = {f.name: p[f.parameter] for f in factors}
+        for c in responses:
+            r[c] = float(run.responses.get(c, math.nan))
+        rows.append(r)
+    return rows
+
+
+def _judge_rounds(rows, preds, L, Ls, tolerance) -> None:
+    """Fill each round's errors against the simulator's limits ``L`` (those before the check too)."""
     for row, (v, s) in zip(rows, preds):
         if not row["checked"]:
             err = relative_errors(v, L)
             row.update(max_rel_error=float(np.max(err)) if len(err) else 0.0,
                        median_rel_error=float(np.median(err)) if len(err) else 0.0)
         err = relative_errors(v, L)
-        row["points_above_tolerance"] = int(np.sum(err > rf.tolerance))
+        row["points_above_tolerance"] = int(np.sum(err > tolerance))
         row["status_mismatches"] = int(sum(_kind_of(a) != _kind_of(b) for a, b in zip(s, Ls)))
-    vn, sn = preds[-1]
+
+
+def _limits_table(rs, an, rf, solve, check, last, L, Ls) -> pd.DataFrame:
+    """``limits.csv``: the refined surrogate's nominal and conservative limits against the simulator's."""
+    vn, sn = last
     vcons, scons = surrogate_limits(rs, an, check, confidence=rf.confidence)
     err = relative_errors(vn, L)
     table = pd.DataFrame([dict(p) for p in check])
@@ -372,8 +371,7 @@ def refine(plan, camp, training: pd.DataFrame, fit: Callable[[pd.DataFrame], Any
     table["simulator_tolerance"] = root_tolerance(rf, solve)
     table["confirmed"] = [bool(e <= rf.tolerance and _kind_of(a) == _kind_of(b))
                           for e, a, b in zip(err, sn, Ls)]
-    return RefineResult(rs, pd.DataFrame(rows), table, stop, keys, train,
-                        {point_key(p): t for p, t in zip(check, truths)})
+    return table
 
 
 def fresh_points(study, n: int, stream: int = 0) -> list[dict[str, float]]:
@@ -394,7 +392,7 @@ def fresh_points(study, n: int, stream: int = 0) -> list[dict[str, float]]:
     return [{f.name: float(f.low + x * (f.high - f.low)) for f, x in zip(others, row)} for row in u]
 
 
-def verify(plan, camp, rs, res: RefineResult, stream: int = 0) -> tuple[pd.DataFrame, dict, dict]:
+def verify(plan, sim, rs, res: RefineResult, stream: int = 0) -> tuple[pd.DataFrame, dict, dict]:
     """Check the refined limit at fresh points nobody trained on (``[refine] verify``).
 
     The simulator's first crossing is found at :func:`fresh_points`, warm-started
@@ -415,7 +413,7 @@ def verify(plan, camp, rs, res: RefineResult, stream: int = 0) -> tuple[pd.DataF
     solve = study.factor(an.solve)
     pts = fresh_points(study, rf.verify, stream)
     v, s = surrogate_limits(rs, an, pts)
-    truths = _check(plan, camp, an, rf, solve, pts, v, {}) if pts else []
+    truths = _check(plan, sim, an, rf, solve, pts, v, {}) if pts else []
     res.keys.update(k for t in truths for k in t["keys"])
     L = np.array([t["true_limit"] for t in truths], dtype=float)
     Ls = [t["true_status"] for t in truths]
@@ -477,7 +475,7 @@ def root_tolerance(rf, solve) -> float:
     return CHECK_XTOL * rf.tolerance * smallest
 
 
-def _check(plan, camp, an, rf, solve, check, hints, known) -> list[dict]:
+def _check(plan, sim, an, rf, solve, check, hints, known) -> list[dict]:
     """The simulator's limits on the check grid (those in ``known`` reused), warm-started."""
     span = solve.high - solve.low
     todo = [i for i, p in enumerate(check) if point_key(p) not in known]
@@ -485,7 +483,7 @@ def _check(plan, camp, an, rf, solve, check, hints, known) -> list[dict]:
     # bracket +-tolerance/2 of the hint: inside it the hint is confirmed at once
     widths = [max(0.5 * rf.tolerance * abs(x), 1e-3 * span) / span if math.isfinite(x) else 0.0
               for x in h]
-    found = iter(true_limits(plan, camp, [check[i] for i in todo], hints=h, hint_width=widths,
+    found = iter(true_limits(plan, sim, [check[i] for i in todo], hints=h, hint_width=widths,
                              scan=CHECK_SCAN, xtol=root_tolerance(rf, solve) / span))
     return [known[point_key(p)] if point_key(p) in known else next(found) for p in check]
 
@@ -508,7 +506,7 @@ def _contour_value(value, status, solve, side) -> float:
     return min(max(float(value), solve.low), solve.high) if str(status) != "all_feasible" else other_end
 
 
-def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_done, fit_kw: dict,
+def run_refinement(plan, sim: SimulationService, paper_rs, design_done: pd.DataFrame, validation_done, fit_kw: dict,
                    out, seen_keys: set, known: Mapping | None = None):
     """``doe run``'s refinement step: refine, check the paper's quadratic, write the tables.
 
@@ -526,8 +524,8 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
     """
     from pathlib import Path
 
+    from doe.folder.atomic import atomic_path, write_csv
     from doe.limits import grid_verification, limit_checks
-    from doe.outputs import atomic_path, write_csv
 
     out = Path(out)
     study, an, rf = plan.study, plan.study.analysis, plan.study.refine
@@ -538,13 +536,16 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
         parts.append(validation_done[columns])
     training = pd.concat(parts, ignore_index=True)
 
-    def fit(table, **options):
-        return fit_kind(rf.kind, table, names, an.response, **fit_kw, **{**rf.fit_options(), **options})
+    import surrogate
 
-    res, fresh = _refine_and_verify(plan, camp, training, fit, seen_keys, known)
+    def fit(table, **options):
+        return surrogate.fit(table, names, an.response, kind=rf.kind, **fit_kw,
+                             **{**rf.fit_options(), **options})
+
+    res, fresh = _refine_and_verify(plan, sim, training, fit, seen_keys, known)
     files = []
     if an.limit_checks:
-        checks = limit_checks(plan, camp, paper_rs, known={**dict(known or {}), **res.truths})
+        checks = limit_checks(plan, sim, paper_rs, known={**dict(known or {}), **res.truths})
         paper_rs.limit_check = checks
         paper_rs.verification = grid_verification(plan, checks, rf.tolerance)
         files.append(write_csv(pd.DataFrame(checks), out / "limit_check.csv"))
@@ -565,7 +566,7 @@ def run_refinement(plan, camp, paper_rs, design_done: pd.DataFrame, validation_d
 MAX_VERIFY_DRAWS = 3
 
 
-def _refine_and_verify(plan, camp, training, fit, seen_keys, known) -> tuple[RefineResult, pd.DataFrame]:
+def _refine_and_verify(plan, sim, training, fit, seen_keys, known) -> tuple[RefineResult, pd.DataFrame]:
     """Refine to the tolerance on the checks, then verify at fresh points; repeat while it fails.
 
     A draw of fresh points that finds the limit outside the tolerance is no longer
@@ -575,9 +576,9 @@ def _refine_and_verify(plan, camp, training, fit, seen_keys, known) -> tuple[Ref
     points that never drove the stopping rule.
     """
     rf = plan.study.refine
-    res = refine(plan, camp, training, fit, seen_keys, known=known)
+    res = refine(plan, sim, training, fit, seen_keys, known=known)
     rs = res.surrogate
-    fresh, record, truths = verify(plan, camp, rs, res)
+    fresh, record, truths = verify(plan, sim, rs, res)
     extra: list[dict] = []
     rounds, limits = [res.rounds], res.limits
     used = int(res.rounds["refine_runs"].iloc[-1])
@@ -586,14 +587,14 @@ def _refine_and_verify(plan, camp, training, fit, seen_keys, known) -> tuple[Ref
            and used + rf.batch <= rf.budget):
         others = [f.name for f in plan.study.factors if f.name != plan.study.analysis.solve]
         extra += [{n: float(r[n]) for n in others} for _, r in fresh.iterrows()]
-        res = refine(plan, camp, res.training, fit, res.keys, known={**res.truths, **truths},
+        res = refine(plan, sim, res.training, fit, res.keys, known={**res.truths, **truths},
                      extra_checks=extra, budget=rf.budget - used,
                      first_round=int(rounds[-1]["round"].iloc[-1]) + 1)
         res.rounds["refine_runs"] += used
         rounds.append(res.rounds)
         used = int(res.rounds["refine_runs"].iloc[-1])
         rs = res.surrogate
-        fresh, record, truths = verify(plan, camp, rs, res, stream=draw)
+        fresh, record, truths = verify(plan, sim, rs, res, stream=draw)
         draw += 1
     res.rounds = pd.concat(rounds, ignore_index=True)
     res.verification = {**record, "draws": draw}

@@ -10,7 +10,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from doe.designs._base import Option
+from doe.designs._base import DesignType, Option
 from doe.designs.ccd import read_center
 
 TITLE = "a Box-Behnken design"
@@ -38,6 +38,4 @@ def runs(options: Mapping[str, Any], k: int) -> int:
     return 2 * k * (k - 1) + options["center"]
 
 
-def record(options: Mapping[str, Any]) -> dict[str, Any]:
-    """The record stored the centre count as ``(n, 0)`` before plug-ins; kept for the study hash."""
-    return {**options, "center": (options["center"], 0)}
+DESIGN = DesignType(TITLE, MIN_FACTORS, OPTIONS, read, coded, runs=runs)

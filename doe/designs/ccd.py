@@ -44,7 +44,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from doe.designs._base import Option
+from doe.designs._base import DesignType, Option
 
 TITLE = "a CCD"
 MIN_FACTORS = 2
@@ -93,12 +93,6 @@ def _blocks(t) -> int | None:
         raise t.error("blocks", f"found {b}; allowed 1 or 2 (the factorial points with the first "
                                 "centre count, the axial points with the second)")
     return None if b in (None, 1) else b
-
-
-def record(options: Mapping[str, Any]) -> dict[str, Any]:
-    """What ``study.json`` holds and the study hash covers: ``blocks`` only when blocked,
-    so that unblocked studies keep the hash they had before blocks existed."""
-    return {k: v for k, v in options.items() if not (k == "blocks" and v is None)}
 
 
 def blocks_of(options: Mapping[str, Any], k: int) -> np.ndarray | None:
@@ -174,3 +168,7 @@ def domain_advice(options: Mapping[str, Any]) -> str | None:
         return ("; the axial points of a circumscribed CCD lie outside [low, high]: use "
                 "face = \"faced\" or face = \"inscribed\", or narrow the range")
     return None
+
+
+DESIGN = DesignType(TITLE, MIN_FACTORS, OPTIONS, read, coded, runs=runs, blocks_of=blocks_of,
+                    domain_advice=domain_advice)

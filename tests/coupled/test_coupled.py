@@ -275,8 +275,11 @@ def test_lower_side_limit_against_the_simulator(tmp_path):
 
     repo = Path(__file__).parents[2]
     study = tmp_path / "lower.toml"
-    study.write_text((repo / "studies" / "coupled_torques.toml").read_text().replace(
-        "[analysis]", "[analysis]\nvalidation_runs = 0\nlimit_checks = [[25.0, 0.0]]"))
+    text = (repo / "studies" / "coupled_torques.toml").read_text()
+    # the plain limit check at its own root tolerance: without the study's [refine], whose
+    # checks stop at a tolerance relative to the limit (limits.csv's simulator_tolerance)
+    text = text[:text.index("[refine]")] + text[text.index("[execution]"):]
+    study.write_text(text.replace("[analysis]", "[analysis]\nvalidation_runs = 0\nlimit_checks = [[25.0, 0.0]]"))
     run_campaign(study, out=tmp_path / "out", workers=1)  # limit_check.csv; no maps, no report
     row = pd.read_csv(tmp_path / "out" / "limit_check.csv").iloc[0]
     assert row.true_status == "inside" and row.surrogate_status == "inside"

@@ -1,4 +1,4 @@
-"""No writes outside the folder (issue 13 item 2): names from user text stay file names in the folder."""
+"""No writes outside the folder: names from user text stay file names in the folder."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import shutil
 import pytest
 
 from doe.cli import main
-from doe.outputs import OutputError, safe_child, safe_name, write_text_atomic
+from doe.folder.atomic import OutputError, safe_child, safe_name, write_text_atomic
 
 
 @pytest.mark.parametrize("name", ["contour_friction_payload_mass", "limit_vs_acceleration",

@@ -1,11 +1,11 @@
-"""Issue 13 item 12: doe design respects a live run's lock; a duplicate --set is refused."""
+"""doe design respects a live run's lock; a duplicate --set is refused."""
 
 from __future__ import annotations
 
 import pytest
 
 from doe.cli import main
-from doe.store import LOCK_NAME, FolderLock, ResultStore
+from doe.folder.store import LOCK_NAME, FolderLock, ResultStore
 
 
 def test_design_refuses_a_folder_a_run_holds(write_study, tmp_path, capsys):

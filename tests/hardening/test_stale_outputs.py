@@ -1,4 +1,4 @@
-"""No stale output (issue 13 item 3, issue 14 item 2): a changed study run in an old folder
+"""No stale output: a changed study run in an old folder
 ends with the same files, with the same contents, as the study run in a fresh folder."""
 
 from __future__ import annotations
@@ -9,7 +9,8 @@ import time
 
 import pytest
 
-from doe.outputs import MANIFEST_NAME, Manifest, content_key, write_text_atomic
+from doe.folder.atomic import write_text_atomic
+from doe.folder.manifest import MANIFEST_NAME, Manifest, content_key
 from doe.pipeline import run_study
 
 #: files whose content legitimately differs between two runs (clock, folder path, run counts)

@@ -1,4 +1,4 @@
-"""Store integrity (issue 13 item 8): a row that cannot be trusted is simulated again, never
+"""Store integrity: a row that cannot be trusted is simulated again, never
 reported; every SQLite error is one line naming runs.sqlite."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import pytest
 from doe.cli import main
 from doe.errors import StoreError
 from doe.pipeline import run_study
-from doe.store import ResultStore, StoredRun, row_checksum
+from doe.folder.store import ResultStore, StoredRun, row_checksum
 
 
 def run(path, out, capsys=None):
