@@ -17,6 +17,7 @@ DEFAULT_MODEL = "cable_lift_hobm"
 BACKENDS: dict[str, str] = {
     "cable_lift_hobm": "sim_backend.cable_lift:CableLiftBackend",
     "coupled_lwr": "sim_backend.coupled:CoupledBackend",
+    "cable_lift_lwr": "sim_backend.cable_lift_lwr:CableLiftLwrBackend",
 }
 
 
