@@ -531,3 +531,147 @@ class CableLiftLwrBackend(Model):
         if traces:
             extra["trace"] = trace_frame(result, v["rated_torque"], trace)
         return RunOutcome("done", responses, "", steps=run.steps, extra=extra)
+
+
+# ---------------------------------------------------------------------------- forward check
+#: prefix of the LWR's element names inside the joined model
+LWR_PREFIX = "lwr/"
+
+
+def joined_spec(v: Mapping[str, Any]) -> mujoco.MjSpec:
+    """The LWR and the cable-lift HOBM in one model, the payload joined to the flange (ball).
+
+    The cable-lift model of the point (:func:`sim_backend.cable_lift.build_spec`,
+    with its friction, damping and balancer tension) with the payload made a free
+    body of mass ``payload_mass`` (a point mass: 1e-6 kg*m^2 moments) instead of a
+    mocap body, the LWR of ``lwr6.xml`` attached at ``lwr_base`` turned by
+    ``lwr_yaw`` (names prefixed :data:`LWR_PREFIX`), a ``connect`` (ball) equality
+    ``flange_payload`` between the flange site and the payload's ``grip`` site (only
+    forces pass, as the model assumes), and
+    ``motor`` actuators ``motor1..6`` on the LWR's joints (ctrl = torque [N*m]).
+    """
+    spec = cable_lift.build_spec(v)
+    spec.joint("phi1").frictionloss = v["friction1"]
+    spec.joint("phi2").frictionloss = v["friction2"]
+    spec.joint("phi1").damping[0] = v["damping1"]
+    spec.joint("phi2").damping[0] = v["damping2"]
+    spec.actuator("balancer").biasprm[0] = -v["payload_mass"] * v["gravity"]
+    payload = spec.body("payload")
+    payload.mocap = False
+    payload.pos = list(v["start"])
+    payload.add_freejoint(name="payload_free")
+    payload.explicitinertial = True
+    payload.mass = v["payload_mass"]
+    payload.inertia = [1e-6, 1e-6, 1e-6]
+    payload.ipos = [0.0, 0.0, 0.0]  # the mass at the grip (the frame's origin)
+    payload.iquat = [1.0, 0.0, 0.0, 0.0]
+    robot = mujoco.MjSpec.from_file(str(lwr.LWR_XML))
+    robot.option.timestep = spec.option.timestep  # the cable lift's step for both (no attach conflict)
+    half = 0.5 * v["lwr_yaw"]
+    frame = spec.worldbody.add_frame(pos=list(v["lwr_base"]), quat=[math.cos(half), 0.0, 0.0, math.sin(half)])
+    frame.attach_body(robot.body("base"), LWR_PREFIX, "")
+    spec.add_equality(name="flange_payload", type=mujoco.mjtEq.mjEQ_CONNECT, objtype=mujoco.mjtObj.mjOBJ_SITE,
+                      name1=LWR_PREFIX + lwr.FLANGE_SITE, name2="grip")
+    for j in lwr.JOINTS:
+        spec.add_actuator(name="motor" + j.removeprefix("joint"), target=LWR_PREFIX + j,
+                          trntype=mujoco.mjtTrn.mjTRN_JOINT, gainprm=[1.0] + [0.0] * 9)
+    return spec
+
+
+@dataclass(frozen=True)
+class JoinedCheck:
+    """Forward simulation of the joined LWR + HOBM driven by the model's torques.
+
+    Attributes
+    ----------
+    t : ndarray (n,)
+        Sample times [s].
+    flange_error : ndarray (n,)
+        Distance of the simulated flange from the planned payload path [m].
+    joint_gap : ndarray (n,)
+        Distance between the flange and the payload's grip (constraint violation) [m].
+    phi_error : ndarray (n, 2)
+        Simulated minus cable-lift HOBM joint angles [rad].
+    feedback : ndarray (n,)
+        Largest |PD torque| over the six joints [N*m].
+    torque : ndarray (n, 6)
+        The model's feed-forward torques ``tau`` [N*m].
+    """
+
+    t: np.ndarray
+    flange_error: np.ndarray
+    joint_gap: np.ndarray
+    phi_error: np.ndarray
+    feedback: np.ndarray
+    torque: np.ndarray
+
+
+def simulate_joined(params: Mapping[str, Any] | None = None, bandwidth: float = 20.0,
+                    feed_forward: str = "tau", integrator: str = "implicitfast",
+                    solref: float | None = None, solimp=None, payload_share: float = 1.0) -> JoinedCheck:
+    """Forward-simulate the joined model (:func:`joined_spec`) with the model's torques.
+
+    Each step the LWR's motors get the run's ``tau(t_k)`` (``feed_forward="tau"``;
+    ``"tau_lwr"`` feeds the LWR-alone torques, a control experiment) plus a weak
+    joint PD ``w^2 M_d (theta_plan - theta) + 2 w M_d (theta'_plan - theta')``, with
+    ``M_d`` the diagonal of the LWR's inertia with the payload reflected at the
+    start. The PD is there because the LWR is open-loop unstable under gravity
+    (see docs/coupled.md): without it round-off alone would grow. The same time step
+    and integrator as the cable-lift run; the weld's time constant is two steps.
+    """
+    v = resolve(params or {})
+    run = CableLiftLwrBackend().simulate(dict(params or {}))
+    if run.status != "done":
+        raise TrajectoryError(run.reason)
+    tr = run.extra["trace"]
+    t = tr["t"].to_numpy()
+    theta = tr[[f"theta{i}" for i in range(1, 7)]].to_numpy()
+    dtheta = tr[[f"theta{i}_dot" for i in range(1, 7)]].to_numpy()
+    ff = tr[[f"tau{i}{'_lwr' if feed_forward == 'tau_lwr' else ''}" for i in range(1, 7)]].to_numpy()
+    spec = joined_spec(v)
+    spec.equality("flange_payload").solref = [solref or 2.0 * v["timestep"], 1.0]
+    if solimp is not None:
+        spec.equality("flange_payload").solimp = list(solimp)
+    spec.option.integrator = getattr(mujoco.mjtIntegrator, "mjINT_" + integrator.upper())
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    lq = np.array([m.joint(LWR_PREFIX + j).qposadr[0] for j in lwr.JOINTS])
+    lv = np.array([m.joint(LWR_PREFIX + j).dofadr[0] for j in lwr.JOINTS])
+    hq = np.array([m.joint(j).qposadr[0] for j in ("phi1", "phi2")])
+    pq = m.joint("payload_free").qposadr[0]
+    flange = m.site(LWR_PREFIX + lwr.FLANGE_SITE).id
+    grip = m.site("grip").id
+    motors = np.array([m.actuator("motor" + j.removeprefix("joint")).id for j in lwr.JOINTS])
+    d.qpos[lq] = theta[0]
+    d.qpos[hq] = cable_lift.check_path(v)
+    mujoco.mj_kinematics(m, d)
+    d.qpos[pq: pq + 3] = d.site_xpos[flange]
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, d.site_xmat[flange])
+    d.qpos[pq + 3: pq + 7] = quat  # the grip site sits at the payload's origin, unrotated
+    mujoco.mj_forward(m, d)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    jp = np.zeros((3, m.nv))
+    mujoco.mj_jacSite(m, d, jp, None, flange)
+    jl = jp[:, lv]
+    md = np.diag(full[np.ix_(lv, lv)] + payload_share * v["payload_mass"] * jl.T @ jl)
+    kp, kd = bandwidth**2 * md, 2.0 * bandwidth * md
+    planned = cable_lift.move_of(v).sample(t)[0]
+    phi_sim = tr[["phi1", "phi2"]].to_numpy()
+    n = t.size
+    ferr, gap, fb = np.empty(n), np.empty(n), np.zeros(n)
+    perr = np.empty((n, 2))
+    for k in range(n):
+        ferr[k] = np.linalg.norm(d.site_xpos[flange] - planned[k])
+        gap[k] = np.linalg.norm(d.site_xpos[flange] - d.site_xpos[grip])
+        perr[k] = d.qpos[hq] - phi_sim[k]
+        if k == n - 1:
+            break
+        pd = kp * (theta[k] - d.qpos[lq]) + kd * (dtheta[k] - d.qvel[lv])
+        fb[k] = np.abs(pd).max()
+        d.ctrl[motors] = ff[k] + pd
+        mujoco.mj_step(m, d)
+        if not np.all(np.isfinite(d.qpos)):
+            raise FloatingPointError(f"joined simulation diverged at t = {t[k]:.4f} s")
+    return JoinedCheck(t, ferr, gap, perr, fb, ff)
