@@ -16,7 +16,7 @@ LWR of :mod:`sim_backend.lwr` (a UR10's kinematics) at ``lwr_base`` (yaw
    (``mj_jacDot``), with ``d`` the path direction and ``psi(s)`` the azimuth.
    The path is refused in one line (:class:`TrajectoryError`) where no solution
    continues it, where the flange Jacobian's inverse condition number falls below
-   ``lwr_min_margin`` (an LWR singularity) or where the HOBM nears its own
+   ``lwr_singularity_margin`` (an LWR singularity) or where the HOBM nears its own
    (:func:`sim_backend.cable_lift.check_path`, ``min_margin``).
 2. **The LWR alone.** Along a fixed geometric path the rigid-body dynamics split
    into ``tau_lm = a(s) s'' + b(s) s'^2 + (g / 9.81) c(s)`` with
@@ -77,7 +77,7 @@ _OWN = [
     Parameter("rated_speed", list(UR10_SPEED), "rad/s",
               "rated (maximum) speed of joints 1-6: a UR10 CB3's 120, 120, 180, 180, 180, 180 deg/s "
               "(same sources)", kind="vector6"),
-    Parameter("lwr_min_margin", 0.02, "-",
+    Parameter("lwr_singularity_margin", 0.02, "-",
               "smallest inverse condition number of the LWR's flange Jacobian the path may reach "
               "(LWR singularity margin, as the workspace analysis)", low=0.0, high=1.0),
 ]
@@ -191,10 +191,10 @@ def joint_path(v: Mapping[str, Any]) -> JointPath:
         One line naming the arc length, the time at the point's first passage is
         not known here, so the position [m] and the reason: no continuing joint
         solution (the path leaves the LWR's reach) or the Jacobian's inverse
-        condition number below ``lwr_min_margin``.
+        condition number below ``lwr_singularity_margin``.
     """
     key = (tuple(v["start"]), tuple(v["end"]), tuple(v["lwr_base"]), float(v["lwr_yaw"]),
-           float(v["lwr_min_margin"]))
+           float(v["lwr_singularity_margin"]))
     return _joint_path(key)
 
 
@@ -258,7 +258,7 @@ def _joint_path(key) -> JointPath:
             raise TrajectoryError(
                 f"trajectory: the payload path comes near an LWR singularity at s = {s[k]:.3f} m of "
                 f"{length:.3f} m, position {_fmt(xyz[k])} m: inverse condition number of the flange Jacobian "
-                f"{margin[k]:.3f} < lwr_min_margin = {min_margin:g}; move the path or the LWR base")
+                f"{margin[k]:.3f} < lwr_singularity_margin = {min_margin:g}; move the path or the LWR base")
         theta[k] = q
         dtheta[k] = np.linalg.solve(j6, np.concatenate([db, dpsi[k] * z]))
         d.qvel[kin.dadr] = dtheta[k]
@@ -425,7 +425,7 @@ class CableLiftLwrBackend(Model):
     Every cable-lift parameter applies as in ``cable_lift_hobm`` (the path, the
     HOBM, friction, the LWR's ``lwr_base`` and ``lwr_yaw``), plus the LWR's
     ratings ``rated_torque`` [N*m] and ``rated_speed`` [rad/s] (default a UR10
-    CB3's) and ``lwr_min_margin``.
+    CB3's) and ``lwr_singularity_margin``.
 
     Responses (utilisations are ``|tau_i(t)| / rated_torque_i``, [-]):
 

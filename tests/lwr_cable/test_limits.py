@@ -19,7 +19,7 @@ def test_a_path_out_of_reach_is_refused_in_one_line():
     with pytest.raises(TrajectoryError, match="near an LWR singularity at s = 0.964 m"):
         b.prepare({"lwr_base": near_start})
     with pytest.raises(TrajectoryError, match=r"leaves the LWR's reach at s = \d") as exc:
-        b.prepare({"lwr_base": near_start, "lwr_min_margin": 0.0})
+        b.prepare({"lwr_base": near_start, "lwr_singularity_margin": 0.0})
     assert "\n" not in str(exc.value)
     with pytest.raises(TrajectoryError, match="out of the LWR's reach"):
         b.prepare({"lwr_base": [4.0, 0.0, 1.0]})
@@ -27,8 +27,8 @@ def test_a_path_out_of_reach_is_refused_in_one_line():
 
 def test_paths_near_an_lwr_or_a_hobm_singularity_are_refused():
     b = CableLiftLwrBackend()
-    with pytest.raises(TrajectoryError, match=r"near an LWR singularity .* < lwr_min_margin = 0.2"):
-        b.prepare({"lwr_min_margin": 0.2})  # the shipped path's smallest margin is 0.062
+    with pytest.raises(TrajectoryError, match=r"near an LWR singularity .* < lwr_singularity_margin = 0.2"):
+        b.prepare({"lwr_singularity_margin": 0.2})  # the shipped path's smallest margin is 0.062
     with pytest.raises(TrajectoryError, match="HOBM singularity"):
         b.prepare({"min_margin": 0.99})
 
