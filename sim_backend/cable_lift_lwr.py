@@ -169,12 +169,25 @@ class JointPath:
         return CubicSpline(self.s, y, axis=0)
 
     def at(self, s) -> dict[str, np.ndarray]:
-        """Every knot quantity at arc lengths ``s`` (m,) [m], by name (``jp`` of shape (m, 3, 6))."""
-        y = self.spline(np.clip(np.asarray(s, dtype=float), self.s[0], self.s[-1]))
+        """Every knot quantity at arc lengths ``s`` (m,) [m], by name (``jp`` of shape (m, 3, 6)).
+
+        ``s`` must not decrease (a run's samples): the samples at the path's end (the
+        dwell) all take the last knot's values, so only the moving part is interpolated.
+        """
+        s = np.clip(np.asarray(s, dtype=float), self.s[0], self.s[-1])
+        moving = int(np.searchsorted(s, self.s[-1], side="left"))
+        y = np.empty((s.size, self.spline.c.shape[-1]))
+        y[:moving] = self.spline(s[:moving])
+        y[moving:] = self._end
         names = ("theta", "dtheta", "ddtheta", "a", "b", "c")
         out = {k: y[:, 6 * i: 6 * i + 6] for i, k in enumerate(names)}
         out["jp"] = y[:, 36:].reshape(-1, 3, 6)
         return out
+
+    @functools.cached_property
+    def _end(self) -> np.ndarray:
+        return np.concatenate([self.theta[-1], self.dtheta[-1], self.ddtheta[-1], self.a[-1], self.b[-1],
+                               self.c[-1], self.jp[-1].reshape(-1)])
 
 
 def _rz(angle: float) -> np.ndarray:
@@ -373,25 +386,26 @@ def responses_of(result: LwrTorques, move, rated_torque, rated_speed) -> dict[st
     t = result.t
     util = np.abs(result.tau) / np.asarray(rated_torque)
     speed = np.abs(result.dtheta) / np.asarray(rated_speed)
-    moving = t <= move.motion_time + 1e-12
-    accelerating = t <= move.accel_time + 1e-12
-    masks = {"accelerating": accelerating, "braking": moving & ~accelerating, "after_stop": ~moving}
-    out: dict[str, float] = {}
-    best, limiting = -1.0, (math.nan, math.nan)
-    for i in range(6):
-        for code, p in enumerate(PHASES, start=1):
-            mask = masks[p]
-            value = float(util[mask, i].max()) if mask.any() else math.nan
-            out[f"torque_utilisation{i + 1}_{p}"] = value
-            if value > best:
-                best, limiting = value, (float(i + 1), float(code))
+    # the phases are contiguous in time: accelerating t <= t_a, braking to the stop, after it
+    ends = np.searchsorted(t, [move.accel_time + 1e-12, move.motion_time + 1e-12], side="right")
+    bounds = (0, int(ends[0]), int(ends[1]), t.size)
+    peaks = np.full((len(PHASES), 6), math.nan)
+    for k in range(len(PHASES)):
+        if bounds[k + 1] > bounds[k]:
+            peaks[k] = util[bounds[k]: bounds[k + 1]].max(axis=0)
+    out: dict[str, float] = {f"torque_utilisation{i + 1}_{p}": float(peaks[k, i])
+                             for i in range(6) for k, p in enumerate(PHASES)}
+    # the first largest in the components' order (joint by joint, phase by phase)
+    flat = np.where(np.isnan(peaks.T), -np.inf, peaks.T).ravel()
+    best = int(np.argmax(flat))
     out["peak_torque_utilisation"] = float(util.max())
-    out["limiting_joint"], out["limiting_phase"] = limiting
+    out["limiting_joint"], out["limiting_phase"] = float(best // len(PHASES) + 1), float(best % len(PHASES) + 1)
     out["peak_speed_utilisation"] = float(speed.max())
+    tau_peak, util_peak, speed_peak = np.abs(result.tau).max(axis=0), util.max(axis=0), speed.max(axis=0)
     for i in range(6):
-        out[f"peak_tau{i + 1}"] = float(np.abs(result.tau[:, i]).max())
-        out[f"torque_utilisation{i + 1}"] = float(util[:, i].max())
-        out[f"speed_utilisation{i + 1}"] = float(speed[:, i].max())
+        out[f"peak_tau{i + 1}"] = float(tau_peak[i])
+        out[f"torque_utilisation{i + 1}"] = float(util_peak[i])
+        out[f"speed_utilisation{i + 1}"] = float(speed_peak[i])
     return out
 
 
@@ -520,7 +534,7 @@ class CableLiftLwrBackend(Model):
             return failed_outcome(RESPONSES, run.reason)
         trace = run.extra["trace"]
         t = trace["t"].to_numpy()
-        force = trace[["fx", "fy", "fz"]].to_numpy()
+        force = np.column_stack([trace[c].to_numpy() for c in ("fx", "fy", "fz")])
         move = cable_lift.move_of(v)
         result = lwr_torques(path, move, t, force, v["gravity"])
         responses = {**responses_of(result, move, v["rated_torque"], v["rated_speed"]), **run.responses}
