@@ -77,6 +77,9 @@ _OWN = [
     Parameter("rated_speed", list(UR10_SPEED), "rad/s",
               "rated (maximum) speed of joints 1-6: a UR10 CB3's 120, 120, 180, 180, 180, 180 deg/s "
               "(same sources)", kind="vector6"),
+    Parameter("proxy_force", 120.0, "N",
+              "the paper's stand-in for what the robot can take (sec. 4, Fig. 11): response proxy_utilisation "
+              "is peak_effort / proxy_force", low=0.0, low_open=True),
     Parameter("lwr_singularity_margin", 0.02, "-",
               "smallest inverse condition number of the LWR's flange Jacobian the path may reach "
               "(LWR singularity margin, as the workspace analysis)", low=0.0, high=1.0),
@@ -96,6 +99,7 @@ RESPONSES: dict[str, str] = {
     "limiting_joint": "-",
     "limiting_phase": "-",
     "peak_speed_utilisation": "-",
+    "proxy_utilisation": "-",
     **JOINT_RESPONSES,
     **cable_lift.RESPONSES,
 }
@@ -451,8 +455,9 @@ class CableLiftLwrBackend(Model):
       3 after the stop): where that largest utilisation falls, coded [-];
     * ``peak_tau{i}`` [N*m], ``torque_utilisation{i}`` [-], ``speed_utilisation{i}``
       (``|theta_i'| / rated_speed_i``) [-] per joint, ``peak_speed_utilisation`` [-];
-    * the cable-lift responses (``peak_effort`` [N] and its phase peaks), for
-      comparison with the 120 N proxy.
+    * the cable-lift responses (``peak_effort`` [N] and its phase peaks), and
+      ``proxy_utilisation`` = ``peak_effort / proxy_force`` [-], for comparison with
+      the paper's 120 N proxy.
     """
 
     name = "cable_lift_lwr"
@@ -465,6 +470,7 @@ class CableLiftLwrBackend(Model):
         "peak_speed_utilisation": "peak joint speed utilisation",
         "limiting_joint": "limiting joint (1-6)",
         "limiting_phase": "limiting phase (1 accel., 2 braking, 3 after stop)",
+        "proxy_utilisation": "peak effort / proxy force",
         **{f"peak_tau{i}": f"peak torque of LWR joint {i}" for i in range(1, 7)},
         **{f"torque_utilisation{i}": f"torque utilisation of joint {i}" for i in range(1, 7)},
         **{f"speed_utilisation{i}": f"speed utilisation of joint {i}" for i in range(1, 7)},
@@ -478,7 +484,12 @@ class CableLiftLwrBackend(Model):
     #: the largest acceleration keeping every joint at or below its rated torque
     analysis_defaults = AnalysisDefaults(target=1.0, solve="acceleration", side="upper", tune="friction",
                                          response="peak_torque_utilisation")
-    report_sections = ()
+    #: the joints against their ratings, the limit map and the 120 N proxy beside them
+    report_sections = (
+        ReportSection("joint_utilisation", responses=tuple(f"torque_utilisation{i}" for i in range(1, 7)),
+                      roles={"overall": "peak_torque_utilisation", "joint": "limiting_joint",
+                             "phase": "limiting_phase", "proxy": "proxy_utilisation"}),
+    )
 
     def __init__(self):
         self._cable = CableLiftBackend()
@@ -538,6 +549,7 @@ class CableLiftLwrBackend(Model):
         move = cable_lift.move_of(v)
         result = lwr_torques(path, move, t, force, v["gravity"])
         responses = {**responses_of(result, move, v["rated_torque"], v["rated_speed"]), **run.responses}
+        responses["proxy_utilisation"] = run.responses["peak_effort"] / v["proxy_force"]
         # a run without a dwell has no after-stop phase: those peaks are NaN by definition
         if not all(math.isfinite(x) for k, x in responses.items() if not k.endswith("after_stop")):
             return failed_outcome(RESPONSES, "non-finite joint torque")

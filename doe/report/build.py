@@ -881,6 +881,9 @@ def render(sf: StudyFolder, drawn: list | None = None, reuse=None, keys: dict | 
         oscillation_section(page, sf, units)
     if sf.has_coupled:
         coupled_section(page, sf, units)
+    from doe.report.sections_utilisation import utilisation_section
+
+    utilisation_section(page, sf, units, figure_key)  # a model's joint_utilisation section
     if sf.workspace_images:
         workspace_section(page, sf)
     if sf.results is not None:
