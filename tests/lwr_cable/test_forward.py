@@ -80,8 +80,8 @@ def test_work_of_the_joint_torques_is_the_energy_change_plus_friction_losses():
     losses = np.trapezoid(v["friction1"] * rates[:, 0] + v["friction2"] * rates[:, 1], t)
     balance = d_lwr + d_balancer + ke_hobm + losses
     assert losses > 0.1 * gross  # the check is not dominated by the LWR's own terms
-    # tolerance 1 % of the gross energy flow (the 2 ms step, the friction constraint's creep)
-    assert abs(work - balance) < 0.01 * gross, (work, balance, gross)
+    # tolerance 0.5 % of the gross energy flow (measured 0.11 %: the 2 ms step, the friction constraint's creep)
+    assert abs(work - balance) < 0.005 * gross, (work, balance, gross)
     # with the force's sign flipped (tau_lm - J^T F) the balance fails by far
     tau_lm = tr[[f"tau{i}_lwr" for i in range(1, 7)]].to_numpy()
     wrong = np.trapezoid(np.einsum("ni,ni->n", 2 * tau_lm - tau, dtheta), t)
