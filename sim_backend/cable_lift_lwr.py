@@ -479,7 +479,7 @@ class CableLiftLwrBackend(Model):
         **CableLiftBackend.labels,
     }
     sources = (cable_lift.MODEL_XML, lwr.LWR_XML)
-    capabilities = frozenset({"simulate", "trace", "task", "events"})
+    capabilities = frozenset({"simulate", "trace", "export_mjcf", "task", "events"})
     maxima = {"peak_torque_utilisation": COMPONENTS, **CableLiftBackend.maxima}
     #: the largest acceleration keeping every joint at or below its rated torque
     analysis_defaults = AnalysisDefaults(target=1.0, solve="acceleration", side="upper", tune="friction",
@@ -517,6 +517,11 @@ class CableLiftLwrBackend(Model):
 
     def _events(self, v: Mapping[str, Any]) -> dict[str, float]:
         return self._cable._events(v)
+
+    def _mjcf(self, v: Mapping[str, Any]) -> str:
+        """The LWR and the HOBM joined at the flange (:func:`joined_mjcf`), every per-run value
+        in the file and keyframe ``start`` on the path; the torques are not in the file."""
+        return joined_mjcf(v)
 
     # ------------------------------------------------------------------ runs
     def run_batch(self, prepared: Prepared, points: Sequence[Mapping[str, Any]], nthread: int = 1,
@@ -604,6 +609,33 @@ def joined_spec(v: Mapping[str, Any]) -> mujoco.MjSpec:
     return spec
 
 
+def start_qpos(m: mujoco.MjModel, v: Mapping[str, Any], theta0=None) -> np.ndarray:
+    """The joined model's state at t = 0 (qpos of shape (nq,)): the LWR at the start of its joint
+    path (or ``theta0`` [rad]), the HOBM's tip above the start point, the payload at the flange."""
+    d = mujoco.MjData(m)
+    theta0 = joint_path(v).theta[0] if theta0 is None else theta0
+    d.qpos[[m.joint(LWR_PREFIX + j).qposadr[0] for j in lwr.JOINTS]] = theta0
+    d.qpos[[m.joint(j).qposadr[0] for j in ("phi1", "phi2")]] = cable_lift.check_path(v)
+    mujoco.mj_kinematics(m, d)
+    flange = m.site(LWR_PREFIX + lwr.FLANGE_SITE).id
+    pq = m.joint("payload_free").qposadr[0]
+    d.qpos[pq: pq + 3] = d.site_xpos[flange]
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, d.site_xmat[flange])
+    d.qpos[pq + 3: pq + 7] = quat  # the grip site sits at the payload's origin, unrotated
+    return d.qpos.copy()
+
+
+def joined_mjcf(v: Mapping[str, Any]) -> str:
+    """The joined model of a point (:func:`joined_spec`) as self-contained MJCF, keyframe ``start`` at t = 0."""
+    spec = joined_spec(v)
+    qpos = start_qpos(spec.compile(), v)
+    key = spec.add_key()
+    key.name = "start"
+    key.qpos = qpos.tolist()
+    return spec.to_xml()
+
+
 @dataclass(frozen=True)
 class JoinedCheck:
     """Forward simulation of the joined LWR + HOBM driven by the model's torques.
@@ -668,13 +700,7 @@ def simulate_joined(params: Mapping[str, Any] | None = None, bandwidth: float = 
     flange = m.site(LWR_PREFIX + lwr.FLANGE_SITE).id
     grip = m.site("grip").id
     motors = np.array([m.actuator("motor" + j.removeprefix("joint")).id for j in lwr.JOINTS])
-    d.qpos[lq] = theta[0]
-    d.qpos[hq] = cable_lift.check_path(v)
-    mujoco.mj_kinematics(m, d)
-    d.qpos[pq: pq + 3] = d.site_xpos[flange]
-    quat = np.empty(4)
-    mujoco.mju_mat2Quat(quat, d.site_xmat[flange])
-    d.qpos[pq + 3: pq + 7] = quat  # the grip site sits at the payload's origin, unrotated
+    d.qpos[:] = start_qpos(m, v, theta[0])
     mujoco.mj_forward(m, d)
     full = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, full)

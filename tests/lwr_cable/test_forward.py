@@ -86,3 +86,18 @@ def test_work_of_the_joint_torques_is_the_energy_change_plus_friction_losses():
     tau_lm = tr[[f"tau{i}_lwr" for i in range(1, 7)]].to_numpy()
     wrong = np.trapezoid(np.einsum("ni,ni->n", 2 * tau_lm - tau, dtheta), t)
     assert abs(wrong - balance) > 0.2 * gross
+
+
+def test_exported_mjcf_loads_with_the_payload_at_the_flange(tmp_path):
+    path = CableLiftLwrBackend().export_mjcf({"payload_mass": 25.0, "friction": 30.0}, tmp_path / "joined.xml")
+    m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("start").id)
+    mujoco.mj_forward(m, d)
+    flange, grip, tip = (d.site_xpos[m.site(n).id] for n in ("lwr/flange", "grip", "tip"))
+    # MJCF text rounds the LWR's frames to MuJoCo's printed precision: ~1 um at the flange
+    assert np.linalg.norm(flange - grip) < 1e-5
+    assert np.allclose(grip, [1.3, 1.2, 1.0], atol=1e-5)  # the path's start
+    assert np.allclose(tip[:2], grip[:2], atol=1e-5)  # the cable hangs straight
+    assert m.body("payload").mass == 25.0 and m.dof_frictionloss[m.joint("phi1").dofadr[0]] == 30.0
+    assert m.actuator_biasprm[m.actuator("balancer").id][0] == pytest.approx(-25.0 * 9.81)
