@@ -99,7 +99,10 @@ class ReportSection:
         ``"oscillation"`` (traces of the HOBM's link angles after the stop, paper
         Fig. 10, and the efforts against the varied factor; needs ``traces/``),
         ``"coupled_torques"`` (the LWR's torques with and without the HOBM,
-        paper Fig. 9; needs ``torques.csv``).
+        paper Fig. 9; needs ``torques.csv``), ``"joint_utilisation"`` (a robot's
+        joints against their ratings: ``responses`` the per-joint utilisations, roles
+        ``overall``, ``joint``, ``proxy``; needs ``results.csv``, and ``limits.csv``
+        with a refined ``maximum`` surrogate for the limit map).
     responses : tuple of str
         Responses the section plots and tabulates.
     roles : mapping of str to str
