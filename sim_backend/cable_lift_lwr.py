@@ -205,10 +205,11 @@ def joint_path(v: Mapping[str, Any]) -> JointPath:
     Raises
     ------
     TrajectoryError
-        One line naming the arc length, the time at the point's first passage is
-        not known here, so the position [m] and the reason: no continuing joint
-        solution (the path leaves the LWR's reach) or the Jacobian's inverse
-        condition number below ``lwr_singularity_margin``.
+        One line naming the arc length ``s`` [m] and the position [m] (the path's
+        geometry does not depend on the speed profile, so no time is named) and the
+        reason: a start point out of reach, no continuing joint solution (the path
+        leaves the LWR's reach), or the Jacobian's inverse condition number below
+        ``lwr_singularity_margin``.
     """
     key = (tuple(v["start"]), tuple(v["end"]), tuple(v["lwr_base"]), float(v["lwr_yaw"]),
            float(v["lwr_singularity_margin"]))
@@ -510,7 +511,8 @@ class CableLiftLwrBackend(Model):
 
     def _run_bytes(self, v):
         need, key, why = self._cable._run_bytes(v)
-        return need * 6, key, why  # the joint arrays and the spline values: ~5x the cable lift's per step
+        # ~1 kB per step besides the cable lift's 160 B: 54 spline columns, the joint arrays, the trace
+        return need * 7, key, why
 
     def _task(self, v: Mapping[str, Any]) -> dict:
         return self._cable._task(v)
