@@ -57,10 +57,13 @@ from sim_backend.model import AnalysisDefaults, Model, Prepared, ReportSection, 
 #: bump when the computation or the response definitions change (part of every run's key)
 VERSION = "1"
 #: arc-length spacing of the inverse-kinematics knots [m]; cubic splines between
-#: them are exact to ~1e-12 relative on the shipped path (tests/lwr_cable)
+#: them keep the torques within ~2e-10 relative of Pinocchio's on the shipped path (tests/lwr_cable)
 KNOT_STEP = 1e-3
 #: position tolerance of each knot's inverse kinematics [m]
 IK_TOL = 1e-11
+#: largest correction of the predicted joints at a knot [rad]: more is a change of branch
+#: (the predictor's own error is at most 2.4e-5 rad on the shipped path)
+MAX_KNOT_JUMP = 0.05
 #: the phases of a cycle, in the coded order of response ``limiting_phase`` (1, 2, 3)
 PHASES = ("accelerating", "braking", "after_stop")
 #: UR10 (CB3) joint torque ratings [N*m]: base, shoulder, elbow, wrists 1-3
@@ -261,7 +264,14 @@ def _joint_path(key) -> JointPath:
     for k in range(n):
         if k:
             q = q + dtheta[k - 1] * (s[k] - s[k - 1])  # predictor: the solve stays on the branch
+        guess = q
         q, err, ok = kin.solve(q, pb[k], _rz(psi[k] - psi[0]) @ r_start, tol=IK_TOL)
+        jump = float(np.abs(q - guess).max())
+        if ok and jump > MAX_KNOT_JUMP:
+            raise TrajectoryError(
+                f"trajectory: the LWR's joint solution jumps by {jump:.3f} rad between knots at s = {s[k]:.3f} m "
+                f"of {length:.3f} m, position {_fmt(xyz[k])} m: a change of branch near a singularity; move the "
+                "path or the LWR base")
         if not ok:
             raise TrajectoryError(
                 f"trajectory: the payload path leaves the LWR's reach at s = {s[k]:.3f} m of {length:.3f} m, "
