@@ -37,8 +37,9 @@ def headline_answer(out: Path) -> dict | None:
     where = ", ".join(f"{f} = {fmt(v, '.4g')} {rs.units.get(f, '')}".rstrip() for f, v in at.items())
     value = f"{fmt(lim.value, '.4g')} {u}".rstrip() if lim.value == lim.value else "none"
     safe = f"; safe {fmt(lim.safe, '.4g')} {u}".rstrip() if lim.safe == lim.safe else ""
+    runit = "" if rs.response_unit in ("", "-", "1") else f" {rs.response_unit}"  # dimensionless: no unit
     lines = [f"answer: {q.solve} limit {value} at {where} "
-             f"({rs.response} <= {fmt(q.target, 'g')} {rs.response_unit}; {lim.reason}){safe}",
+             f"({rs.response} <= {fmt(q.target, 'g')}{runit}; {lim.reason}){safe}",
              f"  {lim.verification_note}"]
     v = rs.verification
     if v is None or not v.get("stop"):

@@ -441,7 +441,8 @@ def verify(plan, sim, rs, res: RefineResult, stream: int = 0) -> tuple[pd.DataFr
     table["rel_error"] = relative_errors(v, L) if len(pts) else np.zeros(0)
     table["signed_rel_error"] = ver.signed_errors(v, L, an.side)
     table["counted"] = counted
-    table["within_tolerance"] = counted & status_ok & (table["rel_error"].to_numpy() <= rf.tolerance)
+    # an all-feasible point is right when the surrogate says so too: its answer is the range's end
+    table["within_tolerance"] = status_ok & (~counted | (table["rel_error"].to_numpy() <= rf.tolerance))
     table["safe_is_safe"] = ~(ver.signed_errors(table["safe_limit"].to_numpy(float), L, an.side) > 0)
     table["simulator_tolerance"] = root_tolerance(rf, solve)
     return table, record, {point_key(p): t for p, t in zip(pts, truths)}

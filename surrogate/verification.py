@@ -19,8 +19,12 @@ the statements the product prints:
   the simulator's own root tolerance. The same order-statistic argument gives
   its confidence: with 95 % confidence the share of the region where even the
   safe limit is unsafe is at most 1 − 0.05^(1/n) for the n fresh points;
-* **the verdict**: verified (refinement reached its tolerance and every fresh
-  point is within it) or ``unverified``, with the numbers that say by how much.
+* **the verdict**: verified (refinement reached its tolerance, every fresh
+  point agrees in status and every counted one is within the tolerance) or
+  ``unverified``, with the numbers that say by how much. When no fresh point has
+  a limit inside the range and the surrogate agrees at all of them, what is
+  verified is that answer ("the whole range meets the target"), with its own
+  claim; it never counts towards a claim about a limit.
 """
 
 from __future__ import annotations
@@ -125,7 +129,16 @@ def summarise(*, side: str, tolerance: float, nominal_fresh: Sequence[float],
     unsafe_nominal = int(np.sum(cnt & (signed_errors(vf, tf, side) > 0)))
     unsafe_safe = int(np.sum(cnt & (signed_errors(safe_fresh, tf, side) > 0)))
     errs = err[cnt]
-    ok = bool(reached and n_counted > 0 and n_within == n_counted and not np.any(cnt & ~sok))
+    n_fresh = int(vf.size)
+    # every fresh point agrees in status and every counted one is within the tolerance; with no
+    # counted point the answer checked is "the whole range meets the target" (its own claim)
+    ok = bool(reached and n_fresh > 0 and bool(sok.all()) and n_within == n_counted)
+    if n_counted == 0 and n_fresh and sok.all():
+        said = (f"with {CONFIDENCE:.0%} confidence at least {share_lower_bound(n_fresh, n_fresh):.1%} "
+                f"of the region has no limit inside the range, as the surrogate says (the simulator "
+                f"finds the whole range feasible at all {n_fresh} fresh points)")
+    else:
+        said = claim(n_counted, n_within, tolerance)
     return {
         "status": VERIFIED if ok else UNVERIFIED,
         "against": against,
@@ -144,7 +157,7 @@ def summarise(*, side: str, tolerance: float, nominal_fresh: Sequence[float],
         "unsafe_safe": unsafe_safe,
         "safe_margin": margin,
         "resolution": float(resolution),
-        "claim": claim(n_counted, n_within, tolerance),
+        "claim": said,
         "safe_claim": (f"with {CONFIDENCE:.0%} confidence the safe limit is safe on at least "
                        f"{share_lower_bound(n_counted, n_counted):.1%} of the region"
                        if n_counted else "the safe limit is calibrated on the checked points only"),
@@ -186,7 +199,7 @@ def statement(v: Mapping[str, Any] | None) -> str:
     err = v.get("max_rel_error")
     err_s = "n/a" if err is None else f"{err:.2%}"
     if v.get("status") == VERIFIED:
-        return f"verified: {v.get('claim')}; largest error {err_s}"
+        return f"verified: {v.get('claim')}" + ("" if err is None else f"; largest error {err_s}")
     if not v.get("n_fresh"):
         return (f"unverified: checked against the simulator only on {v.get('n_grid', 0)} grid points "
                 f"(largest error {err_s}, tolerance {float(v.get('tolerance', math.nan)):.2%}), "

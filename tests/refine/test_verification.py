@@ -201,3 +201,26 @@ def test_the_safe_limit_holds_on_a_noisy_response_where_the_nominal_one_does_not
     truth = np.array([exact(a, b) for a, b in zip(f, m)])
     unsafe = np.mean(new.safe > truth)
     assert unsafe <= 1 - 0.05 ** (1 / 25)
+
+
+@pytest.mark.parametrize("n", [10, 25])
+def test_an_all_feasible_answer_agreed_at_every_fresh_point_is_verified_with_its_own_claim(n):
+    """No fresh point has a limit inside the range and the surrogate agrees at all of them.
+
+    What is verified is the answer "the whole range meets the target", with the claim of
+    n successes in n draws, 0.05^(1/n); it must not count towards a limit's claim.
+    """
+    end = np.full(n, 2.0)
+    rec = ver.summarise(side="upper", tolerance=0.01, nominal_fresh=end, truth_fresh=end,
+                        counted=np.zeros(n, bool), status_ok=np.ones(n, bool),
+                        nominal_checked=end, truth_checked=end, resolution=1e-4, reached=True,
+                        against="test")
+    assert rec["status"] == ver.VERIFIED and rec["n_counted"] == 0 and rec["n_all_feasible"] == n
+    assert f"{0.05 ** (1 / n):.1%}" in rec["claim"] and "no limit inside the range" in rec["claim"]
+    assert rec["share_lower_bound"] == 0.0  # the limit's claim stays empty
+    disagree = np.ones(n, bool)
+    disagree[0] = False  # one point where the surrogate puts a limit inside the range
+    rec = ver.summarise(side="upper", tolerance=0.01, nominal_fresh=end, truth_fresh=end,
+                        counted=np.zeros(n, bool), status_ok=disagree, nominal_checked=end,
+                        truth_checked=end, resolution=1e-4, reached=True, against="test")
+    assert rec["status"] == ver.UNVERIFIED
