@@ -1,30 +1,29 @@
-"""How close each way of answering the limit question gets to the simulator, and at what cost.
+"""How close each refined headline gets to the simulator at fresh points, how safe it is, and at what cost.
 
-On ``studies/cable_lift_ccd.toml`` (the 120 N acceleration limit over friction
-15-45 N*m and payload mass 20-40 kg), compared over a 7 x 7 (friction, mass)
-grid none of them trained on:
+For each case, ``doe run`` makes the headline ``surrogate.json`` as a user's
+study would (design, validation, ``[refine]`` with its verification). Then, at
+``--points`` fresh points of the other factors (a Latin hypercube seeded apart
+from the study's own verification draws, so that neither refinement nor its
+verification ever saw them), the simulator's own first crossing
+(:func:`doe.limits.true_limits`, root tolerance ``doe.limits.XTOL`` of the range)
+is the truth, and the benchmark prints:
 
-- the paper's quadratic on the CCD (``doe run`` without ``[refine]``: design,
-  validation and the 5 x 5 limit checks);
-- each surrogate kind with and without refinement (``[refine]`` with
-  ``budget = 0``: the kind fitted to the design and validation runs and
-  checked on the grid; then with the study's refinement budget);
-- the baseline: direct first-crossing root-finding on the simulator at every
-  point of the 7 x 7 grid (``doe.limits.true_limits``), which is also the
-  truth the others are measured against.
+- simulations the run used (every distinct run of its folder, checks and
+  verification included);
+- max and median relative error of the nominal limit at the fresh points
+  (points where the simulator finds the whole range feasible count as right when
+  the surrogate agrees, and as infinitely wrong when it does not);
+- unsafe nominal limits and unsafe safe limits: beyond the simulator's limit by
+  more than its root tolerance (this is the safe limit's measured coverage);
+- the refinement's stopping reason and the headline's verification verdict;
+- the simulations as a ratio of direct root-finding at the same points (the
+  cost of answering those points without a surrogate).
 
-Printed for each: simulations used (every distinct run of its folder, checks
-included), max and median relative limit error on the 7 x 7 grid, unsafe
-errors (a limit above the simulator's by more than the 1 % tolerance), and
-the simulations as a ratio of the baseline's. Target: max error <= 1 % with
-fewer simulations than the baseline.
+Cases: the shipped CCD with ``[refine] kind`` = ``maximum`` (as shipped), ``gp``
+and ``quadratic``; a Box–Behnken over the same factors at 100 N; the coupled
+study (``side = "lower"``, motion time). ``--cases`` picks some of them.
 
-The Gaussian-process kind is ``surrogate``'s ``gp`` kind (scikit-learn,
-Matérn 5/2, ARD), fitted through ``surrogate.fit(..., kind="gp")``; the
-``maximum`` kind fits one such GP to each phase peak the model declares
-``peak_effort`` the largest of (the shipped study's default ``[refine]`` kind).
-
-Run: ``python benchmarks/bench_limit_accuracy.py [--budget N] [--batch N]``
+Run: ``python benchmarks/bench_limit_accuracy.py [--points 30] [--cases ...] [--budget N]``
 """
 
 from __future__ import annotations
@@ -32,24 +31,47 @@ from __future__ import annotations
 import argparse
 import re
 import sqlite3
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
-REPO = HERE.parent
-sys.path.insert(0, str(HERE))
+REPO = Path(__file__).resolve().parent.parent
 
-TOL = 0.01
+#: stream of the evaluation points' generator (doe.refine.fresh_points): the study's own
+#: verification draws use streams 0, 1, 2
+EVAL_STREAM = 0xBE1C4
 
 
-def _study_text(refine: str | None) -> str:
+def _refine_block(text: str, refine: str) -> str:
+    """``text`` with its ``[refine]`` table's body replaced by ``refine``."""
+    return re.sub(r"^\[refine\]\n.*?(?=^\[|\Z)", lambda m: "[refine]\n" + refine.strip() + "\n\n", text,
+                  count=1, flags=re.M | re.S)
+
+
+def _cable(kind: str | None, budget: int | None) -> str:
     text = (REPO / "studies" / "cable_lift_ccd.toml").read_text()
-    text = re.split(r"^\[refine\]", text, flags=re.M)[0].rstrip() + "\n"
-    return text + (f"\n[refine]\n{refine}\n" if refine is not None else "")
+    if kind is None and budget is None:
+        return text
+    block = re.search(r"^\[refine\]\n(.*?)(?=^\[|\Z)", text, flags=re.M | re.S).group(1)
+    lines = [ln for ln in block.splitlines() if not re.match(r"\s*(kind|budget|components)\s*=", ln)]
+    if kind is not None:
+        lines.append(f'kind = "{kind}"')
+    if budget is not None:
+        lines.append(f"budget = {budget}")
+    return _refine_block(text, "\n".join(lines))
+
+
+def _box_behnken() -> str:
+    text = _cable(None, None)
+    text = re.sub(r"^\[design\]\n.*?(?=^\[)", '[design]\ntype = "box_behnken"\ncenter = 1\n\n', text,
+                  flags=re.M | re.S)
+    return re.sub(r"^target = [0-9.]+", "target = 100.0", text, count=1, flags=re.M)
+
+
+def _coupled() -> str:
+    return (REPO / "studies" / "coupled_torques.toml").read_text()
 
 
 def _runs(folder: Path) -> int:
@@ -60,94 +82,109 @@ def _runs(folder: Path) -> int:
         con.close()
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--budget", type=int, default=160, help="[refine] budget (the shipped study's: 160)")
-    ap.add_argument("--batch", type=int, default=8)
-    ap.add_argument("--workers", type=int, default=None)
-    ap.add_argument("--tolerance", type=float, default=TOL,
-                    help="[refine] tolerance (the 7 x 7 grid is always judged at 1 %%)")
-    ap.add_argument("--kinds", default="quadratic,gp,maximum",
-                    help="kinds to compare (comma-separated; maximum = the largest of GPs of the "
-                         "phase peaks the model declares peak_effort the maximum of)")
-    ap.add_argument("--truth", default=None,
-                    help="folder of a store to keep the baseline's runs in (reused when it holds "
-                         "them: the baseline's simulations are then read, not run again)")
-    args = ap.parse_args()
-
-    from doe.limits import surrogate_limits, true_limits
-    from doe.campaign.plan import prepare_design
+def _truth(plan, pts, folder: Path, workers: int | None):
     from doe.campaign.simulation import SimulationService
     from doe.execution import make_executor
     from doe.folder.store import ResultStore
-    from doe.grids import grid_points
-    from doe.pipeline import run_study
-    from doe.refine import relative_errors
-    from surrogate import KINDS
+    from doe.limits import true_limits
 
-    kinds = args.kinds.split(",")
-    missing = [k for k in kinds if k not in KINDS]
-    if missing:
-        raise SystemExit(f"unknown surrogate kind(s) {missing}; available: {tuple(KINDS)}")
-
-    tmp = Path(tempfile.mkdtemp(prefix="bench_limit_accuracy."))
-    base_toml = tmp / "paper.toml"
-    base_toml.write_text(_study_text(None))
-    plan = prepare_design(base_toml)
-    study, an = plan.study, plan.study.analysis
-    others = [f for f in study.factors if f.name != an.solve]
-    grid7 = list(grid_points(others, 7))
-
-    # -- baseline: first-crossing root-finding on the simulator at every 7 x 7 point
-    t0 = time.perf_counter()
-    exe = make_executor("local", plan.backend, plan.prepared, args.workers or 2, None)
-    truth_dir = Path(args.truth) if args.truth else tmp / "truth"
-    truth_dir.mkdir(parents=True, exist_ok=True)
+    exe = make_executor("local", plan.backend, plan.prepared, workers or 2, None)
+    folder.mkdir(parents=True, exist_ok=True)
     try:
-        with ResultStore(truth_dir) as store:
-            truth = true_limits(plan, SimulationService.for_plan(plan, store, exe), grid7)
+        with ResultStore(folder) as store:
+            found = true_limits(plan, SimulationService.for_plan(plan, store, exe), pts)
     finally:
         exe.close()
-    L = np.array([t["true_limit"] for t in truth])
-    n_base = _runs(truth_dir)
-    t_base = time.perf_counter() - t0
+    return found, _runs(folder)
 
-    rows = [("direct root-finding (baseline)", n_base, 0.0, 0.0, 0, t_base)]
 
-    def measure(label, refine_table):
-        p = tmp / f"{len(rows)}.toml"
-        p.write_text(_study_text(refine_table))
-        out = tmp / f"out{len(rows)}"
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--points", type=int, default=30, help="fresh evaluation points per study")
+    ap.add_argument("--cases", default="maximum,gp,quadratic,box_behnken,coupled",
+                    help="comma-separated among maximum, gp, quadratic, box_behnken, coupled")
+    ap.add_argument("--budget", type=int, default=None,
+                    help="[refine] budget of the gp and quadratic cases (default: the shipped study's)")
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--keep", default=None, help="folder for the runs (default: a new temporary one)")
+    args = ap.parse_args()
+
+    from doe.campaign.plan import prepare_design
+    from doe.limits import XTOL, surrogate_limits
+    from doe.pipeline import run_study
+    from doe.refine import fresh_points
+    from surrogate import verification as ver
+
+    cases = {
+        "maximum": ("cable_lift_ccd", "CCD, maximum (shipped)", lambda: _cable(None, None)),
+        "gp": ("cable_lift_ccd", "CCD, gp", lambda: _cable("gp", args.budget)),
+        "quadratic": ("cable_lift_ccd", "CCD, quadratic", lambda: _cable("quadratic", args.budget)),
+        "box_behnken": ("box_behnken_100N", "Box-Behnken at 100 N", _box_behnken),
+        "coupled": ("coupled_torques", "coupled (lower, motion time)", _coupled),
+    }
+    chosen = [c.strip() for c in args.cases.split(",") if c.strip()]
+    unknown = [c for c in chosen if c not in cases]
+    if unknown:
+        raise SystemExit(f"unknown case(s) {unknown}; choose among {', '.join(cases)}")
+    tmp = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="bench_limit_accuracy."))
+    tmp.mkdir(parents=True, exist_ok=True)
+
+    truths: dict[str, tuple] = {}
+    rows = []
+    for name in chosen:
+        family, label, text = cases[name]
+        p = tmp / f"{name}.toml"
+        p.write_text(text())
+        plan = prepare_design(p)
+        study, an = plan.study, plan.study.analysis
+        solve = study.factor(an.solve)
+        pts = fresh_points(study, args.points, stream=EVAL_STREAM)
+        if family not in truths:
+            t = time.perf_counter()
+            found, n_direct = _truth(plan, pts, tmp / f"truth_{family}", args.workers)
+            truths[family] = (found, n_direct, time.perf_counter() - t)
+        found, n_direct, _ = truths[family]
+        L = np.array([f["true_limit"] for f in found], float)
+        Ls = [str(f["true_status"]) for f in found]
+        counted = np.array([s == "inside" for s in Ls])
+
         t = time.perf_counter()
-        s = run_study(p, out=out, workers=args.workers)
-        dt = time.perf_counter() - t
-        v, _ = surrogate_limits(s.surrogate, an, grid7)
-        err = relative_errors(v, L)
-        unsafe = int(np.sum((v - L) / np.abs(L) > TOL))
-        rows.append((label, _runs(out), float(np.max(err)), float(np.median(err)), unsafe, dt))
+        s = run_study(p, out=tmp / f"out_{name}", workers=args.workers)
+        wall = time.perf_counter() - t
+        rs = s.surrogate
+        v, st = surrogate_limits(rs, an, pts)
+        agree = np.array([(a == "inside") == c for a, c in zip(st, counted)])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            err = np.where(counted, np.abs(v - L) / np.abs(L), 0.0)
+        err = np.where(agree, err, np.inf)
+        record = rs.verification or {}
+        margin = float(record.get("safe_margin", 0.0))
+        safe = np.asarray(ver.safe_value(np.nan_to_num(v), margin, an.side), float)
+        resolution = XTOL * (solve.high - solve.low) / np.abs(L)
+        unsafe_nom = int(np.sum(counted & (ver.signed_errors(v, L, an.side) > resolution)))
+        unsafe_safe = int(np.sum(counted & (ver.signed_errors(safe, L, an.side) > resolution)))
+        import pandas as pd
 
-    measure("paper: quadratic on the CCD", None)
-    for kind in kinds:
-        name = kind
-        measure(f"{name}, no refinement", f'kind = "{kind}"\nbudget = 0')
-        measure(f"{name}, refined", f'kind = "{kind}"\nbudget = {args.budget}\nbatch = {args.batch}'
-                                     f"\ntolerance = {args.tolerance}")
+        rounds = pd.read_csv(tmp / f"out_{name}" / "refine.csv")
+        rows.append(dict(case=label, sims=_runs(tmp / f"out_{name}"), direct=n_direct,
+                         n=len(pts), counted=int(counted.sum()), max=float(np.max(err)),
+                         median=float(np.median(err)), unsafe_nom=unsafe_nom, unsafe_safe=unsafe_safe,
+                         stop=str(rounds["stop"].iloc[-1]), verdict=str(record.get("status", "none")),
+                         margin=margin, wall=wall))
 
-    print(f"cable_lift_ccd: {an.solve} limit for {an.target:g} N over a 7 x 7 "
-          f"({', '.join(f.name for f in others)}) grid none of the methods trained on")
-    print(f"{'method':42s} {'simulations':>11s} {'max err':>8s} {'median':>8s} {'unsafe':>6s} "
-          f"{'vs baseline':>11s} {'wall [s]':>8s}")
-    for label, n, mx, md, unsafe, dt in rows:
-        print(f"{label:42s} {n:11d} {100 * mx:7.2f}% {100 * md:7.2f}% {unsafe:6d} "
-              f"{n / n_base:10.2f}x {dt:8.1f}")
-    best = [r for r in rows[1:] if r[2] <= TOL]
-    if best:
-        b = min(best, key=lambda r: r[1])
-        print(f"target (max error <= 1 % with fewer simulations than the baseline): "
-              f"{'met' if b[1] < n_base else 'NOT met'} by '{b[0]}': {b[1]} vs {n_base} "
-              f"simulations ({b[1] / n_base:.2f}x)")
-    else:
-        print("target (max error <= 1 % with fewer simulations than the baseline): NOT met")
+    print(f"limits at {args.points} fresh points per study that neither refinement nor its "
+          "verification saw; truth: the simulator's first crossing")
+    head = (f"{'case':30s} {'sims':>5s} {'max err':>8s} {'median':>7s} {'unsafe':>6s} {'unsafe':>6s} "
+            f"{'margin':>7s} {'stop':>10s} {'verdict':>10s} {'vs direct':>9s} {'wall [s]':>8s}")
+    print(head)
+    print(f"{'':30s} {'':>5s} {'':>8s} {'':>7s} {'nominal':>6s} {'safe':>6s}")
+    for r in rows:
+        print(f"{r['case']:30s} {r['sims']:5d} {100 * r['max']:7.2f}% {100 * r['median']:6.2f}% "
+              f"{r['unsafe_nom']:3d}/{r['counted']:<2d} {r['unsafe_safe']:3d}/{r['counted']:<2d} "
+              f"{100 * r['margin']:6.2f}% {r['stop']:>10s} {r['verdict']:>10s} "
+              f"{r['sims'] / r['direct']:8.2f}x {r['wall']:8.1f}")
+    for fam, (_, n_direct, dt) in truths.items():
+        print(f"direct root-finding, {fam}: {n_direct} simulations at {args.points} points ({dt:.1f} s)")
     print(f"(outputs in {tmp})")
 
 
