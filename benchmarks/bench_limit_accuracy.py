@@ -36,6 +36,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -65,7 +66,7 @@ def _cable(kind: str | None, budget: int | None) -> str:
 
 def _box_behnken() -> str:
     text = _cable(None, None)
-    text = re.sub(r"^\[design\]\n.*?(?=^\[)", '[design]\ntype = "box_behnken"\ncenter = 1\n\n', text,
+    text = re.sub(r"^\[design\]\n.*?(?=^\[)", '[design]\ntype = "box-behnken"\ncenter = 1\n\n', text,
                   flags=re.M | re.S)
     return re.sub(r"^target = [0-9.]+", "target = 100.0", text, count=1, flags=re.M)
 
@@ -96,6 +97,13 @@ def _truth(plan, pts, folder: Path, workers: int | None):
     finally:
         exe.close()
     return found, _runs(folder)
+
+
+def _print_row(r: dict) -> None:
+    print(f"{r['case']:30s} {r['sims']:5d} {100 * r['max']:7.2f}% {100 * r['median']:6.2f}% "
+          f"{r['unsafe_nom']:3d}/{r['counted']:<2d} {r['unsafe_safe']:3d}/{r['counted']:<2d} "
+          f"{100 * r['margin']:6.2f}% {r['stop']:>10s} {r['verdict']:>10s} "
+          f"{r['sims'] / r['direct']:8.2f}x {r['wall']:8.1f}", flush=True)
 
 
 def main() -> None:
@@ -129,6 +137,12 @@ def main() -> None:
     tmp = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="bench_limit_accuracy."))
     tmp.mkdir(parents=True, exist_ok=True)
 
+    print(f"limits at {args.points} fresh points per study that neither refinement nor its "
+          "verification saw; truth: the simulator's first crossing")
+    head = (f"{'case':30s} {'sims':>5s} {'max err':>8s} {'median':>7s} {'unsafe':>6s} {'unsafe':>6s} "
+            f"{'margin':>7s} {'stop':>10s} {'verdict':>10s} {'vs direct':>9s} {'wall [s]':>8s}")
+    print(head)
+    print(f"{'':30s} {'':>5s} {'':>8s} {'':>7s} {'nominal':>6s} {'safe':>6s}")
     truths: dict[str, tuple] = {}
     rows = []
     for name in chosen:
@@ -163,26 +177,14 @@ def main() -> None:
         resolution = XTOL * (solve.high - solve.low) / np.abs(L)
         unsafe_nom = int(np.sum(counted & (ver.signed_errors(v, L, an.side) > resolution)))
         unsafe_safe = int(np.sum(counted & (ver.signed_errors(safe, L, an.side) > resolution)))
-        import pandas as pd
-
         rounds = pd.read_csv(tmp / f"out_{name}" / "refine.csv")
         rows.append(dict(case=label, sims=_runs(tmp / f"out_{name}"), direct=n_direct,
                          n=len(pts), counted=int(counted.sum()), max=float(np.max(err)),
                          median=float(np.median(err)), unsafe_nom=unsafe_nom, unsafe_safe=unsafe_safe,
                          stop=str(rounds["stop"].iloc[-1]), verdict=str(record.get("status", "none")),
                          margin=margin, wall=wall))
+        _print_row(rows[-1])
 
-    print(f"limits at {args.points} fresh points per study that neither refinement nor its "
-          "verification saw; truth: the simulator's first crossing")
-    head = (f"{'case':30s} {'sims':>5s} {'max err':>8s} {'median':>7s} {'unsafe':>6s} {'unsafe':>6s} "
-            f"{'margin':>7s} {'stop':>10s} {'verdict':>10s} {'vs direct':>9s} {'wall [s]':>8s}")
-    print(head)
-    print(f"{'':30s} {'':>5s} {'':>8s} {'':>7s} {'nominal':>6s} {'safe':>6s}")
-    for r in rows:
-        print(f"{r['case']:30s} {r['sims']:5d} {100 * r['max']:7.2f}% {100 * r['median']:6.2f}% "
-              f"{r['unsafe_nom']:3d}/{r['counted']:<2d} {r['unsafe_safe']:3d}/{r['counted']:<2d} "
-              f"{100 * r['margin']:6.2f}% {r['stop']:>10s} {r['verdict']:>10s} "
-              f"{r['sims'] / r['direct']:8.2f}x {r['wall']:8.1f}")
     for fam, (_, n_direct, dt) in truths.items():
         print(f"direct root-finding, {fam}: {n_direct} simulations at {args.points} points ({dt:.1f} s)")
     print(f"(outputs in {tmp})")

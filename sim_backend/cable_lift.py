@@ -366,6 +366,18 @@ class CableLiftBackend(Model):
                                       "'peak_effort_after_stop' is undefined; give a dwell > 0 or drop the response"))
         return problems
 
+    def conditions(self, fixed: Mapping[str, Any]) -> str:
+        """The path, its length, the profile's cruise speed, the dwell and the cable, in one sentence."""
+        v = {k: p.default for k, p in self.parameters.items()}
+        v.update(fixed)
+        a, b = np.asarray(v["start"], float), np.asarray(v["end"], float)
+        xyz = lambda q: "(" + ", ".join(f"{x:g}" for x in q) + ")"  # noqa: E731
+        cable = float(v["column_height"]) - float(a[2])
+        return (f"A straight {np.linalg.norm(b - a):.3g} m move of the payload from {xyz(a)} m to {xyz(b)} m "
+                f"on a trapezoidal profile (cruise at most {float(v['cruise_speed']):g} m/s), then "
+                f"{float(v['dwell']):g} s at rest; the payload hangs on a {cable:.3g} m cable from the "
+                f"HOBM's links {float(v['column_height']):g} m up.")
+
     def _task(self, v: Mapping[str, Any]) -> dict:
         move = move_of(v)
         t = np.linspace(0.0, move.motion_time, 401)

@@ -323,6 +323,26 @@ class Model:
             raise CapabilityError(f"model {self.name!r} cannot {CAPABILITIES.get(capability, capability)}; "
                                   f"it declares: {can}")
 
+    def conditions(self, fixed: Mapping[str, Any]) -> str:
+        """One plain sentence of the conditions a study runs under (the report's first screen).
+
+        ``fixed`` holds the study's fixed parameters. The default names each with its
+        unit, the trajectory's first; a model overrides it to say what they mean
+        (a path's length, say).
+        """
+        def shown(k):
+            v = fixed[k]
+            par = self.parameters.get(k)
+            unit = getattr(par, "unit", "") or ""
+            txt = (f"[{', '.join(f'{x:g}' if isinstance(x, (int, float)) else str(x) for x in v)}]"
+                   if isinstance(v, (list, tuple)) else (f"{v:g}" if isinstance(v, float) else str(v)))
+            return f"{k} {txt}" + (f" {unit}" if unit and unit not in ("-", "1") else "")
+
+        order = sorted(fixed, key=lambda k: getattr(self.parameters.get(k), "section", "") != "trajectory")
+        said = "; ".join(shown(k) for k in order)
+        return (f"Set by the study: {said}; every other parameter at the model's default." if said
+                else "Every model parameter at its default.")
+
     def simulate(self, params: Mapping[str, Any], nthread: int = 1) -> RunOutcome:
         """One run; parameters override the defaults. With ``trace``, ``outcome.extra["trace"]``.
 

@@ -219,6 +219,79 @@ def headline_surrogate(sf: StudyFolder):
     return sf.refined if sf.refined is not None else sf.surrogate
 
 
+def _sig(x: float, digits: int = 3) -> str:
+    """``x`` to ``digits`` significant digits, or "none" (no limit)."""
+    return "none" if not math.isfinite(x) else f"{x:.{digits}g}"
+
+
+def answer_table(head, r, target: float, units: dict) -> str:
+    """The answer at a glance: nominal and safe limit over the other factors (3 significant digits).
+
+    Columns: five levels of the first other factor (its design range); rows: three of the
+    second (low, centre, high), any further factor at its centre. From the headline
+    surrogate itself, as ``doe limit`` answers.
+    """
+    others = [f for f in head.factors if f != r.solve]
+    if not others:
+        return ""
+    cols = others[0]
+    rows_f = others[1] if len(others) > 1 else None
+    lo, hi = head.coding[cols]
+    cvals = np.linspace(lo, hi, 5)
+    rvals = (np.linspace(*head.coding[rows_f], 3) if rows_f else [None])
+    body = []
+    for rv in rvals:
+        at = {f: fs.centre(head, f) for f in others[2:]}
+        if rows_f:
+            at[rows_f] = float(rv)
+        at[cols] = cvals
+        lim = head.limit(r.solve, target=target, side=r.side, at=at)
+        v, sf_ = np.atleast_1d(np.asarray(lim.value, float)), np.atleast_1d(np.asarray(lim.safe, float))
+        cells = "".join(
+            f'<td class="num"><b>{_sig(a)}</b>' + (f' <span class="safe">/ {_sig(b)}</span>' if np.isfinite(b) else "")
+            + "</td>" for a, b in zip(v, sf_))
+        head_cell = f'<th class="text">{esc(display(rows_f))} {fmt(float(rv))}{_u(units, rows_f)}</th>' if rows_f else '<th class="text"></th>'
+        body.append(f"<tr>{head_cell}{cells}</tr>")
+    hdr = "".join(f'<th class="num">{fmt(float(c))}</th>' for c in cvals)
+    u = _unit(units, r.solve).strip()
+    return (f'<div class="scroll"><table id="answer-table"><caption>{_capital(r.solve)} limit [{esc(u or "-")}]: '
+            f"nominal <b>bold</b> / safe, over {esc(display(cols))}{_u(units, cols)} (columns)"
+            + (f" and {esc(display(rows_f))} (rows)" if rows_f else "")
+            + (f", {', '.join(esc(display(f)) for f in others[2:])} at the centre" if len(others) > 2 else "")
+            + f"; keeps the predicted {esc(display(head.response))} at or below {fmt(target)}"
+              f"{_u(units, head.response)}.</caption>"
+            f'<thead><tr><th class="text"></th>{hdr}</tr></thead><tbody>{"".join(body)}</tbody></table></div>')
+
+
+def answer_block(sf: StudyFolder, units: dict) -> str:
+    """The first screen: the limit at the nominal point, its safe value and verification, the answer table."""
+    head = headline_surrogate(sf)
+    target = sf.target
+    if head is None or not sf.solve_for or not np.isfinite(target):
+        return ""
+    r = fs.roles(head.factors, sf.solve_for, sf.side, sf.tune)
+    if not r.solve:
+        return ""
+    fixed = {f: fs.centre(head, f) for f in head.factors if f != r.solve}
+    lim = head.limit(r.solve, target=target, side=r.side, at=fixed)
+    v, safe = float(_scalar(lim.value)), float(_scalar(lim.safe))
+    where = ", ".join(_q(f, x, units) for f, x in fixed.items())
+    u = _u(units, r.solve)
+    line = (f'<p class="answer-line">{_cap(r.solve)} limit at {where}: '
+            f'<b class="big"><span id="answer-limit">{_sig(v, 4)}</span>{u}</b>'
+            + (f'; safe <b class="big"><span id="answer-safe">{_sig(safe, 4)}</span>{u}</b>'
+               if np.isfinite(safe) else "; no safe limit (never checked against the simulator)")
+            + f" ({esc(_status_words(str(_scalar(lim.status)), lim))}).</p>")
+    ok = str(lim.verification) == "verified"
+    note = str(lim.verification_note)
+    ver = (f'<p class="{"ok" if ok else "warn"}" id="answer-verification" '
+           f'style="color:{"#1a7f37" if ok else "#b42318"}">'
+           + ("" if ok else "<b>") + esc(note[:1].upper() + note[1:]) + ("" if ok else "</b>") + "</p>")
+    return (f'<div class="answer" id="answer"><h2>Answer</h2>{line}{ver}'
+            f"{answer_table(head, r, target, units)}"
+            f'<p class="conditions-sentence" id="conditions-sentence">{cond.conditions_sentence(sf)}</p></div>')
+
+
 def summary(sf: StudyFolder, units: dict) -> str:
     items: list[str] = []
     rs = sf.surrogate
@@ -421,8 +494,14 @@ def _responses(sf: StudyFolder) -> list[str]:
 
 
 # -- sections --------------------------------------------------------------
-def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
-    rs, target = sf.surrogate, sf.target
+def surface_section(page: Page, sf: StudyFolder, units: dict, rs=None) -> None:
+    """Contours, limit curves, limit map and table, window and optimum: all of one surrogate ``rs``.
+
+    ``rs`` is the headline (``surrogate.json``: the refined surrogate where there is
+    one), so that every number the page shows comes from the model the answer is.
+    """
+    rs = headline_surrogate(sf) if rs is None else rs
+    target = sf.target
     r = fs.roles(rs.factors, sf.solve_for, sf.side, sf.tune)
     sec = page.section("surface", f"Response surface of {display(rs.response)}")
     sec.parts.append(p(
@@ -440,7 +519,7 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
         sec2 = page.section("limits", f"{_capital(r.solve)} limit for {fmt(target)}"
                                        f"{_unit(units, rs.response)}")
         per = f", for several {display(r.curves)} values" if r.curves else ""
-        warning = _warning_line(rs, "the paper's quadratic" if sf.refined is not None else "this surrogate")
+        warning = _warning_line(rs, "the refined surrogate" if sf.refined is not None else "this surrogate")
         caution = f"{warning}. " if warning else ""
 
         def curves():
@@ -484,6 +563,41 @@ def surface_section(page: Page, sf: StudyFolder, units: dict) -> None:
                         f"{display(r.solve)} range, the other factors at their centre.",
                         key=figure_key(sf, f"window_range_{r.tune}", FIT_INPUTS))
             sec3.parts.append(window_across_table(rs, r, target, units))
+
+
+def paper_section(page: Page, sf: StudyFolder, units: dict) -> None:
+    """The paper's method: its quadratic (surrogate_quadratic.json), its Fig. 11 and its error against the simulator."""
+    rs, target = sf.surrogate, sf.target
+    r = fs.roles(rs.factors, sf.solve_for, sf.side, sf.tune)
+    if not (r.solve and r.sweep and np.isfinite(target)):
+        return
+    sec = page.section("paper", "The paper's method: a quadratic on the design runs")
+    acc = _relative(sf.limit_check) if sf.limit_check is not None and len(sf.limit_check) else None
+    err = (f" Against the simulator's own first crossing at the {acc['n']} points of limit_check.csv its "
+           f"limit is off by up to <b>{_pct(acc['max'])}</b> (median {_pct(acc['median'])})." if acc else "")
+    sec.parts.append(p(
+        f"The paper fits a quadratic response surface to the design runs and inverts it for the "
+        f"{display(r.solve)} limit (surrogate_quadratic.json). It is kept here for comparison only: "
+        f"the answer above comes from the refined surrogate.{err}"))
+    warning = _warning_line(rs, "the paper's quadratic")
+
+    def curves():
+        fig = fs.limit_curves(rs, sf.design, r, target)
+        if warning:
+            warning_title(fig, warning)
+        return fig
+
+    page.figure(sec, "paper_limit_vs_" + r.sweep, curves,
+                (f"{warning}. " if warning else "")
+                + f"The paper's quadratic: {'largest' if r.side == 'upper' else 'smallest'} {display(r.solve)} "
+                  f"keeping the predicted {display(rs.response)} at or below {fmt(target)}{_unit(units, rs.response)} "
+                  f"against {display(r.sweep)} (paper Fig. 11).",
+                key=figure_key(sf, "paper_limit_vs_" + r.sweep, FIT_INPUTS))
+    if sf.limit_check is not None and len(sf.limit_check):
+        lc = sf.limit_check.copy()
+        lc = lc.rename(columns=_limit_headers(lc, rs.factors, r.solve, units))
+        sec.parts.append(table(lc, table_id="paper-limit-check", scroll=True,
+                               caption="limit_check.csv: the paper's quadratic's limit against the simulator's"))
 
 
 def refined_section(page: Page, sf: StudyFolder, units: dict) -> None:
@@ -872,20 +986,25 @@ def render(sf: StudyFolder, drawn: list | None = None, reuse=None, keys: dict | 
     meta = f'<p class="meta">Results folder {esc(str(sf.path.resolve()))}; rendered ' \
            f'{datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}.</p>'
     desc = p(sf.description) if sf.description else ""
-    page.intro = meta + desc + cond.conditions_block(sf, units) + cond.glossary(sf) + summary(sf, units)
+    conditions = (f'<details class="conditions-fold" id="conditions-fold"><summary>Conditions of the study '
+                  f"(model, parameters, factors, design, software)</summary>{cond.conditions_block(sf, units)}"
+                  "</details>")
+    page.intro = (meta + answer_block(sf, units) + desc + conditions + cond.glossary(sf, folded=True)
+                  + summary(sf, units))
     if sf.has_surface:
         from doe.report.profiler import profiler_html
 
+        head = headline_surrogate(sf)
         sec = page.section("profiler", "Prediction profiler")
-        r = fs.roles(sf.surrogate.factors, sf.solve_for, sf.side, sf.tune)
-        note = f"Surrogate: {cond.surrogate_text(sf.surrogate)}."
+        r = fs.roles(head.factors, sf.solve_for, sf.side, sf.tune)
+        note = f"Surrogate: {cond.surrogate_text(head)}."
         if sf.refined is not None:
-            note += (f" The summary's headline limit comes from the refined {esc(sf.refined.kind)} surrogate "
-                     "(conditions above), so it differs from the limit shown here.")
-        sec.parts.append(profiler_html(sf.surrogate, sf.target, r.solve, r.side, sf.design, note=note))
-        surface_section(page, sf, units)
+            note += " It is the refined headline surrogate (surrogate.json), as everywhere on this page but in the paper's method."
+        sec.parts.append(profiler_html(head, sf.target, r.solve, r.side, sf.design, note=note))
+        surface_section(page, sf, units, head)
         if sf.refined is not None and sf.limits is not None and sf.solve_for:
             refined_section(page, sf, units)
+            paper_section(page, sf, units)
         diagnostics_section(page, sf, units)
         from doe.report.sections_multi import multi_section
 

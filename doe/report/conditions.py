@@ -103,7 +103,7 @@ def denoise_frame(df: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def glossary(sf) -> str:
+def glossary(sf, folded: bool = False) -> str:
     """The abbreviations and every status word the page uses (those of a surrogate's answers), in plain words."""
     abbr = "".join(f"<dt>{k}</dt><dd>{html.escape(v)}</dd>" for k, v in ABBREVIATIONS.items())
     side = sf.side
@@ -114,8 +114,8 @@ def glossary(sf) -> str:
     st = "".join(f"<dt><code>{w}</code></dt><dd>{html.escape(STATUSES[w])}</dd>" for w in words)
     coded = ("<dt>coded units</dt><dd>each factor mapped so that its design range's low end is −1 and its "
              "high end +1; the coefficient tables use them</dd>")
-    return (f'<details class="glossary" id="glossary" open><summary>Words used in this report</summary>'
-            f"<dl>{abbr}{coded}{st}</dl></details>")
+    return (f'<details class="glossary" id="glossary"{"" if folded else " open"}><summary>Words used in this '
+            f"report</summary><dl>{abbr}{coded}{st}</dl></details>")
 
 
 def status_title(status: str) -> str:
@@ -291,6 +291,21 @@ def _parameters(model: str | None):
         return dict(registry.get_backend(model).parameters)
     except Exception:  # noqa: BLE001 - an unknown model: the study's values alone
         return {}
+
+
+def conditions_sentence(sf) -> str:
+    """The model's one sentence of the study's conditions (escaped), or the fixed values listed."""
+    try:
+        from sim_backend import registry
+
+        model = registry.get_backend(sf.study.get("model"))
+    except Exception:  # noqa: BLE001 - an unknown model: nothing to say beyond the table
+        return ""
+    try:
+        text = model.conditions(dict(sf.fixed))
+    except Exception:  # noqa: BLE001 - a model's sentence must not break the report
+        return ""
+    return html.escape(text) + ' All conditions: <a href="#conditions-fold">Conditions of the study</a>, below.'
 
 
 def _readmes(sf) -> list[tuple[str, str]]:

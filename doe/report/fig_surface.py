@@ -25,6 +25,9 @@ from doe.report.labels import display, wrap
 
 #: grid resolution of contour maps (points per axis)
 GRID = 81
+#: points per axis of the limit map: each is a root search on the surrogate (a GP's scan costs
+#: far more than a quadratic's closed form), and a filled contour of a smooth limit needs fewer
+MAP_GRID = 41
 #: tolerance on coded values when deciding that a design point lies on a slice
 ON_SLICE = 1e-6
 #: font size of the inline labels of the target contour (the figure's 8-9 pt lettering)
@@ -239,8 +242,8 @@ def limit_map(rs, r: Roles, target: float) -> Figure:
     """Map of the solve factor's limit over (``r.sweep``, ``r.curves``)."""
     units = rs.units
     other = r.curves
-    x = np.linspace(*rs.coding[r.sweep], GRID)
-    y = np.linspace(*rs.coding[other], GRID)
+    x = np.linspace(*rs.coding[r.sweep], MAP_GRID)
+    y = np.linspace(*rs.coding[other], MAP_GRID)
     X, Y = np.meshgrid(x, y)
     kw = {f: centre(rs, f) for f in r.held}
     value, status = _limit(rs, r.solve, target, r.side, **{r.sweep: X, other: Y}, **kw)

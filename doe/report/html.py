@@ -42,6 +42,9 @@ pre.readme{text-align:left;white-space:pre-wrap;font-size:.8em;background:#fafaf
 .prof-grid{display:flex;flex-wrap:wrap;gap:.4em}.prof-cell{text-align:center;font-size:.85em}
 .prof-cell svg{display:block;margin:0 auto}.prof-cell input{width:200px}.profiler select{font-size:.9em}
 abbr[title]{text-decoration:underline dotted;cursor:help}
+.answer{background:#f3faf4;border-left:4px solid #1a7f37;padding:.5em 1.2em;margin:.6em 0}
+.answer h2{margin-top:.2em}.answer .big{font-size:1.25em}.answer .safe{color:#555;font-weight:normal}
+.answer p{margin:.35em 0}.conditions-fold>summary,.glossary>summary{cursor:pointer;font-weight:bold}
 """
 
 #: significant digits of numbers in the report's tables (tests read them back)

@@ -70,8 +70,48 @@ def test_a_surrogate_that_is_not_adequate_is_flagged_at_the_headline_and_on_limi
     assert inadequate(paper).startswith("NOT adequate")
     page = _CACHE["page"]
     assert ('id="headline-warning"' in page) == bool(inadequate(head))
-    # the limit figures of the paper's quadratic carry the warning in their caption
-    for fig in ("limit_vs_", "limit_map"):
+    # every limit figure carries its own model's warning in its caption: the headline's (the
+    # refined surrogate, unverified here) and, in the paper's method, the paper's quadratic's
+    for fig, who in (("limit_vs_", "the refined surrogate"), ("limit_map", "the refined surrogate"),
+                     ("paper_limit_vs_", "the paper&#x27;s quadratic")):
         m = re.search(rf'<figure id="fig-{fig}[^"]*">.*?<figcaption>(.*?)</figcaption>', page, re.S)
-        assert m and "Warning: the paper&#x27;s quadratic is NOT adequate" in m.group(1).replace("'", "&#x27;")
+        assert m and f"Warning: {who} is NOT adequate" in m.group(1).replace("'", "&#x27;")
     assert page.count('class="warn limit-warning"') >= 1
+
+
+def test_every_number_of_the_page_is_the_headline_surrogates_at_the_same_point(refined):
+    """The answer block, its table, the summary and the window section speak for surrogate.json."""
+    import html as htmllib
+
+    import surrogate
+
+    out, _ = refined
+    page = _CACHE["page"]
+    rs = surrogate.load(out / "surrogate.json")
+    fixed = {f: 0.5 * sum(rs.coding[f]) for f in rs.factors if f != "acceleration"}
+    lim = rs.limit("acceleration", at=fixed)
+    for tag in ("answer-limit", "summary-limit"):
+        assert re.search(rf'id="{tag}">([^<]+)<', page).group(1) == f"{float(lim.value):.4g}"
+    assert re.search(r'id="answer-safe">([^<]+)<', page).group(1) == f"{float(lim.safe):.4g}"
+    said = re.search(r'id="answer-verification"[^>]*>(.*?)</p>', page, re.S).group(1)
+    said = htmllib.unescape(re.sub(r"<[^>]+>", "", said))
+    note = str(lim.verification_note)
+    assert said == note[:1].upper() + note[1:]
+    # the answer table: five friction levels by three of mass, nominal / safe at 3 digits
+    table = page[page.index('id="answer-table"'):page.index("</table>", page.index('id="answer-table"'))]
+    cells = re.findall(r"<td class=\"num\"><b>([^<]+)</b>(?: <span class=\"safe\">/ ([^<]+)</span>)?</td>", table)
+    fr, ms = np.linspace(*rs.coding["friction"], 5), np.linspace(*rs.coding["mass"], 3)
+    want = []
+    for m in ms:
+        res = rs.limit("acceleration", at={"friction": fr, "mass": float(m)})
+        want += [(f"{a:.3g}", f"{b:.3g}" if np.isfinite(b) else "") for a, b in zip(res.value, res.safe)]
+    assert cells == want
+    # best friction and its window: the headline's optimum and window at the nominal point
+    opt = rs.optimum("friction", at={f: v for f, v in {**fixed, "acceleration": 0.5 * sum(rs.coding["acceleration"])}.items()
+                                     if f != "friction"})
+    assert float(re.search(r'id="summary-best">([^<]+)<', page).group(1)) == pytest.approx(float(opt.value), rel=1e-3)
+    # the profiler evaluates the headline, not the paper's quadratic
+    import json
+
+    data = json.loads(re.search(r'<script type="application/json" id="profiler-data">(.*?)</script>', page, re.S).group(1))
+    assert data.get("kind") != "quadratic" or rs.kind == "quadratic"
