@@ -268,7 +268,10 @@ def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[
         if not new_points:
             row["stop"] = stop = "no candidates"
             break
-        stored = sim.ensure(new_points, "refine")
+        last = rows[-1]["max_rel_error"]
+        said = (f"error {100 * last:.2g} %" if math.isfinite(last)
+                else f"uncertainty {100 * rows[-1]['max_rel_uncertainty']:.2g} %")  # before the check
+        stored = sim.ensure(new_points, "refine", label=f"refine round {rnd + 1} ({said})")
         keys.update(new_keys)
         refine_runs += len(new_points)
         added = len(new_points)

@@ -27,12 +27,16 @@ class ProgressEvent:
         Runs finished and to simulate in this phase of this invocation.
     elapsed : float
         Seconds since the phase started [s].
+    label : str
+        What to call the phase on screen when it says more than ``phase`` (a
+        refinement round's number and its current error); "" for ``phase``.
     """
 
     phase: str
     done: int
     total: int
     elapsed: float
+    label: str = ""
 
 
 @dataclass(frozen=True)

@@ -76,14 +76,14 @@ class SimulationService:
         """The store key of each point (model parameter -> value)."""
         return [run_key(self.fingerprint, p) for p in points]
 
-    def tell(self, phase: str, done: int, total: int, t0: float) -> None:
+    def tell(self, phase: str, done: int, total: int, t0: float, label: str = "") -> None:
         """Tell the progress callback (if any) that ``done`` of ``total`` are finished since ``t0``."""
         if self.progress:
-            self.progress(ProgressEvent(phase, done, total, time.perf_counter() - t0))
+            self.progress(ProgressEvent(phase, done, total, time.perf_counter() - t0, label))
 
     def ensure(self, points: Sequence[Mapping[str, float]], kind: str,
                force: Sequence[bool] | None = None, on_chunk: ChunkCallback | None = None,
-               quiet: bool = False) -> dict[str, StoredRun]:
+               quiet: bool = False, label: str = "") -> dict[str, StoredRun]:
         """Make sure every point is in the store; return the stored runs by key.
 
         Parameters
@@ -102,6 +102,8 @@ class SimulationService:
         quiet : bool
             Tell the progress callback nothing (single root-finding evaluations:
             the caller reports per limit point instead).
+        label : str
+            The progress events' :attr:`~doe.summary.ProgressEvent.label`.
 
         Returns
         -------
@@ -124,7 +126,7 @@ class SimulationService:
         t0, done = time.perf_counter(), 0
         phase = None if quiet else kind
         if phase and self.progress:
-            self.progress(ProgressEvent(kind, 0, len(idx), 0.0))
+            self.progress(ProgressEvent(kind, 0, len(idx), 0.0, label))
         for c, outcomes in self._timed(out_of_memory_is_fatal(
                 self.executor.map(chunks, traces=on_chunk is not None))):
             if on_chunk is not None:
@@ -138,7 +140,7 @@ class SimulationService:
             self.runs_simulated += len(rows)
             self.steps_simulated += sum(r.steps for r in rows)
             if phase:
-                self.tell(kind, done, len(idx), t0)
+                self.tell(kind, done, len(idx), t0, label)
         return stored
 
     def _timed(self, results: Iterable) -> Iterator:

@@ -61,7 +61,8 @@ class ProgressBar:
         eta = (ev.total - ev.done) / rate if rate > 0 else float("nan")
         eta_s = "--:--" if eta != eta else f"{int(eta) // 60:02d}:{int(eta) % 60:02d}"
         unit = "points" if ev.phase == "limit" else "runs"  # a limit point is a root search
-        line = (f"{ev.phase:>10} [{bar}] {ev.done}/{ev.total} {unit}  {rate:7.1f} {unit}/s  "
+        name = getattr(ev, "label", "") or ev.phase
+        line = (f"{name:>10} [{bar}] {ev.done}/{ev.total} {unit}  {rate:7.1f} {unit}/s  "
                 f"{'done in ' + format(ev.elapsed, '.1f') + ' s' if final else 'ETA ' + eta_s}")
         pad = " " * max(0, self._width - len(line))
         self._width = len(line)
