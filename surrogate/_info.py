@@ -36,6 +36,9 @@ class Question:
         The response the target applies to.
     unit : str or None
         The response's unit.
+    tune : str or None
+        The factor a window or an optimum is sought over (``[analysis] tune``, a
+        friction): ``doe window`` and ``doe optimum`` default to it.
     """
 
     target: float | None = None
@@ -43,10 +46,11 @@ class Question:
     solve: str | None = None
     response: str | None = None
     unit: str | None = None
+    tune: str | None = None
 
     def to_dict(self) -> dict:
         return {"target": self.target, "side": self.side, "solve": self.solve,
-                "response": self.response, "unit": self.unit}
+                "response": self.response, "unit": self.unit, "tune": self.tune}
 
 
 @dataclass(frozen=True)
@@ -90,10 +94,10 @@ def make_question(factors, response, response_unit, question=None, *, target=Non
         q = question.to_dict()
     elif isinstance(question, Mapping):
         q = dict(question)
-        unknown = [k for k in q if k not in ("target", "side", "solve", "response", "unit", "units")]
+        unknown = [k for k in q if k not in ("target", "side", "solve", "response", "unit", "units", "tune")]
         if unknown:
             raise SurrogateError(f"question has unknown key {unknown[0]!r}; allowed target, side, "
-                                 "solve, response, unit")
+                                 "solve, response, unit, tune")
         if "units" in q:
             q["unit"] = q.pop("units")
     elif question is None:
@@ -121,7 +125,11 @@ def make_question(factors, response, response_unit, question=None, *, target=Non
     if r != response:
         raise SurrogateError(f"question response {r!r} is not the fitted response {response!r}")
     unit = q.get("unit")
-    return Question(t, s, f, r, response_unit if unit is None else str(unit))
+    tune = q.get("tune")
+    if tune is not None and (tune not in factors or tune == f):
+        raise SurrogateError(f"question tune = {tune!r} must be a factor other than solve; factors are "
+                             f"{list(factors)}")
+    return Question(t, s, f, r, response_unit if unit is None else str(unit), tune)
 
 
 def info_from_document(doc: dict, created_default=None) -> SurrogateInfo:

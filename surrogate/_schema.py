@@ -207,6 +207,9 @@ def check_common(doc: Mapping) -> tuple[list[str], dict]:
             _fail("question.side", "must be 'upper', 'lower' or null", q["side"])
         if q.get("solve") is not None and q["solve"] not in names:
             _fail("question.solve", f"must be a factor ({', '.join(map(repr, names))}) or null", q["solve"])
+        if q.get("tune") is not None and (q["tune"] not in names or q["tune"] == q.get("solve")):
+            _fail("question.tune", f"must be a factor other than solve ({', '.join(map(repr, names))}) or null",
+                  q["tune"])
         for k in ("response", "unit"):
             if q.get(k) is not None:
                 text(q[k], _join("question", k))

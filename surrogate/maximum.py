@@ -127,7 +127,7 @@ def fit_maximum(td: TrainingData, *, data: pd.DataFrame, components: Sequence[st
     parts = []
     for c in components:
         q = None if question is None else Question(question.target, question.side, question.solve, c,
-                                                    td.response_unit)
+                                                    td.response_unit, question.tune)
         parts.append(fit_kind(rows, factors, c, kind=component_kind, coding=coding, units=units,
                               response_unit=td.response_unit, study_hash=study_hash, question=q,
                               **_options_of(component_options, c, components)))

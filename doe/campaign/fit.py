@@ -30,7 +30,8 @@ def fit_common(plan: Plan, study_hash: str) -> dict:
     unit = plan.backend.responses.get(an.response, "")
     # the study's question travels with every surrogate.json: doe limit/window/optimum default to it
     question = None if an.solve is None else dict(target=an.target, side=an.side, solve=an.solve,
-                                                  response=an.response, unit=unit)
+                                                  response=an.response, unit=unit,
+                                                  tune=an.tune if an.tune != an.solve else None)
     return dict(coding={f.name: (f.low, f.high) for f in study.factors},
                 units={f.name: f.units for f in study.factors},
                 response_unit=unit, study_hash=study_hash, question=question)

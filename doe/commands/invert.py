@@ -82,7 +82,9 @@ def run(args: argparse.Namespace) -> int:
     values, is_grid = parse_grid(args.set)
     q = rs.question
     if args.solve is None:
-        args.solve = q.solve if q is not None else None
+        # a window or an optimum is sought over the tuned factor (a friction), a limit over solve
+        tuned = q.tune if q is not None and args.inversion in ("window", "optimum") else None
+        args.solve = tuned or (q.solve if q is not None else None)
         if args.solve is None:
             raise SurrogateError(f"--solve FACTOR is needed: {args.surrogate} stores no solve factor; "
                                  f"factors are {rs.factors}")
@@ -197,7 +199,7 @@ def _num(v, digits: int, unit: str = "", none: str = "none") -> str:
 def _print_one(args, rs, a, target, conf) -> None:
     d = args.digits
     unit, runit = a["unit"], a["response_unit"]
-    where = fmt(a["at"], "g")
+    where = ", ".join(f"{k} = {fmt(v, 'g')} {rs.units.get(k, '')}".rstrip() for k, v in a["at"].items())
     if args.inversion == "optimum":
         print(f"optimum {args.solve} at {where}")
         print(f"value:     {_num(a['value'], d, unit)}")

@@ -256,7 +256,7 @@ class Study:
 
         The canonical form hashed is :data:`HASH_VERSION` with :meth:`to_dict`
         less what does not shape a result (the paths, the description, the
-        execution and ``[analysis] tune``, which only the report reads).
+        execution). ``[analysis] tune`` is in it: ``surrogate.json``'s question records it.
 
         Parameters
         ----------
@@ -267,7 +267,6 @@ class Study:
         d = self.to_dict()
         for volatile in ("path", "output", "description", "execution"):
             d.pop(volatile)
-        d["analysis"].pop("tune")
         blob = json.dumps({"hash_version": HASH_VERSION, "study": d, "fingerprint": fingerprint},
                           sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()

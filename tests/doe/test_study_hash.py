@@ -14,7 +14,6 @@ def test_the_hash_is_the_sha256_of_the_versioned_canonical_form(write_study):
     d = st.to_dict()
     for volatile in ("path", "output", "description", "execution"):
         d.pop(volatile)
-    d["analysis"].pop("tune")
     blob = json.dumps({"hash_version": doe.study.HASH_VERSION, "study": d, "fingerprint": "fp"},
                       sort_keys=True, default=str)
     assert st.hash("fp") == hashlib.sha256(blob.encode()).hexdigest()

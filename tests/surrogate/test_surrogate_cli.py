@@ -159,3 +159,28 @@ def test_fit_gp_kind(saved, capsys, tmp_path):
     assert main(["fit", str(table), "--factors", "friction,mass", "--response", "peak_force",
                  "--kind", "gp", "--transform", "log"]) == 2
     assert "option 'transform' is not known to the gp kind" in capsys.readouterr().err
+
+
+def test_window_and_optimum_default_to_the_stored_tuned_factor(tmp_path, capsys):
+    """A question that tunes friction: ``doe optimum/window`` need no --solve, and answer over friction.
+
+    The response is an exact quadratic, y = (f - 12)^2 + 40 a, so the optimum friction is 12
+    wherever the other factors are, and the window for y <= 120 at a = 1.5 is
+    12 -+ sqrt(120 - 60).
+    """
+    d = face_centred_ccd(HOBM_CODING, centre=1)
+    d["y"] = (d.friction - 12.0) ** 2 + 40.0 * d.acceleration
+    rs = surrogate.fit(d, list(HOBM_CODING), "y", coding=HOBM_CODING,
+                       question={"target": 120.0, "side": "upper", "solve": "acceleration", "tune": "friction"})
+    path = tmp_path / "s.json"
+    rs.save(path)
+    assert surrogate.load(path).question.tune == "friction"
+    assert main(["optimum", str(path), "--set", "mass=30", "--set", "acceleration=1.5", "--digits", "8"]) == 0
+    assert float(_printed(capsys.readouterr().out, "value").split()[0]) == pytest.approx(12.0, abs=1e-5)
+    assert main(["window", str(path), "--set", "mass=30", "--set", "acceleration=1.5", "--digits", "8"]) == 0
+    lo, hi = (float(x) for x in _printed(capsys.readouterr().out, "intervals").split("]")[0].strip("[").split(","))
+    half = np.sqrt(120.0 - 60.0)
+    assert (lo, hi) == pytest.approx((max(0.0, 12.0 - half), min(20.0, 12.0 + half)), abs=1e-5)
+    # a limit still solves for the question's solve factor
+    assert main(["limit", str(path), "--set", "mass=30", "--set", "friction=12", "--digits", "8"]) == 0
+    assert float(_printed(capsys.readouterr().out, "value").split()[0]) == pytest.approx(3.0, abs=1e-5)
