@@ -109,6 +109,19 @@ class Surrogate(QueryFront):
             return "not verified: the limit was never checked against the simulator"
         return "NOT adequate: the limit is " + verification.statement(v)
 
+    def evaluable(self, levels, component_level=None) -> dict | None:
+        """A plain description of the model that a page can evaluate exactly, or None.
+
+        Used by the report's profiler: with it the page computes ``predict``,
+        ``predict_interval`` and the prediction bound behind ``confidence=`` from
+        the fitted model itself, in the browser. ``levels`` are the two-sided and
+        one-sided levels offered; their quantiles are included (at
+        ``component_level(level)`` when given: a maximum's components). A kind
+        without such a description (the default) is shown from a grid of its
+        predictions.
+        """
+        return None
+
     def check_support(self, capability: str, what: str) -> None:
         """Refuse, in one line, a method the kind does not declare in ``supports``."""
         if not self.supports.get(capability, False):

@@ -365,6 +365,29 @@ class GaussianProcessSurrogate(Surrogate):
     def _predict_std(self, coded):
         return self._mean_std(coded, True)[1]
 
+    #: most training runs whose Cholesky factor the report's page carries (n² numbers)
+    EVALUABLE_ROWS: ClassVar[int] = 400
+
+    def evaluable(self, levels, component_level=None) -> dict | None:
+        """The posterior's pieces: scaled training inputs, alpha, the Cholesky factor, the normalisation."""
+        post = self.posterior
+        if len(post.train) > self.EVALUABLE_ROWS:
+            return None
+        at = (lambda lv: lv) if component_level is None else component_level
+        return {
+            "type": "gp",
+            "length_scale": np.atleast_1d(post.length_scale).astype(float).tolist(),
+            "train": np.asarray(post.train, float).tolist(),
+            "alpha": np.asarray(post.alpha, float).ravel().tolist(),
+            "L": np.asarray(post.L, float).tolist(),
+            "constant": float(post.constant),
+            "y_mean": float(np.ravel(post.y_mean)[0]),
+            "y_std": float(np.ravel(post.y_std)[0]),
+            "noise": float(self._noise_variance()),
+            "q2": {f"{lv:g}": float(norm_ppf(0.5 + 0.5 * at(lv))) for lv in levels},
+            "q1": {f"{lv:g}": float(norm_ppf(at(lv))) for lv in levels},
+        }
+
     def _noise_variance(self) -> float:
         return self.model.nugget * float(self.stats.get("y_std", 1.0)) ** 2
 

@@ -204,6 +204,13 @@ class MaximumSurrogate(Surrogate):
         stds = np.stack([np.broadcast_to(c._predict_std(coded), means.shape[1:]) for c in self.components])
         return np.take_along_axis(stds, means.argmax(axis=0)[None], axis=0)[0]
 
+    def evaluable(self, levels, component_level=None) -> dict | None:
+        """Each component's description, its quantiles at the Bonferroni level (None if any has none)."""
+        parts = [c.evaluable(levels, self._component_level) for c in self.components]
+        if any(p is None for p in parts):
+            return None
+        return {"type": "maximum", "parts": parts}
+
     def _component_level(self, level: float) -> float:
         return 1.0 - (1.0 - float(level)) / len(self.components)
 

@@ -357,6 +357,24 @@ class ResponseSurface(Surrogate):
                                  f"{self.transform} transform: use predict_interval")
         return np.sqrt(self._variance_of_fit(coded))
 
+    def evaluable(self, levels, component_level=None) -> dict | None:
+        """The coded coefficients, their covariance, s², the transform and the t quantiles."""
+        df = int(self.df_resid)
+        at = (lambda lv: lv) if component_level is None else component_level
+        fin = lambda a: [float(v) if np.isfinite(v) else None for v in np.asarray(a, float).ravel()]  # noqa: E731
+        return {
+            "type": "quadratic",
+            "exponents": np.asarray(self.exponents, int).tolist(),
+            "params": fin(self.params),
+            "cov": [fin(r) for r in np.asarray(self.cov_params, float)],
+            "s2": float(self.scale) if np.isfinite(self.scale) else 0.0,
+            "transform": self.transform,
+            "boxcox_lambda": self.boxcox_lambda,
+            # two-sided (intervals) and one-sided (the bound) quantiles of the residual df
+            "q2": {f"{lv:g}": float(t_ppf(0.5 + 0.5 * at(lv), df)) for lv in levels} if df > 0 else {},
+            "q1": {f"{lv:g}": float(t_ppf(at(lv), df)) for lv in levels} if df > 0 else {},
+        }
+
     def _bound(self, coded, level):
         if self.df_resid <= 0:
             raise SurrogateError("no residual degrees of freedom: a prediction bound cannot be computed")

@@ -1,23 +1,24 @@
 """An interactive prediction profiler inside the self-contained report (inline JavaScript, no network).
 
-One slider per factor; the predicted response with its interval and the solve
-factor's limit update as a slider moves, and each factor's response trace at
-the current setting is drawn beside the others on one response scale (JMP's
-profiler layout).
+One slider per factor, over the design range (an extrapolation switch widens it to
+every design point) with a box to type a value; the predicted response with its
+interval, the solve factor's limit, its limit at the chosen confidence and its safe
+limit update as a slider moves, and each factor's response trace at the current
+setting is drawn beside the others on one response scale (JMP's profiler layout).
 
-For the quadratic the page carries the model itself, so every number is exact:
-the coded coefficients and term exponents, the coding (low, high) of each
-factor, the covariance of the coefficients s²(X'X)⁻¹, the residual variance s²
-and the two-sided t quantiles of the offered levels for the residual degrees of
-freedom; the limit is the closed form of ``rs.limit`` (the first crossing of
-the target from the feasible end of the solve factor's range, as
-``surrogate.inversion.limit_coded``). A surrogate kind without a closed form
-is shown from a dense grid of its predictions and intervals computed here
-(multilinear interpolation, exact at the grid's nodes), and the page says so;
-its limit is the first crossing of the interpolated prediction, which is
-piecewise linear along the solve factor. For such kinds the sliders step
-through the grid's nodes (each grid cell is a whole number of slider steps),
-so a slider can sit exactly on a node.
+The page carries the headline model itself (:meth:`surrogate.base.Surrogate.evaluable`),
+so every number is the surrogate's own: for the quadratic its coded coefficients and
+term exponents, the covariance of the coefficients s²(X'X)⁻¹, s² and the t quantiles
+of the residual degrees of freedom (the nominal limit is the closed form of
+``rs.limit``, :func:`surrogate.inversion.limit_coded`); for a Gaussian process its
+length-scaled training inputs, alpha, Cholesky factor and normalisation; for a
+maximum its components and their quantiles at the Bonferroni level. Limits of kinds
+without a closed form, and every limit at a confidence, are the first crossing of
+``rs.limit``: the same 129-point scan of the coded range, then the bracketing cell
+to 1e-13. A kind with no such description (a GP with more training runs than
+``EVALUABLE_ROWS``) is shown from a grid of its predictions and intervals computed
+here (multilinear interpolation, exact at the grid's nodes, which the sliders step
+onto), and the page says so.
 
 All data go into a ``<script type="application/json">`` element through
 :func:`json.dumps` with ``<``, ``>`` and ``&`` escaped, so no user text
@@ -73,15 +74,23 @@ def _clean(x):
 
 
 def profiler_data(rs, target: float, solve: str | None, side: str = "upper", design=None) -> dict:
-    """Everything the profiler's script needs, JSON-ready."""
+    """Everything the profiler's script needs, JSON-ready.
+
+    ``range`` is the design range (the coding); ``range_extrap`` widens it to every
+    design point (a CCD's axial points), shown only when the page's extrapolation
+    switch is on. ``kind`` is ``"quadratic"`` (the closed form), ``"exact"`` (the
+    page evaluates the fitted model: :meth:`~surrogate.base.Surrogate.evaluable`)
+    or ``"grid"`` (interpolated predictions, for a kind with no description).
+    """
     factors = list(rs.factors)
-    rng = {}
+    rng, wide = {}, {}
     for f in factors:
         lo, hi = rs.coding[f]
         a, b = lo, hi
         if design is not None and f in getattr(design, "columns", []):
             a, b = min(lo, float(design[f].min())), max(hi, float(design[f].max()))
-        rng[f] = [float(a), float(b)]
+        rng[f] = [float(lo), float(hi)]
+        wide[f] = [float(a), float(b)]
     data = {
         "factors": factors,
         "units": {f: rs.units.get(f, "") for f in factors},
@@ -90,13 +99,18 @@ def profiler_data(rs, target: float, solve: str | None, side: str = "upper", des
         "response_unit_shown": pretty_unit(rs.units.get(rs.response, "") or ""),
         "coding": {f: [float(v) for v in rs.coding[f]] for f in factors},
         "range": rng,
+        "range_extrap": wide,
         "target": float(target) if np.isfinite(target) else None,
         "solve": solve if solve in factors else None,
         "side": side,
         "levels": list(LEVELS),
+        # a response that never went below zero on the training runs is drawn on a physical axis
+        "nonnegative": bool(rs.response_range[0] >= 0.0),
+        "safe_margin": _safe_margin(rs, target, solve, side),
     }
     df = int(getattr(rs, "df_resid", 0) or 0)
     data["t"] = {f"{lv:g}": float(stats.t.ppf(0.5 + 0.5 * lv, df)) for lv in LEVELS} if df > 0 else {}
+    model = rs.evaluable(LEVELS)
     closed = rs.supports["closed_form"]  # the quadratic: its coefficients and their covariance
     if closed:
         data.update({
@@ -108,10 +122,25 @@ def profiler_data(rs, target: float, solve: str | None, side: str = "upper", des
             "df": df,
             "transform": rs.transform,
             "boxcox_lambda": rs.boxcox_lambda,
+            "model": model,
         })
+    elif model is not None:
+        data.update({"kind": "exact", "model": model})
     else:
+        # the grid spans the design range: the sliders step onto its nodes, and there is no
+        # extrapolation switch (nothing beyond the grid is known)
         data.update(_grid(rs, rng, factors))
     return data
+
+
+def _safe_margin(rs, target, solve, side) -> float | None:
+    """The verified safe margin when the profiler asks the question it was calibrated on, else None."""
+    v, q = rs.verification, rs.question
+    if not v or q is None or q.target is None or v.get("safe_margin") is None:
+        return None
+    if solve != q.solve or side != (q.side or "upper") or not np.isfinite(target) or float(target) != float(q.target):
+        return None
+    return float(v["safe_margin"])
 
 
 def _grid(rs, rng, factors) -> dict:
@@ -142,31 +171,80 @@ SCRIPT = r"""
   const fmt = v => (v === null || !isFinite(v)) ? '\u2013' : Number(v.toPrecision(6)).toString();
   const tick = v => (v === null || !isFinite(v)) ? '\u2013' : Number(v.toPrecision(4)).toString();  // axis ends
   const RU = D.response_unit && D.response_unit !== '-' && D.response_unit !== '1' ? ' ' + D.response_unit_shown : '';
-  function inv(eta) {
-    if (D.transform === 'log') return Math.exp(eta);
-    if (D.transform === 'boxcox') { const l = D.boxcox_lambda; return l === 0 ? Math.exp(eta) : Math.pow(l * eta + 1, 1 / l); }
+  const coded = xs => xs.map((v, i) => (v - mid[i]) / half[i]);
+  // -- the fitted model itself (surrogate.base.Surrogate.evaluable): quadratic, GP, maximum of them
+  function inv(M, eta) {
+    if (M.transform === 'log') return Math.exp(eta);
+    if (M.transform === 'boxcox') { const l = M.boxcox_lambda; return l === 0 ? Math.exp(eta) : Math.pow(l * eta + 1, 1 / l); }
     return eta;
   }
-  function fwd(y) {
-    if (D.transform === 'log') return Math.log(y);
-    if (D.transform === 'boxcox') { const l = D.boxcox_lambda; return l === 0 ? Math.log(y) : (Math.pow(y, l) - 1) / l; }
+  function fwd(M, y) {
+    if (M.transform === 'log') return Math.log(y);
+    if (M.transform === 'boxcox') { const l = M.boxcox_lambda; return l === 0 ? Math.log(y) : (Math.pow(y, l) - 1) / l; }
     return y;
   }
-  function terms(u) {
-    return D.exponents.map(e => { let v = 1; for (let i = 0; i < k; i++) for (let p = 0; p < e[i]; p++) v *= u[i]; return v; });
-  }
-  function evalq(xs) {  // eta and the variance of the fit at natural values xs
-    const u = xs.map((v, i) => (v - mid[i]) / half[i]);
-    const t = terms(u);
+  function quadEtaVar(M, u) {  // eta and the variance of the fit x' C x at coded u
+    const t = M.exponents.map(e => { let v = 1; for (let i = 0; i < k; i++) for (let p = 0; p < e[i]; p++) v *= u[i]; return v; });
     let eta = 0, var_ = 0;
     for (let j = 0; j < t.length; j++) {
-      eta += D.params[j] * t[j];
-      let r = 0; for (let m = 0; m < t.length; m++) r += D.cov[j][m] * t[m];
+      eta += M.params[j] * t[j];
+      let r = 0; for (let m = 0; m < t.length; m++) r += M.cov[j][m] * t[m];
       var_ += t[j] * r;
     }
     return [eta, Math.max(var_, 0)];
   }
-  function interp(name, xs) {  // multilinear interpolation on the grid
+  function gpMeanStd(M, u, wantStd) {  // surrogate.gp._Posterior: Matern 5/2 on length-scaled inputs
+    const n = M.alpha.length, K = new Array(n);
+    const z = u.map((v, i) => v / M.length_scale[i]);
+    let mean = 0;
+    for (let j = 0; j < n; j++) {
+      const r = M.train[j]; let d2 = 0;
+      for (let i = 0; i < k; i++) { const e = z[i] - r[i]; d2 += e * e; }
+      const q = Math.sqrt(5) * Math.sqrt(d2);
+      K[j] = M.constant * (1 + q + q * q / 3) * Math.exp(-q);
+      mean += K[j] * M.alpha[j];
+    }
+    mean = M.y_std * mean + M.y_mean;
+    if (!wantStd) return [mean, NaN];
+    const V = new Array(n); let ss = 0;  // V = L^-1 K (forward substitution)
+    for (let j = 0; j < n; j++) {
+      let t = K[j]; const Lj = M.L[j];
+      for (let m = 0; m < j; m++) t -= Lj[m] * V[m];
+      V[j] = t / Lj[j]; ss += V[j] * V[j];
+    }
+    const v = Math.max(M.constant - ss, 0);
+    return [mean, Math.sqrt(v * M.y_std * M.y_std)];
+  }
+  function mPred(M, u) {
+    if (M.type === 'quadratic') return inv(M, quadEtaVar(M, u)[0]);
+    if (M.type === 'gp') return gpMeanStd(M, u, false)[0];
+    return Math.max(...M.parts.map(P => mPred(P, u)));
+  }
+  function mInterval(M, u, kind, lv) {
+    if (M.type === 'quadratic') {
+      const [eta, v] = quadEtaVar(M, u), q = M.q2[lv];
+      if (q === undefined) return [NaN, NaN];
+      const h = q * Math.sqrt(v + (kind === 'prediction' ? M.s2 : 0));
+      return [inv(M, eta - h), inv(M, eta + h)];
+    }
+    if (M.type === 'gp') {
+      const [m, sd] = gpMeanStd(M, u, true);
+      const h = M.q2[lv] * Math.sqrt(sd * sd + (kind === 'prediction' ? M.noise : 0));
+      return [m - h, m + h];
+    }
+    const ends = M.parts.map(P => mInterval(P, u, kind, lv));  // each part at the Bonferroni level
+    return [Math.max(...ends.map(e => e[0])), Math.max(...ends.map(e => e[1]))];
+  }
+  function mBound(M, u, lv) {  // the one-sided upper prediction bound behind rs.limit(confidence=lv)
+    if (M.type === 'quadratic') {
+      const [eta, v] = quadEtaVar(M, u), q = M.q1[lv];
+      return q === undefined ? NaN : inv(M, eta + q * Math.sqrt(v + M.s2));
+    }
+    if (M.type === 'gp') { const [m, sd] = gpMeanStd(M, u, true); return m + M.q1[lv] * Math.sqrt(sd * sd + M.noise); }
+    return Math.max(...M.parts.map(P => mBound(P, u, lv)));
+  }
+  // -- the grid of a kind with no description: multilinear interpolation
+  function interp(name, xs) {
     const arr = D[name]; if (!arr) return NaN;
     const idx = [], w = [];
     for (let i = 0; i < k; i++) {
@@ -186,16 +264,12 @@ SCRIPT = r"""
     }
     return s;
   }
-  function predict(xs) {
-    const kind = root.querySelector('#profiler-kind').value;
-    const lv = root.querySelector('#profiler-level').value;
-    if (D.kind === 'quadratic') {
-      const [eta, v] = evalq(xs);
-      const tq = D.t[lv];
-      const sd = Math.sqrt(v + (kind === 'prediction' ? D.s2 : 0));
-      return [inv(eta), tq === undefined ? NaN : inv(eta - tq * sd), tq === undefined ? NaN : inv(eta + tq * sd)];
-    }
-    return [interp('pred', xs), interp(kind + '_lo', xs), interp(kind + '_hi', xs)];
+  const ivKind = () => root.querySelector('#profiler-kind').value;
+  const ivLevel = () => root.querySelector('#profiler-level').value;
+  function predict(xs) {  // [prediction, interval low, interval high] at natural xs
+    if (D.kind === 'grid') return [interp('pred', xs), interp(ivKind() + '_lo', xs), interp(ivKind() + '_hi', xs)];
+    const u = coded(xs);
+    return [mPred(D.model, u), ...mInterval(D.model, u, ivKind(), ivLevel())];
   }
   const TOL = 1e-12, EXTRAP = 1e-9;  // surrogate.inversion._ROOT_TOL, surrogate.base._EXTRAP_TOL
   const inR = r => r >= -1 - TOL && r <= 1 + TOL;
@@ -231,22 +305,38 @@ SCRIPT = r"""
     }
     return [1, 1];
   }
-  function limit() {  // rs.limit(solve, target, side) at the other sliders
+  const GRID = 129;  // surrogate.inversion.SCAN_GRID: scan, then the bracketing cell to 1e-13 coded
+  function scanCrossing(h) {  // surrogate.inversion.first_crossing of h(v) <= 0 from v = -1
+    const grid = Array.from({length: GRID}, (_, j) => -1 + 2 * j / (GRID - 1));
+    const ok = grid.map(v => h(v) <= 0);
+    if (!ok[0]) return [NaN, ok.some(o => o) ? 4 : 3];
+    const bad = ok.indexOf(false);
+    if (bad < 0) return [1, 1];
+    let a = grid[bad - 1], b = grid[bad];
+    while (b - a > 1e-13) { const m = 0.5 * (a + b); if (h(m) <= 0) a = m; else b = m; }
+    return [a, ok[GRID - 1] ? 2 : 0];  // the bracket's feasible end, as rs.limit returns it
+  }
+  function limit(level) {  // rs.limit(solve, target, side[, confidence=level]) at the other sliders
     if (!D.solve || D.target === null) return null;
     const s = F.indexOf(D.solve);
     const m = D.side === 'lower' ? -1 : 1;  // the lower limit is the upper limit in the mirrored u -> -u
+    const uAt = v => { const u = coded(x); u[s] = m * v; return u; };
     let u, code;
-    if (D.kind === 'quadratic') {
-      const at = v => { const xs = x.slice(); xs[s] = mid[s] + half[s] * v; return evalq(xs)[0]; };
-      const e0 = at(0), ep = at(1), em = at(-1);
-      const g = fwd(D.target);
-      [u, code] = limitCoded(0.5 * (ep + em) - e0, m * 0.5 * (ep - em), e0 - g);
-    } else {
+    if (D.kind === 'grid') {
+      if (level) return null;
       // the interpolant is linear in the solve factor between its grid nodes: its crossing is exact
       const nodes = D.axes[s].map(v => m * (v - mid[s]) / half[s]).filter(v => v > -1 && v < 1);
       const us = [-1, ...nodes.sort((p, q) => p - q), 1];
       const hs = us.map(v => { const xs = x.slice(); xs[s] = mid[s] + half[s] * m * v; return interp('pred', xs) - D.target; });
       [u, code] = crossing(us, hs);
+    } else if (level) {
+      [u, code] = scanCrossing(v => mBound(D.model, uAt(v), level) - D.target);
+    } else if (D.kind === 'quadratic') {
+      const e = v => { const u = coded(x); u[s] = v; return quadEtaVar(D.model, u)[0]; };
+      const e0 = e(0), ep = e(1), em = e(-1);
+      [u, code] = limitCoded(0.5 * (ep + em) - e0, m * 0.5 * (ep - em), e0 - fwd(D.model, D.target));
+    } else {
+      [u, code] = scanCrossing(v => mPred(D.model, uAt(v)) - D.target);
     }
     const names = D.side === 'lower' ? ['inside', 'all_feasible', 'low_feasible', 'none_feasible', 'high_infeasible']
                                      : ['inside', 'all_feasible', 'high_feasible', 'none_feasible', 'low_infeasible'];
@@ -261,10 +351,12 @@ SCRIPT = r"""
   const W = 240, H = 150, PAD = 52;
   const NS = 'http://www.w3.org/2000/svg';
   const el = (n, a) => { const e = document.createElementNS(NS, n); for (const key in a) e.setAttribute(key, a[key]); return e; };
+  const extrap = () => { const c = root.querySelector('#profiler-extrapolate'); return !!(c && c.checked); };
+  const rangeOf = f => (extrap() ? D.range_extrap : D.range)[f];
   function draw() {
     const N = 61;
     const curves = F.map((f, i) => {
-      const [lo, hi] = D.range[f]; const pts = [];
+      const [lo, hi] = rangeOf(f); const pts = [];
       for (let j = 0; j < N; j++) { const xs = x.slice(); xs[i] = lo + (hi - lo) * j / (N - 1); pts.push([xs[i], ...predict(xs)]); }
       return pts;
     });
@@ -272,11 +364,17 @@ SCRIPT = r"""
     curves.forEach(c => c.forEach(p => p.slice(1).forEach(v => { if (isFinite(v)) { ymin = Math.min(ymin, v); ymax = Math.max(ymax, v); } })));
     if (D.target !== null) { ymin = Math.min(ymin, D.target); ymax = Math.max(ymax, D.target); }
     const pad = 0.05 * (ymax - ymin || 1); ymin -= pad; ymax += pad;
+    if (D.nonnegative) ymin = Math.max(ymin, 0);  // a response that is never negative keeps a physical axis
     F.forEach((f, i) => {
       const svg = root.querySelector('#profiler-trace-' + i); svg.innerHTML = '';
-      const [lo, hi] = D.range[f];
-      const sx = v => PAD + (W - PAD - 6) * (v - lo) / (hi - lo), sy = v => 6 + (H - 26) * (ymax - v) / (ymax - ymin);
+      const [lo, hi] = rangeOf(f);
+      const sx = v => PAD + (W - PAD - 6) * (v - lo) / (hi - lo);
+      const sy = v => 6 + (H - 26) * (ymax - Math.min(Math.max(v, ymin), ymax)) / (ymax - ymin);
       svg.appendChild(el('rect', {x: PAD, y: 6, width: W - PAD - 6, height: H - 26, fill: 'none', stroke: '#bbb'}));
+      if (extrap()) {  // the design range inside the widened axis
+        const [a, b] = D.range[f];
+        svg.appendChild(el('rect', {x: sx(a), y: 6, width: sx(b) - sx(a), height: H - 26, fill: '#2c6fbb', 'fill-opacity': 0.05, stroke: 'none'}));
+      }
       const band = curves[i].filter(p => isFinite(p[2]) && isFinite(p[3]));
       if (band.length) {
         const d = band.map((p, j) => (j ? 'L' : 'M') + sx(p[0]) + ' ' + sy(p[3])).join(' ') + ' ' +
@@ -295,20 +393,41 @@ SCRIPT = r"""
                      if (RU) lab('[' + RU.trim() + ']', {x: PAD - 3, y: 28, 'font-size': 9, 'text-anchor': 'end'}); }
     });
   }
-  function update() {
-    F.forEach((f, i) => { x[i] = parseFloat(root.querySelector('#profiler-slider-' + i).value);
-                          root.querySelector('#profiler-value-' + i).textContent = fmt(x[i]); });
+  const set = (id, t) => { const e = root.querySelector('#' + id); if (e) e.textContent = t; };
+  function update(ev) {
+    const typed = ev && ev.target && ev.target.classList && ev.target.classList.contains('prof-typed');
+    F.forEach((f, i) => {
+      const sl = root.querySelector('#profiler-slider-' + i), box = root.querySelector('#profiler-typed-' + i);
+      const [lo, hi] = rangeOf(f);
+      sl.min = lo; sl.max = hi;
+      if (typed && ev.target === box && box.value !== '' && isFinite(parseFloat(box.value))) {
+        x[i] = Math.min(Math.max(parseFloat(box.value), lo), hi);  // a typed value is used as typed, within the range
+        sl.value = x[i];
+      } else {
+        x[i] = parseFloat(sl.value);
+        if (x[i] < lo || x[i] > hi) { x[i] = Math.min(Math.max(x[i], lo), hi); sl.value = x[i]; }
+      }
+      if (!(typed && ev.target === box)) box.value = Number(x[i].toPrecision(8));
+      set('profiler-value-' + i, fmt(x[i]));
+    });
     const [y, lo, hi] = predict(x);
-    root.querySelector('#profiler-prediction').textContent = fmt(y);
-    root.querySelector('#profiler-lower').textContent = fmt(lo);
-    root.querySelector('#profiler-upper').textContent = fmt(hi);
-    const lim = limit();
-    if (lim) { root.querySelector('#profiler-limit').textContent = fmt(lim.value);
-               root.querySelector('#profiler-limit-status').textContent = lim.status; }
+    set('profiler-prediction', fmt(y)); set('profiler-lower', fmt(lo)); set('profiler-upper', fmt(hi));
+    const state = {x: x.slice(), y: y, lo: lo, hi: hi};
+    const lim = limit(null);
+    if (lim) {
+      set('profiler-limit', fmt(lim.value)); set('profiler-limit-status', lim.status);
+      const cons = limit(ivLevel());
+      set('profiler-limit-conservative', cons ? fmt(cons.value) : '\u2013');
+      const safe = (D.safe_margin === null || !isFinite(lim.value)) ? NaN
+                 : lim.value * (D.side === 'lower' ? 1 + D.safe_margin : 1 - D.safe_margin);
+      set('profiler-limit-safe', fmt(safe));
+      Object.assign(state, {limit: lim.value, status: lim.status, conservative: cons ? cons.value : NaN, safe: safe});
+    }
+    window.profilerState = state;
     draw();
   }
   root.querySelectorAll('input, select').forEach(e => e.addEventListener('input', update));
-  root.querySelectorAll('select').forEach(e => e.addEventListener('change', update));
+  root.querySelectorAll('select, input[type=checkbox], input.prof-typed').forEach(e => e.addEventListener('change', update));
   window.profilerUpdate = update;
   update();
 })();
@@ -316,7 +435,7 @@ SCRIPT = r"""
 
 
 def profiler_html(rs, target: float, solve: str | None, side: str = "upper", design=None, note: str = "") -> str:
-    """The profiler's HTML: sliders, readouts, one trace per factor, the data and the script.
+    """The profiler's HTML: sliders and typed values, readouts, one trace per factor, the data and the script.
 
     ``note``: HTML put first, e.g. which surrogate this is and where the report's other numbers come from.
     """
@@ -334,34 +453,53 @@ def profiler_html(rs, target: float, solve: str | None, side: str = "upper", des
     for i, f in enumerate(F):
         lo, hi = data["range"][f]
         c = 0.5 * (data["coding"][f][0] + data["coding"][f][1])
-        n = len(data["axes"][i]) if data["kind"] != "quadratic" else 0
-        step = (hi - lo) / slider_steps(data["kind"], n)
+        n = len(data["axes"][i]) if data["kind"] == "grid" else 0
+        step = (hi - lo) / slider_steps("grid" if n else "quadratic", n)
         cells.append(
             f'<div class="prof-cell"><svg id="profiler-trace-{i}" width="240" height="150" role="img" '
             f'aria-label="{name(rs.response)} against {name(f)}"></svg>'
             f'<label>{name(f)} = <b id="profiler-value-{i}"></b>{unit(data["units"][f])}<br>'
             f'<input type="range" id="profiler-slider-{i}" data-factor="{html.escape(f)}" min="{lo!r}" '
-            f'max="{hi!r}" step="{step!r}" value="{c!r}"></label></div>')
+            f'max="{hi!r}" step="{step!r}" value="{c!r}"></label><br>'
+            f'<input type="number" class="prof-typed" id="profiler-typed-{i}" step="any" '
+            f'aria-label="{name(f)} typed"></div>')
     lv = "".join(f'<option value="{v:g}"{" selected" if v == 0.95 else ""}>{v * 100:g} %</option>'
                  for v in data["levels"])
     limit = ""
     if data["solve"] and data["target"] is not None:
         word = "largest" if side == "upper" else "smallest"
-        how_lim = "rs.limit" if data["kind"] == "quadratic" else "rs.limit of the interpolated prediction"
+        su = unit(data["units"][data["solve"]])
+        how_lim = "rs.limit" if data["kind"] != "grid" else "rs.limit of the interpolated prediction"
+        cons = ("" if data["kind"] == "grid" else
+                f'; at the chosen confidence (rs.limit(confidence=…), the one-sided prediction bound): '
+                f'<b id="profiler-limit-conservative"></b>{su}')
+        safe = ("" if data["safe_margin"] is None else
+                f'; safe (calibrated on the simulator\'s checks, docs/surrogate.md): <b id="profiler-limit-safe"></b>{su}')
         limit = (f'<p>{html.escape(word.capitalize())} {name(data["solve"])} with the predicted '
                  f'{name(rs.response)} at or below {data["target"]:g}{ru} at the other sliders '
-                 f'({how_lim}): <b id="profiler-limit"></b>{unit(data["units"][data["solve"]])} '
-                 f'(status <span id="profiler-limit-status"></span>; its own slider does not change it).</p>')
+                 f'({how_lim}): <b id="profiler-limit"></b>{su} '
+                 f'(status <span id="profiler-limit-status"></span>; its own slider does not change it){cons}{safe}.</p>')
     kind = str(getattr(rs, "kind", "") or "this surrogate")
-    how = ("Exact: the page computes the fitted quadratic from its coefficients in coded units, and the "
-           "interval from the coefficients' covariance s²(X'X)⁻¹, s² and the t quantile of the residual "
-           "degrees of freedom, as rs.predict and rs.predict_interval do."
-           if data["kind"] == "quadratic" else
-           f"Approximate: the {kind} surrogate has no closed form, so the page interpolates (multilinear) a "
-           f"grid of {len(data['axes'][0])} points per factor of its predictions and 95 % intervals computed "
-           "when the report was written; the numbers are exact on the grid's nodes (the sliders step onto "
-           "them) and between nodes off by at most h²/8 times the curvature along each factor, h the "
-           "node spacing.")
+    if data["kind"] == "quadratic":
+        how = ("Exact: the page computes the fitted quadratic from its coefficients in coded units, and the "
+               "interval from the coefficients' covariance s²(X'X)⁻¹, s² and the t quantile of the residual "
+               "degrees of freedom, as rs.predict and rs.predict_interval do.")
+    elif data["kind"] == "exact":
+        how = (f"Exact: the page evaluates the fitted {kind} surrogate itself (each Gaussian process from its "
+               "training runs, kernel and Cholesky factor; a maximum as the largest of its components, its "
+               "interval at the Bonferroni level), as rs.predict, rs.predict_interval and rs.limit do. A "
+               "Gaussian process of a deterministic simulator has no noise but its nugget, so its prediction "
+               "and confidence intervals coincide.")
+    else:
+        how = (f"Approximate: the {kind} surrogate has no closed form, so the page interpolates (multilinear) a "
+               f"grid of {len(data['axes'][0])} points per factor of its predictions and 95 % intervals computed "
+               "when the report was written; the numbers are exact on the grid's nodes (the sliders step onto "
+               "them) and between nodes off by at most h²/8 times the curvature along each factor, h the "
+               "node spacing.")
+    wider = any(data["range_extrap"][f] != data["range"][f] for f in F)
+    switch = ('<label><input type="checkbox" id="profiler-extrapolate"> extrapolate: widen the sliders to every '
+              'design point (beyond the design range the model is not checked)</label>'
+              if wider and data["kind"] != "grid" else "")
     return (
         '<div id="profiler" class="profiler">' + (f'<p id="profiler-surrogate">{note}</p>' if note else "") +
         f'<p>Predicted {name(rs.response)}: <b id="profiler-prediction"></b>{ru}, '
@@ -369,11 +507,11 @@ def profiler_html(rs, target: float, solve: str | None, side: str = "upper", des
         '<select id="profiler-kind" aria-label="interval kind"><option value="confidence">confidence interval of '
         'the mean</option><option value="prediction">prediction interval of a new run</option></select> '
         f'<span id="profiler-lower"></span> to <span id="profiler-upper"></span>{ru}.</p>{limit}'
-        f'<div class="prof-grid">{"".join(cells)}</div>'
+        f'<p>{switch}</p><div class="prof-grid">{"".join(cells)}</div>'
         f'<p class="meta">Each panel: the predicted {name(rs.response)} (line) and its interval (band) '
-        'against one factor with the others at their sliders; the red line marks the current setting, the '
+        'against one factor with the others at their sliders (type a value in the box under a slider to '
+        'set it exactly); the red line marks the current setting, the '
         f'dashed line the target; all panels share one response scale. {html.escape(how)}</p>'
         f'<script type="application/json" id="profiler-data">{_safe_json(data)}</script>'
         f'<script id="profiler-code">{SCRIPT}</script></div>'
     )
-

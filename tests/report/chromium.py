@@ -95,13 +95,18 @@ window.addEventListener('load', () => {
   const settings = %s, out = [];
   for (const s of settings) {
     const used = {};
+    const sel = (id, v) => { const e = document.getElementById(id); if (e && v !== undefined) { e.value = v; e.dispatchEvent(new Event('change')); } };
+    sel('profiler-level', s.__level); sel('profiler-kind', s.__kind);
     document.querySelectorAll('#profiler input[type=range]').forEach(el => {
       el.value = s[el.dataset.factor]; el.dispatchEvent(new Event('input'));
       used[el.dataset.factor] = parseFloat(el.value);  // snapped to the slider's step
     });
     const txt = id => { const e = document.getElementById(id); return e ? e.textContent : null; };
     out.push({x: used, y: txt('profiler-prediction'), lo: txt('profiler-lower'), hi: txt('profiler-upper'),
-              limit: txt('profiler-limit'), status: txt('profiler-limit-status')});
+              limit: txt('profiler-limit'), status: txt('profiler-limit-status'),
+              conservative: txt('profiler-limit-conservative'), safe: txt('profiler-limit-safe'),
+              raw: window.profilerState ? JSON.parse(JSON.stringify(window.profilerState, (k, v) =>
+                typeof v === 'number' && !isFinite(v) ? null : v)) : null});
   }
   const pre = document.createElement('pre'); pre.id = '__moved'; pre.textContent = JSON.stringify(out);
   document.body.appendChild(pre);

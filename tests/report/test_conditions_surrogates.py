@@ -131,7 +131,7 @@ def test_natural_coefficients_carry_response_over_term_units(tmp_path):
                    "acceleration^2": "N/(m/s²)²"}
 
 
-def test_a_gp_folder_renders_with_the_profilers_grid_and_without_least_squares_tables(tmp_path):
+def test_a_gp_folder_renders_with_the_exact_profiler_and_without_least_squares_tables(tmp_path):
     # [analysis] surrogate = "gp": the report took rs.terms and rs.influence of a quadratic and failed
     from doe.report import build_report
 
@@ -139,7 +139,9 @@ def test_a_gp_folder_renders_with_the_profilers_grid_and_without_least_squares_t
     _gp(folder, with_validation=False).save(folder / "surrogate.json")
     page = build_report(folder).read_text()
     data = json.loads(re.search(r'<script type="application/json" id="profiler-data">(.*?)</script>', page).group(1))
-    assert data["kind"] == "grid" and "Approximate: the gp surrogate has no closed form" in page
+    # the page carries the GP itself (tests/report/test_profiler_exact.py checks its numbers)
+    assert data["kind"] == "exact" and data["model"]["type"] == "gp"
+    assert "Exact: the page evaluates the fitted gp surrogate itself" in page
     assert "the least-squares diagnostics" in page
     assert 'id="coefficients"' not in page and 'id="fig-pareto_effects"' not in page
     assert 'id="fig-contour_friction_mass"' in page  # the surface maps need only rs.predict

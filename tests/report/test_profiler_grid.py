@@ -47,8 +47,12 @@ def page(rs, target, solve, side) -> str:
             + profiler_html(rs, target, solve, side) + "</body></html>")
 
 
-@pytest.fixture(scope="module", params=["upper", "lower"])
-def gp(request):
+@pytest.fixture(params=["upper", "lower"])
+def gp(request, monkeypatch):
+    """A GP too large for the page to carry its Cholesky factor (the limit set to 0): the grid path."""
+    from surrogate.gp import GaussianProcessSurrogate
+
+    monkeypatch.setattr(GaussianProcessSurrogate, "EVALUABLE_ROWS", 0)
     side = request.param
     rng = np.random.default_rng(11)
     n = 30
