@@ -323,6 +323,40 @@ class Model:
             raise CapabilityError(f"model {self.name!r} cannot {CAPABILITIES.get(capability, capability)}; "
                                   f"it declares: {can}")
 
+    #: fixed parameters every :meth:`simulate` and :meth:`export_mjcf` call starts from
+    #: (a study's ``[model]`` and ``[trajectory]``: :meth:`from_study`); empty for the defaults
+    study_conditions: Mapping[str, Any] = {}
+
+    @classmethod
+    def from_study(cls, path: str | Path) -> "Model":
+        """The model under a study's conditions: its ``[model]`` and ``[trajectory]`` tables.
+
+        ``simulate`` and ``export_mjcf`` then start from those values, so that one
+        point gives the study's numbers (the model's own defaults are not the
+        study's path or settings). Raises ParameterError in one line when the
+        file cannot be read, names another model, or sets an unknown parameter.
+        """
+        import tomllib
+
+        path = Path(path)
+        try:
+            top = tomllib.loads(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+            raise ParameterError(f"{path}: cannot read the study: {exc}") from None
+        named = (top.get("study") or {}).get("model")
+        if named is not None and named != cls.name:
+            raise ParameterError(f"{path}: [study] model is {named!r}, not {cls.name!r}")
+        fixed: dict[str, Any] = {}
+        for section in ("model", "trajectory"):
+            table = top.get(section) or {}
+            if not isinstance(table, dict):
+                raise ParameterError(f"{path}: [{section}] must be a table")
+            fixed.update(table)
+        model = cls()
+        model._resolve(fixed, str(path))  # an unknown key or a bad value: one line naming it
+        model.study_conditions = dict(fixed)
+        return model
+
     def conditions(self, fixed: Mapping[str, Any]) -> str:
         """One plain sentence of the conditions a study runs under (the report's first screen).
 
@@ -354,6 +388,7 @@ class Model:
             For bad parameters or a path the model cannot follow.
         """
         self.require("simulate")
+        params = {**self.study_conditions, **params}
         v = self._resolve(params, "parameters")
         self.check_run_sizes(Prepared(dict(params), v, ""))
         self._check(v)
@@ -369,7 +404,7 @@ class Model:
             Without capability ``export_mjcf``.
         """
         self.require("export_mjcf")
-        xml = self._mjcf(self._resolve(params, "parameters"))
+        xml = self._mjcf(self._resolve({**self.study_conditions, **params}, "parameters"))
         path = Path(path)
         path.write_text(xml)
         return path

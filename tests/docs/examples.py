@@ -42,20 +42,22 @@ def examples(files=None) -> list[Example]:
         lines = path.read_text(encoding="utf-8").splitlines()
         i = 0
         while i < len(lines):
-            m = re.match(r"^(```+|~~~+)\s*([\w+-]*)", lines[i])
+            # a fence may be indented (inside a list item): its code is, by as much
+            m = re.match(r"^( *)(```+|~~~+)\s*([\w+-]*)", lines[i])
             if not m:
                 i += 1
                 continue
-            fence, lang = m.group(1), m.group(2).lower()
+            indent, fence, lang = len(m.group(1)), m.group(2), m.group(3).lower()
             j = i + 1
-            while j < len(lines) and not lines[j].startswith(fence):
+            while j < len(lines) and not lines[j].lstrip(" ").startswith(fence):
                 j += 1
             if lang in LANGUAGES:
                 prev = next((lines[k] for k in range(i - 1, -1, -1) if lines[k].strip()), "")
                 mark = MARKER.search(prev)
                 if mark and not (mark.group("why") or "").strip():
                     raise ValueError(f"{path}:{i}: a docs-test skip marker needs a reason in parentheses")
-                out.append(Example(path, i + 1, LANGUAGES[lang], "\n".join(lines[i + 1:j]) + "\n",
+                body = [ln[indent:] if ln[:indent].strip() == "" else ln for ln in lines[i + 1:j]]
+                out.append(Example(path, i + 1, LANGUAGES[lang], "\n".join(body) + "\n",
                                    mark.group("why").strip() if mark else None))
             i = j + 1
     return out

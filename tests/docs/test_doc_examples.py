@@ -1,15 +1,13 @@
-"""Every shell and Python example in README.md and docs/*.md runs as written.
+"""Every shell and Python example in README.md and docs/*.md runs as written, self-contained.
 
 Each runs in a temporary folder holding ``studies/`` (the shipped studies) and
-``reports/cable_lift_ccd/``, a small prepared results folder shaped like the
-shipped study's (tests/report/shipped_folders.py: its design, a surrogate with its
-question; nothing simulated). Shell examples run under ``bash -e -o pipefail``
-with ``doe`` this worktree's ``python -m doe``; Python examples run in a namespace
-that holds the names the prose gives them: ``table`` (results.csv of that
-folder), ``held_out``, ``factors``, ``ranges``, ``F`` and ``M`` (friction and
-mass arrays), ``blocked`` (R rsm's ChemReact in two blocks) and ``task`` (the
-cable-lift study's cooperative task). Examples marked
-``<!-- docs-test: skip (why) -->`` are reported as skipped with their reason.
+``reports/cable_lift_ccd/`` (and ``reports/my_cell/``, the README walkthrough's), a
+small prepared results folder shaped like the shipped study's
+(tests/report/shipped_folders.py: its design, a surrogate with its question; nothing
+simulated), as a user's folder is after the Quick start. Shell examples run under
+``bash -e -o pipefail`` with ``doe`` this worktree's ``python -m doe``; Python examples
+run in an empty namespace: every name they use they define or import themselves.
+Examples marked ``<!-- docs-test: skip (why) -->`` are reported as skipped with their reason.
 """
 
 from __future__ import annotations
@@ -46,35 +44,19 @@ def workdir(tmp_path_factory):
     folder = shipped_like_folder("cable_lift_ccd", root / "reports" / "cable_lift_ccd")
     res = pd.read_csv(folder / "results.csv")
     res.iloc[len(res) // 2:].to_csv(folder / "validation.csv", index=False)
+    # the README's walkthrough reads the folder its (skipped) doe run step writes
+    shutil.copytree(folder, root / "reports" / "my_cell")
     return root
 
 
-@pytest.fixture(scope="module")
-def namespace(workdir):
-    from doe.commands.workspace import task_of
-    from doe.study import load_study
-
-    res = pd.read_csv(workdir / "reports" / "cable_lift_ccd" / "results.csv")
-    study = load_study(workdir / "studies" / "cable_lift_ccd.toml")
-    rows = [("B1", 80, 170, 80.5), ("B1", 80, 180, 81.5), ("B1", 90, 170, 82.0), ("B1", 90, 180, 83.5),
-            ("B1", 85, 175, 83.9), ("B1", 85, 175, 84.3), ("B1", 85, 175, 84.0), ("B2", 85, 175, 79.7),
-            ("B2", 85, 175, 79.8), ("B2", 85, 175, 79.5), ("B2", 92.07, 175, 78.4), ("B2", 77.93, 175, 75.6),
-            ("B2", 85, 182.07, 78.5), ("B2", 85, 167.93, 77.0)]
-    return {"table": res, "held_out": res.iloc[::3], "factors": study.factor_names,
-            "ranges": {f.name: (f.low, f.high) for f in study.factors},
-            "F": np.array([20.0, 30.0, 40.0]), "M": np.array([25.0, 30.0, 35.0]),
-            "blocked": pd.DataFrame(rows, columns=["Block", "Time", "Temp", "Yield"]),
-            "task": task_of(study)}
-
-
 @pytest.mark.parametrize("example", EXAMPLES, ids=[e.id for e in EXAMPLES])
-def test_example_runs(example, workdir, namespace, monkeypatch):
+def test_example_runs(example, workdir, monkeypatch):
     if example.skip:
         pytest.skip(example.skip)
     monkeypatch.chdir(workdir)
     if example.language == "python":
         code = compile(example.code, example.id, "exec")
-        exec(code, dict(namespace))  # noqa: S102 - the documentation's own example
+        exec(code, {})  # noqa: S102 - the documentation's own example, self-contained
         return
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
            "PYTHONWARNINGS": "ignore"}
