@@ -123,7 +123,7 @@ def test_two_factor_study_without_the_tuned_factor_gets_a_limit_report(tmp_path)
     out = tmp_path / "out"
     run_study(path, out=out, workers=1)
     page = (out / "report.html").read_text()
-    assert 'id="limits"' in page and "Acceleration limit for 120" in page
+    assert 'id="limit-curves"' in page and "Acceleration limit for 120" in page
     assert "Best mass" not in page and 'id="window"' not in page
     assert (out / "figures" / "limit_vs_mass.png").is_file()
     # the summary's limit is the surrogate's, which the simulator's own root search confirms

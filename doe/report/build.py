@@ -254,7 +254,7 @@ def answer_table(head, r, target: float, units: dict) -> str:
         body.append(f"<tr>{head_cell}{cells}</tr>")
     hdr = "".join(f'<th class="num">{fmt(float(c))}</th>' for c in cvals)
     u = _unit(units, r.solve).strip()
-    return (f'<div class="scroll"><table id="answer-table"><caption>{_capital(r.solve)} limit [{esc(u or "-")}]: '
+    return (f'<div class="tablebox"><table id="answer-table"><caption>{_capital(r.solve)} limit [{esc(u or "-")}]: '
             f"nominal <b>bold</b> / safe, over {esc(display(cols))}{_u(units, cols)} (columns)"
             + (f" and {esc(display(rows_f))} (rows)" if rows_f else "")
             + (f", {', '.join(esc(display(f)) for f in others[2:])} at the centre" if len(others) > 2 else "")
@@ -516,7 +516,7 @@ def surface_section(page: Page, sf: StudyFolder, units: dict, rs=None) -> None:
                     "design points of other slices, projected.",
                     key=figure_key(sf, name, FIT_INPUTS))
     if r.solve and r.sweep and np.isfinite(target):
-        sec2 = page.section("limits", f"{_capital(r.solve)} limit for {fmt(target)}"
+        sec2 = page.section("limit-curves", f"{_capital(r.solve)} limit for {fmt(target)}"
                                        f"{_unit(units, rs.response)}")
         per = f", for several {display(r.curves)} values" if r.curves else ""
         warning = _warning_line(rs, "the refined surrogate" if sf.refined is not None else "this surrogate")
@@ -995,7 +995,7 @@ def render(sf: StudyFolder, drawn: list | None = None, reuse=None, keys: dict | 
         from doe.report.profiler import profiler_html
 
         head = headline_surrogate(sf)
-        sec = page.section("profiler", "Prediction profiler")
+        sec = page.section("prediction-profiler", "Prediction profiler")  # the widget itself is #profiler
         r = fs.roles(head.factors, sf.solve_for, sf.side, sf.tune)
         note = f"Surrogate: {cond.surrogate_text(head)}."
         if sf.refined is not None:

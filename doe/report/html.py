@@ -33,6 +33,7 @@ table{border-collapse:collapse;font-size:.85em;margin:.8em 0}
 th,td{border:1px solid #ccc;padding:.2em .55em;text-align:right}th{background:#f0f0f0}
 td.text,th.text{text-align:left}tr.failed td{background:#fdecec}
 .scroll{max-height:30em;overflow:auto;display:inline-block;max-width:100%}
+.tablebox{overflow-x:auto;max-width:100%}
 nav ul{columns:2;font-size:.92em}.meta{color:#555;font-size:.9em}
 .conditions table{font-size:.85em;width:100%}.conditions th{width:13em;vertical-align:top}
 .conditions td{text-align:left}.doc{color:#666;font-size:.92em}
@@ -94,7 +95,8 @@ def table(df: pd.DataFrame, *, table_id: str, caption: str = "", index: bool = F
         rows.append(f"<tr{cls}>{cells}</tr>")
     cap = f"<caption>{esc(caption)}</caption>" if caption else ""
     t = f'<table id="{esc(table_id)}">{cap}<thead><tr>{head}</tr></thead><tbody>{"".join(rows)}</tbody></table>'
-    return f'<div class="scroll">{t}</div>' if scroll else t
+    # a wide table scrolls sideways inside its own box instead of running off the page
+    return f'<div class="scroll">{t}</div>' if scroll else f'<div class="tablebox">{t}</div>'
 
 
 @dataclass

@@ -115,3 +115,10 @@ def test_every_number_of_the_page_is_the_headline_surrogates_at_the_same_point(r
 
     data = json.loads(re.search(r'<script type="application/json" id="profiler-data">(.*?)</script>', page, re.S).group(1))
     assert data.get("kind") != "quadratic" or rs.kind == "quadratic"
+
+
+def test_every_id_of_a_refined_page_is_unique(refined):
+    import collections
+
+    ids = collections.Counter(re.findall(r'\sid="([^"]+)"', _CACHE["page"]))
+    assert ids and not [i for i, n in ids.items() if n > 1]

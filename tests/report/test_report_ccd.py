@@ -170,3 +170,12 @@ def test_eigenvectors_are_a_matrix_of_the_factors(report):
     vec = np.asarray(can["eigenvectors"], float)
     assert shown.shape == (vec.shape[0], vec.shape[1] + 1)
     np.testing.assert_allclose(shown.iloc[:, 1:].map(number).to_numpy(float), vec, rtol=1e-5, atol=1e-9)
+
+
+def test_every_id_on_the_page_is_unique(report):
+    """An anchor, a script's getElementById and a reader's link each find one element."""
+    import collections
+
+    _, html = report
+    ids = collections.Counter(re.findall(r'\sid="([^"]+)"', html))
+    assert ids and not [i for i, n in ids.items() if n > 1]
