@@ -325,10 +325,22 @@ def _readmes(sf) -> list[tuple[str, str]]:
     return out
 
 
+def render_markdown(text: str) -> str:
+    """A model README as HTML: CommonMark and tables (markdown-it-py), raw HTML in it escaped.
+
+    The README is the model's own file, but it is still text from outside the page:
+    ``html=False`` renders any tag in it as text, and links keep only safe schemes.
+    """
+    from markdown_it import MarkdownIt
+
+    md = MarkdownIt("commonmark", {"html": False}).enable("table")
+    return md.render(text)
+
+
 def readme_appendix(sf) -> str:
     """The model's READMEs, collapsed, at the end of the page: the conditions block links here."""
     parts = [f'<details id="model-readme-{i}"><summary>{html.escape(shown)}</summary>'
-             f'<pre class="readme">{html.escape(text)}</pre></details>'
+             f'<div class="readme">{render_markdown(text)}</div></details>'
              for i, (shown, text) in enumerate(_readmes(sf)) if text]
     return ('<section id="model-readmes"><h2>The model\'s parameters (its README)</h2>' + "".join(parts)
             + "</section>") if parts else ""

@@ -39,7 +39,8 @@ nav ul{columns:2;font-size:.92em}.meta{color:#555;font-size:.9em}
 .conditions td{text-align:left}.doc{color:#666;font-size:.92em}
 .glossary{font-size:.86em;margin:.6em 0}.glossary dl{display:grid;grid-template-columns:max-content 1fr;gap:.15em 1em;margin:.4em 0}
 .glossary dt{font-weight:bold}.glossary dd{margin:0}
-pre.readme{text-align:left;white-space:pre-wrap;font-size:.8em;background:#fafafa;padding:.6em}
+div.readme{text-align:left;font-size:.85em;background:#fafafa;padding:.2em .9em}div.readme table{font-size:.95em}
+div.readme pre{white-space:pre-wrap}
 .prof-grid{display:flex;flex-wrap:wrap;gap:.4em}.prof-cell{text-align:center;font-size:.85em}
 .prof-cell svg{display:block;margin:0 auto}.prof-cell input{width:200px}.profiler select{font-size:.9em}
 abbr[title]{text-decoration:underline dotted;cursor:help}

@@ -179,3 +179,16 @@ def test_every_id_on_the_page_is_unique(report):
     _, html = report
     ids = collections.Counter(re.findall(r'\sid="([^"]+)"', html))
     assert ids and not [i for i, n in ids.items() if n > 1]
+
+
+def test_a_model_readme_is_rendered_markdown_with_its_html_escaped(report):
+    """Tables and code of the README become HTML; a tag or a javascript: link in it stays text."""
+    from doe.report.conditions import render_markdown
+
+    out = render_markdown("| a | b |\n|---|---|\n| 1 | 2 |\n\n`x = 1`\n\n<script>alert(1)</script>\n\n"
+                          "[click](javascript:alert(1))\n")
+    assert "<table>" in out and "<td>1</td>" in out and "<code>x = 1</code>" in out
+    assert "<script>" not in out and "&lt;script&gt;" in out and 'href="javascript' not in out
+    _, html = report
+    appendix = html[html.index('id="model-readmes"'):]
+    assert "<pre class=\"readme\">" not in appendix and "<table>" in appendix  # the model's parameter table
