@@ -16,7 +16,7 @@ import pandas as pd
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Patch
+from matplotlib.patches import Patch, Rectangle
 from matplotlib.ticker import MaxNLocator
 
 from doe.report._style import (A4_WIDTH_IN, INFEASIBLE_COLOR, TARGET_COLOR, new_figure, pretty_unit, quantity,
@@ -135,7 +135,13 @@ def contour_pair(rs, design, a: str, b: str, target: float) -> Figure:
                 tc = ax.contour(A, B, Z, levels=[target], colors=TARGET_COLOR, linewidths=2.2)
                 # a %-format, not a lambda: the figure is pickled to the process that saves it
                 unit = pretty_unit(units.get(rs.response, "")).replace("%", "%%")
-                ax.clabel(tc, fmt=f"%g {unit}".strip(), fontsize=CONTOUR_LABEL_PT, colors=TARGET_COLOR)
+                labels = ax.clabel(tc, fmt=f"%g {unit}".strip(), fontsize=CONTOUR_LABEL_PT, colors=TARGET_COLOR)
+                for t in labels:  # red on the colour map's teal is hard to read: a white box under it
+                    t.set_bbox(dict(facecolor="white", edgecolor="none", alpha=0.85, pad=0.6))
+            # the design range (the coded cube) inside axes widened to every design point
+            (la, ha), (lb, hb) = rs.coding[a], rs.coding[b]
+            ax.add_patch(Rectangle((la, lb), ha - la, hb - lb, fill=False, edgecolor="white", lw=1.2,
+                                   ls="--", zorder=5))
             if design is not None and {a, b}.issubset(design.columns):
                 if third and f"{third}_coded" in design.columns:
                     on = np.abs(design[f"{third}_coded"].to_numpy(float) - coded) < ON_SLICE
@@ -164,6 +170,7 @@ def contour_pair(rs, design, a: str, b: str, target: float) -> Figure:
             Patch(facecolor=INFEASIBLE_COLOR, alpha=0.35, hatch="////", label="above target (infeasible)"),
             Line2D([], [], ls="", marker="o", mfc="white", mec="k", label="design point on this slice"),
             Line2D([], [], ls="", marker="x", color="0.6", label="design point, other slice"),
+            Patch(facecolor="none", edgecolor="0.3", ls="--", label="design range"),
         ]
         fig.legend(handles=handles, loc="outside lower center", ncol=2, frameon=False)
     return fig
