@@ -136,3 +136,20 @@ def test_changed_fixed_parameter_re_simulates_the_real_coupled_model(tmp_path):
     run_campaign(path, out=tmp_path / "fresh", workers=1)  # tables only, no report
     assert (out / "results.csv").read_bytes() == (tmp_path / "fresh" / "results.csv").read_bytes()
     assert (after.peak_tau_max_hobm != before.peak_tau_max_hobm).all()
+
+
+@pytest.mark.parametrize("backend", [CableLiftBackend(), CoupledBackend()], ids=["cable", "coupled"])
+def test_the_model_version_enters_the_fingerprint(backend, monkeypatch):
+    base = backend.fingerprint(backend.prepare({}))
+    monkeypatch.setattr(type(backend), "version", backend.version + ".1")
+    assert type(backend)().fingerprint(type(backend)().prepare({})) != base
+
+
+def test_a_new_model_version_re_simulates_every_stored_run(tmp_path, monkeypatch):
+    """A model's version is bumped when its responses are defined anew (cable_lift.VERSION): the
+    runs stored under the old version must not be tabulated as the new model's."""
+    path, out = _cable_study(tmp_path, ""), tmp_path / "out"
+    assert run_campaign(path, out=out, workers=1).runs_simulated == 8
+    assert run_campaign(path, out=out, workers=1).runs_simulated == 0
+    monkeypatch.setattr(CableLiftBackend, "version", CableLiftBackend.version + ".1")
+    assert run_campaign(path, out=out, workers=1).runs_simulated == 8

@@ -210,3 +210,66 @@ def test_exported_mjcf_holds_per_joint_friction_and_damping(tmp_path):
     assert model.dof_frictionloss.tolist() == [3.0, 8.0]
     assert model.dof_damping.tolist() == [0.5, 2.5]
     assert model.actuator_biasprm[0, 0] == pytest.approx(-22.0 * G)
+
+
+# ------------------------------------------------------------------ another gravity
+# The ideal balancer carries m |g| whatever g is: F = m (a - g) - T with T = m |g| along the
+# cable. On a vertical path the tip stays straight above the payload (the cable's pull on a
+# link turning about a vertical axis has no moment about it), so F(t) = m a(t) exactly, for
+# any payload and any gravity; on a level path the payload starts at rest under the tip, so
+# F(0) = m a(0), the weight cancelled whatever it is.
+GRAVITIES = [0.0, 1.62, 3.71, 24.79]  # none, the Moon, Mars, Jupiter
+DEFAULT_CRUISE = 1.0  # the model's default cruise speed [m/s]
+
+
+@pytest.mark.parametrize("g", GRAVITIES)
+def test_balanced_vertical_move_costs_m_a_under_any_gravity(g):
+    top = [1.3, 1.2, 1.8]
+    p = {"gravity": g, "friction": 10.0, "payload_mass": 33.0, "acceleration": 1.3, "cruise_speed": 0.5,
+         "end": top, "dwell": 0.3, "timestep": 0.004}
+    out = B.simulate(p)
+    tr = out.extra["trace"]
+    _, _, acc, _ = trapezoid(tr.t.to_numpy(), 1.3, 0.5, end=np.array(top))
+    np.testing.assert_allclose(tr.tension, 33.0 * g, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(cols(tr, "fx", "fy", "fz"), 33.0 * acc, rtol=0, atol=1e-6 * max(1.0, 33.0 * g))
+    assert out.responses["peak_effort"] == pytest.approx(33.0 * 1.3, rel=1e-6)
+
+
+@pytest.mark.parametrize("g", GRAVITIES)
+def test_the_weight_cancels_at_the_start_under_any_gravity(g):
+    m, a = 27.0, 0.9
+    out = B.simulate({"gravity": g, "payload_mass": m, "acceleration": a, "dwell": 0.2, "timestep": 0.004})
+    tr = out.extra["trace"]
+    d = (END - START) / np.linalg.norm(END - START)
+    np.testing.assert_allclose(cols(tr, "fx", "fy", "fz")[0], m * a * d, rtol=0, atol=1e-6 * max(1.0, m * g))
+    # and the force law holds at every step with this gravity, not the Earth's
+    _, _, acc, _ = trapezoid(tr.t.to_numpy(), a, DEFAULT_CRUISE)
+    cable = cols(tr, "tip_x", "tip_y", "tip_z") - cols(tr, "payload_x", "payload_y", "payload_z")
+    pull = m * g * cable / np.linalg.norm(cable, axis=1)[:, None]
+    force = m * (acc - np.array([0.0, 0.0, -g])) - pull
+    np.testing.assert_allclose(cols(tr, "fx", "fy", "fz"), force, rtol=0, atol=1e-9 * np.abs(force).max())
+
+
+def test_a_cruise_that_drags_most_belongs_to_the_braking_phase():
+    """Phases at the trapezoid's closed-form times ta = v / a, tc = L / v and tm = L / v + v / a:
+    the acceleration phase is [0, ta), the braking one [ta, tm) (cruise and deceleration).
+    Here (high friction, slow cruise) the cruise drags more than either ramp, so a cruise
+    counted with the acceleration, or left out of the braking, shows."""
+    a, v = 1.0, 0.6
+    p = {"friction": 40.0, "payload_mass": 30.0, "acceleration": a, "cruise_speed": v, "dwell": 0.5}
+    out = B.simulate(p)
+    tr = out.extra["trace"]
+    t = tr.t.to_numpy()
+    length = float(np.linalg.norm(END - START))
+    ta, tc, tm = v / a, length / v, length / v + v / a
+    assert out.extra["stop_time"] == pytest.approx(tm, rel=1e-12)
+    mag = np.linalg.norm(cols(tr, "fx", "fy", "fz"), axis=1)
+    accel, accel_step = _phase_bound(mag, t, 0.0, ta)
+    cruise, _ = _phase_bound(mag, t, ta, tc)
+    decel, _ = _phase_bound(mag, t, tc, tm)
+    assert cruise > max(accel, decel) + 10.0  # the premise
+    r = out.responses
+    assert accel - 1e-12 <= r["peak_effort_accelerating"] <= accel + accel_step
+    braking, braking_step = _phase_bound(mag, t, ta, tm)
+    assert braking == cruise
+    assert braking - 1e-12 <= r["peak_effort_braking"] <= braking + braking_step

@@ -163,3 +163,85 @@ def test_predictions_are_scikit_learns_bit_for_bit_at_any_call_size(gp, rows):
         # at a training run the variance is a difference of near-equal numbers: its square root
         # carries about sqrt(eps) of the signal's scale
         assert np.max(np.abs(std - s_all)) <= 1e-7 * rs.stats["y_std"]
+
+
+# ------------------------------------------------------------------ a non-default nugget
+# With the default nugget (1e-8) the noise term vanishes beside the posterior variance; with
+# 0.05 (of the normalised response's variance) it is the prediction interval's largest part
+# near the runs. Kriging with a nugget: Var[y_new] = s² (k(x, x) - k*ᵀ (K + nugget I)⁻¹ k*)
+# + nugget s², s the response's standard deviation (normalize_y), in the response's units².
+NUGGET = 0.05
+
+
+@pytest.fixture(scope="module")
+def noisy_gp():
+    rng = np.random.default_rng(23)
+    a = rng.uniform(*CODING["a"], 20)
+    b = rng.uniform(*CODING["b"], 20)
+    # falls with a (for side="lower"), a spread far from one: y_std and y_std² differ
+    y = 400.0 - 90.0 * a + 0.8 * b + 12.0 * np.sin(3.0 * a) + 3.0 * rng.standard_normal(20)
+    data = pd.DataFrame({"a": a, "b": b, "y": y})
+    rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, restarts=1, nugget=NUGGET)
+    return data, rs
+
+
+def _noisy_posterior(data, rs, a, b):
+    variance, ell, nugget = _state(rs)
+    assert nugget == NUGGET
+    X, y = data[["a", "b"]].to_numpy(), data["y"].to_numpy()
+    Xs = np.column_stack(np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float)))
+    mean, sd, (_, s) = posterior(X, y, Xs, ell, variance, nugget)
+    return mean, sd, np.sqrt(sd ** 2 + nugget * s ** 2)
+
+
+def test_prediction_interval_adds_the_nugget_times_the_response_variance(noisy_gp):
+    from scipy import stats
+
+    data, rs = noisy_gp
+    rng = np.random.default_rng(4)
+    a, b = rng.uniform(*CODING["a"], 50), rng.uniform(*CODING["b"], 50)
+    mean, sd, sd_new = _noisy_posterior(data, rs, a, b)
+    for level in (0.9, 0.95):
+        z = stats.norm.ppf(0.5 + 0.5 * level)
+        lo, hi = rs.predict_interval(kind="prediction", level=level, a=a, b=b)
+        np.testing.assert_allclose(lo, mean - z * sd_new, rtol=1e-7)
+        np.testing.assert_allclose(hi, mean + z * sd_new, rtol=1e-7)
+        clo, chi = rs.predict_interval(kind="confidence", level=level, a=a, b=b)
+        np.testing.assert_allclose(chi - clo, 2 * z * sd, rtol=1e-5)
+    # the premise: the noise term is a large part of the interval here
+    assert np.median(sd_new / sd) > 1.2
+
+
+def test_signal_std_is_the_prior_standard_deviation_far_from_every_run(noisy_gp, gp):
+    # far from the runs the kriging posterior is the prior: its standard deviation is the
+    # signal's, s sqrt(sigma_f²), in the response's units
+    for data, rs in (noisy_gp, gp[:2]):
+        far = rs.predict_std(a=CODING["a"][1] + 1e4, b=CODING["b"][1] + 1e5)
+        variance, _, _ = _state(rs)
+        assert rs.stats["signal_std"] == pytest.approx(float(far), rel=1e-9)
+        assert rs.stats["signal_std"] == pytest.approx(data["y"].std(ddof=0) * np.sqrt(variance), rel=1e-12)
+    # and it is a standard deviation: ten times the response, ten times the signal_std
+    data, rs = noisy_gp
+    tenfold = surrogate.fit(data.assign(y=10.0 * data["y"]), ["a", "b"], "y", kind="gp", coding=CODING,
+                            restarts=0, nugget=NUGGET, theta=rs.model.theta.tolist(), optimize=False)
+    assert tenfold.stats["signal_std"] == pytest.approx(10.0 * rs.stats["signal_std"], rel=1e-9)
+
+
+def test_lower_conservative_limit_is_a_dense_scan_of_the_kriging_bound(noisy_gp):
+    """side="lower" with confidence=0.95: the smallest a from which mean + z(0.95)
+    sqrt(sd² + nugget s²) stays at or below the target all the way to the high end, scanned on
+    20,001 points with the formulas above."""
+    from scipy import stats
+
+    data, rs = noisy_gp
+    b = 40.0
+    grid = np.linspace(*CODING["a"], 20001)
+    mean, _, sd_new = _noisy_posterior(data, rs, grid, b)
+    target = float(np.interp(1.8, grid, mean))  # the mean crosses it inside the range
+    ok = mean + stats.norm.ppf(0.95) * sd_new <= target
+    assert not ok[0] and ok[-1]
+    j = len(ok) - int(np.argmin(ok[::-1]))  # the first point of the feasible stretch at the high end
+    lim = rs.limit("a", target=target, side="lower", confidence=0.95, b=b)
+    assert lim.status == "inside"
+    assert grid[j - 1] - 1e-9 <= lim.value <= grid[j] + 1e-9
+    assert lim.value > rs.limit("a", target=target, side="lower", b=b).value  # on the safe side
