@@ -91,6 +91,10 @@ COUPLED = "tests/coupled/test_coupled.py"
 COUPLED_DOCS = "tests/coupled/test_coupled_docs.py"
 CLI_OK = "tests/cli/test_cli_success.py"
 MAXK = "tests/surrogate/test_maximum_kind.py"
+COEF_CI = "tests/surrogate/test_coefficient_intervals.py"
+LOWER = "tests/surrogate/test_conservative_lower.py"
+LIMIT_TABLES = "tests/refine/test_limit_tables.py"
+SET_VALUES = "tests/cli/test_set_values.py"
 
 F = Fault
 FAULTS: list[Fault] = [
@@ -100,7 +104,7 @@ FAULTS: list[Fault] = [
       (SIM,), "per-joint friction studies would silently simulate joint 1's friction on both joints",
       fast=True, issue=True),
     F("after-stop-uses-motion-mask", "physics", "sim_backend/cable_lift.py",
-      'float(mag[~moving].max()) if (~moving).any()', 'float(mag[moving].max()) if (~moving).any()',
+      '"peak_effort_after_stop": after,', '"peak_effort_after_stop": motion,',
       (SIM,), "peak_effort_after_stop would report the motion's peak, not the swing after the stop (Fig. 10)",
       fast=True, issue=True),
     F("trajectory-decel-half", "physics", "sim_backend/trajectory.py",
@@ -133,11 +137,10 @@ FAULTS: list[Fault] = [
       "            if out[base + j] is None:\n", "            if True:\n",
       (SIM,), "friction1/friction2/damping1/damping2 would be ignored in favour of the common value"),
     F("horizontal-peak-uses-z", "physics", "sim_backend/cable_lift.py",
-      '"peak_effort_horizontal": float(np.hypot(f[:, 0], f[:, 1]).max())',
-      '"peak_effort_horizontal": float(np.hypot(f[:, 0], f[:, 2]).max())',
+      "(horizontal,) = peaks.phase_peaks(t[:k], f[:, :2],", "(horizontal,) = peaks.phase_peaks(t[:k], f[:, ::2],",
       (SIM,), "the horizontal effort would include the vertical component", issue=True),
     F("motion-window-ends-early", "physics", "sim_backend/cable_lift.py",
-      "moving = t[:k] <= move.motion_time + 1e-12", "moving = t[:k] <= move.motion_time - 0.1",
+      "ta, tm = move.accel_time, move.motion_time", "ta, tm = move.accel_time, move.motion_time - 0.1",
       (SIM,), "the last 0.1 s of the braking would count as after the stop"),
     F("trace-accel-is-velocity", "physics", "sim_backend/cable_lift.py",
       "pa = move.sample(t[:k])[2]", "pa = move.sample(t[:k])[1]",
@@ -180,8 +183,8 @@ FAULTS: list[Fault] = [
       "alpha = omega / tau\n", "alpha = 0.5 * omega / tau\n",
       (COUPLED,), "the paper's blended ramp would not reach its cruise rate: every torque wrong"),
     F("coupled-peak-max-without-hobm", "physics", "sim_backend/coupled.py",
-      'out["peak_tau_max_hobm"] = float(np.abs(result.tau).max())',
-      'out["peak_tau_max_hobm"] = float(np.abs(result.tau_lm).max())',
+      'out["peak_tau_max_hobm"] = max(out[f"peak_tau{i}_hobm"] for i in range(1, 7))',
+      'out["peak_tau_max_hobm"] = max(out[f"peak_tau{i}"] for i in range(1, 7))',
       (COUPLED,), "the coupled DOE's response would leave out the HOBM"),
     # ------------------------------------------------------------------ designs
     F("coding-mirrored", "designs", "doe/design.py",
@@ -418,8 +421,7 @@ FAULTS: list[Fault] = [
       "fixed = {f: rs.coding[f][0] for f in rs.factors if f != r.solve}",
       (REPORT_CCD,), "the summary's headline limit would be at the low corner, not the nominal point"),
     F("braking-peak-includes-acceleration", "physics", "sim_backend/cable_lift.py",
-      '"peak_effort_braking": float(mag[moving & ~accelerating].max())',
-      '"peak_effort_braking": float(mag[moving].max())',
+      '"peak_effort_braking": braking,', '"peak_effort_braking": max(accelerating, braking),',
       (SIM,), "the braking peak would include the acceleration's: the two mechanisms the maximum kind "
       "separates would be one"),
     F("gp-memo-hands-out-its-own-arrays", "inversion", "surrogate/gp.py",
@@ -448,6 +450,66 @@ FAULTS: list[Fault] = [
     F("oscillation-best-is-worst", "report", "doe/report/build.py",
       "idxmin()", "idxmax()",
       (REPORT_OSC,), "the summary would name the worst simulated friction as the best"),
+    # ----------------------------------- issue 28: survivors of a reviewer's fresh faults, and
+    # faults caught only by a distant end-to-end or pinned test, now caught near the code
+    F("effort-gravity-hard-coded", "physics", "sim_backend/cable_lift.py",
+      'g = np.array([0.0, 0.0, -chunk[0][1]["gravity"]])', "g = np.array([0.0, 0.0, -9.81])",
+      (f"{SIM}::test_balanced_vertical_move_costs_m_a_under_any_gravity",
+       f"{SIM}::test_the_weight_cancels_at_the_start_under_any_gravity"),
+      "the effort would subtract the Earth's weight whatever the model's gravity: a study of another "
+      "gravity (or none) would report the balancer's tension as effort"),
+    F("acceleration-phase-through-cruise", "physics", "sim_backend/cable_lift.py",
+      "else ([ta, tc, tm], [0, 1, 1, 2])", "else ([ta, tc, tm], [0, 0, 1, 2])",
+      (f"{SIM}::test_a_cruise_that_drags_most_belongs_to_the_braking_phase",),
+      "the cruise would count as accelerating: the maximum kind's two mechanisms would be split at "
+      "the wrong time, and peak_effort_braking would miss the cruise's drag"),
+    F("fingerprint-omits-model-version", "store", "sim_backend/model.py",
+      'f"{self.name}:{self.version}:{self._engine_version()}', 'f"{self.name}:{self._engine_version()}',
+      (f"{STALE}::test_the_model_version_enters_the_fingerprint",
+       f"{STALE}::test_a_new_model_version_re_simulates_every_stored_run"),
+      "runs stored before a model's responses were defined anew (its version bumped) would be "
+      "tabulated as the new model's"),
+    F("coef-interval-one-sided-quantile", "statistics", "surrogate/_fit.py",
+      "q = stats.t.ppf(1.0 - alpha / 2.0, df)", "q = stats.t.ppf(1.0 - alpha, df)",
+      (COEF_CI,), "the coefficients' 95 % intervals would be 90 % intervals (ci_low / ci_high, summary, report)"),
+    F("coef-p-value-one-sided", "statistics", "surrogate/_fit.py",
+      "p = 2.0 * stats.t.sf(np.abs(t), df)", "p = stats.t.sf(np.abs(t), df)",
+      (COEF_CI,), "every coefficient's p-value would be halved: terms would look significant that are not "
+      "(and reduce = true would keep them)"),
+    F("gp-noise-nugget-times-std", "statistics", "surrogate/gp.py",
+      'return self.model.nugget * float(self.stats.get("y_std", 1.0)) ** 2',
+      'return self.model.nugget * float(self.stats.get("y_std", 1.0))',
+      (f"{GP}::test_prediction_interval_adds_the_nugget_times_the_response_variance",
+       f"{GP}::test_lower_conservative_limit_is_a_dense_scan_of_the_kriging_bound"),
+      "a GP's prediction intervals and conservative limits would add nugget * y_std instead of the "
+      "noise variance nugget * y_std²: wrong with any nugget but the default"),
+    F("gp-signal-std-is-variance", "statistics", "surrogate/gp.py",
+      '"signal_std": float(np.sqrt(np.exp(self.model.theta[0])) * y_std)',
+      '"signal_std": float(np.exp(self.model.theta[0]) * y_std ** 2)',
+      (f"{GP}::test_signal_std_is_the_prior_standard_deviation_far_from_every_run",),
+      "the GP's signal standard deviation (summary, report, surrogate.json) would be its variance"),
+    F("lower-bound-variance-not-mirrored", "inversion", "surrogate/surface.py",
+      "q = [qd * mirror**d for d, qd in enumerate(q)]", "q = list(q)",
+      (LOWER,), "side = 'lower' with confidence would take the prediction variance at the mirror image "
+      "of each point: the conservative limit would not be the bound's crossing"),
+    F("limits-confirmed-either", "inversion", "doe/refine.py",
+      "bool(e <= rf.tolerance and _kind_of(a) == _kind_of(b))", "bool(e <= rf.tolerance or _kind_of(a) == _kind_of(b))",
+      (f"{LIMIT_TABLES}::test_confirmed_needs_both_the_tolerance_and_the_same_kind_of_answer",),
+      "limits.csv would call a limit confirmed when only its status agrees (or only its error is small)"),
+    F("limit-check-error-sign", "inversion", "doe/limits.py",
+      'error=float(v) - truth["true_limit"]', 'error=truth["true_limit"] - float(v)',
+      (f"{LIMIT_TABLES}::test_limit_check_error_is_the_surrogates_limit_minus_the_simulators",),
+      "limit_check.csv's error would call an optimistic surrogate conservative"),
+    F("set-twice-keeps-last", "store", "doe/cli_values.py",
+      '        if name in out:\n            raise ArgumentError(f"--set gives {name!r} twice")\n'
+      '        out[name] = parse_number',
+      "        out[name] = parse_number",
+      (SET_VALUES,), "doe simulate --set friction=10 --set friction=12 would simulate 12 without a word"),
+    F("set-grid-twice-keeps-last", "store", "doe/cli_values.py",
+      '        if name in out:\n            raise ArgumentError(f"--set gives {name!r} twice")\n'
+      "        is_grid |=",
+      "        is_grid |=",
+      (SET_VALUES,), "doe limit --set mass=30 --set mass=40 would answer for 40 without a word"),
 ]
 
 
