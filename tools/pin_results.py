@@ -61,6 +61,13 @@ def shipped_studies() -> list[Path]:
     return sorted(p for p in (REPO / "studies").glob("*.toml") if p.stem != "annotated_example")
 
 
+def study_model(path: Path) -> str | None:
+    """The model a study file names ([study] model)."""
+    import tomllib
+
+    return tomllib.loads(path.read_text()).get("study", {}).get("model")
+
+
 def study_sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
@@ -182,31 +189,139 @@ def entry(values: dict[str, dict]) -> dict:
     return pinned
 
 
-def compare(name: str, pinned: dict, values: dict[str, dict], study_changed: bool) -> list[str]:
-    """Every difference between a pinned study and fresh values, one readable line each."""
+#: the tests that hold each model's simulation to outside truths: a moved simulated value
+#: should have failed one of them first
+PHYSICS_TESTS = {
+    "cable_lift_hobm": ("tests/sim/test_cable_lift_responses.py", "tests/sim/test_cable_lift.py",
+                        "tests/sim/test_physics_properties.py", "tests/sim/test_trajectory.py"),
+    "coupled_lwr": ("tests/coupled/test_coupled.py", "tests/coupled/test_coupled_model.py"),
+    "cable_lift_lwr": ("tests/lwr_cable/test_torques.py", "tests/lwr_cable/test_forward.py",
+                       "tests/sim/test_cable_lift_responses.py"),
+}
+#: layer of the pipeline -> (what it means, the tests that should have caught a change there),
+#: in pipeline order: a change upstream moves everything after it
+LAYERS = {
+    "design": ("the design (its runs) changed", ("tests/doe/test_design.py",)),
+    "simulation": ("the simulation changed", ()),  # the model's PHYSICS_TESTS
+    "simulator limit": ("the simulator's own limit (root finding on the model) changed",
+                        ("tests/refine/test_true_limit.py",)),
+    "statistics": ("the quadratic's fit statistics changed",
+                   ("tests/surrogate/test_surrogate_textbook.py", "tests/surrogate/test_coefficient_intervals.py",
+                    "tests/surrogate/test_surrogate_rsm_orders_blocks.py",
+                    "tests/surrogate/test_validation_adequacy.py")),
+    "inversion": ("the surrogate's limit changed",
+                  ("tests/surrogate/test_surrogate_inversion.py", "tests/surrogate/test_conservative_lower.py",
+                   "tests/surrogate/test_surrogate_kinds.py")),
+    "refinement": ("the refined surrogate changed",
+                   ("tests/refine/test_refine.py", "tests/surrogate/test_gp_closed_form.py",
+                    "tests/surrogate/test_maximum_kind.py")),
+}
+
+
+def layer_of(key: str) -> str:
+    """The pipeline layer a pinned value comes out of (a key of :data:`LAYERS`)."""
+    if key == "design_runs_done":
+        return "design"
+    if key.startswith(("results.", "run[", "torques.", "best_")):
+        return "simulation"
+    if key.startswith("limit_check[") and ".true_" in key:
+        return "simulator limit"
+    if key.startswith(("fit.", "validation.")):
+        return "statistics"
+    if key.startswith(("refined_limit", "refine.")):
+        return "refinement"
+    return "inversion"  # nominal_limit[...] and limit_check[...].surrogate_*
+
+
+def describe(key: str, n_runs=None) -> str:
+    """Which response and which runs a pinned value is made of, in words."""
+    runs = f"the {n_runs} design runs" if n_runs else "the design runs"
+    for agg, word in (("results.mean(", "the mean"), ("results.max(", "the largest value")):
+        if key.startswith(agg):
+            return f"response {key[len(agg):-1]}: {word} over {runs}"
+    if key.startswith("run["):
+        point, _, response = key[4:].partition("].")
+        return f"response {response} of the run at {point}"
+    if key.startswith("torques."):
+        return f"{key[len('torques.'):]}: the nominal run's peak joint torque"
+    if key.startswith("limit_check["):
+        point, _, what = key[len("limit_check["):].partition("].")
+        who = "the simulator's" if what.startswith("true_") else "the surrogate's"
+        return f"{who} limit at {point} ({what})"
+    if key.startswith(("nominal_limit[", "refined_limit[")):
+        point = key[key.index("[") + 1:key.index("]")]
+        return f"the {'refined' if key.startswith('refined') else 'quadratic'} surrogate's limit at {point}"
+    return ""
+
+
+def compare(name: str, pinned: dict, values: dict[str, dict], study_changed: bool,
+            model: str | None = None) -> list[str]:
+    """Every difference between a pinned study and fresh values, one readable line each.
+
+    Each line names the value, the response and the runs it is made of, its pinned and new
+    value and by how much it moved; then, layer by layer in pipeline order (design,
+    simulation, the simulator's limit, statistics, inversion, refinement), what moved and
+    the tests that hold that layer to outside truths and should have failed first
+    (``model`` picks the physics tests).
+    """
     lines = []
+    moved: dict[str, list[tuple[str, float]]] = {}
+    n_runs = (values.get("design_runs_done") or {}).get("value")
+
+    def note(key, rel):
+        moved.setdefault(layer_of(key), []).append((key, rel))
+
     for key in sorted(set(pinned) - set(values)):
         lines.append(f"{key}: pinned {pinned[key]['value']!r}, no longer produced")
+        note(key, math.nan)
     for key in sorted(set(values) - set(pinned)):
         lines.append(f"{key}: new value {values[key]['value']!r} {values[key]['unit']}, not pinned")
     for key in sorted(set(pinned) & set(values)):
         p, now = pinned[key], values[key]["value"]
         want = p["value"]
+        what = describe(key, n_runs)
         if "rtol" not in p or want is None or now is None or isinstance(want, str):
             if now != want:
-                lines.append(f"{key}: pinned {want!r}, now {now!r}")
+                lines.append(f"{key}: pinned {want!r}, now {now!r}" + (f" [{what}]" if what else ""))
+                note(key, math.nan)
             continue
         tol = p["atol"] + p["rtol"] * abs(want)
         if not abs(now - want) <= tol:
             rel = f", {100 * (now - want) / abs(want):+.4g} %" if want else ""
             lines.append(f"{key}: pinned {want:.10g} {p['unit']}, now {now:.10g} (moved {now - want:+.4g}"
-                         f"{rel}; tolerance {tol:.3g} = atol {p['atol']:g} + rtol {p['rtol']:g} x |pinned|)")
+                         f"{rel}; tolerance {tol:.3g} = atol {p['atol']:g} + rtol {p['rtol']:g} x |pinned|)"
+                         + (f" [{what}]" if what else ""))
+            note(key, (now - want) / abs(want) if want else math.nan)
     if lines:
         head = (f"{name}: {len(lines)} headline value(s) differ from {RECORD.relative_to(REPO)}"
                 + (" (the study file changed since it was pinned)" if study_changed else "") + ":")
-        lines = [head] + ["  " + ln for ln in lines] + [
-            f"If the change is deliberate, re-pin with `{COMMAND} {name}` and let the diff be reviewed."]
+        lines = [head] + ["  " + ln for ln in lines] + _where_to_look(moved, model)
+        if moved and not study_changed:
+            lines.append("If none of those tests fails, the change is a blind spot: add the test that "
+                         "catches it before re-pinning.")
+        lines.append(f"If the change is deliberate, re-pin with `{COMMAND} {name}` and let the diff be reviewed.")
     return lines
+
+
+def _where_to_look(moved: dict[str, list[tuple[str, float]]], model: str | None) -> list[str]:
+    """Per moved layer, in pipeline order: how many values, the largest change, the tests to look at."""
+    out = []
+    first = next((layer for layer in LAYERS if layer in moved), None)
+    for layer, (meaning, tests) in LAYERS.items():
+        if layer not in moved:
+            continue
+        items = moved[layer]
+        finite = [(k, r) for k, r in items if math.isfinite(r)]
+        size = ""
+        if finite:
+            k, r = max(finite, key=lambda kr: abs(kr[1]))
+            size = f", largest {100 * r:+.3g} % ({k})"
+        if layer == "simulation":
+            tests = PHYSICS_TESTS.get(model, ("tests/sim/",))
+        downstream = "" if layer == first else f" (downstream of {first}: it may only follow it)"
+        out.append(f"  {meaning}: {len(items)} value(s){size}{downstream}; the tests that should have "
+                   f"caught it: {', '.join(tests)}")
+    return out
 
 
 def load_record() -> dict:
@@ -239,7 +354,8 @@ def main(argv=None) -> int:
                 if old is None:
                     problems.append(f"{name}: not pinned")
                 else:
-                    problems += compare(name, old["values"], values, old["study_sha256"] != study_sha256(paths[name]))
+                    problems += compare(name, old["values"], values, old["study_sha256"] != study_sha256(paths[name]),
+                                        model=study_model(paths[name]))
                 continue
             record["studies"][name] = {"study": f"studies/{name}.toml", "study_sha256": study_sha256(paths[name]),
                                        "values": entry(values)}
