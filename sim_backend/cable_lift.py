@@ -51,7 +51,7 @@ MODEL_DIR = Path(__file__).parent / "models" / "cable_lift_hobm"
 MODEL_XML = MODEL_DIR / "cable_lift_hobm.xml"
 #: bump when the simulation or the response definitions change: it is part of
 #: every run's key in the result store
-VERSION = "3"
+VERSION = "4"
 #: runs simulated per Batch call (bounds the recorded arrays' memory:
 #: 256 runs x 4000 steps x 11 sensors x 8 B = 90 MB)
 CHUNK = 256
@@ -561,10 +561,12 @@ def _simulate(model: mujoco.MjModel, chunk, nthread: int, traces: bool) -> list[
         ta, tm = move.accel_time, move.motion_time
         tc = tm - ta
         corners, pieces = ([ta, tm], [0, 1, 2]) if tc <= ta + peaks.EPS else ([ta, tc, tm], [0, 1, 1, 2])
-        accelerating, braking, after = peaks.phase_peaks(t[:k], f, corners, pieces)
+        # the dwell's end falls between steps too: a swing still growing there is read at it
+        cycle_end = tm + move.dwell if move.dwell > 0.0 else None
+        accelerating, braking, after = peaks.phase_peaks(t[:k], f, corners, pieces, end=cycle_end)
         if move.dwell <= 0.0:
             after = math.nan
-        (horizontal,) = peaks.phase_peaks(t[:k], f[:, :2], corners, [0] * len(pieces))
+        (horizontal,) = peaks.phase_peaks(t[:k], f[:, :2], corners, [0] * len(pieces), end=cycle_end)
         motion = max(accelerating, braking)
         responses = {
             "peak_effort": motion if math.isnan(after) else max(motion, after),

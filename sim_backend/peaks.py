@@ -70,7 +70,7 @@ def _piece_peak(t: np.ndarray, f: np.ndarray, mag: np.ndarray, start: float, end
 
 
 def phase_peaks(t: np.ndarray, f: np.ndarray, boundaries: Sequence[float],
-                phases: Sequence[int]) -> list[float]:
+                phases: Sequence[int], end: float | None = None) -> list[float]:
     """The peak of |f| in each phase, read from the phase's smooth pieces.
 
     Parameters
@@ -86,6 +86,10 @@ def phase_peaks(t: np.ndarray, f: np.ndarray, boundaries: Sequence[float],
     phases : sequence of int
         For each of the ``len(boundaries) + 1`` pieces, the phase it belongs to
         (0, 1, ...): pieces of one phase are combined.
+    end : float, optional
+        The end of the last piece [s] (the cycle's end), which falls between two
+        steps as the boundaries do: the last piece is extrapolated to it. None:
+        the last sample ends it.
 
     Returns
     -------
@@ -99,7 +103,7 @@ def phase_peaks(t: np.ndarray, f: np.ndarray, boundaries: Sequence[float],
     cuts = np.searchsorted(t, np.asarray(boundaries, dtype=float) - EPS, side="left")
     edges = [0, *cuts.tolist(), t.size]
     starts = [float(t[0]) if t.size else 0.0, *map(float, boundaries)]
-    ends = [*map(float, boundaries), None]
+    ends = [*map(float, boundaries), None if end is None else float(end)]
     peaks = [np.nan] * (max(phases) + 1)
     for piece, phase in enumerate(phases):
         a, b = edges[piece], edges[piece + 1]

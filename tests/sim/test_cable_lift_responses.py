@@ -13,6 +13,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -273,3 +275,24 @@ def test_a_cruise_that_drags_most_belongs_to_the_braking_phase():
     braking, braking_step = _phase_bound(mag, t, ta, tm)
     assert braking == cruise
     assert braking - 1e-12 <= r["peak_effort_braking"] <= braking + braking_step
+
+
+def test_a_swing_still_growing_at_the_dwells_end_is_smooth_in_the_dwell():
+    """The cycle's end falls between steps as the dwell varies: the after-stop peak must not jump.
+
+    With no friction and a short dwell the swing is still growing when the cycle ends, so
+    the peak sits at the end; read off the last sample it is a sawtooth of about
+    dt |dF/dt| (0.02 N here), read at the cycle's end it is smooth: over 41 dwells
+    across four steps it departs from a quadratic by far less than that.
+    """
+    from sim_backend.cable_lift import CableLiftBackend
+
+    m = CableLiftBackend.from_study(Path(__file__).resolve().parents[2] / "studies" / "cable_lift_ccd.toml")
+    dwell = np.linspace(0.3, 0.304, 41)
+    outs = m.run_batch(m.prepare(m.study_conditions),
+                       [{"friction": 0.0, "payload_mass": 9.0, "acceleration": 1.2, "dwell": float(d)}
+                        for d in dwell])
+    v = np.array([o.responses["peak_effort_after_stop"] for o in outs])
+    assert np.all(np.diff(v) > 0)  # still growing: the peak is at the end
+    fit = np.polyval(np.polyfit(dwell, v, 2), dwell)
+    assert np.max(np.abs(v - fit)) < 1e-4  # [N]
