@@ -12,11 +12,10 @@ import pandas as pd
 
 from doe.report import conditions as cond
 from doe.report import fig_diagnostics as fd
-from doe.report import fig_oscillation as fo
 from doe.report import fig_surface as fs
 from doe.report._style import pretty_unit
 from doe.report.html import Page, esc, fmt, p, table
-from doe.report.inputs import ReportError, StudyFolder, stop_time
+from doe.report.inputs import ReportError, StudyFolder  # noqa: F401 - ReportError: the report's error, named here
 from doe.report.labels import display, warning_title
 from surrogate.quantiles import t_ppf
 
@@ -821,69 +820,6 @@ def least_squares_diagnostics(page: Page, sec, sf: StudyFolder, rs, st: dict, un
     rsm_tables(sec, rs, units)  # sequential ANOVA; steepest paths when the optimum is on the edge
 
 
-def oscillation_section(page: Page, sf: StudyFolder, units: dict) -> None:
-    res = sf.results
-    factors = _varying(sf) or sf.factor_names
-    sec = page.section("oscillation", "Oscillation of the HOBM after the robot stops")
-    runs = []
-    order = res.sort_values(factors) if factors else res
-    for _, row in order.iterrows():
-        tr = sf.traces.get(str(row["run_id"]))
-        if tr is None or row["status"] != "done":
-            continue
-        ts, how = run_stop_time(sf, row, tr)
-        runs.append((row, tr, ts))
-    if runs:
-        page.figure(sec, "fig10_oscillation", functools.partial(fo.fig10, runs, factors, units),
-                    "Angles of link 1 (a) and link 2 (b) of the HOBM after the robot stops, one curve per run "
-                    f"(paper Fig. 10); the stop time is taken from {how}.",
-                    key=figure_key(sf, "fig10_oscillation", TRACE_INPUTS))
-    declared = (sf.section("oscillation") or {}).get("responses", [])
-    resp = [r for r in _responses(sf) if r in declared] or _responses(sf)
-    if factors and resp:
-        page.figure(sec, f"effort_vs_{factors[0]}",
-                    functools.partial(fo.effort_vs_factor, res, factors[0], resp, units, sf.target),
-                    f"Peak robot effort of each run against {factors[0]}.",
-                    key=figure_key(sf, f"effort_vs_{factors[0]}", TRACE_INPUTS))
-        cols = ["run_id", *factors, *resp]
-        sec.parts.append(table(_unit_headers(res[res["status"] == "done"][cols].sort_values(factors[0]), units),
-                               table_id="oscillation-results", caption="Peak efforts per run (results.csv)"))
-
-
-def run_stop_time(sf: StudyFolder, row: pd.Series, trace: pd.DataFrame) -> tuple[float, str]:
-    """The run's stop time [s] and where it came from.
-
-    The model's own ``stop_time`` of the run (``traces/events.csv``, computed by
-    the model from the run's parameters) when the folder has it; otherwise
-    from the trace, where the payload stops moving.
-    """
-    ev = sf.events
-    if ev is not None and "stop_time" in ev.columns:
-        match = ev[ev["run_id"] == str(row["run_id"])]
-        if len(match) and np.isfinite(float(match["stop_time"].iloc[0])):
-            return float(match["stop_time"].iloc[0]), "the model (traces/events.csv)"
-    return stop_time(trace), "the trace, where the payload stops moving"
-
-
-def coupled_section(page: Page, sf: StudyFolder, units: dict) -> None:
-    sec = page.section("coupled", "LWR input torques with and without the HOBM")
-    from doe.report import fig_coupled
-
-    try:
-        page.figure(sec, "fig9_torques", functools.partial(fig_coupled.fig9, sf.torques),
-                    "Input torques of the LWR (a) without the HOBM and (b) with the HOBM's inertia "
-                    "(paper Fig. 9).", key=figure_key(sf, "fig9_torques", TORQUE_INPUTS))
-        peaks = fig_coupled.peak_table(sf.torques)
-    except (ValueError, KeyError) as exc:
-        raise ReportError(f"{sf.path / 'torques.csv'}: {exc}") from None
-    peaks = peaks.rename(columns={"peak_without [N*m]": "peak without the HOBM [N·m]",
-                                  "peak_with [N*m]": "peak with the HOBM [N·m]", "ratio [-]": "ratio with / without [-]"})
-    sec.parts.append(table(peaks, table_id="peak-torques", index=not isinstance(peaks.index, pd.RangeIndex),
-                           caption="Peak |torque| per joint without and with the HOBM (torques.csv); the ratio is "
-                                   "omitted (–) where the joint carries under 1 % of the largest torque without "
-                                   "the HOBM, and round-off below 1e-9 of the largest is shown as 0"))
-
-
 #: what each workspace map shows (doe.report.fig_workspace draws them)
 WORKSPACE_CAPTIONS = {
     "workspace_top": "top view at the task height: the HOBM's singularity margin |sin φ2| (colour; dashed "
@@ -1009,13 +945,10 @@ def render(sf: StudyFolder, drawn: list | None = None, reuse=None, keys: dict | 
         from doe.report.sections_multi import multi_section
 
         multi_section(page, sf, units)  # [[constraints]], [[desirability]]
-    if sf.has_traces:
-        oscillation_section(page, sf, units)
-    if sf.has_coupled:
-        coupled_section(page, sf, units)
-    from doe.report.sections_utilisation import utilisation_section
+    from doe.report.sections import model_sections
 
-    utilisation_section(page, sf, units, figure_key)  # a model's joint_utilisation section
+    for section in model_sections(sf):  # the sections the folder's model declares, in its order
+        section.render(page, sf, units)
     if sf.workspace_images:
         workspace_section(page, sf)
     if sf.results is not None:

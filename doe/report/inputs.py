@@ -336,7 +336,7 @@ def load_folder(folder) -> StudyFolder:
 
         try:
             sf.refined = surrogate.load(folder / "surrogate.json")
-        except USER_ERRORS as exc:
+        except loaded_user_errors() as exc:
             raise ReportError(f"{folder / 'surrogate.json'}: {exc}") from None
         if (folder / "refine.csv").is_file():
             sf.refine_rounds = _rows(_read_csv(folder / "refine.csv", ("round", "simulations", "stop")),

@@ -28,7 +28,6 @@ All data go into a ``<script type="application/json">`` element through
 from __future__ import annotations
 
 import html
-import itertools
 import json
 
 import numpy as np

@@ -27,6 +27,7 @@ import pandas as pd
 
 from doe.report._style import new_figure, style, unit_label
 from doe.report.html import esc, p, table
+from doe.report.sections import ReportSectionPlugin
 
 KIND = "joint_utilisation"
 
@@ -182,3 +183,13 @@ def against_proxy(runs: pd.DataFrame, overall: str, proxy: str, joint: str | Non
         ax.set_ylabel(unit_label(overall, units.get(overall)))
         ax.legend(title="limiting", fontsize=7)
     return fig
+
+
+def _render(page, sf, units: dict) -> None:
+    from doe.report.build import figure_key
+
+    utilisation_section(page, sf, units, figure_key)
+
+
+#: the plug-in (doe.report.sections): results.csv with the model's declared responses
+SECTION = ReportSectionPlugin(KIND, applies=lambda sf: sf.results is not None, render=_render)

@@ -122,3 +122,18 @@ def test_every_id_of_a_refined_page_is_unique(refined):
 
     ids = collections.Counter(re.findall(r'\sid="([^"]+)"', _CACHE["page"]))
     assert ids and not [i for i, n in ids.items() if n > 1]
+
+
+def test_a_damaged_refined_surrogate_is_a_one_line_error(refined, tmp_path, capsys):
+    """doe report on a refined folder whose surrogate.json was cut short: exit 2, one line naming it."""
+    import shutil
+
+    from doe.cli import main
+
+    out, _ = refined
+    folder = tmp_path / "copy"
+    shutil.copytree(out, folder)
+    (folder / "surrogate.json").write_text('{"format": "hobm-doe.response-surface", "kind": "gp"')
+    assert main(["report", str(folder)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "surrogate.json" in err[0] and "Traceback" not in err[0]

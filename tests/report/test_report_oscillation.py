@@ -11,7 +11,7 @@ import pytest
 from report_folders import DT, make_oscillation_folder
 from doe.cli import main
 from doe.report import ReportError, build_report, load_folder
-from doe.report.build import run_stop_time
+from doe.report.sections_oscillation import run_stop_time
 from doe.report.inputs import stop_time
 from figchecks import check_figure
 from htmltables import frame, number, parse
