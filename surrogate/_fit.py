@@ -50,12 +50,13 @@ OPTIONS = {
     "alpha": (0.05, "significance level of reduce and of the coefficients' intervals"),
     "model": ("quadratic", "model order: 'quadratic' (SO), 'first-order' (FO) or 'interaction' (FO + TWI)"),
     "block": (None, "column of block labels: a categorical fixed effect (no squares or interactions)"),
-    "collapse_replicates": (True, "identical runs (same factor values, block and response) count once"),
+    "collapse_replicates": (False, "True: identical runs (same factor values, block and response) count "
+                                   "once, for a deterministic simulation; False: every run counts, as R rsm"),
 }
 
 
 def check_options(transform=None, reduce=False, alpha=0.05, model="quadratic", block=None,
-                  collapse_replicates=True) -> None:
+                  collapse_replicates=False) -> None:
     if not isinstance(collapse_replicates, bool):
         raise SurrogateError(f"collapse_replicates must be True or False, got {collapse_replicates!r}")
     if model not in MODEL_ORDERS:
@@ -81,7 +82,7 @@ class _Terms:
 
 
 def fit_quadratic(td: TrainingData, *, transform: str | None = None, reduce: bool = False,
-                  alpha: float = 0.05, model: str = "quadratic", collapse_replicates: bool = True,
+                  alpha: float = 0.05, model: str = "quadratic", collapse_replicates: bool = False,
                   study_hash: str | None = None, question: Question | None = None) -> ResponseSurface:
     """Fit a full second-order (quadratic) response surface by ordinary least squares.
 

@@ -37,6 +37,28 @@ def fit_common(plan: Plan, study_hash: str) -> dict:
                 response_unit=unit, study_hash=study_hash, question=question)
 
 
+#: ``surrogate.fit`` counts every run by default, as R rsm does for lab data. A study's model is a
+#: deterministic simulation: a repeated run is the same run, and counted twice it doubles that
+#: point's weight and fakes a pure-error degree of freedom, so the quadratic of a study counts
+#: identical runs once (docs/surrogate.md, "Identical deterministic runs").
+DETERMINISTIC = {"collapse_replicates": True}
+
+
+def replicate_rule(kind: str) -> dict:
+    """The options that make a fit of ``kind`` count identical deterministic runs once (``{}``: none)."""
+    return dict(DETERMINISTIC) if kind == "quadratic" else {}
+
+
+def replicate_note(rs) -> str:
+    """``doe run``'s note on the replicate rule its quadratic was fitted with (and what it dropped)."""
+    collapsed = rs.stats.get("collapsed_replicates")
+    if not collapsed:
+        return "fit counts identical runs once (a deterministic model): none repeated"
+    pairs = ", ".join(f"run {a} = run {b}" for a, b in list(collapsed["dropped"].items())[:6])
+    return (f"fit counts identical runs once (a deterministic model): {len(collapsed['dropped'])} "
+            f"dropped ({pairs})")
+
+
 def fit_primary(plan: Plan, done: pd.DataFrame, common: dict):
     """``[analysis] surrogate`` fitted to the finished design runs."""
     import surrogate
@@ -44,7 +66,7 @@ def fit_primary(plan: Plan, done: pd.DataFrame, common: dict):
     study, an = plan.study, plan.study.analysis
     names = study.factor_names
     if an.surrogate == "quadratic":
-        return surrogate.fit(done, names, an.response, model=an.model, **common,
+        return surrogate.fit(done, names, an.response, model=an.model, **common, **DETERMINISTIC,
                              **({"block": "block"} if "block" in done.columns else {}))
     if an.surrogate == "maximum":  # the components the model declares (checked at load)
         return surrogate.fit(done, names, an.response, kind="maximum",
@@ -74,6 +96,8 @@ def fit_all(plan: Plan, sim: SimulationService, results: pd.DataFrame, validatio
         notes.append(f"fit leaves out failed runs {left_out}")
     common = fit_common(plan, study_hash)
     rs = fit_primary(plan, done, common)
+    if an.surrogate == "quadratic":
+        notes.append(replicate_note(rs))
     vdone = None
     if validation is not None:
         vdone = validation[validation.status == "done"]
@@ -101,7 +125,8 @@ def fit_all(plan: Plan, sim: SimulationService, results: pd.DataFrame, validatio
         seen |= set(sim.keys(points_for_model(vdone[names], study.factors)))
     # the limit checks of the paper's quadratic run after refinement, on the simulator limits it
     # found (warm-started at the refined limit, so far fewer runs than at the quadratic's)
-    res, more = run_refinement(plan, sim, rs, done, vdone, common, out, seen)
+    res, more = run_refinement(plan, sim, rs, done, vdone, {**common, **replicate_rule(study.refine.kind)},
+                               out, seen)
     files.extend(more)
     notes.append(f"refinement ({study.refine.kind}) stopped at the {res.stop}: max relative "
                  f"limit error {res.rounds.max_rel_error.iloc[-1]:.3g} on "
@@ -134,7 +159,7 @@ def fit_other_responses(plan: Plan, done: pd.DataFrame, validation, study_hash: 
                            coding={f.name: (f.low, f.high) for f in study.factors},
                            units={f.name: f.units for f in study.factors},
                            response_unit=plan.backend.responses.get(r, ""),
-                           study_hash=study_hash, model=study.analysis.model,
+                           study_hash=study_hash, model=study.analysis.model, **DETERMINISTIC,
                            **({"block": "block"} if "block" in done.columns else {}))
         if validation is not None:
             rs.validate(validation[validation.status == "done"])

@@ -43,8 +43,11 @@ def add_parser(sub, name: str) -> None:
                    help="unit of the response (default: from a '[unit]' at the end of its column name, "
                         "else none)")
     p.add_argument("--keep-replicates", action="store_true",
-                   help="count identical runs (same factors and response) separately, as before "
-                        "(default: once each, see docs/surrogate.md)")
+                   help="count every run, identical ones too (the default, as R rsm; kept for scripts "
+                        "that ask for it)")
+    p.add_argument("--collapse-replicates", action="store_true",
+                   help="count identical runs (same factors, block and response) once: for a table "
+                        "from a deterministic simulation (docs/surrogate.md)")
     p.add_argument("--target", type=_number, default=None,
                    help="the question's response threshold, stored for doe limit/window (e.g. 120)")
     p.add_argument("--side", choices=("upper", "lower"), default=None, help="the question's side, stored")
@@ -107,13 +110,15 @@ def run(args: argparse.Namespace) -> int:
         missing = pd.to_numeric(table[args.response], errors="coerce").isna()
         if missing.any():
             notes.append(f"note: {int(missing.sum())} rows with no {args.response} (NaN) dropped")
+    if args.keep_replicates and args.collapse_replicates:
+        raise SurrogateError("--keep-replicates and --collapse-replicates contradict each other; give one")
     options = {}
     if args.kind == "quadratic" or args.transform or args.reduce:
         # only the quadratic has these options; asking another kind for them is an error
         options = {"transform": args.transform, "reduce": args.reduce, "alpha": args.alpha,
                    **({"model": args.model} if args.model != "quadratic" else {}),
                    **({"block": args.block} if args.block is not None else {}),
-                   **({"collapse_replicates": False} if args.keep_replicates else {})}
+                   **({"collapse_replicates": True} if args.collapse_replicates else {})}
     if args.kind == "maximum":
         if not args.components:
             raise SurrogateError("--kind maximum needs --components (the columns whose maximum "

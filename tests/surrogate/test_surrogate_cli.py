@@ -35,9 +35,16 @@ def test_fit_prints_summary_and_writes_json(saved, capsys):
     assert "1 rows with status != 'done' dropped" in text
     assert "Pred R-Squared" in text and "Lack of fit is not estimable" in text
     rs = surrogate.load(out)
-    # three identical deterministic centre runs count once (collapse_replicates, the default)
-    assert rs.coding["acceleration"] == (0.5, 3.0) and rs.stats["n"] == 15
-    assert len(rs.stats["collapsed_replicates"]["dropped"]) == 2
+    # a plain table: every run counts, the three identical centre runs too (as R rsm)
+    assert rs.coding["acceleration"] == (0.5, 3.0) and rs.stats["n"] == 17
+    assert "collapsed_replicates" not in rs.stats and "identical runs counted once" not in text
+    # asked to, they count once (a deterministic simulation's table)
+    assert main(["fit", str(table), "--factors", "friction,mass,acceleration", "--response", "peak_force",
+                 "--coding", "friction=0:20,mass=10:50,acceleration=0.5:3", "--collapse-replicates",
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    rs = surrogate.load(out)
+    assert rs.stats["n"] == 15 and len(rs.stats["collapsed_replicates"]["dropped"]) == 2
     assert "2 identical runs counted once" in text
 
 

@@ -239,9 +239,9 @@ def test_identical_runs_count_once_and_real_replicates_stay():
     d = face_centred_ccd(HOBM_CODING, centre=3)
     d["peak_force"] = hobm_effort(d.friction, d.mass, d.acceleration)
     names = list(HOBM_CODING)
-    collapsed = surrogate.fit(d, names, "peak_force", coding=HOBM_CODING)
+    collapsed = surrogate.fit(d, names, "peak_force", coding=HOBM_CODING, collapse_replicates=True)
     distinct = surrogate.fit(d.drop_duplicates(), names, "peak_force", coding=HOBM_CODING)
-    kept = surrogate.fit(d, names, "peak_force", coding=HOBM_CODING, collapse_replicates=False)
+    kept = surrogate.fit(d, names, "peak_force", coding=HOBM_CODING)  # the default counts every run
     # the documented rule: the same factor values and an identical response -> one run
     np.testing.assert_array_equal(collapsed.params, distinct.params)
     np.testing.assert_array_equal(collapsed.cov_params, distinct.cov_params)
@@ -252,7 +252,7 @@ def test_identical_runs_count_once_and_real_replicates_stay():
     assert "identical runs counted once" in collapsed.summary()
     # ChemReact's centre replicates differ: all kept, nothing recorded
     d2 = pd.concat([_frame(B1, "B1"), _frame(B2, "B2")], ignore_index=True)
-    rs = surrogate.fit(d2, ["Time", "Temp"], "Yield", coding=CODING, block="Block")
+    rs = surrogate.fit(d2, ["Time", "Temp"], "Yield", coding=CODING, block="Block", collapse_replicates=True)
     assert rs.stats["n"] == 14 and "collapsed_replicates" not in rs.stats
 
 
