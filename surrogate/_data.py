@@ -84,9 +84,31 @@ def check_names(data, factors, response) -> tuple[list[str], str]:
     return factors, response
 
 
+def parse_coding(text: str, what: str = "coding") -> dict[str, tuple[float, float]]:
+    """``"a=0:10,b=1.5:3"`` (the CLI's ``--coding``) -> ``{"a": (0.0, 10.0), "b": (1.5, 3.0)}``.
+
+    ``what`` names the source in the one-line error (``"--coding"`` for the CLI).
+    """
+    out: dict[str, tuple[float, float]] = {}
+    for item in text.split(","):
+        name, sep, rng = item.partition("=")
+        lo, sep2, hi = rng.partition(":")
+        if not (sep and sep2 and name.strip()):
+            raise SurrogateError(f"{what} item {item!r} must look like name=low:high")
+        if name.strip() in out:
+            raise SurrogateError(f"{what} gives factor {name.strip()!r} twice")
+        try:
+            out[name.strip()] = (float(lo), float(hi))
+        except ValueError:
+            raise SurrogateError(f"{what} item {item!r}: low and high must be numbers") from None
+    return out
+
+
 def check_coding(coding, factors):
+    if isinstance(coding, str):
+        coding = parse_coding(coding)
     if not isinstance(coding, Mapping):
-        raise SurrogateError(f"coding must map factor -> (low, high), got {coding!r}")
+        raise SurrogateError(f"coding must map factor -> (low, high) or read 'a=lo:hi,b=lo:hi', got {coding!r}")
     unknown = [k for k in coding if k not in factors]
     if unknown:
         raise SurrogateError(f"coding given for unknown factor {unknown[0]!r}; factors are {factors}")

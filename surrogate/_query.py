@@ -44,6 +44,8 @@ class QueryFront:
                 f"(keywords: {sorted(kwargs)})"
             )
         source = kwargs if data is None else data
+        if data is not None and not isinstance(data, (pd.DataFrame, Mapping)):
+            source = self._array_columns(data, names)
         if isinstance(source, pd.DataFrame):
             keys = list(source.columns)
         elif isinstance(source, Mapping):
@@ -66,6 +68,22 @@ class QueryFront:
             except (TypeError, ValueError):
                 raise SurrogateError(f"factor {n!r} must be numeric, got {source[n]!r}") from None
         return out
+
+    def _array_columns(self, data, names: list[str]) -> dict[str, np.ndarray]:
+        """The columns of a 2-D array (n, k) in factor order, as scikit-learn estimators take ``X``."""
+        if isinstance(data, (str, bytes)):
+            raise SurrogateError(f"factor values must be a DataFrame, a mapping or a 2-D array, got {data!r}")
+        try:
+            X = np.asarray(data, dtype=float)
+        except (TypeError, ValueError):
+            raise SurrogateError(
+                f"factor values must be a DataFrame, a mapping or a 2-D numeric array, got {type(data).__name__}"
+            ) from None
+        if X.ndim != 2 or X.shape[1] != len(names):
+            raise SurrogateError(
+                f"a 2-D array of factor values needs shape (n, {len(names)}), one column per factor in the "
+                f"order {names}; got shape {X.shape}")
+        return {n: X[:, i] for i, n in enumerate(names)}
 
     def _coded(self, values: Mapping[str, np.ndarray]) -> list[np.ndarray]:
         arrays = np.broadcast_arrays(*(values[f] for f in self.factors))
@@ -179,13 +197,15 @@ class QueryFront:
         return full[idx], why[idx], outcome
 
     # ------------------------------------------------------------- prediction
-    def predict(self, df_or_none: pd.DataFrame | Mapping | None = None, **factors) -> np.ndarray:
+    def predict(self, df_or_none: pd.DataFrame | Mapping | np.ndarray | None = None, **factors) -> np.ndarray:
         """Predicted response.
 
         Parameters
         ----------
-        df_or_none : DataFrame or mapping, optional
-            Columns named after every factor (other columns are ignored).
+        df_or_none : DataFrame, mapping or array_like of shape (n, k), optional
+            Columns named after every factor (other columns are ignored); or a
+            2-D array with one column per factor in :attr:`factors` order, as
+            scikit-learn estimators take ``X`` (``rs.predict(X.values)``).
         **factors : float or array_like
             Otherwise, one keyword per factor (use ``**{"lambda": ...}`` for names
             that are not identifiers); arrays broadcast against each other and
@@ -199,7 +219,8 @@ class QueryFront:
         values = self._values(df_or_none, factors, self.factors)
         return self._predict(self._coded(values))
 
-    def predict_std(self, df_or_none: pd.DataFrame | Mapping | None = None, **factors) -> np.ndarray:
+    def predict_std(self, df_or_none: pd.DataFrame | Mapping | np.ndarray | None = None,
+                    **factors) -> np.ndarray:
         """Standard deviation of the prediction [response unit], same shape as :meth:`predict`."""
         self.check_support("std", "predict_std")
         values = self._values(df_or_none, factors, self.factors)
@@ -207,12 +228,12 @@ class QueryFront:
 
     def predict_interval(
         self,
-        df_or_none: pd.DataFrame | Mapping | None = None,
+        df_or_none: pd.DataFrame | Mapping | np.ndarray | None = None,
         *,
         kind: str = "confidence",
         level: float = 0.95,
         **factors,
-    ) -> tuple[np.ndarray, np.ndarray]:
+    ) -> inv.IntervalResult:
         """Two-sided interval of the mean (``"confidence"``) or of a new run (``"prediction"``).
 
         Parameters
@@ -225,15 +246,18 @@ class QueryFront:
 
         Returns
         -------
-        low, high : ndarray
-            Same shape as :meth:`predict` [response unit].
+        IntervalResult
+            ``(low, high)``, same shape as :meth:`predict` [response unit]; it
+            unpacks as that pair and names its parts: ``.low``, ``.high``,
+            ``.predicted`` (the prediction there), ``.kind``, ``.level``.
         """
         self.check_support("interval", "predict_interval")
         if kind not in ("confidence", "prediction"):
             raise SurrogateError(f"kind must be 'confidence' or 'prediction', got {kind!r}")
         level = check_level(level, "level")
         coded = self._coded(self._values(df_or_none, factors, self.factors))
-        return self._interval(coded, kind, level)
+        low, high = self._interval(coded, kind, level)
+        return inv.IntervalResult(low, high, self._predict(coded), kind, level)
 
     # --------------------------------------------------------------- inversion
     def limit(

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 
-from dataclasses import dataclass, field
+from dataclasses import InitVar, dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
@@ -125,9 +125,17 @@ class Query:
 
 
 class _Tabular:
-    """``to_frame`` and ``_repr_html_`` of the results (see :mod:`surrogate._display`)."""
+    """``to_frame`` and ``_repr_html_`` of the results (see :mod:`surrogate._display`).
+
+    ``outcome`` is a constructor argument, not a field: inside the design region it is
+    the same text as ``status``, so it is kept once (:func:`_outcome_alias`) and shown
+    only where it says something else (an extrapolated point's inner status).
+    """
 
     what: ClassVar[str] = ""
+
+    def __post_init__(self, outcome):
+        object.__setattr__(self, "_outcome", outcome)
 
     def to_frame(self, units: bool = True):
         """One row per query point as a pandas DataFrame.
@@ -169,7 +177,10 @@ class LimitResult(_Tabular):
     reason : str or ndarray of str
         The status in plain words.
     outcome : str or ndarray of str
-        The status ignoring extrapolation (equal to ``status`` inside the region).
+        An alias of ``status`` (not a field of its own: not in the repr,
+        ``dataclasses.fields`` or ``asdict``), except where a fixed factor lies
+        outside its design range: there ``status`` is ``"extrapolation"`` and
+        ``outcome`` the status the answer would have inside the region.
     bound : float or ndarray
         With ``confidence``, the upper one-sided prediction bound at ``value``;
         otherwise NaN.
@@ -194,7 +205,7 @@ class LimitResult(_Tabular):
     predicted: Any
     status: Any
     reason: Any
-    outcome: Any
+    outcome: InitVar[Any]
     bound: Any
     query: Query | None = field(default=None, repr=False, compare=False)
     safe: Any = math.nan
@@ -216,7 +227,7 @@ class WindowResult(_Tabular):
         ``"inside"``, ``"all_feasible"``, ``"none_feasible"`` or ``"extrapolation"``.
     reason : str or ndarray of str
     outcome : str or ndarray of str
-        The status ignoring extrapolation.
+        An alias of ``status``, except at extrapolated points (see :class:`LimitResult`).
     n_intervals : int or ndarray of int
         Number of disjoint feasible intervals (0, 1 or 2).
     query : Query or None
@@ -228,7 +239,7 @@ class WindowResult(_Tabular):
     intervals: Any
     status: Any
     reason: Any
-    outcome: Any
+    outcome: InitVar[Any]
     n_intervals: Any
     query: Query | None = field(default=None, repr=False, compare=False)
 
@@ -247,7 +258,7 @@ class OptimumResult(_Tabular):
         ``"inside"`` (vertex), ``"boundary"`` (an end of the range) or ``"extrapolation"``.
     reason : str or ndarray of str
     outcome : str or ndarray of str
-        The status ignoring extrapolation.
+        An alias of ``status``, except at extrapolated points (see :class:`LimitResult`).
     query : Query or None
         What was asked (free factor, fixed values, target, units); used by
         :meth:`to_frame` and the notebook view.
@@ -258,8 +269,86 @@ class OptimumResult(_Tabular):
     predicted: Any
     status: Any
     reason: Any
-    outcome: Any
+    outcome: InitVar[Any]
     query: Query | None = field(default=None, repr=False, compare=False)
+
+
+class IntervalResult(tuple):
+    """What :meth:`~surrogate.base.Surrogate.predict_interval` returns: ``(low, high)`` with names.
+
+    A tuple of two items, so ``low, high = rs.predict_interval(...)`` and
+    ``iv[0]``, ``iv[1]`` work as they always did; the names and the point
+    prediction are attributes (they are not items: unpacking gives two values).
+
+    Attributes
+    ----------
+    low, high : float or ndarray
+        The interval's ends, shape of :meth:`predict` [response unit].
+    predicted : float or ndarray
+        The prediction at the same points (the back-transformed mean; for the
+        maximum kind the largest component prediction): inside ``[low, high]``,
+        not necessarily its middle.
+    kind : str
+        ``"confidence"`` (the mean) or ``"prediction"`` (a new run).
+    level : float
+        Two-sided coverage.
+    """
+
+    def __new__(cls, low, high, predicted, kind: str, level: float):
+        self = super().__new__(cls, (low, high))
+        self.__dict__.update(predicted=predicted, kind=kind, level=float(level))
+        return self
+
+    @property
+    def low(self):
+        return self[0]
+
+    @property
+    def high(self):
+        return self[1]
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"IntervalResult is read-only (cannot set {name!r})")
+
+    def __reduce__(self):
+        return (type(self), (self[0], self[1], self.predicted, self.kind, self.level))
+
+    def __repr__(self) -> str:
+        return (f"IntervalResult(low={self[0]!r}, high={self[1]!r}, predicted={self.predicted!r}, "
+                f"kind={self.kind!r}, level={self.level!r})")
+
+    def _asdict(self) -> dict:
+        """``low``, ``high``, ``predicted``, ``kind`` and ``level`` by name (as a NamedTuple's)."""
+        return {"low": self[0], "high": self[1], "predicted": self.predicted, "kind": self.kind,
+                "level": self.level}
+
+
+def _outcome_alias(cls):
+    """Give a result class its ``outcome`` alias and a repr that shows it only where it differs.
+
+    Set after ``@dataclass``: a class attribute named like the ``outcome`` InitVar
+    would become that argument's default.
+    """
+    def outcome(self):
+        return self._outcome
+
+    outcome.__doc__ = ("The status without the extrapolation flag: an alias of ``status`` except where "
+                       "a fixed factor lies outside its design range.")
+    cls.outcome = property(outcome)
+    plain_repr = cls.__repr__
+
+    def __repr__(self):
+        text = plain_repr(self)
+        if np.any(np.asarray(self.status, dtype=object) != np.asarray(self._outcome, dtype=object)):
+            text = text[:-1] + f", outcome={self._outcome!r})"
+        return text
+
+    cls.__repr__ = __repr__
+    return cls
+
+
+for _cls in (LimitResult, WindowResult, OptimumResult):
+    _outcome_alias(_cls)
 
 
 def quadratic_roots(a, b, c):

@@ -40,7 +40,7 @@ def fit(
     response: str,
     *,
     kind: str = "quadratic",
-    coding: Mapping[str, tuple[float, float]] | None = None,
+    coding: Mapping[str, tuple[float, float]] | str | None = None,
     units: Mapping[str, str] | None = None,
     response_unit: str | None = None,
     study_hash: str | None = None,
@@ -64,9 +64,10 @@ def fit(
     kind : str
         A key of :data:`KINDS`: ``"quadratic"`` (default, the paper's), ``"gp"``, or
         ``"maximum"`` (the largest of surrogates of component responses).
-    coding : mapping of str to (float, float), optional
+    coding : mapping of str to (float, float), or str, optional
         Factor -> (low, high) natural values mapped to coded -1 / +1 (the study's
-        factor ranges, and the design range the inversions search). Default:
+        factor ranges, and the design range the inversions search), or the same
+        as the CLI's ``--coding`` text, ``"friction=15:45,mass=20:40"``. Default:
         each factor's min and max in ``data`` (stated in the summary).
     units : mapping of str to str, optional
         Factor -> unit, e.g. ``{"friction": "N*m"}``; an entry for the

@@ -69,22 +69,10 @@ def _number(text: str) -> float:
 
 
 def parse_coding(text: str | None) -> dict[str, tuple[float, float]] | None:
-    """``"a=0:10,b=1.5:3"`` -> ``{"a": (0.0, 10.0), "b": (1.5, 3.0)}``."""
-    from surrogate.errors import SurrogateError  # here: importing surrogate costs start-up
+    """``"a=0:10,b=1.5:3"`` -> ``{"a": (0.0, 10.0), "b": (1.5, 3.0)}`` (None stays None)."""
+    from surrogate._data import parse_coding as parse  # here: importing surrogate costs start-up
 
-    if text is None:
-        return None
-    out: dict[str, tuple[float, float]] = {}
-    for item in text.split(","):
-        name, sep, rng = item.partition("=")
-        lo, sep2, hi = rng.partition(":")
-        if not (sep and sep2 and name.strip()):
-            raise SurrogateError(f"--coding item {item!r} must look like name=low:high")
-        try:
-            out[name.strip()] = (float(lo), float(hi))
-        except ValueError:
-            raise SurrogateError(f"--coding item {item!r}: low and high must be numbers") from None
-    return out
+    return None if text is None else parse(text, "--coding")
 
 
 def run(args: argparse.Namespace) -> int:
