@@ -39,6 +39,9 @@ def add_parser(sub, name: str) -> None:
                         "interaction (FO + TWI)")
     p.add_argument("--block", default=None, metavar="COLUMN",
                    help="column of block labels: a categorical fixed effect (no squares or interactions)")
+    p.add_argument("--units", default=None,
+                   help="factor units, e.g. friction=N*m,mass=kg (default: from the study.json beside "
+                        "the table, a doe run folder's, else none); the response may be listed too")
     p.add_argument("--response-unit", default=None,
                    help="unit of the response (default: from a '[unit]' at the end of its column name, "
                         "else none)")
@@ -73,6 +76,48 @@ def parse_coding(text: str | None) -> dict[str, tuple[float, float]] | None:
     from surrogate._data import parse_coding as parse  # here: importing surrogate costs start-up
 
     return None if text is None else parse(text, "--coding")
+
+
+def parse_units(text: str | None, names: list[str]) -> dict[str, str]:
+    """``"friction=N*m,mass=kg"`` -> ``{"friction": "N*m", "mass": "kg"}``; ``names`` those allowed."""
+    from surrogate.errors import SurrogateError
+
+    if text is None:
+        return {}
+    out: dict[str, str] = {}
+    for item in text.split(","):
+        name, sep, unit = (part.strip() for part in item.partition("="))
+        if not (sep and name and unit):
+            raise SurrogateError(f"--units item {item!r} must look like name=unit, e.g. friction=N*m")
+        if name not in names:
+            raise SurrogateError(f"--units names {name!r}, which is not a factor or the response; "
+                                 f"allowed: {', '.join(names)}")
+        if name in out:
+            raise SurrogateError(f"--units gives {name!r} twice")
+        out[name] = unit
+    return out
+
+
+def study_units(table: Path, factors: list[str]) -> tuple[dict[str, str], Path | None]:
+    """The units of ``factors`` in the ``study.json`` beside ``table`` (a doe run folder's), and its path.
+
+    ``({}, None)`` when there is none; a study.json that cannot be read is a one-line error.
+    """
+    import json
+
+    from surrogate.errors import SurrogateError
+
+    path = table.parent / "study.json"
+    if not path.is_file():
+        return {}, None
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        entries = doc["study"]["factors"]
+        units = {str(e["name"]): str(e.get("units") or "") for e in entries}
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise SurrogateError(f"{path}: cannot read the factor units (study.factors[].units): {exc!r}; "
+                             "give them with --units") from None
+    return {f: units[f] for f in factors if units.get(f)}, path
 
 
 def run(args: argparse.Namespace) -> int:
@@ -115,8 +160,14 @@ def run(args: argparse.Namespace) -> int:
                    "component_kind": args.component_kind}
     elif args.components:
         raise SurrogateError(f"--components is for --kind maximum, not --kind {args.kind}")
+    units = parse_units(args.units, factors + [args.response])
+    from_study, study_json = study_units(args.table, factors)
+    taken = [f for f in from_study if f not in units]
+    if taken:
+        notes.append(f"note: units of {', '.join(taken)} from {study_json}")
+    units = {**{f: from_study[f] for f in taken}, **units}
     rs = surrogate.fit(table, factors, args.response, kind=args.kind, coding=parse_coding(args.coding),
-                       response_unit=args.response_unit, target=args.target, side=args.side,
+                       units=units, response_unit=args.response_unit, target=args.target, side=args.side,
                        solve=args.solve, **options)
 
     if args.out is not None:
