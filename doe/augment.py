@@ -13,7 +13,7 @@ builds from the design as it stands (coded units, :mod:`doe.design`):
     pyDOE3 ``fold`` of the design's two-level runs (every factor at +-1): each
     sign reversed. Folded runs already in the design are not added again; a
     full factorial is its own foldover and is refused.
-``center`` or ``center:N``
+``center`` or ``center:N`` (also spelt ``centre``)
     N centre points (default 1; a deterministic simulator repeats the centre
     exactly, so the store simulates it once and the fit counts it once).
 ``lhs:N``
@@ -49,6 +49,13 @@ from doe.errors import HobmError
 
 #: The augmentations ``--add`` takes.
 RULES = ("axial", "foldover", "center", "lhs")
+#: Other spellings ``--add`` accepts for a rule; the record keeps the rule's name (and the study hash).
+SPELLINGS = {"centre": "center"}
+#: A design fits its model poorly when the scaled prediction variance N Var(y^)/sigma^2 somewhere in the
+#: coded box exceeds this many times the number of terms. CCDs and Box-Behnken designs with a centre
+#: run stay within about 2, Latin hypercubes of 2p-3p runs within about 30 (at the corners they leave
+#: empty); a rotatable CCD without its centre reaches 120 for 3 factors.
+POOR_FIT_RATIO = 50.0
 #: Offset of the LHS augmentation's seed sequence (after the study seed).
 LHS_SEED_OFFSET = 0xA06
 #: Column of design.csv / results.csv naming what added each run.
@@ -85,8 +92,9 @@ def parse_add(text: str, alpha=None) -> dict[str, Any]:
         An unknown rule or a bad count or alpha.
     """
     rule, _, arg = str(text).strip().partition(":")
+    rule = SPELLINGS.get(rule, rule)
     if rule not in RULES:
-        raise AugmentError(f"--add: found {text!r}; allowed: axial, foldover, center[:N], lhs:N")
+        raise AugmentError(f"--add: found {text!r}; allowed: axial, foldover, center[:N] (or centre[:N]), lhs:N")
     if alpha is not None and rule != "axial":
         raise AugmentError(f"--alpha: only --add axial takes an alpha, found --add {text}")
     if rule in ("axial", "foldover"):
@@ -144,7 +152,7 @@ def new_runs(aug: dict, coded: np.ndarray, seed: int, position: int) -> tuple[np
 
     coded = np.asarray(coded, dtype=float)
     k = coded.shape[1]
-    rule = aug["add"]
+    rule = SPELLINGS.get(aug["add"], aug["add"])
     if rule == "axial":
         _check_two_level_factorial(coded)
         a = aug["alpha"]
@@ -181,6 +189,57 @@ def new_runs(aug: dict, coded: np.ndarray, seed: int, position: int) -> tuple[np
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), LHS_SEED_OFFSET, int(position)]))
     unit = pyDOE3.lhs(k, samples=aug["n"], seed=rng)
     return 2.0 * np.asarray(unit, dtype=float) - 1.0, {**aug, "seed": [int(seed), LHS_SEED_OFFSET, int(position)]}
+
+
+class AugmentWarning(UserWarning):
+    """An augmented design that is legal but cannot fit the model it names well."""
+
+
+def fit_warning(coded: np.ndarray, model: str, factors: list[str]) -> str | None:
+    """Why the design ``coded`` cannot fit the ``model`` order well, in words; None when it can.
+
+    The fit counts identical deterministic runs once, so the distinct runs are
+    judged. The measure is the scaled prediction variance ``N x'(X'X)^-1 x`` of
+    the model's terms over a grid of the coded box [-1, 1]^k (5 levels per
+    factor up to 4 factors, else 3): it depends on the design alone, and a
+    design that leaves a region of the box unsupported (a rotatable CCD without
+    a centre point: about 1200 at the centre for 3 factors, against 15 with one
+    centre run) predicts there from extrapolated curvature.
+    """
+    import itertools
+
+    from surrogate._polynomial import design_matrix, model_exponents
+
+    runs = np.unique(np.round(np.asarray(coded, dtype=float), _DECIMALS), axis=0)
+    k = runs.shape[1]
+    exps = model_exponents(k, model)
+    p = len(exps)
+    what = "a quadratic" if model == "quadratic" else f"the {model} model"
+    if len(runs) <= p:
+        return (f"{len(runs)} distinct runs cannot fit {what} of {p} terms with a residual degree of "
+                f"freedom; it needs at least {p + 1 - len(runs)} more distinct runs")
+    X = design_matrix(runs, exps)
+    if np.linalg.matrix_rank(X) < p:
+        return (f"the design cannot separate the {p} terms of {what} (its model matrix has rank "
+                f"{np.linalg.matrix_rank(X)}); add runs at other levels (--add centre or --add lhs:N)")
+    levels = np.linspace(-1.0, 1.0, 5 if k <= 4 else 3)
+    grid = np.array(list(itertools.product(levels, repeat=k)))
+    G = design_matrix(grid, exps)
+    inv = np.linalg.pinv(X.T @ X)
+    spv = len(runs) * np.einsum("ij,jk,ik->i", G, inv, G)
+    worst = int(np.argmax(spv))
+    if spv[worst] <= POOR_FIT_RATIO * p:
+        return None
+    at = grid[worst]
+    centre = bool(np.all(at == 0.0))
+    where = ("at the centre of the design range" if centre else
+             "at coded " + ", ".join(f"{f} = {v:g}" for f, v in zip(factors, at)))
+    has_centre = bool(np.any(np.all(runs == 0.0, axis=1)))
+    advice = ("add a centre run (--add centre)" if centre and not has_centre
+              else "add runs near there (e.g. --add lhs:N)")
+    return (f"the design cannot fit {what} well {where}: its scaled prediction variance there is "
+            f"{spv[worst]:.3g}, {spv[worst] / p:.3g} times the {p} terms (a CCD with a centre run stays "
+            f"within about 2), so predictions there rest on extrapolated curvature; {advice}")
 
 
 def _check_two_level_factorial(coded: np.ndarray) -> None:
@@ -255,7 +314,8 @@ def augment_folder(folder, add: str, alpha=None, study=None, model: str | None =
     folder : str or Path
         A folder written by ``doe run`` (``study.json``, ``design.csv``, the store).
     add : str
-        ``"axial"``, ``"foldover"``, ``"center"``, ``"center:N"`` or ``"lhs:N"``.
+        ``"axial"``, ``"foldover"``, ``"center"``, ``"center:N"`` (or ``"centre"``,
+        ``"centre:N"``) or ``"lhs:N"``.
     alpha : str or float, optional
         ``--add axial`` only: ``"rotatable"`` (default), ``"faced"`` or a number.
     study : str or Path, optional
@@ -281,6 +341,13 @@ def augment_folder(folder, add: str, alpha=None, study=None, model: str | None =
         One line, before anything is written: not a finished folder, a study
         that differs from the folder's, a design the augmentation does not fit,
         new runs outside the physical domain.
+
+    Warns
+    -----
+    AugmentWarning
+        The augmented design cannot fit the model it is fitted with well
+        (:func:`fit_warning`), e.g. a CCD without a centre point; the runs are
+        still added.
     """
     from doe.campaign.plan import prepare_design
     from doe.campaign.run import run_campaign
@@ -315,6 +382,11 @@ def augment_folder(folder, add: str, alpha=None, study=None, model: str | None =
         raise AugmentError(f"{path}: not the study {folder} was run with (its hash differs from "
                            f"{info_path}'s study_hash); run it first, or give the right one with --study")
     new, _ = augmented_plan(plan, history + [aug], model if model is not None else was)
+    problem = fit_warning(new.coded.to_numpy(dtype=float), new.study.analysis.model, new.study.factor_names)
+    if problem:
+        import warnings
+
+        warnings.warn(f"{folder / 'design.csv'}: {problem}", AugmentWarning, stacklevel=2)
     kw = {} if workers is None else {"workers": workers}
     if report:
         from doe.pipeline import draw_workspace_maps, finish_with_report
@@ -323,5 +395,5 @@ def augment_folder(folder, add: str, alpha=None, study=None, model: str | None =
     return run_campaign(new, out=folder, progress=progress, **kw)
 
 
-__all__ = ["AugmentError", "AugmentedDesign", "augment_folder", "augmented_plan", "new_runs",
-           "parse_add", "RULES", "COLUMN", "LHS_SEED_OFFSET"]
+__all__ = ["AugmentError", "AugmentWarning", "AugmentedDesign", "augment_folder", "augmented_plan", "fit_warning",
+           "new_runs", "parse_add", "RULES", "SPELLINGS", "COLUMN", "LHS_SEED_OFFSET"]

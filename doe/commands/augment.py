@@ -16,11 +16,11 @@ def add_parser(sub, name: str) -> None:
                     "gain them (column 'augment' names what added each run), the surrogate is "
                     "fitted again on every run and the report rebuilt. Rules: axial (the 2k axial "
                     "points of a two-level factorial, making it a CCD), foldover (pyDOE3's fold of "
-                    "the two-level runs), center[:N] (N centre points, default 1), lhs:N (a seeded "
+                    "the two-level runs), center[:N] or centre[:N] (N centre points, default 1), lhs:N (a seeded "
                     "Latin hypercube of N runs). See docs/augment.md.")
     p.add_argument("folder", metavar="DIR", type=Path, help="results folder written by `doe run`")
     p.add_argument("--add", required=True, metavar="RULE",
-                   help="axial | foldover | center[:N] | lhs:N")
+                   help="axial | foldover | center[:N] (or centre[:N]) | lhs:N")
     p.add_argument("--alpha", default=None,
                    help="axial distance of --add axial: rotatable (default), faced or a number > 0")
     p.add_argument("--study", type=Path, default=None,
@@ -37,8 +37,20 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise HobmError(f"--workers must be >= 1, found {args.workers}")
-    s = augment_folder(args.folder, args.add, alpha=args.alpha, study=args.study,
-                       model=args.model, workers=args.workers)
+    import sys
+    import warnings
+
+    from doe.augment import AugmentWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", AugmentWarning)
+        s = augment_folder(args.folder, args.add, alpha=args.alpha, study=args.study,
+                           model=args.model, workers=args.workers)
+    for w in caught:
+        if issubclass(w.category, AugmentWarning):
+            print(f"warning: {w.message}", file=sys.stderr)  # one line: "<file>: what and what to add"
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     rec = s.clock.counts if s.clock is not None else {}
     t = s.timings
     print(f"{s.out}: {s.runs_total} design runs after --add {args.add}, {s.runs_simulated} simulated now, "

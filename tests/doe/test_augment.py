@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from doe.augment import AugmentError, new_runs, parse_add
+from doe.augment import AugmentError, fit_warning, new_runs, parse_add
 from doe.cli import main
 from doe.folder.store import ResultStore
 
@@ -44,7 +44,12 @@ def test_axial_on_a_full_factorial_gives_the_ccd_and_simulates_only_the_new_runs
     assert main(["augment", str(out), "--add", "axial", "--model", "quadratic"]) == 0
     with ResultStore(out) as st:
         assert st.count() == before + 6  # only the 2k axial points were simulated
-    assert "6 simulated now" in capsys.readouterr().out
+    printed = capsys.readouterr()
+    assert "6 simulated now" in printed.out
+    # a rotatable CCD without a centre run: one warning line naming the folder's design and the cure
+    (warning,) = [ln for ln in printed.err.splitlines() if ln.startswith("warning:")]
+    assert warning.startswith(f"warning: {out / 'design.csv'}: the design cannot fit a quadratic well at "
+                              "the centre") and warning.endswith("add a centre run (--add centre)")
     # exactly the rotatable CCD's runs (pyDOE3's ccdesign without centre points)
     assert _rows(_coded(out)) == _rows(_coded(ref))
     design = pd.read_csv(out / "design.csv")
@@ -74,7 +79,11 @@ def test_axial_on_a_full_factorial_gives_the_ccd_and_simulates_only_the_new_runs
         n = st.count()
     from doe.augment import augment_folder
 
-    augment_folder(out, "center:2", report=False)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # with its centre the CCD fits the quadratic well: no warning
+        augment_folder(out, "centre:2", report=False)  # either spelling
     with ResultStore(out) as st:
         assert st.count() == n + 1  # two identical deterministic centre runs: simulated once
     res = pd.read_csv(out / "results.csv")
@@ -96,7 +105,7 @@ def test_augment_mistakes_are_one_line_and_write_nothing(write_study, tmp_path, 
         return {p.name: p.stat().st_mtime_ns for p in folder.rglob("*") if p.is_file()}
 
     for folder, argv, msg in [
-        (out, ["--add", "cube"], "--add: found 'cube'; allowed: axial, foldover, center[:N], lhs:N"),
+        (out, ["--add", "cube"], "--add: found 'cube'; allowed: axial, foldover, center[:N] (or centre[:N]), lhs:N"),
         (out, ["--add", "lhs:0"], "lhs:N needs a whole number N >= 1"),
         (out, ["--add", "center", "--alpha", "2"], "only --add axial takes an alpha"),
         (out, ["--add", "axial", "--alpha", "-1"], "--alpha: found '-1'"),
@@ -142,3 +151,44 @@ def test_foldover_and_lhs_follow_pydoe3():
     assert rec["alpha"] == 1.5 and np.abs(rows).max() == 1.5
     with pytest.raises(AugmentError, match="not a two-level factorial"):
         new_runs(parse_add("axial"), pyDOE3.ccdesign(2, center=(1, 0)), seed=0, position=1)
+
+
+def test_centre_is_the_same_rule_as_center():
+    assert parse_add("centre") == parse_add("center") == {"add": "center", "n": 1}
+    assert parse_add("centre:3") == parse_add("center:3") == {"add": "center", "n": 3}
+    rows, rec = new_runs({"add": "centre", "n": 2}, np.ones((1, 3)), 0, 1)
+    assert rec == {"add": "centre", "n": 2} and np.array_equal(rows, np.zeros((2, 3)))
+    with pytest.raises(AugmentError, match=r"allowed: axial, foldover, center\[:N\] \(or centre\[:N\]\), lhs:N"):
+        parse_add("middle")
+
+
+def test_fit_warning_measures_the_prediction_variance():
+    """The warning's number is N x'(X'X)^-1 x, what statsmodels' se_mean gives for unit scale."""
+    import itertools
+
+    import pyDOE3
+    import statsmodels.api as sm
+
+    names = ["a", "b", "c"]
+    cube = np.array(list(itertools.product([-1.0, 1.0], repeat=3)))
+    star = np.asarray(pyDOE3.doe_star.star(3, alpha="rotatable")[0], dtype=float)
+    ccd = np.vstack([cube, star])
+
+    def columns(D):
+        a, b, c = D.T
+        return np.column_stack([np.ones(len(D)), a, b, c, a * b, a * c, b * c, a * a, b * b, c * c])
+
+    y = np.random.default_rng(1).normal(size=len(ccd))
+    ols = sm.OLS(y, columns(ccd)).fit()
+    se = ols.get_prediction(columns(np.zeros((1, 3)))).se_mean[0]
+    spv = len(ccd) * se ** 2 / ols.scale
+    text = fit_warning(ccd, "quadratic", names)
+    assert f"scaled prediction variance there is {spv:.3g}," in text and spv > 1000
+    assert "at the centre of the design range" in text
+    # one centre run, or the face-centred star (every factor at three levels): fitted well
+    assert fit_warning(np.vstack([ccd, np.zeros((1, 3))]), "quadratic", names) is None
+    assert fit_warning(np.vstack([cube, star / star.max()]), "quadratic", names) is None
+    # the factorial alone fits the first-order model; for a quadratic it has too few distinct runs
+    assert fit_warning(cube, "first-order", names) is None
+    assert fit_warning(np.vstack([cube, cube]), "quadratic", names).startswith(
+        "8 distinct runs cannot fit a quadratic of 10 terms")
