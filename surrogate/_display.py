@@ -2,7 +2,8 @@
 
 Every text that comes from the user or a file (factor and response names, units,
 statuses, the study hash, verdicts) goes through :func:`html.escape` before it
-enters HTML; DataFrames are rendered with pandas' ``to_html(escape=True)``.
+enters HTML, tables included. The views carry their style inline (no <style> block, no
+stylesheet, script or font from outside), so they look the same in any notebook, offline.
 """
 
 from __future__ import annotations
@@ -17,7 +18,21 @@ import pandas as pd
 #: Rows shown by a result's ``_repr_html_`` before it abbreviates the table.
 HTML_MAX_ROWS = 20
 
-_STYLE = "border-collapse:collapse;margin:0.2em 0"
+# Inline CSS only: a notebook shows the HTML inside its own page, so a <style> block would
+# restyle the whole notebook and a stylesheet link would fetch from outside (or fail offline).
+_STYLE = "border-collapse:collapse;margin:0.3em 0;font-size:12px"
+_BOX = ("font-family:system-ui,-apple-system,'Segoe UI',Roboto,sans-serif;font-size:13px;line-height:1.45;"
+        "color:#1f2328;background:#ffffff;border:1px solid #d0d7de;border-radius:6px;padding:8px 12px;"
+        "margin:4px 0;max-width:56em;overflow-x:auto")
+_TITLE = "font-size:14px;font-weight:600;margin-bottom:4px"
+_TH = ("text-align:left;padding:2px 12px 2px 0;border-bottom:1px solid #d0d7de;color:#57606a;"
+       "font-weight:600;white-space:nowrap")
+_TD = "text-align:left;padding:2px 12px 2px 0;border-bottom:1px solid #eaeef2;font-variant-numeric:tabular-nums"
+_TD_NUM = _TD.replace("text-align:left", "text-align:right")
+_P = "margin:4px 0"
+_MUTED = "color:#57606a;font-size:11px"
+#: (text colour, background) of the verdict badge: adequate, anything else
+_GOOD, _BAD = ("#1a7f37", "#dafbe1"), ("#b42318", "#ffebe9")
 
 
 def header(name: str, unit: str) -> str:
@@ -100,10 +115,38 @@ def _fmt(v, digits: int = 6) -> str:
 
 
 def _rows(rows) -> str:
+    """A vertical table of ``(label, value)`` rows, every text escaped."""
     e = html.escape
-    body = "".join(f"<tr><th style='text-align:left;padding-right:1em'>{e(str(k))}</th>"
-                   f"<td style='text-align:left'>{e(_fmt(v))}</td></tr>" for k, v in rows)
+    body = "".join(f"<tr><th style='{_TH}'>{e(str(k))}</th><td style='{_TD}'>{e(_fmt(v))}</td></tr>"
+                   for k, v in rows)
     return f"<table style='{_STYLE}'>{body}</table>"
+
+
+def _frame_table(df: pd.DataFrame, max_rows: int = HTML_MAX_ROWS) -> str:
+    """``df`` as a styled table (headers and cells escaped); beyond ``max_rows`` the first and
+    last rows with a line saying how many are left out."""
+    e = html.escape
+    numeric = [pd.api.types.is_numeric_dtype(df[c]) and not pd.api.types.is_bool_dtype(df[c])
+               for c in df.columns]
+    head = "".join(f"<th style='{_TH}'>{e(str(c))}</th>" for c in df.columns)
+
+    def row(values) -> str:
+        return "<tr>" + "".join(f"<td style='{_TD_NUM if num else _TD}'>{e(_fmt(v))}</td>"
+                                for v, num in zip(values, numeric)) + "</tr>"
+
+    rows = list(df.itertuples(index=False, name=None))
+    if len(rows) > max_rows:
+        half = max_rows // 2
+        gap = (f"<tr><td style='{_TD};{_MUTED}' colspan='{len(df.columns)}'>\u2026 {len(rows) - 2 * half} "
+               "more rows (to_frame() has them all)</td></tr>")
+        body = "".join(map(row, rows[:half])) + gap + "".join(map(row, rows[-half:]))
+    else:
+        body = "".join(map(row, rows))
+    return f"<table style='{_STYLE}'><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def _box(title_html: str, inner: str, cls: str) -> str:
+    return (f"<div class='{cls}' style=\"{_BOX}\"><div style='{_TITLE}'>{title_html}</div>{inner}</div>")
 
 
 def result_html(res) -> str:
@@ -121,6 +164,7 @@ def result_html(res) -> str:
         target = f" {_fmt(q.target)} {q.response_unit}".rstrip() if _scalar(res) else " target"
         title = f"{kind}: {q.solve} for {q.response} \u2264{target}{side}{conf}"
     title_html = e(title)
+    cls = "hobm-result"
     if _scalar(res):
         frame = result_frame(res, units=True)
         rows = [(c, frame[c].iloc[0]) for c in frame.columns if c not in ("reason", "outcome")]
@@ -129,14 +173,13 @@ def result_html(res) -> str:
         rows.append(("in plain words", res.reason))
         if res.what == "limit" and res.verification_note:
             rows.append(("check", res.verification_note))
-        return f"<div><strong>{title_html}</strong>{_rows(rows)}</div>"
+        return _box(title_html, _rows(rows), cls)
     frame = result_frame(res, units=True)
     counts = pd.Series(np.asarray(res.status, dtype=object).ravel()).value_counts()
     tally = ", ".join(f"{e(str(s))}: {int(c)}" for s, c in counts.items())
-    table = frame.drop(columns=["reason"]).to_html(max_rows=HTML_MAX_ROWS, escape=True, index=False,
-                                                   na_rep="NaN")
-    return (f"<div><strong>{title_html}</strong><p>{frame.shape[0]} query points, shape "
-            f"{e(str(np.shape(res.status)))}; status {tally}</p>{table}</div>")
+    keep = [c for c in frame.columns if c not in ("reason", "outcome")]
+    return _box(title_html, f"<p style='{_P}'>{frame.shape[0]} query points, shape "
+                f"{e(str(np.shape(res.status)))}; status {tally}</p>{_frame_table(frame[keep])}", cls)
 
 
 def surrogate_html(rs) -> str:
@@ -144,14 +187,29 @@ def surrogate_html(rs) -> str:
     e = html.escape
     runit = rs.response_unit
     n = rs.stats.get("n") if isinstance(getattr(rs, "stats", None), Mapping) else None
-    parts = [f"<div><strong>{e(type(rs).__name__)}</strong> (kind {e(repr(rs.kind))}) of "
-             f"<strong>{e(header(rs.response, runit))}</strong>"
-             + (f" fitted to {e(_fmt(n))} runs" if n is not None else "") + "</div>"]
-    fac = "".join(
-        f"<tr><td>{e(f)}</td><td>{e(_fmt(rs.coding[f][0]))}</td><td>{e(_fmt(rs.coding[f][1]))}</td>"
-        f"<td>{e(rs.units.get(f, ''))}</td></tr>" for f in rs.factors)
-    parts.append(f"<table style='{_STYLE}'><tr><th>factor</th><th>low</th><th>high</th><th>unit</th></tr>"
-                 f"{fac}</table>")
+    title = (f"{e(type(rs).__name__)} <span style='{_MUTED}'>kind {e(repr(rs.kind))}</span> of "
+             f"{e(header(rs.response, runit))}" + (f" fitted to {e(_fmt(n))} runs" if n is not None else ""))
+    parts = []
+    verdict = rs.adequacy
+    fg, bg = _GOOD if verdict.startswith("adequate") else _BAD
+    parts.append(f"<p style='{_P}'><strong>Adequacy:</strong> <span style='color:{fg};background:{bg};"
+                 f"border-radius:4px;padding:1px 6px'>{e(verdict)}</span></p>")
+    if verdict != rs.fit_adequacy:
+        parts.append(f"<p style='{_P}'><strong>Fit diagnostics:</strong> {e(rs.fit_adequacy)}</p>")
+    qn = rs.question
+    if qn is None:
+        parts.append(f"<p style='{_P}'><strong>Question:</strong> none stored</p>")
+    else:
+        side = qn.side or "upper"
+        word = "largest" if side == "upper" else "smallest"
+        what = (f"{word} {qn.solve} with {qn.response} \u2264 {_fmt(qn.target)} {qn.unit or ''}"
+                if qn.solve is not None and qn.target is not None else
+                f"target {_fmt(qn.target)}, side {side}, solve {qn.solve}")
+        parts.append(f"<p style='{_P}'><strong>Question:</strong> " + e(what.rstrip()) + "</p>")
+    fac = pd.DataFrame({"factor": list(rs.factors), "low": [rs.coding[f][0] for f in rs.factors],
+                        "high": [rs.coding[f][1] for f in rs.factors],
+                        "unit": [rs.units.get(f, "") for f in rs.factors]})
+    parts.append(_frame_table(fac, max_rows=len(fac) + 1))
     stats = []
     for key, label, unit in rs.html_statistics:
         if key in rs.stats:
@@ -159,26 +217,11 @@ def surrogate_html(rs) -> str:
             stats.append((header(label, u), rs.stats[key]))
     if stats:
         parts.append(_rows(stats))
-    verdict = rs.adequacy
-    colour = "#1a7f37" if verdict.startswith("adequate") else "#b42318"
-    parts.append(f"<p><strong>Adequacy:</strong> <span style='color:{colour}'>{e(verdict)}</span></p>")
-    if verdict != rs.fit_adequacy:
-        parts.append(f"<p><strong>Fit diagnostics:</strong> {e(rs.fit_adequacy)}</p>")
-    qn = rs.question
-    if qn is None:
-        parts.append("<p><strong>Question:</strong> none stored</p>")
-    else:
-        side = qn.side or "upper"
-        word = "largest" if side == "upper" else "smallest"
-        what = (f"{word} {qn.solve} with {qn.response} \u2264 {_fmt(qn.target)} {qn.unit or ''}"
-                if qn.solve is not None and qn.target is not None else
-                f"target {_fmt(qn.target)}, side {side}, solve {qn.solve}")
-        parts.append("<p><strong>Question:</strong> " + e(what.rstrip()) + "</p>")
     v = rs.validation
     if v:
-        parts.append("<p><strong>Validation:</strong> " + e(
+        parts.append(f"<p style='{_P}'><strong>Validation:</strong> " + e(
             f"{v.get('n')} held-out runs, RMSE {_fmt(v.get('rmse'), 4)} {runit}, largest error "
             f"{_fmt(v.get('max_abs_error'), 4)} {runit}") + "</p>")
     if rs.study_hash:
-        parts.append(f"<p><small>study hash {e(str(rs.study_hash))}</small></p>")
-    return "<div class='hobm-surrogate'>" + "".join(parts) + "</div>"
+        parts.append(f"<p style='{_P};{_MUTED}'>study hash {e(str(rs.study_hash))}</p>")
+    return _box(title, "".join(parts), "hobm-surrogate")

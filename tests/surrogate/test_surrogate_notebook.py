@@ -177,3 +177,42 @@ def test_limit_grid_refuses_a_factor_named_like_its_columns():
     assert list(df.columns[:2]) == ["limit", "b"] and df.columns[3] == "limit"
     np.testing.assert_array_equal(df.iloc[:, 0], [0.2, 0.4])
     np.testing.assert_allclose(df.iloc[:, 3], [1.0, 1.0])  # 0.2 + 0.5 + c = 2 -> c = 1.3 > 1: all of [0, 1]
+
+
+def _balanced(page: str) -> list[str]:
+    """Tags left open or closed twice by the HTML parser of the standard library (empty: balanced)."""
+    from html.parser import HTMLParser
+
+    stack, bad = [], []
+    void = {"br", "hr", "img", "meta", "link", "input"}
+
+    class P(HTMLParser):
+        def handle_starttag(self, tag, attrs):
+            if tag not in void:
+                stack.append(tag)
+
+        def handle_endtag(self, tag):
+            if not stack or stack.pop() != tag:
+                bad.append(tag)
+
+    P().feed(page)
+    return bad + stack
+
+
+def test_html_views_are_styled_inline_and_self_contained(hobm_fit):
+    lim = hobm_fit.limit("acceleration", 120.0, friction=np.linspace(0, 20, 7), mass=[[20.0], [30.0], [40.0], [50.0]])
+    pages = [hobm_fit._repr_html_(), hobm_fit.limit("acceleration", 120.0, friction=10.0, mass=30.0)._repr_html_(),
+             lim._repr_html_(), hobm_fit.window("friction", 120.0, mass=30.0, acceleration=1.5)._repr_html_()]
+    for page in pages:
+        assert _balanced(page) == []
+        assert "style=" in page and "border-collapse:collapse" in page
+        for outside in ("http:", "https:", "//", "<link", "<script", "<style", "url(", "@import", "<img"):
+            assert outside not in page, outside
+    # the surrogate's factor table: one row per factor with its range and unit
+    for f in hobm_fit.factors:
+        lo, hi = hobm_fit.coding[f]
+        assert f">{f}</td>" in pages[0] and f">{lo:.6g}</td>" in pages[0] and f">{hi:.6g}</td>" in pages[0]
+    # 28 query points: the first and last 10 rows and a line for the 8 left out
+    assert "8 more rows" in pages[2] and pages[2].count("<tr>") == 1 + 20 + 1
+    first = lim.value.ravel()[0]
+    assert np.isfinite(first) and f">{first:.6g}</td>" in pages[2]
