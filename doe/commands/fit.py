@@ -39,12 +39,18 @@ def add_parser(sub, name: str) -> None:
                         "interaction (FO + TWI)")
     p.add_argument("--block", default=None, metavar="COLUMN",
                    help="column of block labels: a categorical fixed effect (no squares or interactions)")
+    p.add_argument("--units", default=None,
+                   help="factor units, e.g. friction=N*m,mass=kg (default: from the study.json beside "
+                        "the table, a doe run folder's, else none); the response may be listed too")
     p.add_argument("--response-unit", default=None,
                    help="unit of the response (default: from a '[unit]' at the end of its column name, "
                         "else none)")
     p.add_argument("--keep-replicates", action="store_true",
-                   help="count identical runs (same factors and response) separately, as before "
-                        "(default: once each, see docs/surrogate.md)")
+                   help="count every run, identical ones too (the default, as R rsm; kept for scripts "
+                        "that ask for it)")
+    p.add_argument("--collapse-replicates", action="store_true",
+                   help="count identical runs (same factors, block and response) once: for a table "
+                        "from a deterministic simulation (docs/surrogate.md)")
     p.add_argument("--target", type=_number, default=None,
                    help="the question's response threshold, stored for doe limit/window (e.g. 120)")
     p.add_argument("--side", choices=("upper", "lower"), default=None, help="the question's side, stored")
@@ -66,22 +72,52 @@ def _number(text: str) -> float:
 
 
 def parse_coding(text: str | None) -> dict[str, tuple[float, float]] | None:
-    """``"a=0:10,b=1.5:3"`` -> ``{"a": (0.0, 10.0), "b": (1.5, 3.0)}``."""
-    from surrogate.errors import SurrogateError  # here: importing surrogate costs start-up
+    """``"a=0:10,b=1.5:3"`` -> ``{"a": (0.0, 10.0), "b": (1.5, 3.0)}`` (None stays None)."""
+    from surrogate._data import parse_coding as parse  # here: importing surrogate costs start-up
+
+    return None if text is None else parse(text, "--coding")
+
+
+def parse_units(text: str | None, names: list[str]) -> dict[str, str]:
+    """``"friction=N*m,mass=kg"`` -> ``{"friction": "N*m", "mass": "kg"}``; ``names`` those allowed."""
+    from surrogate.errors import SurrogateError
 
     if text is None:
-        return None
-    out: dict[str, tuple[float, float]] = {}
+        return {}
+    out: dict[str, str] = {}
     for item in text.split(","):
-        name, sep, rng = item.partition("=")
-        lo, sep2, hi = rng.partition(":")
-        if not (sep and sep2 and name.strip()):
-            raise SurrogateError(f"--coding item {item!r} must look like name=low:high")
-        try:
-            out[name.strip()] = (float(lo), float(hi))
-        except ValueError:
-            raise SurrogateError(f"--coding item {item!r}: low and high must be numbers") from None
+        name, sep, unit = (part.strip() for part in item.partition("="))
+        if not (sep and name and unit):
+            raise SurrogateError(f"--units item {item!r} must look like name=unit, e.g. friction=N*m")
+        if name not in names:
+            raise SurrogateError(f"--units names {name!r}, which is not a factor or the response; "
+                                 f"allowed: {', '.join(names)}")
+        if name in out:
+            raise SurrogateError(f"--units gives {name!r} twice")
+        out[name] = unit
     return out
+
+
+def study_units(table: Path, factors: list[str]) -> tuple[dict[str, str], Path | None]:
+    """The units of ``factors`` in the ``study.json`` beside ``table`` (a doe run folder's), and its path.
+
+    ``({}, None)`` when there is none; a study.json that cannot be read is a one-line error.
+    """
+    import json
+
+    from surrogate.errors import SurrogateError
+
+    path = table.parent / "study.json"
+    if not path.is_file():
+        return {}, None
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        entries = doc["study"]["factors"]
+        units = {str(e["name"]): str(e.get("units") or "") for e in entries}
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise SurrogateError(f"{path}: cannot read the factor units (study.factors[].units): {exc!r}; "
+                             "give them with --units") from None
+    return {f: units[f] for f in factors if units.get(f)}, path
 
 
 def run(args: argparse.Namespace) -> int:
@@ -107,13 +143,15 @@ def run(args: argparse.Namespace) -> int:
         missing = pd.to_numeric(table[args.response], errors="coerce").isna()
         if missing.any():
             notes.append(f"note: {int(missing.sum())} rows with no {args.response} (NaN) dropped")
+    if args.keep_replicates and args.collapse_replicates:
+        raise SurrogateError("--keep-replicates and --collapse-replicates contradict each other; give one")
     options = {}
     if args.kind == "quadratic" or args.transform or args.reduce:
         # only the quadratic has these options; asking another kind for them is an error
         options = {"transform": args.transform, "reduce": args.reduce, "alpha": args.alpha,
                    **({"model": args.model} if args.model != "quadratic" else {}),
                    **({"block": args.block} if args.block is not None else {}),
-                   **({"collapse_replicates": False} if args.keep_replicates else {})}
+                   **({"collapse_replicates": True} if args.collapse_replicates else {})}
     if args.kind == "maximum":
         if not args.components:
             raise SurrogateError("--kind maximum needs --components (the columns whose maximum "
@@ -122,8 +160,14 @@ def run(args: argparse.Namespace) -> int:
                    "component_kind": args.component_kind}
     elif args.components:
         raise SurrogateError(f"--components is for --kind maximum, not --kind {args.kind}")
+    units = parse_units(args.units, factors + [args.response])
+    from_study, study_json = study_units(args.table, factors)
+    taken = [f for f in from_study if f not in units]
+    if taken:
+        notes.append(f"note: units of {', '.join(taken)} from {study_json}")
+    units = {**{f: from_study[f] for f in taken}, **units}
     rs = surrogate.fit(table, factors, args.response, kind=args.kind, coding=parse_coding(args.coding),
-                       response_unit=args.response_unit, target=args.target, side=args.side,
+                       units=units, response_unit=args.response_unit, target=args.target, side=args.side,
                        solve=args.solve, **options)
 
     if args.out is not None:
