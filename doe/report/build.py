@@ -597,6 +597,13 @@ def paper_section(page: Page, sf: StudyFolder, units: dict) -> None:
         lc = lc.rename(columns=_limit_headers(lc, rs.factors, r.solve, units))
         sec.parts.append(table(lc, table_id="paper-limit-check", scroll=True,
                                caption="limit_check.csv: the paper's quadratic's limit against the simulator's"))
+    sec.parts.append("<h3>The quadratic's fit</h3>")
+    sec.parts.append(cond.fit_stats_table(dict(rs.stats), rs.response_unit, table_id="paper-fit-stats"))
+    if rs.validation:
+        sec.parts.append(cond.validation_table(dict(rs.validation), rs.response_unit, table_id="paper-validation"))
+    head = headline_surrogate(sf)
+    if not head.supports["closed_form"]:  # else the diagnostics section shows a quadratic's already
+        least_squares_diagnostics(page, sec, sf, rs, dict(rs.stats), units)
 
 
 def refined_section(page: Page, sf: StudyFolder, units: dict) -> None:
@@ -739,9 +746,11 @@ def window_across_table(rs, r, target, units) -> str:
                          + (f" ({rest})" if rest else ""))
 
 
-def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
-    rs = sf.surrogate
-    sec = page.section("diagnostics", "Fit diagnostics")
+def diagnostics_section(page: Page, sf: StudyFolder, units: dict, rs=None) -> None:
+    """The fit diagnostics of ``rs``, the headline surrogate (the paper's quadratic has its own section)."""
+    rs = headline_surrogate(sf) if rs is None else rs
+    sec = page.section("diagnostics", "Fit diagnostics" + (f" of the headline surrogate ({rs.kind})"
+                                                           if sf.refined is not None else ""))
     st = dict(rs.stats)
     sec.parts.append(cond.fit_stats_table(st, rs.response_unit))
     adequacy = _adequacy_text(getattr(rs, "adequacy", None))
@@ -754,7 +763,7 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
     page.figure(sec, "residuals_vs_fitted", functools.partial(fd.residuals_vs_fitted, rs, sf.results),
                 "Residuals of the design runs against the fitted values.",
                 key=figure_key(sf, "residuals_vs_fitted", FIT_INPUTS))
-    if hasattr(rs, "coefficients"):
+    if rs.supports["closed_form"]:  # a polynomial: its coefficients, ANOVA and residual plots
         least_squares_diagnostics(page, sec, sf, rs, st, units)
     else:
         sec.parts.append(p(f"The {getattr(rs, 'kind', '')} surrogate has no coefficients: the least-squares "
@@ -763,7 +772,7 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict) -> None:
     if rs.validation:
         sec.parts.append("<h3>Validation on held-out runs</h3>")
         sec.parts.append(cond.validation_table(dict(rs.validation), rs.response_unit))
-    if sf.limit_check is not None:
+    if sf.limit_check is not None and sf.refined is None:  # a refined folder's checks the paper's quadratic
         sec.parts.append("<h3>Surrogate limit against the simulator</h3>")
         chk = sf.limit_check.rename(columns=_limit_headers(sf.limit_check, rs.factors, sf.solve_for, units))
         sec.parts.append(table(chk, table_id="limit-check",

@@ -135,7 +135,7 @@ def _with_unit(meaning: str, unit: str) -> str:
     return meaning.replace("[response unit²]", f"[({u})²]").replace("[response unit]", f"[{u}]")
 
 
-def fit_stats_table(stats_: dict, unit: str = "") -> str:
+def fit_stats_table(stats_: dict, unit: str = "", table_id: str = "fit-stats") -> str:
     """The fit statistics with proper labels and a one-line meaning each (``unit``: the response's)."""
     rows = []
     keys = [k for k in FIT_STATS if k in stats_] + [k for k in stats_ if k not in FIT_STATS]
@@ -147,10 +147,10 @@ def fit_stats_table(stats_: dict, unit: str = "") -> str:
         rows.append({"statistic": label, "value": v if not isinstance(v, str) else v,
                      "meaning": _with_unit(meaning, unit), "key": key})
     df = pd.DataFrame(rows, columns=["statistic", "value", "meaning", "key"])
-    return _mixed_table(df, "fit-stats", "Fit statistics (surrogate.json statistics; key = its name there)")
+    return _mixed_table(df, table_id, "Fit statistics (surrogate.json statistics; key = its name there)")
 
 
-def validation_table(val: dict, unit: str = "") -> str:
+def validation_table(val: dict, unit: str = "", table_id: str = "validation") -> str:
     rows = []
     for key, v in val.items():
         if isinstance(v, (list, dict)):
@@ -158,7 +158,7 @@ def validation_table(val: dict, unit: str = "") -> str:
         label, meaning = VALIDATION_STATS.get(key, (key.replace("_", " "), ""))
         rows.append({"quantity": label, "value": v, "meaning": _with_unit(meaning, unit), "key": key})
     df = pd.DataFrame(rows, columns=["quantity", "value", "meaning", "key"])
-    return _mixed_table(df, "validation", "Out-of-sample error of the surrogate (surrogate.json validation)")
+    return _mixed_table(df, table_id, "Out-of-sample error of the surrogate (surrogate.json validation)")
 
 
 def _mixed_table(df: pd.DataFrame, table_id: str, caption: str) -> str:
