@@ -469,7 +469,8 @@ def oscillation_sentence(sf: StudyFolder, units: dict) -> str:
         b = d.loc[d[overall].idxmin()]
         best = (f" <b>Best {_words(f)}</b> of those simulated: {_q(f, b[f], units)}, "
                 f"{_words(overall)} over the whole cycle {prose(float(b[overall]))}{_u(units, overall)} "
-                f"(from {prose(float(d[overall].max()))}{_u(units, overall)} at the worst level).")
+                f"(from {prose(float(d[overall].max()))}{_u(units, overall)} at the worst level)"
+                + _best_resolution(d, f, overall, units) + ".")
     text = (f"<b>Oscillation after the stop</b>: the peak effort after the stop falls from "
             f"{prose(float(d[resp].iloc[0]))}{_u(units, resp)} at {_q(f, d[f].iloc[0], units)} to "
             f"{prose(float(d[resp].iloc[-1]))}{_u(units, resp)} at {_q(f, d[f].iloc[-1], units)}."
@@ -478,6 +479,34 @@ def oscillation_sentence(sf: StudyFolder, units: dict) -> str:
             f"{prose(float(d[resp].iloc[0]))}{_u(units, resp)} at {_q(f, d[f].iloc[0], units)} and "
             f"{prose(float(d[resp].iloc[-1]))}{_u(units, resp)} at {_q(f, d[f].iloc[-1], units)}.")
     return text + best
+
+
+def _best_resolution(d: pd.DataFrame, f: str, response: str, units: dict) -> str:
+    """How well the simulated levels place the best ``f``: the spacing, and the parabola through the best three.
+
+    The best simulated level is only known to the half-spacing of its neighbours; where it
+    has a neighbour on each side, the vertex of the parabola through the three is the
+    interpolated estimate (the levels are the simulator's, the vertex is not checked).
+    """
+    g = d.groupby(f, sort=True)[response].min()
+    x, y = g.index.to_numpy(float), g.to_numpy(float)
+    if len(x) < 2:
+        return ""
+    i = int(np.argmin(y))
+    lo, hi = max(i - 1, 0), min(i + 1, len(x) - 1)
+    half = 0.5 * max(x[i] - x[lo], x[hi] - x[i])
+    text = f"; the levels place it to ±{prose(half)}{_u(units, f)}"
+    if 0 < i < len(x) - 1:
+        (x0, x1, x2), (y0, y1, y2) = x[i - 1:i + 2], y[i - 1:i + 2]
+        den = (x0 - x1) * (x0 - x2) * (x1 - x2)
+        a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / den
+        bq = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / den
+        if a > 0:
+            text += (f", and the parabola through it and its neighbours has its minimum at "
+                     f"{_q(f, -bq / (2 * a), units)} (interpolated, not simulated)")
+    else:
+        text += " (it is at the end of the levels simulated: the best may lie beyond them)"
+    return text
 
 
 def _varying(sf: StudyFolder) -> list[str]:
@@ -907,7 +936,15 @@ def campaign_section(page: Page, sf: StudyFolder, units: dict) -> None:
             sec.parts.append('<p class="warn">timings.json belongs to another version of the study '
                              "(its study_hash differs from study.json's).</p>")
         if rows:
-            sec.parts.append(table(pd.DataFrame(rows), table_id="timings", caption="Seconds per phase (timings.json)"))
+            left_out = "report" not in dict(t.get("phases", {}))
+            cap = "Seconds per phase (timings.json)"
+            if left_out:
+                # the page is drawn from the timings.json written just before it: its own phase is not
+                # there yet, so this total is short of the terminal's by the report's time
+                cap += ("; written just before this page was drawn, so it leaves out the report's own "
+                        "phase, and total [s] below is short of the run's by it (timings.json in the "
+                        "folder holds the whole run)")
+            sec.parts.append(table(pd.DataFrame(rows), table_id="timings", caption=cap))
         notes = [str(n) for n in t.get("notes", []) if n]
         if notes:
             sec.parts.append("<ul>" + "".join(f"<li>{esc(n)}</li>" for n in notes) + "</ul>")

@@ -485,6 +485,13 @@ def conditions_block(sf, units: dict) -> str:
                     "feasible value)")
     if sf.tune:
         bits.append(f"tune {html.escape(str(sf.tune))}")
+    if an.get("fit") is False:
+        # the model's defaults name a target and a factor, but nothing is fitted to answer them
+        bits = bits[:1] + ["no limit question: [analysis] fit = false, so the runs are shown as simulated "
+                           "and no limit, window or optimum is answered"]
+    elif not (sf.solve_for and math.isfinite(tgt)):
+        bits.append("no limit question (the study sets no target with a factor to solve for): "
+                    "no limit, window or optimum is answered")
     if bits:
         rows.append(("analysis", ", ".join(bits)))
     vers, whose = _versions(sf)

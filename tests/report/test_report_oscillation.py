@@ -123,3 +123,19 @@ def test_summary_names_the_best_simulated_friction(osc_folder):
     summary = re.sub(r"<[^>]+>", "", html[html.find('id="summary"'):html.find("</div>", html.find('id="summary"'))])
     m = re.search(r"Best friction of those simulated: friction = ([0-9.eE+-]+)", summary)
     assert m and float(m.group(1)) == pytest.approx(best.friction, rel=1e-3)
+
+
+def test_the_best_level_states_its_resolution_and_the_interpolated_minimum():
+    """Levels 10, 20, 30, 40 of y = (x - 23)^2 + 90: best simulated 20 (+-5); the parabola through
+    20, 30 and its left neighbour is y itself, so its vertex is exactly 23."""
+    import pandas as pd
+
+    from doe.report.build import _best_resolution
+
+    d = pd.DataFrame({"friction": [10.0, 20.0, 30.0, 40.0]})
+    d["peak_effort"] = (d.friction - 23.0) ** 2 + 90.0
+    text = _best_resolution(d, "friction", "peak_effort", {"friction": "N*m"})
+    assert "±5" in text and "friction = 23" in text and "interpolated" in text
+    # at the end of the levels: no vertex, and it says the best may lie beyond
+    edge = _best_resolution(d.assign(peak_effort=d.friction), "friction", "peak_effort", {})
+    assert "beyond" in edge and "parabola" not in edge
