@@ -126,7 +126,7 @@ def response_units(sf: StudyFolder) -> dict[str, str]:
 # -- summary ---------------------------------------------------------------
 def inadequate(rs) -> str:
     """The surrogate's "NOT adequate" verdict (its validation), or "" when adequate or unjudged."""
-    ad = getattr(rs, "adequacy", None) if rs is not None else None
+    ad = rs.adequacy if rs is not None else None
     if isinstance(ad, dict):
         return "" if ad.get("adequate") in (None, True) else f"NOT adequate: {ad.get('note', '')}".rstrip(": ")
     text = str(ad or "")
@@ -301,7 +301,7 @@ def summary(sf: StudyFolder, units: dict) -> str:
         nominal = {f: fs.centre(rs, f) for f in rs.factors}
         head = headline_surrogate(sf)
         what = (f"the refined {head.kind} surrogate" if sf.refined is not None
-                else f"the surrogate ({getattr(head, 'kind', 'quadratic')})")
+                else f"the surrogate ({head.kind})")
         warning = _warning_line(head, what)
         if warning:
             banner = (f'<p class="warn" id="headline-warning" style="border:2px solid #a33;'
@@ -425,7 +425,7 @@ def trust_sentence(sf: StudyFolder, units: dict) -> str:
         err = lc["error"].abs().to_numpy(float)
         parts.append(f"{sf.solve_for} limit against the simulator's own at {len(lc)} point(s): "
                      f"largest error {prose(float(np.nanmax(err)))}{_unit(units, sf.solve_for)}")
-    adequacy = getattr(rs, "adequacy", None)
+    adequacy = rs.adequacy
     ad = _adequacy_text(adequacy)
     who = "the paper's quadratic" if sf.refined is not None else "the surrogate"
     s = f"<b>How far to trust {who}</b>: " + esc("; ".join(parts)) + "."
@@ -533,7 +533,7 @@ def surface_section(page: Page, sf: StudyFolder, units: dict, rs=None) -> None:
     r = fs.roles(rs.factors, sf.solve_for, sf.side, sf.tune)
     sec = page.section("surface", f"Response surface of {display(rs.response)}")
     sec.parts.append(p(
-        f"Predicted {display(rs.response)} of the fitted {getattr(rs, 'kind', 'quadratic')} surrogate over each pair of factors, the remaining "
+        f"Predicted {display(rs.response)} of the fitted {rs.kind} surrogate over each pair of factors, the remaining "
         f"factor at its low, centre and high level. The {fmt(target)}{_unit(units, rs.response)} target contour is "
         "drawn in red and the region above it hatched."))
     for a, b in itertools.combinations(rs.factors, 2):
@@ -782,7 +782,7 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict, rs=None) -> No
                                                            if sf.refined is not None else ""))
     st = dict(rs.stats)
     sec.parts.append(cond.fit_stats_table(st, rs.response_unit))
-    adequacy = _adequacy_text(getattr(rs, "adequacy", None))
+    adequacy = _adequacy_text(rs.adequacy)
     if adequacy:
         sec.parts.append(f"<p>{adequacy}</p>")
     page.figure(sec, "predicted_vs_simulated",
@@ -795,7 +795,7 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict, rs=None) -> No
     if rs.supports["closed_form"]:  # a polynomial: its coefficients, ANOVA and residual plots
         least_squares_diagnostics(page, sec, sf, rs, st, units)
     else:
-        sec.parts.append(p(f"The {getattr(rs, 'kind', '')} surrogate has no coefficients: the least-squares "
+        sec.parts.append(p(f"The {rs.kind} surrogate has no coefficients: the least-squares "
                            "diagnostics (studentized residuals, Pareto chart, coefficient, ANOVA and canonical "
                            "tables) do not apply to it; the validation and the limit check below do."))
     if rs.validation:
@@ -832,11 +832,11 @@ def least_squares_diagnostics(page: Page, sec, sf: StudyFolder, rs, st: dict, un
                 key=figure_key(sf, "pareto_effects", FIT_INPUTS))
     sec.parts.append("<h3>Coefficients in coded units</h3>")
     ru = _unit(units, rs.response).strip()
-    in_unit = (f"; coef, std_err, ci_low and ci_high in {ru}" if ru and not getattr(rs, "transform", None)
+    in_unit = (f"; coef, std_err, ci_low and ci_high in {ru}" if ru and not rs.transform
                else "")
     sec.parts.append(table(cond.denoise_frame(coefs), table_id="coefficients", index=True,
                            caption=f"Coefficients of the quadratic in coded units (-1 = low, +1 = high){in_unit}"))
-    nat = getattr(rs, "natural_coefficients", None)
+    nat = rs.natural_coefficients
     if nat is not None:
         nat = cond.denoise_frame(nat)
         tu = cond.term_units(rs)

@@ -191,9 +191,9 @@ def term_units(rs) -> list[str]:
     response (its coefficients are in the transform's scale) or a kind without
     term exponents.
     """
-    exps = getattr(rs, "exponents", None)
-    if exps is None or getattr(rs, "transform", None):
+    if not rs.supports["closed_form"] or rs.transform:  # a polynomial in the response's own scale
         return []
+    exps = rs.exponents
     ru = rs.units.get(rs.response, "")
     ru = pretty_unit(ru) if ru and ru not in ("-", "1") else "1"
     out = []
@@ -394,22 +394,20 @@ def surrogate_text(rs) -> str:
     """
     if rs is None:
         return "none fitted"
-    kind = str(getattr(rs, "kind", "") or "quadratic")
-    stats_ = dict(getattr(rs, "stats", None) or {})
+    kind = rs.kind
+    stats_ = dict(rs.stats or {})
     bits = [kind]
-    terms = getattr(rs, "terms", None)
-    comps = getattr(rs, "components", None)
-    if terms is not None:
+    if rs.supports["closed_form"]:  # the quadratic kind: its terms
         what = "response surface (least squares in coded units, statsmodels)"
-        tr = getattr(rs, "transform", None)
-        if tr:
-            what += f", {tr} transformed response"
-        if getattr(rs, "reduction", None):
+        if rs.transform:
+            what += f", {rs.transform} transformed response"
+        if rs.reduction:
             what += ", reduced model"
-        bits.append(f"{what}, {len(terms)} terms")
-    elif comps:
+        bits.append(f"{what}, {len(rs.terms)} terms")
+    elif kind == "maximum":
+        comps = rs.components
         names = [_component_name(c) for c in comps]
-        ck = getattr(rs, "component_kind", None) or stats_.get("component_kind") or "?"
+        ck = rs.component_kind or stats_.get("component_kind") or "?"
         bits.append(f"the largest of {len(comps)} {ck} surrogates, one per component ({', '.join(names)})")
     elif stats_.get("kernel"):
         bits.append(f"kernel {stats_['kernel']}")

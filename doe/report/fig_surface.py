@@ -313,14 +313,11 @@ def window_figure(rs, r: Roles, target: float) -> Figure:
             win = _intervals(rs.window(r.tune, target=target, at=kw))
             name = quantity(r.solve, val, units.get(r.solve)) if r.solve else "prediction"
             ax.plot(x, y, color=color, label=name + ("" if win else " (no feasible window)"))
-            if label in ("centre", ""):
-                try:
-                    iv = rs.predict_interval(**{r.tune: x}, **kw)
-                    lo_b, hi_b = _interval_bounds(iv)
-                    ax.fill_between(x, lo_b, hi_b, color=color, alpha=0.15, lw=0,
-                                    label="95 % prediction interval" + (" (centre)" if label else ""))
-                except (AttributeError, TypeError, ValueError):
-                    pass
+            if label in ("centre", "") and rs.supports["interval"]:
+                iv = rs.predict_interval(**{r.tune: x}, **kw)
+                lo_b, hi_b = _interval_bounds(iv)
+                ax.fill_between(x, lo_b, hi_b, color=color, alpha=0.15, lw=0,
+                                label="95 % prediction interval" + (" (centre)" if label else ""))
             bars.append((win, color, name))
             opt = rs.optimum(r.tune, at=kw)
             ov = float(np.asarray(opt.value))
@@ -483,14 +480,8 @@ def window_range_figure(rs, r: Roles, target: float) -> Figure:
 
 
 def _interval_bounds(iv):
-    """Lower and upper bound arrays from whatever ``predict_interval`` returns."""
-    if isinstance(iv, pd.DataFrame):
-        cols = [c for c in iv.columns if "lower" in c.lower() or c.lower().endswith("lo")]
-        cols2 = [c for c in iv.columns if "upper" in c.lower() or c.lower().endswith("hi")]
-        return iv[cols[0]].to_numpy(float), iv[cols2[0]].to_numpy(float)
-    if hasattr(iv, "lower") and hasattr(iv, "upper"):
-        return np.asarray(iv.lower, float), np.asarray(iv.upper, float)
-    lo, hi = iv[-2], iv[-1]
+    """Lower and upper bound arrays of ``rs.predict_interval``'s result (a (low, high) pair)."""
+    lo, hi = iv
     return np.asarray(lo, float), np.asarray(hi, float)
 
 

@@ -107,7 +107,7 @@ def profiler_data(rs, target: float, solve: str | None, side: str = "upper", des
         "nonnegative": bool(rs.response_range[0] >= 0.0),
         "safe_margin": _safe_margin(rs, target, solve, side),
     }
-    df = int(getattr(rs, "df_resid", 0) or 0)
+    df = int(rs.df_resid or 0) if rs.supports["closed_form"] else 0
     data["t"] = {f"{lv:g}": float(stats.t.ppf(0.5 + 0.5 * lv, df)) for lv in LEVELS} if df > 0 else {}
     model = rs.evaluable(LEVELS)
     closed = rs.supports["closed_form"]  # the quadratic: its coefficients and their covariance
@@ -149,12 +149,10 @@ def _grid(rs, rng, factors) -> dict:
     kw = {f: m.ravel() for f, m in zip(factors, mesh)}
     pred = np.asarray(rs.predict(**kw), float)
     out = {"kind": "grid", "axes": [a.tolist() for a in axes], "pred": _clean(pred)}
-    for kind in ("confidence", "prediction"):
-        try:
+    if rs.supports["interval"]:  # a kind without intervals: the profiler shows none
+        for kind in ("confidence", "prediction"):
             lo, hi = rs.predict_interval(kind=kind, level=0.95, **kw)
             out[f"{kind}_lo"], out[f"{kind}_hi"] = _clean(lo), _clean(hi)
-        except Exception:  # noqa: BLE001 - a kind without intervals: the profiler shows none
-            pass
     out["levels"] = [0.95]
     return out
 
@@ -478,7 +476,7 @@ def profiler_html(rs, target: float, solve: str | None, side: str = "upper", des
                  f'{name(rs.response)} at or below {data["target"]:g}{ru} at the other sliders '
                  f'({how_lim}): <b id="profiler-limit"></b>{su} '
                  f'(status <span id="profiler-limit-status"></span>; its own slider does not change it){cons}{safe}.</p>')
-    kind = str(getattr(rs, "kind", "") or "this surrogate")
+    kind = rs.kind
     if data["kind"] == "quadratic":
         how = ("Exact: the page computes the fitted quadratic from its coefficients in coded units, and the "
                "interval from the coefficients' covariance s²(X'X)⁻¹, s² and the t quantile of the residual "

@@ -22,16 +22,18 @@ PATH_DIST = (0.0, 0.5, 1.0, 1.5, 2.0)
 
 def rsm_tables(sec, rs, units: dict) -> None:
     """Append the tables that apply to ``rs`` to the section ``sec``."""
-    seq = getattr(rs, "sequential_anova", None)
+    if not rs.supports["closed_form"]:  # rsm's tables are a polynomial's
+        return
+    seq = rs.sequential_anova
     if isinstance(seq, pd.DataFrame) and len(seq):
         sec.parts.append("<h3>Sequential analysis of variance</h3>")
         sec.parts.append(table(seq, table_id="anova-sequential", index=True,
                                caption="Sequential (Type I) ANOVA in rsm's order: first-order terms, two-way "
                                        "interactions, pure quadratic, each given the earlier ones"))
-    can = getattr(rs, "canonical", None) or {}
-    order = getattr(rs, "model_order", "quadratic")
+    can = rs.canonical or {}
+    order = rs.model_order
     outside = can.get("kind") != "ridge" and can.get("inside") is False
-    if not (outside or order == "first-order") or not hasattr(rs, "steepest"):
+    if not (outside or order == "first-order"):
         return
     try:
         up, down = rs.steepest(dist=list(PATH_DIST)), rs.steepest(dist=list(PATH_DIST), ascent=False)

@@ -104,7 +104,7 @@ def _max(x) -> str:
 def _at_limit(sf, joints: list[str], components: list[str]) -> pd.DataFrame | None:
     """limits.csv with the limiting joint, phase and per-joint utilisation at each point's limit."""
     lim, rs = sf.limits, sf.refined
-    if lim is None or rs is None or not components or not hasattr(rs, "components"):
+    if lim is None or rs is None or not components or rs.kind != "maximum":
         return None
     # each component belongs to the joint whose response its name extends: "<joint>_<phase>"
     names = {}

@@ -84,7 +84,8 @@ def test_a_composite_kind_names_its_component_kind_and_components(tmp_path):
     parts = [_gp(folder, with_validation=False) for _ in range(2)]
     parts[1].response = "peak_effort_motion"
     rs = types.SimpleNamespace(kind="maximum", component_kind="gp", components=parts, response="peak_effort",
-                               stats={"n": 15, "n_dropped": 1})
+                               stats={"n": 15, "n_dropped": 1},
+                               supports={"std": True, "interval": True, "closed_form": False})
     text = html.unescape(cond.surrogate_text(rs))
     assert text == ("maximum: the largest of 2 gp surrogates, one per component (peak_effort, "
                     "peak_effort_motion), of peak_effort, trained on 15 runs (1 dropped: failed or non-finite)")
