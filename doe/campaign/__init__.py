@@ -7,8 +7,8 @@
 * :mod:`doe.campaign.steps`: the :class:`~doe.campaign.steps.Step` type and the
   one loop that decides, from the folder's manifest, which step runs and which
   keeps its files.
-* :mod:`doe.campaign.study_steps`: the steps of a study, in order (with the place of a
-  verification step after the fit), and the context they share.
+* :mod:`doe.campaign.study_steps`: the steps of a study, in order (the verification at fresh
+  points is part of the fit step), and the context they share.
 * :mod:`doe.campaign.run`: :func:`~doe.campaign.run.run_campaign`.
 * :mod:`doe.campaign.fit`, :mod:`doe.campaign.tables`, :mod:`doe.campaign.workspace`:
   what the fit, the tables and the workspace steps call.

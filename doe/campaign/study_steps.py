@@ -19,12 +19,10 @@ Each step's runs come from the :class:`~doe.campaign.simulation.SimulationServic
 to :data:`CAMPAIGN_STEPS`: its key says what it reads, its ``writes`` what
 :func:`~doe.campaign.steps.run_steps` keeps while current.
 
-A step that needs the refined surrogate (a verification on fresh held-out
-points, writing ``verify.csv``) goes right after ``fit``: its key is
-``content_key("verify", ctx.study_hash, ctx.out / "surrogate.json", ...,
-code_version())`` (the file, so it is right whether the fit ran or was kept),
-its run loads ``surrogate.json`` when :attr:`CampaignContext.surrogate` is None
-(the fit was kept) and obtains its runs with ``ctx.sim.ensure(points, "verify")``.
+The verification of the refined limit at fresh points (``verify.csv``) is part of
+the ``fit`` step, not a step of its own: a draw that fails joins the refinement's
+checks and the refinement goes on (:func:`doe.refine.run_refinement`), so the two
+read and write together and are kept or remade together (``_fit_writes``).
 """
 
 from __future__ import annotations
@@ -266,7 +264,6 @@ CAMPAIGN_STEPS: tuple[Step, ...] = (
     Step("validation", _run_validation, key=_validation_key,
          when=lambda ctx: bool(ctx.study.analysis.validation_runs and ctx.study.analysis.fit), phase="simulate"),
     Step("fit", _run_fit, key=_fit_key, writes=_fit_writes, kept=_fit_kept, phase="fit", subphases=_fit_subphases),
-    # a verification step (verify.csv) goes here: see the module docstring
     Step("nominal_outputs", _run_nominal_outputs,
          when=lambda ctx: "nominal_outputs" in ctx.plan.backend.capabilities),
     Step("workspace", _run_workspace, key=lambda ctx: ctx.plan.keys.get("workspace"), writes=_workspace_writes,
