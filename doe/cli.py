@@ -12,6 +12,7 @@ import importlib
 import os
 import re
 import sys
+import warnings
 
 from doe.errors import loaded_user_errors
 
@@ -72,7 +73,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = _build_parser()
     args = parser.parse_args(negative_values(list(sys.argv[1:] if argv is None else argv)))
     try:
-        return int(args.func(args) or 0)
+        with warnings.catch_warnings():
+            # a warning is for the user: one plain line, never our source file and line of code
+            warnings.showwarning = _plain_warning
+            return int(args.func(args) or 0)
     except loaded_user_errors() as exc:  # evaluated only when something was raised
         msg = " ".join(str(exc).split("\n"))
         print(f"doe {args.command}: error: {msg}", file=sys.stderr)
@@ -88,6 +92,17 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"doe {args.command}: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        # the sizes we know of are refused before they are built; this is what is left
+        print(f"doe {args.command}: error: out of memory; ask for fewer runs, points or rows "
+              "(nothing was stored for the work in progress)", file=sys.stderr)
+        return 2
+
+
+def _plain_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """``warning: <message>`` on one line of stderr (the message names the file and key)."""
+    text = " ".join(str(message).split())
+    print(f"warning: {text}", file=file if file is not None else sys.stderr)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -149,7 +149,13 @@ def _study_table(path: Path, top: _Table) -> dict[str, Any]:
     output_text = st.str("output", f"reports/{name}")
     if not output_text or any(ord(c) < 32 or ord(c) == 127 for c in output_text):
         raise st.error("output", f"found {output_text!r}; a folder path, without control characters")
-    return {"name": name, "description": description, "seed": seed, "output": Path(output_text),
+    # a study file may come from someone else: it names a folder under the current one, never
+    # one elsewhere (the command line's --out may point anywhere, that is the user's own choice)
+    output_path = Path(output_text)
+    if output_path.is_absolute() or output_text.startswith("\\") or ".." in output_path.parts:
+        raise st.error("output", f"found {output_text!r}; a relative folder path without '..' "
+                                 "(inside the current folder); give --out for a folder elsewhere")
+    return {"name": name, "description": description, "seed": seed, "output": output_path,
             "model": st.str("model", DEFAULT_MODEL)}
 
 

@@ -10,17 +10,19 @@ from doe.cli import main
 STUDIES = Path(__file__).resolve().parents[2] / "studies"
 
 
-def _study_with_output(tmp_path: Path) -> tuple[Path, Path]:
+def _study_with_output(tmp_path: Path, monkeypatch) -> tuple[Path, Path]:
+    # a study's output is relative to the current folder
+    monkeypatch.chdir(tmp_path)
     out = tmp_path / "results"
     text = (STUDIES / "coupled_torques.toml").read_text()
-    text = text.replace('model = "coupled_lwr"', f'model = "coupled_lwr"\noutput = "{out.as_posix()}"', 1)
+    text = text.replace('model = "coupled_lwr"', 'model = "coupled_lwr"\noutput = "results"', 1)
     study = tmp_path / "coupled.toml"
     study.write_text(text)
     return study, out
 
 
-def test_workspace_writes_maps_into_the_study_output_and_prints_margins(tmp_path, capsys):
-    study, out = _study_with_output(tmp_path)
+def test_workspace_writes_maps_into_the_study_output_and_prints_margins(tmp_path, capsys, monkeypatch):
+    study, out = _study_with_output(tmp_path, monkeypatch)
     assert main(["workspace", str(study)]) == 0
     printed = capsys.readouterr().out
     out = out / "workspace"  # where doe report looks for them
