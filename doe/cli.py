@@ -99,9 +99,15 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
 
+#: numpy's floating-point warnings: a value they are about is refused, or said, by the check that follows
+_FLOAT_WARNINGS = re.compile(r"^(overflow|invalid value|divide by zero|underflow) encountered in ")
+
+
 def _plain_warning(message, category, filename, lineno, file=None, line=None) -> None:
     """``warning: <message>`` on one line of stderr (the message names the file and key)."""
     text = " ".join(str(message).split())
+    if issubclass(category, RuntimeWarning) and _FLOAT_WARNINGS.match(text):
+        return
     print(f"warning: {text}", file=file if file is not None else sys.stderr)
 
 

@@ -35,7 +35,7 @@ from doe.summary import RunSummary
 
 def run_study(study, out=None, workers: int | None = None, executor: str | None = None,
               scheduler: str | None = None, progress=None, batch_size: int | None = None,
-              backend=None) -> RunSummary:
+              backend=None, force: bool = False) -> RunSummary:
     """Run a whole study: campaign, workspace maps and report (what ``doe run`` does).
 
     The parameters are :func:`doe.campaign.run.run_campaign`'s. A report that cannot
@@ -59,7 +59,8 @@ def run_study(study, out=None, workers: int | None = None, executor: str | None 
 
     return run_campaign(study, out=out, workers=workers, executor=executor, scheduler=scheduler,
                         progress=progress, batch_size=batch_size, backend=backend,
-                        then=functools.partial(finish_with_report, probe=pr), draw_maps=draw_workspace_maps)
+                        then=functools.partial(finish_with_report, probe=pr), draw_maps=draw_workspace_maps,
+                        force=force)
 
 
 def draw_workspace_maps(analysis, folder: Path) -> list:

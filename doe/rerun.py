@@ -197,6 +197,11 @@ def reuse(pr: Probe, t_start: float) -> RunSummary | None:
     folder = pr.out
     if not (folder / MANIFEST_NAME).is_file() or not (folder / "runs.sqlite").is_file():
         return None
+    from doe.folder.atomic import find_link, guard_folder
+
+    if find_link(folder) is not None:
+        return None  # the full path refuses the link in one line
+    guard_folder(folder)
     from doe.errors import StoreError
     from doe.folder.store import FolderLock
 

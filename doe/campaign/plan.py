@@ -58,9 +58,7 @@ class Plan:
 
     def write_design(self, out) -> Path:
         """Write ``design.csv`` into ``out`` (created if needed) and return its path."""
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        return write_csv(self.table, out / "design.csv")
+        return write_csv(self.table, Path(out) / "design.csv")
 
     @property
     def points(self) -> list[dict]:

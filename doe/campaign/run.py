@@ -23,7 +23,7 @@ from doe.campaign.simulation import ProgressCallback, SimulationService
 from doe.campaign.steps import run_steps
 from doe.campaign.study_steps import CAMPAIGN_STEPS, MAP_FILES, CampaignContext
 from doe.errors import HobmError
-from doe.folder.manifest import CAMPAIGN_OUTPUTS, Manifest
+from doe.folder.manifest import CAMPAIGN_OUTPUTS, Manifest, claim_folder
 from doe.folder.store import ResultStore
 from doe.study import Study, load_study
 from doe.summary import RunSummary, Timings
@@ -41,7 +41,8 @@ def run_campaign(study, out=None, workers: int | None = None, executor: str | No
                  scheduler: str | None = None, progress: ProgressCallback | None = None,
                  batch_size: int | None = None, backend=None,
                  then: Callable[[RunSummary], RunSummary] | None = None,
-                 draw_maps: Callable[[Any, Path], Sequence[Path]] | None = None) -> RunSummary:
+                 draw_maps: Callable[[Any, Path], Sequence[Path]] | None = None,
+                 force: bool = False) -> RunSummary:
     """Run a study's campaign, everything but the report (see the module docstring).
 
     Parameters
@@ -69,6 +70,10 @@ def run_campaign(study, out=None, workers: int | None = None, executor: str | No
     draw_maps : callable, optional
         ``draw_maps(analysis, folder) -> list of Path``: draws the workspace maps
         when the workspace analysis is made (given by :func:`doe.pipeline.run_study`).
+    force : bool
+        Write into a non-empty folder that is not a hobm-doe folder, beside its
+        files, none of which is replaced or deleted (``--force``;
+        :func:`doe.folder.manifest.claim_folder`).
 
     Returns
     -------
@@ -78,7 +83,8 @@ def run_campaign(study, out=None, workers: int | None = None, executor: str | No
     ------
     HobmError
         Any user mistake, before the output folder is created; StoreError when
-        another run holds the folder.
+        another run holds the folder; OutputError for a link inside the folder
+        or a folder that is not a hobm-doe folder (without ``force``).
     """
     clock = Timings(time.perf_counter())
     if isinstance(study, Plan):
@@ -103,7 +109,7 @@ def run_campaign(study, out=None, workers: int | None = None, executor: str | No
     # connect to a cluster before creating anything, so a wrong address leaves no folder
     exe = make_executor(kind, plan.backend, plan.prepared, n_workers, scheduler or ex.scheduler)
     try:
-        out.mkdir(parents=True, exist_ok=True)
+        claim_folder(out, force=force)
         with ResultStore(out) as store:
             sim = SimulationService.for_plan(plan, store, exe, batch_size or ex.batch_size, progress)
             summary = campaign(plan, sim, out, clock, draw_maps)

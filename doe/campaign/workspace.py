@@ -17,5 +17,4 @@ def analyse_workspace(task, **options):
 def write_workspace_json(analysis, folder) -> Path:
     """Write ``folder/workspace.json`` (the analysis' summary; docs/outputs.md)."""
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
     return write_json(analysis.summary(), folder / "workspace.json")

@@ -18,6 +18,9 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("study", type=Path, help="study file (TOML)")
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default: the study's [study] output)")
+    p.add_argument("--force", action="store_true",
+                   help="write into a non-empty folder that is not a hobm-doe folder, beside its files "
+                        "(none of them is replaced or deleted)")
     p.set_defaults(func=run)
 
 
@@ -26,8 +29,10 @@ def run(args: argparse.Namespace) -> int:
 
     plan = prepare_design(args.study)
     out = args.out if args.out is not None else plan.study.output
+    from doe.folder.manifest import claim_folder
     from doe.folder.store import FolderLock
 
+    claim_folder(out, force=args.force)
     with FolderLock(out, create=False):  # a live doe run in that folder is left alone
         path = plan.write_design(out)
     n = len(plan.table)

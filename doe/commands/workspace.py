@@ -36,6 +36,9 @@ def add_parser(sub, name: str) -> argparse.ArgumentParser:
                    help="column placement: maximise the path's smallest HOBM margin (default) "
                         "or the usable cooperative area at the task height")
     p.add_argument("--seed", type=int, default=0, help="seed of the placement optimiser (default 0)")
+    p.add_argument("--force", action="store_true",
+                   help="write into a non-empty folder that is not a hobm-doe folder, beside its files "
+                        "(none of them is replaced or deleted)")
     p.set_defaults(func=run)
     return p
 
@@ -68,9 +71,16 @@ def run(args) -> int:
     task = ws.CooperativeTask.from_dict(task_of(study))
     if args.objective == "area" and task.lwr is None:
         raise ParameterError("--objective area needs a task with an LWR; this model's task has none")
-    out = Path(args.out) if args.out is not None else Path(study.output) / "workspace"
     analysis = ws.analyse_workspace(task, hobm_min_margin=hmin, lwr_min_margin=lmin,
                                     objective=args.objective, seed=args.seed)
+    from doe.folder.manifest import MANIFEST_NAME, claim_folder
+
+    # the folder is taken only once the analysis is made: a refused study leaves none
+    if args.out is not None:
+        out = claim_folder(args.out, force=args.force,
+                           names=("workspace_*.png", "workspace_*.svg", "workspace.json", MANIFEST_NAME))
+    else:
+        out = claim_folder(study.output, force=args.force, names=("workspace/*", MANIFEST_NAME)) / "workspace"
     write_workspace_maps(analysis, out)
     write_workspace_json(analysis, out)
     margins, maps, placement = analysis.margins, analysis.maps, analysis.placement

@@ -12,6 +12,12 @@
 * **No writes outside the folder.** :func:`safe_name` turns text a user chose (a
   factor, response or figure name) into one file-name component, and
   :func:`safe_child` joins it to a folder and checks that the result stays in it.
+* **No links followed.** Inside an output folder registered with :func:`guard_folder`
+  (every folder a command writes into, and every folder a :class:`~doe.folder.manifest.Manifest`
+  is opened on), each write and each delete first checks with ``lstat`` that no
+  component between the folder and the file is a symbolic link and that the file's
+  resolved folder lies inside the output folder's; a link is refused in one line,
+  never written through. Deleting goes through :func:`remove_file` only.
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ import json
 import math
 import os
 import secrets
+import stat
 import unicodedata
 from pathlib import Path
 from typing import Iterator
@@ -29,7 +36,8 @@ from typing import Iterator
 from doe.errors import HobmError
 
 __all__ = ["OutputError", "write_bytes_atomic", "write_text_atomic", "write_csv", "write_json",
-           "atomic_path", "stage_files", "safe_name", "safe_child"]
+           "atomic_path", "stage_files", "safe_name", "safe_child", "guard_folder", "check_no_links",
+           "remove_file", "find_link", "protect"]
 
 
 class OutputError(HobmError):
@@ -39,6 +47,145 @@ class OutputError(HobmError):
     """
 
 
+
+# ---------------------------------------------------------------------------
+# output folders: nothing is written or deleted through a link
+
+#: absolute paths of the output folders whose contents are guarded (this process)
+_GUARDED: set[str] = set()
+#: absolute paths of files in output folders that are the user's, never replaced nor deleted
+_PROTECTED: set[str] = set()
+
+
+def protect(paths) -> None:
+    """Refuse every later write or delete of ``paths`` (files of the user's in an output folder)."""
+    _PROTECTED.update(os.path.abspath(p) for p in paths)
+
+
+def _refuse_protected(path) -> None:
+    if _PROTECTED and os.path.abspath(path) in _PROTECTED:
+        raise OutputError(f"{path}: refused, a file hobm-doe did not write has a name it writes; hobm-doe "
+                          "never replaces or deletes a file it did not write: move it away, or give another folder")
+
+
+def guard_folder(folder) -> Path:
+    """Guard every later write and delete under ``folder`` (for this process); return it.
+
+    The folder itself may be reached through links (its path is the user's
+    choice); what lies inside it may not be a link.
+    """
+    folder = Path(folder)
+    _GUARDED.add(os.path.abspath(folder))
+    return folder
+
+
+def _root_of(abspath: str) -> str | None:
+    """The innermost guarded folder ``abspath`` lies in (strictly inside), or None."""
+    head = os.path.dirname(abspath)
+    while True:
+        if head in _GUARDED:
+            return head
+        up = os.path.dirname(head)
+        if up == head:
+            return None
+        head = up
+
+
+def _link_refused(where: str, root: str) -> OutputError:
+    return OutputError(f"{where}: refused, a symbolic link inside the output folder {root}; hobm-doe "
+                       "never writes or deletes through a link: replace it with a real folder or file, "
+                       "or give another --out")
+
+
+def check_no_links(path, root=None, create: bool = False) -> Path:
+    """Check that ``path`` can be written or removed without following a link; return it.
+
+    Inside ``root`` (default: the innermost :func:`guard_folder`-ed folder holding
+    ``path``; none: no check) every folder between ``root`` and ``path`` must be a
+    real folder (``lstat``), created one by one when ``create``; ``path`` itself
+    may be missing or a regular file, not a link; and the resolved folder of
+    ``path`` must lie inside the resolved ``root``.
+
+    Raises
+    ------
+    OutputError
+        One line naming the link (or the file that is not a regular file).
+    """
+    path = Path(path)
+    _refuse_protected(path)
+    a = os.path.abspath(path)
+    top = os.path.abspath(root) if root is not None else _root_of(a)
+    if top is None:
+        if create:
+            os.makedirs(os.path.dirname(a), exist_ok=True)
+        return path
+    rel = os.path.relpath(os.path.dirname(a), top)
+    if rel.startswith(".."):
+        raise OutputError(f"{path}: refused, the file would be written outside {top}")
+    cur = top
+    for part in ([] if rel == "." else rel.split(os.sep)):
+        cur = os.path.join(cur, part)
+        try:
+            st = os.lstat(cur)
+        except FileNotFoundError:
+            if not create:
+                return path  # nothing there to write through
+            with contextlib.suppress(FileExistsError):
+                os.mkdir(cur)
+            st = os.lstat(cur)
+        if stat.S_ISLNK(st.st_mode):
+            raise _link_refused(cur, top)
+        if not stat.S_ISDIR(st.st_mode):
+            raise OutputError(f"{cur}: not a folder (hobm-doe writes a folder of this name)")
+    with contextlib.suppress(FileNotFoundError):
+        st = os.lstat(a)
+        if stat.S_ISLNK(st.st_mode):
+            raise _link_refused(a, top)
+        if stat.S_ISDIR(st.st_mode):
+            raise OutputError(f"{a}: is a folder, where hobm-doe writes a file")
+    real_top = os.path.realpath(top)
+    real_dir = os.path.realpath(os.path.dirname(a))
+    if real_dir != real_top and not real_dir.startswith(real_top + os.sep):
+        raise OutputError(f"{path}: refused, its folder resolves outside {top}")
+    return path
+
+
+def find_link(folder) -> str | None:
+    """The first symbolic link anywhere inside ``folder`` (links not followed), or None."""
+    for here, dirs, files in os.walk(folder):
+        dirs.sort()
+        for name in sorted(dirs) + sorted(files):
+            p = os.path.join(here, name)
+            if os.path.islink(p):
+                return p
+    return None
+
+
+def remove_file(path, root) -> bool:
+    """Delete the regular file ``path`` inside output folder ``root``; True if it existed.
+
+    The one way ``doe`` deletes a file of an output folder: never through a link
+    (:func:`check_no_links`), never a folder, never a link itself.
+
+    Raises
+    ------
+    OutputError
+        A link on the way, or an error removing the file (one line naming it).
+    """
+    check_no_links(path, root=root)
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return False
+    if not stat.S_ISREG(st.st_mode):
+        raise OutputError(f"{path}: refused, not a regular file; hobm-doe deletes only the files it wrote")
+    try:
+        os.unlink(path)
+    except FileNotFoundError:
+        return False
+    except OSError as exc:
+        raise _fail(Path(path), exc, "cannot remove this stale file") from None
+    return True
 
 
 def _tmp_for(path: Path) -> Path:
@@ -67,7 +214,7 @@ def atomic_path(path) -> Iterator[Path]:
     """
     path = Path(path)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
+        check_no_links(path, create=True)
     except OSError as exc:
         raise _fail(path, exc, "cannot create its folder") from None
     tmp = _tmp_for(path)
@@ -118,6 +265,7 @@ def stage_files(out) -> Iterator[_Staged]:
 
     out = Path(out)
     try:
+        check_no_links(out / ".staging", create=True)
         stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
     except OSError as exc:
         raise _fail(out, exc, "cannot create a staging folder") from None
@@ -138,7 +286,7 @@ def stage_files(out) -> Iterator[_Staged]:
         for p in staged:
             dest = final(p)
             try:
-                dest.parent.mkdir(parents=True, exist_ok=True)
+                check_no_links(dest, create=True)
                 os.replace(p, dest)
             except OSError as exc:
                 raise _fail(dest, exc) from None

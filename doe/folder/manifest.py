@@ -9,8 +9,13 @@ from the current inputs, so that a changed study run in an old folder never
 shows the old study's traces, surrogate or figures.
 
 The file names a results folder may hold are listed in :data:`CAMPAIGN_OUTPUTS`
-and :data:`REPORT_OUTPUTS` (glob patterns relative to the folder); only those
-are ever removed: ``runs.sqlite``, its lock and any file of the user's stay.
+and :data:`REPORT_OUTPUTS` (glob patterns relative to the folder); only those,
+and among them only the files the manifest records (hobm-doe wrote them), are
+ever removed: ``runs.sqlite``, its lock and any file of the user's stay, even
+one whose name matches. :func:`claim_folder` is how a command takes a folder
+to write into: it refuses links inside it and a folder that is not a hobm-doe
+folder (unless forced), and guards every later write and delete under it
+(:func:`doe.folder.atomic.guard_folder`).
 """
 
 from __future__ import annotations
@@ -22,10 +27,11 @@ import os
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from doe.folder.atomic import OutputError, _fail, write_text_atomic
+from doe.folder.atomic import OutputError, find_link, guard_folder, protect, remove_file, write_text_atomic
 
-__all__ = ["content_key", "code_version", "report_key", "Manifest",
-           "MANIFEST_NAME", "CAMPAIGN_OUTPUTS", "MAP_OUTPUTS", "REPORT_OUTPUTS", "DERIVED_OUTPUTS"]
+__all__ = ["content_key", "code_version", "report_key", "Manifest", "claim_folder",
+           "MANIFEST_NAME", "CAMPAIGN_OUTPUTS", "MAP_OUTPUTS", "REPORT_OUTPUTS", "DERIVED_OUTPUTS",
+           "FOLDER_FILES"]
 
 MANIFEST_NAME = "manifest.json"
 MANIFEST_FORMAT = "hobm-doe-manifest"
@@ -42,6 +48,108 @@ MAP_OUTPUTS: tuple[str, ...] = ("workspace/*.png", "workspace/*.svg")
 REPORT_OUTPUTS: tuple[str, ...] = ("report.html", "figures/*.png", "figures/*.svg")
 #: every derived file of a results folder
 DERIVED_OUTPUTS: tuple[str, ...] = CAMPAIGN_OUTPUTS + REPORT_OUTPUTS
+#: every name hobm-doe writes in a results folder: the derived files, the store, its lock, the manifest
+FOLDER_FILES: tuple[str, ...] = DERIVED_OUTPUTS + ("runs.sqlite", "runs.sqlite-*", "runs.lock", MANIFEST_NAME)
+
+
+def _manifest_doc(path: Path) -> dict | None:
+    """The hobm-doe manifest in the regular file ``path`` (not a link to one), or None."""
+    try:
+        if not os.path.isfile(path) or os.path.islink(path):
+            return None
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):
+        return None
+    return doc if isinstance(doc, dict) and doc.get("format") == MANIFEST_FORMAT else None
+
+
+def _foreign_of(doc: dict) -> list[str]:
+    """The names a forced claim found in the folder (the user's files), as kept in the manifest."""
+    names = doc.get("foreign")
+    return [n for n in names if isinstance(n, str) and _inside_name(n)] if isinstance(names, list) else []
+
+
+def claim_folder(folder, force: bool = False, names: Iterable[str] = FOLDER_FILES,
+                 create: bool = True) -> Path:
+    """Take ``folder`` as an output folder: check it, create it if asked, guard it; return it.
+
+    * Any symbolic link inside the folder is refused (the folder's own path may
+      hold links: it is the user's choice).
+    * A folder holding ``manifest.json`` (a hobm-doe folder) or nothing is taken.
+      Any other folder is refused unless ``force``; forced, a file there whose name
+      matches ``names`` (one hobm-doe would write) is refused too, since hobm-doe
+      never replaces or deletes a file it did not write. A folder taken this way gets
+      an empty manifest at once, so that a command stopped half-way leaves a folder
+      the same command takes again.
+    * Every later write and delete under the folder is checked against links
+      (:func:`doe.folder.atomic.guard_folder`).
+
+    Parameters
+    ----------
+    folder : str or Path
+    force : bool
+        Write beside the files of a folder that is not a hobm-doe folder (``--force``).
+    names : iterable of str
+        Glob patterns of the names the command writes (relative to the folder).
+    create : bool
+        Create a missing folder (else a missing folder is left to the command's own error).
+
+    Raises
+    ------
+    OutputError
+        One line naming the folder (or the link, or the file in the way) and what to do.
+    """
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise OutputError(f"{folder}: not a folder; give a folder to write into")
+    if not folder.exists():
+        if not create:
+            return folder
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"{folder}: cannot create the folder: {exc.strerror or exc}") from None
+    link = find_link(folder)
+    if link is not None:
+        raise OutputError(f"{link}: refused, a symbolic link inside the output folder {folder}; hobm-doe "
+                          "never writes or deletes through a link: replace it with a real folder or file, "
+                          "or give another folder")
+    manifest = folder / MANIFEST_NAME
+    doc = _manifest_doc(manifest)
+    if doc is not None:
+        protect(folder / n for n in _foreign_of(doc))
+    else:
+        entries = sorted(os.listdir(folder))
+        if entries and not force:
+            raise OutputError(f"{folder}: refused, the folder is not empty and is not a hobm-doe output "
+                              f"folder (no {MANIFEST_NAME}; it holds {entries[0]!r}"
+                              f"{f' and {len(entries) - 1} more' if len(entries) > 1 else ''}); give a new "
+                              "or empty folder, or --force to write beside its files (none of them is "
+                              "replaced or deleted)")
+        # the folder's own files hobm-doe may write (the tables, the store, its lock) are refused
+        # now; those of its subfolders (a figure, a trace) when a write reaches them
+        names = tuple(names)
+        top = [pat for pat in names if "/" not in pat]
+        found = sorted(p for p in folder.rglob("*") if not p.is_dir() or p.is_symlink())
+        for p in found:
+            if p.parent == folder and any(fnmatch.fnmatchcase(p.name, pat) for pat in top):
+                raise OutputError(f"{p}: refused, a file hobm-doe did not write has a name it writes; "
+                                  "hobm-doe never replaces or deletes a file it did not write: move it away, "
+                                  "or give another folder")
+        foreign = [p.relative_to(folder).as_posix() for p in found]
+        protect(folder / n for n in foreign if any(fnmatch.fnmatchcase(n, pat) for pat in names))
+        if create:
+            # the user's files are listed for every later session: none of them is ever hobm-doe's
+            write_text_atomic(manifest, json.dumps({"format": MANIFEST_FORMAT, "version": 1, "files": {},
+                                                    **({"foreign": foreign} if foreign else {})},
+                                                   indent=1) + "\n")
+    return guard_folder(folder)
+
+
+def _inside_name(name: str) -> bool:
+    """Whether ``name`` names a file inside the folder: relative, ``/``-separated, no ``.``/``..`` parts."""
+    return (not name.startswith("/") and "\\" not in name and "\0" not in name
+            and all(p not in ("", ".", "..") for p in name.split("/")))
 
 
 def content_key(*parts: Any) -> str:
@@ -158,8 +266,7 @@ class Manifest:
     * ``size``, ``mtime_ns`` and ``sha256`` of the file as written: a file is
       fresh only while its size and sha256 are unchanged;
     * ``study``: the study hash of the session that wrote it (or last reused it);
-      :meth:`remove_foreign` removes every derived file of another study (or of
-      none: a file the manifest does not know), so that a changed study run in
+      :meth:`remove_foreign` removes every recorded derived file of another study, so that a changed study run in
       an old folder never shows the old study's files, even if it stops half-way.
 
     A file counts as fresh only if the manifest holds the same key for it *and*
@@ -190,7 +297,8 @@ class Manifest:
     """
 
     def __init__(self, folder, study: str | None = None):
-        self.folder = Path(folder)
+        # whatever opens a folder's manifest writes and deletes under it without following links
+        self.folder = guard_folder(folder)
         self.path = self.folder / MANIFEST_NAME
         self.study = study
         doc = self._read()
@@ -213,8 +321,10 @@ class Manifest:
         files = doc.get("files")
         if not isinstance(files, dict):
             return {}
+        # only names inside the folder: a crafted manifest cannot name a file elsewhere
         return {k: v for k, v in files.items()
-                if isinstance(k, str) and isinstance(v, dict) and isinstance(v.get("key"), str)}
+                if isinstance(k, str) and isinstance(v, dict) and isinstance(v.get("key"), str)
+                and _inside_name(k)}
 
     def _load(self) -> dict[str, dict]:
         return self._files_of(self._read())
@@ -324,14 +434,12 @@ class Manifest:
         self.used.discard(name)
 
     def _remove(self, names: Iterable[str]) -> list[str]:
+        # only what the manifest records as hobm-doe's own: a file of the user's stays, whatever its name
         removed = []
         for name in names:
-            try:
-                os.unlink(self._file(name))
-            except FileNotFoundError:
-                pass
-            except OSError as exc:
-                raise _fail(self._file(name), exc, "cannot remove this stale file") from None
+            if name not in self.entries:
+                continue
+            remove_file(self._file(name), self.folder)
             removed.append(name)
             self.forget(name)
         return removed
@@ -339,6 +447,9 @@ class Manifest:
     def remove_stale(self, keep: Mapping[str, str] | Iterable[str] | None = None,
                      patterns: Iterable[str] = DERIVED_OUTPUTS) -> list[str]:
         """Delete the derived files (matching ``patterns``) this session did not make or reuse.
+
+        Only files the manifest records are deleted (hobm-doe wrote them); any
+        other file stays.
 
         Parameters
         ----------
@@ -371,9 +482,10 @@ class Manifest:
         A file stays if the manifest records it, unchanged since, as written
         for ``study``; a name in ``keys`` stays instead if it is fresh under
         ``keys[name]`` (whatever study wrote it: a trace is keyed by its run).
-        Everything else matching ``patterns`` is removed: files of another
-        study, and files the manifest does not know (a folder from before the
-        manifest, a file put there by hand).
+        Everything else matching ``patterns`` that the manifest records is
+        removed: files of another study, and recorded files changed since (a
+        file replaced by hand). A file the manifest does not record is not
+        hobm-doe's and stays, whatever its name.
 
         Returns
         -------
@@ -410,7 +522,8 @@ class Manifest:
         """
         if not self._changes and not self._run_set:
             return
-        entries = self._load()  # another session may have saved since this one loaded
+        disk = self._read()  # another session may have saved since this one loaded
+        entries = self._files_of(disk)
         for name, e in self._changes.items():
             if e is None:
                 entries.pop(name, None)
@@ -418,6 +531,8 @@ class Manifest:
                 entries[name] = e
         doc = {"format": MANIFEST_FORMAT, "version": 1,
                "files": {k: entries[k] for k in sorted(entries)}}
+        if _foreign_of(disk):
+            doc["foreign"] = _foreign_of(disk)
         if self._run_set and self.run_record is not None:
             doc["run"] = self.run_record
         write_text_atomic(self.path, json.dumps(doc, indent=1) + "\n")

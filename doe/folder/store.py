@@ -34,6 +34,7 @@ naming the file.
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import hashlib
 import json
@@ -146,7 +147,8 @@ class FolderLock:
 
     def acquire(self) -> "FolderLock":
         """Take the lock, or raise :class:`StoreError` naming the process that holds it."""
-        flags = os.O_RDWR | (os.O_CREAT if self.create else 0)
+        # O_NOFOLLOW: a link at the lock's name would have its target truncated to a pid
+        flags = os.O_RDWR | os.O_NOFOLLOW | os.O_CLOEXEC | (os.O_CREAT if self.create else 0)
         try:
             fd = os.open(self.path, flags, 0o644)
         except FileNotFoundError:
@@ -154,6 +156,9 @@ class FolderLock:
                 return self
             raise StoreError(f"{self.path}: cannot create the lock file: folder missing") from None
         except OSError as exc:
+            if exc.errno == errno.ELOOP:
+                raise StoreError(f"{self.path}: refused, the lock file is a symbolic link; hobm-doe never "
+                                 "writes through a link: remove it") from None
             raise StoreError(f"{self.path}: cannot open the lock file: {exc.strerror}") from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -231,6 +236,11 @@ class ResultStore:
         """Take the lock and open (or create, or upgrade) the database."""
         self._lock.acquire()
         try:
+            for name in (DB_NAME, f"{DB_NAME}-wal", f"{DB_NAME}-shm", f"{DB_NAME}-journal"):
+                # SQLite follows links: a linked store would write its pages into the link's target
+                if os.path.islink(self.folder / name):
+                    raise StoreError(f"{self.folder / name}: refused, a symbolic link; hobm-doe never writes "
+                                     "through a link: remove it")
             with self._sql("opening the result store"):
                 self._db = sqlite3.connect(self.path, timeout=self.timeout)
                 self._db.execute("PRAGMA journal_mode=WAL")

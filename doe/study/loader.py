@@ -83,7 +83,6 @@ def load_study(path, backend=None) -> Study:
     head = _study_table(path, top)
     factors = read_factors(path, top)
     design = read_design(path, top.data.get("design"), len(factors))
-    _warn_duplicate_centres(path, design)
     fixed, sections = _fixed_parameters(path, top)
     responses = _responses(path, top)
     # what only the model can tell: parameter names, domains, sections, responses,
@@ -97,6 +96,7 @@ def load_study(path, backend=None) -> Study:
 
     execution = read_execution(path, top.data.get("execution", {}))
     check_sizes(path, design, len(factors), analysis.validation_runs, execution.max_runs)
+    _warn_duplicate_centres(path, design)  # a design refused for its size gets its error, not a warning too
 
     from doe.model_check import check_against_model
 

@@ -134,5 +134,6 @@ def test_design_writes_the_textbook_ccd(tmp_path, capsys):
     np.testing.assert_allclose(np.abs(coded[axial]).max(axis=1), alpha, rtol=1e-12)
     for name, lo, hi in (("friction", 15.0, 45.0), ("mass", 20.0, 40.0), ("acceleration", 0.6, 2.0)):
         np.testing.assert_allclose(d[name], (lo + hi) / 2 + d[f"{name}_coded"] * (hi - lo) / 2, rtol=1e-14)
-    assert sorted(tmp_path.iterdir()) == [tmp_path / "design.csv"]  # nothing simulated, nothing else written
+    # nothing simulated; only the manifest beside it, which makes the folder hobm-doe's
+    assert sorted(tmp_path.iterdir()) == [tmp_path / "design.csv", tmp_path / "manifest.json"]
     assert "friction_coded" in text and len(text.splitlines()) == 15 + 2

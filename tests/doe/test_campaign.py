@@ -10,6 +10,7 @@ import pytest
 from doe.cli import main
 from doe.errors import StoreError
 from doe.pipeline import run_study
+from doe.folder.manifest import claim_folder
 from doe.folder.store import ResultStore
 from doe.study import load_study
 from fakebackend import FakeBackend
@@ -69,7 +70,7 @@ def test_changed_range_gives_the_results_of_a_fresh_folder(write_study, tmp_path
 
 def test_second_run_on_a_locked_folder_is_refused(write_study, tmp_path, capsys):
     out = tmp_path / "out"
-    out.mkdir()
+    claim_folder(out)  # as a live doe run does before it takes the store
     with ResultStore(out):
         assert run(write_study(), out) == 2
         err = capsys.readouterr().err.strip()

@@ -29,7 +29,8 @@ def test_design_refuses_a_folder_a_run_holds(write_study, tmp_path, capsys):
 def test_design_into_a_new_folder_creates_no_lock(write_study, tmp_path):
     out = tmp_path / "new"
     assert main(["design", str(write_study()), "--out", str(out)]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["design.csv"]
+    # the manifest marks the folder as hobm-doe's, so that `doe run` takes it next
+    assert sorted(p.name for p in out.iterdir()) == ["design.csv", "manifest.json"]
     assert not (out / LOCK_NAME).exists()
 
 

@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from doe.folder.atomic import write_text_atomic
+from doe.folder.atomic import OutputError, write_text_atomic
 from doe.folder.manifest import MANIFEST_NAME, Manifest, content_key
 from doe.pipeline import run_study
 
@@ -67,20 +67,20 @@ def test_changed_study_in_old_folder_equals_fresh_folder(write_study, tmp_path, 
         assert_same_folder(old, fresh)
 
 
-def test_folder_from_before_the_manifest_is_cleaned(write_study, tmp_path):
-    old, fresh = tmp_path / "old", tmp_path / "fresh"
+def test_folder_from_before_the_manifest_is_refused_and_left_as_it_is(write_study, tmp_path):
+    old = tmp_path / "old"
     run_study(write_study(replace=FITTED, name="a.toml"), out=old)
-    (old / MANIFEST_NAME).unlink()  # as written by a hobm-doe without manifest
-    (old / "workspace").mkdir()
-    for name in ("torques.csv", "lwr.xml", "workspace/workspace.json", "workspace/workspace_top.png"):
-        (old / name).write_text("from another model")
+    (old / MANIFEST_NAME).unlink()  # as written by a hobm-doe without manifest: nothing says whose files these are
     (old / "my_notes.txt").write_text("mine")
+    before = {p.relative_to(old).as_posix(): p.read_bytes() for p in old.rglob("*") if p.is_file()}
     b = write_study(replace=TRACED + CHANGED, name="b.toml")
-    run_study(b, out=old)
-    run_study(b, out=fresh)
-    assert (old / "my_notes.txt").read_text() == "mine"  # not a derived file: never touched
-    (old / "my_notes.txt").unlink()
-    assert_same_folder(old, fresh)
+    with pytest.raises(OutputError, match="not a hobm-doe output folder"):
+        run_study(b, out=old)
+    # forced, a file of a name hobm-doe writes is in the way: refused, never replaced
+    with pytest.raises(OutputError, match="did not write has a name it writes"):
+        run_study(b, out=old, force=True)
+    after = {p.relative_to(old).as_posix(): p.read_bytes() for p in old.rglob("*") if p.is_file()}
+    assert after == before
 
 
 def test_a_run_that_stops_half_way_leaves_no_file_of_the_old_study(write_study, tmp_path):
@@ -166,5 +166,5 @@ def test_unreadable_manifest_is_empty(tmp_path, text):
     write_text_atomic(tmp_path / "results.csv", "x")
     m = Manifest(tmp_path, study="s")
     assert m.entries == {} or m.key("results.csv") is None
-    assert m.remove_foreign("s") == ["results.csv"]  # unknown: removed
-    assert not (tmp_path / "results.csv").exists()
+    assert m.remove_foreign("s") == []  # unknown: not hobm-doe's, so never removed
+    assert (tmp_path / "results.csv").read_text() == "x"

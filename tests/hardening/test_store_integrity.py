@@ -112,13 +112,19 @@ def test_malformed_pages_are_one_line(finished, capsys):
     assert "runs.sqlite" in one_line_error(capsys, out)
 
 
+def hobm_doe_folder(out):
+    """An output folder hobm-doe made (its manifest), before any store: what the store tests replace."""
+    out.mkdir()
+    (out / "manifest.json").write_text('{"format": "hobm-doe-manifest", "version": 1, "files": {}}')
+
+
 def test_not_a_database_is_one_line(write_study, tmp_path, capsys):
     out = tmp_path / "out"
-    out.mkdir()
+    hobm_doe_folder(out)
     (out / "runs.sqlite").write_bytes(b"this is not sqlite at all" * 100)
     assert run(write_study(), out) == 2
     assert "not a database" in one_line_error(capsys, out)
-    assert sorted(p.name for p in out.iterdir()) == ["runs.lock", "runs.sqlite"]
+    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "runs.lock", "runs.sqlite"]
 
 
 @pytest.mark.parametrize("ddl", [
@@ -128,7 +134,7 @@ def test_not_a_database_is_one_line(write_study, tmp_path, capsys):
 ])
 def test_another_schema_is_one_line(write_study, tmp_path, capsys, ddl):
     out = tmp_path / "out"
-    out.mkdir()
+    hobm_doe_folder(out)
     with sqlite3.connect(out / "runs.sqlite") as db:
         db.executescript(ddl)
     assert run(write_study(), out) == 2
