@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from doe.folder.atomic import atomic_path
+from doe.folder.atomic import atomic_path, check_output_file
 
 
 def add_parser(sub, name: str) -> None:
@@ -50,6 +50,7 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--side", choices=("upper", "lower"), default=None, help="the question's side, stored")
     p.add_argument("--solve", default=None, help="the question's solve factor, stored")
     p.add_argument("--out", type=Path, default=None, help="write the surrogate JSON here")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --out file (never the table)")
     p.add_argument("--json", action="store_true",
                    help="print the surrogate as JSON (the document --out writes, docs/surrogate.md) "
                         "instead of the text summary; notes go to stderr")
@@ -89,6 +90,10 @@ def run(args: argparse.Namespace) -> int:
 
     import surrogate
     from surrogate.errors import SurrogateError
+
+    if args.out is not None:
+        # before reading anything: the table is the one file --out may never be
+        check_output_file(args.out, "--out", inputs=(args.table,), force=args.force)
 
     try:
         table = pd.read_csv(args.table)

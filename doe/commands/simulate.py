@@ -15,7 +15,8 @@ from pathlib import Path
 
 from doe.cli_values import fmt, grid_points, is_grid_value, parse_grid, parse_sets, to_json
 from doe.errors import CapabilityError, ParameterError
-from doe.folder.atomic import atomic_path, write_csv
+from doe.folder.atomic import _same_file as check_same
+from doe.folder.atomic import atomic_path, check_output_file, write_csv
 
 
 def add_parser(sub, name: str) -> None:
@@ -35,6 +36,8 @@ def add_parser(sub, name: str) -> None:
                    help="print the responses as JSON (a list over a grid) instead of text")
     p.add_argument("--trace", type=Path, metavar="CSV", help="write the time history here")
     p.add_argument("--export-mjcf", type=Path, metavar="XML", help="write this point's model here")
+    p.add_argument("--force", action="store_true",
+                   help="overwrite an existing --trace or --export-mjcf file (never the study file)")
     p.set_defaults(func=run)
 
 
@@ -79,7 +82,12 @@ def run(args) -> int:
             f"--set {unknown[0]}: not a factor of {args.study} nor a parameter of model "
             f"{study.model!r}; allowed: {', '.join(allowed)}"
         )
+    if args.trace is not None and args.export_mjcf is not None and (
+            args.trace == args.export_mjcf or check_same(args.trace, args.export_mjcf)):
+        raise ParameterError(f"--trace and --export-mjcf are both {args.trace}; give two files")
     for opt, path in (("--trace", args.trace), ("--export-mjcf", args.export_mjcf)):
+        if path is not None:
+            check_output_file(path, opt, inputs=(args.study,), force=args.force)
         if path is not None and not path.resolve().parent.is_dir():
             raise ParameterError(f"{opt} {path}: folder {path.resolve().parent} does not exist")
         if path is not None and grid:

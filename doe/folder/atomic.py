@@ -37,7 +37,7 @@ from doe.errors import HobmError
 
 __all__ = ["OutputError", "write_bytes_atomic", "write_text_atomic", "write_csv", "write_json",
            "atomic_path", "stage_files", "safe_name", "safe_child", "guard_folder", "check_no_links",
-           "remove_file", "find_link", "protect"]
+           "remove_file", "find_link", "protect", "check_output_file"]
 
 
 class OutputError(HobmError):
@@ -147,6 +147,37 @@ def check_no_links(path, root=None, create: bool = False) -> Path:
     real_dir = os.path.realpath(os.path.dirname(a))
     if real_dir != real_top and not real_dir.startswith(real_top + os.sep):
         raise OutputError(f"{path}: refused, its folder resolves outside {top}")
+    return path
+
+
+def _same_file(a, b) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
+def check_output_file(path, option: str, inputs=(), force: bool = False) -> Path:
+    """Refuse a command's output file ``path`` (given as ``option``) that would overwrite something.
+
+    ``path`` may be none of ``inputs`` (the command's own input files, even
+    through a link or another name), whatever ``force``; an existing file (or a
+    link) there needs ``force``; a folder there is refused.
+
+    Raises
+    ------
+    OutputError
+        One line naming the option, the file and what to do.
+    """
+    path = Path(path)
+    for inp in inputs:
+        if inp is not None and os.path.lexists(inp) and _same_file(path, inp):
+            raise OutputError(f"{option} {path}: refused, it is this command's input {inp}; "
+                              "write the output to another file")
+    if os.path.isdir(path) and not os.path.islink(path):
+        raise OutputError(f"{option} {path}: is a folder; give a file name")
+    if os.path.lexists(path) and not force:
+        raise OutputError(f"{option} {path}: already exists; pass --force to overwrite it")
     return path
 
 

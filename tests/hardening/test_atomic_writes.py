@@ -104,7 +104,7 @@ def test_doe_fit_on_full_disk_is_one_line_and_keeps_old_surrogate(write_study, t
     assert main(["run", str(write_study()), "--out", str(out), "--quiet"]) == 0
     table = out / "results.csv"
     args = ["fit", str(table), "--factors", "friction,mass,acceleration", "--response", "peak_force",
-            "--out", str(small_disk / "surrogate.json")]
+            "--out", str(small_disk / "surrogate.json"), "--force"]  # the second call replaces the first's
     assert main(args) == 0
     old = (small_disk / "surrogate.json").read_bytes()
     json.loads(old)
