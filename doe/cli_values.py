@@ -136,6 +136,12 @@ def _grid_values(name: str, text: str) -> list[float]:
             raise ArgumentError(f"{what}={text}: n in lo:hi:n must be a whole number, got {parts[2]!r}") from None
         if n < 1 or (n == 1 and lo != hi):
             raise ArgumentError(f"{what}={text}: n in lo:hi:n must be at least 2 (1 when lo == hi)")
+        # from n alone, before a value is made: 1e10 points would be 75 GiB
+        if n > MAX_GRID:
+            raise ArgumentError(f"{what}={text}: n = {n:,} values; a --set grid spans at most {MAX_GRID:,} points")
+        if not math.isfinite(hi - lo):
+            raise ArgumentError(f"{what}={text}: the range from lo to hi is not a finite number "
+                                "(|hi - lo| overflows); give closer ends")
         # 12 digits: 0.6:2:3 gives 1.3, not linspace's 1.2999999999999998
         import numpy as np
 
@@ -185,9 +191,9 @@ def parse_grid(items: list[str]) -> tuple[dict[str, list[float]], bool]:
             raise ArgumentError(f"--set gives {name!r} twice")
         is_grid |= is_grid_value(text)
         out[name] = _grid_values(name, text)
-    n = math.prod(len(v) for v in out.values())
-    if n > MAX_GRID:
-        raise ArgumentError(f"--set spans {n} points; at most {MAX_GRID}")
+        n = math.prod(len(v) for v in out.values())
+        if n > MAX_GRID:  # before the next name's values are made
+            raise ArgumentError(f"--set spans {n:,} points; at most {MAX_GRID:,}")
     return out, is_grid
 
 

@@ -13,6 +13,13 @@ from pathlib import Path
 
 from doe.cli_values import fmt, grid_points, parse_grid, parse_number, to_json
 
+#: confidence levels --confidence takes, as [refine] confidence does: below 0.5 the "upper bound"
+#: lies below the prediction, and 1 is no bound at all
+CONFIDENCE_RANGE = (0.5, 1.0)
+#: farthest a --set value may lie from its factor's design range, in half-ranges (coded units):
+#: beyond it a quadratic's squares and a GP's distances leave the floats
+MAX_CODED = 1e6
+
 _HELP = {
     "limit": "limit of a factor (largest feasible value, or with --side lower the smallest) keeping "
              "the predicted response at or below a target",
@@ -94,6 +101,13 @@ def run(args: argparse.Namespace) -> int:
             raise SurrogateError(f"--set {f!r} is not a factor of {args.surrogate}; factors are {rs.factors}")
         if f == args.solve:
             raise SurrogateError(f"--set {f!r}: {f!r} is the factor solved for; give the other factors")
+    for f, vs in values.items():
+        lo, hi = rs.coding[f]
+        half = (hi - lo) / 2
+        far = next((v for v in vs if not abs(v - (lo + hi) / 2) <= MAX_CODED * half), None)
+        if far is not None:
+            raise SurrogateError(f"--set {f}={far:g}: more than {MAX_CODED:g} half-ranges from the design range "
+                                 f"[{lo:g}, {hi:g}] {args.surrogate} was fitted on; give a value near it")
     missing = [f for f in rs.factors if f != args.solve and f not in values]
     if missing:
         raise SurrogateError(f"missing --set {missing[0]}=VALUE (every factor but {args.solve!r} needs a value)")
@@ -109,6 +123,9 @@ def run(args: argparse.Namespace) -> int:
         if args.side is None:
             args.side = (q.side if q is not None else None) or "upper"
         conf = None if args.confidence is None else parse_number(args.confidence, "--confidence")
+        if conf is not None and not CONFIDENCE_RANGE[0] < conf < CONFIDENCE_RANGE[1]:
+            raise SurrogateError(f"--confidence {args.confidence}: expected a level in "
+                                 f"({CONFIDENCE_RANGE[0]:g}, {CONFIDENCE_RANGE[1]:g}), e.g. 0.95")
 
     points = grid_points(values)
     fixed = {f: np.array([p[f] for p in points]) for f in values} if is_grid else \
