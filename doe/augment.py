@@ -183,6 +183,16 @@ def new_runs(aug: dict, coded: np.ndarray, seed: int, position: int) -> tuple[np
     return 2.0 * np.asarray(unit, dtype=float) - 1.0, {**aug, "seed": [int(seed), LHS_SEED_OFFSET, int(position)]}
 
 
+def added_runs(aug: dict, coded: np.ndarray) -> int:
+    """How many runs :func:`new_runs` adds to ``coded`` at most, without making them."""
+    coded = np.asarray(coded, dtype=float)
+    if aug["add"] == "axial":
+        return 2 * coded.shape[1]
+    if aug["add"] == "foldover":
+        return int(np.all(np.abs(coded) == 1.0, axis=1).sum())
+    return int(aug["n"])
+
+
 def _check_two_level_factorial(coded: np.ndarray) -> None:
     """Refuse a design that is not a two-level factorial (its other runs must be centre points)."""
     k = coded.shape[1]
@@ -218,6 +228,12 @@ def augmented_plan(plan, history: list[dict], model: str | None = None):
         base = {k: v for k, v in aug.items() if k not in ("runs", "seed")}
         if base.get("add") == "axial":
             base["alpha"] = aug["alpha"] if aug.get("alpha") in (None, "rotatable", "faced") else float(aug["alpha"])
+        # counted before a row is made: lhs:1000000000 would not fit in memory
+        total = len(coded) + added_runs(base, coded)
+        if total > study.execution.max_runs:
+            raise AugmentError(f"--add {_label(base)}: the design would have {total:,} runs, more than "
+                               f"[execution] max_runs = {study.execution.max_runs:,} of {study.path}; "
+                               "add fewer runs (or raise max_runs)")
         rows, rec = new_runs(base, coded, study.seed, i)
         rec["runs"] = [len(coded) + 1, len(coded) + len(rows)]
         coded = np.vstack([coded, rows]) + 0.0

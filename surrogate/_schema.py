@@ -32,6 +32,17 @@ def _show(v) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
+#: most training runs a Gaussian process is fitted to or loaded with: its n x n kernel and the
+#: copies scikit-learn makes of it take about 4 n^2 x 8 bytes (0.8 GB at this bound)
+MAX_GP_POINTS = 5_000
+
+
+def gp_size_error(n: int, what: str) -> str:
+    """Why ``n`` training runs are too many for a Gaussian process (one line)."""
+    return (f"{what}: {n:,} training runs; a Gaussian process takes at most {MAX_GP_POINTS:,} "
+            f"(its {n:,} x {n:,} kernel alone would take {n * n * 8 / 2**30:,.1f} GiB)")
+
+
 def _fail(path: str, what: str, v=...) -> None:
     got = "" if v is ... else f", got {_show(v)}"
     raise SurrogateError(f"{path} {what}{got}")
@@ -378,6 +389,8 @@ def check_gp(doc: Mapping, *, constant_bounds, length_bounds) -> None:
     X = key(model, "X_train_coded", "model")
     if not isinstance(X, list) or len(X) < 2:
         _fail("model.X_train_coded", "must list at least 2 training runs", X)
+    if len(X) > MAX_GP_POINTS:  # counted before a number is read: 40,000 runs would ask for 12 GiB
+        raise SurrogateError(gp_size_error(len(X), "model.X_train_coded"))
     array(X, "model.X_train_coded", (len(X), k))
     array(key(model, "y_train", "model"), "model.y_train", (len(X),))
     st = obj(key(doc, "statistics", ""), "statistics")

@@ -226,6 +226,8 @@ def fit_gp(td: TrainingData, *, restarts: int = 5, random_state: int = 0, nugget
     k = len(td.factors)
     if len(td.y) < 2:
         raise SurrogateError(f"{len(td.y)} complete runs cannot fit a Gaussian process; need at least 2")
+    if len(td.y) > _schema.MAX_GP_POINTS:
+        raise SurrogateError(_schema.gp_size_error(len(td.y), "the table"))
     X, y = np.ascontiguousarray(td.coded, dtype=float), np.asarray(td.y, dtype=float)
     start = _start_theta(theta, k)
     kernel = _kernel(k) if start is None else _kernel(k).clone_with_theta(start)

@@ -85,6 +85,34 @@ def parse_coding(text: str | None) -> dict[str, tuple[float, float]] | None:
     return out
 
 
+#: most rows ``doe fit`` fits to, as [execution] max_runs' default bounds a design: a quadratic's
+#: statistics (leverages, influence) on a million rows take minutes and over a gigabyte
+MAX_FIT_ROWS = 100_000
+
+
+def _count_lines(path) -> int:
+    """Lines of ``path`` (0 when it cannot be read: reading it reports why), without parsing it."""
+    n = 0
+    try:
+        with open(path, "rb") as fh:
+            while chunk := fh.read(1 << 20):
+                n += chunk.count(b"\n")
+                if n > MAX_FIT_ROWS + 1:
+                    break
+    except OSError:
+        return 0
+    return n
+
+
+def _check_rows(path, n: int) -> None:
+    from surrogate._schema import MAX_GP_POINTS
+    from surrogate.errors import SurrogateError
+
+    if n > MAX_FIT_ROWS:
+        raise SurrogateError(f"{path}: more than {MAX_FIT_ROWS:,} rows; doe fit fits at most {MAX_FIT_ROWS:,} "
+                             f"(a Gaussian process at most {MAX_GP_POINTS:,}): fit a sample of the rows")
+
+
 def run(args: argparse.Namespace) -> int:
     import pandas as pd
 
@@ -95,12 +123,14 @@ def run(args: argparse.Namespace) -> int:
         # before reading anything: the table is the one file --out may never be
         check_output_file(args.out, "--out", inputs=(args.table,), force=args.force)
 
+    _check_rows(args.table, _count_lines(args.table) - 1)
     try:
         table = pd.read_csv(args.table)
     except FileNotFoundError:
         raise SurrogateError(f"{args.table}: table not found") from None
     except (OSError, ValueError, pd.errors.ParserError) as exc:
         raise SurrogateError(f"{args.table}: cannot read the table as CSV: {exc}") from None
+    _check_rows(args.table, len(table))
     factors = [f.strip() for f in args.factors.split(",") if f.strip()]
     notes = []
     if "status" in table.columns:
