@@ -8,6 +8,21 @@ from __future__ import annotations
 
 #: levels of each other factor in the default limit-check and refinement grids
 GRID_LEVELS = 5
+#: most points a limit-check or refinement grid may have: each is a root search on the simulator
+#: (about 7 runs), as [refine] verify's fresh points are (doe.study.refine_table.MAX_VERIFY)
+MAX_GRID_POINTS = 10_000
+
+
+def grid_size(factors, levels: int | tuple[int, ...] = GRID_LEVELS) -> int:
+    """How many points :func:`grid_points` makes, counted without making them."""
+    import math
+
+    factors = list(factors)
+    if not factors:
+        return 0
+    if isinstance(levels, int):
+        levels = (levels,) * len(factors)
+    return math.prod(levels)
 
 
 def grid_points(factors, levels: int | tuple[int, ...] = GRID_LEVELS) -> tuple[dict[str, float], ...]:

@@ -83,6 +83,10 @@ def load_study(path, backend=None) -> Study:
     head = _study_table(path, top)
     factors = read_factors(path, top)
     design = read_design(path, top.data.get("design"), len(factors))
+    execution = read_execution(path, top.data.get("execution", {}))
+    # the design's size from its factors, before anything else is built from them (a grid of the
+    # other factors for the limit checks has 5^(k-1) points)
+    check_sizes(path, design, len(factors), 0, execution.max_runs)
     fixed, sections = _fixed_parameters(path, top)
     responses = _responses(path, top)
     # what only the model can tell: parameter names, domains, sections, responses,
@@ -94,7 +98,6 @@ def load_study(path, backend=None) -> Study:
                  "tune", "model", "surrogate"))
     analysis = _analysis(an, head["model"], backend, factors, responses)
 
-    execution = read_execution(path, top.data.get("execution", {}))
     check_sizes(path, design, len(factors), analysis.validation_runs, execution.max_runs)
     _warn_duplicate_centres(path, design)  # a design refused for its size gets its error, not a warning too
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from doe.errors import StudyError
-from doe.grids import GRID_LEVELS, grid_points
+from doe.grids import GRID_LEVELS, MAX_GRID_POINTS, grid_points, grid_size
 from doe.study.schema import Factor, Refine
 from doe.study.tables import read_limit_checks
 from doe.toml_table import TomlTable as _Table
@@ -93,6 +93,10 @@ def read_refine(path: Path, top: _Table, factors: list[Factor], solve: str | Non
         if len(raw) != len(others) or any(x < 2 for x in raw):
             raise bad
         levels = tuple(raw)
+        n = grid_size(others, levels)
+        if n > MAX_GRID_POINTS:  # counted before a point is made: grid = 3000 is 9e6 points
+            raise t.error("grid", f"{' x '.join(map(str, levels))} = {n:,} points, more than {MAX_GRID_POINTS:,} "
+                                  "(each is a root search on the simulator); use fewer levels")
         grid = grid_points(others, levels)
     elif isinstance(raw, list) and raw:
         # explicit points, as [analysis] limit_checks takes them

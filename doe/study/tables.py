@@ -15,7 +15,7 @@ from typing import Any
 from doe.designs import DesignSpec, design_runs
 from doe.errors import StudyError
 from doe.execution import EXECUTORS
-from doe.grids import GRID_LEVELS, grid_points
+from doe.grids import GRID_LEVELS, MAX_GRID_POINTS, grid_points, grid_size
 from doe.study.schema import CODED_SUFFIX, DEFAULT_MAX_RUNS, RESERVED_COLUMNS, Execution, Factor
 from doe.toml_table import TomlTable as _Table
 from doe.toml_table import kind as _kind
@@ -173,7 +173,12 @@ def read_limit_checks(an: _Table, factors: list[Factor], solve: str | None,
         return ()
     others = [f for f in factors if f.name != solve]
     if not an.has(name):
-        # a grid over the other factors' region: the check sees all of it
+        # a grid over the other factors' region: the check sees all of it, if it can be held
+        n = grid_size(others, GRID_LEVELS)
+        if n > MAX_GRID_POINTS:
+            raise an.error(name, f"the default grid of {GRID_LEVELS} levels of each of the {len(others)} other "
+                                 f"factors has {n:,} points, more than {MAX_GRID_POINTS:,}; list the points "
+                                 "to check (an array of points)")
         return grid_points(others, GRID_LEVELS)
     raw = an.data[name]
     names = [f.name for f in others]

@@ -85,3 +85,38 @@ def test_running_out_of_memory_anyway_is_one_line(write_study, tmp_path, capsys,
     err = capsys.readouterr().err
     assert code == 2 and one_line(err).startswith("doe design: error: out of memory")
     assert not (tmp_path / "out").exists()
+
+
+def _factors(k: int) -> str:
+    return "".join(f'[[factors]]\nname = "f{i}"\nparameter = "p{i}"\nlow = 1.0\nhigh = 2.0\n\n'
+                   for i in range(k))
+
+
+@pytest.mark.parametrize("k", [17, 27])
+def test_a_ccd_of_many_factors_is_refused_from_its_run_count_at_once(write_study, doe, tmp_path, k):
+    text = ('[study]\nname = "many"\nmodel = "fake_hobm"\n\n' + _factors(k)
+            + '[design]\ntype = "ccd"\n\n[analysis]\ntarget = 1.0\nsolve = "f0"\n')
+    study = write_study(text)
+    code, _, err = doe("design", study, "--out", tmp_path / "out")
+    line = one_line(err)
+    assert code == 2 and f"ccd with {k} factors makes" in line and "max_runs = 100,000" in line, line
+    assert not (tmp_path / "out").exists()
+
+
+def test_limit_checks_of_many_other_factors_are_refused_before_the_grid_is_made(write_study, doe, tmp_path):
+    text = ('[study]\nname = "many"\nmodel = "fake_hobm"\n\n' + _factors(8)
+            + '[design]\ntype = "lhs"\nruns = 20\n\n[analysis]\ntarget = 1.0\nsolve = "f0"\n')
+    code, _, err = doe("design", write_study(text), "--out", tmp_path / "out")
+    line = one_line(err)
+    assert code == 2 and "[analysis.limit_checks]" in line and "78,125 points, more than 10,000" in line, line
+
+
+def test_a_refine_grid_is_refused_from_its_levels_alone(doe, tmp_path):
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "studies" / "cable_lift_ccd.toml").read_text()
+    study = tmp_path / "grid.toml"
+    study.write_text(text.replace("grid = 5   ", "grid = 3000", 1))
+    code, _, err = doe("design", study, "--out", tmp_path / "out")
+    line = one_line(err)
+    assert code == 2 and "[refine.grid]" in line and "3000 x 3000 = 9,000,000 points, more than 10,000" in line, line
