@@ -238,6 +238,39 @@ def check_common(doc: Mapping) -> tuple[list[str], dict]:
     return names, resp
 
 
+def _check_boxcox_inverse(lam: float, bound: float, exps: np.ndarray, params: np.ndarray) -> None:
+    """Refuse a Box-Cox model whose back-transform is undefined or overflows in the design range.
+
+    The back-transform is exp(eta) at lambda = 0 and (lambda eta + 1)^(1/lambda) otherwise,
+    defined only where lambda eta + 1 > 0. |eta| <= ``bound`` in the coded cube; when that
+    alone does not settle it, eta is evaluated on a grid of the cube (5 levels per factor up
+    to 5 factors, 3 up to 7, its corners and centre beyond).
+    """
+    if lam == 0.0:
+        if bound > _EXP_MAX:
+            _fail("model.coefficients_coded", "overflow: exp() of the Box-Cox (lambda = 0) predictions "
+                                              "is not finite")
+        return
+    if abs(lam) * bound < 1.0 and math.log1p(abs(lam) * bound) / abs(lam) <= _EXP_MAX:
+        return
+    import itertools
+
+    k = exps.shape[1]
+    levels = (np.linspace(-1, 1, 5) if k <= 5 else np.linspace(-1, 1, 3) if k <= 7 else np.array([-1.0, 1.0]))
+    pts = np.array(list(itertools.product(levels, repeat=k)) + [[0.0] * k])
+    with np.errstate(all="ignore"):
+        eta = np.prod(pts[:, None, :] ** exps[None, :, :], axis=2) @ params
+        base = lam * eta + 1.0
+        y = np.exp(np.log(np.where(base > 0, base, np.nan)) / lam)
+    if not np.all(base > 0):
+        _fail("response.boxcox_lambda", "is not consistent with the coefficients: the back-transform "
+                                        "(lambda eta + 1)^(1/lambda) is undefined (lambda eta + 1 <= 0) "
+                                        "in the design range", lam)
+    if not np.all(np.isfinite(y)):
+        _fail("model.coefficients_coded", "overflow: the Box-Cox back-transform of the predictions is not "
+                                          "finite in the design range")
+
+
 def check_quadratic(doc: Mapping) -> None:
     """The quadratic kind's model, statistics and tables (see :func:`check_common`)."""
     factors, resp = check_common(doc)
@@ -282,6 +315,8 @@ def check_quadratic(doc: Mapping) -> None:
         _fail("model.coefficients_coded", "overflow: the predictions are not finite in the design range")
     if transform == "log" and bound > _EXP_MAX:
         _fail("model.coefficients_coded", "overflow: exp() of the log-scale predictions is not finite")
+    if transform == "boxcox":
+        _check_boxcox_inverse(float(resp["boxcox_lambda"]), bound, np.asarray(exps, dtype=int), params)
     number(key(model, "residual_variance", "model"), "model.residual_variance", low=0.0)
     integer(key(model, "df_resid", "model"), "model.df_resid")
     red = model.get("reduction")

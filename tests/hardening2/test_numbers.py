@@ -69,3 +69,49 @@ def test_a_confidence_inside_the_range_answers(surface, doe):
                          "--confidence", "0.999")
     assert code == 0, err
     assert "bound:" in out
+
+
+@pytest.fixture
+def boxcox_doc(tmp_path, doe):
+    """A Box-Cox quadratic fitted to y = exp(4 + 0.3 a + 0.2 b^2) (lambda near 0), as a document."""
+    import json
+
+    g = np.linspace(-1.0, 1.0, 5)
+    a, b = (v.ravel() for v in np.meshgrid(g, g))
+    pd.DataFrame({"a": a, "b": b, "y": np.exp(4 + 0.3 * a + 0.2 * b * b)}).to_csv(tmp_path / "t.csv", index=False)
+    code, _, err = doe("fit", tmp_path / "t.csv", "--factors", "a,b", "--response", "y", "--transform", "boxcox",
+                       "--out", tmp_path / "s.json")
+    assert code == 0, err
+    return json.loads((tmp_path / "s.json").read_text())
+
+
+def _limit(doe, tmp_path, doc):
+    import json
+
+    path = tmp_path / "crafted.json"
+    path.write_text(json.dumps(doc))
+    return doe("limit", path, "--solve", "a", "--target", "60", "--set", "b=0")
+
+
+@pytest.mark.parametrize("lam", [0, 0.0])
+def test_a_box_cox_lambda_of_zero_is_the_log_and_answers_right(boxcox_doc, doe, tmp_path, lam):
+    boxcox_doc["response"]["boxcox_lambda"] = lam
+    code, out, err = _limit(doe, tmp_path, boxcox_doc)
+    assert code == 0, err
+    # y = 60 where 4 + 0.3 a = ln 60 at b = 0
+    assert float(out.split("value:", 1)[1].split()[0]) == pytest.approx((np.log(60) - 4) / 0.3, abs=1e-3)
+
+
+@pytest.mark.parametrize("lam, intercept, needle", [
+    (0.0, 800.0, "exp() of the Box-Cox (lambda = 0) predictions is not finite"),
+    (0.5, -10.0, "(lambda eta + 1)^(1/lambda) is undefined"),
+    (-0.5, 10.0, "(lambda eta + 1)^(1/lambda) is undefined"),
+])
+def test_a_box_cox_document_that_cannot_be_evaluated_is_refused_at_load(boxcox_doc, doe, tmp_path, lam,
+                                                                        intercept, needle):
+    boxcox_doc["response"]["boxcox_lambda"] = lam
+    boxcox_doc["model"]["coefficients_coded"][0] = intercept
+    code, out, err = _limit(doe, tmp_path, boxcox_doc)
+    line = one_line(err)
+    assert code == 2 and needle in line and "crafted.json" in line, line
+    assert out == ""
