@@ -324,10 +324,23 @@ def augment_folder(folder, add: str, alpha=None, study=None, model: str | None =
 
     if model is not None and model not in MODEL_ORDERS:
         raise AugmentError(f"--model: found {model!r}; allowed: {', '.join(MODEL_ORDERS)}")
-    history = _history(info)
-    was = ((info.get("study") or {}).get("analysis") or {}).get("model")
+    from doe.folder.manifest import claim_folder
+    from doe.folder.store import ResultStore
+
+    claim_folder(folder, create=False)  # a folder hobm-doe wrote, without links, before the store is opened
+    intent = ResultStore.peek_note(folder, INTENT)
+    if isinstance(intent, dict) and isinstance(intent.get("history"), list):
+        # an augmentation stopped half-way (study.json may already hold it): complete that one
+        if intent.get("add") != aug:
+            raise AugmentError(f"{folder}: an interrupted `doe augment --add {_label(intent['add'])}` is not "
+                               "finished; run that command again to complete it first")
+        history, was, study_hash = intent["history"], intent.get("was"), intent.get("from")
+    else:
+        history = _history(info)
+        was = ((info.get("study") or {}).get("analysis") or {}).get("model")
+        study_hash = info.get("study_hash")
     old, _ = augmented_plan(plan, history, was)
-    if old.study.hash(plan.fingerprint) != info.get("study_hash"):
+    if old.study.hash(plan.fingerprint) != study_hash:
         raise AugmentError(f"{path}: not the study {folder} was run with (its hash differs from "
                            f"{info_path}'s study_hash); run it first, or give the right one with --study")
     new, _ = augmented_plan(plan, history + [aug], model if model is not None else was)
@@ -336,7 +349,18 @@ def augment_folder(folder, add: str, alpha=None, study=None, model: str | None =
         from doe.pipeline import draw_workspace_maps, finish_with_report
 
         kw.update(then=finish_with_report, draw_maps=draw_workspace_maps)
-    return run_campaign(new, out=folder, progress=progress, **kw)
+    # the intent is committed before anything is simulated or written, and dropped once all is
+    # done: a kill in between leaves it, and the same command completes this augmentation
+    with ResultStore(folder) as store:
+        store.set_note(INTENT, {"add": aug, "history": history, "was": was, "from": study_hash})
+    summary = run_campaign(new, out=folder, progress=progress, **kw)
+    with ResultStore(folder) as store:
+        store.set_note(INTENT, None)
+    return summary
+
+
+#: the store's note of an augmentation under way (:meth:`doe.folder.store.ResultStore.note`)
+INTENT = "augment"
 
 
 __all__ = ["AugmentError", "AugmentedDesign", "augment_folder", "augmented_plan", "new_runs",

@@ -43,7 +43,7 @@ import sqlite3
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 from doe.errors import StoreError
 
@@ -301,6 +301,48 @@ class ResultStore:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+    # -- notes: what a command means to do, committed before it does it ------
+    def note(self, name: str) -> Any:
+        """The JSON value noted under ``name`` (:meth:`set_note`), or None."""
+        with self._sql("reading a note"):
+            row = self._db.execute("SELECT value FROM meta WHERE name=?", (f"note:{name}",)).fetchone()
+        if row is None:
+            return None
+        try:
+            return json.loads(row[0])
+        except (TypeError, ValueError, RecursionError):
+            return None
+
+    @staticmethod
+    def peek_note(folder, name: str) -> Any:
+        """:meth:`note` of ``folder``'s store read without taking its lock (a look, writing nothing), or None.
+
+        None too when the store is missing or cannot be read: opening it properly says why.
+        """
+        path = Path(folder) / DB_NAME
+        if not path.is_file() or path.is_symlink():
+            return None
+        try:
+            # read-write but only read: a read-only connection would leave the WAL's -shm and -wal
+            # files behind, and a killed run's last commits may be in the WAL alone
+            db = sqlite3.connect(path, timeout=ResultStore.timeout)
+            try:
+                row = db.execute("SELECT value FROM meta WHERE name=?", (f"note:{name}",)).fetchone()
+            finally:
+                db.close()
+            return None if row is None else json.loads(row[0])
+        except (sqlite3.Error, TypeError, ValueError, RecursionError):
+            return None
+
+    def set_note(self, name: str, value: Any) -> None:
+        """Note ``value`` (JSON) under ``name``, committed at once; None removes the note."""
+        with self._sql("writing a note"), self._db:
+            if value is None:
+                self._db.execute("DELETE FROM meta WHERE name=?", (f"note:{name}",))
+            else:
+                self._db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)",
+                                 (f"note:{name}", json.dumps(value, sort_keys=True)))
 
     # -- rows --------------------------------------------------------------
     def get_many(self, keys: Iterable[str], require: Iterable[str] = ()) -> dict[str, StoredRun]:
