@@ -150,17 +150,21 @@ class DaskExecutor:
 
     name = "dask"
 
-    def __init__(self, model, prepared: Any, scheduler: str, timeout: float = 10.0):
+    def __init__(self, model, prepared: Any, scheduler: str, timeout: float = 3.0):
         try:
             from distributed import Client
         except ImportError:
             raise HobmError("the dask executor needs dask.distributed: "
                             "pip install 'hobm-doe[dask]'") from None
         _check_address(scheduler)
+        _check_reachable(scheduler, min(timeout, 2.0))
+        _quiet_distributed()
+        self.scheduler = scheduler
         try:
             self.client = Client(scheduler, timeout=timeout, set_as_default=False)
-        except (OSError, TimeoutError, ValueError, TypeError) as exc:
-            raise HobmError(f"cannot reach the Dask scheduler at {scheduler!r} ({exc})") from None
+        except Exception as exc:  # a listener that is no scheduler fails in any of distributed's ways
+            raise HobmError(f"cannot reach the Dask scheduler at {scheduler!r} "
+                            f"({_reason(exc)}); is it a running scheduler's address?") from None
         self.model, self.prepared = model, prepared
         # scattered once, so a thousand tasks do not each carry the model
         self._model_f, self._prepared_f = self.client.scatter([model, prepared], broadcast=True)
@@ -189,19 +193,74 @@ class DaskExecutor:
                                      traces, pure=False)
             futures[fut] = i
         # this client is not the process default (set_as_default=False): name its loop
-        for fut in as_completed(futures, loop=self.client.loop):
-            yield futures[fut], fut.result()
-            fut.release()
+        try:
+            for fut in as_completed(futures, loop=self.client.loop):
+                yield futures[fut], fut.result()
+                fut.release()
+        except (GeneratorExit, KeyboardInterrupt):
+            raise
+        except Exception as exc:
+            # a run's own failure is recorded by run_chunk; this is the cluster: a scheduler or a
+            # worker lost. What finished is committed, so the same command resumes from it
+            raise HobmError(f"the Dask cluster at {self.scheduler!r} failed mid-run ({_reason(exc)}); the runs "
+                            "finished so far are stored: run the same command again once the cluster "
+                            "is back, to simulate only the rest") from None
 
     def close(self) -> None:
-        """Disconnect from the scheduler (the cluster keeps running)."""
-        self.client.close()
+        """Disconnect from the scheduler (the cluster keeps running); quick even when it is gone."""
+        import contextlib
+
+        with contextlib.suppress(Exception):
+            self.client.close(timeout=2)
+
+
+def _quiet_distributed() -> None:
+    """Keep distributed's own log lines (tracebacks of a lost connection) off the terminal.
+
+    What goes wrong reaches the user as one line, from :class:`DaskExecutor`.
+    """
+    import logging
+
+    for name in ("distributed", "distributed.client", "distributed.core", "distributed.comm",
+                 "distributed.batched", "distributed.utils", "distributed.worker"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
+def _reason(exc: BaseException) -> str:
+    """One line saying what ``exc`` is (its class, and its message if it has one)."""
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _check_reachable(scheduler: str, timeout: float) -> None:
+    """Refuse, within ``timeout`` seconds, an address where nothing listens (before a Client is made).
+
+    A Client made for a dead address waits its whole timeout, and the half-made
+    one's cleanup stalls and prints a traceback when it is collected.
+    """
+    import socket
+
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    scheme, location = parse_address(scheduler)
+    if scheme not in ("tcp", "tls"):
+        return  # inproc, ucx, ws: no plain socket to try
+    host, port = parse_host_port(location)
+    try:
+        socket.create_connection((host, port), timeout=timeout).close()
+    except OSError as exc:
+        why = f"no answer in {timeout:g} s" if isinstance(exc, TimeoutError) else (exc.strerror or _reason(exc))
+        raise HobmError(f"cannot reach the Dask scheduler at {scheduler!r} ({why}); start it, or give "
+                        "its address with --scheduler tcp://HOST:8786") from None
 
 
 def _check_address(scheduler: str) -> None:
     """Refuse a scheduler address Dask cannot parse, before a Client is made of it."""
     from distributed.comm.addressing import parse_address, parse_host_port
 
+    if scheduler.split("://", 1)[0].lower() in ("http", "https"):
+        raise HobmError(f"--scheduler / [execution] scheduler {scheduler!r} is a web address (the dashboard's?); "
+                        "the scheduler's is like tcp://host:8786")
     try:
         _, location = parse_address(scheduler)
         parse_host_port(location)
