@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from doe.folder.atomic import atomic_path, check_output_file
@@ -82,6 +83,10 @@ def parse_coding(text: str | None) -> dict[str, tuple[float, float]] | None:
             out[name.strip()] = (float(lo), float(hi))
         except ValueError:
             raise SurrogateError(f"--coding item {item!r}: low and high must be numbers") from None
+        lo_v, hi_v = out[name.strip()]
+        if math.isfinite(lo_v) and math.isfinite(hi_v) and not math.isfinite(hi_v - lo_v):
+            # every coded value would be 0: the fit's rank error would hide the real mistake
+            raise SurrogateError(f"--coding item {item!r}: high - low overflows; give a finite range")
     return out
 
 

@@ -115,3 +115,12 @@ def test_a_box_cox_document_that_cannot_be_evaluated_is_refused_at_load(boxcox_d
     line = one_line(err)
     assert code == 2 and needle in line and "crafted.json" in line, line
     assert out == ""
+
+
+def test_a_coding_whose_width_overflows_is_named(tmp_path, doe):
+    g = np.linspace(-1.0, 1.0, 5)
+    a, b = (v.ravel() for v in np.meshgrid(g, g))
+    pd.DataFrame({"a": a, "b": b, "y": 1 + a + b * b}).to_csv(tmp_path / "t.csv", index=False)
+    code, _, err = doe("fit", tmp_path / "t.csv", "--factors", "a,b", "--response", "y",
+                       "--coding", "a=-1e308:1e308,b=-1:1")
+    assert code == 2 and "--coding item 'a=-1e308:1e308': high - low overflows" in one_line(err)
