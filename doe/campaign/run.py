@@ -23,7 +23,7 @@ from doe.campaign.simulation import ProgressCallback, SimulationService
 from doe.campaign.steps import run_steps
 from doe.campaign.study_steps import CAMPAIGN_STEPS, MAP_FILES, CampaignContext
 from doe.errors import HobmError
-from doe.folder.manifest import CAMPAIGN_OUTPUTS, Manifest, claim_folder
+from doe.folder.manifest import CAMPAIGN_OUTPUTS, Manifest, claim_folder, release_folder
 from doe.folder.store import ResultStore
 from doe.study import Study, load_study
 from doe.summary import RunSummary, Timings
@@ -113,7 +113,9 @@ def run_campaign(study, out=None, workers: int | None = None, executor: str | No
         with ResultStore(out) as store:
             sim = SimulationService.for_plan(plan, store, exe, batch_size or ex.batch_size, progress)
             summary = campaign(plan, sim, out, clock, draw_maps)
-            return then(summary) if then is not None else summary
+            summary = then(summary) if then is not None else summary
+        release_folder(out)  # everything written is recorded: a session that ended
+        return summary
     finally:
         exe.close()
 

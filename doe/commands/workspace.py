@@ -73,16 +73,21 @@ def run(args) -> int:
         raise ParameterError("--objective area needs a task with an LWR; this model's task has none")
     analysis = ws.analyse_workspace(task, hobm_min_margin=hmin, lwr_min_margin=lmin,
                                     objective=args.objective, seed=args.seed)
-    from doe.folder.manifest import MANIFEST_NAME, claim_folder
+    from doe.folder.manifest import MANIFEST_NAME, Manifest, claim_folder, release_folder
 
     # the folder is taken only once the analysis is made: a refused study leaves none
     if args.out is not None:
-        out = claim_folder(args.out, force=args.force,
-                           names=("workspace_*.png", "workspace_*.svg", "workspace.json", MANIFEST_NAME))
+        root = out = claim_folder(args.out, force=args.force,
+                                  names=("workspace_*.png", "workspace_*.svg", "workspace.json", MANIFEST_NAME))
     else:
-        out = claim_folder(study.output, force=args.force, names=("workspace/*", MANIFEST_NAME)) / "workspace"
-    write_workspace_maps(analysis, out)
-    write_workspace_json(analysis, out)
+        root = claim_folder(study.output, force=args.force, names=("workspace/*", MANIFEST_NAME))
+        out = root / "workspace"
+    written = [*write_workspace_maps(analysis, out), write_workspace_json(analysis, out)]
+    man = Manifest(root)  # of no study: the next doe run makes its own maps over these
+    for p in written:
+        man.record(Path(p).relative_to(root).as_posix(), "doe workspace")
+    man.save()
+    release_folder(root)
     margins, maps, placement = analysis.margins, analysis.maps, analysis.placement
 
     h = task.hobm

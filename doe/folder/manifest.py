@@ -29,7 +29,7 @@ from typing import Any, Iterable, Mapping
 
 from doe.folder.atomic import OutputError, find_link, guard_folder, protect, remove_file, write_text_atomic
 
-__all__ = ["content_key", "code_version", "report_key", "Manifest", "claim_folder",
+__all__ = ["content_key", "code_version", "report_key", "Manifest", "claim_folder", "release_folder",
            "MANIFEST_NAME", "CAMPAIGN_OUTPUTS", "MAP_OUTPUTS", "REPORT_OUTPUTS", "DERIVED_OUTPUTS",
            "FOLDER_FILES"]
 
@@ -118,6 +118,18 @@ def claim_folder(folder, force: bool = False, names: Iterable[str] = FOLDER_FILE
     doc = _manifest_doc(manifest)
     if doc is not None:
         protect(folder / n for n in _foreign_of(doc))
+        session = doc.get("session")
+        if not (isinstance(session, dict) and session.get("open") is True):
+            # the last session ended as it should, having recorded everything it wrote: a file of
+            # one of hobm-doe's names it does not record was put there since, and is not its own
+            recorded = Manifest._files_of(doc)
+            pats = [p for p in names if p not in _INFRASTRUCTURE]
+            protect(p for p in folder.rglob("*")
+                    if p.is_file() and (rel := p.relative_to(folder).as_posix()) not in recorded
+                    and not any(part.startswith(".") for part in rel.split("/"))
+                    and any(fnmatch.fnmatchcase(rel, pat) for pat in pats))
+        if create:
+            _write_session(manifest, doc, open_=True)
     else:
         entries = sorted(os.listdir(folder))
         if entries and not force:
@@ -140,10 +152,35 @@ def claim_folder(folder, force: bool = False, names: Iterable[str] = FOLDER_FILE
         protect(folder / n for n in foreign if any(fnmatch.fnmatchcase(n, pat) for pat in names))
         if create:
             # the user's files are listed for every later session: none of them is ever hobm-doe's
-            write_text_atomic(manifest, json.dumps({"format": MANIFEST_FORMAT, "version": 1, "files": {},
-                                                    **({"foreign": foreign} if foreign else {})},
-                                                   indent=1) + "\n")
+            _write_session(manifest, {"format": MANIFEST_FORMAT, "version": 1, "files": {},
+                                      **({"foreign": foreign} if foreign else {})}, open_=True)
     return guard_folder(folder)
+
+
+#: what hobm-doe keeps in a folder besides its derived files: never the user's once the folder is hobm-doe's
+_INFRASTRUCTURE = ("runs.sqlite", "runs.sqlite-*", "runs.lock", MANIFEST_NAME)
+
+
+def _write_session(manifest: Path, doc: dict, open_: bool) -> None:
+    """``doc`` with ``"session": {"open": open_}`` written as ``manifest``, every other key kept."""
+    doc = dict(doc)
+    doc["session"] = {"open": bool(open_)}
+    write_text_atomic(manifest, json.dumps(doc, indent=1) + "\n")
+
+
+def release_folder(folder) -> None:
+    """Mark the session that :func:`claim_folder` opened on ``folder`` as ended as it should.
+
+    Called when a command has written and recorded everything; a command stopped
+    half-way leaves the session open, so that the next one may replace what it
+    wrote without recording (the next claim protects unrecorded files of
+    hobm-doe's names only after a session that ended).
+    """
+    manifest = Path(folder) / MANIFEST_NAME
+    doc = _manifest_doc(manifest)
+    session = doc.get("session") if doc is not None else None
+    if isinstance(session, dict) and session.get("open") is True:
+        _write_session(manifest, doc, open_=False)
 
 
 def _inside_name(name: str) -> bool:
@@ -531,8 +568,9 @@ class Manifest:
                 entries[name] = e
         doc = {"format": MANIFEST_FORMAT, "version": 1,
                "files": {k: entries[k] for k in sorted(entries)}}
-        if _foreign_of(disk):
-            doc["foreign"] = _foreign_of(disk)
+        for kept in ("foreign", "session"):  # kept by claim_folder and release_folder
+            if kept in disk:
+                doc[kept] = disk[kept]
         if self._run_set and self.run_record is not None:
             doc["run"] = self.run_record
         write_text_atomic(self.path, json.dumps(doc, indent=1) + "\n")

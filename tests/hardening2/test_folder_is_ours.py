@@ -194,3 +194,34 @@ def test_forced_a_users_file_in_a_subfolder_is_never_replaced(write_study, tmp_p
     # and in every later session too: the manifest lists it as the user's
     code, _, err = doe("run", study, "--out", out, "--quiet")
     assert (out / name).read_bytes() == b"the user's, not hobm-doe's"
+
+
+def test_a_file_of_a_hobm_doe_name_put_into_a_finished_folder_is_never_replaced(write_study, tmp_path, doe):
+    out = tmp_path / "out"
+    code, _, err = doe("run", write_study(name="a.toml"), "--out", out, "--quiet")  # no traces
+    assert code == 0, err
+    mine = {"traces/3.csv": b"t,x\n0,1\n", "surrogate_mine.json": b"{}", "torques.csv": b"mine"}
+    for name, data in mine.items():
+        (out / name).parent.mkdir(exist_ok=True)
+        (out / name).write_bytes(data)
+    # this run would write traces/3.csv: the user's file there is refused, never replaced
+    code, _, err = doe("run", write_study(replace=TRACED, name="b.toml"), "--out", out, "--quiet")
+    line = one_line(err)
+    assert code == 2 and f"{out / 'traces' / '3.csv'}: refused, a file hobm-doe did not write" in line, line
+    for name, data in mine.items():
+        assert (out / name).read_bytes() == data, name
+
+
+def test_a_run_stopped_half_way_is_taken_up_by_the_same_command(write_study, tmp_path):
+    from doe.pipeline import run_study
+
+    out = tmp_path / "out"
+    study = write_study(replace=TRACED)
+
+    def stop(event):
+        raise KeyboardInterrupt  # after some traces were written, before they are recorded
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(study, out=out, progress=stop)
+    s = run_study(study, out=out)
+    assert s.runs_total == 15 and len(list((out / "traces").glob("*.csv"))) == 15
