@@ -23,7 +23,7 @@ from doe.campaign.simulation import ProgressCallback, SimulationService
 from doe.campaign.steps import run_steps
 from doe.campaign.study_steps import CAMPAIGN_STEPS, MAP_FILES, CampaignContext
 from doe.errors import HobmError
-from doe.folder.manifest import CAMPAIGN_OUTPUTS, Manifest, claim_folder, release_folder
+from doe.folder.manifest import CAMPAIGN_OUTPUTS, Manifest, claim_folder, open_session, release_folder
 from doe.folder.store import ResultStore
 from doe.study import Study, load_study
 from doe.summary import RunSummary, Timings
@@ -111,6 +111,7 @@ def run_campaign(study, out=None, workers: int | None = None, executor: str | No
     try:
         claim_folder(out, force=force)
         with ResultStore(out) as store:
+            open_session(out)
             sim = SimulationService.for_plan(plan, store, exe, batch_size or ex.batch_size, progress)
             summary = campaign(plan, sim, out, clock, draw_maps)
             summary = then(summary) if then is not None else summary

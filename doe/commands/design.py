@@ -29,11 +29,12 @@ def run(args: argparse.Namespace) -> int:
 
     plan = prepare_design(args.study)
     out = args.out if args.out is not None else plan.study.output
-    from doe.folder.manifest import Manifest, claim_folder, release_folder
+    from doe.folder.manifest import Manifest, claim_folder, open_session, release_folder
     from doe.folder.store import FolderLock
 
     claim_folder(out, force=args.force)
     with FolderLock(out, create=False):  # a live doe run in that folder is left alone
+        open_session(out)
         path = plan.write_design(out)
         man = Manifest(out)  # of no study: the next doe run takes it for its own, or makes it again
         man.record("design.csv", plan.keys["design.csv"])

@@ -19,12 +19,13 @@ def add_parser(sub, name: str) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from doe.folder.manifest import MANIFEST_NAME, REPORT_OUTPUTS, claim_folder, release_folder
+    from doe.folder.manifest import MANIFEST_NAME, REPORT_OUTPUTS, claim_folder, open_session, release_folder
     from doe.report import build_report
 
     # a folder without a manifest (made by hand, or by an older hobm-doe) may be reported on,
     # as long as no file of the user's has a name the report writes
     claim_folder(args.folder, force=True, names=REPORT_OUTPUTS + (MANIFEST_NAME,), create=False)
+    open_session(args.folder)
     out = build_report(args.folder)
     release_folder(args.folder)
     print(out)

@@ -73,7 +73,7 @@ def run(args) -> int:
         raise ParameterError("--objective area needs a task with an LWR; this model's task has none")
     analysis = ws.analyse_workspace(task, hobm_min_margin=hmin, lwr_min_margin=lmin,
                                     objective=args.objective, seed=args.seed)
-    from doe.folder.manifest import MANIFEST_NAME, Manifest, claim_folder, release_folder
+    from doe.folder.manifest import MANIFEST_NAME, Manifest, claim_folder, open_session, release_folder
 
     # the folder is taken only once the analysis is made: a refused study leaves none
     if args.out is not None:
@@ -82,6 +82,7 @@ def run(args) -> int:
     else:
         root = claim_folder(study.output, force=args.force, names=("workspace/*", MANIFEST_NAME))
         out = root / "workspace"
+    open_session(root)
     written = [*write_workspace_maps(analysis, out), write_workspace_json(analysis, out)]
     man = Manifest(root)  # of no study: the next doe run makes its own maps over these
     for p in written:

@@ -29,7 +29,8 @@ from typing import Any, Iterable, Mapping
 
 from doe.folder.atomic import OutputError, find_link, guard_folder, protect, remove_file, write_text_atomic
 
-__all__ = ["content_key", "code_version", "report_key", "Manifest", "claim_folder", "release_folder",
+__all__ = ["content_key", "code_version", "report_key", "Manifest", "claim_folder", "open_session",
+           "release_folder",
            "MANIFEST_NAME", "CAMPAIGN_OUTPUTS", "MAP_OUTPUTS", "REPORT_OUTPUTS", "DERIVED_OUTPUTS",
            "FOLDER_FILES"]
 
@@ -81,6 +82,11 @@ def claim_folder(folder, force: bool = False, names: Iterable[str] = FOLDER_FILE
       never replaces or deletes a file it did not write. A folder taken this way gets
       an empty manifest at once, so that a command stopped half-way leaves a folder
       the same command takes again.
+    * In a hobm-doe folder whose last session ended (:func:`release_folder`), a file
+      at one of ``names`` the manifest does not record was put there since: it is
+      protected like the user's files. After a session stopped half-way it is that
+      session's unrecorded write. The command marks its own session with
+      :func:`open_session` once it holds the folder.
     * Every later write and delete under the folder is checked against links
       (:func:`doe.folder.atomic.guard_folder`).
 
@@ -128,8 +134,6 @@ def claim_folder(folder, force: bool = False, names: Iterable[str] = FOLDER_FILE
                     if p.is_file() and (rel := p.relative_to(folder).as_posix()) not in recorded
                     and not any(part.startswith(".") for part in rel.split("/"))
                     and any(fnmatch.fnmatchcase(rel, pat) for pat in pats))
-        if create:
-            _write_session(manifest, doc, open_=True)
     else:
         entries = sorted(os.listdir(folder))
         if entries and not force:
@@ -166,6 +170,19 @@ def _write_session(manifest: Path, doc: dict, open_: bool) -> None:
     doc = dict(doc)
     doc["session"] = {"open": bool(open_)}
     write_text_atomic(manifest, json.dumps(doc, indent=1) + "\n")
+
+
+def open_session(folder) -> None:
+    """Mark a session as running in ``folder`` (once the command holds the folder: its lock taken).
+
+    Until :func:`release_folder`, what it writes without recording yet is its own; a
+    command refused because another holds the folder changes nothing.
+    """
+    manifest = Path(folder) / MANIFEST_NAME
+    doc = _manifest_doc(manifest)
+    session = doc.get("session") if doc is not None else None
+    if doc is not None and not (isinstance(session, dict) and session.get("open") is True):
+        _write_session(manifest, doc, open_=True)
 
 
 def release_folder(folder) -> None:

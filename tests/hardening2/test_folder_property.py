@@ -1,7 +1,8 @@
 """Property: whatever links, foreign files and read-only files an output folder holds, no command changes
 anything outside it, nor any file, folder or link it did not write.
 
-Each example builds a tree in the output folder (a fresh one, or one a `doe run` finished), runs one
+Each example builds a tree in the output folder (a fresh one, or one a `doe run` finished: then only
+at names it does not hold, which are hobm-doe's own), runs one
 command (with or without --force) and compares, byte for byte, the folder outside and every entry the
 example placed. A command may refuse (exit 2, one line, no traceback) or succeed (exit 0).
 """
@@ -107,9 +108,7 @@ def test_no_command_changes_what_it_does_not_own(finished_folder, tmp_path_facto
         out.mkdir()
     mine = []
     for name, kind in placed:
-        if start == "finished" and name in PRODUCT and kind in ("file", "readonly"):
-            # in a folder hobm-doe wrote, a file at one of its names is its own (an interrupted write)
-            continue
+        # a name the finished folder already holds is hobm-doe's (recorded): _place leaves it
         if _place(out, outside, name, kind):
             mine.append(name)
     before_outside, before_mine = tree(outside), _entries(out, mine)
