@@ -242,6 +242,16 @@ def fit_warning(coded: np.ndarray, model: str, factors: list[str]) -> str | None
             f"within about 2), so predictions there rest on extrapolated curvature; {advice}")
 
 
+def added_runs(aug: dict, coded: np.ndarray) -> int:
+    """How many runs :func:`new_runs` adds to ``coded`` at most, without making them."""
+    coded = np.asarray(coded, dtype=float)
+    if aug["add"] == "axial":
+        return 2 * coded.shape[1]
+    if aug["add"] == "foldover":
+        return int(np.all(np.abs(coded) == 1.0, axis=1).sum())
+    return int(aug["n"])
+
+
 def _check_two_level_factorial(coded: np.ndarray) -> None:
     """Refuse a design that is not a two-level factorial (its other runs must be centre points)."""
     k = coded.shape[1]
@@ -277,6 +287,12 @@ def augmented_plan(plan, history: list[dict], model: str | None = None):
         base = {k: v for k, v in aug.items() if k not in ("runs", "seed")}
         if base.get("add") == "axial":
             base["alpha"] = aug["alpha"] if aug.get("alpha") in (None, "rotatable", "faced") else float(aug["alpha"])
+        # counted before a row is made: lhs:1000000000 would not fit in memory
+        total = len(coded) + added_runs(base, coded)
+        if total > study.execution.max_runs:
+            raise AugmentError(f"--add {_label(base)}: the design would have {total:,} runs, more than "
+                               f"[execution] max_runs = {study.execution.max_runs:,} of {study.path}; "
+                               "add fewer runs (or raise max_runs)")
         rows, rec = new_runs(base, coded, study.seed, i)
         rec["runs"] = [len(coded) + 1, len(coded) + len(rows)]
         coded = np.vstack([coded, rows]) + 0.0
@@ -375,10 +391,23 @@ def augment_folder(folder, add: str, alpha=None, study=None, model: str | None =
 
     if model is not None and model not in MODEL_ORDERS:
         raise AugmentError(f"--model: found {model!r}; allowed: {', '.join(MODEL_ORDERS)}")
-    history = _history(info)
-    was = ((info.get("study") or {}).get("analysis") or {}).get("model")
+    from doe.folder.manifest import claim_folder
+    from doe.folder.store import ResultStore
+
+    claim_folder(folder, create=False)  # a folder hobm-doe wrote, without links, before the store is opened
+    intent = ResultStore.peek_note(folder, INTENT)
+    if isinstance(intent, dict) and isinstance(intent.get("history"), list):
+        # an augmentation stopped half-way (study.json may already hold it): complete that one
+        if intent.get("add") != aug:
+            raise AugmentError(f"{folder}: an interrupted `doe augment --add {_label(intent['add'])}` is not "
+                               "finished; run that command again to complete it first")
+        history, was, study_hash = intent["history"], intent.get("was"), intent.get("from")
+    else:
+        history = _history(info)
+        was = ((info.get("study") or {}).get("analysis") or {}).get("model")
+        study_hash = info.get("study_hash")
     old, _ = augmented_plan(plan, history, was)
-    if old.study.hash(plan.fingerprint) != info.get("study_hash"):
+    if old.study.hash(plan.fingerprint) != study_hash:
         raise AugmentError(f"{path}: not the study {folder} was run with (its hash differs from "
                            f"{info_path}'s study_hash); run it first, or give the right one with --study")
     new, _ = augmented_plan(plan, history + [aug], model if model is not None else was)
@@ -392,7 +421,18 @@ def augment_folder(folder, add: str, alpha=None, study=None, model: str | None =
         from doe.pipeline import draw_workspace_maps, finish_with_report
 
         kw.update(then=finish_with_report, draw_maps=draw_workspace_maps)
-    return run_campaign(new, out=folder, progress=progress, **kw)
+    # the intent is committed before anything is simulated or written, and dropped once all is
+    # done: a kill in between leaves it, and the same command completes this augmentation
+    with ResultStore(folder) as store:
+        store.set_note(INTENT, {"add": aug, "history": history, "was": was, "from": study_hash})
+    summary = run_campaign(new, out=folder, progress=progress, **kw)
+    with ResultStore(folder) as store:
+        store.set_note(INTENT, None)
+    return summary
+
+
+#: the store's note of an augmentation under way (:meth:`doe.folder.store.ResultStore.note`)
+INTENT = "augment"
 
 
 __all__ = ["AugmentError", "AugmentWarning", "AugmentedDesign", "augment_folder", "augmented_plan", "fit_warning",

@@ -101,6 +101,10 @@ def parse_coding(text: str, what: str = "coding") -> dict[str, tuple[float, floa
             out[name.strip()] = (float(lo), float(hi))
         except ValueError:
             raise SurrogateError(f"{what} item {item!r}: low and high must be numbers") from None
+        lo_v, hi_v = out[name.strip()]
+        if np.isfinite(lo_v) and np.isfinite(hi_v) and not np.isfinite(hi_v - lo_v):
+            # every coded value would be 0: the fit's rank error would hide the real mistake
+            raise SurrogateError(f"{what} item {item!r}: high - low overflows; give a finite range")
     return out
 
 

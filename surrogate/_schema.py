@@ -32,6 +32,17 @@ def _show(v) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
+#: most training runs a Gaussian process is fitted to or loaded with: its n x n kernel and the
+#: copies scikit-learn makes of it take about 4 n^2 x 8 bytes (0.8 GB at this bound)
+MAX_GP_POINTS = 5_000
+
+
+def gp_size_error(n: int, what: str) -> str:
+    """Why ``n`` training runs are too many for a Gaussian process (one line)."""
+    return (f"{what}: {n:,} training runs; a Gaussian process takes at most {MAX_GP_POINTS:,} "
+            f"(its {n:,} x {n:,} kernel alone would take {n * n * 8 / 2**30:,.1f} GiB)")
+
+
 def _fail(path: str, what: str, v=...) -> None:
     got = "" if v is ... else f", got {_show(v)}"
     raise SurrogateError(f"{path} {what}{got}")
@@ -230,6 +241,39 @@ def check_common(doc: Mapping) -> tuple[list[str], dict]:
     return names, resp
 
 
+def _check_boxcox_inverse(lam: float, bound: float, exps: np.ndarray, params: np.ndarray) -> None:
+    """Refuse a Box-Cox model whose back-transform is undefined or overflows in the design range.
+
+    The back-transform is exp(eta) at lambda = 0 and (lambda eta + 1)^(1/lambda) otherwise,
+    defined only where lambda eta + 1 > 0. |eta| <= ``bound`` in the coded cube; when that
+    alone does not settle it, eta is evaluated on a grid of the cube (5 levels per factor up
+    to 5 factors, 3 up to 7, its corners and centre beyond).
+    """
+    if lam == 0.0:
+        if bound > _EXP_MAX:
+            _fail("model.coefficients_coded", "overflow: exp() of the Box-Cox (lambda = 0) predictions "
+                                              "is not finite")
+        return
+    if abs(lam) * bound < 1.0 and math.log1p(abs(lam) * bound) / abs(lam) <= _EXP_MAX:
+        return
+    import itertools
+
+    k = exps.shape[1]
+    levels = (np.linspace(-1, 1, 5) if k <= 5 else np.linspace(-1, 1, 3) if k <= 7 else np.array([-1.0, 1.0]))
+    pts = np.array(list(itertools.product(levels, repeat=k)) + [[0.0] * k])
+    with np.errstate(all="ignore"):
+        eta = np.prod(pts[:, None, :] ** exps[None, :, :], axis=2) @ params
+        base = lam * eta + 1.0
+        y = np.exp(np.log(np.where(base > 0, base, np.nan)) / lam)
+    if not np.all(base > 0):
+        _fail("response.boxcox_lambda", "is not consistent with the coefficients: the back-transform "
+                                        "(lambda eta + 1)^(1/lambda) is undefined (lambda eta + 1 <= 0) "
+                                        "in the design range", lam)
+    if not np.all(np.isfinite(y)):
+        _fail("model.coefficients_coded", "overflow: the Box-Cox back-transform of the predictions is not "
+                                          "finite in the design range")
+
+
 def check_quadratic(doc: Mapping) -> None:
     """The quadratic kind's model, statistics and tables (see :func:`check_common`)."""
     factors, resp = check_common(doc)
@@ -274,6 +318,8 @@ def check_quadratic(doc: Mapping) -> None:
         _fail("model.coefficients_coded", "overflow: the predictions are not finite in the design range")
     if transform == "log" and bound > _EXP_MAX:
         _fail("model.coefficients_coded", "overflow: exp() of the log-scale predictions is not finite")
+    if transform == "boxcox":
+        _check_boxcox_inverse(float(resp["boxcox_lambda"]), bound, np.asarray(exps, dtype=int), params)
     number(key(model, "residual_variance", "model"), "model.residual_variance", low=0.0)
     integer(key(model, "df_resid", "model"), "model.df_resid")
     red = model.get("reduction")
@@ -381,6 +427,8 @@ def check_gp(doc: Mapping, *, constant_bounds, length_bounds) -> None:
     X = key(model, "X_train_coded", "model")
     if not isinstance(X, list) or len(X) < 2:
         _fail("model.X_train_coded", "must list at least 2 training runs", X)
+    if len(X) > MAX_GP_POINTS:  # counted before a number is read: 40,000 runs would ask for 12 GiB
+        raise SurrogateError(gp_size_error(len(X), "model.X_train_coded"))
     array(X, "model.X_train_coded", (len(X), k))
     array(key(model, "y_train", "model"), "model.y_train", (len(X),))
     st = obj(key(doc, "statistics", ""), "statistics")

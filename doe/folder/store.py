@@ -34,6 +34,7 @@ naming the file.
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import hashlib
 import json
@@ -42,7 +43,7 @@ import sqlite3
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 from doe.errors import StoreError
 
@@ -146,7 +147,8 @@ class FolderLock:
 
     def acquire(self) -> "FolderLock":
         """Take the lock, or raise :class:`StoreError` naming the process that holds it."""
-        flags = os.O_RDWR | (os.O_CREAT if self.create else 0)
+        # O_NOFOLLOW: a link at the lock's name would have its target truncated to a pid
+        flags = os.O_RDWR | os.O_NOFOLLOW | os.O_CLOEXEC | (os.O_CREAT if self.create else 0)
         try:
             fd = os.open(self.path, flags, 0o644)
         except FileNotFoundError:
@@ -154,6 +156,9 @@ class FolderLock:
                 return self
             raise StoreError(f"{self.path}: cannot create the lock file: folder missing") from None
         except OSError as exc:
+            if exc.errno == errno.ELOOP:
+                raise StoreError(f"{self.path}: refused, the lock file is a symbolic link; hobm-doe never "
+                                 "writes through a link: remove it") from None
             raise StoreError(f"{self.path}: cannot open the lock file: {exc.strerror}") from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -231,6 +236,11 @@ class ResultStore:
         """Take the lock and open (or create, or upgrade) the database."""
         self._lock.acquire()
         try:
+            for name in (DB_NAME, f"{DB_NAME}-wal", f"{DB_NAME}-shm", f"{DB_NAME}-journal"):
+                # SQLite follows links: a linked store would write its pages into the link's target
+                if os.path.islink(self.folder / name):
+                    raise StoreError(f"{self.folder / name}: refused, a symbolic link; hobm-doe never writes "
+                                     "through a link: remove it")
             with self._sql("opening the result store"):
                 self._db = sqlite3.connect(self.path, timeout=self.timeout)
                 self._db.execute("PRAGMA journal_mode=WAL")
@@ -291,6 +301,48 @@ class ResultStore:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+    # -- notes: what a command means to do, committed before it does it ------
+    def note(self, name: str) -> Any:
+        """The JSON value noted under ``name`` (:meth:`set_note`), or None."""
+        with self._sql("reading a note"):
+            row = self._db.execute("SELECT value FROM meta WHERE name=?", (f"note:{name}",)).fetchone()
+        if row is None:
+            return None
+        try:
+            return json.loads(row[0])
+        except (TypeError, ValueError, RecursionError):
+            return None
+
+    @staticmethod
+    def peek_note(folder, name: str) -> Any:
+        """:meth:`note` of ``folder``'s store read without taking its lock (a look, writing nothing), or None.
+
+        None too when the store is missing or cannot be read: opening it properly says why.
+        """
+        path = Path(folder) / DB_NAME
+        if not path.is_file() or path.is_symlink():
+            return None
+        try:
+            # read-write but only read: a read-only connection would leave the WAL's -shm and -wal
+            # files behind, and a killed run's last commits may be in the WAL alone
+            db = sqlite3.connect(path, timeout=ResultStore.timeout)
+            try:
+                row = db.execute("SELECT value FROM meta WHERE name=?", (f"note:{name}",)).fetchone()
+            finally:
+                db.close()
+            return None if row is None else json.loads(row[0])
+        except (sqlite3.Error, TypeError, ValueError, RecursionError):
+            return None
+
+    def set_note(self, name: str, value: Any) -> None:
+        """Note ``value`` (JSON) under ``name``, committed at once; None removes the note."""
+        with self._sql("writing a note"), self._db:
+            if value is None:
+                self._db.execute("DELETE FROM meta WHERE name=?", (f"note:{name}",))
+            else:
+                self._db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)",
+                                 (f"note:{name}", json.dumps(value, sort_keys=True)))
 
     # -- rows --------------------------------------------------------------
     def get_many(self, keys: Iterable[str], require: Iterable[str] = ()) -> dict[str, StoredRun]:

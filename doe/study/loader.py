@@ -83,7 +83,10 @@ def load_study(path, backend=None) -> Study:
     head = _study_table(path, top)
     factors = read_factors(path, top)
     design = read_design(path, top.data.get("design"), len(factors))
-    _warn_duplicate_centres(path, design)
+    execution = read_execution(path, top.data.get("execution", {}))
+    # the design's size from its factors, before anything else is built from them (a grid of the
+    # other factors for the limit checks has 5^(k-1) points)
+    check_sizes(path, design, len(factors), 0, execution.max_runs)
     fixed, sections = _fixed_parameters(path, top)
     responses = _responses(path, top)
     # what only the model can tell: parameter names, domains, sections, responses,
@@ -95,8 +98,8 @@ def load_study(path, backend=None) -> Study:
                  "tune", "model", "surrogate"))
     analysis = _analysis(an, head["model"], backend, factors, responses)
 
-    execution = read_execution(path, top.data.get("execution", {}))
     check_sizes(path, design, len(factors), analysis.validation_runs, execution.max_runs)
+    _warn_duplicate_centres(path, design)  # a design refused for its size gets its error, not a warning too
 
     from doe.model_check import check_against_model
 
@@ -149,7 +152,13 @@ def _study_table(path: Path, top: _Table) -> dict[str, Any]:
     output_text = st.str("output", f"reports/{name}")
     if not output_text or any(ord(c) < 32 or ord(c) == 127 for c in output_text):
         raise st.error("output", f"found {output_text!r}; a folder path, without control characters")
-    return {"name": name, "description": description, "seed": seed, "output": Path(output_text),
+    # a study file may come from someone else: it names a folder under the current one, never
+    # one elsewhere (the command line's --out may point anywhere, that is the user's own choice)
+    output_path = Path(output_text)
+    if output_path.is_absolute() or output_text.startswith("\\") or ".." in output_path.parts:
+        raise st.error("output", f"found {output_text!r}; a relative folder path without '..' "
+                                 "(inside the current folder); give --out for a folder elsewhere")
+    return {"name": name, "description": description, "seed": seed, "output": output_path,
             "model": st.str("model", DEFAULT_MODEL)}
 
 

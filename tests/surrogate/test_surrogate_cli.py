@@ -41,7 +41,7 @@ def test_fit_prints_summary_and_writes_json(saved, capsys):
     # asked to, they count once (a deterministic simulation's table)
     assert main(["fit", str(table), "--factors", "friction,mass,acceleration", "--response", "peak_force",
                  "--coding", "friction=0:20,mass=10:50,acceleration=0.5:3", "--collapse-replicates",
-                 "--out", str(out)]) == 0
+                 "--out", str(out), "--force"]) == 0  # the file exists: replacing it is asked for
     text = capsys.readouterr().out
     rs = surrogate.load(out)
     assert rs.stats["n"] == 15 and len(rs.stats["collapsed_replicates"]["dropped"]) == 2
