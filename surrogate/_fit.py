@@ -471,9 +471,16 @@ def _build(res, terms: _Terms, td: TrainingData, study_hash, question, order="qu
         raise SurrogateError("the reduced model is not hierarchical; natural coefficients are undefined") from None
     lof, lof_base, lof_note = _lack_of_fit(res, coded, eta, None if blk is None else blk.D)
 
-    from statsmodels.stats.outliers_influence import OLSInfluence
+    import warnings
 
-    with np.errstate(divide="ignore", invalid="ignore"):
+    from statsmodels.stats.outliers_influence import OLSInfluence
+    from statsmodels.tools.sm_exceptions import SingularMatrixWarning
+
+    # a run of leverage 1 (the only one at its level) leaves a singular design when deleted:
+    # statsmodels warns from inside its leave-one-out refit, with a line of its own source, on
+    # the user's terminal; the run's leverage (1) and the PRESS statistic (NaN then) say it
+    with np.errstate(divide="ignore", invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", SingularMatrixWarning)
         infl = OLSInfluence(res)
         lev = np.asarray(infl.hat_matrix_diag)
         cooks = np.asarray(infl.cooks_distance[0])

@@ -139,3 +139,25 @@ def test_failed_runs_are_dropped_and_counted(chem_react):
     rs = surrogate.fit(d, ["Time", "Temp"], "Yield", coding={"Time": (80, 90), "Temp": (170, 180)})
     assert rs.stats["n"] == 13 and rs.stats["n_dropped"] == 1
     assert "1 dropped" in rs.summary()
+
+
+def test_a_run_of_leverage_one_is_said_by_the_statistics_not_by_a_statsmodels_warning():
+    """One run alone at its level pins a quadratic there (leverage 1): deleting it leaves a singular
+    design. The fit must not let statsmodels' SingularMatrixWarning reach the terminal; PRESS
+    (and so predicted R²) is then undefined, NaN."""
+    import warnings
+
+    import numpy as np
+    import pandas as pd
+
+    import surrogate
+
+    # three levels for three coefficients: the fit passes through the mean of each level, so the
+    # one run at x = 1 has leverage 1
+    x = np.array([-1.0, -1.0, 0.0, 0.0, 1.0])
+    df = pd.DataFrame({"x": x, "y": 1.0 + 2.0 * x + 3.0 * x ** 2 + np.array([0.1, -0.1, 0.05, -0.05, 0.0])})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rs = surrogate.fit(df, ["x"], "y", coding={"x": (-1.0, 1.0)})
+    assert not [w for w in caught if "rank-deficient" in str(w.message)], [str(w.message) for w in caught]
+    assert np.isnan(rs.stats["press"]) and np.isnan(rs.stats["pred_r2"])
