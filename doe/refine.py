@@ -245,7 +245,6 @@ def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[
             err = relative_errors(v, L)
             row.update(max_rel_error=float(np.max(err)) if len(err) else 0.0,
                        median_rel_error=float(np.median(err)) if len(err) else 0.0)
-            above = int(np.sum(err > rf.tolerance))
             mism = int(sum(_kind_of(a) != _kind_of(b) for a, b in zip(s, Ls)))
             if mism == 0 and float(np.max(err, initial=0.0)) <= STOP_FRACTION * rf.tolerance:
                 stop = "tolerance"
@@ -260,8 +259,10 @@ def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[
             break
 
         # -- choose the batch: uncertain limits, next to disagreeing checks, spread out
+        # a check point counts against its neighbourhood by how far it is from the stopping rule's
+        # bound (STOP_FRACTION of the tolerance), the one refinement goes on for
         excess = (np.zeros(len(check)) if err is None else
-                  np.where(np.isfinite(err), np.maximum(err - rf.tolerance, 0.0), 1.0))
+                  np.where(np.isfinite(err), np.maximum(err - STOP_FRACTION * rf.tolerance, 0.0), 1.0))
         score = (unc_a + (near * excess[None, :]).max(axis=1)) if len(cands) else np.zeros(0)
         new_points, new_keys = _choose_batch(plan, cands, others, solve, an.side, va, sa, score, Xa, step,
                                              keys, rf.batch)
@@ -584,7 +585,7 @@ def _refine_and_verify(plan, sim, training, fit, seen_keys, known) -> tuple[Refi
     rs = res.surrogate
     fresh, record, truths = verify(plan, sim, rs, res)
     extra: list[dict] = []
-    rounds, limits = [res.rounds], res.limits
+    rounds = [res.rounds]
     used = int(res.rounds["refine_runs"].iloc[-1])
     draw = 1
     while (record["status"] != "verified" and draw < MAX_VERIFY_DRAWS and len(fresh)

@@ -343,6 +343,15 @@ class QueryFront:
                                    query, safe=float(safe), **extra)
         return inv.LimitResult(value, predicted, status, reason, outcome, bound, query, safe=safe, **extra)
 
+    def safe_margin(self, name: str, target, side: str = "upper") -> float | None:
+        """The relative margin of the safe limit for this question, or None when it was never verified.
+
+        The margin applies only to the question the simulator checked (its solve
+        factor, target and side); ``rs.limit(...).safe`` is the nominal limit moved by it.
+        """
+        v = self._verification_for(name, target, side)
+        return None if v is None or v.get("safe_margin") is None else float(v["safe_margin"])
+
     def _verification_for(self, name: str, target, side: str) -> dict | None:
         """The verification record when the question asked is the one it was made for."""
         v, q = self.verification, self.question

@@ -602,7 +602,7 @@ def paper_section(page: Page, sf: StudyFolder, units: dict) -> None:
     sec = page.section("paper", "The paper's method: a quadratic on the design runs")
     acc = _relative(sf.limit_check) if sf.limit_check is not None and len(sf.limit_check) else None
     err = (f" Against the simulator's own first crossing at the {acc['n']} points of limit_check.csv its "
-           f"limit is off by up to <b>{_pct(acc['max'])}</b> (median {_pct(acc['median'])})." if acc else "")
+           f"limit is off by up to {_pct(acc['max'])} (median {_pct(acc['median'])})." if acc else "")
     sec.parts.append(p(
         f"The paper fits a quadratic response surface to the design runs and inverts it for the "
         f"{display(r.solve)} limit (surrogate_quadratic.json). It is kept here for comparison only: "

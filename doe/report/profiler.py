@@ -134,12 +134,9 @@ def profiler_data(rs, target: float, solve: str | None, side: str = "upper", des
 
 def _safe_margin(rs, target, solve, side) -> float | None:
     """The verified safe margin when the profiler asks the question it was calibrated on, else None."""
-    v, q = rs.verification, rs.question
-    if not v or q is None or q.target is None or v.get("safe_margin") is None:
+    if solve is None or not np.isfinite(target):
         return None
-    if solve != q.solve or side != (q.side or "upper") or not np.isfinite(target) or float(target) != float(q.target):
-        return None
-    return float(v["safe_margin"])
+    return rs.safe_margin(solve, float(target), side)
 
 
 def _grid(rs, rng, factors) -> dict:
