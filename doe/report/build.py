@@ -253,7 +253,7 @@ def answer_table(head, r, target: float, units: dict) -> str:
         body.append(f"<tr>{head_cell}{cells}</tr>")
     hdr = "".join(f'<th class="num">{fmt(float(c))}</th>' for c in cvals)
     u = _unit(units, r.solve).strip()
-    return (f'<div class="tablebox"><table id="answer-table"><caption>{_capital(r.solve)} limit [{esc(u or "-")}]: '
+    return (f'<div class="tablebox"><table id="answer-table"><caption>{_cap(r.solve)} limit [{esc(u or "-")}]: '
             f"nominal <b>bold</b> / safe, over {esc(display(cols))}{_u(units, cols)} (columns)"
             + (f" and {esc(display(rows_f))} (rows)" if rows_f else "")
             + (f", {', '.join(esc(display(f)) for f in others[2:])} at the centre" if len(others) > 2 else "")
