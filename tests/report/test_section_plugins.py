@@ -50,6 +50,15 @@ def test_an_unregistered_section_kind_is_left_out(write_study, tmp_path, monkeyp
     from doe.report import build_report
     from fakebackend import FakeBackend
 
+    from doe.report.inputs import load_folder
+    from doe.report.sections import SECTIONS, model_sections
+
     monkeypatch.setattr(FakeBackend, "report_sections", (ReportSection("nobody_renders_this"),))
     run_study(write_study(), out=tmp_path / "out", workers=1)
-    assert 'id="campaign"' in build_report(tmp_path / "out").read_text()
+    sf = load_folder(tmp_path / "out")
+    # the folder records the model's declaration; no plug-in answers it, and none of the others is drawn
+    assert [s_["kind"] for s_ in sf.model["report_sections"]] == ["nobody_renders_this"]
+    assert "nobody_renders_this" not in SECTIONS and model_sections(sf) == []
+    page = build_report(tmp_path / "out").read_text()
+    assert 'id="campaign"' in page
+    assert not any(f'id="{i}"' in page for i in ("oscillation", "coupled", "joint-utilisation"))
