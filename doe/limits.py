@@ -164,7 +164,8 @@ def true_limits(plan, sim: SimulationService, points: Sequence[Mapping[str, floa
                 hints: Sequence[float] | None = None, scan: int = SCAN_POINTS,
                 hint_width: float | Sequence[float] = HINT_WIDTH,
                 on_round: Callable[[int], None] | None = None,
-                xtol: float = XTOL) -> list[dict[str, Any]]:
+                xtol: float = XTOL, response: str | None = None,
+                target: float | None = None) -> list[dict[str, Any]]:
     """The simulator's first-crossing limit of ``[analysis] solve`` at each point.
 
     Parameters
@@ -186,6 +187,9 @@ def true_limits(plan, sim: SimulationService, points: Sequence[Mapping[str, floa
         Called with the number of points finished after each simulated round.
     xtol : float
         brentq's absolute tolerance on the limit, as a fraction of the range.
+    response, target : optional
+        The response and its target (default ``[analysis] response`` and
+        ``target``): another response's limit along the same lines.
 
     Returns
     -------
@@ -201,7 +205,8 @@ def true_limits(plan, sim: SimulationService, points: Sequence[Mapping[str, floa
     lines = []
     for p in points:
         base = {f.parameter: float(p[f.name]) for f in study.factors if f.name != an.solve}
-        lines.append(_Line(base, solve.parameter, plan.fingerprint, cache, an.response, an.target))
+        lines.append(_Line(base, solve.parameter, plan.fingerprint, cache, response or an.response,
+                           an.target if target is None else float(target)))
     hints = [None] * len(lines) if hints is None else list(hints)
     xtol = xtol * (solve.high - solve.low)
     widths = ([float(hint_width)] * len(lines) if np.ndim(hint_width) == 0

@@ -499,7 +499,9 @@ class CableLiftLwrBackend(Model):
     report_sections = (
         ReportSection("joint_utilisation", responses=tuple(f"torque_utilisation{i}" for i in range(1, 7)),
                       roles={"overall": "peak_torque_utilisation", "joint": "limiting_joint",
-                             "phase": "limiting_phase", "proxy": "proxy_utilisation"}),
+                             "phase": "limiting_phase", "proxy": "proxy_utilisation"},
+                      trace={**{f"utilisation{i}": "-" for i in range(1, 7)},
+                             **{f"tau{i}": "N*m" for i in range(1, 7)}}),
     )
 
     def __init__(self):

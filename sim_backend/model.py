@@ -107,15 +107,25 @@ class ReportSection:
         Responses the section plots and tabulates.
     roles : mapping of str to str
         Named responses the section's prose uses, e.g. ``{"after_stop": ...,
-        "overall": ...}`` for ``"oscillation"``.
+        "overall": ...}`` for ``"oscillation"``. A ``proxy`` role (a response
+        that stands in for the study's question as a utilisation, threshold 1)
+        has its simulator limit found on the limit grid (``proxy_limits.csv``).
+    trace : mapping of str to str
+        Trace columns (name -> unit) the section shows at the question's limit:
+        the campaign simulates the nominal point there with its trace and keeps
+        these columns (``limit_trace.csv``; the model needs ``"trace"``).
     """
 
     kind: str
     responses: tuple[str, ...] = ()
     roles: Mapping[str, str] = field(default_factory=dict)
+    trace: Mapping[str, str] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"kind": self.kind, "responses": list(self.responses), "roles": dict(self.roles)}
+        out = {"kind": self.kind, "responses": list(self.responses), "roles": dict(self.roles)}
+        if self.trace:  # only where declared: the other models' study.json stays as it is
+            out["trace"] = dict(self.trace)
+        return out
 
 
 @dataclass(frozen=True)

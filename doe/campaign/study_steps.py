@@ -10,6 +10,8 @@ step                reads (its key)                            writes
                     and their number, the seed, the code
 ``fit``             the study hash, ``results.csv``,           ``surrogate.json``, ``limit_check.csv`` or the
                     ``validation.csv``, the code               refinement's tables, ``surrogate_<r>.json``
+``comparisons``     the limit grid, the study hash, the code    ``proxy_limits.csv``, ``limit_trace.csv`` (what
+                                                               the model's report sections declare)
 ``nominal_outputs`` the fixed parameters (always run)          what the model writes (``torques.csv``...)
 ``workspace``       the task geometry, the seed, the code      ``workspace/workspace.json`` and its maps
 ==================  =========================================  ==============================================
@@ -33,6 +35,7 @@ from typing import Any, Callable, Sequence
 
 import pandas as pd
 
+from doe.campaign import comparisons
 from doe.campaign.plan import Plan, package_version
 from doe.campaign.simulation import ChunkCallback, SimulationService
 from doe.campaign.steps import Context, Step
@@ -264,6 +267,9 @@ CAMPAIGN_STEPS: tuple[Step, ...] = (
     Step("validation", _run_validation, key=_validation_key,
          when=lambda ctx: bool(ctx.study.analysis.validation_runs and ctx.study.analysis.fit), phase="simulate"),
     Step("fit", _run_fit, key=_fit_key, writes=_fit_writes, kept=_fit_kept, phase="fit", subphases=_fit_subphases),
+    # what the model's report sections ask the simulator for beside the limit (doe.campaign.comparisons)
+    Step("comparisons", comparisons.run, key=comparisons.key, writes=comparisons.writes, when=comparisons.applies,
+         kept=lambda ctx, names: f"{' and '.join(names)} kept: same limit grid and model", phase="comparisons"),
     Step("nominal_outputs", _run_nominal_outputs,
          when=lambda ctx: "nominal_outputs" in ctx.plan.backend.capabilities),
     Step("workspace", _run_workspace, key=lambda ctx: ctx.plan.keys.get("workspace"), writes=_workspace_writes,
