@@ -23,6 +23,7 @@ def headline_answer(out: Path) -> dict | None:
     """
     import surrogate
     from surrogate import verification as ver
+    from surrogate.units import display_unit as shown
 
     path = Path(out) / "surrogate.json"
     if not path.is_file():
@@ -33,11 +34,11 @@ def headline_answer(out: Path) -> dict | None:
         return None
     at = {f: 0.5 * (lo + hi) for f, (lo, hi) in rs.coding.items() if f != q.solve}
     lim = rs.limit(at=at)
-    u = rs.units.get(q.solve, "")
-    where = ", ".join(f"{f} = {fmt(v, '.4g')} {rs.units.get(f, '')}".rstrip() for f, v in at.items())
+    u = shown(rs.units.get(q.solve, ""))
+    where = ", ".join(f"{f} = {fmt(v, '.4g')} {shown(rs.units.get(f, ''))}".rstrip() for f, v in at.items())
     value = f"{fmt(lim.value, '.4g')} {u}".rstrip() if lim.value == lim.value else "none"
     safe = f"; safe {fmt(lim.safe, '.4g')} {u}".rstrip() if lim.safe == lim.safe else ""
-    runit = "" if rs.response_unit in ("", "-", "1") else f" {rs.response_unit}"  # dimensionless: no unit
+    runit = "" if rs.response_unit in ("", "-", "1") else f" {shown(rs.response_unit)}"  # dimensionless: no unit
     lines = [f"answer: {q.solve} limit {value} at {where} "
              f"({rs.response} <= {fmt(q.target, 'g')}{runit}; {lim.reason}){safe}",
              f"  {lim.verification_note}"]

@@ -15,6 +15,8 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
+from surrogate.units import display_unit
+
 #: Rows shown by a result's ``_repr_html_`` before it abbreviates the table.
 HTML_MAX_ROWS = 20
 
@@ -40,11 +42,15 @@ def header(name: str, unit: str) -> str:
     return f"{name} [{unit}]" if unit else str(name)
 
 
-def with_units(df: pd.DataFrame) -> pd.DataFrame:
-    """A copy of ``df`` whose headers carry the units of ``df.attrs["units"]`` (column -> unit)."""
+def with_units(df: pd.DataFrame, shown: bool = False) -> pd.DataFrame:
+    """A copy of ``df`` whose headers carry the units of ``df.attrs["units"]`` (column -> unit).
+
+    The units as given (what ``to_frame`` users index by), or with ``shown`` as a reader
+    sees them (:func:`~surrogate.units.display_unit`), for the HTML views.
+    """
     units = dict(df.attrs.get("units") or {})
     out = df.copy()
-    out.columns = [header(c, units.get(c, "")) for c in df.columns]
+    out.columns = [header(c, display_unit(units.get(c, "")) if shown else units.get(c, "")) for c in df.columns]
     out.attrs = dict(df.attrs)
     return out
 
@@ -161,12 +167,12 @@ def result_html(res) -> str:
     else:
         side = f", {q.side} side" if q.side else ""
         conf = f", upper {q.confidence:g} prediction bound" if q.confidence is not None else ""
-        target = f" {_fmt(q.target)} {q.response_unit}".rstrip() if _scalar(res) else " target"
+        target = f" {_fmt(q.target)} {display_unit(q.response_unit)}".rstrip() if _scalar(res) else " target"
         title = f"{kind}: {q.solve} for {q.response} \u2264{target}{side}{conf}"
     title_html = e(title)
     cls = "hobm-result"
+    frame = with_units(result_frame(res, units=False), shown=True)
     if _scalar(res):
-        frame = result_frame(res, units=True)
         rows = [(c, frame[c].iloc[0]) for c in frame.columns if c not in ("reason", "outcome")]
         if res.outcome != res.status:
             rows.append(("outcome", res.outcome))
@@ -174,7 +180,6 @@ def result_html(res) -> str:
         if res.what == "limit" and res.verification_note:
             rows.append(("check", res.verification_note))
         return _box(title_html, _rows(rows), cls)
-    frame = result_frame(res, units=True)
     counts = pd.Series(np.asarray(res.status, dtype=object).ravel()).value_counts()
     tally = ", ".join(f"{e(str(s))}: {int(c)}" for s, c in counts.items())
     keep = [c for c in frame.columns if c not in ("reason", "outcome")]
@@ -185,7 +190,7 @@ def result_html(res) -> str:
 def surrogate_html(rs) -> str:
     """``_repr_html_`` of a surrogate: kind, factors, response, statistics, verdict, question."""
     e = html.escape
-    runit = rs.response_unit
+    runit = display_unit(rs.response_unit)
     n = rs.stats.get("n") if isinstance(getattr(rs, "stats", None), Mapping) else None
     title = (f"{e(type(rs).__name__)} <span style='{_MUTED}'>kind {e(repr(rs.kind))}</span> of "
              f"{e(header(rs.response, runit))}" + (f" fitted to {e(_fmt(n))} runs" if n is not None else ""))
@@ -202,18 +207,18 @@ def surrogate_html(rs) -> str:
     else:
         side = qn.side or "upper"
         word = "largest" if side == "upper" else "smallest"
-        what = (f"{word} {qn.solve} with {qn.response} \u2264 {_fmt(qn.target)} {qn.unit or ''}"
+        what = (f"{word} {qn.solve} with {qn.response} \u2264 {_fmt(qn.target)} {display_unit(qn.unit)}"
                 if qn.solve is not None and qn.target is not None else
                 f"target {_fmt(qn.target)}, side {side}, solve {qn.solve}")
         parts.append(f"<p style='{_P}'><strong>Question:</strong> " + e(what.rstrip()) + "</p>")
     fac = pd.DataFrame({"factor": list(rs.factors), "low": [rs.coding[f][0] for f in rs.factors],
                         "high": [rs.coding[f][1] for f in rs.factors],
-                        "unit": [rs.units.get(f, "") for f in rs.factors]})
+                        "unit": [display_unit(rs.units.get(f, "")) for f in rs.factors]})
     parts.append(_frame_table(fac, max_rows=len(fac) + 1))
     stats = []
     for key, label, unit in rs.html_statistics:
         if key in rs.stats:
-            u = runit if unit == "response" else unit
+            u = runit if unit == "response" else display_unit(unit)
             stats.append((header(label, u), rs.stats[key]))
     if stats:
         parts.append(_rows(stats))

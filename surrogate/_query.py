@@ -24,6 +24,7 @@ from surrogate import verification
 from surrogate._polynomial import to_coded, to_natural
 from surrogate._info import SIDES
 from surrogate.errors import SurrogateError
+from surrogate.units import display_unit
 
 # Fixed factors this far outside [-1, 1] (coded) count as extrapolation; less is rounding.
 _EXTRAP_TOL = 1e-9
@@ -335,7 +336,7 @@ class QueryFront:
         else:
             q = self.question
             note = ("unverified: the simulator checked this surrogate's limit of "
-                    f"{q.solve} at {q.response} = {q.target:g} {self.response_unit} (side {q.side}), "
+                    f"{q.solve} at {q.response} = {q.target:g} {display_unit(self.response_unit)} (side {q.side}), "
                     "not this question")
         extra = {"verification": trust, "verification_note": note}
         if scalar:

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from surrogate._polynomial import INTERCEPT
+from surrogate.units import display_unit
 
 
 def _g(v, digits: int = 4) -> str:
@@ -30,7 +31,7 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def _unit(u: str) -> str:
-    return f" [{u}]" if u else ""
+    return f" [{display_unit(u)}]" if u else ""
 
 
 def summary_text(rs) -> str:
@@ -129,7 +130,7 @@ def summary_text(rs) -> str:
         out.append("  " + can["note"])
     else:
         rows = [[f, f"{can['stationary_coded'][f]:.4g}",
-                 f"{can['stationary_natural'][f]:.6g}", rs.units[f]] for f in rs.factors]
+                 f"{can['stationary_natural'][f]:.6g}", display_unit(rs.units[f])] for f in rs.factors]
         out += ["  " + line for line in _table(["Factor", "coded", "natural", "unit"], rows)]
         where = "inside" if can["inside"] else "OUTSIDE"
         out.append(f"  Predicted {rs.response} there: {_g(can['predicted'], 6)}{ru}; "

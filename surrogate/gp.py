@@ -35,6 +35,7 @@ from surrogate.base import (KindSpec, Question, Surrogate, SurrogateInfo, create
 from surrogate.errors import SurrogateError
 from surrogate.quantiles import norm_ppf
 from surrogate.surface import ADEQUACY_THRESHOLDS, CODING_RULE
+from surrogate.units import display_unit
 
 KERNEL = "ConstantKernel * Matern(nu=2.5), one length scale per factor (ARD), coded units"
 # Hyperparameter bounds in coded units: length scales from 1/200 to 50 times the
@@ -456,7 +457,7 @@ class GaussianProcessSurrogate(Surrogate):
     # ---------------------------------------------------------- text and file
     def _summary(self) -> str:
         s = self.stats
-        u = f" [{self.response_unit}]" if self.response_unit else ""
+        u = f" [{display_unit(self.response_unit)}]" if self.response_unit else ""
         out = [f"Gaussian-process surrogate for {self.response}{u} in {', '.join(self.factors)}",
                f"Kernel: {KERNEL}; scikit-learn GaussianProcessRegressor, normalize_y, nugget "
                f"{self.model.nugget:g}, {self.model.restarts} optimiser restarts (random_state "
@@ -465,7 +466,7 @@ class GaussianProcessSurrogate(Surrogate):
                "Coding: coded = (natural - centre) / half-range"]
         for f in self.factors:
             lo, hi = self.coding[f]
-            unit = f" [{self.units[f]}]" if self.units[f] else ""
+            unit = f" [{display_unit(self.units[f])}]" if self.units[f] else ""
             out.append(f"  {f}{unit}: {lo:g} .. {hi:g}; length scale {s['length_scale_natural'][f]:.4g}"
                        f" ({s['length_scale_coded'][f]:.4g} coded)")
         out.append(f"Signal standard deviation: {s['signal_std']:.4g}{u}; log-marginal likelihood "

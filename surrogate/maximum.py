@@ -36,6 +36,7 @@ from surrogate.base import (KindSpec, Question, Surrogate, SurrogateInfo, info_f
                             load_validation)
 from surrogate.errors import SurrogateError
 from surrogate.surface import ADEQUACY_THRESHOLDS, CODING_RULE
+from surrogate.units import display_unit
 
 #: relative tolerance of the check that the response is the maximum of its components
 MAX_CHECK_RTOL = 1e-9
@@ -264,7 +265,7 @@ class MaximumSurrogate(Surrogate):
 
     # ---------------------------------------------------------- text and file
     def _summary(self) -> str:
-        u = f" [{self.response_unit}]" if self.response_unit else ""
+        u = f" [{display_unit(self.response_unit)}]" if self.response_unit else ""
         s = self.stats
         wins = s.get("largest_on_training_runs") or {}
         out = [f"Maximum surrogate for {self.response}{u} in {', '.join(self.factors)}: the largest of "

@@ -214,9 +214,11 @@ def _num(v, digits: int, unit: str = "", none: str = "none") -> str:
 
 
 def _print_one(args, rs, a, target, conf) -> None:
+    from surrogate.units import display_unit as shown
+
     d = args.digits
-    unit, runit = a["unit"], a["response_unit"]
-    where = ", ".join(f"{k} = {fmt(v, 'g')} {rs.units.get(k, '')}".rstrip() for k, v in a["at"].items())
+    unit, runit = shown(a["unit"]), shown(a["response_unit"])
+    where = ", ".join(f"{k} = {fmt(v, 'g')} {shown(rs.units.get(k, ''))}".rstrip() for k, v in a["at"].items())
     if args.inversion == "optimum":
         print(f"optimum {args.solve} at {where}")
         print(f"value:     {_num(a['value'], d, unit)}")
@@ -243,11 +245,13 @@ def _print_one(args, rs, a, target, conf) -> None:
 def _print_table(args, rs, answers, target, conf) -> None:
     import pandas as pd
 
+    from surrogate.units import display_unit as shown
+
     d = args.digits
     unit, runit = answers[0]["unit"], answers[0]["response_unit"]
 
     def u(x):
-        return f" [{x}]" if x and x != "-" else ""
+        return f" [{shown(x)}]" if x and x != "-" else ""
 
     rows = []
     for a in answers:
@@ -269,7 +273,7 @@ def _print_table(args, rs, answers, target, conf) -> None:
         what = "limit" if args.inversion == "limit" else "window"
         how = "" if conf is None else f" (upper {fmt(conf, 'g')} prediction bound)"
         side = " (smallest feasible value)" if args.inversion == "limit" and args.side == "lower" else ""
-        print(f"{args.solve} {what}{side} for {rs.response} <= {fmt(target, 'g')} {runit}{how} "
+        print(f"{args.solve} {what}{side} for {rs.response} <= {fmt(target, 'g')} {shown(runit)}{how} "
               f"over a grid of {len(rows)} points")
     print(pd.DataFrame(rows).to_string(index=False))
     print(f"check: {answers[0]['verification']['note']}")

@@ -115,9 +115,11 @@ def run(args) -> int:
         return 1
     if args.trace:
         write_csv(outcome.extra["trace"], args.trace)
+    from surrogate.units import display_unit as shown  # here: only text output needs it
+
     width = max(len(k) for k in outcome.responses)
     for name, value in outcome.responses.items():
-        unit = backend.responses.get(name, "")
+        unit = shown(backend.responses.get(name, ""))
         print(f"{name:<{width}}  {fmt(value, '10.3f')} {unit}")
     for name, value in events.items():
         print(f"{name:<{width}}  {fmt(value, '10.3f')} s")
@@ -150,12 +152,14 @@ def _run_grid(args, study, backend, sets, grid) -> int:
     if args.json:
         print(to_json(docs), end="")
     else:
+        from surrogate.units import display_unit as shown
+
         def u(name):
             unit = backend.responses.get(name) or ("s" if name not in grid else "")
             if name in grid:
                 f = next((f for f in study.factors if f.name == name), None)
                 unit = f.units if f is not None else getattr(backend.parameters.get(name), "unit", "")
-            return f"{name} [{unit}]" if unit and unit != "-" else name
+            return f"{name} [{shown(unit)}]" if unit and unit != "-" else name
 
         frame = pd.DataFrame(rows)
         frame.columns = [c if c == "status" else u(c) for c in frame.columns]

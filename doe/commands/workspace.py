@@ -60,6 +60,7 @@ def run(args) -> int:
     from doe.campaign.workspace import write_workspace_json
     from doe.study import load_study
     from sim_backend import workspace as ws
+    from surrogate.units import display_unit as shown
 
     for opt, v in (("--hobm-min-margin", args.hobm_min_margin), ("--lwr-min-margin", args.lwr_min_margin)):
         if v is not None and not 0.0 <= v < 1.0:
@@ -117,13 +118,14 @@ def run(args) -> int:
             print(f"  {s.machine} {s.kind}: t = {s.t_start:.3f} to {s.t_end:.3f} s, {what}")
     else:
         print("flagged segments: none")
-    areas = f"cooperative workspace at z = {maps.z:.3f} m: {maps.coop_area:.3f} m^2, " \
-            f"{maps.usable_area:.3f} m^2 with |sin(phi2)| >= {hmin:g} (HOBM annulus {maps.hobm_area:.3f} m^2"
+    m2 = shown("m^2")
+    areas = f"cooperative workspace at z = {maps.z:.3f} m: {maps.coop_area:.3f} {m2}, " \
+            f"{maps.usable_area:.3f} {m2} with |sin(phi2)| >= {hmin:g} (HOBM annulus {maps.hobm_area:.3f} {m2}"
     if maps.lwr_area is not None:
-        areas += f", LWR slice {maps.lwr_area:.3f} m^2"
+        areas += f", LWR slice {maps.lwr_area:.3f} {m2}"
     print(areas + ")")
     p = placement
-    unit = "" if p.unit == "-" else f" {p.unit}"
+    unit = "" if p.unit == "-" else f" {shown(p.unit)}"
     what = "smallest |sin(phi2)| on the path" if p.objective == "margin" else "usable cooperative area"
     print(f"column placement ({what}): naive (the task's column) {fmt(p.naive_base)} m -> "
           f"{p.naive_value:.3f}{unit}; best {fmt(p.best_base)} m -> {p.best_value:.3f}{unit}; "

@@ -27,6 +27,8 @@ import matplotlib
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from surrogate.units import display_unit
+
 #: A4 text width is about 6.3 in; figures are drawn at that width so that their
 #: 8-9 pt lettering stays readable when printed.
 A4_WIDTH_IN = 6.5
@@ -262,9 +264,8 @@ def unit_label(name: str, unit: str | None) -> str:
     return pretty
 
 
-def pretty_unit(unit: str) -> str:
-    """``N*m`` -> ``N·m``, ``m/s^2`` -> ``m/s²`` for display."""
-    return unit.replace("*", "·").replace("^2", "²").replace("^3", "³")
+#: ``N*m`` -> ``N·m``, ``m/s^2`` -> ``m/s²``: the terminal's and the notebook's spelling too
+pretty_unit = display_unit
 
 
 def quantity(name: str, value: float, unit: str | None = "") -> str:

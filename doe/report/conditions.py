@@ -180,7 +180,7 @@ def _power(u: str, e: int) -> str:
     u = pretty_unit(u)
     if e == 1:
         return u
-    sup = {2: "²", 3: "³"}.get(e, f"^{e}")
+    sup = pretty_unit(f"^{e}")
     return f"({u}){sup}" if any(c in u for c in "/·*") else f"{u}{sup}"
 
 

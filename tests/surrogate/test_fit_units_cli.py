@@ -34,7 +34,7 @@ def test_units_option_reaches_the_file_and_the_summary(tmp_path, capsys):
     text = capsys.readouterr().out
     rs = surrogate.load(out)
     assert rs.units == {"friction": "N*m", "mass": "kg", "acceleration": "m/s^2", "peak_force": "N"}
-    assert rs.response_unit == "N" and "friction [N*m]: 0 .. 20" in text and "mass [kg]" in text
+    assert rs.response_unit == "N" and "friction [N·m]: 0 .. 20" in text and "mass [kg]" in text
 
 
 def test_units_come_from_the_study_json_beside_the_table(tmp_path, capsys):
