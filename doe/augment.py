@@ -35,6 +35,7 @@ whole design and the report rebuilt.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 from dataclasses import dataclass
@@ -420,7 +421,7 @@ def augment_folder(folder, add: str, alpha=None, study=None, model: str | None =
     if report:
         from doe.pipeline import draw_workspace_maps, finish_with_report
 
-        kw.update(then=finish_with_report, draw_maps=draw_workspace_maps)
+        kw.update(then=functools.partial(finish_with_report, progress=progress), draw_maps=draw_workspace_maps)
     # the intent is committed before anything is simulated or written, and dropped once all is
     # done: a kill in between leaves it, and the same command completes this augmentation
     with ResultStore(folder) as store:

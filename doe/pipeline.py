@@ -59,7 +59,8 @@ def run_study(study, out=None, workers: int | None = None, executor: str | None 
 
     return run_campaign(study, out=out, workers=workers, executor=executor, scheduler=scheduler,
                         progress=progress, batch_size=batch_size, backend=backend,
-                        then=functools.partial(finish_with_report, probe=pr), draw_maps=draw_workspace_maps,
+                        then=functools.partial(finish_with_report, probe=pr, progress=progress),
+                        draw_maps=draw_workspace_maps,
                         force=force)
 
 
@@ -84,7 +85,7 @@ def _build_report(ctx: Context, key: str) -> list:
     from doe.report import build_report
 
     try:
-        written = build_report(ctx.out, key=key)
+        written = build_report(ctx.out, key=key, progress=ctx.progress)
     except loaded_user_errors() as exc:
         # the campaign's results are safe on disk; say why the report is missing, and
         # leave no report of an earlier version of the folder looking current
@@ -109,13 +110,17 @@ REPORT_STEP = Step("report", _build_report, key=_report_key, writes=lambda ctx: 
                    phase="report")
 
 
-def finish_with_report(s: RunSummary, probe=None) -> RunSummary:
-    """The report of a finished campaign (its folder still locked), then the run record (``run_campaign(then=)``)."""
+def finish_with_report(s: RunSummary, probe=None, progress=None) -> RunSummary:
+    """The report of a finished campaign (its folder still locked), then the run record (``run_campaign(then=)``).
+
+    ``progress`` is the campaign's progress callback: the report tells it its sections drawn.
+    """
     from doe.folder.manifest import Manifest
 
     clock = s.clock
     study_hash = clock.counts.get("study_hash")
-    ctx = Context(s.out, Manifest(s.out, study=study_hash), clock, study_hash, files=list(s.files))
+    ctx = Context(s.out, Manifest(s.out, study=study_hash), clock, study_hash, files=list(s.files),
+                  progress=progress)
     run_steps([REPORT_STEP], ctx)
     man = ctx.manifest
     clock.write(s.out)

@@ -17,19 +17,22 @@ from doe.folder.atomic import write_json
 
 @dataclass(frozen=True)
 class ProgressEvent:
-    """What a progress callback is told after every committed chunk.
+    """What a progress callback is told after every committed chunk (or step of a phase).
 
     Attributes
     ----------
     phase : str
-        ``"design"``, ``"validation"`` or ``"limit"``.
+        ``"design"``, ``"validation"``, ``"limit"``, ``"refine"``, ``"workspace"`` or ``"report"``.
     done, total : int
-        Runs finished and to simulate in this phase of this invocation.
+        Runs (points, steps) finished and to do in this phase of this invocation.
     elapsed : float
         Seconds since the phase started [s].
     label : str
         What to call the phase on screen when it says more than ``phase`` (a
         refinement round's number and its current error); "" for ``phase``.
+    unit : str
+        What ``done`` counts, on screen: "" for simulated runs (root searches in
+        the ``"limit"`` phase); ``"steps"``, ``"sections"`` for the phases that simulate nothing.
     """
 
     phase: str
@@ -37,6 +40,39 @@ class ProgressEvent:
     total: int
     elapsed: float
     label: str = ""
+    unit: str = ""
+
+
+class PhaseProgress:
+    """The progress events of a phase counted in steps known in advance: ``start``, then ``step`` after each.
+
+    ``callback`` is the campaign's progress callback (None: nothing is told); the
+    last step tells ``done == total``, which ends the phase's bar.
+    """
+
+    def __init__(self, callback, phase: str, total: int, unit: str = "steps"):
+        self.callback, self.phase, self.total, self.unit = callback, phase, int(total), unit
+        self.done = 0
+        self.t0 = time.perf_counter()
+
+    def _tell(self) -> None:
+        if self.callback is not None:
+            self.callback(ProgressEvent(self.phase, self.done, self.total, time.perf_counter() - self.t0,
+                                        unit=self.unit))
+
+    def start(self) -> "PhaseProgress":
+        self.t0 = time.perf_counter()
+        self._tell()
+        return self
+
+    def step(self, n: int = 1) -> None:
+        self.done = min(self.total, self.done + n)
+        self._tell()
+
+    def at(self, done: int, total: int) -> None:
+        """Tell ``done`` of ``total`` (a callee that counts its own steps: ``progress=bar.at``)."""
+        self.done, self.total = int(done), int(total)
+        self._tell()
 
 
 @dataclass(frozen=True)

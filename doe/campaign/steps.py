@@ -42,6 +42,9 @@ class Context:
         Recorded with every file; the key of a file whose step has none.
     files : list of Path
         Every file written so far.
+    progress : callable or None
+        The invocation's progress callback (:class:`~doe.summary.ProgressEvent`), for a
+        step that tells its own progress (the report).
     """
 
     out: Path
@@ -49,6 +52,7 @@ class Context:
     clock: Timings
     study_hash: str
     files: list = field(default_factory=list)
+    progress: Callable | None = None
 
     def record(self, path, key: str | None = None) -> None:
         """Add ``path`` (written) to :attr:`files` and record it under ``key`` (default: the study hash)."""

@@ -40,6 +40,7 @@ from doe.campaign.tables import events_table, natural_from_table, results_table
 from doe.design import validation_points
 from doe.folder.atomic import safe_child, stage_files, write_csv, write_json
 from doe.folder.manifest import code_version, content_key
+from doe.summary import PhaseProgress
 
 #: the workspace maps drawn from the analysis, keyed as ``workspace.json``
 MAP_FILES = tuple(f"workspace/{n}.{e}" for n in ("workspace_top", "workspace_side") for e in ("png", "svg"))
@@ -246,11 +247,15 @@ def _run_workspace(ctx: CampaignContext, key) -> list[Path]:
     from doe.campaign.workspace import analyse_workspace, write_workspace_json
 
     plan = ctx.plan
+    maps = 1 if ctx.draw_maps is not None else 0  # drawing the maps: one step after the analysis'
+    bar = PhaseProgress(ctx.sim.progress if ctx.sim is not None else None, "workspace", 0)
     # the path check's margins are the analysis' (same task, default thresholds)
-    ctx.workspace = analyse_workspace(plan.task, seed=ctx.study.seed, margins=plan.margins)
+    ctx.workspace = analyse_workspace(plan.task, seed=ctx.study.seed, margins=plan.margins,
+                                      progress=lambda done, total: bar.at(done, total + maps))
     files = [write_workspace_json(ctx.workspace, ctx.out / "workspace")]
     if ctx.draw_maps is not None:
         files.extend(ctx.draw_maps(ctx.workspace, ctx.out / "workspace"))
+        bar.step()
     return files
 
 

@@ -63,7 +63,8 @@ class ProgressBar:
         rate = ev.done / ev.elapsed if ev.elapsed > 0 else 0.0
         eta = (ev.total - ev.done) / rate if rate > 0 else float("nan")
         eta_s = "--:--" if eta != eta else f"{int(eta) // 60:02d}:{int(eta) % 60:02d}"
-        unit = "points" if ev.phase == "limit" else "runs"  # a limit point is a root search
+        # a limit point is a root search; a phase that simulates nothing names its own steps
+        unit = getattr(ev, "unit", "") or ("points" if ev.phase == "limit" else "runs")
         name = getattr(ev, "label", "") or ev.phase
         line = (f"{name:>10} [{bar}] {ev.done}/{ev.total} {unit}  {rate:7.1f} {unit}/s  "
                 f"{'done in ' + format(ev.elapsed, '.1f') + ' s' if final else 'ETA ' + eta_s}")

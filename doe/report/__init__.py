@@ -18,7 +18,7 @@ from doe.report.inputs import ReportError, StudyFolder, load_folder
 __all__ = ["build_report", "ReportError", "StudyFolder", "load_folder"]
 
 
-def build_report(folder, key: str | None = None) -> Path:
+def build_report(folder, key: str | None = None, progress=None) -> Path:
     """Write ``folder/report.html`` and ``folder/figures/*.png|svg``; return the HTML path.
 
     Figures are saved in worker processes (one per core) while the next is
@@ -37,6 +37,9 @@ def build_report(folder, key: str | None = None) -> Path:
     key : str, optional
         The folder's :func:`doe.outputs.report_key`, if the caller computed it
         already (it must be computed before anything is drawn).
+    progress : callable, optional
+        Told a :class:`~doe.summary.ProgressEvent` of phase ``"report"`` as each part of the
+        page is drawn (as ``doe run``'s simulations tell theirs).
 
     Raises
     ------
@@ -66,7 +69,7 @@ def build_report(folder, key: str | None = None) -> Path:
     drawn: list[str] = []
     keys: dict[str, str] = {}
     with parallel_saves():  # figures saved on every core while the next is drawn
-        html = render(sf, drawn, reuse=reuse, keys=keys)
+        html = render(sf, drawn, reuse=reuse, keys=keys, progress=progress)
     out = sf.path / "report.html"
     write_text_atomic(out, html)
     # key the report to what it was drawn from and each figure to what it is drawn from (the

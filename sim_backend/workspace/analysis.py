@@ -6,7 +6,7 @@ Part of :mod:`sim_backend.workspace` (see its docstring for the task dict and th
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 from sim_backend.workspace.task import CooperativeTask, HOBM_MIN_MARGIN, LWR_MIN_MARGIN
 from sim_backend.workspace.margins import TaskMargins, analyse_task
@@ -75,7 +75,8 @@ class WorkspaceAnalysis:
 
 def analyse_workspace(task, *, hobm_min_margin: float | None = None, lwr_min_margin: float | None = None,
                       objective: str = "margin", seed: int = 0,
-                      margins: TaskMargins | None = None) -> WorkspaceAnalysis:
+                      margins: TaskMargins | None = None,
+                      progress: Callable[[int, int], None] | None = None) -> WorkspaceAnalysis:
     """Margins along the path, the maps and the best column placement of a cooperative task.
 
     The one computation behind ``workspace/workspace.json`` and the maps, shared
@@ -95,12 +96,21 @@ def analyse_workspace(task, *, hobm_min_margin: float | None = None, lwr_min_mar
         The margins of this task with these thresholds, if already computed
         (:func:`check_task` returns them): the path's inverse kinematics is then
         not solved a second time.
+    progress : callable, optional
+        ``progress(done, total)`` after each part of the analysis (the margins
+        when not given, the maps, the placement), and ``(0, total)`` first.
     """
     hmin = HOBM_MIN_MARGIN if hobm_min_margin is None else hobm_min_margin
     lmin = LWR_MIN_MARGIN if lwr_min_margin is None else lwr_min_margin
     task = CooperativeTask.from_dict(task)
+    total = 3 if margins is None else 2
+    tell = progress if progress is not None else (lambda done, total: None)
+    tell(0, total)
     if margins is None:
         margins = analyse_task(task, hobm_min_margin=hmin, lwr_min_margin=lmin)
+        tell(1, total)
     maps = workspace_maps(task, hobm_min_margin=hmin)
+    tell(total - 1, total)
     placement = optimise_column(task, objective=objective, hobm_min_margin=hmin, seed=seed)
+    tell(total, total)
     return WorkspaceAnalysis(task, margins, maps, placement, hmin, lmin)
