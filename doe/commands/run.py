@@ -68,8 +68,8 @@ class ProgressBar:
         name = getattr(ev, "label", "") or ev.phase
         line = (f"{name:>10} [{bar}] {ev.done}/{ev.total} {unit}  {rate:7.1f} {unit}/s  "
                 f"{'done in ' + format(ev.elapsed, '.1f') + ' s' if final else 'ETA ' + eta_s}")
-        pad = " " * max(0, self._width - len(line))
-        self._width = len(line)
+        pad = " " * max(0, self._width - len(line))  # covers the rest of a longer line redrawn here
+        self._width = 0 if final else len(line)  # a closing line ends with a newline: nothing to cover
         self.stream.write("\r" + line + pad + ("\n" if final else ""))
         self.stream.flush()
 

@@ -79,3 +79,15 @@ def test_the_bar_shows_a_phase_of_steps_with_an_eta(tty):
         assert any("ETA 00:01" in ln for ln in lines)  # 2 steps in 1 s, 2 to go
     else:
         assert lines == lines[-1:]  # a log gets the closing line only
+
+
+def test_a_closing_line_is_not_padded_to_the_phase_before():
+    from doe.commands.run import ProgressBar
+    from doe.summary import ProgressEvent
+
+    out = io.StringIO()
+    bar = ProgressBar(out)
+    bar(ProgressEvent("refine", 8, 8, 0.1, label="refine round 4 (uncertainty 2.9 %)"))
+    bar(ProgressEvent("workspace", 3, 3, 4.2, unit="steps"))
+    lines = out.getvalue().replace("\r", "").splitlines()
+    assert len(lines) == 2 and lines[1].startswith(" workspace") and lines[1] == lines[1].rstrip()
