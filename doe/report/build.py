@@ -266,6 +266,11 @@ def answer_block(sf: StudyFolder, units: dict) -> str:
     """The first screen: the limit at the nominal point, its safe value and verification, the answer table."""
     head = headline_surrogate(sf)
     target = sf.target
+    none = cond.no_question(sf)
+    if none:  # the first screen says so, in the conditions' words
+        return (f'<div class="answer" id="answer"><h2>Answer</h2><p id="answer-no-question">'
+                f'{esc(none[:1].upper() + none[1:])}.</p><p class="conditions-sentence" id="conditions-sentence">'
+                f"{cond.conditions_sentence(sf)}</p></div>")
     if head is None or not sf.solve_for or not np.isfinite(target):
         return ""
     r = fs.roles(head.factors, sf.solve_for, sf.side, sf.tune)

@@ -439,6 +439,20 @@ def surrogate_rows(sf) -> list[tuple[str, str]]:
     return rows
 
 
+def no_question(sf) -> str:
+    """Why the study answers no limit ("no limit question: ..."), or "" when it asks one.
+
+    Said in the conditions and, in place of the answer, on the report's first screen.
+    """
+    if sf.analysis.get("fit") is False:
+        return ("no limit question: [analysis] fit = false, so the runs are shown as simulated "
+                "and no limit, window or optimum is answered")
+    if not (sf.solve_for and math.isfinite(sf.target)):
+        return ("no limit question (the study sets no target with a factor to solve for): "
+                "no limit, window or optimum is answered")
+    return ""
+
+
 def conditions_block(sf, units: dict) -> str:
     """The conditions of the study at the top of the report: everything that changes the answer."""
     rows: list[tuple[str, str]] = []
@@ -483,13 +497,11 @@ def conditions_block(sf, units: dict) -> str:
                     "feasible value)")
     if sf.tune:
         bits.append(f"tune {html.escape(str(sf.tune))}")
-    if an.get("fit") is False:
-        # the model's defaults name a target and a factor, but nothing is fitted to answer them
-        bits = bits[:1] + ["no limit question: [analysis] fit = false, so the runs are shown as simulated "
-                           "and no limit, window or optimum is answered"]
-    elif not (sf.solve_for and math.isfinite(tgt)):
-        bits.append("no limit question (the study sets no target with a factor to solve for): "
-                    "no limit, window or optimum is answered")
+    none = no_question(sf)
+    if none and an.get("fit") is False:
+        bits = bits[:1] + [none]  # the model's target and factor: nothing is fitted to answer them
+    elif none:
+        bits.append(none)
     if bits:
         rows.append(("analysis", ", ".join(bits)))
     vers, whose = _versions(sf)

@@ -38,12 +38,30 @@ def test_the_record_states_its_tolerances():
                 assert v["rtol"] == pin.TOLERANCES[v["kind"]][0] and v["atol"] == pin.TOLERANCES[v["kind"]][1], key
 
 
+#: study name -> its headline values, run once into the module's folder (the pinned values and
+#: the first screen read the same run: a shipped study takes from seconds to minutes)
+_RUNS: dict[str, dict] = {}
+
+
+@pytest.fixture(scope="module")
+def shipped_run(tmp_path_factory):
+    """``shipped_run(path) -> (folder, headline values)``: the study run to completion, once per module."""
+    base = tmp_path_factory.mktemp("shipped")
+
+    def run(path: Path):
+        if path.stem not in _RUNS:
+            _RUNS[path.stem] = pin.run_and_extract(path, base)
+        return base / path.stem, _RUNS[path.stem]
+
+    return run
+
+
 @pytest.mark.parametrize("path", STUDIES, ids=[p.stem for p in STUDIES])
-def test_shipped_study_reproduces_its_pinned_headlines(path, tmp_path):
+def test_shipped_study_reproduces_its_pinned_headlines(path, shipped_run):
     pinned = RECORD["studies"].get(path.stem)
     if pinned is None:
         pytest.fail(f"{path.stem} is not pinned: run `{pin.COMMAND} {path.stem}`")
-    values = pin.run_and_extract(path, tmp_path)
+    _, values = shipped_run(path)
     changed = pinned["study_sha256"] != pin.study_sha256(path)
     problems = pin.compare(path.stem, pinned["values"], values, changed, model=pin.study_model(path))
     assert not problems, "\n".join(problems)
@@ -116,3 +134,52 @@ def test_every_shipped_model_has_physics_tests_that_exist():
     for path in STUDIES:
         tests = pin.PHYSICS_TESTS[pin.study_model(path)]
         assert tests and all((REPO / t).exists() for t in tests), path.stem
+
+
+#: what the first screen of a study with a limit question shows (issue 25: at 1366 x 768)
+ANSWER_IDS = ["answer-limit", "answer-safe", "answer-verification", "answer-table"]
+SCREEN = (1366, 768)
+
+
+def _asks_a_limit(path: Path) -> bool:
+    import tomllib
+
+    an = tomllib.loads(path.read_text()).get("analysis", {})
+    return an.get("fit", True) is not False and an.get("target") is not None and bool(an.get("solve"))
+
+
+@pytest.mark.parametrize("path", STUDIES, ids=[p.stem for p in STUDIES])
+def test_shipped_report_answers_on_its_first_screen(path, shipped_run, tmp_path):
+    """At 1366 x 768 in Chromium a shipped study's report shows, without scrolling, its limit, the
+    safe value, the verification statement and the answer table; a study that asks no limit says
+    so there, in its conditions' words."""
+    import re
+    import sys
+
+    sys.path.insert(0, str(REPO / "tests" / "report"))
+    from chromium import executable, first_screen
+
+    if executable() is None:
+        pytest.skip("chromium is not installed")
+    out, _ = shipped_run(path)
+    report = out / "report.html"
+    page = report.read_text(encoding="utf-8")
+    asks = _asks_a_limit(path)
+    ids = ANSWER_IDS if asks else ["answer-no-question"]
+    placed = first_screen(report, [*ids, "conditions-sentence"], tmp_path, *SCREEN)
+    assert placed["width"] == SCREEN[0]
+    for i in ids:
+        at = placed["ids"][i]
+        assert at is not None, f"{path.stem}: no #{i} on the page"
+        assert at["visible"] and at["bottom"] <= SCREEN[1] and at["right"] <= SCREEN[0], (path.stem, i, at)
+    sentence = placed["ids"]["conditions-sentence"]
+    if sentence and sentence["text"].strip():
+        assert sentence["visible"] and sentence["bottom"] <= SCREEN[1], (path.stem, sentence)
+    if asks:
+        assert re.fullmatch(r"[0-9.]+(e[-+]?[0-9]+)?", placed["ids"]["answer-limit"]["text"]), path.stem
+        assert placed["ids"]["answer-verification"]["text"].startswith(("Verified", "Unverified"))
+    else:
+        said = placed["ids"]["answer-no-question"]["text"]
+        conditions = re.search(r'<table id="conditions-table">(.*?)</table>', page, re.S).group(1)
+        assert said.startswith("No limit question") and said[1:].rstrip(".") in re.sub(r"<[^>]+>", "", conditions)
+        assert 'id="answer-limit"' not in page and 'id="answer-table"' not in page

@@ -132,3 +132,43 @@ def move_sliders(page: str, settings: list[dict], workdir: Path, timeout: float 
         raise AssertionError(f"the slider script did not run; chromium stderr: {run.stderr[-2000:]}")
     return json.loads(m.group(1).replace("&quot;", '"').replace("&lt;", "<").replace("&gt;", ">")
                       .replace("&amp;", "&"))
+
+
+#: appended before </body>: where each element of ``ids`` lies on the page, as laid out at load
+PLACE = """<script>
+window.addEventListener('load', () => {
+  const out = {width: window.innerWidth, height: window.innerHeight, ids: {}};
+  for (const id of %s) {
+    const e = document.getElementById(id);
+    if (!e) { out.ids[id] = null; continue; }
+    const r = e.getBoundingClientRect();
+    out.ids[id] = {top: r.top + window.scrollY, bottom: r.bottom + window.scrollY, left: r.left, right: r.right,
+                   visible: e.checkVisibility() && r.width > 0 && r.height > 0, text: e.textContent};
+  }
+  const pre = document.createElement('pre'); pre.id = '__placed'; pre.textContent = JSON.stringify(out);
+  document.body.appendChild(pre);
+});
+</script>"""
+
+
+def first_screen(html_path: Path, ids: list[str], workdir: Path, width: int = 1366, height: int = 768,
+                 timeout: float = 120.0) -> dict:
+    """Where the elements ``ids`` of ``html_path`` lie when Chromium opens it in a ``width`` x ``height`` window.
+
+    ``{"width", "height"}`` the viewport Chromium laid the page out in, and ``{"ids": {id: {"top",
+    "bottom", "left", "right", "visible", "text"}}}`` (page coordinates [px]; None for an id the page
+    lacks); an element is visible on the first screen when it is ``visible`` with ``bottom <= height``
+    and ``right <= width``.
+    """
+    workdir.mkdir(parents=True, exist_ok=True)
+    probed = workdir / "placed.html"
+    page = html_path.read_text(encoding="utf-8")
+    probed.write_text(page.replace("</body>", PLACE % json.dumps(ids) + "</body>", 1), encoding="utf-8")
+    run = subprocess.run([executable(), *FLAGS, f"--user-data-dir={workdir / 'place'}",
+                          f"--window-size={width},{height}", "--virtual-time-budget=10000", "--dump-dom",
+                          probed.resolve().as_uri()], capture_output=True, text=True, timeout=timeout)
+    m = re.search(r'<pre id="__placed">(.*?)</pre>', run.stdout, re.S)
+    if not m:
+        raise AssertionError(f"the placing script did not run; chromium stderr: {run.stderr[-2000:]}")
+    return json.loads(m.group(1).replace("&quot;", '"').replace("&lt;", "<").replace("&gt;", ">")
+                      .replace("&amp;", "&"))
