@@ -32,7 +32,7 @@ class ProgressEvent:
         refinement round's number and its current error); "" for ``phase``.
     unit : str
         What ``done`` counts, on screen: "" for simulated runs (root searches in
-        the ``"limit"`` phase); ``"steps"``, ``"sections"`` for the phases that simulate nothing.
+        the ``"limit"`` phase); ``"steps"`` for the phases that simulate nothing.
     """
 
     phase: str
