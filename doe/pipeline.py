@@ -12,7 +12,7 @@ The report is kept while every file it is made from
 (:func:`doe.folder.manifest.report_key`: the folder's tables, surrogate,
 traces, maps and study, not ``timings.json``) and the code are unchanged and
 its figures are as written; built again, it draws only the figures whose own
-inputs changed (:func:`doe.report.build.figure_key`). Before any of that,
+inputs changed (:func:`doe.report.figure_keys.figure_key`). Before any of that,
 :mod:`doe.rerun` checks the run record the last complete run left in
 ``manifest.json``: when the study file, the code, the library versions and
 every file of the folder are as they were, the run only writes its
@@ -71,7 +71,7 @@ def draw_workspace_maps(analysis, folder: Path) -> list:
 
 
 def _report_fresh(ctx: Context, names, key: str) -> bool:
-    # figures are keyed by what each is drawn from (doe.report.build.figure_key): the report is
+    # figures are keyed by what each is drawn from (doe.report.figure_keys.figure_key): the report is
     # kept while it is current and every figure it was built with is as written
     man = ctx.manifest
     figures = [n for n in man.entries if fnmatch.fnmatchcase(n, "figures/*")]

@@ -397,7 +397,7 @@ FAULTS: list[Fault] = [
       ("tests/report/test_parallel_saves.py::test_a_worker_registers_each_unpickled_transform_under_its_own_id",),
       "an unpickled figure's transforms would keep the pickling process's ids as their parents' keys: "
       "now and then a worker's SVG would keep tick label offsets of the 150-dpi PNG"),
-    F("refined-accuracy-borrows-limit-check", "report", "doe/report/build.py",
+    F("refined-accuracy-borrows-limit-check", "report", "doe/report/answer.py",
       "    if sf.refined is not None:\n        # limit_check.csv of a refined folder",
       "    if False:\n        # limit_check.csv of a refined folder",
       ("tests/hardening_load/test_folder_edits.py::"
@@ -408,15 +408,15 @@ FAULTS: list[Fault] = [
       "            if coded[j] > MAX_CODED:\n", "            if False:\n",
       ("tests/hardening_load/test_folder_edits.py::test_an_edited_table_is_one_line",),
       "a factor value typed wrong by orders of magnitude would end doe report in a matplotlib traceback"),
-    F("limit-grid-at-target-plus-10", "report", "doe/report/build.py",
+    F("limit-grid-at-target-plus-10", "report", "doe/report/sections_surface.py",
       "            res = rs.limit(r.solve, target=target, side=r.side, at=kw)\n",
       "            res = rs.limit(r.solve, target=target + 10, side=r.side, at=kw)\n",
       (TABLES,), "the report's limit-grid table would answer for a 130 N target", fast=True, issue=True),
-    F("optimum-table-window-target", "report", "doe/report/build.py",
+    F("optimum-table-window-target", "report", "doe/report/sections_surface.py",
       "        win = rs.window(r.tune, target=target, at=kw)\n",
       "        win = rs.window(r.tune, target=1.1 * target, at=kw)\n",
       (TABLES,), "the report's feasible window would be for another target"),
-    F("summary-limit-off-nominal", "report", "doe/report/build.py",
+    F("summary-limit-off-nominal", "report", "doe/report/summary.py",
       "fixed = {f: nominal[f] for f in rs.factors if f != r.solve}",
       "fixed = {f: rs.coding[f][0] for f in rs.factors if f != r.solve}",
       (REPORT_CCD,), "the summary's headline limit would be at the low corner, not the nominal point"),
@@ -447,7 +447,7 @@ FAULTS: list[Fault] = [
       (f"{REFINE}::test_components_reach_the_tolerance_off_the_grid_too",),
       "every round would refit the hyperparameters: the checked accuracy jumps with each new optimum "
       "(the shipped study ended at 7.6 % this way)"),
-    F("oscillation-best-is-worst", "report", "doe/report/build.py",
+    F("oscillation-best-is-worst", "report", "doe/report/summary.py",
       "idxmin()", "idxmax()",
       (REPORT_OSC,), "the summary would name the worst simulated friction as the best"),
     # ----------------------------------- issue 28: survivors of a reviewer's fresh faults, and

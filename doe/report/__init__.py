@@ -25,7 +25,7 @@ def build_report(folder, key: str | None = None) -> Path:
     drawn (:func:`doe.report._style.parallel_saves`); each file is written
     atomically under a safe name. ``manifest.json`` keys the report to
     :func:`doe.outputs.report_key` of the folder and each figure to what it is
-    drawn from (:func:`doe.report.build.figure_key`: its group of files, its
+    drawn from (:func:`doe.report.figure_keys.figure_key`: its group of files, its
     name and the code): a figure whose key is unchanged and whose files are as
     written is embedded from its PNG, not drawn again. Figures no longer drawn
     are removed.

@@ -133,7 +133,7 @@ class Page:
         """Save ``fig`` as PNG and SVG and embed the PNG in ``sec``.
 
         ``fig`` may be a function drawing the figure; with a ``key`` (what the
-        figure is made from, :func:`doe.report.build.figure_key`) it is called
+        figure is made from, :func:`doe.report.figure_keys.figure_key`) it is called
         only when :attr:`reuse` finds no current copy under that key, and the
         figure's files are otherwise kept as they are. The save may run in a
         worker process (:func:`doe.report._style.parallel_saves`); the PNG is

@@ -10,7 +10,7 @@ import functools
 
 import pandas as pd
 
-from doe.report.build import TORQUE_INPUTS, figure_key
+from doe.report.figure_keys import TORQUE_INPUTS, figure_key
 from doe.report.html import Page, table
 from doe.report.inputs import ReportError, StudyFolder
 from doe.report.sections import ReportSectionPlugin

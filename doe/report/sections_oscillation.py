@@ -12,10 +12,12 @@ import numpy as np
 import pandas as pd
 
 from doe.report import fig_oscillation as fo
-from doe.report.build import TRACE_INPUTS, _responses, _unit_headers, _varying, figure_key
+from doe.report.figure_keys import TRACE_INPUTS, figure_key
 from doe.report.html import Page, table
 from doe.report.inputs import StudyFolder, stop_time
 from doe.report.sections import ReportSectionPlugin
+from doe.report.summary import _responses, _varying
+from doe.report.words import _unit_headers
 
 
 def oscillation_section(page: Page, sf: StudyFolder, units: dict) -> None:

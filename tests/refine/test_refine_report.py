@@ -12,7 +12,7 @@ import pytest
 
 from doe.pipeline import run_study
 from doe.report import build_report
-from doe.report.build import inadequate
+from doe.report.answer import inadequate
 from refine_backend import max2_limit
 from refine_cases import study_text
 

@@ -96,7 +96,7 @@ def test_images_decode_and_fit_in_chromium(checked, study, tmp_path):
 
 def test_the_warning_of_an_inadequate_surrogate_is_not_clipped(tmp_path):
     """Noisy runs make the quadratic NOT adequate: its limit figures carry the warning, wrapped, inside the canvas."""
-    from doe.report.build import inadequate
+    from doe.report.answer import inadequate
     from report_folders import fit_surrogate, make_ccd_folder
 
     folder = make_ccd_folder(tmp_path / "noisy", noise=40.0)

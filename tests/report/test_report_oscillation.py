@@ -130,7 +130,7 @@ def test_the_best_level_states_its_resolution_and_the_interpolated_minimum():
     20, 30 and its left neighbour is y itself, so its vertex is exactly 23."""
     import pandas as pd
 
-    from doe.report.build import _best_resolution
+    from doe.report.summary import _best_resolution
 
     d = pd.DataFrame({"friction": [10.0, 20.0, 30.0, 40.0]})
     d["peak_effort"] = (d.friction - 23.0) ** 2 + 90.0
