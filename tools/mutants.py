@@ -170,7 +170,7 @@ FAULTS: list[Fault] = [
     F("hobm-jacobian-term", "physics", "sim_backend/kinematics.py",
       "j[..., 1, 0] = l1 * c1 + l2 * c12", "j[..., 1, 0] = l1 * c1",
       (CABLE,), "the HOBM Jacobian would miss link 2: the joint velocities along a path would be wrong"),
-    F("coupled-transpose-sign", "physics", "sim_backend/coupled.py",
+    F("coupled-transpose-sign", "physics", "sim_backend/coupled_method.py",
       "tau[k] = tau_lm[k] + jl[k].T @ force[k]", "tau[k] = tau_lm[k] - jl[k].T @ force[k]",
       (COUPLED_DOCS,), "the HOBM's load would be subtracted from the LWR's torques (paper Fig. 9)",
       fast=True, issue=True),
@@ -179,7 +179,7 @@ FAULTS: list[Fault] = [
       (f"{STALE}::test_every_model_file_enters_the_fingerprint",),
       "the coupled model's fingerprint would leave out the HOBM's MJCF file: an edited telescopic HOBM "
       "would reuse the coupled runs simulated with the old one"),
-    F("coupled-blend-acceleration", "physics", "sim_backend/coupled.py",
+    F("coupled-blend-acceleration", "physics", "sim_backend/coupled_method.py",
       "alpha = omega / tau\n", "alpha = 0.5 * omega / tau\n",
       (COUPLED,), "the paper's blended ramp would not reach its cruise rate: every torque wrong"),
     F("coupled-peak-max-without-hobm", "physics", "sim_backend/coupled.py",

@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from doe.errors import ParameterError
-from sim_backend import coupled, lwr
+from sim_backend import coupled_check, coupled_method, lwr
 from sim_backend.registry import get_backend
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -92,7 +92,7 @@ def test_flange_is_dh_frame_6(seed):
 
 def test_paper_pose_flange_circle():
     # FACTS.md: radius ~0.763 m at height ~0.271 m as theta1 sweeps
-    t, xyz = coupled.lwr_path(coupled.resolve({}))
+    t, xyz = coupled_method.lwr_path(coupled_method.resolve({}))
     r = np.hypot(xyz[:, 0], xyz[:, 1])
     assert np.ptp(r) < 1e-12 and r[0] == pytest.approx(0.763, abs=5e-4)
     assert np.ptp(xyz[:, 2]) < 1e-12 and xyz[0, 2] == pytest.approx(0.271, abs=5e-4)
@@ -125,8 +125,8 @@ def test_rest_torques_are_gravity_by_hand(theta):
 
 
 def test_hobm_alone_is_balanced_at_rest():
-    v = coupled.resolve({"payload_mass": 35.0})
-    m = coupled.hobm_model(v)
+    v = coupled_method.resolve({"payload_mass": 35.0})
+    m = coupled_method.hobm_model(v)
     d = mujoco.MjData(m)
     d.qpos[:] = [0.4, -1.3, 0.3]
     mujoco.mj_inverse(m, d)
@@ -134,10 +134,10 @@ def test_hobm_alone_is_balanced_at_rest():
 
 
 def test_hobm_contribution_vanishes_when_massless_and_is_linear_in_payload():
-    r0 = coupled.coupled_torques({"payload_mass": 0.0, "hobm_mass_scale": 1e-9})
+    r0 = coupled_method.coupled_torques({"payload_mass": 0.0, "hobm_mass_scale": 1e-9})
     assert np.abs(r0.tau - r0.tau_lm).max() < 1e-6
     assert np.abs(r0.tau_lm).max() > 5.0
-    d = {m: (lambda r: r.tau - r.tau_lm)(coupled.coupled_torques({"payload_mass": m})) for m in (0.0, 20.0, 40.0)}
+    d = {m: (lambda r: r.tau - r.tau_lm)(coupled_method.coupled_torques({"payload_mass": m})) for m in (0.0, 20.0, 40.0)}
     assert np.allclose(d[40.0] - d[20.0], d[20.0] - d[0.0], atol=1e-9)
 
 
@@ -156,11 +156,11 @@ def _energy(model, qpos, qvel, with_gravity):
 
 def test_power_balance_of_the_balanced_coupled_system():
     # sum tau . theta' = d/dt (KE_lwr + PE_lwr + KE_hobm); the HOBM's weight is balanced
-    v = coupled.resolve({"payload_mass": 25.0})
+    v = coupled_method.resolve({"payload_mass": 25.0})
     h = 1e-5
-    ml, mh = lwr.load_lwr_model(), coupled.hobm_model(v)
+    ml, mh = lwr.load_lwr_model(), coupled_method.hobm_model(v)
     for tk in (0.07, 0.15, 0.9, 1.6, 1.93):
-        r = coupled.coupled_torques(v, [tk - h, tk, tk + h])
+        r = coupled_method.coupled_torques(v, [tk - h, tk, tk + h])
         e = [_energy(ml, r.theta[k], r.dtheta[k], True) + _energy(mh, r.phi[k], r.dphi[k], False)
              for k in (0, 2)]
         de = (e[1] - e[0]) / (2 * h)
@@ -171,15 +171,15 @@ def test_power_balance_of_the_balanced_coupled_system():
 
 
 def test_closed_chain_equations_give_the_same_torques_and_the_sign_of_the_force():
-    r = coupled.coupled_torques()
-    tau, lam = coupled.closed_chain_inverse(t=r.t[::8])
+    r = coupled_method.coupled_torques()
+    tau, lam = coupled_check.closed_chain_inverse(t=r.t[::8])
     assert np.abs(tau - r.tau[::8]).max() < 1e-9 * np.abs(r.tau).max()
     # the constraint pushes the flange with -F_H: the robot supplies F_H to the HOBM
     assert np.allclose(lam, -r.force_hobm[::8], atol=1e-9)
 
 
 def test_closed_chain_forward_simulation_tracks_within_1_mm():
-    good = coupled.simulate_closed_chain()
+    good = coupled_check.simulate_closed_chain()
     assert good.max_flange_error < 1e-3
     # docs/coupled.md states the tracking error to two digits
     doc = (Path(__file__).parents[2] / "docs" / "coupled.md").read_text()
@@ -187,7 +187,7 @@ def test_closed_chain_forward_simulation_tracks_within_1_mm():
     assert abs(good.max_flange_error * 1e3 - float(mm)) <= 0.0005
     assert good.constraint_gap.max() < 1e-3
     # feeding the torques without the HOBM's term, the same weak PD misses by more
-    bad = coupled.simulate_closed_chain(with_hobm=False)
+    bad = coupled_check.simulate_closed_chain(with_hobm=False)
     assert bad.max_flange_error > 10 * good.max_flange_error
 
 
@@ -224,9 +224,9 @@ def test_singular_hobm_placement_fails_with_reason():
 
 def test_user_mistakes_are_parameter_errors():
     with pytest.raises(ParameterError, match="unknown parameter 'payload' of model 'coupled_lwr'"):
-        coupled.resolve({"payload": 3.0})
+        coupled_method.resolve({"payload": 3.0})
     with pytest.raises(ParameterError, match="t_final = 0.3 s must exceed 2 tau_blend = 0.4 s"):
-        coupled.resolve({"t_final": 0.3})
+        coupled_method.resolve({"t_final": 0.3})
 
 
 def test_fig9_and_peak_table(tmp_path):

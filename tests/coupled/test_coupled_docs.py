@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim_backend import coupled
+from sim_backend import coupled, coupled_method
 
 DOC = (Path(__file__).resolve().parents[2] / "docs" / "coupled.md").read_text()
 
@@ -32,13 +32,13 @@ def _agrees(printed: str, value: float) -> bool:
 
 @pytest.fixture(scope="module")
 def nominal():
-    return coupled.coupled_torques({})
+    return coupled_method.coupled_torques({})
 
 
 def test_results_table_at_the_defaults(nominal):
     section = DOC.split("## Results at the defaults")[1].split("##")[0]
     assert "payload 20 kg, t_f = 2 s" in DOC
-    assert coupled.PARAMETERS["payload_mass"].default == 20.0 and coupled.PARAMETERS["t_final"].default == 2.0
+    assert coupled_method.PARAMETERS["payload_mass"].default == 20.0 and coupled_method.PARAMETERS["t_final"].default == 2.0
     rows = re.findall(r"^\| (\d) \| ([^|]+) \| ([^|]+) \| ([^|]+) \|$", section, flags=re.M)
     assert [int(r[0]) for r in rows] == [1, 2, 3, 4, 5, 6]
     without = np.abs(nominal.tau_lm).max(axis=0)
@@ -71,5 +71,5 @@ def test_peak_hobm_force_and_the_margins_the_text_states(nominal):
 
 def test_flange_arc_the_text_states():
     (radius, height) = re.findall(r"horizontal arc of radius ([\d.]+) m at z = ([\d.]+) m", DOC)[0]
-    _, xyz = coupled.lwr_path(coupled.resolve({}))
+    _, xyz = coupled_method.lwr_path(coupled_method.resolve({}))
     assert _agrees(radius, np.hypot(xyz[0, 0], xyz[0, 1])) and _agrees(height, xyz[0, 2])

@@ -9,7 +9,9 @@ import pytest
 
 from doe.cli import main
 from sim_backend import lwr
-from sim_backend.coupled import CHAIN_PREFIX, HOBM_SITE, CoupledBackend, coupled_torques
+from sim_backend.coupled import CoupledBackend
+from sim_backend.coupled_check import CHAIN_PREFIX
+from sim_backend.coupled_method import HOBM_SITE, coupled_torques
 
 
 def test_simulate_gives_the_responses_and_the_time_history_of_the_method():
