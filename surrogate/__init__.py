@@ -18,7 +18,8 @@ from surrogate._persistence import FORMAT_NAME, FORMAT_VERSION, load
 from surrogate.base import GRID_LEVELS, Question, Surrogate, SurrogateInfo
 from surrogate.gp import GaussianProcessSurrogate
 from surrogate.maximum import MaximumSurrogate
-from surrogate.inversion import STATUS_TEXT, IntervalResult, LimitResult, OptimumResult, Query, WindowResult
+from surrogate.inversion import STATUS_TEXT
+from surrogate.results import IntervalResult, LimitResult, OptimumResult, Query, WindowResult
 from surrogate.kinds import KINDS, fit
 from surrogate.multi import Constraint, Desirability, constrained_limit, desirability, overlay
 from surrogate.surface import ADEQUACY_THRESHOLDS, QuadraticFit, ResponseSurface

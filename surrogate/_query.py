@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from surrogate import inversion as inv
+from surrogate import results as res
 from surrogate import verification
 from surrogate._polynomial import to_coded, to_natural
 from surrogate._info import SIDES
@@ -142,7 +143,7 @@ class QueryFront:
         else:
             at = {f: np.broadcast_to(np.asarray(fixed[f], dtype=float), shape) for f in others}
             tv = None if target is None else np.broadcast_to(np.asarray(target, dtype=float), shape)
-        return inv.Query(name, self.units[name], at, {f: self.units[f] for f in others}, self.response,
+        return res.Query(name, self.units[name], at, {f: self.units[f] for f in others}, self.response,
                          self.response_unit, tv, side, confidence)
 
     def _prepare(self, name: str, fixed: dict):
@@ -233,7 +234,7 @@ class QueryFront:
         kind: str = "confidence",
         level: float = 0.95,
         **factors,
-    ) -> inv.IntervalResult:
+    ) -> res.IntervalResult:
         """Two-sided interval of the mean (``"confidence"``) or of a new run (``"prediction"``).
 
         Parameters
@@ -257,7 +258,7 @@ class QueryFront:
         level = check_level(level, "level")
         coded = self._coded(self._values(df_or_none, factors, self.factors))
         low, high = self._interval(coded, kind, level)
-        return inv.IntervalResult(low, high, self._predict(coded), kind, level)
+        return res.IntervalResult(low, high, self._predict(coded), kind, level)
 
     # --------------------------------------------------------------- inversion
     def limit(
@@ -269,7 +270,7 @@ class QueryFront:
         side: str | None = None,
         at: Mapping | None = None,
         **fixed,
-    ) -> inv.LimitResult:
+    ) -> res.LimitResult:
         """Limit of factor ``name``: the end of the feasible stretch from the range's feasible end.
 
         With ``side="upper"`` the largest ``v`` such that the prediction meets the
@@ -339,9 +340,9 @@ class QueryFront:
                     "not this question")
         extra = {"verification": trust, "verification_note": note}
         if scalar:
-            return inv.LimitResult(float(value), float(predicted), status, reason, outcome, float(bound),
+            return res.LimitResult(float(value), float(predicted), status, reason, outcome, float(bound),
                                    query, safe=float(safe), **extra)
-        return inv.LimitResult(value, predicted, status, reason, outcome, bound, query, safe=safe, **extra)
+        return res.LimitResult(value, predicted, status, reason, outcome, bound, query, safe=safe, **extra)
 
     def safe_margin(self, name: str, target, side: str = "upper") -> float | None:
         """The relative margin of the safe limit for this question, or None when it was never verified.
@@ -363,7 +364,7 @@ class QueryFront:
         return v
 
     def window(self, name: str | None = None, target: float | np.ndarray | None = None, *,
-               at: Mapping | None = None, **fixed) -> inv.WindowResult:
+               at: Mapping | None = None, **fixed) -> res.WindowResult:
         """Interval(s) of factor ``name`` in its range where the prediction is <= ``target``.
 
         Parameters as in :meth:`limit` (defaults from the stored question;
@@ -386,11 +387,11 @@ class QueryFront:
         query = self._query(name, fixed, np.shape(code), scalar, target=t)
         if scalar:
             pieces = tuple((float(lo), float(hi)) for lo, hi in iv if not np.isnan(lo))
-            return inv.WindowResult(pieces, status, reason, outcome, int(n), query)
-        return inv.WindowResult(iv, status, reason, outcome, n, query)
+            return res.WindowResult(pieces, status, reason, outcome, int(n), query)
+        return res.WindowResult(iv, status, reason, outcome, n, query)
 
     def optimum(self, name: str | None = None, *, at: Mapping | None = None,
-                **fixed) -> inv.OptimumResult:
+                **fixed) -> res.OptimumResult:
         """Value of factor ``name`` in its range that minimises the prediction.
 
         Parameters
@@ -418,8 +419,8 @@ class QueryFront:
             code, extrap, inv.OPTIMUM_STATUSES, inv.OPTIMUM_REASONS, scalar, outside)
         query = self._query(name, fixed, np.shape(value), scalar)
         if scalar:
-            return inv.OptimumResult(float(value), float(predicted), status, reason, outcome, query)
-        return inv.OptimumResult(value, predicted, status, reason, outcome, query)
+            return res.OptimumResult(float(value), float(predicted), status, reason, outcome, query)
+        return res.OptimumResult(value, predicted, status, reason, outcome, query)
 
     def limit_grid(self, solve: str | None = None, *, target: float | None = None,
                    side: str | None = None, confidence: float | None = None,
