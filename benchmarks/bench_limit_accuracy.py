@@ -40,7 +40,7 @@ import pandas as pd
 
 REPO = Path(__file__).resolve().parent.parent
 
-#: stream of the evaluation points' generator (doe.refine.fresh_points): the study's own
+#: stream of the evaluation points' generator (doe.refine_verify.fresh_points): the study's own
 #: verification draws use streams 0, 1, 2
 EVAL_STREAM = 0xBE1C4
 
@@ -120,7 +120,7 @@ def main() -> None:
     from doe.campaign.plan import prepare_design
     from doe.limits import XTOL, surrogate_limits
     from doe.pipeline import run_study
-    from doe.refine import fresh_points
+    from doe.refine_verify import fresh_points
     from surrogate import verification as ver
 
     cases = {

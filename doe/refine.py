@@ -82,10 +82,6 @@ STOP_FRACTION = 0.5
 #: cheap and keeps a round's accuracy from jumping with a new optimum of the likelihood
 REOPTIMISE_GROWTH = 1.5
 
-#: the stream of the fresh verification points' generator beside ``[study] seed``
-#: (the refinement's grids are deterministic; this keeps the draw apart from any other)
-VERIFY_STREAM = 0x7E51F1ED
-
 
 @dataclass
 class RefineResult:
@@ -109,7 +105,7 @@ class RefineResult:
         The simulator's limit at each check point (:func:`doe.limits.point_key`
         -> :func:`doe.limits.true_limits` row), for reuse by the limit checks.
     verification : dict or None
-        The refined surrogate's verification record (:func:`verify`), once made.
+        The refined surrogate's verification record (:func:`doe.refine_verify.verify`), once made.
     """
 
     surrogate: Any
@@ -179,131 +175,216 @@ def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[
     RefineResult
     """
     study, an, rf = plan.study, plan.study.analysis, plan.study.refine
-    solve = study.factor(an.solve)
-    others = [f for f in study.factors if f.name != an.solve]
-    check = list(rf.grid) + [dict(p) for p in extra_checks]
-    budget = rf.budget if budget is None else int(budget)
-    cands = candidate_points(others, rf.grid_levels, check) if rf.grid_levels else []
-    keys = set(seen_keys)
     names = study.factor_names
     columns = names + [an.response] + [c for c in rf.components if c != an.response]
-    train = training[columns].reset_index(drop=True)
-    known = dict(known or {})
+    r = _Rounds(plan, sim, fit, training[columns].reset_index(drop=True), set(seen_keys), dict(known or {}),
+                _grids([f for f in study.factors if f.name != an.solve], rf, extra_checks),
+                rf.budget if budget is None else int(budget))
+    rnd = first_round
+    while True:
+        stop, err, va, sa, unc_a = r.assess(rnd, progress)
+        if stop:
+            break
+        new_points, new_keys = _choose_batch(plan, r.g, r.others, r.solve, an.side, va, sa,
+                                             _scores(r.g, unc_a, err, rf.tolerance), r.keys, rf.batch)
+        if not new_points:
+            r.rows[-1]["stop"] = stop = "no candidates"
+            break
+        r.grow(rnd, new_points, new_keys, columns, len(names))
+        rnd += 1
 
-    # coded coordinates of the other factors, for neighbourhoods and spreading
+    if r.L is None:  # stopped for want of new runs before the check was due
+        check_runs = r.simulator_check(r.preds[-1][0])
+        r.rows[-1].update(check_runs=check_runs, simulations=len(r.keys), checked=True)
+    _judge_rounds(r.rows, r.preds, r.L, r.Ls, rf.tolerance)
+    table = _limits_table(r.rs, an, rf, r.solve, r.g.check, r.preds[-1], r.L, r.Ls)
+    return RefineResult(r.rs, pd.DataFrame(r.rows), table, stop, r.keys, r.train,
+                        {point_key(p): t for p, t in zip(r.g.check, r.truths)})
+
+
+class _Rounds:
+    """The state of one :func:`refine` call between its rounds, and the two halves of a round.
+
+    :meth:`assess` fits nothing: it reads the current surrogate's limits, has the
+    simulator check them once they are due and records the round's row;
+    :meth:`grow` simulates a batch, adds it to the training runs and refits.
+    """
+
+    def __init__(self, plan, sim, fit, train, keys, known, g, budget):
+        self.plan, self.sim, self.fit, self.train, self.keys, self.known, self.g = (
+            plan, sim, fit, train, keys, known, g)
+        self.an, self.rf = plan.study.analysis, plan.study.refine
+        self.solve = plan.study.factor(self.an.solve)
+        self.others = [f for f in plan.study.factors if f.name != self.an.solve]
+        self.budget = budget
+        self.L: np.ndarray | None = None  # the simulator's limits on the check grid, once checked
+        self.Ls: list = []
+        self.truths: list = []
+        self.rows: list[dict] = []
+        self.preds: list = []
+        self.refine_runs = self.added = 0
+        self.rs = fit(train)
+        self.optimised_at = len(train)
+        # what the current surrogate's hyperparameters are (refine.csv): "optimised" by the first fit,
+        # then "kept" or "re-optimised" (warm-started); "fitted" for a kind without any (the quadratic)
+        self.hyper = "optimised" if self.rs.refit_options() else "fitted"
+
+    def simulator_check(self, hints) -> int:
+        """The simulator's limits on the check grid (:func:`_check`), warm-started at ``hints``; how many runs were new."""
+        self.truths = _check(self.plan, self.sim, self.an, self.rf, self.solve, self.g.check, hints, self.known)
+        before = len(self.keys)
+        for t in self.truths:
+            self.keys.update(t["keys"])
+        self.L = np.array([t["true_limit"] for t in self.truths])
+        self.Ls = [t["true_status"] for t in self.truths]
+        return len(self.keys) - before
+
+    def assess(self, rnd: int, progress):
+        """Round ``rnd``'s limits, the check once due, its ``refine.csv`` row; why refinement stops ("" to go on).
+
+        Returns ``(stop, err, va, sa, unc_a)``: the stop, the errors on the check
+        grid (None before the check), and the candidates' limits, statuses and
+        uncertainty for choosing the next batch.
+        """
+        an, rf, g = self.an, self.rf, self.g
+        v, s, va, sa, unc_a, uncertainty = _round_limits(self.rs, an, rf, g, self.solve)
+        full = self.refine_runs + rf.batch > self.budget
+        check_runs = 0
+        if self.L is None and _check_due(v, self.preds, g, rf.tolerance, uncertainty, full):
+            # the simulator check, once: warm-started at a surrogate that is already sure of
+            # itself, so a bracket of +-tolerance/2 around its limit usually holds
+            check_runs = self.simulator_check(v)
+        row = _round_row(rnd, self.added, check_runs, len(self.keys), self.refine_runs, len(self.train),
+                         self.hyper, uncertainty, self.L)
+        self.rows.append(row)
+        self.preds.append((v, s))
+        err, stop = None, ""
+        if self.L is not None:
+            err, reached = _checked_errors(row, v, s, self.L, self.Ls, rf.tolerance)
+            stop = "tolerance" if reached else ""
+        if progress is not None:
+            progress(rnd, row["max_rel_error"])
+        if not stop:
+            stop = "budget" if full else ("no candidates" if not g.cands else "")
+        row["stop"] = stop
+        return stop, err, va, sa, unc_a
+
+    def grow(self, rnd: int, new_points, new_keys, columns, n_factors) -> None:
+        """Simulate the batch of round ``rnd`` into the store, add its finished runs, refit."""
+        last = self.rows[-1]["max_rel_error"]
+        said = (f"error {100 * last:.2g} %" if math.isfinite(last)
+                else f"uncertainty {100 * self.rows[-1]['max_rel_uncertainty']:.2g} %")  # before the check
+        stored = self.sim.ensure(new_points, "refine", label=f"refine round {rnd + 1} ({said})")
+        self.keys.update(new_keys)
+        self.refine_runs += len(new_points)
+        self.added = len(new_points)
+        new_rows = _training_rows(self.plan.study.factors, columns[n_factors:], new_points, new_keys, stored)
+        if new_rows:
+            self.train = pd.concat([self.train, pd.DataFrame(new_rows)[columns]], ignore_index=True)
+        # once the simulator has checked the limits, the hyperparameters stay: later rounds only
+        # add runs, so the checked accuracy cannot jump with a new optimum of the likelihood
+        reoptimise = self.L is None and len(self.train) >= REOPTIMISE_GROWTH * self.optimised_at
+        options = self.rs.refit_options(optimize=reoptimise)
+        self.rs = self.fit(self.train, **options)
+        self.hyper = "fitted" if not options else ("re-optimised" if reoptimise else "kept")
+        if reoptimise:
+            self.optimised_at = len(self.train)
+
+
+@dataclass(frozen=True)
+class _Grids:
+    """The check points, the candidates, and where they stand to each other in coded units."""
+
+    check: list
+    cands: list
+    #: the candidates' coded coordinates (n_cands, n_others), for spreading a batch
+    Xa: np.ndarray
+    #: the check grid's spacing, coded
+    step: float
+    #: (n_cands, n_check): which check points are next to each candidate
+    near: np.ndarray
+
+
+def _grids(others, rf, extra_checks) -> _Grids:
+    """The check grid (with ``extra_checks``) and the candidate grid of the module docstring."""
+    check = list(rf.grid) + [dict(p) for p in extra_checks]
+    cands = candidate_points(others, rf.grid_levels, check) if rf.grid_levels else []
+
     def coded(points):
         return np.array([[(p[f.name] - f.center) / f.half_range for f in others] for p in points])
 
     Xc, Xa = coded(check), coded(cands) if cands else np.zeros((0, len(others)))
-    step = 2.0 / max(1, max(rf.grid_levels or (2,)) - 1)  # check-grid spacing, coded
+    step = 2.0 / max(1, max(rf.grid_levels or (2,)) - 1)
     near = (np.linalg.norm(Xa[:, None, :] - Xc[None, :, :], axis=2) <= step * 1.01
             if cands else np.zeros((0, len(check)), bool))
-
-    L: np.ndarray | None = None  # the simulator's limits on the check grid, once checked
-    Ls: list = []
-    truths: list = []
-    rows, preds, refine_runs, rnd, stop, added = [], [], 0, first_round, "", 0
-    rs = fit(train)
-    optimised_at = len(train)
-    # what the current surrogate's hyperparameters are (refine.csv): "optimised" by the first fit,
-    # then "kept" or "re-optimised" (warm-started); "fitted" for a kind without any (the quadratic)
-    hyper = "optimised" if rs.refit_options() else "fitted"
-    while True:
-        # the conservative limits first: their scans predict the mean and the standard deviation,
-        # and the nominal scans at the same points reuse that mean (a GP keeps its last predictions)
-        vca, _ = surrogate_limits(rs, an, cands, confidence=rf.confidence)
-        vcc, _ = surrogate_limits(rs, an, check, confidence=rf.confidence)
-        v, s = surrogate_limits(rs, an, check)
-        va, sa = surrogate_limits(rs, an, cands)
-        unc_a, unc_c = _uncertainty(va, vca, solve, an.side), _uncertainty(v, vcc, solve, an.side)
-        uncertainty = float(max(unc_a.max(initial=0.0), unc_c.max(initial=0.0)))
-        full = refine_runs + rf.batch > budget
-        check_runs = 0
-        # settled: the limits on the check grid moved by at most half the tolerance in a round
-        settled = (bool(preds) and len(check) > 0 and float(np.max(relative_errors(v, preds[-1][0])))
-                   <= UNCERTAINTY_FRACTION * rf.tolerance)
-        if L is None and (uncertainty <= UNCERTAINTY_FRACTION * rf.tolerance or settled or full
-                          or not cands):
-            # the simulator check, once: warm-started at a surrogate that is already sure of
-            # itself, so a bracket of +-tolerance/2 around its limit usually holds
-            truths = _check(plan, sim, an, rf, solve, check, v, known)
-            before = len(keys)
-            for t in truths:
-                keys.update(t["keys"])
-            check_runs = len(keys) - before
-            L = np.array([t["true_limit"] for t in truths])
-            Ls = [t["true_status"] for t in truths]
-        row = {"round": rnd, "runs": added, "check_runs": check_runs, "simulations": len(keys),
-               "refine_runs": refine_runs, "training_runs": len(train), "hyperparameters": hyper,
-               "max_rel_uncertainty": uncertainty, "checked": L is not None,
-               "max_rel_error": math.nan, "median_rel_error": math.nan,
-               "points_above_tolerance": -1, "status_mismatches": -1, "stop": ""}
-        rows.append(row)
-        preds.append((v, s))
-        err = None
-        if L is not None:
-            err = relative_errors(v, L)
-            row.update(max_rel_error=float(np.max(err)) if len(err) else 0.0,
-                       median_rel_error=float(np.median(err)) if len(err) else 0.0)
-            mism = int(sum(_kind_of(a) != _kind_of(b) for a, b in zip(s, Ls)))
-            if mism == 0 and float(np.max(err, initial=0.0)) <= STOP_FRACTION * rf.tolerance:
-                stop = "tolerance"
-        if progress is not None:
-            progress(rnd, row["max_rel_error"])
-        if not stop and full:
-            stop = "budget"
-        elif not stop and not cands:
-            stop = "no candidates"
-        if stop:
-            row["stop"] = stop
-            break
-
-        # -- choose the batch: uncertain limits, next to disagreeing checks, spread out
-        # a check point counts against its neighbourhood by how far it is from the stopping rule's
-        # bound (STOP_FRACTION of the tolerance), the one refinement goes on for
-        excess = (np.zeros(len(check)) if err is None else
-                  np.where(np.isfinite(err), np.maximum(err - STOP_FRACTION * rf.tolerance, 0.0), 1.0))
-        score = (unc_a + (near * excess[None, :]).max(axis=1)) if len(cands) else np.zeros(0)
-        new_points, new_keys = _choose_batch(plan, cands, others, solve, an.side, va, sa, score, Xa, step,
-                                             keys, rf.batch)
-        if not new_points:
-            row["stop"] = stop = "no candidates"
-            break
-        last = rows[-1]["max_rel_error"]
-        said = (f"error {100 * last:.2g} %" if math.isfinite(last)
-                else f"uncertainty {100 * rows[-1]['max_rel_uncertainty']:.2g} %")  # before the check
-        stored = sim.ensure(new_points, "refine", label=f"refine round {rnd + 1} ({said})")
-        keys.update(new_keys)
-        refine_runs += len(new_points)
-        added = len(new_points)
-        new_rows = _training_rows(study.factors, columns[len(names):], new_points, new_keys, stored)
-        if new_rows:
-            train = pd.concat([train, pd.DataFrame(new_rows)[columns]], ignore_index=True)
-        # once the simulator has checked the limits, the hyperparameters stay: later rounds only
-        # add runs, so the checked accuracy cannot jump with a new optimum of the likelihood
-        reoptimise = L is None and len(train) >= REOPTIMISE_GROWTH * optimised_at
-        options = rs.refit_options(optimize=reoptimise)
-        rs = fit(train, **options)
-        hyper = "fitted" if not options else ("re-optimised" if reoptimise else "kept")
-        if reoptimise:
-            optimised_at = len(train)
-        rnd += 1
-
-    if L is None:  # stopped for want of new runs before the check was due
-        truths = _check(plan, sim, an, rf, solve, check, preds[-1][0], known)
-        before = len(keys)
-        for t in truths:
-            keys.update(t["keys"])
-        rows[-1].update(check_runs=len(keys) - before, simulations=len(keys), checked=True)
-        L = np.array([t["true_limit"] for t in truths])
-        Ls = [t["true_status"] for t in truths]
-    _judge_rounds(rows, preds, L, Ls, rf.tolerance)
-    table = _limits_table(rs, an, rf, solve, check, preds[-1], L, Ls)
-    return RefineResult(rs, pd.DataFrame(rows), table, stop, keys, train,
-                        {point_key(p): t for p, t in zip(check, truths)})
+    return _Grids(check, cands, Xa, step, near)
 
 
-def _choose_batch(plan, cands, others, solve, side, va, sa, score, Xa, step, keys, batch
+def _round_limits(rs, an, rf, g: _Grids, solve):
+    """The surrogate's limits this round on both grids, and how uncertain they are.
+
+    Returns ``(v, s, va, sa, unc_a, uncertainty)``: nominal limits and statuses
+    on the check grid and on the candidates, the candidates' uncertainty
+    (:func:`_uncertainty`) and the largest over both grids.
+    """
+    # the conservative limits first: their scans predict the mean and the standard deviation,
+    # and the nominal scans at the same points reuse that mean (a GP keeps its last predictions)
+    vca, _ = surrogate_limits(rs, an, g.cands, confidence=rf.confidence)
+    vcc, _ = surrogate_limits(rs, an, g.check, confidence=rf.confidence)
+    v, s = surrogate_limits(rs, an, g.check)
+    va, sa = surrogate_limits(rs, an, g.cands)
+    unc_a, unc_c = _uncertainty(va, vca, solve, an.side), _uncertainty(v, vcc, solve, an.side)
+    uncertainty = float(max(unc_a.max(initial=0.0), unc_c.max(initial=0.0)))
+    return v, s, va, sa, unc_a, uncertainty
+
+
+def _check_due(v, preds, g: _Grids, tolerance, uncertainty, full) -> bool:
+    """Whether the simulator checks the grid now: the surrogate is sure of itself, or no round is left.
+
+    Sure of itself: its nominal and conservative limits differ by at most
+    :data:`UNCERTAINTY_FRACTION` of the tolerance, or its limits on the check
+    grid moved by at most that since the previous round (settled).
+    """
+    settled = (bool(preds) and len(g.check) > 0 and float(np.max(relative_errors(v, preds[-1][0])))
+               <= UNCERTAINTY_FRACTION * tolerance)
+    return uncertainty <= UNCERTAINTY_FRACTION * tolerance or settled or full or not g.cands
+
+
+def _round_row(rnd, added, check_runs, simulations, refine_runs, training_runs, hyper, uncertainty, L) -> dict:
+    """One round's row of ``refine.csv``, its errors not yet known (NaN, -1)."""
+    return {"round": rnd, "runs": added, "check_runs": check_runs, "simulations": simulations,
+            "refine_runs": refine_runs, "training_runs": training_runs, "hyperparameters": hyper,
+            "max_rel_uncertainty": uncertainty, "checked": L is not None,
+            "max_rel_error": math.nan, "median_rel_error": math.nan,
+            "points_above_tolerance": -1, "status_mismatches": -1, "stop": ""}
+
+
+def _checked_errors(row, v, s, L, Ls, tolerance) -> tuple[np.ndarray, bool]:
+    """The round's errors against the simulator's limits, written into ``row``; and whether they stop refinement.
+
+    Refinement stops when every status is of the simulator's kind and every
+    check point is within :data:`STOP_FRACTION` of the tolerance.
+    """
+    err = relative_errors(v, L)
+    row.update(max_rel_error=float(np.max(err)) if len(err) else 0.0,
+               median_rel_error=float(np.median(err)) if len(err) else 0.0)
+    mism = int(sum(_kind_of(a) != _kind_of(b) for a, b in zip(s, Ls)))
+    return err, mism == 0 and float(np.max(err, initial=0.0)) <= STOP_FRACTION * tolerance
+
+
+def _scores(g: _Grids, unc_a, err, tolerance) -> np.ndarray:
+    """Each candidate's score: its limit's uncertainty plus the excess error of the check points next to it.
+
+    A check point counts against its neighbourhood by how far it is from the
+    stopping rule's bound (:data:`STOP_FRACTION` of the tolerance), the one
+    refinement goes on for; before the check, only the uncertainty counts.
+    """
+    excess = (np.zeros(len(g.check)) if err is None else
+              np.where(np.isfinite(err), np.maximum(err - STOP_FRACTION * tolerance, 0.0), 1.0))
+    return (unc_a + (g.near * excess[None, :]).max(axis=1)) if len(g.cands) else np.zeros(0)
+
+
+def _choose_batch(plan, g: _Grids, others, solve, side, va, sa, score, keys, batch
                   ) -> tuple[list[dict], list[str]]:
     """Up to ``batch`` new runs, greedily by ``score``, each pick discounting its neighbours.
 
@@ -311,13 +392,13 @@ def _choose_batch(plan, cands, others, solve, side, va, sa, score, Xa, step, key
     a run already simulated (in ``keys``) or picked is passed over.
     """
     new_points, new_keys = [], []
-    weight = np.ones(len(cands))
+    weight = np.ones(len(g.cands))
     for _ in range(batch):
         order = np.argsort(-(score * weight), kind="stable")
         pick = None
         for j in order:
             x = _contour_value(va[j], sa[j], solve, side)
-            p = {f.parameter: float(cands[j][f.name]) for f in others}
+            p = {f.parameter: float(g.cands[j][f.name]) for f in others}
             p[solve.parameter] = float(x)
             k = run_key(plan.fingerprint, p)
             if k not in keys and k not in new_keys:
@@ -327,8 +408,8 @@ def _choose_batch(plan, cands, others, solve, side, va, sa, score, Xa, step, key
             break
         new_points.append(p)
         new_keys.append(k)
-        d = np.linalg.norm(Xa - Xa[pick], axis=1)
-        weight *= np.minimum(1.0, d / (2.0 * step))
+        d = np.linalg.norm(g.Xa - g.Xa[pick], axis=1)
+        weight *= np.minimum(1.0, d / (2.0 * g.step))
     return new_points, new_keys
 
 
@@ -376,87 +457,6 @@ def _limits_table(rs, an, rf, solve, check, last, L, Ls) -> pd.DataFrame:
     table["confirmed"] = [bool(e <= rf.tolerance and _kind_of(a) == _kind_of(b))
                           for e, a, b in zip(err, sn, Ls)]
     return table
-
-
-def fresh_points(study, n: int, stream: int = 0) -> list[dict[str, float]]:
-    """``n`` space-filling points of the other factors, drawn afresh from the study's seed.
-
-    A Latin hypercube (scipy.stats.qmc) over the design ranges of the factors
-    other than ``[analysis] solve``, seeded from ``[study] seed`` and a constant
-    of its own, so that they are the same on every run of the study and share
-    nothing with the refinement's grids; ``stream`` numbers successive draws.
-    """
-    from scipy.stats import qmc
-
-    others = [f for f in study.factors if f.name != study.analysis.solve]
-    if n <= 0 or not others:
-        return []
-    rng = np.random.default_rng([int(study.seed), VERIFY_STREAM, int(stream)])
-    u = qmc.LatinHypercube(d=len(others), rng=rng).random(n)
-    return [{f.name: float(f.low + x * (f.high - f.low)) for f, x in zip(others, row)} for row in u]
-
-
-def verify(plan, sim, rs, res: RefineResult, stream: int = 0) -> tuple[pd.DataFrame, dict, dict]:
-    """Check the refined limit at fresh points nobody trained on (``[refine] verify``).
-
-    The simulator's first crossing is found at :func:`fresh_points`, warm-started
-    at the refined limit, with the check grid's root tolerance. The check's
-    record (:func:`surrogate.verification.summarise`) calibrates the safe limit
-    on every point the simulator has checked (grid and fresh) and states what the
-    fresh points support about the region.
-
-    Returns
-    -------
-    (DataFrame, dict, dict)
-        ``verify.csv``'s table, the surrogate's ``verification`` record, and the
-        simulator's limit at each point (:func:`doe.limits.point_key` -> row).
-    """
-    from surrogate import verification as ver
-
-    study, an, rf = plan.study, plan.study.analysis, plan.study.refine
-    solve = study.factor(an.solve)
-    pts = fresh_points(study, rf.verify, stream)
-    v, s = surrogate_limits(rs, an, pts)
-    truths = _check(plan, sim, an, rf, solve, pts, v, {}) if pts else []
-    res.keys.update(k for t in truths for k in t["keys"])
-    L = np.array([t["true_limit"] for t in truths], dtype=float)
-    Ls = [t["true_status"] for t in truths]
-    counted = np.array([_kind_of(x) == "inside" for x in Ls], dtype=bool)
-    status_ok = np.array([_kind_of(a) == _kind_of(b) for a, b in zip(s, Ls)], dtype=bool)
-    grid = res.limits
-    record = ver.summarise(
-        side=an.side, tolerance=rf.tolerance, nominal_fresh=v, truth_fresh=L, counted=counted,
-        status_ok=status_ok,
-        nominal_checked=np.concatenate([grid["nominal_limit"].to_numpy(float), v]),
-        truth_checked=np.concatenate([grid["simulator_limit"].to_numpy(float), L]),
-        resolution=_relative_resolution(rf, solve, np.concatenate([grid["simulator_limit"].to_numpy(float), L])),
-        reached=res.stop == "tolerance",
-        against=(f"the simulator's first crossing at {len(pts)} fresh Latin-hypercube points of "
-                 f"{', '.join(f.name for f in study.factors if f.name != an.solve)} (seeded from "
-                 f"[study] seed) and the {len(grid)}-point check grid"),
-        stop=res.stop)
-    table = pd.DataFrame(pts, columns=[f.name for f in study.factors if f.name != an.solve])
-    table["nominal_limit"] = v
-    table["safe_limit"] = np.where(np.isfinite(v), ver.safe_value(np.nan_to_num(v), record["safe_margin"],
-                                                                  an.side), np.nan)
-    table["status"] = [str(x) for x in s]
-    table["simulator_limit"] = L
-    table["simulator_status"] = Ls
-    table["rel_error"] = relative_errors(v, L) if len(pts) else np.zeros(0)
-    table["signed_rel_error"] = ver.signed_errors(v, L, an.side)
-    table["counted"] = counted
-    # an all-feasible point is right when the surrogate says so too: its answer is the range's end
-    table["within_tolerance"] = status_ok & (~counted | (table["rel_error"].to_numpy() <= rf.tolerance))
-    table["safe_is_safe"] = ~(ver.signed_errors(table["safe_limit"].to_numpy(float), L, an.side) > 0)
-    table["simulator_tolerance"] = root_tolerance(rf, solve)
-    return table, record, {point_key(p): t for p, t in zip(pts, truths)}
-
-
-def _relative_resolution(rf, solve, truths) -> float:
-    """The root tolerance relative to the smallest finite simulator limit (0 when none)."""
-    t = np.abs(np.asarray(truths, float))
-    t = t[np.isfinite(t) & (t > 0)]
-    return float(root_tolerance(rf, solve) / t.min()) if t.size else 0.0
 
 
 def _uncertainty(nominal, conservative, solve, side) -> np.ndarray:
@@ -511,106 +511,3 @@ def _contour_value(value, status, solve, side) -> float:
     return min(max(float(value), solve.low), solve.high) if str(status) != "all_feasible" else other_end
 
 
-def run_refinement(plan, sim: SimulationService, paper_rs, design_done: pd.DataFrame, validation_done, fit_kw: dict,
-                   out, seen_keys: set, known: Mapping | None = None):
-    """``doe run``'s refinement step: refine, check the paper's quadratic, write the tables.
-
-    The simulator's limits found by refinement on its check grid are reused by
-    the paper's quadratic's ``[analysis] limit_checks`` (the same points by
-    default), so they are simulated once, warm-started at the refined limit.
-    Writes ``refine.csv``, ``limits.csv``, ``limit_check.csv`` (the paper's
-    quadratic against the simulator), ``surrogate.json`` (the refined
-    surrogate: what ``surrogate.load`` of the folder gives) and
-    ``surrogate_quadratic.json`` (the paper's quadratic on the design runs).
-
-    Returns
-    -------
-    (RefineResult, list of Path)
-    """
-    from pathlib import Path
-
-    from doe.folder.atomic import atomic_path, write_csv
-    from doe.limits import grid_verification, limit_checks
-
-    out = Path(out)
-    study, an, rf = plan.study, plan.study.analysis, plan.study.refine
-    names = study.factor_names
-    columns = names + [an.response] + list(rf.components)
-    parts = [design_done[columns]]
-    if validation_done is not None and len(validation_done):
-        parts.append(validation_done[columns])
-    training = pd.concat(parts, ignore_index=True)
-
-    import surrogate
-
-    def fit(table, **options):
-        return surrogate.fit(table, names, an.response, kind=rf.kind, **fit_kw,
-                             **{**rf.fit_options(), **options})
-
-    res, fresh = _refine_and_verify(plan, sim, training, fit, seen_keys, known)
-    files = []
-    if an.limit_checks:
-        checks = limit_checks(plan, sim, paper_rs, known={**dict(known or {}), **res.truths})
-        paper_rs.limit_check = checks
-        paper_rs.verification = grid_verification(plan, checks, rf.tolerance)
-        files.append(write_csv(pd.DataFrame(checks), out / "limit_check.csv"))
-    rs = res.surrogate
-    rs.limit_check = [{k: _plain(v) for k, v in r.items()} for r in res.limits.to_dict("records")]
-    rs.verification = res.verification
-    files += [write_csv(res.rounds, out / "refine.csv"), write_csv(res.limits, out / "limits.csv"),
-              write_csv(fresh, out / "verify.csv")]
-    for model, name in ((paper_rs, "surrogate_quadratic.json"), (rs, "surrogate.json")):
-        with atomic_path(out / name) as tmp:
-            model.save(tmp)
-    files += [out / "surrogate_quadratic.json", out / "surrogate.json"]
-    return res, files
-
-
-#: most draws of fresh verification points: a failed draw's points join the checks and refinement
-#: goes on (within the budget) before the next draw
-MAX_VERIFY_DRAWS = 3
-
-
-def _refine_and_verify(plan, sim, training, fit, seen_keys, known) -> tuple[RefineResult, pd.DataFrame]:
-    """Refine to the tolerance on the checks, then verify at fresh points; repeat while it fails.
-
-    A draw of fresh points that finds the limit outside the tolerance is no longer
-    fresh: its points join the check points (their simulator limits known), and
-    refinement goes on from the runs it has, within what is left of the budget. The
-    next draw is new (another stream of the study's seed), so the claim rests on
-    points that never drove the stopping rule.
-    """
-    rf = plan.study.refine
-    res = refine(plan, sim, training, fit, seen_keys, known=known)
-    rs = res.surrogate
-    fresh, record, truths = verify(plan, sim, rs, res)
-    extra: list[dict] = []
-    rounds = [res.rounds]
-    used = int(res.rounds["refine_runs"].iloc[-1])
-    draw = 1
-    while (record["status"] != "verified" and draw < MAX_VERIFY_DRAWS and len(fresh)
-           and used + rf.batch <= rf.budget):
-        others = [f.name for f in plan.study.factors if f.name != plan.study.analysis.solve]
-        extra += [{n: float(r[n]) for n in others} for _, r in fresh.iterrows()]
-        res = refine(plan, sim, res.training, fit, res.keys, known={**res.truths, **truths},
-                     extra_checks=extra, budget=rf.budget - used,
-                     first_round=int(rounds[-1]["round"].iloc[-1]) + 1)
-        res.rounds["refine_runs"] += used
-        rounds.append(res.rounds)
-        used = int(res.rounds["refine_runs"].iloc[-1])
-        rs = res.surrogate
-        fresh, record, truths = verify(plan, sim, rs, res, stream=draw)
-        draw += 1
-    res.rounds = pd.concat(rounds, ignore_index=True)
-    res.verification = {**record, "draws": draw}
-    return res, fresh
-
-
-def _plain(v):
-    if isinstance(v, (np.floating, float)):
-        return None if not math.isfinite(float(v)) else float(v)
-    if isinstance(v, np.bool_):
-        return bool(v)
-    if isinstance(v, np.integer):
-        return int(v)
-    return v

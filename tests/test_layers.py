@@ -102,6 +102,7 @@ def test_surrogate_and_sim_backend_do_not_import_each_other():
 def test_campaign_engine_does_not_import_the_report():
     """Only doe.pipeline (``doe run``) and the commands compose the campaign with the report."""
     engine = [ROOT / "doe" / "runner.py", ROOT / "doe" / "limits.py", ROOT / "doe" / "refine.py",
+              ROOT / "doe" / "refine_verify.py",
               *sorted((ROOT / "doe" / "campaign").glob("*.py")), *sorted((ROOT / "doe" / "folder").glob("*.py"))]
     for p in engine:
         mods = imported_modules(p)

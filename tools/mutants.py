@@ -319,11 +319,12 @@ FAULTS: list[Fault] = [
       (TRUE_LIMIT,), "a hint past an infeasible band (the surrogate's limit) would be trusted without "
       "scanning below it: the simulator's limit would be a later crossing"),
     F("refine-trains-on-check-grid", "inversion", "doe/refine.py",
-      '            L = np.array([t["true_limit"] for t in truths])\n            Ls = [',
-      '            L = np.array([t["true_limit"] for t in truths])\n'
-      '            train = pd.concat([train, pd.DataFrame([{**p, an.solve: x, an.response: an.target} '
-      'for p, x in zip(check, L) if np.isfinite(x)])[names + [an.response]]], ignore_index=True)\n'
-      '            rs = fit(train)\n            Ls = [',
+      "            check_runs = self.simulator_check(v)\n",
+      "            check_runs = self.simulator_check(v)\n"
+      "            self.train = pd.concat([self.train, pd.DataFrame([{**p, an.solve: x, an.response: an.target} "
+      "for p, x in zip(g.check, self.L) if np.isfinite(x)])[self.plan.study.factor_names + [an.response]]], "
+      "ignore_index=True)\n"
+      "            self.rs = self.fit(self.train)\n",
       (f"{REFINE}::test_quadratic_misses_the_kinked_limit_and_refinement_reaches_the_tolerance",),
       "refinement would train on the check grid's simulator limits: its errors there would no longer "
       "be out of sample and the tolerance would be met by construction"),
@@ -442,7 +443,7 @@ FAULTS: list[Fault] = [
       "        return 1.0 - (1.0 - float(level)) / len(self.components)\n", "        return float(level)\n",
       (MAXK,), "the maximum's intervals and conservative limits would cover less than their stated level"),
     F("refine-reoptimises-after-check", "inversion", "doe/refine.py",
-      "reoptimise = L is None and len(train) >= REOPTIMISE_GROWTH * optimised_at",
+      "reoptimise = self.L is None and len(self.train) >= REOPTIMISE_GROWTH * self.optimised_at",
       "reoptimise = True",
       (f"{REFINE}::test_components_reach_the_tolerance_off_the_grid_too",),
       "every round would refit the hyperparameters: the checked accuracy jumps with each new optimum "

@@ -3,7 +3,7 @@
 :func:`fit_all` fits ``[analysis] surrogate`` to the finished design runs,
 validates it on the validation runs, and then either checks its limits
 against the simulator's (``[analysis] limit_checks``) or, with ``[refine]``,
-refines it against the simulator (:func:`doe.refine.run_refinement`: the
+refines it against the simulator (:func:`doe.refine_verify.run_refinement`: the
 refined surrogate becomes ``surrogate.json``, the paper's quadratic
 ``surrogate_quadratic.json``). Each response a ``[[constraints]]`` or
 ``[[desirability]]`` table names gets its own ``surrogate_<response>.json``.
@@ -117,7 +117,7 @@ def fit_all(plan: Plan, sim: SimulationService, results: pd.DataFrame, validatio
         files.append(out / "surrogate.json")
         return rs, files
     # [refine]: surrogate.json becomes the refined surrogate, the paper's quadratic is kept
-    from doe.refine import run_refinement
+    from doe.refine_verify import run_refinement
 
     t = time.perf_counter()
     seen = set(sim.keys(points_for_model(done[names], study.factors)))

@@ -21,7 +21,7 @@ to :data:`CAMPAIGN_STEPS`: its key says what it reads, its ``writes`` what
 
 The verification of the refined limit at fresh points (``verify.csv``) is part of
 the ``fit`` step, not a step of its own: a draw that fails joins the refinement's
-checks and the refinement goes on (:func:`doe.refine.run_refinement`), so the two
+checks and the refinement goes on (:func:`doe.refine_verify.run_refinement`), so the two
 read and write together and are kept or remade together (``_fit_writes``).
 """
 
