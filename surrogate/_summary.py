@@ -35,6 +35,14 @@ def _unit(u: str) -> str:
 
 def summary_text(rs) -> str:
     """The summary printed by ``doe fit`` and returned by ``ResponseSurface.summary``."""
+    out = _header(rs)
+    for part in (_coefficients, _equation, _anova, _fit_statistics, _stationary_point, _diagnostics, _checks):
+        out += part(rs)
+    return "\n".join(out) + "\n"
+
+
+def _header(rs) -> list[str]:
+    """The model, its runs, coding, transform and reduction."""
     s = rs.stats
     out: list[str] = []
     ru = _unit(rs.response_unit)
@@ -77,8 +85,13 @@ def summary_text(rs) -> str:
         what = ", ".join(f"{r['term']} (p = {r['p_value']:.3g})" for r in removed) or "nothing"
         out.append(f"Reduction: hierarchical backward elimination at alpha = {rs.reduction['alpha']:g}; "
                    f"removed {what}.")
+    return out
 
-    out.append("")
+
+def _coefficients(rs) -> list[str]:
+    """The coefficient table in coded units, with their t tests and intervals."""
+    s = rs.stats
+    out = [""]
     out.append("Coefficients (coded units)")
     c = rs.coefficients
     level = 100 * (1 - s.get("alpha", 0.05))
@@ -86,8 +99,12 @@ def summary_text(rs) -> str:
             for t, r in c.iterrows()]
     out += _table(["Term", "Estimate", "Std. Error", "t value", "Pr(>|t|)",
                    f"{level:g}% CI low", "high"], rows)
+    return out
 
-    out.append("")
+
+def _equation(rs) -> list[str]:
+    """The fitted equation in natural units (on the transformed scale, if any)."""
+    out = [""]
     out.append("Final equation in natural units")
     parts = []
     for t, r in rs.natural_coefficients.iterrows():
@@ -98,8 +115,12 @@ def summary_text(rs) -> str:
             parts.append(f"{'-' if coef < 0 else '+'} {abs(coef):.6g} * {t}")
     lhs = {"log": f"ln({rs.response})", "boxcox": f"BoxCox({rs.response})"}.get(rs.transform, rs.response)
     out.append(f"  {lhs} = " + " ".join(parts))
+    return out
 
-    out.append("")
+
+def _anova(rs) -> list[str]:
+    """The ANOVA tables: partial (Type III) and, where stored, sequential (rsm's)."""
+    out = [""]
     out.append("Analysis of variance (partial sums of squares, Type III)")
     rows = [[src, _g(r.sum_sq, 6), f"{r.df:g}", _g(r.mean_sq, 6), _g(r.F), _p(r.p_value)]
             for src, r in rs.anova.iterrows()]
@@ -111,8 +132,13 @@ def summary_text(rs) -> str:
         rows = [[src, _g(r.sum_sq, 6), f"{r.df:g}", _g(r.mean_sq, 6), _g(r.F), _p(r.p_value)]
                 for src, r in seq.iterrows()]
         out += _table(["Source", "Sum of Squares", "df", "Mean Square", "F value", "p-value"], rows)
+    return out
 
-    out.append("")
+
+def _fit_statistics(rs) -> list[str]:
+    """Design-Expert's fit statistics block and the lack-of-fit test."""
+    s = rs.stats
+    out = [""]
     left = [("Std. Dev.", _g(s["rmse"])), ("Mean", _g(s["mean"], 6)),
             ("C.V. %", _g(s["cv_percent"], 3)), ("PRESS", _g(s["press"]))]
     right = [("R-Squared", _g(s["r2"])), ("Adj R-Squared", _g(s["adj_r2"])),
@@ -121,8 +147,13 @@ def summary_text(rs) -> str:
         out.append(f"  {a:<10}{av:>12}    {b:<15}{bv:>10}")
     out.append("")
     out.append("Lack of fit: " + s["lack_of_fit_note"])
+    return out
 
-    out.append("")
+
+def _stationary_point(rs) -> list[str]:
+    """The canonical analysis: the stationary point, its kind, the eigen-system."""
+    ru = _unit(rs.response_unit)
+    out = [""]
     can = rs.canonical
     out.append("Stationary point (canonical analysis)")
     if can["kind"] == "ridge":
@@ -138,7 +169,13 @@ def summary_text(rs) -> str:
     vec = np.asarray(can["eigenvectors"])
     for i, f in enumerate(rs.factors):
         out.append(f"  {f:>12}: " + "  ".join(f"{v:8.4f}" for v in vec[i]))
+    return out
 
+
+def _diagnostics(rs) -> list[str]:
+    """The largest leverage, Cook's distance and studentized residual, with their runs."""
+    s = rs.stats
+    out: list[str] = []
     infl = rs.influence
     if len(infl):
         out.append("")
@@ -152,8 +189,13 @@ def summary_text(rs) -> str:
             out.append(f"  largest Cook's distance {cd.max():.3g} (run {cd.idxmax()})")
         if st.notna().any():
             out.append(f"  largest |externally studentized residual| {st.max():.3g} (run {st.idxmax()})")
+    return out
 
-    out.append("")
+
+def _checks(rs) -> list[str]:
+    """The validation on held-out runs, the limit check against the simulator and the verdicts."""
+    ru = _unit(rs.response_unit)
+    out = [""]
     v = rs.validation
     if v:
         out.append(f"Validation on held-out runs (n = {v['n']}"
@@ -175,4 +217,4 @@ def summary_text(rs) -> str:
     out.append(f"Adequacy: {rs.adequacy}")
     if rs.adequacy != rs.fit_adequacy:
         out.append(f"Fit diagnostics: {rs.fit_adequacy}")
-    return "\n".join(out) + "\n"
+    return out

@@ -118,14 +118,49 @@ def optimise_column(
     ParameterError
         For an unknown objective, or ``"area"`` without an LWR.
     """
-    from scipy import optimize
-
     task = CooperativeTask.from_dict(task)
+    naive = np.asarray(task.hobm.base, dtype=float)
+    value, unit = _objective(task, objective, hobm_min_margin, n_area, seed)
+    clearance_gap = _clearance_rule(task.lwr, naive, min_clearance)
+
+    def cost(cxy):
+        gap = clearance_gap(cxy)
+        if gap > 0:  # infeasible: worse than any feasible placement, graded towards feasibility
+            return 1e3 + gap
+        return -value(cxy)
+
+    bounds = _search_box(task, naive, bounds)
+    n = grid or (61 if objective == "margin" else 31)
+    gx, gy = (np.linspace(b[0], b[1], n) for b in bounds)
+    cands = np.vstack([naive, np.stack(np.meshgrid(gx, gy), axis=-1).reshape(-1, 2)])
+    costs = np.array([cost(c) for c in cands])
+    evaluations = len(cands)
+    best_cost = float(costs.min())
+    tied = np.flatnonzero(costs <= best_cost + tie_tolerance)
+    best = cands[tied[np.argmin(np.hypot(*(cands[tied] - naive).T))]]
+    if objective == "margin" and best_cost < 1e3:
+        best, nfev = _polish(cost, best, bounds, maxiter)
+        evaluations += nfev
+    naive_cost = cost(naive)
+    feasible = cost(best) < 1e3 and (objective != "margin" or value(best) >= 0)
+    naive_value = value(naive) if naive_cost < 1e3 else math.nan
+    best_value = value(best)
+    if math.isfinite(naive_value) and best_value <= naive_value + tie_tolerance:
+        best, best_value = naive, naive_value  # within the tolerance of the naive: no move is advised
+    gain = best_value - naive_value if math.isfinite(naive_value) else math.nan
+    return ColumnPlacement(
+        objective=objective, unit=unit, naive_base=(float(naive[0]), float(naive[1])),
+        naive_value=float(naive_value), best_base=(float(best[0]), float(best[1])),
+        best_value=float(best_value), gain=float(gain), min_clearance=float(min_clearance),
+        evaluations=int(evaluations), success=bool(feasible),
+    )
+
+
+def _objective(task, objective, hobm_min_margin, n_area, seed):
+    """``(value, unit)``: the objective of a column at ``(x, y)``, larger is better, and its unit."""
     h, lw = task.hobm, task.lwr
-    naive = np.asarray(h.base, dtype=float)
     if objective == "margin":
         xy = np.unique(task.xyz[:, :2], axis=0)
-        unit = "-"
 
         def value(cxy):
             r = np.hypot(xy[:, 0] - cxy[0], xy[:, 1] - cxy[1])
@@ -134,10 +169,10 @@ def optimise_column(
                 return -float(out.max())
             return float(np.nanmin(_margin_of_radius(h, r)))
 
-    elif objective == "area":
+        return value, "-"
+    if objective == "area":
         if lw is None:
             raise ParameterError("the 'area' column objective needs a task with an LWR")
-        unit = "m^2"
         z = task.height
         pts, in_lwr, box = _lwr_slice_points(lw, z, n_area, seed)
         pts = pts[in_lwr]
@@ -148,9 +183,12 @@ def optimise_column(
                 return 0.0
             return box * float(np.count_nonzero(_hobm_usable(h.with_base(cxy), pts, hobm_min_margin))) / n_area
 
-    else:
-        raise ParameterError(f"column objective must be 'margin' or 'area', got {objective!r}")
+        return value, "m^2"
+    raise ParameterError(f"column objective must be 'margin' or 'area', got {objective!r}")
 
+
+def _clearance_rule(lw, naive, min_clearance):
+    """How far a column at ``(x, y)`` is from buildable [m] (0 when it is): near the LWR base, or past it."""
     # the side of the LWR base the column stands on: it may not be moved past the base
     axis, reach0 = None, 0.0
     if lw is not None:
@@ -168,48 +206,31 @@ def optimise_column(
             gap += max(0.0, reach0 - along - 1e-12)
         return gap
 
-    def cost(cxy):
-        gap = clearance_gap(cxy)
-        if gap > 0:  # infeasible: worse than any feasible placement, graded towards feasibility
-            return 1e3 + gap
-        return -value(cxy)
+    return clearance_gap
 
+
+def _search_box(task, naive, bounds):
+    """The box searched: ``bounds`` or the path's box grown by the HOBM's reach, always holding the naive column."""
     if bounds is None:
         p = task.xyz[:, :2]
-        bounds = tuple((float(min(p[:, k].min() - h.r_max, naive[k] - 0.1)),
-                        float(max(p[:, k].max() + h.r_max, naive[k] + 0.1))) for k in range(2))
-    else:
-        bounds = tuple((float(min(b[0], naive[k])), float(max(b[1], naive[k]))) for k, b in enumerate(bounds))
-    n = grid or (61 if objective == "margin" else 31)
-    gx, gy = (np.linspace(b[0], b[1], n) for b in bounds)
-    cands = np.vstack([naive, np.stack(np.meshgrid(gx, gy), axis=-1).reshape(-1, 2)])
-    costs = np.array([cost(c) for c in cands])
-    evaluations = len(cands)
-    best_cost = float(costs.min())
-    tied = np.flatnonzero(costs <= best_cost + tie_tolerance)
-    best = cands[tied[np.argmin(np.hypot(*(cands[tied] - naive).T))]]
-    if objective == "margin" and best_cost < 1e3:
-        def bounded(cxy):
-            inside = all(b[0] <= v <= b[1] for v, b in zip(cxy, bounds))
-            return cost(cxy) if inside else 2e3
-        res = optimize.minimize(bounded, best, method="Nelder-Mead",
-                                options={"xatol": 1e-6, "fatol": 1e-10, "maxiter": 20 * maxiter})
-        evaluations += int(res.nfev)
-        if res.fun < cost(best) - 1e-12:
-            best = np.asarray(res.x, dtype=float)
-    naive_cost = cost(naive)
-    feasible = cost(best) < 1e3 and (objective != "margin" or value(best) >= 0)
-    naive_value = value(naive) if naive_cost < 1e3 else math.nan
-    best_value = value(best)
-    if math.isfinite(naive_value) and best_value <= naive_value + tie_tolerance:
-        best, best_value = naive, naive_value  # within the tolerance of the naive: no move is advised
-    gain = best_value - naive_value if math.isfinite(naive_value) else math.nan
-    return ColumnPlacement(
-        objective=objective, unit=unit, naive_base=(float(naive[0]), float(naive[1])),
-        naive_value=float(naive_value), best_base=(float(best[0]), float(best[1])),
-        best_value=float(best_value), gain=float(gain), min_clearance=float(min_clearance),
-        evaluations=int(evaluations), success=bool(feasible),
-    )
+        r_max = task.hobm.r_max
+        return tuple((float(min(p[:, k].min() - r_max, naive[k] - 0.1)),
+                      float(max(p[:, k].max() + r_max, naive[k] + 0.1))) for k in range(2))
+    return tuple((float(min(b[0], naive[k])), float(max(b[1], naive[k]))) for k, b in enumerate(bounds))
+
+
+def _polish(cost, best, bounds, maxiter):
+    """The grid's best column polished by Nelder-Mead inside ``bounds``; and the evaluations it took."""
+    from scipy import optimize
+
+    def bounded(cxy):
+        inside = all(b[0] <= v <= b[1] for v, b in zip(cxy, bounds))
+        return cost(cxy) if inside else 2e3
+    res = optimize.minimize(bounded, best, method="Nelder-Mead",
+                            options={"xatol": 1e-6, "fatol": 1e-10, "maxiter": 20 * maxiter})
+    if res.fun < cost(best) - 1e-12:
+        best = np.asarray(res.x, dtype=float)
+    return best, int(res.nfev)
 
 
 def explain_placement(p: ColumnPlacement, hobm_min_margin: float = HOBM_MIN_MARGIN) -> str:
