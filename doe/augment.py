@@ -391,7 +391,7 @@ def augment_folder(folder, add: str, alpha=None, study=None, model: str | None =
 
     if model is not None and model not in MODEL_ORDERS:
         raise AugmentError(f"--model: found {model!r}; allowed: {', '.join(MODEL_ORDERS)}")
-    from doe.folder.manifest import claim_folder
+    from doe.folder.claim import claim_folder
     from doe.folder.store import ResultStore
 
     claim_folder(folder, create=False)  # a folder hobm-doe wrote, without links, before the store is opened

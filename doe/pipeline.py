@@ -9,7 +9,7 @@ the report shows this invocation's phases, and again after it with the
 report's own seconds.
 
 The report is kept while every file it is made from
-(:func:`doe.folder.manifest.report_key`: the folder's tables, surrogate,
+(:func:`doe.folder.keys.report_key`: the folder's tables, surrogate,
 traces, maps and study, not ``timings.json``) and the code are unchanged and
 its figures are as written; built again, it draws only the figures whose own
 inputs changed (:func:`doe.report.figure_keys.figure_key`). Before any of that,
@@ -98,7 +98,7 @@ def _build_report(ctx: Context, key: str) -> list:
 
 
 def _report_key(ctx: Context) -> str:
-    from doe.folder.manifest import report_key
+    from doe.folder.keys import report_key
 
     return report_key(ctx.out)
 

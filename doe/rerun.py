@@ -42,7 +42,8 @@ from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 
-from doe.folder.manifest import MANIFEST_NAME, Manifest, code_version, content_key
+from doe.folder.keys import code_version, content_key
+from doe.folder.manifest import MANIFEST_NAME, Manifest
 from doe.summary import RunSummary, Timings
 
 #: distributions whose versions may change a number, a table or a figure of a folder

@@ -17,7 +17,8 @@ import pandas as pd
 
 from doe.design import check_domain, design_blocks, design_table, make_design, points_for_model, to_natural
 from doe.errors import ParameterError, StudyError, TrajectoryError
-from doe.folder.manifest import Manifest, code_version, content_key
+from doe.folder.keys import code_version, content_key
+from doe.folder.manifest import Manifest
 from doe.folder.atomic import write_csv
 from doe.study import Study, load_study
 
@@ -36,7 +37,7 @@ class Plan:
     table : DataFrame
         The ``design.csv`` table.
     keys : dict of str to str
-        Content keys (:func:`doe.folder.manifest.content_key`) of ``"design.csv"`` and,
+        Content keys (:func:`doe.folder.keys.content_key`) of ``"design.csv"`` and,
         for a model with a task, of the workspace analysis (``"workspace"``).
     task : dict or None
         The model's task (models with the ``task`` capability).

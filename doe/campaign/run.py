@@ -23,7 +23,8 @@ from doe.campaign.simulation import ProgressCallback, SimulationService
 from doe.campaign.steps import run_steps
 from doe.campaign.study_steps import CAMPAIGN_STEPS, MAP_FILES, CampaignContext
 from doe.errors import HobmError
-from doe.folder.manifest import CAMPAIGN_OUTPUTS, Manifest, claim_folder, open_session, release_folder
+from doe.folder.claim import claim_folder, open_session, release_folder
+from doe.folder.manifest import CAMPAIGN_OUTPUTS, Manifest
 from doe.folder.store import ResultStore
 from doe.study import Study, load_study
 from doe.summary import RunSummary, Timings
@@ -73,7 +74,7 @@ def run_campaign(study, out=None, workers: int | None = None, executor: str | No
     force : bool
         Write into a non-empty folder that is not a hobm-doe folder, beside its
         files, none of which is replaced or deleted (``--force``;
-        :func:`doe.folder.manifest.claim_folder`).
+        :func:`doe.folder.claim.claim_folder`).
 
     Returns
     -------

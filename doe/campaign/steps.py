@@ -1,7 +1,7 @@
 """Declared steps and the one loop that runs them.
 
 A :class:`Step` declares what it reads (its content ``key``: a
-:func:`~doe.folder.manifest.content_key` of the files, settings and code it is
+:func:`~doe.folder.keys.content_key` of the files, settings and code it is
 made from), what it ``writes`` (folder-relative names) and how to ``run``.
 :func:`run_steps` is the only place that decides freshness: for each step it
 computes the key, asks the folder's :class:`~doe.folder.manifest.Manifest`

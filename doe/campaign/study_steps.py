@@ -39,7 +39,7 @@ from doe.campaign.steps import Context, Step
 from doe.campaign.tables import events_table, natural_from_table, results_table
 from doe.design import validation_points
 from doe.folder.atomic import safe_child, stage_files, write_csv, write_json
-from doe.folder.manifest import code_version, content_key
+from doe.folder.keys import code_version, content_key
 
 #: the workspace maps drawn from the analysis, keyed as ``workspace.json``
 MAP_FILES = tuple(f"workspace/{n}.{e}" for n in ("workspace_top", "workspace_side") for e in ("png", "svg"))

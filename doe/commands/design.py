@@ -29,7 +29,8 @@ def run(args: argparse.Namespace) -> int:
 
     plan = prepare_design(args.study)
     out = args.out if args.out is not None else plan.study.output
-    from doe.folder.manifest import Manifest, claim_folder, open_session, release_folder
+    from doe.folder.claim import claim_folder, open_session, release_folder
+    from doe.folder.manifest import Manifest
     from doe.folder.store import FolderLock
 
     claim_folder(out, force=args.force)

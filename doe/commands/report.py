@@ -19,7 +19,8 @@ def add_parser(sub, name: str) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from doe.folder.manifest import MANIFEST_NAME, REPORT_OUTPUTS, claim_folder, open_session, release_folder
+    from doe.folder.claim import claim_folder, open_session, release_folder
+    from doe.folder.manifest import MANIFEST_NAME, REPORT_OUTPUTS
     from doe.report import build_report
 
     # a folder without a manifest (made by hand, or by an older hobm-doe) may be reported on,

@@ -73,7 +73,8 @@ def run(args) -> int:
         raise ParameterError("--objective area needs a task with an LWR; this model's task has none")
     analysis = ws.analyse_workspace(task, hobm_min_margin=hmin, lwr_min_margin=lmin,
                                     objective=args.objective, seed=args.seed)
-    from doe.folder.manifest import MANIFEST_NAME, Manifest, claim_folder, open_session, release_folder
+    from doe.folder.claim import claim_folder, open_session, release_folder
+    from doe.folder.manifest import MANIFEST_NAME, Manifest
 
     # the folder is taken only once the analysis is made: a refused study leaves none
     if args.out is not None:

@@ -1,8 +1,8 @@
 """The content-keyed manifest of a results folder: what each derived file was made from.
 
 :class:`Manifest` (``<folder>/manifest.json``) records, for every derived
-file, a key of what it was made from (:func:`content_key` of the study hash,
-the store's rows, the surrogate, :func:`code_version`, ...) and the file's size
+file, a key of what it was made from (:func:`doe.folder.keys.content_key` of
+the study hash, the store's rows, the surrogate, the code, ...) and the file's size
 and sha256 as written. :meth:`Manifest.is_fresh` says whether a file can be
 reused; :meth:`Manifest.remove_stale` deletes derived files that were not made
 from the current inputs, so that a changed study run in an old folder never
@@ -12,10 +12,7 @@ The file names a results folder may hold are listed in :data:`CAMPAIGN_OUTPUTS`
 and :data:`REPORT_OUTPUTS` (glob patterns relative to the folder); only those,
 and among them only the files the manifest records (hobm-doe wrote them), are
 ever removed: ``runs.sqlite``, its lock and any file of the user's stay, even
-one whose name matches. :func:`claim_folder` is how a command takes a folder
-to write into: it refuses links inside it and a folder that is not a hobm-doe
-folder (unless forced), and guards every later write and delete under it
-(:func:`doe.folder.atomic.guard_folder`).
+one whose name matches.
 """
 
 from __future__ import annotations
@@ -25,13 +22,11 @@ import hashlib
 import json
 import os
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Iterable, Mapping
 
-from doe.folder.atomic import OutputError, find_link, guard_folder, protect, remove_file, write_text_atomic
+from doe.folder.atomic import OutputError, guard_folder, remove_file, write_text_atomic
 
-__all__ = ["content_key", "code_version", "report_key", "Manifest", "claim_folder", "open_session",
-           "release_folder",
-           "MANIFEST_NAME", "CAMPAIGN_OUTPUTS", "MAP_OUTPUTS", "REPORT_OUTPUTS", "DERIVED_OUTPUTS",
+__all__ = ["Manifest", "MANIFEST_NAME", "CAMPAIGN_OUTPUTS", "MAP_OUTPUTS", "REPORT_OUTPUTS", "DERIVED_OUTPUTS",
            "FOLDER_FILES"]
 
 MANIFEST_NAME = "manifest.json"
@@ -53,256 +48,10 @@ DERIVED_OUTPUTS: tuple[str, ...] = CAMPAIGN_OUTPUTS + REPORT_OUTPUTS
 FOLDER_FILES: tuple[str, ...] = DERIVED_OUTPUTS + ("runs.sqlite", "runs.sqlite-*", "runs.lock", MANIFEST_NAME)
 
 
-def _manifest_doc(path: Path) -> dict | None:
-    """The hobm-doe manifest in the regular file ``path`` (not a link to one), or None."""
-    try:
-        if not os.path.isfile(path) or os.path.islink(path):
-            return None
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError, RecursionError):
-        return None
-    return doc if isinstance(doc, dict) and doc.get("format") == MANIFEST_FORMAT else None
-
-
-def _foreign_of(doc: dict) -> list[str]:
-    """The names a forced claim found in the folder (the user's files), as kept in the manifest."""
-    names = doc.get("foreign")
-    return [n for n in names if isinstance(n, str) and _inside_name(n)] if isinstance(names, list) else []
-
-
-def claim_folder(folder, force: bool = False, names: Iterable[str] = FOLDER_FILES,
-                 create: bool = True) -> Path:
-    """Take ``folder`` as an output folder: check it, create it if asked, guard it; return it.
-
-    * Any symbolic link inside the folder is refused (the folder's own path may
-      hold links: it is the user's choice).
-    * A folder holding ``manifest.json`` (a hobm-doe folder) or nothing is taken.
-      Any other folder is refused unless ``force``; forced, a file there whose name
-      matches ``names`` (one hobm-doe would write) is refused too, since hobm-doe
-      never replaces or deletes a file it did not write. A folder taken this way gets
-      an empty manifest at once, so that a command stopped half-way leaves a folder
-      the same command takes again.
-    * In a hobm-doe folder whose last session ended (:func:`release_folder`), a file
-      at one of ``names`` the manifest does not record was put there since: it is
-      protected like the user's files. After a session stopped half-way it is that
-      session's unrecorded write. The command marks its own session with
-      :func:`open_session` once it holds the folder.
-    * Every later write and delete under the folder is checked against links
-      (:func:`doe.folder.atomic.guard_folder`).
-
-    Parameters
-    ----------
-    folder : str or Path
-    force : bool
-        Write beside the files of a folder that is not a hobm-doe folder (``--force``).
-    names : iterable of str
-        Glob patterns of the names the command writes (relative to the folder).
-    create : bool
-        Create a missing folder (else a missing folder is left to the command's own error).
-
-    Raises
-    ------
-    OutputError
-        One line naming the folder (or the link, or the file in the way) and what to do.
-    """
-    folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise OutputError(f"{folder}: not a folder; give a folder to write into")
-    if not folder.exists():
-        if not create:
-            return folder
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise OutputError(f"{folder}: cannot create the folder: {exc.strerror or exc}") from None
-    link = find_link(folder)
-    if link is not None:
-        raise OutputError(f"{link}: refused, a symbolic link inside the output folder {folder}; hobm-doe "
-                          "never writes or deletes through a link: replace it with a real folder or file, "
-                          "or give another folder")
-    manifest = folder / MANIFEST_NAME
-    doc = _manifest_doc(manifest)
-    if doc is not None:
-        protect(folder / n for n in _foreign_of(doc))
-        session = doc.get("session")
-        if not (isinstance(session, dict) and session.get("open") is True):
-            # the last session ended as it should, having recorded everything it wrote: a file of
-            # one of hobm-doe's names it does not record was put there since, and is not its own
-            recorded = Manifest._files_of(doc)
-            pats = [p for p in names if p not in _INFRASTRUCTURE]
-            protect(p for p in folder.rglob("*")
-                    if p.is_file() and (rel := p.relative_to(folder).as_posix()) not in recorded
-                    and not any(part.startswith(".") for part in rel.split("/"))
-                    and any(fnmatch.fnmatchcase(rel, pat) for pat in pats))
-    else:
-        entries = sorted(os.listdir(folder))
-        if entries and not force:
-            raise OutputError(f"{folder}: refused, the folder is not empty and is not a hobm-doe output "
-                              f"folder (no {MANIFEST_NAME}; it holds {entries[0]!r}"
-                              f"{f' and {len(entries) - 1} more' if len(entries) > 1 else ''}); give a new "
-                              "or empty folder, or --force to write beside its files (none of them is "
-                              "replaced or deleted)")
-        # the folder's own files hobm-doe may write (the tables, the store, its lock) are refused
-        # now; those of its subfolders (a figure, a trace) when a write reaches them
-        names = tuple(names)
-        top = [pat for pat in names if "/" not in pat]
-        found = sorted(p for p in folder.rglob("*") if not p.is_dir() or p.is_symlink())
-        for p in found:
-            if p.parent == folder and any(fnmatch.fnmatchcase(p.name, pat) for pat in top):
-                raise OutputError(f"{p}: refused, a file hobm-doe did not write has a name it writes; "
-                                  "hobm-doe never replaces or deletes a file it did not write: move it away, "
-                                  "or give another folder")
-        foreign = [p.relative_to(folder).as_posix() for p in found]
-        protect(folder / n for n in foreign if any(fnmatch.fnmatchcase(n, pat) for pat in names))
-        if create:
-            # the user's files are listed for every later session: none of them is ever hobm-doe's
-            _write_session(manifest, {"format": MANIFEST_FORMAT, "version": 1, "files": {},
-                                      **({"foreign": foreign} if foreign else {})}, open_=True)
-    return guard_folder(folder)
-
-
-#: what hobm-doe keeps in a folder besides its derived files: never the user's once the folder is hobm-doe's
-_INFRASTRUCTURE = ("runs.sqlite", "runs.sqlite-*", "runs.lock", MANIFEST_NAME)
-
-
-def _write_session(manifest: Path, doc: dict, open_: bool) -> None:
-    """``doc`` with ``"session": {"open": open_}`` written as ``manifest``, every other key kept."""
-    doc = dict(doc)
-    doc["session"] = {"open": bool(open_)}
-    write_text_atomic(manifest, json.dumps(doc, indent=1) + "\n")
-
-
-def open_session(folder) -> None:
-    """Mark a session as running in ``folder`` (once the command holds the folder: its lock taken).
-
-    Until :func:`release_folder`, what it writes without recording yet is its own; a
-    command refused because another holds the folder changes nothing.
-    """
-    manifest = Path(folder) / MANIFEST_NAME
-    doc = _manifest_doc(manifest)
-    session = doc.get("session") if doc is not None else None
-    if doc is not None and not (isinstance(session, dict) and session.get("open") is True):
-        _write_session(manifest, doc, open_=True)
-
-
-def release_folder(folder) -> None:
-    """Mark the session that :func:`claim_folder` opened on ``folder`` as ended as it should.
-
-    Called when a command has written and recorded everything; a command stopped
-    half-way leaves the session open, so that the next one may replace what it
-    wrote without recording (the next claim protects unrecorded files of
-    hobm-doe's names only after a session that ended).
-    """
-    manifest = Path(folder) / MANIFEST_NAME
-    doc = _manifest_doc(manifest)
-    session = doc.get("session") if doc is not None else None
-    if isinstance(session, dict) and session.get("open") is True:
-        _write_session(manifest, doc, open_=False)
-
-
 def _inside_name(name: str) -> bool:
     """Whether ``name`` names a file inside the folder: relative, ``/``-separated, no ``.``/``..`` parts."""
     return (not name.startswith("/") and "\\" not in name and "\0" not in name
             and all(p not in ("", ".", "..") for p in name.split("/")))
-
-
-def content_key(*parts: Any) -> str:
-    """sha256 (hex) of ``parts``: what a derived file is made from.
-
-    Each part may be ``str`` or ``bytes`` (hashed as is), a :class:`pathlib.Path`
-    (the file's bytes; a missing file hashes as missing), ``None``, or anything
-    :func:`json.dumps` can write with sorted keys (numbers, lists, dicts), in
-    which numpy arrays and scalars are hashed by dtype, shape and bytes (never
-    by a printed, possibly abbreviated form) and a nested ``Path`` by its
-    file's bytes. Floats are written exactly (``repr``). Parts are
-    length-prefixed, so ``("ab", "c")`` and ``("a", "bc")`` differ.
-
-    Examples
-    --------
-    >>> key = content_key(study_hash, Path(out, "results.csv"), code_version())  # doctest: +SKIP
-    """
-    h = hashlib.sha256()
-    for part in parts:
-        if isinstance(part, Path):
-            try:
-                data = b"F" + part.read_bytes()
-            except FileNotFoundError:
-                data = b"M"
-        elif isinstance(part, bytes):
-            data = b"B" + part
-        elif isinstance(part, str):
-            data = b"S" + part.encode("utf-8", "surrogatepass")
-        else:
-            data = b"J" + json.dumps(part, sort_keys=True, default=_json_part, allow_nan=True).encode()
-        h.update(len(data).to_bytes(8, "little"))
-        h.update(data)
-    return h.hexdigest()
-
-
-def _json_part(obj: Any):
-    """What :func:`content_key` hashes for a value :func:`json.dumps` cannot write."""
-    if hasattr(obj, "dtype") and hasattr(obj, "tobytes"):  # numpy arrays and scalars
-        import numpy as np
-
-        a = np.ascontiguousarray(obj)
-        return {"ndarray": str(a.dtype), "shape": list(a.shape),
-                "sha256": hashlib.sha256(a.tobytes()).hexdigest()}
-    if isinstance(obj, Path):
-        try:
-            return {"file": hashlib.sha256(obj.read_bytes()).hexdigest()}
-        except FileNotFoundError:
-            return {"file": None}
-    if isinstance(obj, (set, frozenset)):
-        return sorted(obj, key=repr)
-    return str(obj)
-
-
-_CODE_VERSION: str | None = None
-
-
-def code_version() -> str:
-    """The package version and a sha256 of the source of ``doe``, ``surrogate`` and ``sim_backend``.
-
-    Part of the key of anything drawn or computed by the code (figures, maps):
-    editing the code, even without a new version number, changes it. Computed
-    once per process.
-    """
-    global _CODE_VERSION
-    if _CODE_VERSION is None:
-        from doe import __version__
-
-        h = hashlib.sha256(__version__.encode())
-        here = Path(__file__).resolve().parents[2]
-        for pkg in ("doe", "surrogate", "sim_backend"):
-            for f in sorted((here / pkg).rglob("*")):
-                if f.suffix in (".py", ".xml", ".toml") and f.is_file():
-                    h.update(str(f.relative_to(here)).encode() + b"\0" + f.read_bytes())
-        _CODE_VERSION = f"{__version__}+{h.hexdigest()[:16]}"
-    return _CODE_VERSION
-
-
-#: files of a results folder the report is not made from: its own outputs, what changes on
-#: every invocation (timings.json), and what is internal (the store, its lock, the manifest)
-_NOT_REPORT_INPUTS = ("report.html", "figures/*", "timings.json", "runs.sqlite*", "runs.lock", MANIFEST_NAME)
-
-
-def report_key(folder) -> str:
-    """Content key of ``folder``'s report and figures: every file they may read, and the code.
-
-    Every file of the folder counts (tables, ``study.json``, surrogates, traces,
-    workspace maps...) except the report's own outputs (``report.html``,
-    ``figures/``), ``timings.json`` (rewritten by every invocation), the store,
-    its lock, the manifest and hidden files (temporary files of writers).
-    """
-    folder = Path(folder)
-    inputs = []
-    for p in sorted(folder.rglob("*")):
-        rel = p.relative_to(folder).as_posix()
-        if (not p.is_file() or any(part.startswith(".") for part in Path(rel).parts)
-                or any(fnmatch.fnmatchcase(rel, pat) for pat in _NOT_REPORT_INPUTS)):
-            continue
-        inputs.extend((rel, p))
-    return content_key("report", code_version(), *inputs)
 
 
 class Manifest:

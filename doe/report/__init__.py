@@ -45,7 +45,8 @@ def build_report(folder, key: str | None = None) -> Path:
         section needs is missing or unreadable (the message names the file).
     """
     from doe.folder.atomic import safe_name, write_text_atomic
-    from doe.folder.manifest import Manifest, REPORT_OUTPUTS, report_key
+    from doe.folder.keys import report_key
+    from doe.folder.manifest import Manifest, REPORT_OUTPUTS
     from doe.report._style import parallel_saves
     from doe.report.build import render
 

@@ -27,7 +27,7 @@ def figure_key(sf: StudyFolder, name: str, inputs: tuple[str, ...]) -> str:
     Each name or glob pattern of ``inputs`` is hashed by the bytes of the files
     it names (a missing file hashes as missing), with their names.
     """
-    from doe.folder.manifest import code_version, content_key
+    from doe.folder.keys import code_version, content_key
 
     parts: list = []
     for pat in inputs:

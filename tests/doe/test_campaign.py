@@ -10,7 +10,7 @@ import pytest
 from doe.cli import main
 from doe.errors import StoreError
 from doe.pipeline import run_study
-from doe.folder.manifest import claim_folder
+from doe.folder.claim import claim_folder
 from doe.folder.store import ResultStore
 from doe.study import load_study
 from fakebackend import FakeBackend

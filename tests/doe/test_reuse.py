@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from doe.folder.atomic import write_text_atomic
-from doe.folder.manifest import MANIFEST_NAME, Manifest, content_key
+from doe.folder.keys import content_key
+from doe.folder.manifest import MANIFEST_NAME, Manifest
 from doe.pipeline import run_study
 
 FIT = [("fit = false", "fit = true\nlimit_checks = [{friction = 8.0, mass = 35.0}]\nsolve = \"acceleration\"")]

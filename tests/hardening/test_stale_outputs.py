@@ -10,7 +10,8 @@ import time
 import pytest
 
 from doe.folder.atomic import OutputError, write_text_atomic
-from doe.folder.manifest import MANIFEST_NAME, Manifest, content_key
+from doe.folder.keys import content_key
+from doe.folder.manifest import MANIFEST_NAME, Manifest
 from doe.pipeline import run_study
 
 #: files whose content legitimately differs between two runs (clock, folder path, run counts)
