@@ -26,7 +26,7 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
-from sim_backend import cable_lift
+from sim_backend import cable_lift, cable_lift_batch
 from sim_backend.cable_lift import CableLiftBackend
 
 
@@ -49,12 +49,12 @@ def plain_rollout(prepared, points: list[dict], threads: int, repeat: int = 3) -
     model = cable_lift._compiled(cable_lift._structural_key(resolved[0]))
     dt = model.opt.timestep
     moves = [cable_lift.move_of(v) for v in resolved]
-    order = sorted(range(len(points)), key=lambda i: (cable_lift._nsample(moves[i], dt), i))
+    order = sorted(range(len(points)), key=lambda i: (cable_lift_batch._nsample(moves[i], dt), i))
     chunks = [order[c : c + cable_lift.CHUNK] for c in range(0, len(order), cable_lift.CHUNK)]
     prepared_chunks = []
     simulated_steps = 0
     for chunk in chunks:
-        nstep = max(cable_lift._nsample(moves[i], dt) for i in chunk)
+        nstep = max(cable_lift_batch._nsample(moves[i], dt) for i in chunk)
         t = np.arange(nstep) * dt
         models, states, controls = [], [], []
         for i in chunk:
@@ -112,7 +112,7 @@ def main() -> None:
     model = cable_lift._compiled(cable_lift._structural_key(resolved[0]))
     dt = model.opt.timestep
     moves = [cable_lift.move_of(v) for v in resolved]
-    order = sorted(range(len(points)), key=lambda i: (cable_lift._nsample(moves[i], dt), i))
+    order = sorted(range(len(points)), key=lambda i: (cable_lift_batch._nsample(moves[i], dt), i))
 
     # --- plain Python loop, one thread ----------------------------------------------
     sub = order[:: max(1, len(order) // 8)]
@@ -125,7 +125,7 @@ def main() -> None:
         m.actuator_biasprm[0, 0] = -v["payload_mass"] * v["gravity"]
         d = mujoco.MjData(m)
         d.qpos[:] = cable_lift.check_path(v)
-        n = cable_lift._nsample(moves[i], dt)
+        n = cable_lift_batch._nsample(moves[i], dt)
         pos = moves[i].sample(np.arange(n) * dt)[0]
         for k in range(n):
             d.mocap_pos[0] = pos[k]

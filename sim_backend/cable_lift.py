@@ -29,22 +29,20 @@ the thread count.
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import json
 import math
-import threading
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import mujoco
-import mujoco.batch
 import numpy as np
 
 from sim_backend.errors import ParameterError, TrajectoryError
-from sim_backend import kinematics, peaks
+from sim_backend import kinematics
 from sim_backend.backend import Parameter, RunOutcome, resolve_parameters
-from sim_backend.model import AnalysisDefaults, Model, Prepared, ReportSection, failed_outcome
+from sim_backend.cable_lift_batch import RESPONSES, _nsample, failed_run, simulate_chunk
+from sim_backend.model import AnalysisDefaults, Model, Prepared, ReportSection
 from sim_backend.trajectory import TrapezoidalMove
 
 MODEL_DIR = Path(__file__).parent / "models" / "cable_lift_hobm"
@@ -109,26 +107,6 @@ STRUCTURAL = (
     "link1_mass", "link1_length", "link1_com", "link1_inertia",
     "link2_mass", "link2_length", "link2_com", "link2_inertia",
     "column", "column_height", "gravity", "timestep", "friction_timeconst",
-)
-RESPONSES = {
-    "peak_effort": "N",
-    "peak_effort_motion": "N",
-    "peak_effort_after_stop": "N",
-    "peak_effort_horizontal": "N",
-    "peak_effort_accelerating": "N",
-    "peak_effort_braking": "N",
-}
-#: columns of a trace, with units (documented in the README)
-TRACE_COLUMNS = {
-    "t": "s", "phi1": "rad", "phi2": "rad", "phi1_dot": "rad/s", "phi2_dot": "rad/s",
-    "fx": "N", "fy": "N", "fz": "N",
-    "payload_x": "m", "payload_y": "m", "payload_z": "m",
-    "payload_ax": "m/s^2", "payload_ay": "m/s^2", "payload_az": "m/s^2",
-    "tip_x": "m", "tip_y": "m", "tip_z": "m", "tension": "N",
-}
-_WARNINGS = sorted(
-    (k.removeprefix("mjWARN_") for k, w in mujoco.mjtWarning.__members__.items() if k.startswith("mjWARN_")),
-    key=lambda k: int(mujoco.mjtWarning.__members__["mjWARN_" + k]),
 )
 
 
@@ -309,7 +287,7 @@ class CableLiftBackend(Model):
     parabola (:func:`sim_backend.peaks.phase_peaks`), so it does not jump when the
     phase boundaries cross a time step.
 
-    Its trace (``simulate``, ``traces/``) has the columns of :data:`TRACE_COLUMNS`;
+    Its trace (``simulate``, ``traces/``) has the columns of :data:`sim_backend.cable_lift_batch.TRACE_COLUMNS`;
     its one event is ``stop_time``, the end of the payload's motion [s].
     """
 
@@ -437,7 +415,7 @@ class CableLiftBackend(Model):
                 move = move_of(v)
                 q0 = check_path(v)
             except (ParameterError, TrajectoryError) as exc:
-                outcomes[i] = _failed(str(exc))
+                outcomes[i] = failed_run(str(exc))
                 continue
             groups.setdefault(_structural_key(v), []).append((i, v, move, q0))
         for key, members in groups.items():
@@ -454,143 +432,8 @@ class CableLiftBackend(Model):
                     size //= 2
                 chunk = members[c : c + size]
                 c += size
-                for (i, *_), out in zip(chunk, _simulate(model, chunk, nthread, traces)):
+                for (i, *_), out in zip(chunk, simulate_chunk(model, chunk, nthread, traces)):
                     outcomes[i] = out
         return outcomes  # type: ignore[return-value]
 
 
-def _nsample(move: TrapezoidalMove, dt: float) -> int:
-    """Samples of a run: t_k = k dt for k = 0..n-1 covering motion and dwell."""
-    return int(math.floor(move.duration / dt + 1e-9)) + 1
-
-
-_local = threading.local()
-
-
-def _buffers(n: int, nstep: int) -> tuple[np.ndarray, np.ndarray]:
-    """Two (n, nstep, 3) work arrays, kept per thread between calls.
-
-    Fresh arrays of this size cost more in first-touch page faults than the
-    arithmetic done in them; each thread (a Dask worker's, say) has its own.
-    """
-    size = n * nstep * 3
-    held = getattr(_local, "buffers", None)
-    if held is None or held[0].size < size:
-        held = (np.empty(size), np.empty(size))
-        _local.buffers = held
-    return held[0][:size].reshape(n, nstep, 3), held[1][:size].reshape(n, nstep, 3)
-
-
-@contextlib.contextmanager
-def _quiet_mujoco():
-    """Keep MuJoCo's warnings off the terminal: the batch's counters report them per run."""
-    previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(lambda _msg: None)
-    try:
-        yield
-    finally:
-        mujoco.set_mju_user_warning(previous)
-
-
-def _failed(reason: str) -> RunOutcome:
-    return failed_outcome(RESPONSES, reason)
-
-
-def _simulate(model: mujoco.MjModel, chunk, nthread: int, traces: bool) -> list[RunOutcome]:
-    dt = model.opt.timestep
-    n = len(chunk)
-    nsamples = [_nsample(m[2], dt) for m in chunk]
-    nstep = max(nsamples)
-    t = np.arange(nstep) * dt
-
-    batch = mujoco.batch.Batch(model, n, nthread=max(1, int(nthread)))
-    frictionloss = batch.expand("dof_frictionloss")
-    damping = batch.expand("dof_damping")
-    biasprm = batch.expand("actuator_biasprm")
-    control, acc = _buffers(n, nstep)
-    masses = np.empty(n)
-    for r, (_, v, move, _q0) in enumerate(chunk):
-        frictionloss[r] = (v["friction1"], v["friction2"])
-        damping[r] = (v["damping1"], v["damping2"])
-        biasprm[r, 0, 0] = -v["payload_mass"] * v["gravity"]
-        move.sample_into(t, control[r], acc[r])
-        masses[r] = v["payload_mass"]
-    batch.reset()
-    qpos = batch.bind("qpos")
-    qpos[:] = [m[3] for m in chunk]
-    with _quiet_mujoco():
-        rec = batch.rollout(
-            nstep, control=control, control_spec=mujoco.mjtState.mjSTATE_MOCAP_POS, record=("sensordata",)
-        )["sensordata"]
-    warnings = np.asarray(batch.warning)
-
-    g = np.array([0.0, 0.0, -chunk[0][1]["gravity"]])
-    # F = m (a - g) - T (tip - grip) / |tip - grip| for all runs at once, in the
-    # buffers already there (the grip is where the control put the payload):
-    # this arithmetic is the runner's only cost over a plain rollout
-    cable = np.subtract(rec[..., 4:7], control, out=control)
-    pull = np.einsum("ntk,ntk->nt", cable, cable)
-    np.sqrt(pull, out=pull)
-    np.divide(rec[..., 10], pull, out=pull)  # actuatorfrc = -T
-    acc -= g
-    acc *= masses[:, None, None]
-    cable *= pull[..., None]
-    force = acc
-    force += cable
-
-    out = []
-    for r, (_, v, move, _q0) in enumerate(chunk):
-        k = nsamples[r]
-        warned = [w for w in range(warnings.shape[1]) if warnings[r, w, 1]]
-        if warned:
-            # a warned simulation stops stepping and repeats its last record
-            moved = np.flatnonzero(np.any(rec[r, 1:] != rec[r, :-1], axis=1))
-            t_stop = (moved[-1] + 1 if moved.size else 0) * dt
-            what = ", ".join(f"{_WARNINGS[w]} (index {int(warnings[r, w, 0])})" for w in warned)
-            err = batch.error(r)
-            out.append(_failed(
-                f"MuJoCo warning {what} at t = {t_stop:.4f} s: the simulation is unstable "
-                f"(try a smaller timestep){': ' + err if err else ''}"
-            ))
-            continue
-        f = force[r, :k]
-        mag = np.sqrt(np.einsum("tk,tk->t", f, f))
-        if not np.isfinite(mag).all():  # any non-finite state reaches the force
-            out.append(_failed("simulation diverged: non-finite state or force"))
-            continue
-        ta, tm = move.accel_time, move.motion_time
-        tc = tm - ta
-        corners, pieces = ([ta, tm], [0, 1, 2]) if tc <= ta + peaks.EPS else ([ta, tc, tm], [0, 1, 1, 2])
-        # the dwell's end falls between steps too: a swing still growing there is read at it
-        cycle_end = tm + move.dwell if move.dwell > 0.0 else None
-        accelerating, braking, after = peaks.phase_peaks(t[:k], f, corners, pieces, end=cycle_end)
-        if move.dwell <= 0.0:
-            after = math.nan
-        (horizontal,) = peaks.phase_peaks(t[:k], f[:, :2], corners, [0] * len(pieces), end=cycle_end)
-        motion = max(accelerating, braking)
-        responses = {
-            "peak_effort": motion if math.isnan(after) else max(motion, after),
-            "peak_effort_motion": motion,
-            "peak_effort_after_stop": after,
-            "peak_effort_horizontal": horizontal,
-            "peak_effort_accelerating": accelerating,
-            "peak_effort_braking": braking,
-        }
-        extra: dict[str, Any] = {"stop_time": move.motion_time, "duration": (k - 1) * dt}
-        if traces:
-            import pandas as pd
-
-            s = rec[r, :k]
-            f = f.copy()  # the work buffers are reused by the next call
-            pa = move.sample(t[:k])[2]
-            extra["trace"] = pd.DataFrame(
-                {
-                    "t": t[:k], "phi1": s[:, 0], "phi2": s[:, 1], "phi1_dot": s[:, 2], "phi2_dot": s[:, 3],
-                    "fx": f[:, 0], "fy": f[:, 1], "fz": f[:, 2],
-                    "payload_x": s[:, 7], "payload_y": s[:, 8], "payload_z": s[:, 9],
-                    "payload_ax": pa[:, 0], "payload_ay": pa[:, 1], "payload_az": pa[:, 2],
-                    "tip_x": s[:, 4], "tip_y": s[:, 5], "tip_z": s[:, 6], "tension": -s[:, 10],
-                }
-            )
-        out.append(RunOutcome("done", responses, "", steps=k, extra=extra))
-    return out
