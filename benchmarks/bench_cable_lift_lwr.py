@@ -9,7 +9,7 @@ shipped study's ranges, its path and 3 s dwell) in this process, on the same thr
 
 The LWR's joint path is solved once per path geometry (inverse kinematics and
 ``mj_inverse`` at 1 mm knots, cached per process); its one-off cost is printed
-apart, then both are timed warm (best of ``--repeat``). Target (issue 27): the
+apart, then both are timed warm (best of ``--repeat``). Target: the
 ratio of costs per simulated second <= 1.5.
 
 Usage: ``python benchmarks/bench_cable_lift_lwr.py [--runs 64] [--threads 2] [--repeat 3]``.

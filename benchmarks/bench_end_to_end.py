@@ -1,4 +1,4 @@
-"""End-to-end speed of ``doe`` against the physics floor, measured in one run (issue 14).
+"""End-to-end speed of ``doe`` against the physics floor, measured in one run.
 
 Each figure is the median of ``--repeat`` invocations in fresh subprocesses
 (interpreter start-up included), printed next to the physics floor measured in

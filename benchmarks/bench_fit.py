@@ -6,7 +6,7 @@ simulations (``doe/campaign/fit.py``): ``surrogate.fit`` (OLS, ANOVA, lack of
 fit, influence measures, PRESS, canonical analysis), ``validate`` on 50 held-out
 runs, ``summary`` and ``save``. The baseline, measured in the same run on the same
 data, is ``numpy.linalg.lstsq`` on the 10-term quadratic design matrix (building
-the matrix included): the floor of any least-squares fit. Issue 14 asks for the
+the matrix included): the floor of any least-squares fit. The target: the
 1000-run fit and diagnostics in <= 0.3 s on 2 cores.
 
 The GP kind (scikit-learn, ``restarts=5``) is timed on 150 and 300 runs against

@@ -9,7 +9,8 @@ never import ``doe``; the CLI turns any of them into one line on stderr and exit
 code 2. Anything else is a bug and keeps its traceback.
 
 ``ParameterError``, ``TrajectoryError``, ``CapabilityError`` and
-``SurrogateError`` are re-exported here under their old import path.
+``SurrogateError`` are importable from here too, so that a caller of ``doe``
+finds every error it may catch in one module.
 """
 
 from __future__ import annotations

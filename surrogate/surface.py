@@ -227,8 +227,8 @@ class ResponseSurface(Surrogate):
         return ridge(self, radii, ascent=ascent)
 
     def _stores_sequential(self) -> bool:
-        # Files of the plain quadratic keep their earlier layout (byte-identical
-        # outputs); its sequential table is on the fitted object only.
+        # the plain quadratic's file holds what its partial ANOVA already says: its sequential
+        # table is on the fitted object only, so a file and its pinned bytes do not grow with it
         return self.model_order != "quadratic" or self.blocks is not None
 
     def at_block(self, level=None) -> "ResponseSurface":

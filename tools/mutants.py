@@ -61,7 +61,7 @@ class Fault:
     tests: tuple[str, ...]
     why: str
     fast: bool = False  # in the CI subset
-    issue: bool = False  # one of the 19 faults of the mutation check in issue 15
+    core: bool = False  # in the core set (--list marks it): 19 faults across every area, the least the check holds
 
 
 SIM = "tests/sim/test_cable_lift_responses.py"
@@ -102,27 +102,27 @@ FAULTS: list[Fault] = [
     F("joint2-takes-friction1", "physics", "sim_backend/cable_lift_batch.py",
       'frictionloss[r] = (v["friction1"], v["friction2"])', 'frictionloss[r] = (v["friction1"], v["friction1"])',
       (SIM,), "per-joint friction studies would silently simulate joint 1's friction on both joints",
-      fast=True, issue=True),
+      fast=True, core=True),
     F("after-stop-uses-motion-mask", "physics", "sim_backend/cable_lift_batch.py",
       '"peak_effort_after_stop": after,', '"peak_effort_after_stop": motion,',
       (SIM,), "peak_effort_after_stop would report the motion's peak, not the swing after the stop (Fig. 10)",
-      fast=True, issue=True),
+      fast=True, core=True),
     F("trajectory-decel-half", "physics", "sim_backend/trajectory.py",
       "sa[i2:i3] = -a", "sa[i2:i3] = -0.5 * a",
       (TRAJ,), "the runner's fast path would brake at half the rate: every effort wrong in the deceleration",
-      fast=True, issue=True),
+      fast=True, core=True),
     F("cable-fingerprint-omits-fixed", "store", "sim_backend/model.py",
       "        digest.update(json.dumps(resolved, sort_keys=True).encode())\n", "",
       (STALE,), "the fingerprint both real models share would omit the fixed parameters: a study changed "
       "in [model] or [trajectory] would reuse stale runs of the cable lift and the coupled model",
-      fast=True, issue=True),
+      fast=True, core=True),
     F("fingerprint-omits-sources", "store", "sim_backend/model.py",
       "            digest.update(Path(source).read_bytes())\n", "            pass\n",
       (f"{STALE}::test_every_model_file_enters_the_fingerprint",),
       "an edited MJCF model file would reuse the runs simulated with the old one"),
     F("gravity-sign-in-force-law", "physics", "sim_backend/cable_lift_batch.py",
       "    acc -= g\n", "    acc += g\n",
-      (SIM,), "F = m (a + g) - T: the weight would add to the cable's lift instead of cancelling it", issue=True),
+      (SIM,), "F = m (a + g) - T: the weight would add to the cable's lift instead of cancelling it", core=True),
     F("cable-pull-sign", "physics", "sim_backend/cable_lift_batch.py",
       "    force += cable\n", "    force -= cable\n",
       (SIM,), "the cable's pull would push: the robot's effort would double the weight"),
@@ -132,13 +132,13 @@ FAULTS: list[Fault] = [
       (SIM,), "the ideal balancer would carry 90 % of the weight: a constant 10 % added to every effort"),
     F("joint2-takes-damping1", "physics", "sim_backend/cable_lift_batch.py",
       'damping[r] = (v["damping1"], v["damping2"])', 'damping[r] = (v["damping1"], v["damping1"])',
-      (SIM,), "per-joint viscous damping would act with joint 1's value on both joints", issue=True),
+      (SIM,), "per-joint viscous damping would act with joint 1's value on both joints", core=True),
     F("per-joint-override-ignored", "physics", "sim_backend/cable_lift.py",
       "            if out[base + j] is None:\n", "            if True:\n",
       (SIM,), "friction1/friction2/damping1/damping2 would be ignored in favour of the common value"),
     F("horizontal-peak-uses-z", "physics", "sim_backend/cable_lift_batch.py",
       "(horizontal,) = peaks.phase_peaks(t, f[:, :2],", "(horizontal,) = peaks.phase_peaks(t, f[:, ::2],",
-      (SIM,), "the horizontal effort would include the vertical component", issue=True),
+      (SIM,), "the horizontal effort would include the vertical component", core=True),
     F("motion-window-ends-early", "physics", "sim_backend/cable_lift_batch.py",
       "ta, tm = move.accel_time, move.motion_time", "ta, tm = move.accel_time, move.motion_time - 0.1",
       (SIM,), "the last 0.1 s of the braking would count as after the stop"),
@@ -173,7 +173,7 @@ FAULTS: list[Fault] = [
     F("coupled-transpose-sign", "physics", "sim_backend/coupled_method.py",
       "tau[k] = tau_lm[k] + jl[k].T @ force[k]", "tau[k] = tau_lm[k] - jl[k].T @ force[k]",
       (COUPLED_DOCS,), "the HOBM's load would be subtracted from the LWR's torques (paper Fig. 9)",
-      fast=True, issue=True),
+      fast=True, core=True),
     F("coupled-fingerprint-omits-hobm-mjcf", "store", "sim_backend/coupled.py",
       "sources = (lwr.LWR_XML, HOBM_XML)", "sources = (lwr.LWR_XML,)",
       (f"{STALE}::test_every_model_file_enters_the_fingerprint",),
@@ -190,10 +190,10 @@ FAULTS: list[Fault] = [
     F("coding-mirrored", "designs", "doe/design.py",
       "f.center + x * f.half_range", "f.center - x * f.half_range",
       (DESIGN,), "design.csv's natural and coded columns would contradict each other at axial and LHS points",
-      fast=True, issue=True),
+      fast=True, core=True),
     F("rotatable-alpha-square-root", "designs", "doe/designs/ccd.py",
       "return float((2.0**k) ** 0.25)", "return float((2.0**k) ** 0.5)",
-      (DESIGN,), "a 'rotatable' CCD would not be rotatable (alpha 2.83 instead of 1.68 for k = 3)", issue=True),
+      (DESIGN,), "a 'rotatable' CCD would not be rotatable (alpha 2.83 instead of 1.68 for k = 3)", core=True),
     F("orthogonal-alpha-formula", "designs", "doe/designs/ccd.py",
       "k * (1 + na0 / (2.0 * k))", "k * (1 + na0 / k)",
       (DESIGN,), "alpha = 'orthogonal' would not give orthogonal blocking"),
@@ -205,7 +205,7 @@ FAULTS: list[Fault] = [
       (DESIGN,), "full-factorial levels would not reach the high end of the range"),
     F("lhs-not-centred", "designs", "doe/designs/lhs.py",
       "    return 2.0 * unit - 1.0\n", "    return unit\n",
-      (DESIGN,), "an LHS design would cover only the upper half of each range", issue=True),
+      (DESIGN,), "an LHS design would cover only the upper half of each range", core=True),
     F("coded-column-is-natural", "designs", "doe/design.py",
       'table[f"{f.name}_coded"] = coded[f.name].to_numpy()', 'table[f"{f.name}_coded"] = natural[f.name].to_numpy()',
       (DESIGN,), "design.csv's _coded columns would repeat the natural values"),
@@ -224,7 +224,7 @@ FAULTS: list[Fault] = [
     F("rmse-pct-halved", "statistics", "surrogate/base.py",
       '"rmse_pct_of_range": 100.0 * rmse / span', '"rmse_pct_of_range": 50.0 * rmse / span',
       (ADEQ,), "the validation error would look half as large: an inadequate surface declared adequate",
-      fast=True, issue=True),
+      fast=True, core=True),
     F("max-error-threshold-doubled", "statistics", "surrogate/base.py",
       'if v["max_abs_error_pct_of_range"] > th["validation_max_err_pct_max"]:',
       'if v["max_abs_error_pct_of_range"] > 2 * th["validation_max_err_pct_max"]:',
@@ -234,14 +234,14 @@ FAULTS: list[Fault] = [
       (ADEQ,), "a surface that predicts new runs poorly (predicted R² 0.7) would be called adequate"),
     F("pred-r2-not-press", "statistics", "surrogate/_fit.py",
       '"pred_r2": 1.0 - press / sst', '"pred_r2": 1.0 - 0.5 * press / sst',
-      (ADEQ,), "predicted R² would overstate how well the surface predicts new runs", issue=True),
+      (ADEQ,), "predicted R² would overstate how well the surface predicts new runs", core=True),
     F("response-range-of-mean", "statistics", "surrogate/_data.py",
       "response_range=(float(np.min(self.y)), float(np.max(self.y))),",
       "response_range=(float(np.min(self.y)), float(np.mean(self.y))),",
       (ADEQ,), "validation errors would be given as a percentage of the wrong range"),
     F("canonical-interaction-not-halved", "statistics", "surrogate/_fit.py",
       "B[nz[0], nz[1]] = B[nz[1], nz[0]] = coef / 2.0", "B[nz[0], nz[1]] = B[nz[1], nz[0]] = coef",
-      (TEXTBOOK, TABLES), "the stationary point and eigenvalues (canonical analysis) would be wrong", issue=True),
+      (TEXTBOOK, TABLES), "the stationary point and eigenvalues (canonical analysis) would be wrong", core=True),
     F("coding-centre-shifted", "statistics", "surrogate/_polynomial.py",
       "return (np.asarray(z, dtype=float) - 0.5 * (low + high)) / (0.5 * (high - low))",
       "return (np.asarray(z, dtype=float) - low) / (0.5 * (high - low))",
@@ -278,17 +278,17 @@ FAULTS: list[Fault] = [
     F("limit-takes-smaller-root", "inversion", "surrogate/inversion.py",
       "np.where(distinct, r2, np.nan)", "np.where(distinct, r1, np.nan)",
       (INV,), "the acceleration limit would be the smaller root: a limit too low (or too high when concave)",
-      fast=True, issue=True),
+      fast=True, core=True),
     F("limit-target-ignored-sign", "inversion", "surrogate/surface.py",
       "u, code = inv.limit_coded(a, mirror * b, c - g)", "u, code = inv.limit_coded(a, mirror * b, c + g)",
-      (CLI_SUR,), "the limit would be solved for -target", issue=True),
+      (CLI_SUR,), "the limit would be solved for -target", core=True),
     F("lower-side-not-mirrored", "inversion", "surrogate/surface.py",
       'mirror = -1.0 if side == "lower" else 1.0', "mirror = 1.0",
       (INV,), "side = 'lower' (shortest motion time) would return the largest feasible value"),
     F("optimum-vertex-sign", "inversion", "surrogate/inversion.py",
       "        v = np.where(a > 0.0, -b / (2.0 * a), np.nan)\n    v_in",
       "        v = np.where(a > 0.0, b / (2.0 * a), np.nan)\n    v_in",
-      (INV,), "the best friction would be the mirror image of the true one", issue=True),
+      (INV,), "the best friction would be the mirror image of the true one", core=True),
     F("window-convex-upper-root", "inversion", "surrogate/inversion.py",
       "hi1 = np.where(m, np.where(np.isnan(r2), r1, r2), hi1)", "hi1 = np.where(m, r1, hi1)",
       (CLI_SUR,), "the feasible friction window would collapse to a point"),
@@ -344,7 +344,7 @@ FAULTS: list[Fault] = [
       "a hand-edited maximum-kind surrogate.json without its statistics would load, then crash in summary()"),
     F("run-key-rounds-values", "store", "doe/folder/store.py",
       'f"{k}={float(v)!r}"', 'f"{k}={float(v):.3g}"',
-      (E2E,), "two nearby points (root-finding steps) would share one stored run", issue=True),
+      (E2E,), "two nearby points (root-finding steps) would share one stored run", core=True),
     F("run-key-without-fingerprint", "store", "doe/folder/store.py",
       'text = fingerprint + "\\n" + ', 'text = "\\n" + ',
       (CAMPAIGN,), "a changed study would reuse the runs of the old one"),
@@ -412,7 +412,7 @@ FAULTS: list[Fault] = [
     F("limit-grid-at-target-plus-10", "report", "doe/report/sections_surface.py",
       "            res = rs.limit(r.solve, target=target, side=r.side, at=kw)\n",
       "            res = rs.limit(r.solve, target=target + 10, side=r.side, at=kw)\n",
-      (TABLES,), "the report's limit-grid table would answer for a 130 N target", fast=True, issue=True),
+      (TABLES,), "the report's limit-grid table would answer for a 130 N target", fast=True, core=True),
     F("optimum-table-window-target", "report", "doe/report/sections_surface.py",
       "        win = rs.window(r.tune, target=target, at=kw)\n",
       "        win = rs.window(r.tune, target=1.1 * target, at=kw)\n",
@@ -446,13 +446,12 @@ FAULTS: list[Fault] = [
       "reoptimise = self.L is None and len(self.train) >= REOPTIMISE_GROWTH * self.optimised_at",
       "reoptimise = True",
       (f"{REFINE}::test_components_reach_the_tolerance_off_the_grid_too",),
-      "every round would refit the hyperparameters: the checked accuracy jumps with each new optimum "
-      "(the shipped study ended at 7.6 % this way)"),
+      "every round would refit the hyperparameters: the checked accuracy jumps with each new optimum"),
     F("oscillation-best-is-worst", "report", "doe/report/summary.py",
       "idxmin()", "idxmax()",
       (REPORT_OSC,), "the summary would name the worst simulated friction as the best"),
-    # ----------------------------------- issue 28: survivors of a reviewer's fresh faults, and
-    # faults caught only by a distant end-to-end or pinned test, now caught near the code
+    # ----------------------------------- faults a fresh reading of the code suggests, each caught by
+    # a test near the code, not only by a distant end-to-end or pinned test
     F("effort-gravity-hard-coded", "physics", "sim_backend/cable_lift_batch.py",
       'g = np.array([0.0, 0.0, -chunk[0][1]["gravity"]])', "g = np.array([0.0, 0.0, -9.81])",
       (f"{SIM}::test_balanced_vertical_move_costs_m_a_under_any_gravity",
@@ -609,10 +608,10 @@ def main(argv=None) -> int:
         chosen = [f for f in FAULTS if f.fast]
     if args.list:
         for f in chosen:
-            flags = ("fast " if f.fast else "") + ("issue-15" if f.issue else "")
+            flags = ("fast " if f.fast else "") + ("core" if f.core else "")
             print(f"{f.id:38s} {f.area:10s} {f.file:28s} {flags}\n    {f.why}\n    tests: {' '.join(f.tests)}")
         print(f"{len(chosen)} faults ({sum(f.fast for f in chosen)} in --fast, "
-              f"{sum(f.issue for f in chosen)} from issue 15)")
+              f"{sum(f.core for f in chosen)} in the core set)")
         return 0
 
     if args.stale:

@@ -65,13 +65,13 @@ def test_interrupted_augment_then_the_same_command_completes_it_once(write_study
 
     with pytest.raises(KeyboardInterrupt):
         augment_folder(out, add, study=study, progress=stop)
-    assert "augment" in (out / "study.json").read_text()  # the state that used to add a second batch
+    assert "augment" in (out / "study.json").read_text()  # interrupted: a rerun must not add a 2nd batch
     s = augment_folder(out, add, study=study)
     n_new = int(add.split(":")[1])
     assert s.runs_total == len(before) + n_new  # not a second batch
     for name in TABLES:
         assert (out / name).read_bytes() == want[name], name
-    # completed: the same command now adds a new batch, as it should
+    # once completed, the same command adds a new batch, as it should
     assert augment_folder(out, add, study=study).runs_total == len(before) + 2 * n_new
 
 

@@ -1,11 +1,11 @@
 """``doe report`` on a results folder whose files were edited by hand: one line, exit 2, nothing written.
 
 A finished folder is the tool's output, but an engineer may trim a table, rename
-a column or copy files between folders. Each edit below used to end in a
-traceback (IndexError, KeyError, TypeError, ValueError) somewhere in the report;
-a random mutation of the folder's tables (one cell, a column dropped or renamed,
-the rows removed) found them. The report must either render or name the file and
-what is wrong with it in one line, and write nothing.
+a column or copy files between folders. Each edit below is one a random mutation
+of the folder's tables makes (one cell, a column dropped or renamed, the rows
+removed), and a report that trusted the files would end in a traceback
+(IndexError, KeyError, TypeError, ValueError) on it. The report must either
+render or name the file and what is wrong with it in one line, and write nothing.
 """
 
 from __future__ import annotations

@@ -32,7 +32,8 @@ def test_study_name_with_a_trailing_newline_is_refused(study_file, refused, tmp_
 
 @pytest.mark.parametrize("seed", [2**32, 2**64])
 def test_any_documented_seed_makes_the_design_and_the_workspace(study_file, tmp_path, seed, capsys):
-    """`[study] seed = 4294967296` crashed the column placement's differential_evolution."""
+    """A seed beyond 32 bits (`[study] seed = 4294967296`) makes the design and the workspace maps:
+    every seeded generator takes it, the column placement's samples too."""
     from doe.cli import main
 
     study = study_file(("seed = 20261212", f"seed = {seed}"), design='type = "lhs"\nruns = 12')

@@ -88,10 +88,10 @@ VARIANTS = [
     ("quadratic", _set(["kind"], ["gp"]), "surrogate kind ['gp'] is unknown"),
     ("quadratic", _set(["canonical", "eigenvectors", 0], [1.0]), "canonical.eigenvectors[0] must have 3 entries"),
     ("quadratic", _set(["influence", "data", 0, 0], "x"), "influence.data[0][0] must be a number or null"),
-    # found by the property test below: a term name edited into a number loaded, then summary() crashed
+    # cases of the property test below: a term name edited into a number must not load (summary() reads it)
     ("quadratic", _set(["coefficients", "index", 0], 0), "coefficients.index must be a list of strings"),
     ("quadratic", _set(["anova", "index", 1], 2), "anova.index must be a list of strings"),
-    # found by it too: a column the summary reads renamed away loaded, then summary() crashed
+    # nor a column the summary reads, renamed away
     ("quadratic", _set(["natural_coefficients", "columns", 0], ""),
      "natural_coefficients.columns must include 'coef'"),
     ("quadratic", _set(["anova", "columns", 4], "PR(>F)"), "anova.columns must include 'sum_sq'"),
