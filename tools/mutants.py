@@ -405,7 +405,7 @@ FAULTS: list[Fault] = [
        "test_a_refined_folder_never_borrows_the_quadratics_limit_check_as_its_accuracy",),
       "a refined folder without grid points would print the paper's quadratic's limit error as the "
       "refined headline's accuracy"),
-    F("report-folder-factor-range-unchecked", "report", "doe/report/inputs.py",
+    F("report-folder-factor-range-unchecked", "report", "doe/report/folder_checks.py",
       "            if coded[j] > MAX_CODED:\n", "            if False:\n",
       ("tests/hardening_load/test_folder_edits.py::test_an_edited_table_is_one_line",),
       "a factor value typed wrong by orders of magnitude would end doe report in a matplotlib traceback"),
