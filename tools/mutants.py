@@ -239,7 +239,7 @@ FAULTS: list[Fault] = [
       "response_range=(float(np.min(self.y)), float(np.max(self.y))),",
       "response_range=(float(np.min(self.y)), float(np.mean(self.y))),",
       (ADEQ,), "validation errors would be given as a percentage of the wrong range"),
-    F("canonical-interaction-not-halved", "statistics", "surrogate/_fit.py",
+    F("canonical-interaction-not-halved", "statistics", "surrogate/_tables.py",
       "B[nz[0], nz[1]] = B[nz[1], nz[0]] = coef / 2.0", "B[nz[0], nz[1]] = B[nz[1], nz[0]] = coef",
       (TEXTBOOK, TABLES), "the stationary point and eigenvalues (canonical analysis) would be wrong", core=True),
     F("coding-centre-shifted", "statistics", "surrogate/_polynomial.py",
@@ -469,10 +469,10 @@ FAULTS: list[Fault] = [
        f"{STALE}::test_a_new_model_version_re_simulates_every_stored_run"),
       "runs stored before a model's responses were defined anew (its version bumped) would be "
       "tabulated as the new model's"),
-    F("coef-interval-one-sided-quantile", "statistics", "surrogate/_fit.py",
+    F("coef-interval-one-sided-quantile", "statistics", "surrogate/_tables.py",
       "q = stats.t.ppf(1.0 - alpha / 2.0, df)", "q = stats.t.ppf(1.0 - alpha, df)",
       (COEF_CI,), "the coefficients' 95 % intervals would be 90 % intervals (ci_low / ci_high, summary, report)"),
-    F("coef-p-value-one-sided", "statistics", "surrogate/_fit.py",
+    F("coef-p-value-one-sided", "statistics", "surrogate/_tables.py",
       "p = 2.0 * stats.t.sf(np.abs(t), df)", "p = stats.t.sf(np.abs(t), df)",
       (COEF_CI,), "every coefficient's p-value would be halved: terms would look significant that are not "
       "(and reduce = true would keep them)"),
