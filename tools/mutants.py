@@ -295,7 +295,7 @@ FAULTS: list[Fault] = [
     F("confidence-bound-quantile", "inversion", "surrogate/surface.py",
       "tq = t_ppf(level, self.df_resid)", "tq = t_ppf(1.0 - level, self.df_resid)",
       (INV,), "the 'conservative' limit would be optimistic"),
-    F("range-end-reported-as-centre", "inversion", "surrogate/_query.py",
+    F("range-end-reported-as-centre", "inversion", "surrogate/_query_inputs.py",
       "return np.where(u == 1.0, self._high[k], z)", "return np.where(u == 1.0, 0.5 * (self._low[k] + self._high[k]), z)",
       (OPTIONS,), "an all-feasible limit would be reported at the centre of the range"),
     F("quadratic-limit-last-crossing", "inversion", "surrogate/inversion.py",

@@ -265,7 +265,7 @@ SCRIPT = r"""
     const u = coded(xs);
     return [mPred(D.model, u), ...mInterval(D.model, u, ivKind(), ivLevel())];
   }
-  const TOL = 1e-12, EXTRAP = 1e-9;  // surrogate.inversion._ROOT_TOL, surrogate.base._EXTRAP_TOL
+  const TOL = 1e-12, EXTRAP = 1e-9;  // surrogate.inversion._ROOT_TOL, surrogate._query_inputs._EXTRAP_TOL
   const inR = r => r >= -1 - TOL && r <= 1 + TOL;
   function roots(a, b, c) {  // surrogate.inversion.quadratic_roots
     if (a === 0) return b !== 0 ? [-c / b, NaN] : [NaN, NaN];
