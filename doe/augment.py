@@ -371,41 +371,18 @@ def augment_folder(folder, add: str, alpha=None, study=None, model: str | None =
     folder = Path(folder)
     aug = parse_add(add, alpha)
     info_path = folder / "study.json"
-    try:
-        info = json.loads(info_path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise AugmentError(f"{info_path}: not found; augment a folder written by `doe run`") from None
-    except (OSError, ValueError) as exc:
-        raise AugmentError(f"{info_path}: cannot be read ({exc})") from None
-    if not (folder / "runs.sqlite").is_file():
-        raise AugmentError(f"{folder / 'runs.sqlite'}: not found; augment a folder written by `doe run`")
+    info = _folder_record(folder, info_path)
     path = Path(study) if study is not None else Path(str((info.get("study") or {}).get("path", "")))
     if not path.is_file():
         raise AugmentError(f"{info_path}: the study file {str(path)!r} it names is not found; "
                            "give it with --study")
     plan = prepare_design(path)
-    if "block" in plan.table.columns:
-        raise AugmentError(f"{path}: [design] blocks: augmenting a blocked design is not supported "
-                           "(the new runs would need a block of their own)")
-    from doe.study import MODEL_ORDERS
-
-    if model is not None and model not in MODEL_ORDERS:
-        raise AugmentError(f"--model: found {model!r}; allowed: {', '.join(MODEL_ORDERS)}")
+    _check_request(plan, path, model)
     from doe.folder.claim import claim_folder
     from doe.folder.store import ResultStore
 
     claim_folder(folder, create=False)  # a folder hobm-doe wrote, without links, before the store is opened
-    intent = ResultStore.peek_note(folder, INTENT)
-    if isinstance(intent, dict) and isinstance(intent.get("history"), list):
-        # an augmentation stopped half-way (study.json may already hold it): complete that one
-        if intent.get("add") != aug:
-            raise AugmentError(f"{folder}: an interrupted `doe augment --add {_label(intent['add'])}` is not "
-                               "finished; run that command again to complete it first")
-        history, was, study_hash = intent["history"], intent.get("was"), intent.get("from")
-    else:
-        history = _history(info)
-        was = ((info.get("study") or {}).get("analysis") or {}).get("model")
-        study_hash = info.get("study_hash")
+    history, was, study_hash = _augmentations(folder, info, aug)
     old, _ = augmented_plan(plan, history, was)
     if old.study.hash(plan.fingerprint) != study_hash:
         raise AugmentError(f"{path}: not the study {folder} was run with (its hash differs from "
@@ -433,6 +410,48 @@ def augment_folder(folder, add: str, alpha=None, study=None, model: str | None =
 
 #: the store's note of an augmentation under way (:meth:`doe.folder.store.ResultStore.note`)
 INTENT = "augment"
+
+
+def _folder_record(folder: Path, info_path: Path) -> dict:
+    """The folder's ``study.json``, once the folder is seen to be one ``doe run`` wrote (it has a store)."""
+    try:
+        info = json.loads(info_path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise AugmentError(f"{info_path}: not found; augment a folder written by `doe run`") from None
+    except (OSError, ValueError) as exc:
+        raise AugmentError(f"{info_path}: cannot be read ({exc})") from None
+    if not (folder / "runs.sqlite").is_file():
+        raise AugmentError(f"{folder / 'runs.sqlite'}: not found; augment a folder written by `doe run`")
+    return info
+
+
+def _check_request(plan, path: Path, model: str | None) -> None:
+    """Refuse what augmentation cannot do: a blocked design, an unknown model order."""
+    if "block" in plan.table.columns:
+        raise AugmentError(f"{path}: [design] blocks: augmenting a blocked design is not supported "
+                           "(the new runs would need a block of their own)")
+    from doe.study import MODEL_ORDERS
+
+    if model is not None and model not in MODEL_ORDERS:
+        raise AugmentError(f"--model: found {model!r}; allowed: {', '.join(MODEL_ORDERS)}")
+
+
+def _augmentations(folder: Path, info: dict, aug) -> tuple[list, str | None, str | None]:
+    """``(history, was, study_hash)``: the augmentations made, the model order and study hash before them.
+
+    After an augmentation stopped half-way (``study.json`` may already hold it),
+    those of its intent: the same command completes that one, another is refused.
+    """
+    from doe.folder.store import ResultStore
+
+    intent = ResultStore.peek_note(folder, INTENT)
+    if isinstance(intent, dict) and isinstance(intent.get("history"), list):
+        if intent.get("add") != aug:
+            raise AugmentError(f"{folder}: an interrupted `doe augment --add {_label(intent['add'])}` is not "
+                               "finished; run that command again to complete it first")
+        return intent["history"], intent.get("was"), intent.get("from")
+    was = ((info.get("study") or {}).get("analysis") or {}).get("model")
+    return _history(info), was, info.get("study_hash")
 
 
 __all__ = ["AugmentError", "AugmentWarning", "AugmentedDesign", "augment_folder", "augmented_plan", "fit_warning",
