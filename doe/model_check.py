@@ -80,51 +80,8 @@ def check_against_model(
     params = model.parameters
     scalars = [n for n, p in params.items() if p.kind == "scalar" and not p.choices]
     for i, f in enumerate(factors):
-        if f.name in model.responses:
-            # results.csv has one column per factor and per response
-            raise StudyError(path, f"factors[{i}].name",
-                             f"factor {f.name!r} has the name of a response of model {model.name!r}; "
-                             "a factor's column would clash with the response's in results.csv")
-        key = f"factors[{i}].parameter" if f.parameter != f.name else f"factors[{i}].name"
-        p = params.get(f.parameter)
-        if p is None:
-            raise StudyError(path, key, f"unknown model parameter {f.parameter!r} of model "
-                                        f"{model.name!r}; {nearest_names(f.parameter, scalars)}")
-        if p.kind != "scalar" or p.choices:
-            raise StudyError(path, key, f"parameter {f.parameter!r} is {p.kind}, a factor must "
-                                        f"set a scalar parameter; allowed: {', '.join(scalars)}")
-        for end in ("low", "high"):
-            v = getattr(f, end)
-            if not p.contains(v):
-                raise StudyError(path, f"factors[{i}].{end}",
-                                 f"{f.name} = {v:g} is outside the physical domain of "
-                                 f"{f.parameter!r}: allowed {p.allowed()}")
-        if f.bounds is not None:
-            lo, hi = f.bounds
-            # declared bounds may tighten the parameter's domain, never widen it
-            if not (p.contains(lo) or (p.low_open and lo == p.low)) or not p.contains(hi):
-                raise StudyError(path, f"factors[{i}].bounds",
-                                 f"bounds [{lo:g}, {hi:g}] leave the domain of {f.parameter!r}: "
-                                 f"allowed {p.allowed()}")
-        if f.parameter in fixed:
-            raise StudyError(path, f"{sections[f.parameter]}.{f.parameter}",
-                             f"{f.parameter!r} is set by factor {f.name!r}; remove it from "
-                             f"[{sections[f.parameter]}]")
-
-    for k, v in fixed.items():
-        section = sections[k]
-        p = params.get(k)
-        if p is None:
-            names = [n for n, q in params.items() if q.section == section]
-            raise StudyError(path, f"{section}.{k}", f"unknown {section} parameter {k!r} of model "
-                                                     f"{model.name!r}; {nearest_names(k, names)}")
-        if p.section != section:
-            raise StudyError(path, f"{section}.{k}", f"{k!r} belongs in [{p.section}], "
-                                                     f"not [{section}]")
-        problem = _value_problem(p, v)
-        if problem:
-            raise StudyError(path, f"{section}.{k}", problem)
-
+        _check_factor(path, model, i, f, params.get(f.parameter), scalars, fixed, sections)
+    _check_fixed(path, model, fixed, sections)
     known = list(model.responses)
     _check_combinations(path, model, factors, fixed, sections, responses, response)
     for i, r in enumerate(responses):
@@ -138,6 +95,58 @@ def check_against_model(
                          f"unknown response {response!r} of model {model.name!r}; "
                          f"{nearest_names(response, known)}")
     return response
+
+
+def _check_factor(path: Path, model, i: int, f, p, scalars: list[str], fixed: Mapping[str, Any],
+                  sections: Mapping[str, str]) -> None:
+    """Factor ``i`` against its model parameter ``p``: a scalar one, not fixed too, its range in the domain."""
+    if f.name in model.responses:
+        # results.csv has one column per factor and per response
+        raise StudyError(path, f"factors[{i}].name",
+                         f"factor {f.name!r} has the name of a response of model {model.name!r}; "
+                         "a factor's column would clash with the response's in results.csv")
+    key = f"factors[{i}].parameter" if f.parameter != f.name else f"factors[{i}].name"
+    if p is None:
+        raise StudyError(path, key, f"unknown model parameter {f.parameter!r} of model "
+                                    f"{model.name!r}; {nearest_names(f.parameter, scalars)}")
+    if p.kind != "scalar" or p.choices:
+        raise StudyError(path, key, f"parameter {f.parameter!r} is {p.kind}, a factor must "
+                                    f"set a scalar parameter; allowed: {', '.join(scalars)}")
+    for end in ("low", "high"):
+        v = getattr(f, end)
+        if not p.contains(v):
+            raise StudyError(path, f"factors[{i}].{end}",
+                             f"{f.name} = {v:g} is outside the physical domain of "
+                             f"{f.parameter!r}: allowed {p.allowed()}")
+    if f.bounds is not None:
+        lo, hi = f.bounds
+        # declared bounds may tighten the parameter's domain, never widen it
+        if not (p.contains(lo) or (p.low_open and lo == p.low)) or not p.contains(hi):
+            raise StudyError(path, f"factors[{i}].bounds",
+                             f"bounds [{lo:g}, {hi:g}] leave the domain of {f.parameter!r}: "
+                             f"allowed {p.allowed()}")
+    if f.parameter in fixed:
+        raise StudyError(path, f"{sections[f.parameter]}.{f.parameter}",
+                         f"{f.parameter!r} is set by factor {f.name!r}; remove it from "
+                         f"[{sections[f.parameter]}]")
+
+
+def _check_fixed(path: Path, model, fixed: Mapping[str, Any], sections: Mapping[str, str]) -> None:
+    """Each fixed key: a parameter of the model, in its own table, with a value in its domain."""
+    params = model.parameters
+    for k, v in fixed.items():
+        section = sections[k]
+        p = params.get(k)
+        if p is None:
+            names = [n for n, q in params.items() if q.section == section]
+            raise StudyError(path, f"{section}.{k}", f"unknown {section} parameter {k!r} of model "
+                                                     f"{model.name!r}; {nearest_names(k, names)}")
+        if p.section != section:
+            raise StudyError(path, f"{section}.{k}", f"{k!r} belongs in [{p.section}], "
+                                                     f"not [{section}]")
+        problem = _value_problem(p, v)
+        if problem:
+            raise StudyError(path, f"{section}.{k}", problem)
 
 
 def _check_combinations(path: Path, model, factors: Sequence, fixed: Mapping[str, Any],
