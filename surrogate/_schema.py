@@ -278,6 +278,30 @@ def check_quadratic(doc: Mapping) -> None:
     """The quadratic kind's model, statistics and tables (see :func:`check_common`)."""
     factors, resp = check_common(doc)
     k = len(factors)
+    transform = _check_transform(resp)
+    model = obj(key(doc, "model", ""), "model")
+    m = _check_model(model, resp, k, transform)
+    red = model.get("reduction")
+    if red is not None:
+        _check_reduction(red)
+    order = model.get("order", "quadratic")
+    if order not in MODEL_ORDERS:
+        _fail("model.order", f"must be one of {', '.join(map(repr, MODEL_ORDERS))}", order)
+    blocks = model.get("blocks")
+    if blocks is not None:
+        _check_blocks(blocks, m)
+
+    for t in ("coefficients", "natural_coefficients", "anova", "influence"):
+        table(key(doc, t, ""), t, names=t != "influence",  # influence: one row per run
+              required=TABLE_COLUMNS[t])
+    if "anova_sequential" in doc:
+        table(doc["anova_sequential"], "anova_sequential", names=True, required=TABLE_COLUMNS["anova"])
+    _check_statistics(doc)
+    _check_canonical(doc, factors, k)
+
+
+def _check_transform(resp: Mapping):
+    """The response's transform and its Box-Cox lambda; returns the transform."""
     transform = resp.get("transform")
     if transform not in TRANSFORMS:
         _fail("response.transform", "must be null, 'log' or 'boxcox'", transform)
@@ -288,8 +312,11 @@ def check_quadratic(doc: Mapping) -> None:
             _fail("response.boxcox_lambda", f"must lie in [{BOXCOX_RANGE[0]:g}, {BOXCOX_RANGE[1]:g}]", lam)
     elif lam is not None:
         number(lam, "response.boxcox_lambda")
+    return transform
 
-    model = obj(key(doc, "model", ""), "model")
+
+def _check_model(model: Mapping, resp: Mapping, k: int, transform) -> int:
+    """The model's terms, coefficients and covariance, finite over the design range; returns the term count."""
     exps = key(model, "exponents", "model")
     if not isinstance(exps, list) or not exps:
         _fail("model.exponents", "must be a non-empty list of terms", exps)
@@ -322,31 +349,25 @@ def check_quadratic(doc: Mapping) -> None:
         _check_boxcox_inverse(float(resp["boxcox_lambda"]), bound, np.asarray(exps, dtype=int), params)
     number(key(model, "residual_variance", "model"), "model.residual_variance", low=0.0)
     integer(key(model, "df_resid", "model"), "model.df_resid")
-    red = model.get("reduction")
-    if red is not None:
-        obj(red, "model.reduction")
-        removed = red.get("removed", [])
-        if not isinstance(removed, list):
-            _fail("model.reduction.removed", "must be a list", removed)
-        for i, r in enumerate(removed):
-            p = _join("model.reduction.removed", i)
-            obj(r, p)
-            text(key(r, "term", p), _join(p, "term"))
-            number(key(r, "p_value", p), _join(p, "p_value"), nullable=True)
-        number(key(red, "alpha", "model.reduction"), "model.reduction.alpha")
+    return m
 
-    order = model.get("order", "quadratic")
-    if order not in MODEL_ORDERS:
-        _fail("model.order", f"must be one of {', '.join(map(repr, MODEL_ORDERS))}", order)
-    blocks = model.get("blocks")
-    if blocks is not None:
-        _check_blocks(blocks, m)
 
-    for t in ("coefficients", "natural_coefficients", "anova", "influence"):
-        table(key(doc, t, ""), t, names=t != "influence",  # influence: one row per run
-              required=TABLE_COLUMNS[t])
-    if "anova_sequential" in doc:
-        table(doc["anova_sequential"], "anova_sequential", names=True, required=TABLE_COLUMNS["anova"])
+def _check_reduction(red) -> None:
+    """A backward elimination's record: the terms removed with their p-values, and its alpha."""
+    obj(red, "model.reduction")
+    removed = red.get("removed", [])
+    if not isinstance(removed, list):
+        _fail("model.reduction.removed", "must be a list", removed)
+    for i, r in enumerate(removed):
+        p = _join("model.reduction.removed", i)
+        obj(r, p)
+        text(key(r, "term", p), _join(p, "term"))
+        number(key(r, "p_value", p), _join(p, "p_value"), nullable=True)
+    number(key(red, "alpha", "model.reduction"), "model.reduction.alpha")
+
+
+def _check_statistics(doc: Mapping) -> None:
+    """The fit's statistics: counts, the R²s and errors, lack of fit, scale, replicates."""
     st = obj(key(doc, "statistics", ""), "statistics")
     for s in ("n", "p", "df_resid"):
         integer(key(st, s, "statistics"), _join("statistics", s))
@@ -368,6 +389,9 @@ def check_quadratic(doc: Mapping) -> None:
         if st.get(s) is not None:
             obj(st[s], _join("statistics", s))
 
+
+def _check_canonical(doc: Mapping, factors, k: int) -> None:
+    """The canonical analysis: stationary point, eigen-system, kind, whether it lies inside."""
     can = obj(key(doc, "canonical", ""), "canonical")
     for s in ("stationary_coded", "stationary_natural"):
         sp = obj(key(can, s, "canonical"), _join("canonical", s))
