@@ -126,7 +126,7 @@ class QueryInputs:
         return {**dict(at), **fixed}
 
     def _query(self, name, fixed, shape, scalar, *, target=None, side=None, confidence=None):
-        """The :class:`~surrogate.inversion.Query` a result carries (values broadcast to ``shape``)."""
+        """The :class:`~surrogate.results.Query` a result carries (values broadcast to ``shape``)."""
         others = [f for f in self.factors if f != name]
         if scalar:
             at = {f: float(np.asarray(fixed[f], dtype=float)) for f in others}
