@@ -47,6 +47,23 @@ def read_refine(path: Path, top: _Table, factors: list[Factor], solve: str | Non
     confidence = t.number("confidence", 0.95)
     if not 0.5 < confidence < 1.0:
         raise t.error("confidence", f"expected a level in (0.5, 1), e.g. 0.95, found {confidence:g}")
+    kind, components, component_kind = _read_kind(t, backend, response, recorded)
+    grid, levels = _read_grid(t, path, factors, solve)
+    gp_like = kind == "gp" or (kind == "maximum" and component_kind == "gp")
+    if gp_like and planned + budget > MAX_GP_TRAINING:
+        raise t.error("kind", f"{kind!r} fits Gaussian processes to every training run: "
+                              f"{planned:,} design and validation runs + budget {budget:,} = "
+                              f"{planned + budget:,}, more than {MAX_GP_TRAINING:,} (each fit grows as "
+                              "n^3: hours here); use a smaller design or budget, kind = \"quadratic\", "
+                              "or no [refine]")
+    return Refine(tolerance=tolerance, budget=budget, batch=batch, grid=grid,
+                  grid_levels=levels, kind=kind, confidence=confidence,
+                  components=components, component_kind=component_kind, verify=verify)
+
+
+def _read_kind(t: _Table, backend, response: str | None, recorded: tuple) -> tuple[str, tuple, str]:
+    """``kind``, ``components`` and ``component_kind``: by default the maximum of the model's
+    declared components of ``response`` when the study records every one, else the default kind."""
     from surrogate.kinds import KINDS
 
     kinds = tuple(KINDS)
@@ -76,6 +93,11 @@ def read_refine(path: Path, top: _Table, factors: list[Factor], solve: str | Non
     elif "components" in t.data or "component_kind" in t.data:
         key = "components" if "components" in t.data else "component_kind"
         raise t.error(key, f"only kind = \"maximum\" takes {key} (kind is {kind!r})")
+    return kind, components, component_kind
+
+
+def _read_grid(t: _Table, path: Path, factors: list[Factor], solve: str):
+    """``grid``: level counts of the other factors (``(points, levels)``) or explicit points (``levels`` None)."""
     others = [f for f in factors if f.name != solve]
     if not others:
         raise StudyError(path, "refine", "refinement needs at least one factor besides "
@@ -104,13 +126,4 @@ def read_refine(path: Path, top: _Table, factors: list[Factor], solve: str | Non
         levels = None
     else:
         raise bad
-    gp_like = kind == "gp" or (kind == "maximum" and component_kind == "gp")
-    if gp_like and planned + budget > MAX_GP_TRAINING:
-        raise t.error("kind", f"{kind!r} fits Gaussian processes to every training run: "
-                              f"{planned:,} design and validation runs + budget {budget:,} = "
-                              f"{planned + budget:,}, more than {MAX_GP_TRAINING:,} (each fit grows as "
-                              "n^3: hours here); use a smaller design or budget, kind = \"quadratic\", "
-                              "or no [refine]")
-    return Refine(tolerance=tolerance, budget=budget, batch=batch, grid=grid,
-                  grid_levels=levels, kind=kind, confidence=confidence,
-                  components=components, component_kind=component_kind, verify=verify)
+    return grid, levels
