@@ -88,46 +88,8 @@ def run(args: argparse.Namespace) -> int:
     rs = surrogate.load(path)
     values, is_grid = parse_grid(args.set)
     q = rs.question
-    if args.solve is None:
-        # a window or an optimum is sought over the tuned factor (a friction), a limit over solve
-        tuned = q.tune if q is not None and args.inversion in ("window", "optimum") else None
-        args.solve = tuned or (q.solve if q is not None else None)
-        if args.solve is None:
-            raise SurrogateError(f"--solve FACTOR is needed: {args.surrogate} stores no solve factor; "
-                                 f"factors are {rs.factors}")
-    if args.solve not in rs.factors:
-        raise SurrogateError(f"--solve {args.solve!r} is not a factor of {args.surrogate}; "
-                             f"factors are {rs.factors}")
-    for f in values:
-        if f not in rs.factors:
-            raise SurrogateError(f"--set {f!r} is not a factor of {args.surrogate}; factors are {rs.factors}")
-        if f == args.solve:
-            raise SurrogateError(f"--set {f!r}: {f!r} is the factor solved for; give the other factors")
-    for f, vs in values.items():
-        lo, hi = rs.coding[f]
-        half = (hi - lo) / 2
-        far = next((v for v in vs if not abs(v - (lo + hi) / 2) <= MAX_CODED * half), None)
-        if far is not None:
-            raise SurrogateError(f"--set {f}={far:g}: more than {MAX_CODED:g} half-ranges from the design range "
-                                 f"[{lo:g}, {hi:g}] {args.surrogate} was fitted on; give a value near it")
-    missing = [f for f in rs.factors if f != args.solve and f not in values]
-    if missing:
-        raise SurrogateError(f"missing --set {missing[0]}=VALUE (every factor but {args.solve!r} needs a value)")
-    target = conf = None
-    if args.inversion != "optimum":
-        if args.target is None:
-            if q is None or q.target is None:
-                raise SurrogateError(f"--target VALUE is needed: {args.surrogate} stores no target")
-            target = float(q.target)
-        else:
-            target = parse_number(args.target, "--target")
-    if args.inversion == "limit":
-        if args.side is None:
-            args.side = (q.side if q is not None else None) or "upper"
-        conf = None if args.confidence is None else parse_number(args.confidence, "--confidence")
-        if conf is not None and not CONFIDENCE_RANGE[0] < conf < CONFIDENCE_RANGE[1]:
-            raise SurrogateError(f"--confidence {args.confidence}: expected a level in "
-                                 f"({CONFIDENCE_RANGE[0]:g}, {CONFIDENCE_RANGE[1]:g}), e.g. 0.95")
+    _check_question(args, rs, values, q)
+    target, conf = _target_and_confidence(args, q)
 
     points = grid_points(values)
     fixed = {f: np.array([p[f] for p in points]) for f in values} if is_grid else \
@@ -156,6 +118,64 @@ def run(args: argparse.Namespace) -> int:
     else:
         _print_one(args, rs, answers[0], target, conf)
     return 0
+
+
+def _check_question(args, rs, values: dict, q) -> None:
+    """The factor solved for (``--solve``, else the surrogate's own) and the ``--set`` values, checked.
+
+    Every other factor needs a value, none far outside the design range the
+    surrogate was fitted on. ``args.solve`` is filled in.
+    """
+    from surrogate.errors import SurrogateError
+
+    if args.solve is None:
+        # a window or an optimum is sought over the tuned factor (a friction), a limit over solve
+        tuned = q.tune if q is not None and args.inversion in ("window", "optimum") else None
+        args.solve = tuned or (q.solve if q is not None else None)
+        if args.solve is None:
+            raise SurrogateError(f"--solve FACTOR is needed: {args.surrogate} stores no solve factor; "
+                                 f"factors are {rs.factors}")
+    if args.solve not in rs.factors:
+        raise SurrogateError(f"--solve {args.solve!r} is not a factor of {args.surrogate}; "
+                             f"factors are {rs.factors}")
+    for f in values:
+        if f not in rs.factors:
+            raise SurrogateError(f"--set {f!r} is not a factor of {args.surrogate}; factors are {rs.factors}")
+        if f == args.solve:
+            raise SurrogateError(f"--set {f!r}: {f!r} is the factor solved for; give the other factors")
+    for f, vs in values.items():
+        lo, hi = rs.coding[f]
+        half = (hi - lo) / 2
+        far = next((v for v in vs if not abs(v - (lo + hi) / 2) <= MAX_CODED * half), None)
+        if far is not None:
+            raise SurrogateError(f"--set {f}={far:g}: more than {MAX_CODED:g} half-ranges from the design range "
+                                 f"[{lo:g}, {hi:g}] {args.surrogate} was fitted on; give a value near it")
+    missing = [f for f in rs.factors if f != args.solve and f not in values]
+    if missing:
+        raise SurrogateError(f"missing --set {missing[0]}=VALUE (every factor but {args.solve!r} needs a value)")
+
+
+def _target_and_confidence(args, q) -> tuple:
+    """``(target, confidence)`` of the question: ``--target`` or the surrogate's own; for a limit,
+    ``--confidence`` (``args.side`` is filled in)."""
+    from surrogate.errors import SurrogateError
+
+    target = conf = None
+    if args.inversion != "optimum":
+        if args.target is None:
+            if q is None or q.target is None:
+                raise SurrogateError(f"--target VALUE is needed: {args.surrogate} stores no target")
+            target = float(q.target)
+        else:
+            target = parse_number(args.target, "--target")
+    if args.inversion == "limit":
+        if args.side is None:
+            args.side = (q.side if q is not None else None) or "upper"
+        conf = None if args.confidence is None else parse_number(args.confidence, "--confidence")
+        if conf is not None and not CONFIDENCE_RANGE[0] < conf < CONFIDENCE_RANGE[1]:
+            raise SurrogateError(f"--confidence {args.confidence}: expected a level in "
+                                 f"({CONFIDENCE_RANGE[0]:g}, {CONFIDENCE_RANGE[1]:g}), e.g. 0.95")
+    return target, conf
 
 
 def _verification(args, rs, res) -> tuple[str, str]:
