@@ -124,8 +124,8 @@ class _Posterior:
     for the same rows (``tests/surrogate/test_gp_closed_form.py`` compares them on every call
     shape). What it leaves out is the per-call input validation and kernel
     dispatch, which cost more than the arithmetic for the small calls a root
-    finder makes (0.25 ms a call against 0.02 ms for 25 rows), and its
-    temporaries: the kernel is evaluated in place.
+    finder makes (benchmarks/README.md), and its temporaries: the kernel is
+    evaluated in place.
     """
 
     _SQRT5 = math.sqrt(5)
