@@ -86,7 +86,7 @@ def bench_quadratic(folder: Path) -> None:
 def bench_gp() -> None:
     from sklearn.gaussian_process import GaussianProcessRegressor
 
-    from surrogate.gp import _kernel
+    from surrogate._gp_kernel import _kernel
 
     print("\ngp (restarts=5): surrogate.fit(kind='gp') vs scikit-learn's GaussianProcessRegressor.fit")
     print(f"{'runs':>7} {'sklearn [s]':>12} {'kind [s]':>9} {'ratio':>7}")

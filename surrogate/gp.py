@@ -13,7 +13,7 @@ normalisation. The predictor is always rebuilt from that state (scikit-learn
 refits the Cholesky factor with the optimiser off), for the fitted surrogate and
 for one read back from JSON alike, so both predict bit for bit the same; no pickle.
 Predictions evaluate that regressor's posterior with scikit-learn's own
-arithmetic but without its per-call overhead (:class:`_Posterior`).
+arithmetic but without its per-call overhead (:class:`surrogate._gp_kernel._Posterior`).
 scikit-learn is imported only when a GP is fitted or evaluated.
 """
 
@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import collections
 import hashlib
-import math
 import warnings
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -35,12 +34,9 @@ from surrogate.base import (KindSpec, Question, Surrogate, SurrogateInfo, create
 from surrogate.errors import SurrogateError
 from surrogate.quantiles import norm_ppf
 from surrogate.surface import ADEQUACY_THRESHOLDS, CODING_RULE
+from surrogate._gp_kernel import _CONSTANT_BOUNDS, _LENGTH_BOUNDS, _Posterior, _kernel, _regressor
 
 KERNEL = "ConstantKernel * Matern(nu=2.5), one length scale per factor (ARD), coded units"
-# Hyperparameter bounds in coded units: length scales from 1/200 to 50 times the
-# half-range, signal variance of the normalised response from 1e-3 to 1e3.
-_LENGTH_BOUNDS = (1e-2, 1e2)
-_CONSTANT_BOUNDS = (1e-3, 1e3)
 #: rows per posterior evaluation: a chunk's kernel matrix (rows x training runs) stays in the
 #: cache and its memory is reused (benchmarks/README.md); a row's last bits can depend on the
 #: chunk it is in, so changing it can change a limit in its last digits
@@ -96,81 +92,6 @@ def _start_theta(theta, k: int) -> np.ndarray | None:
     lows = np.log([_CONSTANT_BOUNDS[0]] + [_LENGTH_BOUNDS[0]] * k)
     highs = np.log([_CONSTANT_BOUNDS[1]] + [_LENGTH_BOUNDS[1]] * k)
     return np.clip(t, lows, highs)
-
-
-def _kernel(n_factors: int):
-    from sklearn.gaussian_process.kernels import ConstantKernel, Matern
-
-    return ConstantKernel(1.0, _CONSTANT_BOUNDS) * Matern(
-        length_scale=np.ones(n_factors), length_scale_bounds=_LENGTH_BOUNDS, nu=2.5)
-
-
-def _regressor(theta: np.ndarray, X: np.ndarray, y: np.ndarray, nugget: float):
-    """The predictor of a fitted state: fixed hyperparameters, optimiser off."""
-    from sklearn.gaussian_process import GaussianProcessRegressor
-
-    kernel = _kernel(X.shape[1]).clone_with_theta(np.asarray(theta, dtype=float))
-    return GaussianProcessRegressor(kernel=kernel, alpha=nugget, normalize_y=True,
-                                    optimizer=None).fit(X, y)
-
-
-class _Posterior:
-    """The posterior mean and standard deviation of a fitted ``GaussianProcessRegressor``.
-
-    The same arithmetic as ``GaussianProcessRegressor.predict`` (scikit-learn
-    1.x: the Matérn 5/2 kernel on ``cdist`` of the length-scaled inputs, times
-    the constant, ``K @ alpha_``, ``solve_triangular(L_, K.T)``, the normalisation
-    undone), in the same order, so the numbers are bit for bit scikit-learn's
-    for the same rows (``tests/surrogate/test_gp_closed_form.py`` compares them on every call
-    shape). What it leaves out is the per-call input validation and kernel
-    dispatch, which cost more than the arithmetic for the small calls a root
-    finder makes (benchmarks/README.md), and its temporaries: the kernel is
-    evaluated in place.
-    """
-
-    _SQRT5 = math.sqrt(5)
-
-    def __init__(self, gpr):
-        k1, k2 = gpr.kernel_.k1, gpr.kernel_.k2  # ConstantKernel * Matern(nu=2.5), as _kernel builds
-        if getattr(k2, "nu", None) != 2.5 or not hasattr(k1, "constant_value"):
-            raise SurrogateError(f"unexpected GP kernel {gpr.kernel_!r}")
-        self.length_scale = np.squeeze(np.asarray(k2.length_scale, dtype=float)).astype(float)
-        self.train = gpr.X_train_ / self.length_scale
-        self.constant = k1.constant_value
-        self.alpha = gpr.alpha_
-        self.L = gpr.L_
-        self.y_mean = gpr._y_train_mean
-        self.y_std = gpr._y_train_std
-
-    def kernel(self, X: np.ndarray) -> np.ndarray:
-        from scipy.spatial.distance import cdist
-
-        K = cdist(X / self.length_scale, self.train, metric="euclidean")
-        K *= self._SQRT5
-        e = np.negative(K)
-        np.exp(e, out=e)
-        q = np.square(K)
-        q /= 3.0
-        K += 1.0
-        K += q
-        K *= e
-        K *= self.constant
-        return K
-
-    def __call__(self, X: np.ndarray, want_std: bool):
-        K = self.kernel(np.asarray(X, dtype=float))
-        mean = K @ self.alpha
-        mean = self.y_std * mean + self.y_mean
-        if not want_std:
-            return mean, None
-        from scipy.linalg import solve_triangular
-
-        V = solve_triangular(self.L, K.T, lower=True, check_finite=False)
-        var = np.full(len(X), self.constant)
-        var -= np.einsum("ij,ji->i", V.T, V)
-        var[var < 0] = 0.0  # rounding (scikit-learn warns and does the same)
-        var = np.outer(var, self.y_std ** 2).reshape(-1)
-        return mean, np.sqrt(var)
 
 
 @dataclass(frozen=True)
@@ -308,7 +229,7 @@ class GaussianProcessSurrogate(Surrogate):
 
     @property
     def posterior(self) -> _Posterior:
-        """The regressor's posterior mean and standard deviation (:class:`_Posterior`)."""
+        """The regressor's posterior mean and standard deviation (:class:`surrogate._gp_kernel._Posterior`)."""
         if self._posterior is None:
             self._posterior = _Posterior(self.regressor)
         return self._posterior

@@ -262,7 +262,7 @@ FAULTS: list[Fault] = [
       "threshold = DEFAULT_THRESHOLD_FRACTION * biggest", "threshold = DEFAULT_THRESHOLD_FRACTION",
       (CANON,), "the default ridge threshold would be 0.1 in absolute units, not a tenth of the largest "
       "|eigenvalue|: the stationary point would depend on the response's unit"),
-    F("gp-predictor-not-normalised", "statistics", "surrogate/gp.py",
+    F("gp-predictor-not-normalised", "statistics", "surrogate/_gp_kernel.py",
       "normalize_y=True,\n                                    optimizer=None",
       "normalize_y=False,\n                                    optimizer=None",
       (GP,), "the GP rebuilt from its stored state (every fit, every reload) would drop normalize_y: "
@@ -430,7 +430,7 @@ FAULTS: list[Fault] = [
       "return mean.reshape(shape), (std.reshape(shape) if want_std else None)",
       ("tests/surrogate/test_gp_closed_form.py",),
       "a caller editing a GP's prediction would change the GP's next answer at the same points"),
-    F("gp-posterior-unit-prior-variance", "statistics", "surrogate/gp.py",
+    F("gp-posterior-unit-prior-variance", "statistics", "surrogate/_gp_kernel.py",
       "var = np.full(len(X), self.constant)", "var = np.ones(len(X))",
       (f"{GP}::test_predictions_are_scikit_learns_bit_for_bit_at_any_call_size",),
       "the GP's own posterior would start the variance from 1 instead of the fitted signal variance: "

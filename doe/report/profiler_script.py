@@ -40,7 +40,7 @@ SCRIPT = r"""
     }
     return [eta, Math.max(var_, 0)];
   }
-  function gpMeanStd(M, u, wantStd) {  // surrogate.gp._Posterior: Matern 5/2 on length-scaled inputs
+  function gpMeanStd(M, u, wantStd) {  // surrogate._gp_kernel._Posterior: Matern 5/2 on length-scaled inputs
     const n = M.alpha.length, K = new Array(n);
     const z = u.map((v, i) => v / M.length_scale[i]);
     let mean = 0;
