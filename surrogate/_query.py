@@ -20,182 +20,19 @@ import numpy as np
 import pandas as pd
 
 from surrogate import inversion as inv
+from surrogate import results as res
 from surrogate import verification
-from surrogate._polynomial import to_coded, to_natural
-from surrogate._info import SIDES
+from surrogate._query_inputs import QueryInputs
 from surrogate.errors import SurrogateError
 from surrogate.units import display_unit
 
-# Fixed factors this far outside [-1, 1] (coded) count as extrapolation; less is rounding.
-_EXTRAP_TOL = 1e-9
 #: Default number of levels of each other factor in :meth:`Surrogate.limit_grid`.
 GRID_LEVELS = 5
 _GRID_COLUMNS = ("limit", "predicted", "status", "limit_conservative", "bound", "status_conservative")
 
 
-class QueryFront:
+class QueryFront(QueryInputs):
     """The public query methods of a surrogate (a mixin of :class:`surrogate.base.Surrogate`)."""
-
-    # ----------------------------------------------------------------- inputs
-    def _values(self, data, kwargs: dict, names: list[str]) -> dict[str, np.ndarray]:
-        """Numeric arrays for ``names`` from a DataFrame/mapping or keywords."""
-        if data is not None and kwargs:
-            raise SurrogateError(
-                "give factor values either as a DataFrame or as keywords, not both "
-                f"(keywords: {sorted(kwargs)})"
-            )
-        source = kwargs if data is None else data
-        if data is not None and not isinstance(data, (pd.DataFrame, Mapping)):
-            source = self._array_columns(data, names)
-        if isinstance(source, pd.DataFrame):
-            keys = list(source.columns)
-        elif isinstance(source, Mapping):
-            keys = list(source.keys())
-        else:
-            raise SurrogateError(
-                f"factor values must be a DataFrame or a mapping, got {type(source).__name__}"
-            )
-        if data is None:
-            unknown = [k for k in keys if k not in names]
-            if unknown:
-                raise SurrogateError(f"unknown factor {unknown[0]!r}; expected values for {names}")
-        missing = [n for n in names if n not in keys]
-        if missing:
-            raise SurrogateError(f"missing value for factor {missing[0]!r}; expected values for {names}")
-        out = {}
-        for n in names:
-            try:
-                out[n] = np.asarray(source[n], dtype=float)
-            except (TypeError, ValueError):
-                raise SurrogateError(f"factor {n!r} must be numeric, got {source[n]!r}") from None
-        return out
-
-    def _array_columns(self, data, names: list[str]) -> dict[str, np.ndarray]:
-        """The columns of a 2-D array (n, k) in factor order, as scikit-learn estimators take ``X``."""
-        if isinstance(data, (str, bytes)):
-            raise SurrogateError(f"factor values must be a DataFrame, a mapping or a 2-D array, got {data!r}")
-        try:
-            X = np.asarray(data, dtype=float)
-        except (TypeError, ValueError):
-            raise SurrogateError(
-                f"factor values must be a DataFrame, a mapping or a 2-D numeric array, got {type(data).__name__}"
-            ) from None
-        if X.ndim != 2 or X.shape[1] != len(names):
-            raise SurrogateError(
-                f"a 2-D array of factor values needs shape (n, {len(names)}), one column per factor in the "
-                f"order {names}; got shape {X.shape}")
-        return {n: X[:, i] for i, n in enumerate(names)}
-
-    def _coded(self, values: Mapping[str, np.ndarray]) -> list[np.ndarray]:
-        arrays = np.broadcast_arrays(*(values[f] for f in self.factors))
-        return [to_coded(a, self._low[i], self._high[i]) for i, a in enumerate(arrays)]
-
-    def _question_default(self, what: str, given):
-        if given is not None:
-            return given
-        q = self.question
-        stored = None if q is None else getattr(q, what)
-        return stored
-
-    def _solve_name(self, name):
-        name = self._question_default("solve", name)
-        if name is None:
-            raise SurrogateError("no factor to solve for: give one (the surrogate stores no question)")
-        return name
-
-    def _side(self, side) -> str:
-        side = self._question_default("side", side) or "upper"
-        if side not in SIDES:
-            raise SurrogateError(f"side = {side!r}: allowed 'upper' (largest value) or 'lower' (smallest value)")
-        return side
-
-    def _target_value(self, target):
-        target = self._question_default("target", target)
-        if target is None:
-            raise SurrogateError("no target given and the surrogate stores none (fit(..., target=...))")
-        try:
-            t = np.asarray(target, dtype=float)
-        except (TypeError, ValueError):
-            raise SurrogateError(f"target must be a number, got {target!r}") from None
-        if not np.all(np.isfinite(t)):
-            raise SurrogateError(f"target must be finite, got {target!r}")
-        return t
-
-    def _merge_at(self, at, fixed: dict) -> dict:
-        """Fixed factor values from ``at=`` (any name) and ``**fixed`` (ordinary names)."""
-        if at is None:
-            return fixed
-        if not isinstance(at, Mapping):
-            raise SurrogateError(
-                f"at must map factor -> value(s), got {type(at).__name__}; a factor named 'at' "
-                "goes in at={'at': ...}")
-        twice = [k for k in fixed if k in at]
-        if twice:
-            raise SurrogateError(f"factor {twice[0]!r} is given both in at= and as a keyword")
-        return {**dict(at), **fixed}
-
-    def _query(self, name, fixed, shape, scalar, *, target=None, side=None, confidence=None):
-        """The :class:`~surrogate.inversion.Query` a result carries (values broadcast to ``shape``)."""
-        others = [f for f in self.factors if f != name]
-        if scalar:
-            at = {f: float(np.asarray(fixed[f], dtype=float)) for f in others}
-            tv = None if target is None else float(target)
-        else:
-            at = {f: np.broadcast_to(np.asarray(fixed[f], dtype=float), shape) for f in others}
-            tv = None if target is None else np.broadcast_to(np.asarray(target, dtype=float), shape)
-        return inv.Query(name, self.units[name], at, {f: self.units[f] for f in others}, self.response,
-                         self.response_unit, tv, side, confidence)
-
-    def _prepare(self, name: str, fixed: dict):
-        """Checked, coded, broadcast values of the other factors, the free one at its centre."""
-        if name not in self.factors:
-            raise SurrogateError(f"unknown factor {name!r} to solve for; factors are {self.factors}")
-        if name in fixed:
-            raise SurrogateError(f"factor {name!r} is solved for and cannot also be fixed")
-        others = [f for f in self.factors if f != name]
-        values = self._values(None, fixed, others)
-        for f, v in values.items():
-            if not np.all(np.isfinite(v)):
-                raise SurrogateError(f"factor {f!r} must be finite, got {fixed[f]!r}")
-        k = self.factors.index(name)
-        scalar = all(v.ndim == 0 for v in values.values())
-        values[name] = np.asarray(0.5 * (self._low[k] + self._high[k]))
-        coded = self._coded(values)
-        shape = coded[0].shape
-        extrap = np.zeros(shape, dtype=bool)
-        outside = []
-        for i, f in enumerate(self.factors):
-            if i == k:
-                continue
-            o = np.abs(coded[i]) > 1.0 + _EXTRAP_TOL
-            if np.any(o):
-                outside.append(f)
-            extrap |= o
-        return k, coded, shape, scalar, extrap, outside
-
-    def _u_to_natural(self, u, k):
-        z = to_natural(u, self._low[k], self._high[k])
-        # The ends of the range are reported exactly as given, not as c ± h.
-        z = np.where(u == -1.0, self._low[k], z)
-        return np.where(u == 1.0, self._high[k], z)
-
-    def _describe_extrapolation(self, outside: list[str]) -> str:
-        parts = [f"{f} outside [{self.coding[f][0]:g}, {self.coding[f][1]:g}]" for f in outside]
-        return "extrapolation: " + ", ".join(parts) + "; "
-
-    def _statuses(self, code, extrap, statuses, reasons, scalar, outside):
-        outcome = statuses[code]
-        if scalar:
-            status = inv.EXTRAPOLATION if bool(extrap) else str(outcome)
-            reason = str(reasons[code])
-            if bool(extrap):
-                reason = self._describe_extrapolation(outside) + reason
-            return status, reason, str(outcome)
-        n = len(statuses)
-        full = np.concatenate([statuses, np.full(n, inv.EXTRAPOLATION, dtype=object)])
-        why = np.concatenate([reasons, np.array([inv._EXTRA_REASON + r for r in reasons], dtype=object)])
-        idx = code + n * extrap
-        return full[idx], why[idx], outcome
 
     # ------------------------------------------------------------- prediction
     def predict(self, df_or_none: pd.DataFrame | Mapping | np.ndarray | None = None, **factors) -> np.ndarray:
@@ -234,7 +71,7 @@ class QueryFront:
         kind: str = "confidence",
         level: float = 0.95,
         **factors,
-    ) -> inv.IntervalResult:
+    ) -> res.IntervalResult:
         """Two-sided interval of the mean (``"confidence"``) or of a new run (``"prediction"``).
 
         Parameters
@@ -258,7 +95,7 @@ class QueryFront:
         level = check_level(level, "level")
         coded = self._coded(self._values(df_or_none, factors, self.factors))
         low, high = self._interval(coded, kind, level)
-        return inv.IntervalResult(low, high, self._predict(coded), kind, level)
+        return res.IntervalResult(low, high, self._predict(coded), kind, level)
 
     # --------------------------------------------------------------- inversion
     def limit(
@@ -270,7 +107,7 @@ class QueryFront:
         side: str | None = None,
         at: Mapping | None = None,
         **fixed,
-    ) -> inv.LimitResult:
+    ) -> res.LimitResult:
         """Limit of factor ``name``: the end of the feasible stretch from the range's feasible end.
 
         With ``side="upper"`` the largest ``v`` such that the prediction meets the
@@ -340,9 +177,9 @@ class QueryFront:
                     "not this question")
         extra = {"verification": trust, "verification_note": note}
         if scalar:
-            return inv.LimitResult(float(value), float(predicted), status, reason, outcome, float(bound),
+            return res.LimitResult(float(value), float(predicted), status, reason, outcome, float(bound),
                                    query, safe=float(safe), **extra)
-        return inv.LimitResult(value, predicted, status, reason, outcome, bound, query, safe=safe, **extra)
+        return res.LimitResult(value, predicted, status, reason, outcome, bound, query, safe=safe, **extra)
 
     def safe_margin(self, name: str, target, side: str = "upper") -> float | None:
         """The relative margin of the safe limit for this question, or None when it was never verified.
@@ -364,7 +201,7 @@ class QueryFront:
         return v
 
     def window(self, name: str | None = None, target: float | np.ndarray | None = None, *,
-               at: Mapping | None = None, **fixed) -> inv.WindowResult:
+               at: Mapping | None = None, **fixed) -> res.WindowResult:
         """Interval(s) of factor ``name`` in its range where the prediction is <= ``target``.
 
         Parameters as in :meth:`limit` (defaults from the stored question;
@@ -387,11 +224,11 @@ class QueryFront:
         query = self._query(name, fixed, np.shape(code), scalar, target=t)
         if scalar:
             pieces = tuple((float(lo), float(hi)) for lo, hi in iv if not np.isnan(lo))
-            return inv.WindowResult(pieces, status, reason, outcome, int(n), query)
-        return inv.WindowResult(iv, status, reason, outcome, n, query)
+            return res.WindowResult(pieces, status, reason, outcome, int(n), query)
+        return res.WindowResult(iv, status, reason, outcome, n, query)
 
     def optimum(self, name: str | None = None, *, at: Mapping | None = None,
-                **fixed) -> inv.OptimumResult:
+                **fixed) -> res.OptimumResult:
         """Value of factor ``name`` in its range that minimises the prediction.
 
         Parameters
@@ -419,8 +256,8 @@ class QueryFront:
             code, extrap, inv.OPTIMUM_STATUSES, inv.OPTIMUM_REASONS, scalar, outside)
         query = self._query(name, fixed, np.shape(value), scalar)
         if scalar:
-            return inv.OptimumResult(float(value), float(predicted), status, reason, outcome, query)
-        return inv.OptimumResult(value, predicted, status, reason, outcome, query)
+            return res.OptimumResult(float(value), float(predicted), status, reason, outcome, query)
+        return res.OptimumResult(value, predicted, status, reason, outcome, query)
 
     def limit_grid(self, solve: str | None = None, *, target: float | None = None,
                    side: str | None = None, confidence: float | None = None,

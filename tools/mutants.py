@@ -61,7 +61,7 @@ class Fault:
     tests: tuple[str, ...]
     why: str
     fast: bool = False  # in the CI subset
-    issue: bool = False  # one of the 19 faults of the mutation check in issue 15
+    core: bool = False  # in the core set (--list marks it): 19 faults across every area, the least the check holds
 
 
 SIM = "tests/sim/test_cable_lift_responses.py"
@@ -99,56 +99,56 @@ SET_VALUES = "tests/cli/test_set_values.py"
 F = Fault
 FAULTS: list[Fault] = [
     # ------------------------------------------------------------------ physics
-    F("joint2-takes-friction1", "physics", "sim_backend/cable_lift.py",
+    F("joint2-takes-friction1", "physics", "sim_backend/cable_lift_batch.py",
       'frictionloss[r] = (v["friction1"], v["friction2"])', 'frictionloss[r] = (v["friction1"], v["friction1"])',
       (SIM,), "per-joint friction studies would silently simulate joint 1's friction on both joints",
-      fast=True, issue=True),
-    F("after-stop-uses-motion-mask", "physics", "sim_backend/cable_lift.py",
+      fast=True, core=True),
+    F("after-stop-uses-motion-mask", "physics", "sim_backend/cable_lift_batch.py",
       '"peak_effort_after_stop": after,', '"peak_effort_after_stop": motion,',
       (SIM,), "peak_effort_after_stop would report the motion's peak, not the swing after the stop (Fig. 10)",
-      fast=True, issue=True),
+      fast=True, core=True),
     F("trajectory-decel-half", "physics", "sim_backend/trajectory.py",
       "sa[i2:i3] = -a", "sa[i2:i3] = -0.5 * a",
       (TRAJ,), "the runner's fast path would brake at half the rate: every effort wrong in the deceleration",
-      fast=True, issue=True),
+      fast=True, core=True),
     F("cable-fingerprint-omits-fixed", "store", "sim_backend/model.py",
       "        digest.update(json.dumps(resolved, sort_keys=True).encode())\n", "",
       (STALE,), "the fingerprint both real models share would omit the fixed parameters: a study changed "
       "in [model] or [trajectory] would reuse stale runs of the cable lift and the coupled model",
-      fast=True, issue=True),
+      fast=True, core=True),
     F("fingerprint-omits-sources", "store", "sim_backend/model.py",
       "            digest.update(Path(source).read_bytes())\n", "            pass\n",
       (f"{STALE}::test_every_model_file_enters_the_fingerprint",),
       "an edited MJCF model file would reuse the runs simulated with the old one"),
-    F("gravity-sign-in-force-law", "physics", "sim_backend/cable_lift.py",
+    F("gravity-sign-in-force-law", "physics", "sim_backend/cable_lift_batch.py",
       "    acc -= g\n", "    acc += g\n",
-      (SIM,), "F = m (a + g) - T: the weight would add to the cable's lift instead of cancelling it", issue=True),
-    F("cable-pull-sign", "physics", "sim_backend/cable_lift.py",
+      (SIM,), "F = m (a + g) - T: the weight would add to the cable's lift instead of cancelling it", core=True),
+    F("cable-pull-sign", "physics", "sim_backend/cable_lift_batch.py",
       "    force += cable\n", "    force -= cable\n",
       (SIM,), "the cable's pull would push: the robot's effort would double the weight"),
-    F("balancer-underlifts", "physics", "sim_backend/cable_lift.py",
+    F("balancer-underlifts", "physics", "sim_backend/cable_lift_batch.py",
       'biasprm[r, 0, 0] = -v["payload_mass"] * v["gravity"]',
       'biasprm[r, 0, 0] = -0.9 * v["payload_mass"] * v["gravity"]',
       (SIM,), "the ideal balancer would carry 90 % of the weight: a constant 10 % added to every effort"),
-    F("joint2-takes-damping1", "physics", "sim_backend/cable_lift.py",
+    F("joint2-takes-damping1", "physics", "sim_backend/cable_lift_batch.py",
       'damping[r] = (v["damping1"], v["damping2"])', 'damping[r] = (v["damping1"], v["damping1"])',
-      (SIM,), "per-joint viscous damping would act with joint 1's value on both joints", issue=True),
+      (SIM,), "per-joint viscous damping would act with joint 1's value on both joints", core=True),
     F("per-joint-override-ignored", "physics", "sim_backend/cable_lift.py",
       "            if out[base + j] is None:\n", "            if True:\n",
       (SIM,), "friction1/friction2/damping1/damping2 would be ignored in favour of the common value"),
-    F("horizontal-peak-uses-z", "physics", "sim_backend/cable_lift.py",
-      "(horizontal,) = peaks.phase_peaks(t[:k], f[:, :2],", "(horizontal,) = peaks.phase_peaks(t[:k], f[:, ::2],",
-      (SIM,), "the horizontal effort would include the vertical component", issue=True),
-    F("motion-window-ends-early", "physics", "sim_backend/cable_lift.py",
+    F("horizontal-peak-uses-z", "physics", "sim_backend/cable_lift_batch.py",
+      "(horizontal,) = peaks.phase_peaks(t, f[:, :2],", "(horizontal,) = peaks.phase_peaks(t, f[:, ::2],",
+      (SIM,), "the horizontal effort would include the vertical component", core=True),
+    F("motion-window-ends-early", "physics", "sim_backend/cable_lift_batch.py",
       "ta, tm = move.accel_time, move.motion_time", "ta, tm = move.accel_time, move.motion_time - 0.1",
       (SIM,), "the last 0.1 s of the braking would count as after the stop"),
-    F("trace-accel-is-velocity", "physics", "sim_backend/cable_lift.py",
-      "pa = move.sample(t[:k])[2]", "pa = move.sample(t[:k])[1]",
+    F("trace-accel-is-velocity", "physics", "sim_backend/cable_lift_batch.py",
+      "pa = move.sample(t)[2]", "pa = move.sample(t)[1]",
       (SIM,), "the trace's payload_a* columns would hold the velocity"),
-    F("trace-tension-sign", "physics", "sim_backend/cable_lift.py",
+    F("trace-tension-sign", "physics", "sim_backend/cable_lift_batch.py",
       '"tension": -s[:, 10]', '"tension": s[:, 10]',
       (SIM,), "the trace's tension column would be negative"),
-    F("trace-joint-rates-swapped", "physics", "sim_backend/cable_lift.py",
+    F("trace-joint-rates-swapped", "physics", "sim_backend/cable_lift_batch.py",
       '"phi1_dot": s[:, 2], "phi2_dot": s[:, 3]', '"phi1_dot": s[:, 3], "phi2_dot": s[:, 2]',
       (CABLE,), "the trace's joint rates would belong to the other joint"),
     F("export-joint2-takes-friction1", "physics", "sim_backend/cable_lift.py",
@@ -170,16 +170,16 @@ FAULTS: list[Fault] = [
     F("hobm-jacobian-term", "physics", "sim_backend/kinematics.py",
       "j[..., 1, 0] = l1 * c1 + l2 * c12", "j[..., 1, 0] = l1 * c1",
       (CABLE,), "the HOBM Jacobian would miss link 2: the joint velocities along a path would be wrong"),
-    F("coupled-transpose-sign", "physics", "sim_backend/coupled.py",
+    F("coupled-transpose-sign", "physics", "sim_backend/coupled_method.py",
       "tau[k] = tau_lm[k] + jl[k].T @ force[k]", "tau[k] = tau_lm[k] - jl[k].T @ force[k]",
       (COUPLED_DOCS,), "the HOBM's load would be subtracted from the LWR's torques (paper Fig. 9)",
-      fast=True, issue=True),
+      fast=True, core=True),
     F("coupled-fingerprint-omits-hobm-mjcf", "store", "sim_backend/coupled.py",
       "sources = (lwr.LWR_XML, HOBM_XML)", "sources = (lwr.LWR_XML,)",
       (f"{STALE}::test_every_model_file_enters_the_fingerprint",),
       "the coupled model's fingerprint would leave out the HOBM's MJCF file: an edited telescopic HOBM "
       "would reuse the coupled runs simulated with the old one"),
-    F("coupled-blend-acceleration", "physics", "sim_backend/coupled.py",
+    F("coupled-blend-acceleration", "physics", "sim_backend/coupled_method.py",
       "alpha = omega / tau\n", "alpha = 0.5 * omega / tau\n",
       (COUPLED,), "the paper's blended ramp would not reach its cruise rate: every torque wrong"),
     F("coupled-peak-max-without-hobm", "physics", "sim_backend/coupled.py",
@@ -190,10 +190,10 @@ FAULTS: list[Fault] = [
     F("coding-mirrored", "designs", "doe/design.py",
       "f.center + x * f.half_range", "f.center - x * f.half_range",
       (DESIGN,), "design.csv's natural and coded columns would contradict each other at axial and LHS points",
-      fast=True, issue=True),
+      fast=True, core=True),
     F("rotatable-alpha-square-root", "designs", "doe/designs/ccd.py",
       "return float((2.0**k) ** 0.25)", "return float((2.0**k) ** 0.5)",
-      (DESIGN,), "a 'rotatable' CCD would not be rotatable (alpha 2.83 instead of 1.68 for k = 3)", issue=True),
+      (DESIGN,), "a 'rotatable' CCD would not be rotatable (alpha 2.83 instead of 1.68 for k = 3)", core=True),
     F("orthogonal-alpha-formula", "designs", "doe/designs/ccd.py",
       "k * (1 + na0 / (2.0 * k))", "k * (1 + na0 / k)",
       (DESIGN,), "alpha = 'orthogonal' would not give orthogonal blocking"),
@@ -205,7 +205,7 @@ FAULTS: list[Fault] = [
       (DESIGN,), "full-factorial levels would not reach the high end of the range"),
     F("lhs-not-centred", "designs", "doe/designs/lhs.py",
       "    return 2.0 * unit - 1.0\n", "    return unit\n",
-      (DESIGN,), "an LHS design would cover only the upper half of each range", issue=True),
+      (DESIGN,), "an LHS design would cover only the upper half of each range", core=True),
     F("coded-column-is-natural", "designs", "doe/design.py",
       'table[f"{f.name}_coded"] = coded[f.name].to_numpy()', 'table[f"{f.name}_coded"] = natural[f.name].to_numpy()',
       (DESIGN,), "design.csv's _coded columns would repeat the natural values"),
@@ -224,7 +224,7 @@ FAULTS: list[Fault] = [
     F("rmse-pct-halved", "statistics", "surrogate/base.py",
       '"rmse_pct_of_range": 100.0 * rmse / span', '"rmse_pct_of_range": 50.0 * rmse / span',
       (ADEQ,), "the validation error would look half as large: an inadequate surface declared adequate",
-      fast=True, issue=True),
+      fast=True, core=True),
     F("max-error-threshold-doubled", "statistics", "surrogate/base.py",
       'if v["max_abs_error_pct_of_range"] > th["validation_max_err_pct_max"]:',
       'if v["max_abs_error_pct_of_range"] > 2 * th["validation_max_err_pct_max"]:',
@@ -234,14 +234,14 @@ FAULTS: list[Fault] = [
       (ADEQ,), "a surface that predicts new runs poorly (predicted R² 0.7) would be called adequate"),
     F("pred-r2-not-press", "statistics", "surrogate/_fit.py",
       '"pred_r2": 1.0 - press / sst', '"pred_r2": 1.0 - 0.5 * press / sst',
-      (ADEQ,), "predicted R² would overstate how well the surface predicts new runs", issue=True),
+      (ADEQ,), "predicted R² would overstate how well the surface predicts new runs", core=True),
     F("response-range-of-mean", "statistics", "surrogate/_data.py",
       "response_range=(float(np.min(self.y)), float(np.max(self.y))),",
       "response_range=(float(np.min(self.y)), float(np.mean(self.y))),",
       (ADEQ,), "validation errors would be given as a percentage of the wrong range"),
-    F("canonical-interaction-not-halved", "statistics", "surrogate/_fit.py",
+    F("canonical-interaction-not-halved", "statistics", "surrogate/_tables.py",
       "B[nz[0], nz[1]] = B[nz[1], nz[0]] = coef / 2.0", "B[nz[0], nz[1]] = B[nz[1], nz[0]] = coef",
-      (TEXTBOOK, TABLES), "the stationary point and eigenvalues (canonical analysis) would be wrong", issue=True),
+      (TEXTBOOK, TABLES), "the stationary point and eigenvalues (canonical analysis) would be wrong", core=True),
     F("coding-centre-shifted", "statistics", "surrogate/_polynomial.py",
       "return (np.asarray(z, dtype=float) - 0.5 * (low + high)) / (0.5 * (high - low))",
       "return (np.asarray(z, dtype=float) - low) / (0.5 * (high - low))",
@@ -262,7 +262,7 @@ FAULTS: list[Fault] = [
       "threshold = DEFAULT_THRESHOLD_FRACTION * biggest", "threshold = DEFAULT_THRESHOLD_FRACTION",
       (CANON,), "the default ridge threshold would be 0.1 in absolute units, not a tenth of the largest "
       "|eigenvalue|: the stationary point would depend on the response's unit"),
-    F("gp-predictor-not-normalised", "statistics", "surrogate/gp.py",
+    F("gp-predictor-not-normalised", "statistics", "surrogate/_gp_kernel.py",
       "normalize_y=True,\n                                    optimizer=None",
       "normalize_y=False,\n                                    optimizer=None",
       (GP,), "the GP rebuilt from its stored state (every fit, every reload) would drop normalize_y: "
@@ -278,24 +278,24 @@ FAULTS: list[Fault] = [
     F("limit-takes-smaller-root", "inversion", "surrogate/inversion.py",
       "np.where(distinct, r2, np.nan)", "np.where(distinct, r1, np.nan)",
       (INV,), "the acceleration limit would be the smaller root: a limit too low (or too high when concave)",
-      fast=True, issue=True),
-    F("limit-target-ignored-sign", "inversion", "surrogate/surface.py",
+      fast=True, core=True),
+    F("limit-target-ignored-sign", "inversion", "surrogate/_surface_inversion.py",
       "u, code = inv.limit_coded(a, mirror * b, c - g)", "u, code = inv.limit_coded(a, mirror * b, c + g)",
-      (CLI_SUR,), "the limit would be solved for -target", issue=True),
-    F("lower-side-not-mirrored", "inversion", "surrogate/surface.py",
+      (CLI_SUR,), "the limit would be solved for -target", core=True),
+    F("lower-side-not-mirrored", "inversion", "surrogate/_surface_inversion.py",
       'mirror = -1.0 if side == "lower" else 1.0', "mirror = 1.0",
       (INV,), "side = 'lower' (shortest motion time) would return the largest feasible value"),
     F("optimum-vertex-sign", "inversion", "surrogate/inversion.py",
       "        v = np.where(a > 0.0, -b / (2.0 * a), np.nan)\n    v_in",
       "        v = np.where(a > 0.0, b / (2.0 * a), np.nan)\n    v_in",
-      (INV,), "the best friction would be the mirror image of the true one", issue=True),
+      (INV,), "the best friction would be the mirror image of the true one", core=True),
     F("window-convex-upper-root", "inversion", "surrogate/inversion.py",
       "hi1 = np.where(m, np.where(np.isnan(r2), r1, r2), hi1)", "hi1 = np.where(m, r1, hi1)",
       (CLI_SUR,), "the feasible friction window would collapse to a point"),
-    F("confidence-bound-quantile", "inversion", "surrogate/surface.py",
+    F("confidence-bound-quantile", "inversion", "surrogate/_surface_inversion.py",
       "tq = t_ppf(level, self.df_resid)", "tq = t_ppf(1.0 - level, self.df_resid)",
       (INV,), "the 'conservative' limit would be optimistic"),
-    F("range-end-reported-as-centre", "inversion", "surrogate/_query.py",
+    F("range-end-reported-as-centre", "inversion", "surrogate/_query_inputs.py",
       "return np.where(u == 1.0, self._high[k], z)", "return np.where(u == 1.0, 0.5 * (self._low[k] + self._high[k]), z)",
       (OPTIONS,), "an all-feasible limit would be reported at the centre of the range"),
     F("quadratic-limit-last-crossing", "inversion", "surrogate/inversion.py",
@@ -319,11 +319,12 @@ FAULTS: list[Fault] = [
       (TRUE_LIMIT,), "a hint past an infeasible band (the surrogate's limit) would be trusted without "
       "scanning below it: the simulator's limit would be a later crossing"),
     F("refine-trains-on-check-grid", "inversion", "doe/refine.py",
-      '            L = np.array([t["true_limit"] for t in truths])\n            Ls = [',
-      '            L = np.array([t["true_limit"] for t in truths])\n'
-      '            train = pd.concat([train, pd.DataFrame([{**p, an.solve: x, an.response: an.target} '
-      'for p, x in zip(check, L) if np.isfinite(x)])[names + [an.response]]], ignore_index=True)\n'
-      '            rs = fit(train)\n            Ls = [',
+      "            check_runs = self.simulator_check(v)\n",
+      "            check_runs = self.simulator_check(v)\n"
+      "            self.train = pd.concat([self.train, pd.DataFrame([{**p, an.solve: x, an.response: an.target} "
+      "for p, x in zip(g.check, self.L) if np.isfinite(x)])[self.plan.study.factor_names + [an.response]]], "
+      "ignore_index=True)\n"
+      "            self.rs = self.fit(self.train)\n",
       (f"{REFINE}::test_quadratic_misses_the_kinked_limit_and_refinement_reaches_the_tolerance",),
       "refinement would train on the check grid's simulator limits: its errors there would no longer "
       "be out of sample and the tolerance would be met by construction"),
@@ -343,7 +344,7 @@ FAULTS: list[Fault] = [
       "a hand-edited maximum-kind surrogate.json without its statistics would load, then crash in summary()"),
     F("run-key-rounds-values", "store", "doe/folder/store.py",
       'f"{k}={float(v)!r}"', 'f"{k}={float(v):.3g}"',
-      (E2E,), "two nearby points (root-finding steps) would share one stored run", issue=True),
+      (E2E,), "two nearby points (root-finding steps) would share one stored run", core=True),
     F("run-key-without-fingerprint", "store", "doe/folder/store.py",
       'text = fingerprint + "\\n" + ', 'text = "\\n" + ',
       (CAMPAIGN,), "a changed study would reuse the runs of the old one"),
@@ -397,30 +398,30 @@ FAULTS: list[Fault] = [
       ("tests/report/test_parallel_saves.py::test_a_worker_registers_each_unpickled_transform_under_its_own_id",),
       "an unpickled figure's transforms would keep the pickling process's ids as their parents' keys: "
       "now and then a worker's SVG would keep tick label offsets of the 150-dpi PNG"),
-    F("refined-accuracy-borrows-limit-check", "report", "doe/report/build.py",
+    F("refined-accuracy-borrows-limit-check", "report", "doe/report/answer.py",
       "    if sf.refined is not None:\n        # limit_check.csv of a refined folder",
       "    if False:\n        # limit_check.csv of a refined folder",
       ("tests/hardening_load/test_folder_edits.py::"
        "test_a_refined_folder_never_borrows_the_quadratics_limit_check_as_its_accuracy",),
       "a refined folder without grid points would print the paper's quadratic's limit error as the "
       "refined headline's accuracy"),
-    F("report-folder-factor-range-unchecked", "report", "doe/report/inputs.py",
+    F("report-folder-factor-range-unchecked", "report", "doe/report/folder_checks.py",
       "            if coded[j] > MAX_CODED:\n", "            if False:\n",
       ("tests/hardening_load/test_folder_edits.py::test_an_edited_table_is_one_line",),
       "a factor value typed wrong by orders of magnitude would end doe report in a matplotlib traceback"),
-    F("limit-grid-at-target-plus-10", "report", "doe/report/build.py",
+    F("limit-grid-at-target-plus-10", "report", "doe/report/sections_surface.py",
       "            res = rs.limit(r.solve, target=target, side=r.side, at=kw)\n",
       "            res = rs.limit(r.solve, target=target + 10, side=r.side, at=kw)\n",
-      (TABLES,), "the report's limit-grid table would answer for a 130 N target", fast=True, issue=True),
-    F("optimum-table-window-target", "report", "doe/report/build.py",
+      (TABLES,), "the report's limit-grid table would answer for a 130 N target", fast=True, core=True),
+    F("optimum-table-window-target", "report", "doe/report/sections_surface.py",
       "        win = rs.window(r.tune, target=target, at=kw)\n",
       "        win = rs.window(r.tune, target=1.1 * target, at=kw)\n",
       (TABLES,), "the report's feasible window would be for another target"),
-    F("summary-limit-off-nominal", "report", "doe/report/build.py",
+    F("summary-limit-off-nominal", "report", "doe/report/summary.py",
       "fixed = {f: nominal[f] for f in rs.factors if f != r.solve}",
       "fixed = {f: rs.coding[f][0] for f in rs.factors if f != r.solve}",
       (REPORT_CCD,), "the summary's headline limit would be at the low corner, not the nominal point"),
-    F("braking-peak-includes-acceleration", "physics", "sim_backend/cable_lift.py",
+    F("braking-peak-includes-acceleration", "physics", "sim_backend/cable_lift_batch.py",
       '"peak_effort_braking": braking,', '"peak_effort_braking": max(accelerating, braking),',
       (SIM,), "the braking peak would include the acceleration's: the two mechanisms the maximum kind "
       "separates would be one"),
@@ -429,7 +430,7 @@ FAULTS: list[Fault] = [
       "return mean.reshape(shape), (std.reshape(shape) if want_std else None)",
       ("tests/surrogate/test_gp_closed_form.py",),
       "a caller editing a GP's prediction would change the GP's next answer at the same points"),
-    F("gp-posterior-unit-prior-variance", "statistics", "surrogate/gp.py",
+    F("gp-posterior-unit-prior-variance", "statistics", "surrogate/_gp_kernel.py",
       "var = np.full(len(X), self.constant)", "var = np.ones(len(X))",
       (f"{GP}::test_predictions_are_scikit_learns_bit_for_bit_at_any_call_size",),
       "the GP's own posterior would start the variance from 1 instead of the fitted signal variance: "
@@ -442,23 +443,22 @@ FAULTS: list[Fault] = [
       "        return 1.0 - (1.0 - float(level)) / len(self.components)\n", "        return float(level)\n",
       (MAXK,), "the maximum's intervals and conservative limits would cover less than their stated level"),
     F("refine-reoptimises-after-check", "inversion", "doe/refine.py",
-      "reoptimise = L is None and len(train) >= REOPTIMISE_GROWTH * optimised_at",
+      "reoptimise = self.L is None and len(self.train) >= REOPTIMISE_GROWTH * self.optimised_at",
       "reoptimise = True",
       (f"{REFINE}::test_components_reach_the_tolerance_off_the_grid_too",),
-      "every round would refit the hyperparameters: the checked accuracy jumps with each new optimum "
-      "(the shipped study ended at 7.6 % this way)"),
-    F("oscillation-best-is-worst", "report", "doe/report/build.py",
+      "every round would refit the hyperparameters: the checked accuracy jumps with each new optimum"),
+    F("oscillation-best-is-worst", "report", "doe/report/summary.py",
       "idxmin()", "idxmax()",
       (REPORT_OSC,), "the summary would name the worst simulated friction as the best"),
-    # ----------------------------------- issue 28: survivors of a reviewer's fresh faults, and
-    # faults caught only by a distant end-to-end or pinned test, now caught near the code
-    F("effort-gravity-hard-coded", "physics", "sim_backend/cable_lift.py",
+    # ----------------------------------- faults a fresh reading of the code suggests, each caught by
+    # a test near the code, not only by a distant end-to-end or pinned test
+    F("effort-gravity-hard-coded", "physics", "sim_backend/cable_lift_batch.py",
       'g = np.array([0.0, 0.0, -chunk[0][1]["gravity"]])', "g = np.array([0.0, 0.0, -9.81])",
       (f"{SIM}::test_balanced_vertical_move_costs_m_a_under_any_gravity",
        f"{SIM}::test_the_weight_cancels_at_the_start_under_any_gravity"),
       "the effort would subtract the Earth's weight whatever the model's gravity: a study of another "
       "gravity (or none) would report the balancer's tension as effort"),
-    F("acceleration-phase-through-cruise", "physics", "sim_backend/cable_lift.py",
+    F("acceleration-phase-through-cruise", "physics", "sim_backend/cable_lift_batch.py",
       "else ([ta, tc, tm], [0, 1, 1, 2])", "else ([ta, tc, tm], [0, 0, 1, 2])",
       (f"{SIM}::test_a_cruise_that_drags_most_belongs_to_the_braking_phase",),
       "the cruise would count as accelerating: the maximum kind's two mechanisms would be split at "
@@ -469,10 +469,10 @@ FAULTS: list[Fault] = [
        f"{STALE}::test_a_new_model_version_re_simulates_every_stored_run"),
       "runs stored before a model's responses were defined anew (its version bumped) would be "
       "tabulated as the new model's"),
-    F("coef-interval-one-sided-quantile", "statistics", "surrogate/_fit.py",
+    F("coef-interval-one-sided-quantile", "statistics", "surrogate/_tables.py",
       "q = stats.t.ppf(1.0 - alpha / 2.0, df)", "q = stats.t.ppf(1.0 - alpha, df)",
       (COEF_CI,), "the coefficients' 95 % intervals would be 90 % intervals (ci_low / ci_high, summary, report)"),
-    F("coef-p-value-one-sided", "statistics", "surrogate/_fit.py",
+    F("coef-p-value-one-sided", "statistics", "surrogate/_tables.py",
       "p = 2.0 * stats.t.sf(np.abs(t), df)", "p = stats.t.sf(np.abs(t), df)",
       (COEF_CI,), "every coefficient's p-value would be halved: terms would look significant that are not "
       "(and reduce = true would keep them)"),
@@ -488,7 +488,7 @@ FAULTS: list[Fault] = [
       '"signal_std": float(np.exp(self.model.theta[0]) * y_std ** 2)',
       (f"{GP}::test_signal_std_is_the_prior_standard_deviation_far_from_every_run",),
       "the GP's signal standard deviation (summary, report, surrogate.json) would be its variance"),
-    F("lower-bound-variance-not-mirrored", "inversion", "surrogate/surface.py",
+    F("lower-bound-variance-not-mirrored", "inversion", "surrogate/_surface_inversion.py",
       "q = [qd * mirror**d for d, qd in enumerate(q)]", "q = list(q)",
       (LOWER,), "side = 'lower' with confidence would take the prediction variance at the mirror image "
       "of each point: the conservative limit would not be the bound's crossing"),
@@ -608,10 +608,10 @@ def main(argv=None) -> int:
         chosen = [f for f in FAULTS if f.fast]
     if args.list:
         for f in chosen:
-            flags = ("fast " if f.fast else "") + ("issue-15" if f.issue else "")
+            flags = ("fast " if f.fast else "") + ("core" if f.core else "")
             print(f"{f.id:38s} {f.area:10s} {f.file:28s} {flags}\n    {f.why}\n    tests: {' '.join(f.tests)}")
         print(f"{len(chosen)} faults ({sum(f.fast for f in chosen)} in --fast, "
-              f"{sum(f.issue for f in chosen)} from issue 15)")
+              f"{sum(f.core for f in chosen)} in the core set)")
         return 0
 
     if args.stale:

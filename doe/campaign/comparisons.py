@@ -25,7 +25,7 @@ from typing import Any
 import pandas as pd
 
 from doe.folder.atomic import write_csv
-from doe.folder.manifest import code_version, content_key
+from doe.folder.keys import code_version, content_key
 from doe.limits import XTOL, point_key, true_limits
 
 #: the ``proxy_limits.csv`` and ``limit_trace.csv`` this step writes

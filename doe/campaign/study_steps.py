@@ -23,7 +23,7 @@ to :data:`CAMPAIGN_STEPS`: its key says what it reads, its ``writes`` what
 
 The verification of the refined limit at fresh points (``verify.csv``) is part of
 the ``fit`` step, not a step of its own: a draw that fails joins the refinement's
-checks and the refinement goes on (:func:`doe.refine.run_refinement`), so the two
+checks and the refinement goes on (:func:`doe.refine_verify.run_refinement`), so the two
 read and write together and are kept or remade together (``_fit_writes``).
 """
 
@@ -42,7 +42,7 @@ from doe.campaign.steps import Context, Step
 from doe.campaign.tables import events_table, natural_from_table, results_table
 from doe.design import validation_points
 from doe.folder.atomic import safe_child, stage_files, write_csv, write_json
-from doe.folder.manifest import code_version, content_key
+from doe.folder.keys import code_version, content_key
 from doe.summary import PhaseProgress
 
 #: the workspace maps drawn from the analysis, keyed as ``workspace.json``

@@ -25,7 +25,7 @@ def build_report(folder, key: str | None = None, progress=None) -> Path:
     drawn (:func:`doe.report._style.parallel_saves`); each file is written
     atomically under a safe name. ``manifest.json`` keys the report to
     :func:`doe.outputs.report_key` of the folder and each figure to what it is
-    drawn from (:func:`doe.report.build.figure_key`: its group of files, its
+    drawn from (:func:`doe.report.figure_keys.figure_key`: its group of files, its
     name and the code): a figure whose key is unchanged and whose files are as
     written is embedded from its PNG, not drawn again. Figures no longer drawn
     are removed.
@@ -48,7 +48,8 @@ def build_report(folder, key: str | None = None, progress=None) -> Path:
         section needs is missing or unreadable (the message names the file).
     """
     from doe.folder.atomic import safe_name, write_text_atomic
-    from doe.folder.manifest import Manifest, REPORT_OUTPUTS, report_key
+    from doe.folder.keys import report_key
+    from doe.folder.manifest import Manifest, REPORT_OUTPUTS
     from doe.report._style import parallel_saves
     from doe.report.build import render
 
