@@ -262,19 +262,9 @@ class CoupledResult:
     margin: np.ndarray
 
 
-def _point_kinematics(m, d, site_id, q, qd, qdd):
-    """Site position, Jacobian (3, nv), velocity and acceleration for one state."""
-    d.qpos[:] = q
-    d.qvel[:] = qd
-    mujoco.mj_kinematics(m, d)
-    mujoco.mj_comPos(m, d)
-    mujoco.mj_comVel(m, d)
-    jac = np.zeros((3, m.nv))
-    mujoco.mj_jacSite(m, d, jac, None, site_id)
-    jdot = np.zeros((3, m.nv))
-    point = d.site_xpos[site_id].copy()
-    mujoco.mj_jacDot(m, d, jdot, None, point, m.site_bodyid[site_id])
-    return point, jac, jac @ qd, jac @ qdd + jdot @ qd
+def _mv(a: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``a[k] @ x[k]`` for every k (matmul's own products, so each row's sums are a single product's)."""
+    return np.matmul(a, x[..., None])[..., 0]
 
 
 def lwr_path(v: Mapping[str, Any], t=None):
@@ -315,19 +305,26 @@ def coupled_torques(params: Mapping[str, Any] | None = None, t=None) -> CoupledR
     n = t.size
     q, qd, qdd = lwr_trajectory(v, t)
 
+    # Each sample's MuJoCo calls run in a loop (the bindings evaluate one state at a time); the
+    # 3 x 3 solves and the products with the Jacobians run batched over all samples at once,
+    # where one numpy call per sample would cost more than MuJoCo's work
     ml = _lwr_model()
     dl = mujoco.MjData(ml)
     sid = ml.site(lwr.FLANGE_SITE).id
+    bid = ml.site_bodyid[sid]
     xyz = np.empty((n, 3))
-    dxyz = np.empty((n, 3))
-    ddxyz = np.empty((n, 3))
-    jl = np.empty((n, 3, 6))
+    jl = np.zeros((n, 3, ml.nv))
+    jdl = np.zeros((n, 3, ml.nv))
     tau_lm = np.empty((n, 6))
     for k in range(n):
-        xyz[k], jl[k], dxyz[k], ddxyz[k] = _point_kinematics(ml, dl, sid, q[k], qd[k], qdd[k])
-        dl.qacc[:] = qdd[k]
-        mujoco.mj_inverse(ml, dl)
+        dl.qpos[:], dl.qvel[:], dl.qacc[:] = q[k], qd[k], qdd[k]
+        mujoco.mj_inverse(ml, dl)  # positions, velocities and the torques: all the Jacobians need
         tau_lm[k] = dl.qfrc_inverse
+        xyz[k] = dl.site_xpos[sid]
+        mujoco.mj_jacSite(ml, dl, jl[k], None, sid)
+        mujoco.mj_jacDot(ml, dl, jdl[k], None, xyz[k], bid)
+    dxyz = _mv(jl, qd)
+    ddxyz = _mv(jl, qdd) + _mv(jdl, qd)
 
     base = hobm_base(v)
     phi1, phi2 = kinematics.check_path(
@@ -345,25 +342,30 @@ def coupled_torques(params: Mapping[str, Any] | None = None, t=None) -> CoupledR
     mh = hobm_model(v)
     dh = mujoco.MjData(mh)
     hid = mh.site(HOBM_SITE).id
+    hbody = mh.site_bodyid[hid]
     phi = np.column_stack([phi1, phi2, xyz[:, 2]])
-    dphi = np.empty((n, 3))
-    ddphi = np.empty((n, 3))
-    tau_h = np.empty((n, 3))
-    force = np.empty((n, 3))
-    tau = np.empty((n, 6))
+    # the HOBM's joint rates, then its acceleration bias J' phi', then its joint loads
+    jh = np.zeros((n, 3, 3))
     for k in range(n):
         dh.qpos[:] = phi[k]
         mujoco.mj_kinematics(mh, dh)
         mujoco.mj_comPos(mh, dh)
-        jh = np.zeros((3, 3))
-        mujoco.mj_jacSite(mh, dh, jh, None, hid)
-        dphi[k] = np.linalg.solve(jh, dxyz[k])
-        _, jh, _, acc_bias = _point_kinematics(mh, dh, hid, phi[k], dphi[k], np.zeros(3))
-        ddphi[k] = np.linalg.solve(jh, ddxyz[k] - acc_bias)
-        dh.qacc[:] = ddphi[k]
+        mujoco.mj_jacSite(mh, dh, jh[k], None, hid)
+    dphi = np.linalg.solve(jh, dxyz[..., None])[..., 0]
+    jdh = np.zeros((n, 3, 3))
+    for k in range(n):
+        dh.qpos[:], dh.qvel[:] = phi[k], dphi[k]
+        mujoco.mj_kinematics(mh, dh)
+        mujoco.mj_comPos(mh, dh)
+        mujoco.mj_comVel(mh, dh)
+        mujoco.mj_jacDot(mh, dh, jdh[k], None, dh.site_xpos[hid].copy(), hbody)
+    ddphi = np.linalg.solve(jh, (ddxyz - _mv(jdh, dphi))[..., None])[..., 0]
+    tau_h = np.empty((n, 3))
+    for k in range(n):
+        dh.qpos[:], dh.qvel[:], dh.qacc[:] = phi[k], dphi[k], ddphi[k]
         mujoco.mj_inverse(mh, dh)
         tau_h[k] = dh.qfrc_inverse
-        force[k] = np.linalg.solve(jh.T, tau_h[k])
-        tau[k] = tau_lm[k] + jl[k].T @ force[k]
+    force = np.linalg.solve(np.swapaxes(jh, 1, 2), tau_h[..., None])[..., 0]
+    tau = tau_lm + _mv(np.swapaxes(jl, 1, 2), force)
     return CoupledResult(t, q, qd, qdd, xyz, dxyz, ddxyz, phi, dphi, ddphi, tau_lm, tau_h, force, tau,
                          kinematics.singularity_margin(phi2))

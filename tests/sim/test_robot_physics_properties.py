@@ -35,7 +35,8 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from sim_backend import cable_lift, coupled, lwr
+from sim_backend import cable_lift, lwr
+from sim_backend import coupled_method as coupled
 from sim_backend.cable_lift_lwr import CableLiftLwrBackend, resolve
 from sim_backend.errors import ParameterError, TrajectoryError
 
