@@ -1,5 +1,5 @@
-"""A new design type, executor and model are each one object and one registry line: a toy of
-each, registered here, runs a whole ``doe run`` campaign together."""
+"""A new design type, executor, model and surrogate kind are each one object and one registry line:
+a toy of each, registered here, runs a whole ``doe run`` campaign together."""
 
 from __future__ import annotations
 
@@ -12,6 +12,8 @@ from doe.execution import EXECUTORS, Executor, LocalExecutor
 from doe.runner import run_campaign
 from fakebackend import FakeBackend
 from sim_backend import registry
+from surrogate import KINDS
+from toykind import PLANE_KIND
 
 
 def _corners_design() -> DesignType:
@@ -84,6 +86,31 @@ def test_a_study_runs_with_a_toy_design_executor_and_model(toys, write_study, tm
     np.testing.assert_array_equal(results.twice, 2.0 * results.peak_force)
     assert s.runs_simulated == 9  # the two centre points are one run
     assert CountingExecutor.chunks == 3 and s.timings["executor"] == "counting"
+
+
+def test_a_study_fits_and_answers_with_a_toy_surrogate_kind(toys, write_study, tmp_path, monkeypatch):
+    import surrogate
+
+    monkeypatch.setitem(KINDS, "plane", PLANE_KIND)
+    path = write_study(replace=[
+        ('model = "fake_hobm"', 'model = "toy_model"'),
+        ('type = "ccd"\nface = "circumscribed"\nalpha = "rotatable"\ncenter = 1', 'type = "corners"\ncenter = 1'),
+        ("fit = false", 'solve = "acceleration"\nsurrogate = "plane"\nlimit_checks = [[8.0, 35.0]]')])
+    run_campaign(path, out=tmp_path / "out")
+    rs = surrogate.load(tmp_path / "out" / "surrogate.json")
+    assert rs.kind == "plane"
+    # the plane is the least-squares fit of the corner runs (and centres): its coefficients are
+    # numpy's lstsq of the coded design against the results, recomputed here
+    res = pd.read_csv(tmp_path / "out" / "results.csv")
+    coded = np.column_stack([(res[f] - 0.5 * sum(rs.coding[f])) / (0.5 * (rs.coding[f][1] - rs.coding[f][0]))
+                             for f in rs.factors])
+    beta, *_ = np.linalg.lstsq(np.column_stack([np.ones(len(res)), coded]), res["peak_force"], rcond=None)
+    np.testing.assert_allclose(rs.beta, beta, rtol=1e-12)
+    # the limit check compared the plane's own limit with the simulator's at the point asked
+    check = pd.read_csv(tmp_path / "out" / "limit_check.csv")
+    assert check[["friction", "mass"]].values.tolist() == [[8.0, 35.0]]
+    assert check["surrogate_limit"].iloc[0] == pytest.approx(
+        rs.limit("acceleration", target=120.0, at={"friction": 8.0, "mass": 35.0}).value, rel=1e-9)
 
 
 def test_an_unknown_name_lists_the_registered_ones_closest_first(toys):
