@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from sim_backend import cable_lift, cable_lift_lwr
+from sim_backend import cable_lift, cable_lift_lwr_method
 from sim_backend.cable_lift import CableLiftBackend
 from sim_backend.cable_lift_lwr import CableLiftLwrBackend
 
@@ -66,7 +66,7 @@ def main(argv=None) -> None:
     t_joined = _best(lambda: joined.run_batch(jprep, points, args.threads), args.repeat)
 
     print(f"{args.runs} runs, {simulated:.1f} s simulated, {args.threads} thread(s), best of {args.repeat}")
-    print(f"  joint path, once per geometry ({cable_lift_lwr.KNOT_STEP * 1e3:g} mm knots): {path_once:.2f} s")
+    print(f"  joint path, once per geometry ({cable_lift_lwr_method.KNOT_STEP * 1e3:g} mm knots): {path_once:.2f} s")
     print(f"  cable_lift_hobm alone:  {t_cable:.3f} s  = {t_cable / simulated * 1e3:.2f} ms per simulated second")
     print(f"  cable_lift_lwr:         {t_joined:.3f} s  = {t_joined / simulated * 1e3:.2f} ms per simulated second")
     print(f"  ratio (target <= 1.5):  {t_joined / t_cable:.2f}")

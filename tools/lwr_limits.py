@@ -25,7 +25,8 @@ import numpy as np
 import pandas as pd
 
 from sim_backend.cable_lift import CableLiftBackend
-from sim_backend.cable_lift_lwr import PHASES, CableLiftLwrBackend
+from sim_backend.cable_lift_lwr import CableLiftLwrBackend
+from sim_backend.cable_lift_lwr_method import PHASES
 
 STUDY = Path(__file__).resolve().parents[1] / "studies" / "cable_lift_lwr.toml"
 

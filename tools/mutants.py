@@ -171,7 +171,7 @@ FAULTS: list[Fault] = [
       "j[..., 1, 0] = l1 * c1 + l2 * c12", "j[..., 1, 0] = l1 * c1",
       (CABLE,), "the HOBM Jacobian would miss link 2: the joint velocities along a path would be wrong"),
     F("coupled-transpose-sign", "physics", "sim_backend/coupled_method.py",
-      "tau[k] = tau_lm[k] + jl[k].T @ force[k]", "tau[k] = tau_lm[k] - jl[k].T @ force[k]",
+      "tau = tau_lm + _mv(np.swapaxes(jl, 1, 2), force)", "tau = tau_lm - _mv(np.swapaxes(jl, 1, 2), force)",
       (COUPLED_DOCS,), "the HOBM's load would be subtracted from the LWR's torques (paper Fig. 9)",
       fast=True, core=True),
     F("coupled-fingerprint-omits-hobm-mjcf", "store", "sim_backend/coupled.py",

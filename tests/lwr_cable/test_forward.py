@@ -18,7 +18,9 @@ import numpy as np
 import pytest
 
 from sim_backend import cable_lift, lwr
-from sim_backend.cable_lift_lwr import CableLiftLwrBackend, resolve, simulate_joined
+from sim_backend.cable_lift_lwr import CableLiftLwrBackend
+from sim_backend.cable_lift_lwr_check import simulate_joined
+from sim_backend.cable_lift_lwr_method import resolve
 
 POINT = {"friction": 15.0, "payload_mass": 30.0, "acceleration": 1.5, "cruise_speed": 2.0, "dwell": 1.0,
          "timestep": 0.001}

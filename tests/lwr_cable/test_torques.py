@@ -20,7 +20,8 @@ import pinocchio as pin
 import pytest
 
 from sim_backend import cable_lift, lwr
-from sim_backend.cable_lift_lwr import CableLiftLwrBackend, resolve
+from sim_backend.cable_lift_lwr import CableLiftLwrBackend
+from sim_backend.cable_lift_lwr_method import resolve
 from sim_backend.registry import get_backend
 
 #: the runs checked: (friction [N*m], payload mass [kg], acceleration [m/s^2]); short dwell keeps them fast

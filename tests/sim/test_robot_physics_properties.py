@@ -37,7 +37,8 @@ from hypothesis import strategies as st
 
 from sim_backend import cable_lift, lwr
 from sim_backend import coupled_method as coupled
-from sim_backend.cable_lift_lwr import CableLiftLwrBackend, resolve
+from sim_backend.cable_lift_lwr import CableLiftLwrBackend
+from sim_backend.cable_lift_lwr_method import resolve
 from sim_backend.errors import ParameterError, TrajectoryError
 
 SETTINGS = settings(max_examples=8, deadline=None, derandomize=True, database=None,
