@@ -1,0 +1,282 @@
+#!/usr/bin/env python
+"""Mutation score of the code that decides the answer, measured with mutmut 3.
+
+A benchmark, not part of CI: it takes minutes per module. Each module in
+:data:`MODULES` is mutated on its own and run against its own tests only; the
+killed share is reported per module, with every surviving mutant either matched
+to an entry of :data:`EQUIVALENT` (a mutant that cannot change any observable
+result, with the reason) or listed as real, diff included.
+
+Why mutmut and not cosmic-ray: measured on ``doe/limits.py`` (330 lines) on two
+shared cores, mutmut 3.10 made 507 mutants and finished them all in 2 min 31 s;
+cosmic-ray 8.9 made 562 and took 9.7 s per mutant (a fresh pytest process per
+mutant, paying the numpy/scipy/pandas import each time), about 90 min for the
+module. mutmut 3 switches mutants on and off inside one forked pytest process
+(trampolines) and runs only the tests that reach the mutated function, which is
+what makes six modules fit in a benchmark run. Its mutation operators are the
+usual ones (operators, comparisons, constants, strings, arguments dropped or
+set to None, ``and``/``or``, ``break``/``continue``).
+
+How it runs: the repository's files (tracked and untracked-but-not-ignored, so a
+new test counts before it is committed) are copied to a scratch folder (default
+``/tmp/hobm-mutation/<module>``), a ``setup.cfg`` with the ``[mutmut]`` section
+for that module is written there, and ``python -m mutmut run`` runs in it. The
+project's own ``pyproject.toml`` therefore needs no ``[tool.mutmut]`` section
+(mutmut reads that section first if it exists, so none may be added there), and
+mutmut's ``mutants/`` folder and cache never appear in the worktree.
+``PYTHONPATH`` is dropped for the run: mutmut puts its ``mutants/`` copy first on
+``sys.path``, and a ``PYTHONPATH`` pointing at the worktree would make the tests
+import the unmutated code.
+
+Usage::
+
+    nice -n 19 python tools/mutation_score.py                       # every module of MODULES
+    nice -n 19 python tools/mutation_score.py doe/limits.py         # some of them
+    nice -n 19 python tools/mutation_score.py surrogate/x.py --tests tests/surrogate/test_x.py
+    python tools/mutation_score.py --report doe/limits.py          # re-read a finished run
+
+Exit status 0 when every measured module reaches ``--target`` (default 90 %)
+killed of its non-equivalent mutants, 1 otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+#: module -> the tests it is measured against. Fast, direct tests only: mutmut runs
+#: every test that reaches a mutated function, so one whole-study test in the list
+#: makes every mutant of the functions it reaches cost that study. Re-point an entry
+#: when a module is split (the table is the only place that knows the layout).
+MODULES: dict[str, list[str]] = {
+    "doe/limits.py": [
+        "tests/refine/test_true_limit.py",
+        "tests/refine/test_limit_tables.py",
+        "tests/refine/test_limits_direct.py",
+    ],
+    # tests/surrogate runs in about 20 s and every test in it is direct (no simulator)
+    "surrogate/maximum.py": ["tests/surrogate"],
+    "surrogate/inversion.py": ["tests/surrogate"],
+    "surrogate/gp.py": ["tests/surrogate"],
+    "surrogate/surface.py": ["tests/surrogate"],
+    # only whole (fake-model) refinement studies reach it, 10-25 s each
+    "doe/refine.py": ["tests/refine/test_refine.py", "tests/refine/test_limit_tables.py"],
+}
+
+#: top-level packages copied by mutmut into its mutants/ folder (the mutated module's
+#: package must be one of them; the rest is copied as is)
+PACKAGES = ["doe", "surrogate", "sim_backend"]
+
+
+@dataclass(frozen=True)
+class Equivalent:
+    """A surviving mutant judged equivalent: matched by function and by the diff's lines.
+
+    ``removed``/``added`` are the changed source lines, stripped, as ``mutmut show``
+    prints them; matching on them rather than on mutmut's mutant number keeps an
+    entry valid when another mutant of the function is added or removed.
+    """
+
+    function: str
+    removed: str
+    added: str
+    reason: str
+
+
+#: module -> surviving mutants that cannot change an observable result
+EQUIVALENT: dict[str, list[Equivalent]] = {
+    "doe/limits.py": [],
+}
+
+
+#: mutmut statuses that mean the tests noticed the mutant, and those that mean they did not
+CAUGHT = ("killed", "timeout", "segfault")
+NOT_CAUGHT = ("survived", "no tests", "suspicious", "skipped")
+
+
+@dataclass
+class Score:
+    module: str
+    tests: list[str]
+    status: dict[str, str] = field(default_factory=dict)  # mutant name -> mutmut status
+    diffs: dict[str, tuple[str, str]] = field(default_factory=dict)  # survivor -> (removed, added)
+    equivalent: dict[str, str] = field(default_factory=dict)  # survivor -> reason
+    seconds: float = float("nan")
+
+    def count(self, status: str) -> int:
+        return sum(1 for s in self.status.values() if s == status)
+
+    @property
+    def real(self) -> list[str]:
+        return [m for m, s in self.status.items() if s in NOT_CAUGHT and m not in self.equivalent]
+
+    @property
+    def share(self) -> float:
+        """Killed share of the mutants that are not equivalent (a timeout or a crash counts
+        as caught: the tests noticed; a mutant no selected test reaches counts as not)."""
+        caught = sum(self.count(s) for s in CAUGHT)
+        considered = len(self.status) - len(self.equivalent)
+        return caught / considered if considered else float("nan")
+
+
+def function_of(mutant: str) -> str:
+    """``doe.limits.xǁ_Lineǁmany__mutmut_8`` -> ``_Line.many``; ``x__solve_line__mutmut_4`` -> ``_solve_line``."""
+    tail = mutant.rsplit(".", 1)[-1]
+    tail = re.sub(r"__mutmut_\d+$", "", tail)
+    if tail.startswith("xǁ"):
+        cls, name = tail[2:].split("ǁ", 1)
+        return f"{cls}.{name}"
+    return tail[2:] if tail.startswith("x_") else tail
+
+
+def scratch_copy(dest: Path) -> None:
+    """The worktree's files (tracked, and untracked unless ignored) copied to ``dest``."""
+    if dest.exists():
+        shutil.rmtree(dest)
+    dest.mkdir(parents=True)
+    names = subprocess.run(["git", "-C", str(ROOT), "ls-files", "-co", "--exclude-standard", "-z"],
+                           check=True, capture_output=True).stdout.decode().split("\0")
+    for name in filter(None, names):
+        src = ROOT / name
+        if src.is_file():
+            (dest / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / name)
+
+
+def write_config(dest: Path, module: str, tests: list[str]) -> None:
+    others = sorted({Path(p).parts[0] for p in os.listdir(dest)} - set(PACKAGES)
+                    - {"tests", "setup.cfg", "pyproject.toml", ".git"})
+    lines = ["[mutmut]", "source_paths =", *(f"    {p}" for p in PACKAGES),
+             "only_mutate =", f"    {module}",
+             "also_copy =", *(f"    {p}" for p in others),
+             "pytest_add_cli_args_test_selection =", *(f"    {t}" for t in tests),
+             "pytest_add_cli_args =", "    -p", "    no:cacheprovider", ""]
+    (dest / "setup.cfg").write_text("\n".join(lines))
+
+
+def mutmut(dest: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    return subprocess.run([sys.executable, "-m", "mutmut", *args], cwd=dest, env=env,
+                          capture_output=True, text=True, check=check)
+
+
+def diff_lines(text: str) -> tuple[str, str]:
+    removed = " | ".join(ln[1:].strip() for ln in text.splitlines()
+                         if ln.startswith("-") and not ln.startswith("---"))
+    added = " | ".join(ln[1:].strip() for ln in text.splitlines()
+                       if ln.startswith("+") and not ln.startswith("+++"))
+    return removed, added
+
+
+def read_results(dest: Path, module: str, tests: list[str]) -> Score:
+    score = Score(module, tests)
+    for line in mutmut(dest, "results", "--all", "true").stdout.splitlines():
+        name, sep, status = line.strip().rpartition(": ")
+        if sep:
+            score.status[name] = status
+    known = EQUIVALENT.get(module, [])
+    for name, status in score.status.items():
+        if status not in NOT_CAUGHT:
+            continue
+        score.diffs[name] = removed, added = diff_lines(mutmut(dest, "show", name).stdout)
+        for eq in known:
+            if eq.function == function_of(name) and eq.removed == removed and eq.added == added:
+                score.equivalent[name] = eq.reason
+                break
+    timing = dest / "mutation_seconds.txt"
+    if timing.exists():
+        score.seconds = float(timing.read_text())
+    return score
+
+
+def run(module: str, tests: list[str], dest: Path, max_children: int) -> Score:
+    missing = [t for t in tests if not (ROOT / t).exists()]
+    if missing:
+        raise SystemExit(f"{module}: test path(s) not found: {', '.join(missing)}")
+    if not (ROOT / module).is_file():
+        raise SystemExit(f"{module}: no such module")
+    scratch_copy(dest)
+    write_config(dest, module, tests)
+    t0 = time.perf_counter()
+    proc = mutmut(dest, "run", "--max-children", str(max_children), check=False)
+    seconds = time.perf_counter() - t0
+    (dest / "mutmut-run.log").write_text(proc.stdout + proc.stderr)
+    if proc.returncode != 0:
+        raise SystemExit(f"{module}: mutmut run failed (exit {proc.returncode}); see {dest / 'mutmut-run.log'}")
+    (dest / "mutation_seconds.txt").write_text(f"{seconds:.1f}")
+    return read_results(dest, module, tests)
+
+
+def report(score: Score, out=sys.stdout) -> None:
+    w = out.write
+    n = len(score.status)
+    w(f"\n{score.module}  ({n} mutants, {score.seconds:.0f} s; tests: {', '.join(score.tests)})\n")
+    for status in ("killed", "survived", "timeout", "suspicious", "no tests", "segfault"):
+        if score.count(status):
+            w(f"  {status:<10} {score.count(status)}\n")
+    w(f"  equivalent {len(score.equivalent)}  real survivors {len(score.real)}  "
+      f"killed share of non-equivalent {100 * score.share:.1f} %\n")
+    for name in score.real:
+        removed, added = score.diffs[name]
+        w(f"  REAL {name}\n      - {removed}\n      + {added}\n")
+    for name, reason in score.equivalent.items():
+        w(f"  equivalent {name}: {reason}\n")
+
+
+def markdown_row(score: Score) -> str:
+    survived = sum(score.count(s) for s in NOT_CAUGHT)
+    return (f"| `{score.module}` | {len(score.status)} | {score.count('killed')} | "
+            f"{len(score.equivalent)} | {survived - len(score.equivalent)} | "
+            f"{score.count('timeout')} | {score.count('no tests')} | {100 * score.share:.1f} % | "
+            f"{score.seconds / 60:.1f} min |")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("modules", nargs="*", help="modules to measure (default: every key of MODULES)")
+    ap.add_argument("--tests", nargs="+", help="test files/folders for the one module given (default: MODULES)")
+    ap.add_argument("--scratch", type=Path, default=Path("/tmp/hobm-mutation"))
+    ap.add_argument("--max-children", type=int, default=1, help="mutmut worker processes (default 1)")
+    ap.add_argument("--target", type=float, default=90.0, help="killed share of non-equivalent mutants, %%")
+    ap.add_argument("--report", action="store_true", help="re-read finished runs in --scratch, run nothing")
+    ap.add_argument("--json", type=Path, help="also write the figures and survivors here")
+    args = ap.parse_args(argv)
+    modules = args.modules or list(MODULES)
+    if args.tests and len(modules) != 1:
+        ap.error("--tests needs exactly one module")
+    scores = []
+    for module in modules:
+        tests = args.tests or MODULES.get(module)
+        if not tests:
+            ap.error(f"{module}: not in MODULES; give its tests with --tests")
+        dest = args.scratch / module.replace("/", "_").removesuffix(".py")
+        score = (read_results(dest, module, tests) if args.report
+                 else run(module, tests, dest, args.max_children))
+        report(score)
+        scores.append(score)
+    print("\n| module | mutants | killed | survived, equivalent | survived, real | timeout | no tests "
+          "| killed share of non-equivalent | wall time |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for score in scores:
+        print(markdown_row(score))
+    if args.json:
+        args.json.write_text(json.dumps([{
+            "module": s.module, "tests": s.tests, "seconds": s.seconds,
+            "counts": {st: s.count(st) for st in sorted(set(s.status.values()))},
+            "equivalent": s.equivalent, "real": {m: s.diffs[m] for m in s.real}, "share": s.share,
+        } for s in scores], indent=1))
+    return 0 if all(s.share * 100 >= args.target for s in scores) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
