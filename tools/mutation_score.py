@@ -33,6 +33,7 @@ Usage::
     nice -n 19 python tools/mutation_score.py                       # every module of MODULES
     nice -n 19 python tools/mutation_score.py doe/limits.py         # some of them
     nice -n 19 python tools/mutation_score.py surrogate/x.py --tests tests/surrogate/test_x.py
+    nice -n 19 python tools/mutation_score.py surrogate/maximum.py --functions MaximumSurrogate._bound
     python tools/mutation_score.py --report doe/limits.py          # re-read a finished run
 
 Exit status 0 when every measured module reaches ``--target`` (default 90 %)
@@ -94,8 +95,66 @@ class Equivalent:
 
 
 #: module -> surviving mutants that cannot change an observable result
+_SET = "self.used.setdefault(k, self.params(x))"
+_X_OF = "return a if t == 0.0 else b if t == 1.0 else a + t * (b - a)"
+_BRENTQ = "root = brentq(f, min(lo_x, hi_x), max(lo_x, hi_x), xtol=xtol, rtol=1e-12)"
+_VALUE = "value = np.asarray(res.value, dtype=float).reshape(-1)"
+_STATUS = "status = np.asarray(res.status, dtype=object).reshape(-1)"
+_TRUTH = 'truth = np.array([float(c["true_limit"]) for c in checks], dtype=float)'
+_NOMINAL = 'nominal = np.array([float(c["surrogate_limit"]) for c in checks], dtype=float)'
+_USED = "only the keys of _Line.used are ever read (their count and order); the values are not"
+_FLOATS = "a list of Python floats makes a float64 array with or without dtype=float"
+_NEG = "numpy reads any negative size in reshape as 'infer this one'"
+_STR = ("statuses are Python strings, only ever read one by one through str(): a fixed-width "
+        "string array gives the same strings as an object array")
+
 EQUIVALENT: dict[str, list[Equivalent]] = {
-    "doe/limits.py": [],
+    "doe/limits.py": [
+        Equivalent("_Line.many", _SET, "self.used.setdefault(k, None)", _USED),
+        Equivalent("_Line.many", _SET, "self.used.setdefault(k, )", _USED),
+        Equivalent("_solve_line", _X_OF, "return a if (t == 0.0) and False else b if t == 1.0 else a + t * (b - a)",
+                   "a + 0.0 * (b - a) is a exactly for finite a and b"),
+        Equivalent("_solve_line", "first = sorted({t for t in ts if t < tl} | {tl, tr})",
+                   "first = sorted({t for t in ts if t <= tl} | {tl, tr})",
+                   "a scan value equal to tl is in the set anyway, through the union with {tl, tr}"),
+        Equivalent("_solve_line", "rest = [t for t in ts if t > first[-1]]",
+                   "rest = [t for t in ts if t >= first[-1]]",
+                   "the only extra value is first[-1] itself, already feasible and in the line's cache: "
+                   "read again under the same store key, it changes neither the limit nor the keys"),
+        Equivalent("_solve_line", "continue", "break",
+                   "`first` is never empty (the scan, or the bracket's two ends), so only `rest`, the last "
+                   "group, can be empty, where break and continue both end the loop"),
+        Equivalent("_solve_line", _BRENTQ,
+                   "root = brentq(f, min(lo_x, hi_x), max(lo_x, hi_x), xtol=xtol, )",
+                   "brentq's rtol 1e-12 becomes its default 4 eps: its tolerance is xtol + rtol |x|, and "
+                   "beside the documented xtol (1e-6 of the range) both rtol terms are below 1e-11 of a "
+                   "limit, not an observable difference"),
+        Equivalent("surrogate_limits", 'extra = {} if confidence is None else {"confidence": confidence}',
+                   'extra = {} if (confidence is None) and False else {"confidence": confidence}',
+                   "passes confidence=None explicitly, which is rs.limit's own default"),
+        Equivalent("surrogate_limits", _VALUE, "value = np.asarray(res.value, dtype=None).reshape(-1)",
+                   "rs.limit's values are float for every kind (NaN marks no limit): the cast never acts"),
+        Equivalent("surrogate_limits", _VALUE, "value = np.asarray(res.value, ).reshape(-1)",
+                   "rs.limit's values are float for every kind (NaN marks no limit): the cast never acts"),
+        Equivalent("surrogate_limits", _VALUE, "value = np.asarray(res.value, dtype=float).reshape(-2)", _NEG),
+        Equivalent("surrogate_limits", _STATUS, "status = np.asarray(res.status, dtype=None).reshape(-1)", _STR),
+        Equivalent("surrogate_limits", _STATUS, "status = np.asarray(res.status, ).reshape(-1)", _STR),
+        Equivalent("surrogate_limits", _STATUS, "status = np.asarray(res.status, dtype=object).reshape(-2)", _NEG),
+        Equivalent("surrogate_limits", "if value.size == 1 and len(points) > 1:",
+                   "if value.size == 1 and len(points) >= 1:",
+                   "with one point, spreading its one value over one point changes nothing"),
+        Equivalent("surrogate_limits", "if status.size == 1 and len(points) > 1:",
+                   "if status.size == 1 and len(points) >= 1:",
+                   "with one point, spreading its one status over one point changes nothing"),
+        Equivalent("grid_verification", _TRUTH,
+                   'truth = np.array([float(c["true_limit"]) for c in checks], dtype=None)', _FLOATS),
+        Equivalent("grid_verification", _TRUTH,
+                   'truth = np.array([float(c["true_limit"]) for c in checks], )', _FLOATS),
+        Equivalent("grid_verification", _NOMINAL,
+                   'nominal = np.array([float(c["surrogate_limit"]) for c in checks], dtype=None)', _FLOATS),
+        Equivalent("grid_verification", _NOMINAL,
+                   'nominal = np.array([float(c["surrogate_limit"]) for c in checks], )', _FLOATS),
+    ],
 }
 
 
@@ -111,6 +170,7 @@ class Score:
     status: dict[str, str] = field(default_factory=dict)  # mutant name -> mutmut status
     diffs: dict[str, tuple[str, str]] = field(default_factory=dict)  # survivor -> (removed, added)
     equivalent: dict[str, str] = field(default_factory=dict)  # survivor -> reason
+    functions: list[str] = field(default_factory=list)  # the functions measured (empty: all)
     seconds: float = float("nan")
 
     def count(self, status: str) -> int:
@@ -178,11 +238,11 @@ def diff_lines(text: str) -> tuple[str, str]:
     return removed, added
 
 
-def read_results(dest: Path, module: str, tests: list[str]) -> Score:
-    score = Score(module, tests)
+def read_results(dest: Path, module: str, tests: list[str], functions: list[str] | None = None) -> Score:
+    score = Score(module, tests, functions=list(functions or []))
     for line in mutmut(dest, "results", "--all", "true").stdout.splitlines():
         name, sep, status = line.strip().rpartition(": ")
-        if sep:
+        if sep and (not functions or function_of(name) in functions):
             score.status[name] = status
     known = EQUIVALENT.get(module, [])
     for name, status in score.status.items():
@@ -199,7 +259,15 @@ def read_results(dest: Path, module: str, tests: list[str]) -> Score:
     return score
 
 
-def run(module: str, tests: list[str], dest: Path, max_children: int) -> Score:
+def mutant_globs(module: str, functions: list[str]) -> list[str]:
+    """mutmut's mutant-name patterns for some functions of a module (``Class.method`` or ``name``)."""
+    mod = module.removesuffix(".py").replace("/", ".")
+    return [f"{mod}.xǁ{f.replace('.', 'ǁ')}__mutmut_*" if "." in f else f"{mod}.x_{f}__mutmut_*"
+            for f in functions]
+
+
+def run(module: str, tests: list[str], dest: Path, max_children: int,
+        functions: list[str] | None = None) -> Score:
     missing = [t for t in tests if not (ROOT / t).exists()]
     if missing:
         raise SystemExit(f"{module}: test path(s) not found: {', '.join(missing)}")
@@ -208,19 +276,20 @@ def run(module: str, tests: list[str], dest: Path, max_children: int) -> Score:
     scratch_copy(dest)
     write_config(dest, module, tests)
     t0 = time.perf_counter()
-    proc = mutmut(dest, "run", "--max-children", str(max_children), check=False)
+    proc = mutmut(dest, "run", "--max-children", str(max_children),
+                  *mutant_globs(module, functions or []), check=False)
     seconds = time.perf_counter() - t0
     (dest / "mutmut-run.log").write_text(proc.stdout + proc.stderr)
     if proc.returncode != 0:
         raise SystemExit(f"{module}: mutmut run failed (exit {proc.returncode}); see {dest / 'mutmut-run.log'}")
     (dest / "mutation_seconds.txt").write_text(f"{seconds:.1f}")
-    return read_results(dest, module, tests)
+    return read_results(dest, module, tests, functions)
 
 
 def report(score: Score, out=sys.stdout) -> None:
     w = out.write
     n = len(score.status)
-    w(f"\n{score.module}  ({n} mutants, {score.seconds:.0f} s; tests: {', '.join(score.tests)})\n")
+    w(f"\n{score.module}{'  [' + ', '.join(score.functions) + ' only]' if score.functions else ''}  ({n} mutants, {score.seconds:.0f} s; tests: {', '.join(score.tests)})\n")
     for status in ("killed", "survived", "timeout", "suspicious", "no tests", "segfault"):
         if score.count(status):
             w(f"  {status:<10} {score.count(status)}\n")
@@ -248,20 +317,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scratch", type=Path, default=Path("/tmp/hobm-mutation"))
     ap.add_argument("--max-children", type=int, default=1, help="mutmut worker processes (default 1)")
     ap.add_argument("--target", type=float, default=90.0, help="killed share of non-equivalent mutants, %%")
+    ap.add_argument("--functions", nargs="+", metavar="NAME",
+                    help="mutate only these functions of the one module given (Class.method or name): "
+                         "a partial measurement when the whole module does not fit the time at hand")
     ap.add_argument("--report", action="store_true", help="re-read finished runs in --scratch, run nothing")
     ap.add_argument("--json", type=Path, help="also write the figures and survivors here")
     args = ap.parse_args(argv)
     modules = args.modules or list(MODULES)
-    if args.tests and len(modules) != 1:
-        ap.error("--tests needs exactly one module")
+    if (args.tests or args.functions) and len(modules) != 1:
+        ap.error("--tests and --functions need exactly one module")
     scores = []
     for module in modules:
         tests = args.tests or MODULES.get(module)
         if not tests:
             ap.error(f"{module}: not in MODULES; give its tests with --tests")
         dest = args.scratch / module.replace("/", "_").removesuffix(".py")
-        score = (read_results(dest, module, tests) if args.report
-                 else run(module, tests, dest, args.max_children))
+        score = (read_results(dest, module, tests, args.functions) if args.report
+                 else run(module, tests, dest, args.max_children, args.functions))
         report(score)
         scores.append(score)
     print("\n| module | mutants | killed | survived, equivalent | survived, real | timeout | no tests "

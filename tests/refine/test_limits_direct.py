@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from doe.limits import XTOL, grid_verification, limit_checks, point_key, surrogate_limits, true_limits
+from doe.limits import (XTOL, grid_verification, limit_checks, point_key, surrogate_limits, true_limit,
+                        true_limits)
 from refine_backend import A_HI, A_LO, dip
 from refine_cases import campaign, study_text
 from test_limit_tables import _plane_limit, _plane_surrogate
@@ -134,9 +135,9 @@ def test_xtol_is_a_fraction_of_the_range(tmp_path):
     g = lambda a: dip(f, m, a) - 120.0  # noqa: E731
     bad = min(i for i, s in enumerate(SCAN) if g(s) > 0)
     with campaign(tmp_path / "s.toml", tmp_path / "out") as (plan, camp):
-        (r,) = true_limits(plan, camp, [p], xtol=0.05)
-    # brentq itself, on the closed form, in the scan's bracket, at 0.05 of the 2.5 m/s^2 range
-    want = brentq(g, SCAN[bad - 1], SCAN[bad], xtol=0.05 * RANGE, rtol=1e-12)
+        (r,) = true_limits(plan, camp, [p], xtol=0.02)
+    # brentq itself, on the closed form, in the scan's bracket, at 0.02 of the 2.5 m/s^2 range
+    want = brentq(g, SCAN[bad - 1], SCAN[bad], xtol=0.02 * RANGE, rtol=1e-12)
     assert r["true_limit"] == pytest.approx(want, abs=1e-12)
     assert abs(want - crossing(f, m)) > 1e-6  # the loose tolerance shows
 
@@ -214,6 +215,8 @@ def test_surrogate_limits_spreads_one_answer_over_every_point():
     an = SimpleNamespace(solve="acceleration", target=120.0, side="upper")
     v, s = surrogate_limits(rs, an, POINTS)
     assert list(v) == [1.5, 1.5, 1.5] and list(s) == ["inside"] * 3 and s.dtype == object
+    v, s = surrogate_limits(rs, an, POINTS[:2])
+    assert list(v) == [1.5, 1.5] and list(s) == ["inside"] * 2
     rs2 = SimpleNamespace(limit=lambda *a, **k: SimpleNamespace(value=np.array([1.0, 2.0, np.nan]),
                                                                    status=np.array(["inside", "all_feasible",
                                                                                     "none_feasible"])))
@@ -224,7 +227,7 @@ def test_surrogate_limits_spreads_one_answer_over_every_point():
 def test_grid_verification_from_the_checks_alone():
     solve = SimpleNamespace(low=A_LO, high=A_HI)
     plan = SimpleNamespace(study=SimpleNamespace(analysis=SimpleNamespace(side="upper", solve="acceleration"),
-                                                 factor=lambda name: solve))
+                                                 factor=lambda name: {"acceleration": solve}[name]))
     truth = [1.0, 2.0, math.nan, 1.25]
     nominal = [1.01, 1.9, 1.0, 1.25]
     checks = [{"true_limit": t, "surrogate_limit": s} for t, s in zip(truth, nominal)]
@@ -233,12 +236,65 @@ def test_grid_verification_from_the_checks_alone():
     assert v["resolution"] == pytest.approx(XTOL * RANGE / 1.0)
     assert v["n_grid"] == 4 and v["tolerance"] == 0.02 and v["n_fresh"] == 0
     assert v["max_rel_error"] == pytest.approx(0.05)  # |1.9 - 2| / 2, the NaN truth left out
-    assert "4 points" in v["against"]
+    assert "4 points" in v["against"] and "[analysis] limit_checks" in v["against"]
+    assert v["unsafe_nominal"] == 1  # 1.01 above 1.0: optimistic for side = "upper"
+    plan.study.analysis.side = "lower"
+    assert grid_verification(plan, checks, tolerance=0.02)["unsafe_nominal"] == 1  # 1.9 below 2.0
+    plan.study.analysis.side = "upper"
     # a zero simulator limit (the range's end at 0) cannot scale the tolerance: the next smallest does
     zero = SimpleNamespace(low=0.0, high=2.5)
-    plan.study.factor = lambda name: zero
+    plan.study.factor = lambda name: {"acceleration": zero}[name]
     v = grid_verification(plan, [{"true_limit": 0.0, "surrogate_limit": 0.0},
                                  {"true_limit": 0.5, "surrogate_limit": 0.5}])
     assert v["resolution"] == pytest.approx(XTOL * 2.5 / 0.5) and v["tolerance"] == 0.01
     v = grid_verification(plan, [{"true_limit": math.nan, "surrogate_limit": 1.0}])
     assert v["resolution"] == 0.0
+
+
+def test_a_failure_met_by_the_root_finding_names_its_reason(tmp_path):
+    # a simulator that fails strictly between the scan's bracket ends (the scan values
+    # themselves succeed): only the root-finding meets the failure. The failed runs keep
+    # finite responses: a failed run is never read as a value, whatever it carries
+    import dataclasses
+
+    (tmp_path / "s.toml").write_text(study_text())
+    p = POINTS[0]
+    with campaign(tmp_path / "s.toml", tmp_path / "out") as (plan, camp):
+        ensure = camp.ensure
+
+        def failing(pts, kind, **kw):
+            runs = ensure(pts, kind, **kw)
+            return {k: (dataclasses.replace(r, status="failed", reason="stalled")
+                        if r.params["acceleration"] not in SCAN else r) for k, r in runs.items()}
+
+        camp.ensure = failing
+        (r,) = true_limits(plan, camp, [p])
+    assert r["true_status"] == "simulation failed: stalled" and math.isnan(r["true_limit"])
+    assert r["evaluations"] == 9 + 1  # the whole scan succeeded; brentq's first step inside failed
+
+
+def test_the_scan_simulates_the_range_ends_exactly(tmp_path):
+    # 0.3 + (0.9 - 0.3) is 0.9000000000000001: the scan's ends are the factor's own low and
+    # high (the values a design run at the range's end has, so its store key is shared)
+    (tmp_path / "s.toml").write_text(study_text().replace("low = 0.5\nhigh = 3.0", "low = 0.3\nhigh = 0.9"))
+    p = POINTS[0]
+    with campaign(tmp_path / "s.toml", tmp_path / "out") as (plan, camp):
+        calls = recorded(camp)
+        (r,) = true_limits(plan, camp, [p])
+    xs = simulated(calls, p)
+    assert r["true_status"] == "all_feasible" and r["true_limit"] == 0.9
+    assert xs[0] == 0.3 and xs[-1] == 0.9 and len(xs) == 9
+
+
+def test_true_limit_is_true_limits_at_one_point(tmp_path):
+    (tmp_path / "s.toml").write_text(study_text())
+    p = POINTS[1]
+    want = crossing(p["friction"], p["mass"])
+    with campaign(tmp_path / "s.toml", tmp_path / "out") as (plan, camp):
+        plain = true_limit(plan, camp, p)
+        calls = recorded(camp)
+        hinted = true_limit(plan, camp, p, hint=want)
+    assert set(plain) == set(hinted) == {"true_limit", "true_status", "evaluations"}
+    assert plain["true_limit"] == pytest.approx(want, abs=1e-5) and plain["true_status"] == "inside"
+    assert hinted["true_limit"] == pytest.approx(want, abs=1e-5)
+    assert max(simulated(calls, p)) == pytest.approx(want + 0.02 * RANGE)  # the hint was used
