@@ -97,6 +97,40 @@ def test_intervals_are_interval_arithmetic_on_the_components(rs):
     assert r.value < rs.limit(f=10.0, m=30.0).value and r.bound == pytest.approx(120.0, abs=1e-6)
 
 
+def test_the_page_description_takes_each_component_at_the_bonferroni_level(rs):
+    # the report evaluates the maximum from its components: each GP's normal quantiles at
+    # 1 - (1 - level) / 2 for two components (scipy's norm, not the code's own table)
+    from scipy.stats import norm
+
+    d = rs.evaluable([0.9, 0.95])
+    assert d["type"] == "maximum" and [p["type"] for p in d["parts"]] == ["gp", "gp"]
+    for part, c in zip(d["parts"], rs.components):
+        assert part["train"] == c.evaluable([0.9])["train"]  # the component's own posterior
+        for lv in (0.9, 0.95):
+            assert part["q1"][f"{lv:g}"] == pytest.approx(norm.ppf(1 - (1 - lv) / 2), rel=1e-9)
+            assert part["q2"][f"{lv:g}"] == pytest.approx(norm.ppf(1 - (1 - lv) / 4), rel=1e-9)
+
+
+def test_no_page_description_when_a_component_has_none(rs, monkeypatch):
+    # a GP on more rows than a page evaluates has none, and then neither has the maximum
+    monkeypatch.setattr(rs.components[1], "EVALUABLE_ROWS", 0)
+    assert rs.components[0].evaluable([0.9]) is not None and rs.evaluable([0.9]) is None
+
+
+def test_the_std_is_the_std_of_the_component_that_attains_the_maximum(rs):
+    rng = np.random.default_rng(1)
+    pts = {k: rng.uniform(*r, 300) for k, r in RANGES.items()}
+    means = np.stack([c.predict(**pts) for c in rs.components])
+    stds = np.stack([c.predict_std(**pts) for c in rs.components])
+    top = means.argmax(axis=0)
+    assert np.array_equal(rs.predict(**pts), means.max(axis=0))
+    assert np.array_equal(rs.predict_std(**pts), stds[top, np.arange(300)])
+    assert 0 < top.sum() < 300  # both components attain it somewhere: the choice is tested
+    # one point at a time (the scalar broadcast) gives the same values
+    p0 = {k: float(v[0]) for k, v in pts.items()}
+    assert float(rs.predict_std(**p0)) == pytest.approx(stds[top[0], 0], rel=1e-4)  # rounding of one row vs many
+
+
 def test_reloads_bit_for_bit(rs, tmp_path):
     rs.save(tmp_path / "max.json")
     back = surrogate.load(tmp_path / "max.json")
