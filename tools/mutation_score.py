@@ -129,6 +129,9 @@ EQUIVALENT: dict[str, list[Equivalent]] = {
                    "brentq's rtol 1e-12 becomes its default 4 eps: its tolerance is xtol + rtol |x|, and "
                    "beside the documented xtol (1e-6 of the range) both rtol terms are below 1e-11 of a "
                    "limit, not an observable difference"),
+        Equivalent("true_limit", "row = true_limits(plan, sim, [point], None if hint is None else [hint])[0]",
+                   "row = true_limits(plan, sim, [point], None if (hint is None) and False else [hint])[0]",
+                   "hints=[None] and hints=None are the same to true_limits: a None hint is no hint"),
         Equivalent("surrogate_limits", 'extra = {} if confidence is None else {"confidence": confidence}',
                    'extra = {} if (confidence is None) and False else {"confidence": confidence}',
                    "passes confidence=None explicitly, which is rs.limit's own default"),

@@ -228,18 +228,19 @@ def test_grid_verification_from_the_checks_alone():
     solve = SimpleNamespace(low=A_LO, high=A_HI)
     plan = SimpleNamespace(study=SimpleNamespace(analysis=SimpleNamespace(side="upper", solve="acceleration"),
                                                  factor=lambda name: {"acceleration": solve}[name]))
-    truth = [1.0, 2.0, math.nan, 1.25]
-    nominal = [1.01, 1.9, 1.0, 1.25]
+    truth = [1.0, 2.0, math.nan, 1.25, 1.25]
+    nominal = [1.01, 1.9, 1.0, 1.25, 1.2]
     checks = [{"true_limit": t, "surrogate_limit": s} for t, s in zip(truth, nominal)]
     v = grid_verification(plan, checks, tolerance=0.02)
     # root tolerance: XTOL of the range, relative to the smallest finite simulator limit (1.0)
     assert v["resolution"] == pytest.approx(XTOL * RANGE / 1.0)
-    assert v["n_grid"] == 4 and v["tolerance"] == 0.02 and v["n_fresh"] == 0
+    assert v["n_grid"] == 5 and v["tolerance"] == 0.02 and v["n_fresh"] == 0
     assert v["max_rel_error"] == pytest.approx(0.05)  # |1.9 - 2| / 2, the NaN truth left out
-    assert "4 points" in v["against"] and "[analysis] limit_checks" in v["against"]
+    assert v["against"].endswith("at the 5 points of [analysis] limit_checks")  # the study's key
     assert v["unsafe_nominal"] == 1  # 1.01 above 1.0: optimistic for side = "upper"
     plan.study.analysis.side = "lower"
-    assert grid_verification(plan, checks, tolerance=0.02)["unsafe_nominal"] == 1  # 1.9 below 2.0
+    # 1.9 below 2.0 and 1.2 below 1.25: optimistic for side = "lower"
+    assert grid_verification(plan, checks, tolerance=0.02)["unsafe_nominal"] == 2
     plan.study.analysis.side = "upper"
     # a zero simulator limit (the range's end at 0) cannot scale the tolerance: the next smallest does
     zero = SimpleNamespace(low=0.0, high=2.5)
