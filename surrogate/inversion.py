@@ -406,8 +406,10 @@ def limit_coded(a, b, c):
     f_lo = a - b + c
     r1, r2 = quadratic_roots(a, b, c)
     distinct = ~np.isnan(r2) & (r1 < r2)
-    # The root where f turns from <= 0 to > 0 as u grows (a double root only touches).
-    up = np.where(a > 0.0, np.where(distinct, r2, np.nan),
+    # The root where f turns from <= 0 to > 0 as u grows. A convex f turns positive after
+    # its larger root, a double root included: with f(-1) <= 0 that double root is -1
+    # itself, where f touches 0 and rises. A concave double root only touches.
+    up = np.where(a > 0.0, r2,
                   np.where(a < 0.0, np.where(distinct, r1, np.nan),
                            np.where(b > 0.0, r1, np.nan)))
     hi_ok = f_hi <= 0.0
