@@ -11,7 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from surrogate.inversion import LIMIT_STATUSES, first_crossing, limit_coded
+import warnings
+
+from surrogate.inversion import LIMIT_STATUSES, first_crossing, limit_coded, quadratic_roots
 
 
 def scan(a, b, c):
@@ -34,6 +36,10 @@ def scan(a, b, c):
     ((0.0, 0.0, 0.0), 1.0, "all_feasible"),
     # (u - 0.5)^2 + 0.01 > 0 everywhere
     ((1.0, -1.0, 0.26), np.nan, "none_feasible"),
+    # (u - 1.5)^2 - 0.1: negative only beyond the range (around 1.5), positive on all of it
+    ((1.0, -3.0, 2.15), np.nan, "none_feasible"),
+    # u - (1 - 5e-13): f(1) = 5e-13 > 0, so the range is not all feasible, however close the root
+    ((0.0, 1.0, -(1.0 - 5e-13)), 1.0 - 5e-13, "inside"),
 ])
 def test_edge_cases_follow_the_definition(abc, limit, status):
     u, code = limit_coded(*abc)
@@ -51,3 +57,30 @@ def test_the_closed_form_agrees_with_the_scan_on_random_quadratics():
         su, sstatus = scan(a[i], b[i], c[i])
         assert LIMIT_STATUSES[int(code[i])] == sstatus, (a[i], b[i], c[i])
         assert float(u[i]) == pytest.approx(su, abs=1e-6, nan_ok=True)
+
+
+@pytest.mark.parametrize("r1, r2", [(-1e-8, -0.5), (1e-8, 0.5), (0.5, 1.0), (-3.0, 2.0)])
+def test_roots_keep_full_precision(r1, r2):
+    # (u - r1)(u - r2): Vieta's coefficients; the small root of a pair far apart is where
+    # the school formula loses digits to cancellation (5 of them for 1e-8 beside 0.5)
+    got = quadratic_roots(1.0, -(r1 + r2), r1 * r2)
+    assert float(got[0]) == pytest.approx(min(r1, r2), rel=1e-12)
+    assert float(got[1]) == pytest.approx(max(r1, r2), rel=1e-12)
+
+
+def test_degenerate_polynomials_answer_without_warnings():
+    # a = 0 (a line), a = b = 0 (constants 0 and 1), no real roots (u^2 + 1), double roots
+    # at 0 (u^2 feasible only there, -u^2 everywhere): the answers are chosen with
+    # np.where, so the divisions by zero behind them must not reach the user as warnings
+    a = np.array([0.0, 0.0, 0.0, 1.0, 1.0, -1.0])
+    b = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    c = np.array([-0.5, 0.0, 1.0, 1.0, 0.0, 0.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r1, r2 = quadratic_roots(a, b, c)
+        u, code = limit_coded(a, b, c)
+    assert r1[0] == 0.5 and np.isnan(r2[0]) and np.isnan(r1[1]) and np.isnan(r1[3])
+    assert r1[4] == r2[4] == 0.0 and r1[5] == r2[5] == 0.0
+    assert [LIMIT_STATUSES[int(k)] for k in code] == ["inside", "all_feasible", "none_feasible",
+                                                      "none_feasible", "low_infeasible", "all_feasible"]
+    assert u[0] == 0.5
