@@ -108,6 +108,22 @@ _NEG = "numpy reads any negative size in reshape as 'infer this one'"
 _STR = ("statuses are Python strings, only ever read one by one through str(): a fixed-width "
         "string array gives the same strings as an object array")
 
+_ASARRAY = "a, b, c = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (a, b, c)))"
+_INTS = ("every expression after it mixes in a float constant or a true division, so integer "
+         "coefficients give the same floats")
+_NAN_CMP = ("comparisons with NaN set no floating-point flag in numpy, so this errstate silences "
+            "nothing and its argument does not matter")
+_X2 = "x2 = np.where(q != 0.0, c / q, np.where(a != 0.0, 0.0, np.nan))"
+_Q0 = ("q == 0 only when b = 0 and c = 0 (q has the sign of b, so b + sgn sqrt(D) = 0 needs both "
+       "zero); then x1 = q / a = 0 is already the double root and np.fmin/np.fmax skip a NaN x2; "
+       "for a = 0 r2 is NaN whatever x2 is")
+_IN = "return (r >= -1.0 - _ROOT_TOL) & (r <= 1.0 + _ROOT_TOL)"
+_EDGE = "`>=` vs `>` at exactly ±(1 + 1e-12): a computed root is never exactly that float"
+_UP_IN = "up_in = _in_range(up) & (up < 1.0) & ~(hi_ok & (up > 1.0 - _ROOT_TOL))"
+_ULP = ("the limit is 1.0 either way (clipped); only the status could differ, and only when a root "
+        "computed as 1.0 or a few ulps beyond it comes with f(1) > 0 by rounding")
+
+
 EQUIVALENT: dict[str, list[Equivalent]] = {
     "doe/limits.py": [
         Equivalent("_Line.many", _SET, "self.used.setdefault(k, None)", _USED),
@@ -157,6 +173,27 @@ EQUIVALENT: dict[str, list[Equivalent]] = {
                    'nominal = np.array([float(c["surrogate_limit"]) for c in checks], dtype=None)', _FLOATS),
         Equivalent("grid_verification", _NOMINAL,
                    'nominal = np.array([float(c["surrogate_limit"]) for c in checks], )', _FLOATS),
+    ],
+    "surrogate/inversion.py": [
+        *(Equivalent(fn, _ASARRAY, _ASARRAY.replace(old, new), _INTS)
+          for fn in ("quadratic_roots", "limit_coded")
+          for old, new in (("dtype=float", "dtype=None"), ("dtype=float)", ")"))),
+        Equivalent("quadratic_roots", "sgn = np.where(b >= 0.0, 1.0, -1.0)", "sgn = np.where(b > 0.0, 1.0, -1.0)",
+                   "with b = 0 the roots are ±sqrt(-c/a): flipping q's sign swaps x1 and x2, and r1, r2 "
+                   "are sorted afterwards"),
+        Equivalent("quadratic_roots", _X2, _X2.replace("np.where(a != 0.0", "np.where(None"), _Q0),
+        Equivalent("quadratic_roots", _X2, _X2.replace("a != 0.0", "a == 0.0"), _Q0),
+        Equivalent("quadratic_roots", _X2, _X2.replace("a != 0.0", "a != 1.0"), _Q0),
+        Equivalent("_in_range", 'with np.errstate(invalid="ignore"):', "with np.errstate(invalid=None):", _NAN_CMP),
+        Equivalent("_in_range", _IN, _IN.replace("r >= -1.0", "r > -1.0"), _EDGE),
+        Equivalent("_in_range", _IN, _IN.replace("r <= 1.0", "r < 1.0"), _EDGE),
+        Equivalent("limit_coded", 'with np.errstate(invalid="ignore"):', "with np.errstate(invalid=None):", _NAN_CMP),
+        Equivalent("limit_coded", "np.where(b > 0.0, r1, np.nan)))", "np.where(b >= 0.0, r1, np.nan)))",
+                   "a = b = 0 (a constant) has no root: r1 is NaN, the same as the np.nan it replaces"),
+        Equivalent("limit_coded", _UP_IN, _UP_IN.replace("(up < 1.0)", "(up <= 1.0)"), _ULP),
+        Equivalent("limit_coded", _UP_IN, _UP_IN.replace("(up < 1.0)", "(up < 2.0)"), _ULP),
+        Equivalent("limit_coded", _UP_IN, _UP_IN.replace("(up > 1.0 - _ROOT_TOL)", "(up >= 1.0 - _ROOT_TOL)"),
+                   "`>` vs `>=` at exactly 1 - 1e-12: a computed root is never exactly that float"),
     ],
 }
 

@@ -38,6 +38,15 @@ def scan(a, b, c):
     ((1.0, -1.0, 0.26), np.nan, "none_feasible"),
     # (u - 1.5)^2 - 0.1: negative only beyond the range (around 1.5), positive on all of it
     ((1.0, -3.0, 2.15), np.nan, "none_feasible"),
+    # -u (u - 0.99): crosses up at 0, and is feasible again only past 0.99, beyond the last
+    # scan cell's low end (0.984375): the high end's own value decides "high_feasible"
+    ((-1.0, 0.99, 0.0), 0.0, "high_feasible"),
+    # u + 0.99: its root -0.99 lies in the first scan cell [-1, -0.984375]
+    ((0.0, 1.0, 0.99), -0.99, "inside"),
+    # u - 0.99: its root lies in the last scan cell
+    ((0.0, 1.0, -0.99), 0.99, "inside"),
+    # 1e-3 - (u + 1): infeasible only on [-1, -0.999), inside the first scan cell
+    ((0.0, -1.0, -1.0 + 1e-3), np.nan, "low_infeasible"),
     # u - (1 - 5e-13): f(1) = 5e-13 > 0, so the range is not all feasible, however close the root
     ((0.0, 1.0, -(1.0 - 5e-13)), 1.0 - 5e-13, "inside"),
 ])
@@ -84,3 +93,45 @@ def test_degenerate_polynomials_answer_without_warnings():
     assert [LIMIT_STATUSES[int(k)] for k in code] == ["inside", "all_feasible", "none_feasible",
                                                       "none_feasible", "low_infeasible", "all_feasible"]
     assert u[0] == 0.5
+
+
+def test_each_point_of_a_scan_gets_its_own_status():
+    # two points scanned together: the first never feasible, the second feasible from -0.5 on
+    # (infeasible at the low end): "none_feasible" and "low_infeasible", not one status for both
+    def h(u, sl):
+        shift = np.array([5.0, 0.0])[sl][:, None] if np.ndim(u) == 2 else np.array([5.0, 0.0])[sl]
+        return -u - 0.5 + shift
+
+    u, code = first_crossing(h, 2)
+    assert [LIMIT_STATUSES[int(k)] for k in code] == ["none_feasible", "low_infeasible"]
+    assert np.isnan(u).all()
+
+
+def test_the_bracket_method_needs_fewer_evaluations_for_the_same_limit():
+    calls = {"bisect": 0, "bracket": 0}
+
+    def counted(method):
+        def h(u, sl):
+            calls[method] += 1
+            return np.asarray(u) - 0.3
+        return h
+
+    ub, cb = first_crossing(counted("bisect"), 1, method="bisect")
+    ur, cr = first_crossing(counted("bracket"), 1, method="bracket")
+    assert ub[0] == pytest.approx(0.3, abs=1e-12) and ur[0] == pytest.approx(0.3, abs=1e-12)
+    assert cb[0] == cr[0] == 0
+    assert calls["bisect"] == 1 + 44  # the scan, then the documented 44 halvings
+    assert calls["bracket"] < calls["bisect"] / 2
+
+
+def test_more_points_than_one_chunk_holds():
+    # 65536 // 129 = 508 points a chunk: 1200 points span three, each with its own limit
+    n = 1200
+    roots = np.linspace(-0.9, 0.9, n)
+
+    def h(u, sl):
+        r = roots[sl]
+        return np.asarray(u) - (r[:, None] if np.ndim(u) == 2 else r)
+
+    u, code = first_crossing(h, n)
+    assert (code == 0).all() and u == pytest.approx(roots, abs=1e-12)
