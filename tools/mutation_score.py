@@ -120,6 +120,12 @@ _Q0 = ("q == 0 only when b = 0 and c = 0 (q has the sign of b, so b + sgn sqrt(D
 _IN = "return (r >= -1.0 - _ROOT_TOL) & (r <= 1.0 + _ROOT_TOL)"
 _EDGE = "`>=` vs `>` at exactly ±(1 + 1e-12): a computed root is never exactly that float"
 _UP_IN = "up_in = _in_range(up) & (up < 1.0) & ~(hi_ok & (up > 1.0 - _ROOT_TOL))"
+_METHOD = ('the default only has to differ from "bracket": any other string means bisection')
+_UNFOUND = ("the value (and h's answer there) of a point with no bracketing cell is never read: "
+            "every update and the result are gated by `found`")
+_CLIP = "u = np.where(lo_ok, np.where(up_in, np.clip(up, -1.0, 1.0), 1.0), np.nan)"
+_LOW_CLIP = ("an up-crossing below -1 with f(-1) <= 0 exists only by rounding, within _ROOT_TOL "
+             "(1e-12 coded) of -1: the limit moves by less than that")
 _ULP = ("the limit is 1.0 either way (clipped); only the status could differ, and only when a root "
         "computed as 1.0 or a few ulps beyond it comes with f(1) > 0 by rounding")
 
@@ -194,6 +200,33 @@ EQUIVALENT: dict[str, list[Equivalent]] = {
         Equivalent("limit_coded", _UP_IN, _UP_IN.replace("(up < 1.0)", "(up < 2.0)"), _ULP),
         Equivalent("limit_coded", _UP_IN, _UP_IN.replace("(up > 1.0 - _ROOT_TOL)", "(up >= 1.0 - _ROOT_TOL)"),
                    "`>` vs `>=` at exactly 1 - 1e-12: a computed root is never exactly that float"),
+        Equivalent("limit_coded", "v = np.where(a > 0.0, -b / (2.0 * a), np.nan)",
+                   "v = np.where(a >= 0.0, -b / (2.0 * a), np.nan)",
+                   "with a = 0, -b / 0 is ±inf or NaN: out of range, so f_v stays inf as for np.nan"),
+        Equivalent("limit_coded", "v = np.where(a > 0.0, -b / (2.0 * a), np.nan)",
+                   "v = np.where(a > 0.0, +b / (2.0 * a), np.nan)",
+                   "[-1, 1] (and its tolerance) is symmetric, so the vertex and its mirror are in range "
+                   "together, and f_v's formula does not use v"),
+        *(Equivalent("limit_coded", _CLIP, _CLIP.replace("np.clip(up, -1.0, 1.0)", f"np.clip(up, {lo}, {hi})"),
+                     "up_in requires up < 1.0, so the upper clip never acts" if lo == "-1.0" else _LOW_CLIP)
+          for lo, hi in (("-1.0", "None"), ("-1.0", "2.0"), ("None", "1.0"), ("-2.0", "1.0"))),
+        Equivalent("first_crossing", 'method: str = "bisect"):', 'method: str = "XXbisectXX"):', _METHOD),
+        Equivalent("first_crossing", 'method: str = "bisect"):', 'method: str = "BISECT"):', _METHOD),
+        Equivalent("first_crossing", "code = np.full(n, 3)", "code = np.full(n, 4)",
+                   "every point's code is overwritten by its chunk (the chunks cover range(n))"),
+        Equivalent("first_crossing", "j = np.clip(first_bad, 1, grid_n - 1)",
+                   "j = np.clip(first_bad, None, grid_n - 1)",
+                   "j is read only where `found`, which needs the low end feasible, so first_bad >= 1 "
+                   "there; elsewhere grid[j - 1] is a valid index whose value is discarded"),
+        Equivalent("first_crossing", "lo_u = np.where(found, grid[j - 1], 0.0)",
+                   "lo_u = np.where(found, grid[j - 1], 1.0)", _UNFOUND),
+        Equivalent("first_crossing", "hi_u = np.where(found, grid[j], 0.0)",
+                   "hi_u = np.where(found, grid[j], 1.0)", _UNFOUND),
+        Equivalent("first_crossing", "feas = h(np.where(found, mid, 0.0), sl) <= 0.0",
+                   "feas = h(np.where(found, mid, 1.0), sl) <= 0.0", _UNFOUND),
+        Equivalent("first_crossing", "u_out[sl] = np.where(lo_ok, np.where(found, lo_u, 1.0), np.nan)",
+                   "u_out[sl] = np.where(lo_ok, np.where(found, lo_u, 1.0), None)",
+                   "None stored into the float array u_out becomes NaN"),
     ],
 }
 

@@ -36,6 +36,8 @@ def scan(a, b, c):
     ((0.0, 0.0, 0.0), 1.0, "all_feasible"),
     # (u - 0.5)^2 + 0.01 > 0 everywhere
     ((1.0, -1.0, 0.26), np.nan, "none_feasible"),
+    # (u - 0.5)^2 - 0.01: infeasible at the low end, its vertex inside the range dips below 0
+    ((1.0, -1.0, 0.24), np.nan, "low_infeasible"),
     # (u - 1.5)^2 - 0.1: negative only beyond the range (around 1.5), positive on all of it
     ((1.0, -3.0, 2.15), np.nan, "none_feasible"),
     # -u (u - 0.99): crosses up at 0, and is feasible again only past 0.99, beyond the last
