@@ -276,7 +276,7 @@ FAULTS: list[Fault] = [
       (GP,), "the GP's leave-one-out residuals and predicted R² (its adequacy verdict) would be wrong"),
     # ---------------------------------------------------------------- inversion
     F("limit-takes-smaller-root", "inversion", "surrogate/inversion.py",
-      "np.where(distinct, r2, np.nan)", "np.where(distinct, r1, np.nan)",
+      "up = np.where(a > 0.0, r2,", "up = np.where(a > 0.0, r1,",
       (INV,), "the acceleration limit would be the smaller root: a limit too low (or too high when concave)",
       fast=True, core=True),
     F("limit-target-ignored-sign", "inversion", "surrogate/_surface_inversion.py",
