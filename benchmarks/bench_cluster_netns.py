@@ -26,7 +26,6 @@ import argparse
 import importlib.util
 import json
 import os
-import sqlite3
 import subprocess
 import sys
 import tempfile
@@ -40,19 +39,7 @@ _spec.loader.exec_module(netns)
 
 
 def _study(tmp: Path, runs: int, name: str) -> Path:
-    out, skip = [], False
-    for line in (ROOT / "studies" / "cable_lift_ccd.toml").read_text().splitlines():
-        if line.startswith("["):
-            skip = line.strip() in ("[design]", "[refine]", "[analysis]")
-            if line.strip() == "[design]":
-                out += ["[design]", 'type = "lhs"', f"runs = {runs}", ""]
-            if line.strip() == "[analysis]":
-                out += ["[analysis]", "fit = false", ""]
-        if not skip:
-            out.append(line)
-    path = tmp / f"{name}.toml"
-    path.write_text("\n".join(out).replace('name = "cable_lift_ccd"', f'name = "{name}"') + "\n")
-    return path
+    return netns.lhs_study(tmp, runs, name)
 
 
 def _doe(*args) -> subprocess.Popen:
@@ -68,14 +55,7 @@ def _finish(p: subprocess.Popen) -> None:
 
 
 def _stored(folder: Path) -> int:
-    try:
-        con = sqlite3.connect(f"file:{folder / 'runs.sqlite'}?mode=ro", uri=True, timeout=0.2)
-        try:
-            return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-        finally:
-            con.close()
-    except sqlite3.Error:
-        return 0
+    return netns.stored_runs(folder)
 
 
 def _simulate(folder: Path) -> float:

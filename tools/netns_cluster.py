@@ -34,6 +34,44 @@ ROOT = Path(__file__).resolve().parents[1]
 PORT = 8786
 
 
+def lhs_study(folder: Path, runs: int, name: str, dwell: float | None = None) -> Path:
+    """The shipped study's model, path and conditions with an LHS of ``runs`` points, nothing fitted.
+
+    What the cluster's test and benchmark run: the campaign engine and the executor, not
+    the refinement (``[design]`` an LHS, no ``[refine]``, ``[analysis] fit = false``).
+    """
+    out, skip = [], False
+    for line in (ROOT / "studies" / "cable_lift_ccd.toml").read_text().splitlines():
+        if line.startswith("["):
+            skip = line.strip() in ("[design]", "[refine]", "[analysis]")
+            if line.strip() == "[design]":
+                out += ["[design]", 'type = "lhs"', f"runs = {runs}", ""]
+            if line.strip() == "[analysis]":
+                out += ["[analysis]", "fit = false", ""]
+        if not skip:
+            out.append(line)
+    text = "\n".join(out).replace('name = "cable_lift_ccd"', f'name = "{name}"')
+    if dwell is not None:
+        text = text.replace("dwell = 3.0", f"dwell = {dwell}")
+    path = Path(folder) / f"{name}.toml"
+    path.write_text(text + "\n")
+    return path
+
+
+def stored_runs(folder: Path) -> int:
+    """Runs in ``folder``'s result store so far (0 before it exists), read without locking it."""
+    import sqlite3
+
+    try:
+        con = sqlite3.connect(f"file:{Path(folder) / 'runs.sqlite'}?mode=ro", uri=True, timeout=0.2)
+        try:
+            return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+        finally:
+            con.close()
+    except sqlite3.Error:
+        return 0
+
+
 def available() -> str | None:
     """None when network namespaces can be made here, else why not (one line)."""
     if shutil.which("ip") is None:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import importlib.util
 import os
-import sqlite3
 import subprocess
 import sys
 import time
@@ -37,21 +36,7 @@ RUNS = 240
 
 
 def _study(tmp: Path, name: str) -> Path:
-    """The shipped study's model, path and conditions with an LHS of RUNS points, nothing fitted."""
-    out, skip = [], False
-    for line in (REPO / "studies" / "cable_lift_ccd.toml").read_text().splitlines():
-        if line.startswith("["):
-            skip = line.strip() in ("[design]", "[refine]", "[analysis]")
-            if line.strip() == "[design]":
-                out += ["[design]", 'type = "lhs"', f"runs = {RUNS}", ""]
-            if line.strip() == "[analysis]":
-                out += ["[analysis]", "fit = false", ""]
-        if not skip:
-            out.append(line)
-    text = "\n".join(out).replace('name = "cable_lift_ccd"', f'name = "{name}"').replace("dwell = 3.0", "dwell = 1.0")
-    path = tmp / f"{name}.toml"
-    path.write_text(text + "\n")
-    return path
+    return netns.lhs_study(tmp, RUNS, name, dwell=1.0)
 
 
 def _doe(*args, **kw):
@@ -61,14 +46,7 @@ def _doe(*args, **kw):
 
 
 def _stored(folder: Path) -> int:
-    try:
-        con = sqlite3.connect(f"file:{folder / 'runs.sqlite'}?mode=ro", uri=True, timeout=0.2)
-        try:
-            return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-        finally:
-            con.close()
-    except sqlite3.Error:
-        return 0
+    return netns.stored_runs(folder)
 
 
 @pytest.fixture(scope="module")
