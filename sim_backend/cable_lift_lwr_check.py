@@ -81,7 +81,6 @@ def simulate_joined(params: Mapping[str, Any] | None = None, bandwidth: float = 
     lq = np.array([m.joint(LWR_PREFIX + j).qposadr[0] for j in lwr.JOINTS])
     lv = np.array([m.joint(LWR_PREFIX + j).dofadr[0] for j in lwr.JOINTS])
     hq = np.array([m.joint(j).qposadr[0] for j in ("phi1", "phi2")])
-    pq = m.joint("payload_free").qposadr[0]
     flange = m.site(LWR_PREFIX + lwr.FLANGE_SITE).id
     grip = m.site("grip").id
     motors = np.array([m.actuator("motor" + j.removeprefix("joint")).id for j in lwr.JOINTS])
