@@ -14,6 +14,7 @@ import pytest
 from doe.errors import ParameterError
 from sim_backend import coupled_check, coupled_method, lwr
 from sim_backend.registry import get_backend
+from mj_energy import energy
 
 ROOT = Path(__file__).resolve().parents[2]
 G = 9.81
@@ -141,19 +142,6 @@ def test_hobm_contribution_vanishes_when_massless_and_is_linear_in_payload():
     assert np.allclose(d[40.0] - d[20.0], d[20.0] - d[0.0], atol=1e-9)
 
 
-def _energy(model, qpos, qvel, with_gravity):
-    d = mujoco.MjData(model)
-    d.qpos[:] = qpos
-    d.qvel[:] = qvel
-    mujoco.mj_forward(model, d)
-    mm = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, d, mm)
-    e = 0.5 * qvel @ mm @ qvel
-    if with_gravity:
-        e += G * float(model.body_mass @ d.xipos[:, 2])
-    return e
-
-
 def test_power_balance_of_the_balanced_coupled_system():
     # sum tau . theta' = d/dt (KE_lwr + PE_lwr + KE_hobm); the HOBM's weight is balanced
     v = coupled_method.resolve({"payload_mass": 25.0})
@@ -161,7 +149,7 @@ def test_power_balance_of_the_balanced_coupled_system():
     ml, mh = lwr.load_lwr_model(), coupled_method.hobm_model(v)
     for tk in (0.07, 0.15, 0.9, 1.6, 1.93):
         r = coupled_method.coupled_torques(v, [tk - h, tk, tk + h])
-        e = [_energy(ml, r.theta[k], r.dtheta[k], True) + _energy(mh, r.phi[k], r.dphi[k], False)
+        e = [energy(ml, r.theta[k], r.dtheta[k], True) + energy(mh, r.phi[k], r.dphi[k], False)
              for k in (0, 2)]
         de = (e[1] - e[0]) / (2 * h)
         power = r.tau[1] @ r.dtheta[1]

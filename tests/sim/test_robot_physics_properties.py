@@ -40,10 +40,10 @@ from sim_backend import coupled_method as coupled
 from sim_backend.cable_lift_lwr import CableLiftLwrBackend
 from sim_backend.cable_lift_lwr_method import resolve
 from sim_backend.errors import ParameterError, TrajectoryError
+from mj_energy import energy
 
 SETTINGS = settings(max_examples=8, deadline=None, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.too_slow])
-G = 9.81
 DEG = math.pi / 180.0
 
 # coupled_lwr's documented domain (coupled.PARAMETERS), cut to moves its HOBM can follow
@@ -66,23 +66,10 @@ def _torques(params, t=None):
         assume(False)
 
 
-def _energy(model, qpos, qvel, with_gravity):
-    d = mujoco.MjData(model)
-    d.qpos[:] = qpos
-    d.qvel[:] = qvel
-    mujoco.mj_forward(model, d)
-    mm = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, d, mm)
-    e = 0.5 * qvel @ mm @ qvel
-    if with_gravity:
-        e += G * float(model.body_mass @ d.xipos[:, 2])
-    return e
-
-
 @SETTINGS
 @given(payload_mass=payload, scale=mass_scale, tf=t_final, share=blend_share, sw=swing,
        at=st.floats(0.03, 0.97))
-def test_coupled_power_is_the_rate_of_change_of_energy(payload_mass, scale, tf, share, sw, at):
+def test_coupled_power_is_the_rate_of_change_ofenergy(payload_mass, scale, tf, share, sw, at):
     v = coupled.resolve(_coupled_params(payload_mass, scale, tf, share, sw))
     ml, mh = lwr.load_lwr_model(), coupled.hobm_model(v)
     h = 1e-5 * tf
@@ -91,7 +78,7 @@ def test_coupled_power_is_the_rate_of_change_of_energy(payload_mass, scale, tf, 
     corners = np.array([0.0, v["tau_blend"], tf - v["tau_blend"], tf])
     assume(np.min(np.abs(corners - tk)) > 10 * h)
     r = _torques(v, np.array([tk - h, tk, tk + h]))
-    e = [_energy(ml, r.theta[k], r.dtheta[k], True) + _energy(mh, r.phi[k], r.dphi[k], False) for k in (0, 2)]
+    e = [energy(ml, r.theta[k], r.dtheta[k], True) + energy(mh, r.phi[k], r.dphi[k], False) for k in (0, 2)]
     de = (e[1] - e[0]) / (2 * h)
     power = float(r.tau[1] @ r.dtheta[1])
     assert power == pytest.approx(de, rel=1e-5, abs=1e-5 * (1.0 + abs(r.tau[1]).max()))
