@@ -50,7 +50,8 @@ def grid_file(ctx) -> Path | None:
 
 def applies(ctx) -> bool:
     an = ctx.study.analysis
-    if not an.fit or an.target is None or not an.solve:
+    # a fit that failed this time made no grid: a table left by an earlier run is not this study's
+    if not an.fit or an.target is None or not an.solve or ctx.fit_error is not None:
         return False
     proxy, trace = declared(ctx.plan)
     return bool(proxy or trace)

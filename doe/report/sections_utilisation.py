@@ -52,7 +52,7 @@ def utilisation_section(page, sf, units: dict, figure_key) -> None:
     proxy_target = 1.0 if proxy else None
     sec = page.section("joint-utilisation", "The robot's joints against their ratings")
     inputs = ("study.json", "results.csv", "validation.csv", "limits.csv", "surrogate.json")
-    _trace_at_limit(page, sec, sf, units, target, figure_key)
+    _trace_at_limit(page, sec, sf, decl, units, target, figure_key)
     _proxy_limits(page, sec, sf, proxy, units, figure_key)
 
     components = list((sf.model.get("maxima") or {}).get(overall, []))
@@ -107,20 +107,28 @@ def _read(sf, name: str) -> pd.DataFrame | None:
         return None
 
 
-def _trace_at_limit(page, sec, sf, units: dict, target: float, figure_key) -> None:
-    """Every joint's utilisation over the cycle at the nominal point's simulator limit (limit_trace.csv)."""
+def _trace_at_limit(page, sec, sf, decl: dict, units: dict, target: float, figure_key) -> None:
+    """Every joint's utilisation over the cycle at the nominal point's simulator limit (limit_trace.csv).
+
+    The columns are named as the campaign writes them (``doe.campaign.comparisons``):
+    the declared trace columns ``<name> [<unit>]`` (the dimensionless ones, the
+    utilisations, are plotted), the study's factors ``<factor> [<unit>]`` (the point
+    and the limit), ``limit_status`` and the model's instants ``<event> [s]``.
+    """
     tr = _read(sf, "limit_trace.csv")
     if tr is None or "t [s]" not in tr.columns or tr.empty:
         return
-    cols = [c for c in tr.columns if c.endswith(" [-]")]
+    declared = {f"{c} [{u}]": u for c, u in dict(decl.get("trace") or {}).items()}
+    cols = [c for c, u in declared.items() if u in ("-", "1", "") and c in tr.columns]
+    named = {f"{f.get('name')} [{f.get('units', '')}]": str(f.get("name")) for f in sf.study.get("factors", [])}
+    factors = list(named)
+    point = [c for c in factors if c in tr.columns]
     solve = sf.solve_for
-    point = [c for c in tr.columns if c not in cols and c != "t [s]" and "[" in c and not c.endswith(" [s]")
-             and not c.startswith("tau")]
     if not cols or not point:
         return
-    at = {c: float(tr[c].iloc[0]) for c in point}
+    at = {named[c]: float(tr[c].iloc[0]) for c in point}
     status = str(tr["limit_status"].iloc[0]) if "limit_status" in tr.columns else ""
-    where = ", ".join(f"{c.split(' [')[0]} {v:.4g}{_u(units, c.split(' [')[0])}" for c, v in at.items())
+    where = ", ".join(f"{n} {v:.4g}{_u(units, n)}" for n, v in at.items())
     u = tr[cols].to_numpy(float)
     j, k = np.unravel_index(int(np.argmax(u)), u.shape)
     t_peak = float(tr["t [s]"].iloc[j])
@@ -133,14 +141,14 @@ def _trace_at_limit(page, sec, sf, units: dict, target: float, figure_key) -> No
         f"At the nominal point ({esc(where)}; {why}), the simulator's run gives every joint's utilisation "
         f"|τ_i(t)| / τ_max,i over the whole cycle (limit_trace.csv). The largest is {np.max(u):.3g}, of "
         f"{esc(peak_name)} at t = {t_peak:.3g} s."))
-    events = {c.split(" [")[0]: float(tr[c].iloc[0]) for c in tr.columns
-              if c.endswith(" [s]") and c != "t [s]"}
+    taken = {"t [s]", "limit_status", *declared, *factors}
+    events = {c[:-len(" [s]")]: float(tr[c].iloc[0]) for c in tr.columns if c.endswith(" [s]") and c not in taken}
     page.figure(sec, "utilisation_trace_at_limit",
                 functools.partial(trace_figure, tr, cols, events, target),
                 f"Each joint's torque over its rating, |τ_i(t)| / τ_max,i, at the nominal point's simulator "
                 f"limit ({where}); the dashed line is the target ({target:g}), the dotted ones the instants "
                 "the model names.",
-                key=figure_key(sf, "utilisation_trace_at_limit", ("limit_trace.csv",)))
+                key=figure_key(sf, "utilisation_trace_at_limit", ("limit_trace.csv", "study.json")))
 
 
 def trace_figure(tr: pd.DataFrame, cols: list[str], events: dict, target: float):
