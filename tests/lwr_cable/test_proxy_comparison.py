@@ -107,7 +107,10 @@ def test_the_report_sets_both_limits_side_by_side(folder):
     pl = pd.read_csv(folder / "proxy_limits.csv")
     d = pl["proxy_rel_difference"].to_numpy(float)
     n_cons, n_unsafe = int(np.sum(d < 0)), int(np.sum(d > 0))
+    assert n_cons + n_unsafe > 0  # the 14 N*m wrist binds: the two limits differ somewhere
     if n_cons:
         assert f"conservative at {n_cons}" in html
     if n_unsafe:
-        assert f"unsafe at {n_unsafe}" in html
+        # the sentence's range is the file's, as the report rounds it
+        lo, hi = 100 * np.min(d[d > 0]), 100 * np.max(d[d > 0])
+        assert f"unsafe at {n_unsafe} (it allows {lo:.3g} % to {hi:.3g} % more)" in html
