@@ -35,10 +35,12 @@ from doe.summary import RunSummary
 
 def run_study(study, out=None, workers: int | None = None, executor: str | None = None,
               scheduler: str | None = None, progress=None, batch_size: int | None = None,
-              backend=None, force: bool = False) -> RunSummary:
+              backend=None, force: bool = False, svg: bool | None = None) -> RunSummary:
     """Run a whole study: campaign, workspace maps and report (what ``doe run`` does).
 
-    The parameters are :func:`doe.campaign.run.run_campaign`'s. A report that cannot
+    The parameters are :func:`doe.campaign.run.run_campaign`'s; ``svg`` asks for
+    SVG copies of the maps and figures too (``--svg``; default: the study's
+    ``[report] svg``). A report that cannot
     be built leaves the campaign's results on disk and a note in ``timings.json``.
 
     Returns
@@ -51,7 +53,7 @@ def run_study(study, out=None, workers: int | None = None, executor: str | None 
     if backend is None:
         from doe import rerun
 
-        pr = rerun.probe(study, out, workers, executor, scheduler, batch_size)
+        pr = rerun.probe(study, out, workers, executor, scheduler, batch_size, svg=svg)
         done = rerun.reuse(pr, t_start) if pr is not None else None
         if done is not None:
             return done  # nothing to do: not even numpy is imported (doe.rerun)
@@ -59,23 +61,36 @@ def run_study(study, out=None, workers: int | None = None, executor: str | None 
 
     return run_campaign(study, out=out, workers=workers, executor=executor, scheduler=scheduler,
                         progress=progress, batch_size=batch_size, backend=backend,
-                        then=functools.partial(finish_with_report, probe=pr, progress=progress),
+                        then=functools.partial(finish_with_report, probe=pr, progress=progress, svg=svg),
                         draw_maps=draw_workspace_maps,
-                        force=force)
+                        force=force, svg=svg)
 
 
-def draw_workspace_maps(analysis, folder: Path) -> list:
+def draw_workspace_maps(analysis, folder: Path, svg: bool = False) -> list:
     """The workspace maps of ``analysis`` in ``folder`` (what ``run_campaign(draw_maps=)`` calls)."""
     from doe.report.fig_workspace import write_workspace_maps
 
-    return list(write_workspace_maps(analysis, folder))
+    return list(write_workspace_maps(analysis, folder, svg=svg))
+
+
+def _wants_svg(ctx: Context) -> bool:
+    if ctx.svg is not None:
+        return bool(ctx.svg)
+    from doe.report import svg_requested
+
+    return svg_requested(ctx.out)
 
 
 def _report_fresh(ctx: Context, names, key: str) -> bool:
     # figures are keyed by what each is drawn from (doe.report.figure_keys.figure_key): the report is
-    # kept while it is current and every figure it was built with is as written
+    # kept while it is current and every figure it was built with is as written, in the formats
+    # asked for (an SVG not asked for, or one missing, builds it again)
     man = ctx.manifest
     figures = [n for n in man.entries if fnmatch.fnmatchcase(n, "figures/*")]
+    pngs = {n[:-len(".png")] for n in figures if n.endswith(".png")}
+    svgs = {n[:-len(".svg")] for n in figures if n.endswith(".svg")}
+    if svgs != (pngs if _wants_svg(ctx) else set()):
+        return False
     return man.all_fresh(names, key) and all(man.claim(n, man.key(n)) for n in figures)
 
 
@@ -85,7 +100,7 @@ def _build_report(ctx: Context, key: str) -> list:
     from doe.report import build_report
 
     try:
-        written = build_report(ctx.out, key=key, progress=ctx.progress)
+        written = build_report(ctx.out, key=key, progress=ctx.progress, svg=ctx.svg)
     except loaded_user_errors() as exc:
         # the campaign's results are safe on disk; say why the report is missing, and
         # leave no report of an earlier version of the folder looking current
@@ -110,17 +125,18 @@ REPORT_STEP = Step("report", _build_report, key=_report_key, writes=lambda ctx: 
                    phase="report")
 
 
-def finish_with_report(s: RunSummary, probe=None, progress=None) -> RunSummary:
+def finish_with_report(s: RunSummary, probe=None, progress=None, svg: bool | None = None) -> RunSummary:
     """The report of a finished campaign (its folder still locked), then the run record (``run_campaign(then=)``).
 
-    ``progress`` is the campaign's progress callback: the report tells it its sections drawn.
+    ``progress`` is the campaign's progress callback: the report tells it its sections drawn;
+    ``svg`` asks for the figures' SVGs (None: as the study's ``[report] svg`` says).
     """
     from doe.folder.manifest import Manifest
 
     clock = s.clock
     study_hash = clock.counts.get("study_hash")
     ctx = Context(s.out, Manifest(s.out, study=study_hash), clock, study_hash, files=list(s.files),
-                  progress=progress)
+                  progress=progress, svg=svg)
     run_steps([REPORT_STEP], ctx)
     man = ctx.manifest
     clock.write(s.out)

@@ -12,7 +12,7 @@ from that can be known without importing the model —
   or figures (:data:`DISTRIBUTIONS`, MuJoCo's among them: the model's
   fingerprint holds it),
 * the model's registry entry, the options of the call (``--workers``,
-  ``--executor``, ``--scheduler``, batch size) and the cores this process may use —
+  ``--executor``, ``--scheduler``, batch size, ``--svg``) and the cores this process may use —
 
 and the size and sha256 of every file the run left in the folder (all but
 ``timings.json``, the store, its lock and the manifest; hidden files are
@@ -80,7 +80,8 @@ class Probe:
     key: str
 
 
-def probe(study, out=None, workers=None, executor=None, scheduler=None, batch_size=None) -> Probe | None:
+def probe(study, out=None, workers=None, executor=None, scheduler=None, batch_size=None,
+          svg: bool | None = None) -> Probe | None:
     """The run key of ``doe run study``, or None when only the full path can tell (see the module docstring).
 
     None for a study given as a :class:`doe.study.Study`, a dict or text, a
@@ -106,6 +107,8 @@ def probe(study, out=None, workers=None, executor=None, scheduler=None, batch_si
     if not target.startswith("sim_backend."):
         return None  # a model of another package: its code is not in code_version()
     options = {"workers": workers, "executor": executor, "scheduler": scheduler, "batch_size": batch_size}
+    if svg is not None:  # a run asked for SVGs (or not) on its command line is not the study's default run
+        options["svg"] = bool(svg)
     key = content_key("rerun", _RECORD_VERSION, str(path), text, code_version(), _versions(), model, target,
                       options, _cores())
     return Probe(path, text, folder, key)

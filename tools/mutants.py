@@ -385,7 +385,8 @@ FAULTS: list[Fault] = [
       "simulation_seconds would miss the executor's batches: the time outside simulation would look larger"),
     # ------------------------------------------------------------------- report
     F("figure-reuse-ignores-png", "report", "doe/report/__init__.py",
-      "if not (man.is_fresh(png, fkey) and man.is_fresh(svg, fkey)):", "if not man.is_fresh(svg, fkey):",
+      "if not man.is_fresh(png, fkey) or (svg and not man.is_fresh(svg_name, fkey)):",
+      "if svg and not man.is_fresh(svg_name, fkey):",
       ("tests/report/test_figure_reuse.py",),
       "an edited or broken figure PNG would be embedded in a rebuilt report instead of being drawn again"),
     F("figure-worker-shares-font-offsets", "report", "doe/report/_style.py",

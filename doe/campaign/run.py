@@ -21,7 +21,7 @@ from typing import Any, Callable, Sequence
 from doe.campaign.plan import Plan, prepare_design
 from doe.campaign.simulation import ProgressCallback, SimulationService
 from doe.campaign.steps import run_steps
-from doe.campaign.study_steps import CAMPAIGN_STEPS, MAP_FILES, CampaignContext
+from doe.campaign.study_steps import CAMPAIGN_STEPS, CampaignContext, map_files
 from doe.errors import HobmError
 from doe.folder.claim import claim_folder, open_session, release_folder
 from doe.folder.manifest import CAMPAIGN_OUTPUTS, Manifest
@@ -43,7 +43,7 @@ def run_campaign(study, out=None, workers: int | None = None, executor: str | No
                  batch_size: int | None = None, backend=None,
                  then: Callable[[RunSummary], RunSummary] | None = None,
                  draw_maps: Callable[[Any, Path], Sequence[Path]] | None = None,
-                 force: bool = False) -> RunSummary:
+                 force: bool = False, svg: bool | None = None) -> RunSummary:
     """Run a study's campaign, everything but the report (see the module docstring).
 
     Parameters
@@ -75,6 +75,9 @@ def run_campaign(study, out=None, workers: int | None = None, executor: str | No
         Write into a non-empty folder that is not a hobm-doe folder, beside its
         files, none of which is replaced or deleted (``--force``;
         :func:`doe.folder.claim.claim_folder`).
+    svg : bool, optional
+        Draw SVG copies of the workspace maps beside their PNGs (``--svg``);
+        default: the study's ``[report] svg``. Maps' SVGs not asked for are removed.
 
     Returns
     -------
@@ -114,7 +117,7 @@ def run_campaign(study, out=None, workers: int | None = None, executor: str | No
         with ResultStore(out) as store:
             open_session(out)
             sim = SimulationService.for_plan(plan, store, exe, batch_size or ex.batch_size, progress)
-            summary = campaign(plan, sim, out, clock, draw_maps)
+            summary = campaign(plan, sim, out, clock, draw_maps, svg=svg)
             summary = then(summary) if then is not None else summary
         release_folder(out)  # everything written is recorded: a session that ended
         return summary
@@ -123,8 +126,11 @@ def run_campaign(study, out=None, workers: int | None = None, executor: str | No
 
 
 def campaign(plan: Plan, sim: SimulationService, out: Path, clock: Timings,
-             draw_maps: Callable[[Any, Path], Sequence[Path]] | None = None) -> RunSummary:
-    """The steps of ``plan``'s study in ``out`` (its store open in ``sim``), then ``timings.json``."""
+             draw_maps: Callable[[Any, Path], Sequence[Path]] | None = None, svg: bool | None = None) -> RunSummary:
+    """The steps of ``plan``'s study in ``out`` (its store open in ``sim``), then ``timings.json``.
+
+    ``svg``: draw the maps' SVGs too (None: as the study's ``[report] svg`` says).
+    """
     study = plan.study
     study_hash = study.hash(plan.fingerprint)
     points = plan.points
@@ -137,12 +143,14 @@ def campaign(plan: Plan, sim: SimulationService, out: Path, clock: Timings,
     carry = ({f"traces/{i}.csv": k for i, k in enumerate(keys, 1)} if study.analysis.traces else {})
     ws_key = plan.keys.get("workspace")
     if ws_key is not None:
-        carry.update({n: ws_key for n in ("workspace/workspace.json", *MAP_FILES)})
+        # (an SVG no longer asked for is not carried: it goes with what this run does not keep)
+        wants_svg = study.report.svg if svg is None else bool(svg)
+        carry.update({n: ws_key for n in ("workspace/workspace.json", *map_files(wants_svg))})
     man.remove_foreign(study_hash, keys=carry)
     man.save()
 
     ctx = CampaignContext(out, man, clock, study_hash, plan=plan, sim=sim, points=points, keys=keys,
-                          draw_maps=draw_maps)
+                          draw_maps=draw_maps, svg=svg)
     run_steps(CAMPAIGN_STEPS, ctx)
 
     clock.notes.extend(sim.store.warnings)  # stored rows that could not be trusted were simulated again

@@ -45,6 +45,9 @@ class Context:
     progress : callable or None
         The invocation's progress callback (:class:`~doe.summary.ProgressEvent`), for a
         step that tells its own progress (the report).
+    svg : bool or None
+        Write SVG copies of the figures and maps beside their PNGs (``--svg``);
+        None: as the study's ``[report] svg`` says.
     """
 
     out: Path
@@ -53,6 +56,7 @@ class Context:
     study_hash: str
     files: list = field(default_factory=list)
     progress: Callable | None = None
+    svg: bool | None = None
 
     def record(self, path, key: str | None = None) -> None:
         """Add ``path`` (written) to :attr:`files` and record it under ``key`` (default: the study hash)."""

@@ -45,8 +45,14 @@ from doe.folder.atomic import safe_child, stage_files, write_csv, write_json
 from doe.folder.keys import code_version, content_key
 from doe.summary import PhaseProgress
 
-#: the workspace maps drawn from the analysis, keyed as ``workspace.json``
-MAP_FILES = tuple(f"workspace/{n}.{e}" for n in ("workspace_top", "workspace_side") for e in ("png", "svg"))
+#: the workspace maps drawn from the analysis, keyed as ``workspace.json``: their PNGs (what the report
+#: embeds); :func:`map_files` adds their SVGs when asked
+MAP_FILES = tuple(f"workspace/{n}.png" for n in ("workspace_top", "workspace_side"))
+
+
+def map_files(svg: bool) -> tuple[str, ...]:
+    """The workspace maps a run draws: :data:`MAP_FILES`, and their SVGs if ``svg``."""
+    return MAP_FILES + (tuple(n[:-len(".png")] + ".svg" for n in MAP_FILES) if svg else ())
 
 
 @dataclass
@@ -73,6 +79,9 @@ class CampaignContext(Context):
         Why no surrogate could be fitted.
     workspace : object or None
         The workspace analysis when it was made (None when kept).
+
+    :attr:`svg` is resolved here (the study's ``[report] svg`` unless ``--svg``
+    asked): :attr:`wants_svg`.
     """
 
     plan: Plan | None = None
@@ -90,6 +99,11 @@ class CampaignContext(Context):
     @property
     def study(self):
         return self.plan.study
+
+    @property
+    def wants_svg(self) -> bool:
+        """Whether SVG copies of the maps are drawn (``--svg``, else the study's ``[report] svg``)."""
+        return self.study.report.svg if self.svg is None else bool(self.svg)
 
 
 # -- design -------------------------------------------------------------------
@@ -243,7 +257,7 @@ def _run_nominal_outputs(ctx: CampaignContext, key) -> list[Path]:
 
 def _workspace_writes(ctx: CampaignContext) -> tuple[str, ...]:
     # kept only with the maps drawn from it
-    return ("workspace/workspace.json", *MAP_FILES)
+    return ("workspace/workspace.json", *map_files(ctx.wants_svg))
 
 
 def _run_workspace(ctx: CampaignContext, key) -> list[Path]:
@@ -257,7 +271,9 @@ def _run_workspace(ctx: CampaignContext, key) -> list[Path]:
                                       progress=lambda done, total: bar.at(done, total + maps))
     files = [write_workspace_json(ctx.workspace, ctx.out / "workspace")]
     if ctx.draw_maps is not None:
-        files.extend(ctx.draw_maps(ctx.workspace, ctx.out / "workspace"))
+        # a draw_maps of two arguments draws the PNGs only; the SVGs are asked for by keyword
+        files.extend(ctx.draw_maps(ctx.workspace, ctx.out / "workspace", svg=True) if ctx.wants_svg
+                     else ctx.draw_maps(ctx.workspace, ctx.out / "workspace"))
         bar.step()
     return files
 

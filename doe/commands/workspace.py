@@ -1,8 +1,9 @@
 """``doe workspace STUDY.toml [--out DIR]``: cooperative-workspace maps and margins of a study's task.
 
-Writes ``workspace_top.png/.svg`` (x-y at the task height) and
-``workspace_side.png/.svg`` (the r-z section through the HOBM column towards the
-LWR) into ``workspace/`` of the study's output folder, where ``doe report``
+Writes ``workspace_top.png`` (x-y at the task height) and
+``workspace_side.png`` (the r-z section through the HOBM column towards the
+LWR), and their ``.svg`` with ``--svg`` or the study's ``[report] svg``, into
+``workspace/`` of the study's output folder, where ``doe report``
 finds them (or into ``--out``), and prints the smallest HOBM
 and LWR singularity margins and where they occur, the flagged stretches of the
 path, the workspace areas, the best HOBM column placement and its gain over the
@@ -39,6 +40,8 @@ def add_parser(sub, name: str) -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true",
                    help="write into a non-empty folder that is not a hobm-doe folder, beside its files "
                         "(none of them is replaced or deleted)")
+    p.add_argument("--svg", action="store_true",
+                   help="write each map as SVG too, beside its PNG (default: the study's [report] svg)")
     p.set_defaults(func=run)
     return p
 
@@ -85,10 +88,15 @@ def run(args) -> int:
         root = claim_folder(study.output, force=args.force, names=("workspace/*", MANIFEST_NAME))
         out = root / "workspace"
     open_session(root)
-    written = [*write_workspace_maps(analysis, out), write_workspace_json(analysis, out)]
+    svg = bool(getattr(args, "svg", False)) or study.report.svg
+    written = [*write_workspace_maps(analysis, out, svg=svg), write_workspace_json(analysis, out)]
     man = Manifest(root)  # of no study: the next doe run makes its own maps over these
     for p in written:
         man.record(Path(p).relative_to(root).as_posix(), "doe workspace")
+    # SVGs of an earlier call that this one did not ask for go: none is left looking current
+    maps = ("workspace_*.png", "workspace_*.svg") if args.out is not None else \
+        ("workspace/workspace_*.png", "workspace/workspace_*.svg")
+    man.remove_stale(keep={Path(p).relative_to(root).as_posix() for p in written}, patterns=maps)
     man.save()
     release_folder(root)
     margins, maps, placement = analysis.margins, analysis.maps, analysis.placement
@@ -137,6 +145,6 @@ def run(args) -> int:
     except loaded_user_errors() as exc:
         print(f"doe run: the path is refused: {exc}")
     for name in ("workspace_top", "workspace_side"):
-        print(f"wrote {out / name}.png, .svg")
+        print(f"wrote {out / name}.png" + (", .svg" if svg else ""))
     print(f"wrote {out / 'workspace.json'}")
     return 0

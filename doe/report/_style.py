@@ -7,8 +7,8 @@ and the library stays usable from any backend or thread.
 Saving is most of a report's time, so it can run in worker processes while the
 caller draws the next figure: inside ``with parallel_saves():`` every
 :func:`save_async` pickles the figure to a pool of forked processes (one per
-core) that lay it out once, write the PNG and the SVG and hand back the PNG
-bytes. Outside it (or where ``fork`` is not available) :func:`save_async` saves
+core) that lay it out once, write the PNG (and the SVG, when asked) and hand
+back the PNG bytes. Outside it (or where ``fork`` is not available) :func:`save_async` saves
 in the calling process. The files are the same either way.
 """
 
@@ -83,14 +83,17 @@ def new_figure(width: float = A4_WIDTH_IN, height: float = 4.0) -> Figure:
 SAVE_HOOKS: list = []
 
 
-def save(fig: Figure, folder: Path, name: str, hooks: bool = True) -> bytes:
-    """Write ``folder/name.png`` and ``folder/name.svg``; return the PNG bytes.
+def save(fig: Figure, folder: Path, name: str, hooks: bool = True, svg: bool = False) -> bytes:
+    """Write ``folder/name.png`` (and ``folder/name.svg`` if ``svg``); return the PNG bytes.
 
     The PNG bytes are what the HTML report embeds, so the file on disk and the
-    picture in the report are the same rendering. Each of :data:`SAVE_HOOKS`
-    sees the figure first. The layout (constrained layout, the costliest part of
-    a save) is solved once, for the PNG, and kept for the SVG. The SVG carries no
-    date, so the same figure gives the same files.
+    picture in the report are the same rendering; the SVG is written only on
+    request (``[report] svg``, ``--svg``). Each of :data:`SAVE_HOOKS` sees the
+    figure first. The layout (constrained layout, the costliest part of a save)
+    is solved once, for the PNG, and kept for the SVG, so a figure's SVG is the
+    same whether or not it is drawn with its PNG. The SVG carries no date, so
+    the same figure gives the same files. A PNG already on disk with the same
+    bytes is left as it is (a figure drawn again only for its SVG).
     """
     from doe.folder.atomic import safe_child, write_bytes_atomic
 
@@ -98,16 +101,31 @@ def save(fig: Figure, folder: Path, name: str, hooks: bool = True) -> bytes:
         FigureCanvasAgg(fig)
     if hooks:
         _run_hooks(fig, name)
-    buf, svg = io.BytesIO(), io.BytesIO()
+    buf = io.BytesIO()
     with style():
         fig.savefig(buf, format="png", dpi=RC["savefig.dpi"])
         png = buf.getvalue()
-        fig.set_layout_engine("none")  # keep the positions the PNG's draw solved
-        fig.savefig(svg, format="svg", metadata={"Date": None})
+        if svg:
+            out_svg = io.BytesIO()
+            fig.set_layout_engine("none")  # keep the positions the PNG's draw solved
+            fig.savefig(out_svg, format="svg", metadata={"Date": None})
     # the name may come from user text (factor names): one safe file name inside `folder`
-    write_bytes_atomic(safe_child(folder, name, ".png"), png)
-    write_bytes_atomic(safe_child(folder, name, ".svg"), svg.getvalue())
+    png_path = safe_child(folder, name, ".png")
+    if not _same_bytes(png_path, png):
+        write_bytes_atomic(png_path, png)
+    if svg:
+        write_bytes_atomic(safe_child(folder, name, ".svg"), out_svg.getvalue())
     return png
+
+
+def _same_bytes(path: Path, data: bytes) -> bool:
+    """Whether ``path`` is a regular file holding exactly ``data`` (a link or a changed file is not)."""
+    try:
+        if path.is_symlink() or not path.is_file() or path.stat().st_size != len(data):
+            return False
+        return path.read_bytes() == data
+    except OSError:
+        return False
 
 
 def _run_hooks(fig: Figure, name: str) -> None:
@@ -117,9 +135,9 @@ def _run_hooks(fig: Figure, name: str) -> None:
         hook(fig, name)
 
 
-def _save_pickled(data: bytes, folder: str, name: str) -> bytes:
+def _save_pickled(data: bytes, folder: str, name: str, svg: bool = False) -> bytes:
     """:func:`save` of a pickled figure (what a worker process runs; the hooks ran in the parent)."""
-    return save(pickle.loads(data), Path(folder), name, hooks=False)
+    return save(pickle.loads(data), Path(folder), name, hooks=False, svg=svg)
 
 
 def _rekey_transform_parents(self, state: dict) -> None:
@@ -232,7 +250,7 @@ def parallel_saves(workers: int | None = None):
         pool.shutdown(wait=True)
 
 
-def save_async(fig: Figure, folder: Path, name: str) -> Future:
+def save_async(fig: Figure, folder: Path, name: str, svg: bool = False) -> Future:
     """:func:`save` in a worker of :func:`parallel_saves` if one is open; a future of the PNG bytes."""
     pool = _POOL.get()
     if pool is not None:
@@ -242,12 +260,12 @@ def save_async(fig: Figure, folder: Path, name: str) -> Future:
         except Exception:  # noqa: BLE001 - an artist that cannot be pickled: save it here
             data = None
         if data is not None:
-            return pool.submit(_save_pickled, data, str(folder), name)
+            return pool.submit(_save_pickled, data, str(folder), name, svg)
         done: Future = Future()
-        done.set_result(save(fig, Path(folder), name, hooks=False))
+        done.set_result(save(fig, Path(folder), name, hooks=False, svg=svg))
         return done
     done = Future()
-    done.set_result(save(fig, Path(folder), name))
+    done.set_result(save(fig, Path(folder), name, svg=svg))
     return done
 
 

@@ -19,18 +19,20 @@ from doe.report.words import response_units
 
 
 def render(sf: StudyFolder, drawn: list | None = None, reuse=None, keys: dict | None = None,
-           progress=None) -> str:
+           progress=None, svg: bool = False) -> str:
     """The report page of ``sf``; the names of the figures on it are appended to ``drawn``.
 
     ``reuse(name, key)`` gives the PNG bytes of a figure still current under
     its :func:`~doe.report.figure_keys.figure_key` (it is then not drawn again, its files are kept);
     ``keys`` receives each keyed figure's key; ``progress`` is told each part of
-    the page drawn (:class:`~doe.summary.ProgressEvent` of phase ``"report"``).
+    the page drawn (:class:`~doe.summary.ProgressEvent` of phase ``"report"``); ``svg``
+    saves an SVG copy of each figure drawn beside its PNG.
     """
     from doe.summary import PhaseProgress
 
     units = response_units(sf)
-    page = Page(title=f"hobm-doe report: {sf.name}", figures_dir=sf.path / "figures", reuse=reuse)
+    page = Page(title=f"hobm-doe report: {sf.name}", figures_dir=sf.path / "figures", reuse=reuse,
+                svg=svg)
 
     def intro() -> None:
         meta = f'<p class="meta">Results folder {esc(str(sf.path.resolve()))}; rendered ' \

@@ -198,7 +198,7 @@ def plot_side(maps, margins=None, title: str | None = None) -> Figure:
 __all__ = ["plot_top", "plot_side", "write_workspace_maps"]
 
 
-def write_workspace_maps(analysis, out: Path) -> list[Path]:
+def write_workspace_maps(analysis, out: Path, svg: bool = False) -> list[Path]:
     """Draw the top and side maps of a workspace analysis into ``out``.
 
     Parameters
@@ -207,18 +207,22 @@ def write_workspace_maps(analysis, out: Path) -> list[Path]:
         From :func:`sim_backend.workspace.analyse_workspace`; nothing is computed here.
     out : Path
         Folder (created if needed).
+    svg : bool
+        Write an SVG copy of each map beside its PNG (``[report] svg``, ``--svg``).
 
     Returns
     -------
     list of Path
-        ``workspace_top.png/.svg`` and ``workspace_side.png/.svg``.
+        ``workspace_top.png`` and ``workspace_side.png`` (and their ``.svg``).
     """
     from doe.report._style import parallel_saves, save_async
 
     out = Path(out)
     with parallel_saves():  # both maps at once
-        pending = [save_async(plot_top(analysis.maps, analysis.margins, analysis.placement), out, "workspace_top"),
-                   save_async(plot_side(analysis.maps, analysis.margins), out, "workspace_side")]
+        pending = [save_async(plot_top(analysis.maps, analysis.margins, analysis.placement), out, "workspace_top",
+                              svg=svg),
+                   save_async(plot_side(analysis.maps, analysis.margins), out, "workspace_side", svg=svg)]
         for f in pending:
             f.result()
-    return [out / f"{name}.{ext}" for name in ("workspace_top", "workspace_side") for ext in ("png", "svg")]
+    return [out / f"{name}.{ext}" for name in ("workspace_top", "workspace_side")
+            for ext in (("png", "svg") if svg else ("png",))]

@@ -60,6 +60,8 @@ def check_study_json(info: Any, path: Path) -> None:
     _expect(an.get("target"), _NUMBER + (type(None),), "study.analysis.target", path)
     for k in ("solve", "tune", "side", "response"):
         _expect(an.get(k), (str, type(None)), f"study.analysis.{k}", path)
+    rep = _expect(study.get("report", {}), (dict, type(None)), "study.report", path) or {}
+    _expect(rep.get("svg"), (bool, type(None)), "study.report.svg", path)
     versions = _expect(info.get("versions"), (dict, type(None)), "versions", path) or {}
     for k, v in versions.items():
         _expect(v, (str, type(None)), f"versions.{k}", path)

@@ -122,6 +122,8 @@ class Page:
     keys: dict[str, str] = field(default_factory=dict)
     #: names of the figures kept from an earlier report (not drawn again)
     kept: list[str] = field(default_factory=list)
+    #: save an SVG copy of each figure drawn beside its PNG (``[report] svg``, ``--svg``)
+    svg: bool = False
 
     def section(self, id: str, title: str) -> Section:
         s = Section(id, title)
@@ -130,7 +132,7 @@ class Page:
 
     def figure(self, sec: Section, name: str, fig: Figure | Callable[[], Figure], caption: str,
                key: str | None = None) -> None:
-        """Save ``fig`` as PNG and SVG and embed the PNG in ``sec``.
+        """Save ``fig`` as PNG (and SVG when :attr:`svg`) and embed the PNG in ``sec``.
 
         ``fig`` may be a function drawing the figure; with a ``key`` (what the
         figure is made from, :func:`doe.report.figure_keys.figure_key`) it is called
@@ -147,13 +149,13 @@ class Page:
                 done.set_result(png_bytes)
                 self.figures.append(name)
                 self.kept.append(name)
-                sec.parts.append(_Figure(name, caption, done))
+                sec.parts.append(_Figure(name, caption, done, self.svg))
                 return
         if callable(fig) and not isinstance(fig, Figure):
             fig = fig()
-        png = save_async(fig, self.figures_dir, name)
+        png = save_async(fig, self.figures_dir, name, svg=self.svg)
         self.figures.append(name)
-        sec.parts.append(_Figure(name, caption, png))
+        sec.parts.append(_Figure(name, caption, png, self.svg))
 
     def render(self) -> str:
         """The page as HTML (waits for figures still being saved)."""
@@ -177,13 +179,14 @@ class _Figure:
     name: str
     caption: str
     png: object
+    svg: bool = False
 
     def __str__(self) -> str:
         b64 = base64.b64encode(self.png.result()).decode("ascii")
         name, caption = esc(self.name), esc(self.caption)
         return (f'<figure id="fig-{name}"><img alt="{caption}" '
                 f'src="data:image/png;base64,{b64}"><figcaption><b>{name}</b> '
-                f"(figures/{name}.png, .svg): {caption}</figcaption></figure>")
+                f"(figures/{name}.png{', .svg' if self.svg else ''}): {caption}</figcaption></figure>")
 
 
 def p(text: str) -> str:

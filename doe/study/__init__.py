@@ -20,8 +20,8 @@ the tables in :mod:`doe.study.tables` and :mod:`doe.study.refine_table`.
 from doe.study.loader import StudyWarning, load_study
 from doe.study.refine_table import DEFAULT_REFINE_KIND, MAX_GP_TRAINING
 from doe.study.schema import (CODED_SUFFIX, DEFAULT_MAX_RUNS, HASH_VERSION, LIMIT_SIDES, MODEL_ORDERS,
-                              RESERVED_COLUMNS, Analysis, Execution, Factor, Refine, Study)
+                              RESERVED_COLUMNS, Analysis, Execution, Factor, Refine, ReportOptions, Study)
 
 __all__ = ["Analysis", "CODED_SUFFIX", "DEFAULT_MAX_RUNS", "DEFAULT_REFINE_KIND", "Execution", "Factor",
            "HASH_VERSION", "LIMIT_SIDES", "MAX_GP_TRAINING", "MODEL_ORDERS", "RESERVED_COLUMNS", "Refine",
-           "Study", "StudyWarning", "load_study"]
+           "ReportOptions", "Study", "StudyWarning", "load_study"]

@@ -20,7 +20,7 @@ from typing import Any
 from doe.designs import design_runs, read_design
 from doe.errors import StudyError
 from doe.study.refine_table import read_refine
-from doe.study.schema import LIMIT_SIDES, MODEL_ORDERS, Analysis, Factor, Study
+from doe.study.schema import LIMIT_SIDES, MODEL_ORDERS, Analysis, Factor, ReportOptions, Study
 from doe.study.tables import (check_sizes, get_model, read_constraints, read_desirability, read_execution,
                               read_factors, read_limit_checks)
 from doe.toml_table import TomlTable as _Table
@@ -79,11 +79,12 @@ def load_study(path, backend=None) -> Study:
     raw, path = _parse(path)
     top = _Table(path, "", raw, ("study", "factors", "design", "model", "trajectory",
                                  "responses", "analysis", "execution", "refine", "constraints",
-                                 "desirability"))
+                                 "desirability", "report"))
     head = _study_table(path, top)
     factors = read_factors(path, top)
     design = read_design(path, top.data.get("design"), len(factors))
     execution = read_execution(path, top.data.get("execution", {}))
+    report = _report_table(path, top)
     # the design's size from its factors, before anything else is built from them (a grid of the
     # other factors for the limit checks has 5^(k-1) points)
     check_sizes(path, design, len(factors), 0, execution.max_runs)
@@ -115,7 +116,7 @@ def load_study(path, backend=None) -> Study:
         analysis=analysis, execution=execution,
         refine=read_refine(path, top, factors, analysis.solve, analysis.fit, backend=backend, response=response,
                            recorded=listed, planned=planned),
-        **head,
+        report=report, **head,
     )
 
 
@@ -160,6 +161,12 @@ def _study_table(path: Path, top: _Table) -> dict[str, Any]:
                                  "(inside the current folder); give --out for a folder elsewhere")
     return {"name": name, "description": description, "seed": seed, "output": output_path,
             "model": st.str("model", DEFAULT_MODEL)}
+
+
+def _report_table(path: Path, top: _Table) -> ReportOptions:
+    """``[report]``: the formats written beside ``report.html`` (``svg``)."""
+    rt = _Table(path, "report", top.data.get("report", {}), ("svg",))
+    return ReportOptions(svg=rt.bool("svg", False))
 
 
 def _fixed_parameters(path: Path, top: _Table) -> tuple[dict[str, Any], dict[str, str]]:

@@ -200,6 +200,21 @@ class Execution:
 
 
 @dataclass(frozen=True)
+class ReportOptions:
+    """The ``[report]`` table: what ``doe run`` and ``doe report`` write beside ``report.html``.
+
+    Attributes
+    ----------
+    svg : bool
+        Write an SVG copy of every figure and workspace map beside its PNG
+        (``report.html`` embeds the PNG; the SVG is for print and editing).
+        ``doe run --svg`` and ``doe report DIR --svg`` ask for it once.
+    """
+
+    svg: bool = False
+
+
+@dataclass(frozen=True)
 class Study:
     """A validated study (see the module docstring); build it with :func:`load_study`.
 
@@ -224,6 +239,8 @@ class Study:
     constraints: tuple = ()
     #: ``[[desirability]]``: dicts of :class:`surrogate.multi.Desirability`'s fields
     desirability: tuple = ()
+    #: ``[report]``: the formats of the figures (it shapes no result: not in :meth:`hash`)
+    report: ReportOptions = field(default_factory=ReportOptions)
 
     @property
     def factor_names(self) -> list[str]:
@@ -256,7 +273,7 @@ class Study:
 
         The canonical form hashed is :data:`HASH_VERSION` with :meth:`to_dict`
         less what does not shape a result (the paths, the description, the
-        execution). ``[analysis] tune`` is in it: ``surrogate.json``'s question records it.
+        execution, the ``[report]`` formats). ``[analysis] tune`` is in it: ``surrogate.json``'s question records it.
 
         Parameters
         ----------
@@ -265,7 +282,7 @@ class Study:
             model source changes the hash too.
         """
         d = self.to_dict()
-        for volatile in ("path", "output", "description", "execution"):
+        for volatile in ("path", "output", "description", "execution", "report"):
             d.pop(volatile)
         blob = json.dumps({"hash_version": HASH_VERSION, "study": d, "fingerprint": fingerprint},
                           sort_keys=True, default=str)

@@ -147,7 +147,7 @@ def test_table_escapes_headers_cells_and_its_id():
 @pytest.mark.skipif(executable() is None, reason="chromium not installed (tools/test.sh installs it)")
 def test_ccd_report_runs_no_payload(tmp_path):
     folder = _poisoned_ccd(tmp_path / "ccd")
-    text = _assert_inert(build_report(folder), tmp_path / "chromium")
+    text = _assert_inert(build_report(folder, svg=True), tmp_path / "chromium")
     # each field is shown, escaped: the reader sees what was typed
     assert esc(_payloads("description")["img"]) in text
     assert esc(_payloads("reason")["attr"]) in text
@@ -158,5 +158,5 @@ def test_ccd_report_runs_no_payload(tmp_path):
 @pytest.mark.skipif(executable() is None, reason="chromium not installed (tools/test.sh installs it)")
 def test_oscillation_report_runs_no_payload(tmp_path):
     folder = _poisoned_oscillation(tmp_path / "osc")
-    _assert_inert(build_report(folder), tmp_path / "chromium")
+    _assert_inert(build_report(folder, svg=True), tmp_path / "chromium")
     _assert_svgs_are_text(folder)

@@ -165,12 +165,12 @@ def ccd_folder(tmp_path):
 
 @pytest.fixture(scope="session")
 def ccd_report(tmp_path_factory):
-    """A CCD folder rendered once for the read-only checks: (folder, report.html path)."""
+    """A CCD folder rendered once for the read-only checks, with SVGs: (folder, report.html path)."""
     from doe.report import build_report
 
     folder = make_ccd_folder(tmp_path_factory.mktemp("ccd") / "ccd")
     fit_surrogate(folder)
-    return folder, build_report(folder)
+    return folder, build_report(folder, svg=True)  # the figures' labels are read from their SVGs
 
 
 #: oscillation study: one factor, a few levels

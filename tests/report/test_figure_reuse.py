@@ -5,7 +5,10 @@ and coupled torques (``fig9_torques``, drawn from ``torques.csv`` alone) is
 reported twice with one input changed in between. The figures of the changed
 input's group are drawn again (their drawing function is called, their files
 rewritten with new content); every other figure is not drawn, and its files
-keep their bytes and their modification time.
+keep their bytes and their modification time. The SVG copies are written
+only on request (``svg=True``, ``[report] svg``): asked for on a finished
+folder they are added without rewriting a PNG, and a report built without the
+request removes them.
 """
 
 from __future__ import annotations
@@ -58,7 +61,7 @@ def test_a_figure_is_redrawn_when_its_input_changes_and_kept_when_another_does(t
     study["study"].pop("model")  # sections by the files present: the surface and the torques
     (folder / "study.json").write_text(json.dumps(study))
     _torques(folder)
-    build_report(folder)
+    build_report(folder, svg=True)
     s0 = _state(folder)
     assert {"fig9_torques.png", "fig9_torques.svg", "predicted_vs_simulated.png"} <= set(s0)
     assert any(n.startswith("contour_") for n in s0)
@@ -69,13 +72,13 @@ def test_a_figure_is_redrawn_when_its_input_changes_and_kept_when_another_does(t
     _count(monkeypatch, fig_diagnostics, "predicted_vs_simulated", calls)
 
     # nothing changed: nothing is drawn, every figure keeps its bytes and time stamp
-    build_report(folder)
+    build_report(folder, svg=True)
     assert calls == [] and _state(folder) == s0
 
     # torques.csv changes: fig9 alone is drawn again, with the new torques
     png0 = _embedded(folder)["fig9_torques"]
     _torques(folder, amplitude=2.0)
-    build_report(folder)
+    build_report(folder, svg=True)
     s1 = _state(folder)
     assert calls == ["fig9"]
     changed = {n for n in s0 if s1[n] != s0[n]}
@@ -89,7 +92,7 @@ def test_a_figure_is_redrawn_when_its_input_changes_and_kept_when_another_does(t
     done = res.index[res.status == "done"][0]
     res.loc[done, "peak_effort"] += 1.0
     res.to_csv(folder / "results.csv", index=False)
-    build_report(folder)
+    build_report(folder, svg=True)
     s2 = _state(folder)
     assert "fig9" not in calls and "contour_pair" in calls and "predicted_vs_simulated" in calls
     assert s2["fig9_torques.png"] == s1["fig9_torques.png"] and s2["fig9_torques.svg"] == s1["fig9_torques.svg"]
@@ -98,6 +101,74 @@ def test_a_figure_is_redrawn_when_its_input_changes_and_kept_when_another_does(t
     # an edited figure file is never embedded: it is drawn again
     calls.clear()
     (folder / "figures" / "fig9_torques.png").write_bytes(b"not a png")
-    build_report(folder)
+    build_report(folder, svg=True)
     assert calls.count("fig9") == 1
     assert (folder / "figures" / "fig9_torques.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _recorded(folder) -> set[str]:
+    return set(json.loads((folder / "manifest.json").read_text())["files"])
+
+
+def _svg_folder(tmp_path, name):
+    folder = make_ccd_folder(tmp_path / name)
+    fit_surrogate(folder)
+    return folder
+
+
+def test_svgs_are_written_on_request_only_and_never_left_looking_current(tmp_path, monkeypatch):
+    from doe.report import fig_diagnostics
+
+    folder = _svg_folder(tmp_path, "f")
+    build_report(folder)
+    figures = folder / "figures"
+    pngs = sorted(p.stem for p in figures.glob("*.png"))
+    assert pngs and not list(figures.glob("*.svg"))
+    assert not any(n.endswith(".svg") for n in _recorded(folder))
+    assert ", .svg)" not in (folder / "report.html").read_text()  # the captions name the PNG only
+    s0 = _state(folder)
+
+    # asked for on the finished folder: an SVG beside every PNG; each PNG keeps its bytes and time stamp
+    build_report(folder, svg=True)
+    s1 = _state(folder)
+    assert sorted(p.stem for p in figures.glob("*.svg")) == pngs
+    assert {n: s1[n] for n in s0} == s0
+    assert {f"figures/{n}.svg" for n in pngs} <= _recorded(folder)
+    assert "(figures/predicted_vs_simulated.png, .svg)" in (folder / "report.html").read_text()
+
+    # a file of the user's with an SVG's name is not the report's: it stays
+    (figures / "mine.svg").write_text("<svg/>")
+    # built again without the request: every SVG the report wrote goes, from disk and manifest,
+    # and nothing is drawn again (the PNGs are current)
+    calls = []
+    _count(monkeypatch, fig_diagnostics, "predicted_vs_simulated", calls)
+    build_report(folder)
+    assert calls == []
+    assert [p.name for p in figures.glob("*.svg")] == ["mine.svg"]
+    assert not any(n.endswith(".svg") for n in _recorded(folder))
+    assert {n: _state(folder)[n] for n in s0} == s0
+
+
+def test_an_svg_added_later_is_the_svg_drawn_with_its_png(tmp_path):
+    # the SVG keeps the layout its PNG's draw solves: asked for later, it is the same file
+    later, at_once = _svg_folder(tmp_path, "later"), _svg_folder(tmp_path, "at_once")
+    build_report(later)
+    build_report(later, svg=True)
+    build_report(at_once, svg=True)
+    names = sorted(p.name for p in (at_once / "figures").iterdir())
+    assert names == sorted(p.name for p in (later / "figures").iterdir())
+    assert any(n.endswith(".svg") for n in names)
+    for n in names:
+        assert (later / "figures" / n).read_bytes() == (at_once / "figures" / n).read_bytes(), n
+
+
+def test_the_studys_report_table_asks_for_svgs(tmp_path):
+    folder = _svg_folder(tmp_path, "f")
+    info = json.loads((folder / "study.json").read_text())
+    info["study"]["report"] = {"svg": True}
+    (folder / "study.json").write_text(json.dumps(info))
+    build_report(folder)
+    figures = folder / "figures"
+    assert sorted(p.stem for p in figures.glob("*.svg")) == sorted(p.stem for p in figures.glob("*.png"))
+    build_report(folder, svg=False)  # the call's answer wins over the study's
+    assert not list(figures.glob("*.svg"))

@@ -31,7 +31,7 @@ def _torques(folder, n=201):
 def test_peak_torques_and_fig9(tmp_path):
     folder = tmp_path / "coupled"
     _torques(folder)
-    html = build_report(folder).read_text()
+    html = build_report(folder, svg=True).read_text()  # the labels are read from the SVG
     check_figure(folder, "fig9_torques", ("joint torque [N·m]", "time t [s]", "input torques of the LWR"),
                  dict(re.findall(r'<figure id="fig-([^"]+)"><img alt="[^"]*" src="([^"]+)"', html)))
     peaks = frame(html, "peak-torques")

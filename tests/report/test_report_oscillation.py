@@ -19,7 +19,7 @@ from htmltables import frame, number, parse
 
 def test_figures_written_and_embedded(osc_folder):
     folder, _ = osc_folder
-    out = build_report(folder)
+    out = build_report(folder, svg=True)  # the labels are read from the SVGs
     assert out == folder / "report.html"
     text = out.read_text()
     embedded = dict(re.findall(r'<figure id="fig-([^"]+)"><img alt="[^"]*" src="([^"]+)"', text))

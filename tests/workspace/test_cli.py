@@ -23,12 +23,13 @@ def _study_with_output(tmp_path: Path, monkeypatch) -> tuple[Path, Path]:
 
 def test_workspace_writes_maps_into_the_study_output_and_prints_margins(tmp_path, capsys, monkeypatch):
     study, out = _study_with_output(tmp_path, monkeypatch)
-    assert main(["workspace", str(study)]) == 0
+    assert main(["workspace", str(study), "--svg"]) == 0
     printed = capsys.readouterr().out
     out = out / "workspace"  # where doe report looks for them
     for name in ("workspace_top", "workspace_side"):
         assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert b"<svg" in (out / f"{name}.svg").read_bytes()[:2000]
+        assert f"workspace/{name}.png, .svg" in printed
     # the coupled study's README promises |sin phi2| >= 0.86 on the nominal path
     hobm = float(re.search(r"HOBM min \|sin\(phi2\)\| = ([\d.]+) at t = [\d.]+ s, position \[", printed).group(1))
     assert hobm >= 0.86
@@ -49,3 +50,21 @@ def test_workspace_out_option_and_a_bad_study_exit_2(tmp_path, capsys):
     assert "missing.toml" in capsys.readouterr().err
     assert main(["workspace", str(bad), "--hobm-min-margin", "1.5"]) == 2
     assert "--hobm-min-margin" in capsys.readouterr().err
+
+
+def test_workspace_writes_pngs_only_unless_asked_and_drops_svgs_no_longer_asked_for(tmp_path, capsys):
+    import json
+
+    study = tmp_path / "coupled.toml"
+    study.write_text((STUDIES / "coupled_torques.toml").read_text())
+    out = tmp_path / "maps"
+    assert main(["workspace", str(study), "--out", str(out), "--svg"]) == 0
+    pngs = {n: (out / f"{n}.png").read_bytes() for n in ("workspace_top", "workspace_side")}
+    assert sorted(p.name for p in out.glob("*.svg")) == ["workspace_side.svg", "workspace_top.svg"]
+    capsys.readouterr()
+    assert main(["workspace", str(study), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert not list(out.glob("*.svg")) and "svg" not in printed
+    assert not any(n.endswith(".svg") for n in json.loads((out / "manifest.json").read_text())["files"])
+    # the same maps, whether or not their SVGs were drawn with them
+    assert {n: (out / f"{n}.png").read_bytes() for n in pngs} == pngs
