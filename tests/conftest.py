@@ -1,5 +1,7 @@
 """Fixtures every test folder may use: the fake model (tests/doe/fakebackend.py) and the study writer.
 
+The whole session uses a cache folder of its own (``HOBM_DOE_CACHE_DIR``), never the user's.
+
 The fake model is registered as ``"fake_hobm"`` by the :func:`fake_model`
 fixture (autouse in the folders whose studies name it); :func:`write_study`
 writes ``tests/doe/doe_cases.FAKE_STUDY``, or any text, with replacements.
@@ -7,10 +9,28 @@ writes ``tests/doe/doe_cases.FAKE_STUDY``, or any text, with replacements.
 
 from __future__ import annotations
 
+import atexit
+import os
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
+
+# the suite never reads or writes the user's own cache (~/.cache/hobm-doe, doe.folder.cache): one
+# folder of its own for the whole session, set before any test or subprocess can look (each xdist
+# worker imports this file, and gets its own)
+_TEST_CACHE = tempfile.mkdtemp(prefix="hobm-doe-test-cache-")
+os.environ["HOBM_DOE_CACHE_DIR"] = _TEST_CACHE
+atexit.register(shutil.rmtree, _TEST_CACHE, True)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _own_cache_folder():
+    """Keep ``HOBM_DOE_CACHE_DIR`` on the session's folder (whatever a test set and left)."""
+    os.environ["HOBM_DOE_CACHE_DIR"] = _TEST_CACHE
+    yield
 
 DOE_TESTS = Path(__file__).resolve().parent / "doe"
 if str(DOE_TESTS) not in sys.path:

@@ -261,14 +261,18 @@ def _workspace_writes(ctx: CampaignContext) -> tuple[str, ...]:
 
 
 def _run_workspace(ctx: CampaignContext, key) -> list[Path]:
-    from doe.campaign.workspace import analyse_workspace, write_workspace_json
+    from doe.campaign.workspace import analyse_workspace_cached, write_workspace_json
+    from doe.folder.cache import cache_root
 
     plan = ctx.plan
     maps = 1 if ctx.draw_maps is not None else 0  # drawing the maps: one step after the analysis'
     bar = PhaseProgress(ctx.sim.progress if ctx.sim is not None else None, "workspace", 0)
-    # the path check's margins are the analysis' (same task, default thresholds)
-    ctx.workspace = analyse_workspace(plan.task, seed=ctx.study.seed, margins=plan.margins,
-                                      progress=lambda done, total: bar.at(done, total + maps))
+    # the path check's margins are the analysis' (same task, default thresholds); the same geometry
+    # analysed for any folder or study before is read from the user's cache (doe.campaign.workspace)
+    ctx.workspace, cached = analyse_workspace_cached(plan.task, seed=ctx.study.seed, margins=plan.margins,
+                                                     progress=lambda done, total: bar.at(done, total + maps))
+    if cached:
+        ctx.clock.notes.append(f"workspace analysis read from the cache ({cache_root()}): same task geometry")
     files = [write_workspace_json(ctx.workspace, ctx.out / "workspace")]
     if ctx.draw_maps is not None:
         # a draw_maps of two arguments draws the PNGs only; the SVGs are asked for by keyword

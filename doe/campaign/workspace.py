@@ -1,17 +1,188 @@
-"""The workspace analysis of a model's task (paper §3) and ``workspace/workspace.json``."""
+"""The workspace analysis of a model's task (paper §3), its cache, and ``workspace/workspace.json``.
+
+The analysis (margins along the path, the maps' grids, the best column
+placement) depends only on the task's geometry (the HOBM, the LWR, the path),
+the thresholds, the placement's objective and seed, and the code. It is cached
+in the user's cache folder (:mod:`doe.folder.cache`: ``workspace/<key>/``, the
+key :func:`cache_key` of all of those), so that every results folder and every
+study of the same geometry reuses one computation. An entry holds every
+number of the analysis as computed (arrays by their bytes, scalars by their
+type), so a folder's files are the same bytes whether the entry was used or
+not; an entry that does not verify is computed again and rewritten.
+"""
 
 from __future__ import annotations
 
+import dataclasses
+import io
 from pathlib import Path
 
 from doe.folder.atomic import write_json
 
+#: the kind of the cache's workspace entries (their folder under the cache root)
+CACHE_KIND = "workspace"
+#: bump when what an entry holds changes (the code's version is in the key too)
+CACHE_VERSION = 1
+
 
 def analyse_workspace(task, **options):
-    """:func:`sim_backend.workspace.analyse_workspace` (imported when a model has a task)."""
+    """:func:`sim_backend.workspace.analyse_workspace`, from the user's cache when it holds this geometry.
+
+    The options are :func:`sim_backend.workspace.analyse_workspace`'s; see
+    :func:`analyse_workspace_cached`.
+    """
+    return analyse_workspace_cached(task, **options)[0]
+
+
+def analyse_workspace_cached(task, *, hobm_min_margin: float | None = None, lwr_min_margin: float | None = None,
+                             objective: str = "margin", seed: int = 0, margins=None, progress=None):
+    """The workspace analysis of ``task`` and whether it came from the cache.
+
+    On a hit nothing is computed (``margins`` is not needed); on a miss the
+    analysis is computed (with ``margins``, the path's margins under these
+    thresholds if the caller has them) and written to the cache, when the cache
+    is on (:func:`doe.folder.cache.cache_root`).
+
+    Returns
+    -------
+    (sim_backend.workspace.WorkspaceAnalysis, bool)
+    """
     from sim_backend.workspace import analyse_workspace as analyse
 
-    return analyse(task, **options)
+    key = cache_key(task, seed=seed, hobm_min_margin=hobm_min_margin, lwr_min_margin=lwr_min_margin,
+                    objective=objective)
+    hit = _read(task, key)
+    if hit is not None:
+        if progress is not None:
+            progress(1, 1)
+        return hit, True
+    analysis = analyse(task, hobm_min_margin=hobm_min_margin, lwr_min_margin=lwr_min_margin, objective=objective,
+                       seed=seed, margins=margins, progress=progress)
+    _write(analysis, key)
+    return analysis, False
+
+
+def cached_margins(task, seed: int = 0):
+    """The path's margins under the default thresholds from the cache's entry of ``doe run``'s analysis, or None.
+
+    What :func:`sim_backend.workspace.check_task` computes first (the path's
+    inverse kinematics, most of the analysis' time); the caller still refuses a
+    path they flag.
+    """
+    hit = _read(task, cache_key(task, seed=seed))
+    return None if hit is None else hit.margins
+
+
+def cache_key(task, *, seed: int = 0, hobm_min_margin: float | None = None, lwr_min_margin: float | None = None,
+              objective: str = "margin") -> str:
+    """The key of ``task``'s analysis in the cache: its geometry, the thresholds, objective, seed and the code.
+
+    The task is keyed as parsed (:class:`sim_backend.workspace.CooperativeTask`),
+    its path by the bytes of its arrays; what the study calls it, its factors and
+    its design do not enter.
+    """
+    from doe.folder.keys import code_version, content_key
+    from sim_backend.workspace import HOBM_MIN_MARGIN, LWR_MIN_MARGIN, CooperativeTask
+
+    t = CooperativeTask.from_dict(task)
+    h, lw = t.hobm, t.lwr
+    geometry = {
+        "hobm": {"base": list(h.base), "l1": h.l1, "l2": h.l2, "elbow": h.elbow, "z_range": list(h.z_range)},
+        "lwr": None if lw is None else {"base": list(lw.base), "yaw": lw.yaw,
+                                        "q0": None if lw.q0 is None else list(lw.q0)},
+        "t": t.t, "xyz": t.xyz,
+    }
+    hmin = HOBM_MIN_MARGIN if hobm_min_margin is None else hobm_min_margin
+    lmin = LWR_MIN_MARGIN if lwr_min_margin is None else lwr_min_margin
+    return content_key("workspace-cache", CACHE_VERSION, geometry, float(hmin), float(lmin), str(objective),
+                       int(seed), code_version())
+
+
+# -- an entry: every field of the analysis, arrays in data.npz, scalars typed in entry.json ----------------
+
+def _encode(value, name: str, arrays: dict):
+    import numpy as np
+
+    from sim_backend.workspace import Segment
+
+    if isinstance(value, np.ndarray):
+        arrays[name] = value
+        return {"array": name}
+    if isinstance(value, np.generic):  # a numpy scalar keeps its type
+        return {"scalar": value.dtype.str, "value": value.item()}
+    if isinstance(value, Segment):
+        return {"segment": {f.name: _encode(getattr(value, f.name), f"{name}.{f.name}", arrays)
+                            for f in dataclasses.fields(value)}}
+    if isinstance(value, tuple):
+        return {"tuple": [_encode(v, f"{name}.{i}", arrays) for i, v in enumerate(value)]}
+    if value is None or type(value) in (bool, int, float, str):
+        return {"value": value}
+    raise TypeError(f"{name}: {type(value).__name__} is not kept in the cache")
+
+
+def _decode(doc, arrays: dict):
+    import numpy as np
+
+    from sim_backend.workspace import Segment
+
+    if "array" in doc:
+        return arrays[doc["array"]]
+    if "scalar" in doc:
+        return np.dtype(doc["scalar"]).type(doc["value"])
+    if "segment" in doc:
+        return Segment(**{k: _decode(v, arrays) for k, v in doc["segment"].items()})
+    if "tuple" in doc:
+        return tuple(_decode(v, arrays) for v in doc["tuple"])
+    return doc["value"]
+
+
+def _fields(obj, name: str, arrays: dict, skip=()) -> dict:
+    return {f.name: _encode(getattr(obj, f.name), f"{name}.{f.name}", arrays)
+            for f in dataclasses.fields(obj) if f.name not in skip}
+
+
+def _write(analysis, key: str) -> None:
+    import numpy as np
+
+    from doe.folder.cache import write_entry
+
+    arrays: dict = {}
+    try:
+        meta = {"margins": _fields(analysis.margins, "margins", arrays),
+                "maps": _fields(analysis.maps, "maps", arrays, skip=("task",)),
+                "placement": _fields(analysis.placement, "placement", arrays),
+                "hobm_threshold": _encode(analysis.hobm_threshold, "hobm_threshold", arrays),
+                "lwr_threshold": _encode(analysis.lwr_threshold, "lwr_threshold", arrays)}
+    except TypeError:
+        return  # a field of a kind the entry cannot hold: computed every time, never half kept
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    write_entry(CACHE_KIND, key, meta, buf.getvalue())
+
+
+def _read(task, key: str):
+    """The analysis of entry ``key`` for ``task``, or None (no entry, cache off, or an entry that does not verify)."""
+    from doe.folder.cache import read_entry
+
+    found = read_entry(CACHE_KIND, key)
+    if found is None:
+        return None
+    meta, data = found
+    import numpy as np
+
+    from sim_backend.workspace import ColumnPlacement, CooperativeTask, TaskMargins, WorkspaceAnalysis, WorkspaceMaps
+
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+        t = CooperativeTask.from_dict(task)
+        margins = TaskMargins(**{k: _decode(v, arrays) for k, v in meta["margins"].items()})
+        maps = WorkspaceMaps(task=t, **{k: _decode(v, arrays) for k, v in meta["maps"].items()})
+        placement = ColumnPlacement(**{k: _decode(v, arrays) for k, v in meta["placement"].items()})
+        return WorkspaceAnalysis(t, margins, maps, placement, _decode(meta["hobm_threshold"], arrays),
+                                 _decode(meta["lwr_threshold"], arrays))
+    except Exception:  # noqa: BLE001 - an entry this code cannot read is computed again, never trusted
+        return None
 
 
 def write_workspace_json(analysis, folder) -> Path:

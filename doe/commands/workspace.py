@@ -75,8 +75,11 @@ def run(args) -> int:
     task = ws.CooperativeTask.from_dict(task_of(study))
     if args.objective == "area" and task.lwr is None:
         raise ParameterError("--objective area needs a task with an LWR; this model's task has none")
-    analysis = ws.analyse_workspace(task, hobm_min_margin=hmin, lwr_min_margin=lmin,
-                                    objective=args.objective, seed=args.seed)
+    from doe.campaign.workspace import analyse_workspace
+
+    # the same geometry, thresholds, objective and seed analysed before are read from the user's cache
+    analysis = analyse_workspace(task, hobm_min_margin=hmin, lwr_min_margin=lmin,
+                                 objective=args.objective, seed=args.seed)
     from doe.folder.claim import claim_folder, open_session, release_folder
     from doe.folder.manifest import MANIFEST_NAME, Manifest
 
@@ -140,7 +143,9 @@ def run(args) -> int:
           f"{p.naive_value:.3f}{unit}; best {fmt(p.best_base)} m -> {p.best_value:.3f}{unit}; "
           f"gain {p.gain:+.3f}{unit}" + ("" if p.success else " (no feasible placement found)"))
     try:
-        ws.check_task(task, hobm_min_margin=hmin, lwr_min_margin=lmin)
+        # the analysis' margins are check_task's (same task and thresholds): only a refusal needs its words
+        if not margins.ok:
+            ws.check_task(task, hobm_min_margin=hmin, lwr_min_margin=lmin)
         print("doe run: the path is accepted")
     except loaded_user_errors() as exc:
         print(f"doe run: the path is refused: {exc}")

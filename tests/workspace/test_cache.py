@@ -1,0 +1,158 @@
+"""The workspace analysis' cache (doe.campaign.workspace, doe.folder.cache): shared, verified, never trusted blindly.
+
+Each test has a cache folder of its own (``HOBM_DOE_CACHE_DIR``). The
+analysis is counted by wrapping :func:`sim_backend.workspace.analyse_workspace`
+(what a miss calls); the outputs are compared byte for byte.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+import sim_backend.workspace as ws
+from doe.campaign import workspace as cws
+from doe.cli import main
+from doe.folder import cache
+
+STUDIES = Path(__file__).resolve().parents[2] / "studies"
+OUTPUTS = ("workspace.json", "workspace_top.png", "workspace_side.png")
+
+
+@pytest.fixture
+def own_cache(tmp_path, monkeypatch):
+    root = tmp_path / "cache"
+    monkeypatch.setenv("HOBM_DOE_CACHE_DIR", str(root))
+    return root
+
+
+@pytest.fixture
+def analyses(monkeypatch):
+    """The number of analyses computed (cache misses) so far, as a list of one counter."""
+    count = [0]
+    real = ws.analyse_workspace
+
+    def counted(*a, **k):
+        count[0] += 1
+        return real(*a, **k)
+
+    monkeypatch.setattr(ws, "analyse_workspace", counted)
+    return count
+
+
+def _study(tmp_path: Path, name: str, replace=()) -> Path:
+    text = (STUDIES / "coupled_torques.toml").read_text()
+    for old, new in replace:
+        assert old in text
+        text = text.replace(old, new)
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text)
+    return path
+
+
+def _workspace(study: Path, out: Path) -> dict[str, bytes]:
+    assert main(["workspace", str(study), "--out", str(out)]) == 0
+    return {n: (out / n).read_bytes() for n in OUTPUTS}
+
+
+def _entries(root: Path) -> list[Path]:
+    return sorted(p for p in (root / "workspace").iterdir()) if (root / "workspace").is_dir() else []
+
+
+def test_a_hit_computes_nothing_and_writes_the_same_bytes_as_no_cache(tmp_path, own_cache, analyses, monkeypatch):
+    study = _study(tmp_path, "coupled")
+    monkeypatch.setenv("HOBM_DOE_CACHE_DIR", "off")
+    without = _workspace(study, tmp_path / "off")
+    assert analyses[0] == 1 and not own_cache.exists()  # switched off: nothing written anywhere
+
+    monkeypatch.setenv("HOBM_DOE_CACHE_DIR", str(own_cache))
+    assert _workspace(study, tmp_path / "miss") == without
+    assert analyses[0] == 2 and len(_entries(own_cache)) == 1
+    assert _workspace(study, tmp_path / "hit") == without
+    assert analyses[0] == 2  # the hit computed nothing
+
+
+def test_a_corrupted_or_edited_entry_is_computed_again_never_trusted(tmp_path, own_cache, analyses):
+    study = _study(tmp_path, "coupled")
+    first = _workspace(study, tmp_path / "a")
+    (entry,) = _entries(own_cache)
+    data = entry / cache.DATA_NAME
+    good_data, good_doc = data.read_bytes(), (entry / cache.ENTRY_NAME).read_text()
+
+    # one byte of the arrays flipped: recomputed, the same outputs, the entry written anew and valid
+    raw = bytearray(good_data)
+    raw[len(raw) // 2] ^= 0xFF
+    data.write_bytes(bytes(raw))
+    assert _workspace(study, tmp_path / "b") == first and analyses[0] == 2
+    assert data.read_bytes() == good_data
+
+    # a scalar edited in entry.json (the digest left as it was): recomputed too
+    doc = json.loads(good_doc)
+    doc["meta"]["placement"]["gain"]["value"] = 99.0
+    (entry / cache.ENTRY_NAME).write_text(json.dumps(doc))
+    assert _workspace(study, tmp_path / "c") == first and analyses[0] == 3
+
+    # a half-written entry (no data file): recomputed
+    data.unlink()
+    assert _workspace(study, tmp_path / "d") == first and analyses[0] == 4
+    assert cache.read_entry(cws.CACHE_KIND, entry.name) is not None  # and whole again
+
+
+def test_two_studies_of_one_geometry_share_one_entry(tmp_path, own_cache, analyses):
+    a = _study(tmp_path, "a")
+    b = _study(tmp_path, "b", replace=[('name = "coupled_torques"', 'name = "another_study"')])
+    assert _workspace(a, tmp_path / "a") == _workspace(b, tmp_path / "b")
+    assert analyses[0] == 1 and len(_entries(own_cache)) == 1
+
+
+def test_another_geometry_has_another_key_and_entry(tmp_path, own_cache, analyses):
+    task = _task(_study(tmp_path, "a"))
+    moved = _task(_study(tmp_path, "b", replace=[("hobm_base = [-2.2, -0.2]", "hobm_base = [-2.2, -0.25]")]))
+    assert cws.cache_key(task) != cws.cache_key(moved)
+    assert cws.cache_key(task) == cws.cache_key(ws.CooperativeTask.from_dict(task))  # a dict or parsed: one key
+    # so do the seed, the thresholds and the objective of the analysis
+    keys = {cws.cache_key(task), cws.cache_key(task, seed=1), cws.cache_key(task, hobm_min_margin=0.2),
+            cws.cache_key(task, lwr_min_margin=0.05), cws.cache_key(task, objective="area")}
+    assert len(keys) == 5
+
+
+def _task(study: Path) -> dict:
+    from doe.commands.workspace import task_of
+    from doe.study import load_study
+
+    return task_of(load_study(study))
+
+
+def test_the_cache_folder_follows_the_environment(tmp_path, monkeypatch):
+    monkeypatch.delenv("HOBM_DOE_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert cache.cache_root() == tmp_path / "xdg" / "hobm-doe"
+    monkeypatch.setenv("XDG_CACHE_HOME", "relative/ignored")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert cache.cache_root() == tmp_path / "home" / ".cache" / "hobm-doe"
+    for off in ("off", "OFF", "0", "false", "no", "none"):
+        monkeypatch.setenv("HOBM_DOE_CACHE_DIR", off)
+        assert cache.cache_root() is None and cache.write_entry("workspace", "0" * 64, {}, b"") is None
+    monkeypatch.setenv("HOBM_DOE_CACHE_DIR", str(tmp_path / "mine"))
+    assert cache.cache_root() == tmp_path / "mine"
+    # a key or kind that is not a plain name never becomes a path
+    assert cache.entry_folder("workspace", "../../etc") is None and cache.entry_folder("../x", "0" * 64) is None
+
+
+def test_an_unwritable_cache_is_skipped_not_an_error(tmp_path, monkeypatch, analyses):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    monkeypatch.setenv("HOBM_DOE_CACHE_DIR", str(blocker / "cache"))
+    study = _study(tmp_path, "coupled")
+    _workspace(study, tmp_path / "out")
+    assert analyses[0] == 1 and blocker.read_text() == "not a folder"
+
+
+def test_the_test_session_never_uses_the_users_cache():
+    import os
+
+    root = cache.cache_root()
+    assert root is not None and Path(os.environ["HOBM_DOE_CACHE_DIR"]) == root
+    assert Path.home() / ".cache" not in [root, *root.parents]
