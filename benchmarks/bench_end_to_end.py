@@ -16,8 +16,9 @@ the command simulated (read back from its ``runs.sqlite``), best of three.
 * for both: a lower bound on the wall time outside simulation that no
   scheduling can beat on these cores: the interpreter starting and importing
   every module the run imported (measured in a fresh interpreter), plus the
-  core-seconds of saving the report's figures as PNG and SVG (each figure
-  built, then saved one after another in one process) divided by the cores.
+  core-seconds of saving the report's figures as PNG (and SVG when the study
+  asks; each figure built, then saved one after another in one process) divided
+  by the cores.
   Simulation keeps every core busy, so those saves cannot hide behind it
   without slowing it by as much; the workspace maps, the fits, the
   refinement's arithmetic and the report's text are left out, so the true
@@ -121,7 +122,8 @@ with open(os.environ["BENCH_MODULES_OUT"], "w") as f:
 """
 
 _IMPORT_ALL = """
-import importlib, sys
+import importlib, os, sys
+os.environ.setdefault("MUJOCO_GL", "disable")  # as doe.cli.main sets it: the run's own imports, not more
 for name in open(sys.argv[1]).read().split():
     try:
         importlib.import_module(name)
@@ -135,11 +137,11 @@ import doe.report._style as st
 
 seconds, count = 0.0, 0
 save = st.save
-def timed(fig, folder, name, hooks=True):
+def timed(fig, folder, name, hooks=True, svg=False):
     global seconds, count
     t = time.process_time()
     try:
-        return save(fig, folder, name, hooks)
+        return save(fig, folder, name, hooks, svg=svg)
     finally:
         seconds += time.process_time() - t
         count += 1

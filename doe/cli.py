@@ -70,6 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     """
     from doe.cli_values import negative_values
 
+    # no command renders: without this, importing MuJoCo loads its GLFW context (glfw, cffi and a
+    # C parser) for nothing; a MUJOCO_GL the user set is kept
+    os.environ.setdefault("MUJOCO_GL", "disable")
     parser = _build_parser()
     args = parser.parse_args(negative_values(list(sys.argv[1:] if argv is None else argv)))
     try:
