@@ -24,18 +24,30 @@ def _digest(folder, name):
 
 
 def test_worker_saves_write_the_same_png_and_svg(tmp_path):
-    png_here = save(_figure(), tmp_path / "here", "f")
+    png_here = save(_figure(), tmp_path / "here", "f", svg=True)
     with parallel_saves(workers=2):
-        fut = save_async(_figure(), tmp_path / "pool", "f")
+        fut = save_async(_figure(), tmp_path / "pool", "f", svg=True)
         png_pool = fut.result()
     assert png_pool == png_here
     assert _digest(tmp_path / "here", "f") == _digest(tmp_path / "pool", "f")
 
 
+def test_a_png_alone_is_the_png_drawn_with_its_svg(tmp_path):
+    # the SVG is on request: without it no .svg is written, and the PNG is the same bytes either way
+    png_alone = save(_figure(), tmp_path / "alone", "f")
+    with parallel_saves(workers=2):
+        png_pool = save_async(_figure(), tmp_path / "pool", "f").result()
+    png_both = save(_figure(), tmp_path / "both", "f", svg=True)
+    assert png_alone == png_pool == png_both
+    assert sorted(p.name for p in (tmp_path / "alone").iterdir()) == ["f.png"]
+    assert sorted(p.name for p in (tmp_path / "pool").iterdir()) == ["f.png"]
+    assert (tmp_path / "alone" / "f.png").read_bytes() == png_both
+
+
 def test_svg_is_reproducible(tmp_path):
     # no date and fixed element ids: the same figure gives the same SVG (content keys rely on it)
-    save(_figure(), tmp_path / "a", "f")
-    save(_figure(), tmp_path / "b", "f")
+    save(_figure(), tmp_path / "a", "f", svg=True)
+    save(_figure(), tmp_path / "b", "f", svg=True)
     assert _digest(tmp_path / "a", "f") == _digest(tmp_path / "b", "f")
 
 
