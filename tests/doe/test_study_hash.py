@@ -12,7 +12,7 @@ from doe.study import load_study
 def test_the_hash_is_the_sha256_of_the_versioned_canonical_form(write_study):
     st = load_study(write_study())
     d = st.to_dict()
-    for volatile in ("path", "output", "description", "execution"):
+    for volatile in ("path", "output", "description", "execution", "report"):
         d.pop(volatile)
     blob = json.dumps({"hash_version": doe.study.HASH_VERSION, "study": d, "fingerprint": "fp"},
                       sort_keys=True, default=str)
@@ -37,3 +37,11 @@ def test_where_and_how_a_study_runs_leave_its_hash_alone(write_study):
     plain = load_study(write_study())
     moved = load_study(write_study(name="other.toml"))
     assert plain.hash("fp") == moved.hash("fp") != plain.hash("other fingerprint")
+
+
+def test_the_report_formats_leave_the_hash_alone(write_study):
+    # [report] svg shapes which files are drawn, not any result: a folder keeps its runs and fit
+    plain = load_study(write_study())
+    svg = load_study(write_study(text=write_study().read_text() + "\n[report]\nsvg = true\n", name="svg.toml"))
+    assert svg.report.svg and not plain.report.svg
+    assert svg.hash("fp") == plain.hash("fp")
