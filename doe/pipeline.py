@@ -35,11 +35,14 @@ from doe.summary import RunSummary
 
 def run_study(study, out=None, workers: int | None = None, executor: str | None = None,
               scheduler: str | None = None, progress=None, batch_size: int | None = None,
-              backend=None, force: bool = False) -> RunSummary:
+              backend=None, force: bool = False, report: bool = True) -> RunSummary:
     """Run a whole study: campaign, workspace maps and report (what ``doe run`` does).
 
-    The parameters are :func:`doe.campaign.run.run_campaign`'s. A report that cannot
-    be built leaves the campaign's results on disk and a note in ``timings.json``.
+    The parameters are :func:`doe.campaign.run.run_campaign`'s, and ``report``:
+    ``False`` (``doe run --no-report``) draws no report; a report of the folder
+    that is still current is kept, any other is removed, and ``doe report DIR``
+    draws it later from the same files. A report that cannot be built leaves the
+    campaign's results on disk and a note in ``timings.json``.
 
     Returns
     -------
@@ -59,7 +62,8 @@ def run_study(study, out=None, workers: int | None = None, executor: str | None 
 
     return run_campaign(study, out=out, workers=workers, executor=executor, scheduler=scheduler,
                         progress=progress, batch_size=batch_size, backend=backend,
-                        then=functools.partial(finish_with_report, probe=pr, progress=progress),
+                        then=functools.partial(finish_with_report, probe=pr, progress=progress,
+                                               report=report),
                         draw_maps=draw_workspace_maps,
                         force=force)
 
@@ -110,10 +114,27 @@ REPORT_STEP = Step("report", _build_report, key=_report_key, writes=lambda ctx: 
                    phase="report")
 
 
-def finish_with_report(s: RunSummary, probe=None, progress=None) -> RunSummary:
+def _without_report(ctx: Context) -> bool:
+    """``doe run --no-report``: keep a report that is current, remove any other; whether one is current."""
+    from doe.campaign.steps import is_kept
+    from doe.folder.manifest import REPORT_OUTPUTS
+
+    kept, _ = is_kept(REPORT_STEP, ctx, _report_key(ctx))
+    if kept:
+        ctx.clock.notes.append("report.html kept: made from these same files")
+        return True
+    # a report of earlier files must not look like this folder's
+    ctx.manifest.remove_stale(keep=(), patterns=REPORT_OUTPUTS)
+    ctx.clock.notes.append(f"no report drawn (--no-report): `doe report {ctx.out}` draws it")
+    return False
+
+
+def finish_with_report(s: RunSummary, probe=None, progress=None, report: bool = True) -> RunSummary:
     """The report of a finished campaign (its folder still locked), then the run record (``run_campaign(then=)``).
 
     ``progress`` is the campaign's progress callback: the report tells it its sections drawn.
+    With ``report=False`` no report is drawn (:func:`run_study`), and unless the folder's
+    report is current no run record is left: the next ``doe run`` must draw it.
     """
     from doe.folder.manifest import Manifest
 
@@ -121,7 +142,11 @@ def finish_with_report(s: RunSummary, probe=None, progress=None) -> RunSummary:
     study_hash = clock.counts.get("study_hash")
     ctx = Context(s.out, Manifest(s.out, study=study_hash), clock, study_hash, files=list(s.files),
                   progress=progress)
-    run_steps([REPORT_STEP], ctx)
+    complete = True
+    if report:
+        run_steps([REPORT_STEP], ctx)
+    else:
+        complete = _without_report(ctx)
     man = ctx.manifest
     clock.write(s.out)
     man.record("timings.json", study_hash)
@@ -131,7 +156,7 @@ def finish_with_report(s: RunSummary, probe=None, progress=None) -> RunSummary:
         from doe.answer import headline_answer
 
         answer = headline_answer(s.out)
-    if s.fit_error is None and not any(n.startswith("report failed") for n in clock.notes):
+    if complete and s.fit_error is None and not any(n.startswith("report failed") for n in clock.notes):
         from doe import rerun
 
         # the next doe run may have nothing to do

@@ -31,6 +31,9 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="Dask scheduler address, e.g. tcp://host:8786 (with --executor dask)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--no-report", dest="report", action="store_false",
+                   help="write the tables, the surrogate and the workspace maps but draw no report "
+                        "(`doe report DIR` draws it later from the same files)")
     p.add_argument("--force", action="store_true",
                    help="write into a non-empty folder that is not a hobm-doe folder, beside its files "
                         "(none of them is replaced or deleted)")
@@ -82,7 +85,8 @@ def run(args: argparse.Namespace) -> int:
     progress = None if args.quiet else ProgressBar()
     executor = args.executor if args.executor is not None else args.backend
     s = run_study(args.study, out=args.out, workers=args.workers, executor=executor,
-                  scheduler=args.scheduler, progress=progress, force=args.force)
+                  scheduler=args.scheduler, progress=progress, force=args.force,
+                  report=args.report)
     t = s.timings
     print(f"{s.out}: {s.runs_total} design runs, {s.runs_simulated} simulated now, "
           f"{len(s.runs_failed)} failed; {fmt(t['total'], '.1f')} s on {t['workers']} worker(s) "

@@ -1,0 +1,58 @@
+"""``doe run --no-report``: the same tables as a full run, no report, and never a stale one left standing."""
+
+from __future__ import annotations
+
+import json
+
+from doe.cli import main
+from doe.folder.manifest import MANIFEST_NAME
+from doe.pipeline import run_study
+
+FIT = [("fit = false", "fit = true\nlimit_checks = [{friction = 8.0, mass = 35.0}]\nsolve = \"acceleration\"")]
+#: what a run writes for itself (times, locks, the store's pages), not a result
+_OWN = ("timings.json", "runs.sqlite", "runs.lock", MANIFEST_NAME)
+
+
+def _tables(out):
+    files = {str(p.relative_to(out)): p.read_bytes() for p in sorted(out.rglob("*"))
+             if p.is_file() and p.name not in _OWN and p.name != "report.html" and p.parent.name != "figures"}
+    for name in [n for n in files if n.endswith(".json")]:
+        doc = json.loads(files[name])
+        doc.pop("created", None)  # when and where it was written, not what it says
+        files[name] = doc
+    return files
+
+
+def _figures(out):
+    return {p.name: p.read_bytes() for p in sorted((out / "figures").glob("*"))}
+
+
+def test_no_report_writes_the_full_runs_tables_and_doe_report_draws_its_figures(write_study, tmp_path, capsys):
+    path = write_study(replace=FIT)
+    full, bare = tmp_path / "full", tmp_path / "bare"
+    run_study(path, out=full)
+    assert main(["run", str(path), "--out", str(bare), "--quiet", "--no-report"]) == 0
+    said = capsys.readouterr().out
+    assert f"doe report {bare}" in said and "report:" not in said.replace("no report drawn", "")
+    assert not (bare / "report.html").exists() and not (bare / "figures").exists()
+    # the report is a view of the tables: leaving it out changes none of them
+    assert _tables(bare) == _tables(full)
+    assert main(["report", str(bare)]) == 0
+    assert (bare / "report.html").is_file()
+    assert _figures(bare) == _figures(full)
+
+
+def test_a_stale_report_is_removed_and_the_next_full_run_draws_it_again(write_study, tmp_path, capsys):
+    out = tmp_path / "out"
+    run_study(write_study(replace=FIT), out=out)
+    assert (out / "report.html").is_file()
+    # an unchanged folder keeps its report: it is still the report of these files
+    s = run_study(write_study(replace=FIT), out=out, report=False)
+    assert (out / "report.html").is_file() and s.runs_simulated == 0
+    changed = write_study(replace=FIT + [("target = 120.0", "target = 110.0")], name="b.toml")
+    run_study(changed, out=out, report=False)
+    assert not (out / "report.html").exists() and not list(out.glob("figures/*"))
+    # no run record was left: the full run does not take the folder for finished
+    s = run_study(changed, out=out)
+    assert (out / "report.html").is_file()
+    assert not any(n.startswith("nothing to do") for n in s.timings["notes"])
