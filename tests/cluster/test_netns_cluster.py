@@ -52,7 +52,7 @@ def _stored(folder: Path) -> int:
 @pytest.fixture(scope="module")
 def local(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("local")
-    p = _doe("run", _study(tmp, "lhs_local"), "--out", tmp / "out", "--quiet", "--workers", "2")
+    p = _doe("run", _study(tmp, "lhs_local"), "--out", tmp / "out", "--quiet", "--no-report", "--workers", "2")
     _, err = p.communicate(timeout=300)
     assert p.returncode == 0, err
     return (tmp / "out" / "results.csv").read_bytes()
@@ -61,7 +61,7 @@ def local(tmp_path_factory):
 def test_results_across_hosts_are_those_of_local_threads(local, tmp_path):
     with netns.NetnsCluster(workers=2) as cluster:
         assert cluster.address.startswith("tcp://10.231.")
-        p = _doe("run", _study(tmp_path, "lhs_cluster"), "--out", tmp_path / "out", "--quiet",
+        p = _doe("run", _study(tmp_path, "lhs_cluster"), "--out", tmp_path / "out", "--quiet", "--no-report",
                  "--executor", "dask", "--scheduler", cluster.address)
         _, err = p.communicate(timeout=300)
     assert p.returncode == 0, err
@@ -71,7 +71,7 @@ def test_results_across_hosts_are_those_of_local_threads(local, tmp_path):
 def test_a_worker_host_killed_mid_run_is_survived_with_the_same_results(local, tmp_path):
     out = tmp_path / "out"
     with netns.NetnsCluster(workers=2) as cluster:
-        p = _doe("run", _study(tmp_path, "lhs_kill"), "--out", out, "--quiet",
+        p = _doe("run", _study(tmp_path, "lhs_kill"), "--out", out, "--quiet", "--no-report",
                  "--executor", "dask", "--scheduler", cluster.address)
         end = time.monotonic() + 120
         while _stored(out) == 0 and p.poll() is None and time.monotonic() < end:

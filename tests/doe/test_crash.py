@@ -63,7 +63,7 @@ def test_kill_9_then_rerun_completes_with_identical_results(tmp_path, capsys):
     assert 100 <= before < 1000
     assert not (out / "results.csv").exists()
 
-    s = run_study(study, out=out, workers=2)
+    s = run_study(study, out=out, workers=2, report=False)
     assert s.runs_total == 1000 and s.runs_simulated == 1000 - before
     con = sqlite3.connect(db)
     assert con.execute("SELECT COUNT(*), COUNT(DISTINCT key) FROM runs").fetchone() == (1000, 1000)
@@ -74,4 +74,4 @@ def test_kill_9_then_rerun_completes_with_identical_results(tmp_path, capsys):
     assert (out / "results.csv").read_bytes() == (ref / "results.csv").read_bytes()
     lines = (out / "results.csv").read_text().splitlines()
     assert len(lines) == 1001 and len({ln.split(",")[0] for ln in lines[1:]}) == 1000
-    assert run_study(study, out=out).runs_simulated == 0
+    assert run_study(study, out=out, report=False).runs_simulated == 0

@@ -66,7 +66,7 @@ def test_doe_run_fits_the_block(write_study, tmp_path):
     from doe.pipeline import run_study
 
     path = write_study(replace=[("center = 1", "center = [2, 2]\nblocks = 2"), ("fit = false", "fit = true")])
-    s = run_study(path, out=tmp_path / "out", workers=1)
+    s = run_study(path, out=tmp_path / "out", workers=1, report=False)
     res = pd.read_csv(tmp_path / "out" / "results.csv")
     assert list(res.columns[:5]) == ["run_id", "friction", "mass", "acceleration", "block"]
     rs = surrogate.load(tmp_path / "out" / "surrogate.json")

@@ -80,12 +80,12 @@ def _cable_study(tmp_path, model_extra: str):
 
 def test_changed_fixed_parameter_re_simulates_the_real_cable_lift(tmp_path):
     out = tmp_path / "out"
-    first = run_study(_cable_study(tmp_path, ""), out=out, workers=1)
+    first = run_study(_cable_study(tmp_path, ""), out=out, workers=1, report=False)
     assert first.runs_simulated == 8
     before = pd.read_csv(out / "results.csv")
     # more damping on joint 2 only: a fixed parameter, not a factor
     changed = _cable_study(tmp_path, "damping2 = 20.0\n")
-    again = run_study(changed, out=out, workers=1)
+    again = run_study(changed, out=out, workers=1, report=False)
     assert again.runs_simulated == 8
     after = pd.read_csv(out / "results.csv")
     fresh = run_campaign(changed, out=tmp_path / "fresh", workers=1)  # tables only, no report
@@ -93,7 +93,7 @@ def test_changed_fixed_parameter_re_simulates_the_real_cable_lift(tmp_path):
     assert (out / "results.csv").read_bytes() == (tmp_path / "fresh" / "results.csv").read_bytes()
     assert (after.peak_effort_after_stop != before.peak_effort_after_stop).all()
     # and back: the first runs are still stored, nothing is simulated
-    assert run_study(_cable_study(tmp_path, ""), out=out, workers=1).runs_simulated == 0
+    assert run_study(_cable_study(tmp_path, ""), out=out, workers=1, report=False).runs_simulated == 0
     pd.testing.assert_frame_equal(pd.read_csv(out / "results.csv"), before)
 
 
@@ -128,10 +128,10 @@ fit = false
 def test_changed_fixed_parameter_re_simulates_the_real_coupled_model(tmp_path):
     path, out = tmp_path / "c.toml", tmp_path / "out"
     path.write_text(COUPLED_STUDY.format(blend=0.2))
-    assert run_study(path, out=out, workers=1).runs_simulated == 3
+    assert run_study(path, out=out, workers=1, report=False).runs_simulated == 3
     before = pd.read_csv(out / "results.csv")
     path.write_text(COUPLED_STUDY.format(blend=0.3))  # longer blends: gentler accelerations
-    assert run_study(path, out=out, workers=1).runs_simulated == 3
+    assert run_study(path, out=out, workers=1, report=False).runs_simulated == 3
     after = pd.read_csv(out / "results.csv")
     run_campaign(path, out=tmp_path / "fresh", workers=1)  # tables only, no report
     assert (out / "results.csv").read_bytes() == (tmp_path / "fresh" / "results.csv").read_bytes()

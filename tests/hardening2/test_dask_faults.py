@@ -100,11 +100,11 @@ def test_a_scheduler_lost_mid_run_is_one_line_and_the_same_command_resumes(write
     study = write_study(replace=[("cruise_speed = 0.6", "cruise_speed = 0.6\n\n[model]\ndelay = 0.15"),
                                  ("fit = false", "fit = false\n\n[execution]\nbatch_size = 1")])
     ref, out = tmp_path / "ref", tmp_path / "out"
-    r = _doe("run", study, "--out", ref, "--quiet")
+    r = _doe("run", study, "--out", ref, "--quiet", "--no-report")
     assert r.returncode == 0, r.stderr
     port = _free_port()
     sched, worker = _start_cluster(port, tmp_path)
-    args = ["run", study, "--out", out, "--quiet", "--executor", "dask", "--scheduler", f"tcp://127.0.0.1:{port}"]
+    args = ["run", study, "--out", out, "--quiet", "--no-report", "--executor", "dask", "--scheduler", f"tcp://127.0.0.1:{port}"]
     proc = subprocess.Popen([sys.executable, "-c", CLI.format(tests=str(DOE_TESTS)), *map(str, args)], env=_env(),
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:

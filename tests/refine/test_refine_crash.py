@@ -61,7 +61,7 @@ def test_kill_9_during_refinement_then_rerun(tmp_path):
     before = _rows(db)
     assert not (out / "refine.csv").exists()
 
-    s = run_study(study, out=out, workers=2)
+    s = run_study(study, out=out, workers=2, report=False)  # the tables are compared
     after = _rows(db)
     assert before <= after  # nothing finished is lost ...
     assert s.runs_simulated == len(after) - len(before)  # ... nor simulated twice

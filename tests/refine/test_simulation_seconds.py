@@ -67,7 +67,7 @@ def test_simulation_seconds_holds_the_batches_and_not_the_refinement_fits(tmp_pa
     study.write_text(study_text(shape="max2", friction_high=30.0, validation=10,
                                 tail='\n[refine]\nkind = "quadratic"\nbudget = 12\nbatch = 6\n'))
     out = tmp_path / "out"
-    run_study(study, out=out, workers=2)
+    run_study(study, out=out, workers=2, report=False)
     t = json.loads((out / "timings.json").read_text())
     sim, total = t["simulation_seconds"], t["total"]
     # design, validation, limit checks and two refinement rounds each ran batches, and fits ran between
@@ -83,6 +83,6 @@ def test_simulation_seconds_holds_the_batches_and_not_the_refinement_fits(tmp_pa
     assert sim + slow["fits"] * FIT_SLEEP <= ph["simulate"] + ph["fit"] + ph["limit_check"] + ph["refine"]
 
     # a rerun of the finished folder simulates nothing, and says so
-    run_study(study, out=out, workers=2)
+    run_study(study, out=out, workers=2, report=False)
     t2 = json.loads((out / "timings.json").read_text())
     assert t2["runs_simulated"] == 0 and t2["simulation_seconds"] == 0.0

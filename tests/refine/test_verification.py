@@ -88,7 +88,7 @@ def _study(tmp_path, shape="max2", tail=REFINE, model_extra="", friction_high=30
 def test_a_kinked_limit_is_verified_at_fresh_points_and_its_safe_limit_is_safe(tmp_path, capsys):
     study = _study(tmp_path)
     out = tmp_path / "a"
-    assert main(["run", str(study), "--out", str(out), "--quiet"]) == 0
+    assert main(["run", str(study), "--out", str(out), "--quiet", "--no-report"]) == 0
     fresh = pd.read_csv(out / "verify.csv")
     assert len(fresh) == 25
     exact = np.array([max2_limit(f, m) for f, m in zip(fresh.friction, fresh.mass)])
@@ -125,7 +125,7 @@ def test_a_limit_that_jumps_is_found_exactly_by_the_simulator_check(tmp_path):
     study = _study(tmp_path, shape="dip", tail="\n[refine]\nbudget = 60\nbatch = 12\nverify = 12\n",
                    friction_high=15.0, mass=(12.0, 30.0))
     out = tmp_path / "a"
-    code = main(["run", str(study), "--out", str(out), "--quiet"])
+    code = main(["run", str(study), "--out", str(out), "--quiet", "--no-report"])
     assert code in (0, 3)
     from doe.refine import CHECK_SCAN
 
@@ -182,7 +182,7 @@ def test_the_safe_limit_holds_on_a_noisy_response_where_the_nominal_one_does_not
     study = _study(tmp_path, tail="\n[refine]\nbudget = 60\nbatch = 12\nverify = 25\n",
                    model_extra=f"noise = {noise}")
     out = tmp_path / "a"
-    assert main(["run", str(study), "--out", str(out), "--quiet"]) in (0, 3)
+    assert main(["run", str(study), "--out", str(out), "--quiet", "--no-report"]) in (0, 3)
 
     def exact(f, m):
         return first_crossing(lambda a: max2(f, m, a) + noise * ripple(f, m, a), n=20001)
