@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import shutil
 import signal
 import socket
@@ -93,6 +94,49 @@ def _ip(*args: str, ns: str | None = None) -> None:
         raise RuntimeError(f"{' '.join(cmd)}: {r.stderr.strip()}")
 
 
+_ABANDONED = re.compile(r"hd(\d+)(?:s|w\d+|br|v\d+a)")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def sweep_abandoned() -> list[str]:
+    """Remove the namespaces, links and processes a killed cluster left behind; their names.
+
+    A cluster's names carry its creator's process id (``hd<pid>``); a creator
+    killed with SIGKILL (a test run stopped by a timeout) never tears its network
+    down, and its scheduler and workers go on running inside the namespaces.
+    """
+    gone = []
+    listed = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout.split()
+    for ns in listed:
+        m = _ABANDONED.fullmatch(ns)
+        if m is None or _alive(int(m.group(1))):
+            continue
+        pids = subprocess.run(["ip", "netns", "pids", ns], capture_output=True, text=True).stdout.split()
+        for pid in pids:
+            try:
+                os.kill(int(pid), signal.SIGKILL)
+            except (ProcessLookupError, ValueError):
+                pass
+        subprocess.run(["ip", "netns", "del", ns], capture_output=True)
+        gone.append(ns)
+    links = subprocess.run(["ip", "-o", "link", "show"], capture_output=True, text=True).stdout
+    for name in re.findall(r"^\d+: ([^:@\s]+)", links, flags=re.M):
+        m = _ABANDONED.fullmatch(name)
+        if m is not None and not _alive(int(m.group(1))):
+            subprocess.run(["ip", "link", "del", name], capture_output=True)
+            gone.append(name)
+    return gone
+
+
 class NetnsCluster:
     """A scheduler and ``workers`` Dask workers, each in a network namespace of its own.
 
@@ -119,7 +163,7 @@ class NetnsCluster:
     def __init__(self, workers: int = 2, nthreads: int = 1, subnet: int | None = None,
                  env: dict | None = None):
         self.n, self.nthreads = workers, nthreads
-        self.tag = f"hd{os.getpid() % 100000}"
+        self.tag = f"hd{os.getpid()}"  # the creator's whole id: sweep_abandoned tells a dead one by it
         self.subnet = subnet if subnet is not None else 20 + os.getpid() % 200
         self.bridge = f"{self.tag}br"
         self.hosts = [f"{self.tag}s"] + [f"{self.tag}w{i}" for i in range(workers)]
@@ -132,6 +176,7 @@ class NetnsCluster:
 
     # -- the network ----------------------------------------------------------------
     def _network(self) -> None:
+        sweep_abandoned()
         _ip("link", "add", self.bridge, "type", "bridge")
         self._made.append(("link", self.bridge))
         _ip("addr", "add", f"10.231.{self.subnet}.1/24", "dev", self.bridge)

@@ -83,3 +83,26 @@ def test_a_worker_host_killed_mid_run_is_survived_with_the_same_results(local, t
     assert p.returncode == 0, err
     assert (out / "results.csv").read_bytes() == local
     assert _stored(out) == RUNS  # every point once: nothing lost, nothing stored twice
+
+
+def _dead_pid() -> int:
+    """A process id no process can have: one above the kernel's largest."""
+    return int(Path("/proc/sys/kernel/pid_max").read_text()) + 1
+
+
+def test_a_network_left_by_a_killed_cluster_is_swept_and_a_live_ones_is_not():
+    dead, live = f"hd{_dead_pid()}", f"hd{os.getpid()}"
+    made = [f"{dead}s", f"{live}s"]
+    for ns in made:
+        subprocess.run(["ip", "netns", "add", ns], check=True, capture_output=True)
+    subprocess.run(["ip", "link", "add", f"{dead}br", "type", "bridge"], check=True, capture_output=True)
+    try:
+        gone = netns.sweep_abandoned()
+        listed = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout.split()
+        links = subprocess.run(["ip", "-o", "link", "show"], capture_output=True, text=True).stdout
+        assert set(gone) == {f"{dead}s", f"{dead}br"}
+        assert f"{dead}s" not in listed and f"{live}s" in listed and f"{dead}br:" not in links
+    finally:
+        for ns in made:
+            subprocess.run(["ip", "netns", "del", ns], capture_output=True)
+        subprocess.run(["ip", "link", "del", f"{dead}br"], capture_output=True)
