@@ -405,6 +405,17 @@ FAULTS: list[Fault] = [
        "test_a_refined_folder_never_borrows_the_quadratics_limit_check_as_its_accuracy",),
       "a refined folder without grid points would print the paper's quadratic's limit error as the "
       "refined headline's accuracy"),
+    F("refined-summary-optimum-from-quadratic", "report", "doe/report/summary.py",
+      "            opt = head.optimum(r.tune, at=ofix)\n", "            opt = rs.optimum(r.tune, at=ofix)\n",
+      ("tests/refine/test_refine_report.py::"
+       "test_every_number_of_the_page_is_the_headline_surrogates_at_the_same_point",),
+      "a refined folder's summary would name the paper's quadratic's best friction, not the refined headline's"),
+    F("refined-summary-window-from-quadratic", "report", "doe/report/summary.py",
+      "            win = head.window(r.tune, target=target, at=ofix)\n",
+      "            win = rs.window(r.tune, target=target, at=ofix)\n",
+      ("tests/refine/test_refine_report.py::"
+       "test_every_number_of_the_page_is_the_headline_surrogates_at_the_same_point",),
+      "a refined folder's summary would give the paper's quadratic's friction window, not the refined headline's"),
     F("report-folder-factor-range-unchecked", "report", "doe/report/folder_checks.py",
       "            if coded[j] > MAX_CODED:\n", "            if False:\n",
       ("tests/hardening_load/test_folder_edits.py::test_an_edited_table_is_one_line",),

@@ -70,7 +70,8 @@ def summary(sf: StudyFolder, units: dict) -> str:
                 f"{', '.join(_q(f, v, units) for f, v in ofix.items())}: "
                 f'<b><span id="summary-best">{prose(float(_scalar(opt.value)))}</span>{_u(units, r.tune)}</b> (predicted '
                 f"{prose(float(_scalar(opt.predicted)))}{_u(units, rs.response)}, {esc(str(_scalar(opt.status)))}); "
-                f"{_words(r.tune)} keeping it at or below {prose(target)}{_u(units, rs.response)}: {wtxt}"
+                f"{_words(r.tune)} keeping it at or below {prose(target)}{_u(units, rs.response)}: "
+                f'<span id="summary-window">{wtxt}</span>'
                 f" ({what}; the simulator checked its limits, not this optimum and window).")
             items.append(window_range_sentence(head, r, target, units))
         items.append(trust_sentence(sf, units))

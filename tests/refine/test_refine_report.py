@@ -110,6 +110,12 @@ def test_every_number_of_the_page_is_the_headline_surrogates_at_the_same_point(r
     opt = rs.optimum("friction", at={f: v for f, v in {**fixed, "acceleration": 0.5 * sum(rs.coding["acceleration"])}.items()
                                      if f != "friction"})
     assert float(re.search(r'id="summary-best">([^<]+)<', page).group(1)) == pytest.approx(float(opt.value), rel=1e-3)
+    # ... and the friction window there is surrogate.json's, each end at the summary's 3 digits
+    at = {f: v for f, v in {**fixed, "acceleration": 0.5 * sum(rs.coding["acceleration"])}.items() if f != "friction"}
+    win = rs.window("friction", at=at)
+    said = re.search(r'id="summary-window">(.*?)</span>', page, re.S).group(1)
+    want = [f"{float(a):.3g} to {float(b):.3g}" for a, b in (win.intervals or [])]
+    assert want and re.findall(r"([-\d.e+]+ to [-\d.e+]+)", said) == want
     # the profiler evaluates the headline, not the paper's quadratic
     import json
 
