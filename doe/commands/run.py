@@ -31,6 +31,9 @@ def add_parser(sub, name: str) -> None:
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="Dask scheduler address, e.g. tcp://host:8786 (with --executor dask)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--no-report", dest="report", action="store_false",
+                   help="write the tables, the surrogate and the workspace maps but draw no report "
+                        "(`doe report DIR` draws it later from the same files)")
     p.add_argument("--svg", action="store_true", default=None,
                    help="write each figure and workspace map as SVG too, beside its PNG "
                         "(default: the study's [report] svg)")
@@ -86,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     executor = args.executor if args.executor is not None else args.backend
     s = run_study(args.study, out=args.out, workers=args.workers, executor=executor,
                   scheduler=args.scheduler, progress=progress, force=args.force,
-                  svg=getattr(args, "svg", None))
+                  report=args.report, svg=getattr(args, "svg", None))
     t = s.timings
     print(f"{s.out}: {s.runs_total} design runs, {s.runs_simulated} simulated now, "
           f"{len(s.runs_failed)} failed; {fmt(t['total'], '.1f')} s on {t['workers']} worker(s) "

@@ -52,7 +52,7 @@ def _stored(folder: Path) -> int:
 @pytest.fixture(scope="module")
 def local(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("local")
-    p = _doe("run", _study(tmp, "lhs_local"), "--out", tmp / "out", "--quiet", "--workers", "2")
+    p = _doe("run", _study(tmp, "lhs_local"), "--out", tmp / "out", "--quiet", "--no-report", "--workers", "2")
     _, err = p.communicate(timeout=300)
     assert p.returncode == 0, err
     return (tmp / "out" / "results.csv").read_bytes()
@@ -61,7 +61,7 @@ def local(tmp_path_factory):
 def test_results_across_hosts_are_those_of_local_threads(local, tmp_path):
     with netns.NetnsCluster(workers=2) as cluster:
         assert cluster.address.startswith("tcp://10.231.")
-        p = _doe("run", _study(tmp_path, "lhs_cluster"), "--out", tmp_path / "out", "--quiet",
+        p = _doe("run", _study(tmp_path, "lhs_cluster"), "--out", tmp_path / "out", "--quiet", "--no-report",
                  "--executor", "dask", "--scheduler", cluster.address)
         _, err = p.communicate(timeout=300)
     assert p.returncode == 0, err
@@ -71,7 +71,7 @@ def test_results_across_hosts_are_those_of_local_threads(local, tmp_path):
 def test_a_worker_host_killed_mid_run_is_survived_with_the_same_results(local, tmp_path):
     out = tmp_path / "out"
     with netns.NetnsCluster(workers=2) as cluster:
-        p = _doe("run", _study(tmp_path, "lhs_kill"), "--out", out, "--quiet",
+        p = _doe("run", _study(tmp_path, "lhs_kill"), "--out", out, "--quiet", "--no-report",
                  "--executor", "dask", "--scheduler", cluster.address)
         end = time.monotonic() + 120
         while _stored(out) == 0 and p.poll() is None and time.monotonic() < end:
@@ -83,3 +83,26 @@ def test_a_worker_host_killed_mid_run_is_survived_with_the_same_results(local, t
     assert p.returncode == 0, err
     assert (out / "results.csv").read_bytes() == local
     assert _stored(out) == RUNS  # every point once: nothing lost, nothing stored twice
+
+
+def _dead_pid() -> int:
+    """A process id no process can have: one above the kernel's largest."""
+    return int(Path("/proc/sys/kernel/pid_max").read_text()) + 1
+
+
+def test_a_network_left_by_a_killed_cluster_is_swept_and_a_live_ones_is_not():
+    dead, live = f"hd{_dead_pid()}", f"hd{os.getpid()}"
+    made = [f"{dead}s", f"{live}s"]
+    for ns in made:
+        subprocess.run(["ip", "netns", "add", ns], check=True, capture_output=True)
+    subprocess.run(["ip", "link", "add", f"{dead}br", "type", "bridge"], check=True, capture_output=True)
+    try:
+        gone = netns.sweep_abandoned()
+        listed = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout.split()
+        links = subprocess.run(["ip", "-o", "link", "show"], capture_output=True, text=True).stdout
+        assert set(gone) == {f"{dead}s", f"{dead}br"}
+        assert f"{dead}s" not in listed and f"{live}s" in listed and f"{dead}br:" not in links
+    finally:
+        for ns in made:
+            subprocess.run(["ip", "netns", "del", ns], capture_output=True)
+        subprocess.run(["ip", "link", "del", f"{dead}br"], capture_output=True)
