@@ -170,11 +170,17 @@ def diagnostics_section(page: Page, sf: StudyFolder, units: dict, rs=None) -> No
 def least_squares_diagnostics(page: Page, sec, sf: StudyFolder, rs, st: dict, units: dict) -> None:
     """The diagnostics of a fitted polynomial (the quadratic kind): residual plots, effects and its tables."""
     try:
+        finite = int(np.isfinite(fd.studentized_residuals(rs)).sum())
+    except KeyError:
+        finite = None
+    if finite is not None and finite >= 3:
         page.figure(sec, "normal_probability", functools.partial(fd.normal_probability, rs),
                     "Normal probability plot of the studentized residuals.",
                     key=figure_key(sf, "normal_probability", FIT_INPUTS))
-    except KeyError:
-        pass
+    elif finite is not None:
+        # with one residual degree of freedom or none, a run left out leaves no variance to scale by
+        sec.parts.append(p(f"No normal probability plot: only {finite} of the design runs have a "
+                           "studentized residual (the fit leaves too few residual degrees of freedom)."))
     coefs = rs.coefficients
     tcol = fd.column(coefs, "t", "t value", "t_value", "tvalue", "t_stat")
     eff = pd.DataFrame({"term": [str(i) for i in coefs.index], "t": coefs[tcol].to_numpy(float)})
@@ -182,11 +188,24 @@ def least_squares_diagnostics(page: Page, sec, sf: StudyFolder, rs, st: dict, un
     df_resid = _stat(st, "df_resid", "df_residual", "dof_resid", default=None)
     if df_resid is None:
         df_resid = len(sf.done) - len(coefs)
-    t_crit = float(t_ppf(1 - ALPHA / 2, df_resid))
+    if df_resid < 1:
+        sec.parts.append(p("No Pareto chart of effects: the fit has no residual degrees of freedom, so "
+                           "no effect has a standard error (the surface passes through every run)."))
+    else:
+        _pareto(page, sec, sf, eff, float(t_ppf(1 - ALPHA / 2, df_resid)), df_resid)
+    _coefficient_tables(page, sec, sf, rs, st, units)
+
+
+def _pareto(page: Page, sec, sf: StudyFolder, eff, t_crit: float, df_resid) -> None:
     page.figure(sec, "pareto_effects", functools.partial(fd.pareto, eff, t_crit, ALPHA),
                 f"Pareto chart of standardised effects; terms beyond the line are significant at α = {ALPHA:g} "
                 f"({int(df_resid)} residual degrees of freedom).",
                 key=figure_key(sf, "pareto_effects", FIT_INPUTS))
+
+
+def _coefficient_tables(page: Page, sec, sf: StudyFolder, rs, st: dict, units: dict) -> None:
+    """The polynomial's coefficient (coded and natural), ANOVA, canonical and rsm tables."""
+    coefs = rs.coefficients
     sec.parts.append("<h3>Coefficients in coded units</h3>")
     ru = _unit(units, rs.response).strip()
     in_unit = (f"; coef, std_err, ci_low and ci_high in {ru}" if ru and not rs.transform
