@@ -196,6 +196,8 @@ def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[
     if r.L is None:  # stopped for want of new runs before the check was due
         check_runs = r.simulator_check(r.preds[-1][0])
         r.rows[-1].update(check_runs=check_runs, simulations=len(r.keys), checked=True)
+        # a checked row carries its errors against that check (_judge_rounds fills unchecked rows only)
+        _checked_errors(r.rows[-1], *r.preds[-1], r.L, r.Ls, rf.tolerance)
     _judge_rounds(r.rows, r.preds, r.L, r.Ls, rf.tolerance)
     table = _limits_table(r.rs, an, rf, r.solve, r.g.check, r.preds[-1], r.L, r.Ls)
     return RefineResult(r.rs, pd.DataFrame(r.rows), table, stop, r.keys, r.train,
