@@ -70,8 +70,9 @@ MODULES: dict[str, list[str]] = {
     "surrogate/inversion.py": ["tests/surrogate"],
     "surrogate/gp.py": ["tests/surrogate"],
     "surrogate/surface.py": ["tests/surrogate"],
-    # only whole (fake-model) refinement studies reach it, 10-25 s each
-    "doe/refine.py": ["tests/refine/test_refine.py", "tests/refine/test_limit_tables.py"],
+    # its steps, and whole refinements on a fake surrogate and simulator (milliseconds each); the
+    # fake-model studies of test_refine.py take 10-25 s each and are left out
+    "doe/refine.py": ["tests/refine/test_refine_steps.py"],
 }
 
 #: top-level packages copied by mutmut into its mutants/ folder (the mutated module's
