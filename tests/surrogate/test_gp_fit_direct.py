@@ -1,0 +1,181 @@
+"""The GP kind's fit options against the kriging formulas (Rasmussen & Williams 2006), fitted
+in each test's body: kept hyperparameters, their bounds, the warm start, the nugget, the
+log-marginal likelihood (R&W eq. 2.30) and the one-sided bound, worked out here with numpy
+and scipy from the stored state, never from the code's own numbers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+import surrogate
+from surrogate.errors import SurrogateError
+
+CODING = {"a": (0.0, 2.0), "b": (-1.0, 3.0)}
+# the kernel's documented bounds in coded units (surrogate/_gp_kernel.py): signal variance of
+# the normalised response 1e-3 .. 1e3, length scales 1e-2 .. 1e2
+VAR_BOUNDS, ELL_BOUNDS = (1e-3, 1e3), (1e-2, 1e2)
+
+
+def _data(n=14, seed=3):
+    rng = np.random.default_rng(seed)
+    a, b = rng.uniform(*CODING["a"], n), rng.uniform(*CODING["b"], n)
+    return pd.DataFrame({"a": a, "b": b, "y": 50.0 + 8.0 * np.sin(2.0 * a) + 3.0 * b * a})
+
+
+def _coded(data):
+    return np.column_stack([(data[f].to_numpy() - np.mean(CODING[f])) / (0.5 * np.ptp(CODING[f]))
+                            for f in ("a", "b")])
+
+
+def _matern52(X1, X2, ell, variance):
+    d = (X1[:, None, :] - X2[None, :, :]) / ell
+    s = np.sqrt(5.0) * np.sqrt(np.sum(d * d, axis=-1))
+    return variance * (1.0 + s + s * s / 3.0) * np.exp(-s)
+
+
+def _kriging(data, theta, nugget, Xs):
+    """Posterior mean and sd (R&W eq. 2.25-2.26) and the log-marginal likelihood (eq. 2.30) of the
+    normalised response, in coded units, from log-hyperparameters ``theta``."""
+    X, y = _coded(data), data["y"].to_numpy()
+    mu, sd = y.mean(), y.std()
+    z = (y - mu) / sd
+    variance, ell = np.exp(theta[0]), np.exp(theta[1:])
+    K = _matern52(X, X, ell, variance) + nugget * np.eye(len(X))
+    alpha = np.linalg.solve(K, z)
+    ks = _matern52(Xs, X, ell, variance)
+    mean = mu + sd * ks @ alpha
+    var = variance - np.sum(ks * np.linalg.solve(K, ks.T).T, axis=1)
+    lml = -0.5 * z @ alpha - 0.5 * np.linalg.slogdet(K)[1] - 0.5 * len(z) * np.log(2.0 * np.pi)
+    return mean, sd * np.sqrt(np.maximum(var, 0.0)), lml, sd
+
+
+THETA = [np.log(2.0), np.log(0.7), np.log(1.3)]
+
+
+def test_kept_hyperparameters_give_the_kriging_posterior_and_likelihood():
+    data = _data()
+    rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, theta=THETA, optimize=False,
+                       nugget=1e-4, random_state=7)
+    assert rs.model.theta == pytest.approx(THETA, rel=1e-15, abs=1e-15)
+    assert rs.model.nugget == 1e-4 and rs.model.random_state == 7
+    assert rs.model.restarts == 0  # nothing was optimised
+    assert any("kept as given" in n for n in rs.stats["optimizer_notes"])
+    rng = np.random.default_rng(1)
+    Xs = rng.uniform(-1.0, 1.0, (40, 2))
+    mean, sd, lml, _ = _kriging(data, np.array(THETA), 1e-4, Xs)
+    nat = {f: np.mean(CODING[f]) + 0.5 * np.ptp(CODING[f]) * Xs[:, i] for i, f in enumerate(("a", "b"))}
+    assert rs.predict(**nat) == pytest.approx(mean, rel=1e-9)
+    assert rs.predict_std(**nat) == pytest.approx(sd, rel=1e-6, abs=1e-9)
+    assert rs.model.log_marginal_likelihood == pytest.approx(lml, rel=1e-9)
+    assert rs.stats["log_marginal_likelihood"] == rs.model.log_marginal_likelihood
+
+
+def test_hyperparameters_outside_the_kernels_bounds_are_clipped_into_them():
+    data = _data()
+    far = [50.0, -50.0, 50.0]
+    rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, theta=far, optimize=False)
+    want = np.log([VAR_BOUNDS[1], ELL_BOUNDS[0], ELL_BOUNDS[1]])
+    assert rs.model.theta == pytest.approx(want, rel=1e-12)
+    rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, theta=[-50.0, 50.0, -50.0],
+                       optimize=False)
+    assert rs.model.theta == pytest.approx(np.log([VAR_BOUNDS[0], ELL_BOUNDS[1], ELL_BOUNDS[0]]), rel=1e-12)
+
+
+@pytest.mark.parametrize("theta", [[0.0, 0.0], [0.0, 0.0, 0.0, 0.0]])
+def test_hyperparameters_of_the_wrong_length_are_refused(theta):
+    with pytest.raises(SurrogateError, match=r"theta needs 3 values .*got %d" % len(theta)):
+        surrogate.fit(_data(), ["a", "b"], "y", kind="gp", coding=CODING, theta=theta, optimize=False)
+
+
+def test_a_fit_needs_two_runs():
+    with pytest.raises(SurrogateError, match="1 complete runs cannot fit a Gaussian process; need at least 2"):
+        surrogate.fit(_data(1), ["a", "b"], "y", kind="gp", coding=CODING)
+    rs = surrogate.fit(_data(2), ["a", "b"], "y", kind="gp", coding=CODING, theta=THETA, optimize=False)
+    assert rs.stats["n"] == 2
+
+
+def test_a_warm_start_at_the_optimum_stays_at_the_optimum():
+    data = _data()
+    rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, restarts=2, random_state=0)
+    assert rs.model.restarts == 2 and rs.model.random_state == 0
+    opts = rs.refit_options()
+    assert opts == {"theta": rs.model.theta.tolist(), "nugget": rs.model.nugget,
+                    "random_state": rs.model.random_state, "restarts": 0}
+    again = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, **opts)
+    assert again.model.restarts == 0
+    # a maximum of the likelihood is a fixed point of the optimiser started there
+    assert again.model.log_marginal_likelihood >= rs.model.log_marginal_likelihood - 1e-6
+    assert again.model.theta == pytest.approx(rs.model.theta, abs=1e-3)
+    # the optimum found is one: it beats the kernel's default start and is the formula's value
+    _, _, lml, _ = _kriging(data, rs.model.theta, rs.model.nugget, np.zeros((1, 2)))
+    assert rs.model.log_marginal_likelihood == pytest.approx(lml, rel=1e-9)
+    _, _, lml0, _ = _kriging(data, np.zeros(3), rs.model.nugget, np.zeros((1, 2)))
+    assert rs.model.log_marginal_likelihood > lml0
+
+
+def test_kept_refit_options_condition_the_same_gp_on_more_runs():
+    data = _data()
+    rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, theta=THETA, optimize=False,
+                       nugget=1e-3, random_state=4)
+    opts = rs.refit_options(optimize=False)
+    assert opts == {"theta": pytest.approx(THETA), "nugget": 1e-3, "random_state": 4, "optimize": False}
+    more = pd.concat([data, _data(6, seed=9)], ignore_index=True)
+    grown = surrogate.fit(more, ["a", "b"], "y", kind="gp", coding=CODING, **opts)
+    assert grown.model.theta == pytest.approx(THETA, rel=1e-15, abs=1e-15) and grown.model.nugget == 1e-3
+    Xs = np.array([[0.1, -0.2], [0.9, 0.5]])
+    mean, _, _, _ = _kriging(more, np.array(THETA), 1e-3, Xs)
+    nat = {f: np.mean(CODING[f]) + 0.5 * np.ptp(CODING[f]) * Xs[:, i] for i, f in enumerate(("a", "b"))}
+    assert grown.predict(**nat) == pytest.approx(mean, rel=1e-9)
+
+
+@pytest.mark.parametrize("level", [0.9, 0.975])
+def test_the_one_sided_bound_and_intervals_are_normal_quantiles_of_the_kriging_variance(level):
+    data = _data()
+    nugget = 0.02
+    rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, theta=THETA, optimize=False,
+                       nugget=nugget)
+    Xs = np.array([[0.0, 0.0], [0.5, -0.7], [-0.9, 0.95]])
+    mean, sd, _, s = _kriging(data, np.array(THETA), nugget, Xs)
+    coded = [Xs[:, 0], Xs[:, 1]]
+    new = np.sqrt(sd ** 2 + nugget * s ** 2)  # a new run's variance adds the nugget's, in response units
+    assert rs._bound(coded, level) == pytest.approx(mean + stats.norm.ppf(level) * new, rel=1e-9)
+    z = stats.norm.ppf(0.5 + 0.5 * level)
+    lo, hi = rs._interval(coded, "prediction", level)
+    assert lo == pytest.approx(mean - z * new, rel=1e-9) and hi == pytest.approx(mean + z * new, rel=1e-9)
+    lo, hi = rs._interval(coded, "confidence", level)
+    assert lo == pytest.approx(mean - z * sd, rel=1e-9) and hi == pytest.approx(mean + z * sd, rel=1e-9)
+    assert rs._noise_variance() == pytest.approx(nugget * s ** 2, rel=1e-12)
+
+
+def test_many_repeated_predictions_keep_only_the_last_few_and_hand_out_copies():
+    data = _data()
+    rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, theta=THETA, optimize=False)
+    rng = np.random.default_rng(2)
+    calls = [rng.uniform(-1.0, 1.0, (1024, 2)) for _ in range(6)]
+    for X in calls:
+        mean, sd, _, _ = _kriging(data, np.array(THETA), rs.model.nugget, X)
+        for want_std in (False, True, True, False):
+            m, s = rs._mean_std([X[:, 0], X[:, 1]], want_std)
+            assert m == pytest.approx(mean, rel=1e-9)
+            if want_std:
+                assert s == pytest.approx(sd, rel=1e-6, abs=1e-9)
+            else:
+                assert s is None
+            m[:] = 0.0  # the caller's copy
+            if want_std:
+                s[:] = -1.0
+    assert len(rs._recent) == 4  # the last few large calls, no more
+    # a call below the size kept is not kept
+    small = rng.uniform(-1.0, 1.0, (1023, 2))
+    rs._mean_std([small[:, 0], small[:, 1]], True)
+    assert len(rs._recent) == 4
+    # grid-shaped inputs come back in their shape
+    ga, gb = np.meshgrid(np.linspace(-1, 1, 3), np.linspace(-1, 1, 4))
+    m, s = rs._mean_std([ga, gb], True)
+    mean, sd, _, _ = _kriging(data, np.array(THETA), rs.model.nugget, np.column_stack([ga.ravel(), gb.ravel()]))
+    assert m.shape == s.shape == (4, 3)
+    assert m.ravel() == pytest.approx(mean, rel=1e-9) and s.ravel() == pytest.approx(sd, rel=1e-6, abs=1e-9)
