@@ -68,7 +68,10 @@ MODULES: dict[str, list[str]] = {
     # tests/surrogate runs in about 20 s and every test in it is direct (no simulator)
     "surrogate/maximum.py": ["tests/surrogate"],
     "surrogate/inversion.py": ["tests/surrogate"],
-    "surrogate/gp.py": ["tests/surrogate"],
+    # the GP's closed-form and direct tests; the rest of tests/surrogate fits maximum and report
+    # fixtures again in every forked run (seconds per mutant) and checks no kriging formula
+    "surrogate/gp.py": ["tests/surrogate/test_gp_closed_form.py", "tests/surrogate/test_gp_fit_direct.py",
+                        "tests/surrogate/test_surrogate_kinds.py"],
     "surrogate/surface.py": ["tests/surrogate"],
     # its steps, and whole refinements on a fake surrogate and simulator (milliseconds each); the
     # fake-model studies of test_refine.py take 10-25 s each and are left out
