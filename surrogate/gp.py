@@ -313,7 +313,9 @@ class GaussianProcessSurrogate(Surrogate):
         }
 
     def _noise_variance(self) -> float:
-        return self.model.nugget * float(self.stats.get("y_std", 1.0)) ** 2
+        # the nugget is on the normalised scale; the regressor's own normalisation carries it back
+        # (a file's statistics may leave y_std out, and are not what the posterior uses)
+        return self.model.nugget * float(np.ravel(self.posterior.y_std)[0]) ** 2
 
     def _interval(self, coded, kind, level):
         mean, std = self._mean_std(coded, True)

@@ -179,3 +179,60 @@ def test_many_repeated_predictions_keep_only_the_last_few_and_hand_out_copies():
     mean, sd, _, _ = _kriging(data, np.array(THETA), rs.model.nugget, np.column_stack([ga.ravel(), gb.ravel()]))
     assert m.shape == s.shape == (4, 3)
     assert m.ravel() == pytest.approx(mean, rel=1e-9) and s.ravel() == pytest.approx(sd, rel=1e-6, abs=1e-9)
+
+
+def test_a_file_without_the_normalisation_in_its_statistics_keeps_the_prediction_interval(tmp_path):
+    """The schema lets a GP file leave ``statistics.y_std`` out; the regressor rebuilt from the
+    runs normalises them itself, so a new run's variance is still sd² + nugget s², s the
+    response's standard deviation."""
+    import json
+
+    data = _data()
+    nugget = 0.05
+    rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, theta=THETA, optimize=False,
+                       nugget=nugget)
+    path = tmp_path / "gp.json"
+    rs.save(path)
+    doc = json.loads(path.read_text())
+    del doc["statistics"]["y_std"]
+    path.write_text(json.dumps(doc))
+    back = surrogate.load(path)
+    assert "y_std" not in back.stats
+    Xs = np.array([[0.2, 0.3], [-0.6, 0.8]])
+    mean, sd, _, s = _kriging(data, np.array(THETA), nugget, Xs)
+    assert s == pytest.approx(data["y"].std(ddof=0))
+    z = stats.norm.ppf(0.95)
+    lo, hi = back._interval([Xs[:, 0], Xs[:, 1]], "prediction", 0.9)
+    assert hi - lo == pytest.approx(2.0 * z * np.sqrt(sd ** 2 + nugget * s ** 2), rel=1e-9)
+    assert back._bound([Xs[:, 0], Xs[:, 1]], 0.95) == pytest.approx(mean + z * np.sqrt(sd ** 2 + nugget * s ** 2),
+                                                                  rel=1e-9)
+
+
+def test_the_documented_defaults_are_the_fits():
+    # docs/surrogate.md: restarts=5, random_state=0, nugget=1e-8
+    rs = surrogate.fit(_data(8), ["a", "b"], "y", kind="gp", coding=CODING)
+    assert (rs.model.restarts, rs.model.random_state, rs.model.nugget) == (5, 0, 1e-8)
+
+
+def test_keeping_hyperparameters_needs_them():
+    with pytest.raises(SurrogateError, match="optimize = false needs theta"):
+        surrogate.fit(_data(), ["a", "b"], "y", kind="gp", coding=CODING, optimize=False)
+
+
+def test_numeric_text_for_theta_is_read_as_the_numbers_it_was_accepted_as():
+    # the options check reads theta with float(); the fit must keep what was checked
+    data = _data()
+    text = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, optimize=False,
+                         theta=[repr(float(t)) for t in THETA])
+    assert text.model.theta == pytest.approx(THETA, rel=1e-15, abs=1e-15)
+
+
+def test_the_largest_table_a_gp_takes_is_the_schemas_limit(monkeypatch):
+    from surrogate import _schema
+
+    monkeypatch.setattr(_schema, "MAX_GP_POINTS", 12)
+    rs = surrogate.fit(_data(12), ["a", "b"], "y", kind="gp", coding=CODING, theta=THETA, optimize=False)
+    assert rs.stats["n"] == 12  # at the limit: fitted
+    with pytest.raises(SurrogateError) as err:
+        surrogate.fit(_data(13), ["a", "b"], "y", kind="gp", coding=CODING, theta=THETA, optimize=False)
+    assert str(err.value).startswith("the table: 13 training runs; a Gaussian process takes at most 12 ")
