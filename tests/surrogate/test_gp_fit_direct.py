@@ -63,7 +63,7 @@ def test_kept_hyperparameters_give_the_kriging_posterior_and_likelihood():
     assert rs.model.theta == pytest.approx(THETA, rel=1e-15, abs=1e-15)
     assert rs.model.nugget == 1e-4 and rs.model.random_state == 7
     assert rs.model.restarts == 0  # nothing was optimised
-    assert any("kept as given" in n for n in rs.stats["optimizer_notes"])
+    assert "hyperparameters kept as given (not optimised on these runs)" in rs.stats["optimizer_notes"]
     rng = np.random.default_rng(1)
     Xs = rng.uniform(-1.0, 1.0, (40, 2))
     mean, sd, lml, _ = _kriging(data, np.array(THETA), 1e-4, Xs)
@@ -236,3 +236,55 @@ def test_the_largest_table_a_gp_takes_is_the_schemas_limit(monkeypatch):
     with pytest.raises(SurrogateError) as err:
         surrogate.fit(_data(13), ["a", "b"], "y", kind="gp", coding=CODING, theta=THETA, optimize=False)
     assert str(err.value).startswith("the table: 13 training runs; a Gaussian process takes at most 12 ")
+
+
+def _wavy(seed):
+    """Runs whose likelihood has more than one optimum (a fast sine in a, noise): where the
+    optimiser starts and how many random starts it gets decide which one a fit ends at."""
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-1.0, 1.0, (14, 2))
+    y = np.sin(6.0 * X[:, 0]) + 0.3 * X[:, 1] + 0.3 * rng.standard_normal(14)
+    return pd.DataFrame({"a": 1.0 + X[:, 0], "b": 1.0 + 2.0 * X[:, 1], "y": y})
+
+
+def _sklearn(rs, start=None, restarts=0, random_state=0):
+    """scikit-learn's own fit of the documented kernel and options on the surrogate's stored runs."""
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    from sklearn.gaussian_process.kernels import ConstantKernel, Matern
+
+    kernel = ConstantKernel(1.0, VAR_BOUNDS) * Matern(length_scale=np.ones(2), length_scale_bounds=ELL_BOUNDS,
+                                                      nu=2.5)
+    if start is not None:
+        kernel = kernel.clone_with_theta(np.asarray(start, float))
+    g = GaussianProcessRegressor(kernel=kernel, alpha=rs.model.nugget, normalize_y=True,
+                                 n_restarts_optimizer=restarts, random_state=random_state)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return g.fit(rs.model.X, rs.model.y)
+
+
+def test_a_warm_start_starts_the_optimiser_there():
+    data = _wavy(0)
+    start = np.log([0.01, 50.0, 50.0])
+    warm = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, theta=start.tolist(), restarts=0)
+    cold = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, restarts=0)
+    ref = _sklearn(warm, start)
+    assert warm.model.theta == pytest.approx(ref.kernel_.theta, rel=1e-12, abs=1e-12)
+    assert warm.model.log_marginal_likelihood == pytest.approx(ref.log_marginal_likelihood_value_, rel=1e-12)
+    # the premise: from the default start the optimiser ends at another optimum
+    assert cold.model.log_marginal_likelihood > warm.model.log_marginal_likelihood + 0.5
+
+
+def test_the_restarts_are_scikit_learns_with_the_same_seed():
+    data = _wavy(1)
+    rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, restarts=3, random_state=1)
+    ref = _sklearn(rs, restarts=3, random_state=1)
+    assert np.array_equal(rs.model.theta, ref.kernel_.theta)
+    assert rs.model.log_marginal_likelihood == ref.log_marginal_likelihood_value_
+    again = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, restarts=3, random_state=1)
+    assert np.array_equal(again.model.theta, rs.model.theta)  # deterministic
+    # the premise: the default start alone ends elsewhere, so the restarts decide the answer
+    alone = _sklearn(rs, restarts=0)
+    assert np.max(np.abs(alone.kernel_.theta - rs.model.theta)) > 0.1
