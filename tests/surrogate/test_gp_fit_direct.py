@@ -288,3 +288,41 @@ def test_the_restarts_are_scikit_learns_with_the_same_seed():
     # the premise: the default start alone ends elsewhere, so the restarts decide the answer
     alone = _sklearn(rs, restarts=0)
     assert np.max(np.abs(alone.kernel_.theta - rs.model.theta)) > 0.1
+
+
+def test_an_irrelevant_factor_runs_into_its_bound_and_the_optimisers_warning_is_a_note():
+    # y ignores b: its length scale grows to the kernel's upper bound, which scikit-learn warns of
+    rng = np.random.default_rng(6)
+    a, b = rng.uniform(*CODING["a"], 14), rng.uniform(*CODING["b"], 14)
+    data = pd.DataFrame({"a": a, "b": b, "y": np.sin(2.0 * a)})
+    rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, restarts=0)
+    assert rs.model.theta[2] == pytest.approx(np.log(ELL_BOUNDS[1]))
+    notes = rs.stats["optimizer_notes"]
+    assert any(n.startswith("The optimal value found for dimension 1 of parameter k2__length_scale is close "
+                            "to the specified upper bound") for n in notes), notes
+
+
+def test_a_warning_of_several_lines_is_noted_by_its_first(monkeypatch):
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    import warnings
+
+    original = GaussianProcessRegressor._constrained_optimization
+
+    def warn_then_optimise(self, *args, **kwargs):
+        warnings.warn("lbfgs failed to converge (status=2):\nABNORMAL_TERMINATION_IN_LNSRCH.", ConvergenceWarning)
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(GaussianProcessRegressor, "_constrained_optimization", warn_then_optimise)
+    rs = surrogate.fit(_data(), ["a", "b"], "y", kind="gp", coding=CODING, restarts=0)
+    assert "lbfgs failed to converge (status=2):" in rs.stats["optimizer_notes"]
+    assert not any("ABNORMAL" in n for n in rs.stats["optimizer_notes"])
+
+
+def test_the_fit_records_its_study_and_scikit_learns_version():
+    import sklearn
+
+    rs = surrogate.fit(_data(), ["a", "b"], "y", kind="gp", coding=CODING, theta=THETA, optimize=False,
+                       study_hash="0123abcd")
+    assert rs.study_hash == "0123abcd"
+    assert rs.created["scikit-learn"] == sklearn.__version__
