@@ -72,7 +72,10 @@ MODULES: dict[str, list[str]] = {
     # fixtures again in every forked run (seconds per mutant) and checks no kriging formula
     "surrogate/gp.py": ["tests/surrogate/test_gp_closed_form.py", "tests/surrogate/test_gp_fit_direct.py",
                         "tests/surrogate/test_surrogate_kinds.py"],
-    "surrogate/surface.py": ["tests/surrogate"],
+    # statsmodels' OLS (direct), Montgomery's and rsm's numbers, the adequacy thresholds
+    "surrogate/surface.py": ["tests/surrogate/test_surface_direct.py", "tests/surrogate/test_surrogate_textbook.py",
+                             "tests/surrogate/test_surrogate_rsm_orders_blocks.py",
+                             "tests/surrogate/test_validation_adequacy.py"],
     # its steps, and whole refinements on a fake surrogate and simulator (milliseconds each); the
     # fake-model studies of test_refine.py take 10-25 s each and are left out
     "doe/refine.py": ["tests/refine/test_refine_steps.py"],
