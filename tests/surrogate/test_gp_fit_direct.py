@@ -326,3 +326,64 @@ def test_the_fit_records_its_study_and_scikit_learns_version():
                        study_hash="0123abcd")
     assert rs.study_hash == "0123abcd"
     assert rs.created["scikit-learn"] == sklearn.__version__
+
+
+class _Counting:
+    """A posterior that counts the rows it is asked to evaluate (and whether with the std)."""
+
+    def __init__(self, post):
+        self.post, self.calls = post, []
+
+    def __call__(self, X, want_std):
+        self.calls.append((len(X), bool(want_std)))
+        return self.post(X, want_std)
+
+
+def test_the_last_four_large_predictions_are_kept_and_a_fifth_pushes_out_the_oldest():
+    """The documented cache of ``_mean_std``: a call of at least 1024 rows is kept with what it
+    computed; the same rows again are answered from it (a mean from a mean-and-std call too, a
+    std only if it was computed), in their shape, and the least recently used of five is dropped."""
+    data = _data()
+    rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, theta=THETA, optimize=False)
+    post = _Counting(rs.posterior)
+    rs._posterior = post
+    rng = np.random.default_rng(12)
+    X1, Xm, X2, X3, X4 = (rng.uniform(-1.0, 1.0, (1024, 2)) for _ in range(5))
+
+    def ask(X, want_std):
+        return rs._mean_std([X[:, 0], X[:, 1]], want_std)
+
+    def n():
+        return len(post.calls)
+
+    mean1, sd1, _, _ = _kriging(data, np.array(THETA), rs.model.nugget, X1)
+    ask(X1, True)
+    assert n() == 1
+    m, s = ask(X1, False)  # the mean of the kept mean-and-std call
+    assert n() == 1 and s is None and m == pytest.approx(mean1, rel=1e-9)
+    m, s = ask(X1, True)
+    assert n() == 1 and s == pytest.approx(sd1, rel=1e-6, abs=1e-9)
+    ask(Xm, False)
+    assert post.calls[-1] == (1024, False)
+    ask(Xm, True)  # a kept mean has no std: computed now, and kept with it
+    assert n() == 3 and post.calls[-1] == (1024, True)
+    ask(Xm, True), ask(Xm, False)
+    assert n() == 3
+    for X in (X2, X3, X4):
+        ask(X, True)
+    assert n() == 6
+    # five kept calls are one too many: X1 was used least recently and is evaluated again
+    ask(X1, False)
+    assert n() == 7
+    for X in (X4, X3, X2):  # the three newest stayed
+        ask(X, True)
+    assert n() == 7
+    ask(Xm, True)  # pushed out by X1
+    assert n() == 8
+    # a grid of 32 x 32 points is kept too and handed back in its shape
+    ga, gb = np.meshgrid(np.linspace(-1, 1, 32), np.linspace(-1, 1, 32))
+    first = rs._mean_std([ga, gb], True)
+    again = rs._mean_std([ga, gb], True)
+    assert n() == 9 and again[0].shape == again[1].shape == (32, 32)
+    assert np.array_equal(again[0], first[0]) and np.array_equal(again[1], first[1])
+    assert rs._mean_std([ga, gb], False)[0].shape == (32, 32)
