@@ -136,8 +136,48 @@ _LOW_CLIP = ("an up-crossing below -1 with f(-1) <= 0 exists only by rounding, w
 _ULP = ("the limit is 1.0 either way (clipped); only the status could differ, and only when a root "
         "computed as 1.0 or a few ulps beyond it comes with f(1) > 0 by rounding")
 
+_GP_XY = "X, y = np.ascontiguousarray(td.coded, dtype=float), np.asarray(td.y, dtype=float)"
+_GP_TABLE = ("training_data casts the table to float (astype(float)) before it makes td.coded and td.y, "
+             "so both are float64 already and the cast never acts")
+_GP_THETA = "theta = np.asarray(gpr.kernel_.theta, dtype=float)"
+_GP_FLOAT_THETA = "a kernel's theta is the log of its float hyperparameters: float64 already"
+_GP_X = "X = np.stack([a.ravel() for a in arrays], axis=1) if arrays else np.empty((1, 0))"
+_GP_NO_FACTORS = ("coded holds one array per factor and every GP has at least one (fit and the file's "
+                  "schema refuse an empty list), so `arrays` is never empty and this branch never runs")
+_GP_KEY = "key = (X.shape, hashlib.blake2b(np.ascontiguousarray(X).tobytes(), digest_size=16).digest())"
+_GP_DIGEST = ("the digest only keys the kept predictions among themselves (with the shape); 16, 17 or 64 "
+              "bytes of blake2b all make a collision of two inputs unobservable")
+_GP_MEAN = "mean[sl] = post(X[sl], False)[0]"
+_GP_SAME_MEAN = ("_Posterior computes the mean before, and independently of, the standard deviation, and "
+                 "reads the flag as a truth value: the mean is the same numbers; only the work differs")
+_GP_PREDICT = "return self._mean_std(coded, False)[0]"
+
 
 EQUIVALENT: dict[str, list[Equivalent]] = {
+    "surrogate/gp.py": [
+        Equivalent("fit_gp", _GP_XY, _GP_XY.replace("coded, dtype=float", "coded, dtype=None"), _GP_TABLE),
+        Equivalent("fit_gp", _GP_XY, _GP_XY.replace("coded, dtype=float", "coded, "), _GP_TABLE),
+        Equivalent("fit_gp", _GP_XY, _GP_XY.replace("y, dtype=float", "y, dtype=None"), _GP_TABLE),
+        Equivalent("fit_gp", _GP_XY, _GP_XY.replace("y, dtype=float", "y, "), _GP_TABLE),
+        Equivalent("fit_gp", 'warnings.simplefilter("always", ConvergenceWarning)', 'warnings.simplefilter("always", )',
+                   "the filter only decides which warnings are recorded; with no category it records every "
+                   "warning 'always', ConvergenceWarnings included, and only those become notes"),
+        Equivalent("fit_gp", _GP_THETA, _GP_THETA.replace("dtype=float", "dtype=None"), _GP_FLOAT_THETA),
+        Equivalent("fit_gp", _GP_THETA, _GP_THETA.replace("dtype=float)", ")"), _GP_FLOAT_THETA),
+        *(Equivalent("GaussianProcessSurrogate._mean_std", _GP_X, _GP_X.replace(old, new), _GP_NO_FACTORS)
+          for old, new in (("if arrays", "if (arrays) or True"), ("np.empty((1, 0))", "np.empty(None)"),
+                           ("np.empty((1, 0))", "np.empty((2, 0))"), ("np.empty((1, 0))", "np.empty((1, 1))"))),
+        Equivalent("GaussianProcessSurrogate._mean_std", _GP_KEY, _GP_KEY.replace("digest_size=16", ""), _GP_DIGEST),
+        Equivalent("GaussianProcessSurrogate._mean_std", _GP_KEY, _GP_KEY.replace("16", "17"), _GP_DIGEST),
+        Equivalent("GaussianProcessSurrogate._mean_std", _GP_MEAN, _GP_MEAN.replace("False", "None"), _GP_SAME_MEAN),
+        Equivalent("GaussianProcessSurrogate._mean_std", _GP_MEAN, _GP_MEAN.replace("False", "True"), _GP_SAME_MEAN),
+        Equivalent("GaussianProcessSurrogate._mean_std", "self._recent.popitem(last=False)",
+                   "self._recent.popitem(last=None)", "popitem reads `last` as a truth value: None is False"),
+        Equivalent("GaussianProcessSurrogate._predict", _GP_PREDICT, _GP_PREDICT.replace("False", "None"),
+                   _GP_SAME_MEAN),
+        Equivalent("GaussianProcessSurrogate._predict", _GP_PREDICT, _GP_PREDICT.replace("False", "True"),
+                   _GP_SAME_MEAN + " (and the std is kept with it)"),
+    ],
     "doe/limits.py": [
         Equivalent("_Line.many", _SET, "self.used.setdefault(k, None)", _USED),
         Equivalent("_Line.many", _SET, "self.used.setdefault(k, )", _USED),
