@@ -127,9 +127,10 @@ def test_without_residual_degrees_of_freedom_there_are_no_intervals_or_bounds():
     fitted = surrogate.fit(d, list(CODING), "y", coding=CODING)
     # a state with no residual degrees of freedom (fit refuses to make one; a file could hold it)
     rs = type(fitted)(fitted.info, replace(fitted.model, df_resid=0))
-    with pytest.raises(SurrogateError, match="no residual degrees of freedom"):
+    with pytest.raises(SurrogateError, match="^no residual degrees of freedom: intervals cannot be computed$"):
         rs.predict_interval(kind="confidence", a=15.0, b=2.0, c=0.0)
-    with pytest.raises(SurrogateError, match="prediction bound cannot be computed"):
+    with pytest.raises(SurrogateError,
+                       match="^no residual degrees of freedom: a prediction bound cannot be computed$"):
         rs._bound(_coded(_new(2)), 0.95)
     assert float(rs.predict(a=15.0, b=2.0, c=0.0)) == float(fitted.predict(a=15.0, b=2.0, c=0.0))
 
@@ -151,3 +152,63 @@ def test_the_terms_are_the_monomials_of_their_exponents():
     X = np.column_stack([np.broadcast_to(c, u[0].shape) for c in cols])
     v = np.einsum("ij,jk,ik->i", X, rs.cov_params, X)
     assert rs._variance_of_fit(u) == pytest.approx(v, rel=1e-12)
+
+
+def _blocked():
+    d = _data(n=36, seed=13)
+    d["blk"] = np.where(np.arange(len(d)) % 2 == 0, "B1", "B2")
+    d.loc[d.blk == "B2", "y"] += 3.0  # block B2 runs 3 higher
+    return d
+
+
+def test_a_block_is_the_ols_fit_with_that_blocks_dummy():
+    d = _blocked()
+    rs = surrogate.fit(d, list(CODING), "y", coding=CODING, block="blk")
+    dummy = (d.blk == "B2").to_numpy(float)
+    ols = sm.OLS(d["y"].to_numpy(), np.column_stack([_design(d), dummy])).fit()
+    new = _new(6)
+    at = {f: new[f] for f in CODING}
+    for level, w in (("B1", 0.0), ("B2", 1.0), (None, 0.5)):
+        b = rs.at_block(level)
+        X = np.column_stack([_design(new), np.full(len(new), w)])
+        pred = ols.get_prediction(X)
+        assert b.predict(**at) == pytest.approx(pred.predicted_mean, rel=1e-10)
+        assert b.predict_std(**at) == pytest.approx(pred.se_mean, rel=1e-8)
+        # which block it predicts at is part of its state, and a block of a block is that block
+        assert b.blocks["at"] == level
+        assert b.at_block("B2").predict(**at) == pytest.approx(rs.at_block("B2").predict(**at), rel=1e-12)
+        # the canonical record and the fitted state agree on the prediction at the stationary point
+        xs = b.canonical["stationary_natural"]
+        assert b.model.canonical["predicted"] == b.canonical["predicted"] == pytest.approx(float(b.predict(**xs)))
+    assert rs.at_block("B2").canonical["predicted"] - rs.at_block("B1").canonical["predicted"] == pytest.approx(
+        ols.params[-1], rel=1e-9)
+
+
+def test_a_block_keeps_the_surfaces_validation_and_limit_checks():
+    d = _blocked()
+    rs = surrogate.fit(d, list(CODING), "y", coding=CODING, block="blk")
+    held = _blocked().iloc[:8]
+    rs.validate(held)
+    rs.limit_check = [{"a": 15.0, "true_limit": 1.0}]
+    b = rs.at_block("B1")
+    assert b.validation == rs.validation and b.validation is not None
+    assert b.limit_check == rs.limit_check
+
+
+def test_an_unblocked_surface_has_no_block_to_predict_at():
+    rs = surrogate.fit(_data(), list(CODING), "y", coding=CODING)
+    with pytest.raises(SurrogateError, match=r"^this surface was fitted without blocks \(fit\(\.\.\., block=COLUMN\)\)$"):
+        rs.at_block("B1")
+
+
+def test_one_residual_degree_of_freedom_is_enough_for_intervals():
+    d = _data(n=11, seed=2)  # ten terms, eleven runs
+    rs = surrogate.fit(d, list(CODING), "y", coding=CODING)
+    assert rs.df_resid == 1
+    ols = sm.OLS(d["y"].to_numpy(), _design(d)).fit()
+    new = _new(4)
+    frame = ols.get_prediction(_design(new)).summary_frame(alpha=0.05)
+    lo, hi = rs.predict_interval(kind="prediction", level=0.95, **{f: new[f] for f in CODING})
+    assert lo == pytest.approx(frame.obs_ci_lower, rel=1e-7) and hi == pytest.approx(frame.obs_ci_upper, rel=1e-7)
+    want = frame["mean"] + stats.t.ppf(0.95, 1) * np.sqrt(frame.mean_se ** 2 + ols.scale)
+    assert rs._bound(_coded(new), 0.95) == pytest.approx(want.to_numpy(), rel=1e-7)
