@@ -152,8 +152,29 @@ _GP_SAME_MEAN = ("_Posterior computes the mean before, and independently of, the
                  "reads the flag as a truth value: the mean is the same numbers; only the work differs")
 _GP_PREDICT = "return self._mean_std(coded, False)[0]"
 
+_RS_FULL = ("block_map's L is float, so L @ beta and L @ cov @ L.T are float64 whatever the lists hold "
+            "(Python floats from the fit, JSON numbers from a file)")
+_RS_ERR = 'with np.errstate(divide="ignore", invalid="ignore"):'
+_RS_POSITIVE = ("its only caller (_g) refuses a target <= 0 for a transformed response first: the log of a "
+                "positive float sets no flag, and scipy's boxcox reports through its own error handling, "
+                "not numpy's")
+_RS_FLOAT_T = ("its only caller (_g) passes the target that _target_value has cast with dtype=float: the "
+               "cast never acts")
+
 
 EQUIVALENT: dict[str, list[Equivalent]] = {
+    "surrogate/surface.py": [
+        *(Equivalent("ResponseSurface.at_block", f'{v} = np.asarray(self.blocks["{k}"], dtype=float)',
+                     f'{v} = np.asarray(self.blocks["{k}"], {d})', _RS_FULL)
+          for v, k in (("beta_full", "params_full"), ("cov_full", "covariance_full"))
+          for d in ("dtype=None", "")),
+        *(Equivalent("ResponseSurface._forward", _RS_ERR, _RS_ERR.replace(old, new), _RS_POSITIVE)
+          for old, new in (('divide="ignore"', "divide=None"), ('invalid="ignore"', "invalid=None"),
+                           ('divide="ignore", ', ""), ('invalid="ignore"', ""))),
+        Equivalent("ResponseSurface._forward", "y = np.asarray(y, dtype=float)", "y = np.asarray(y, dtype=None)",
+                   _RS_FLOAT_T),
+        Equivalent("ResponseSurface._forward", "y = np.asarray(y, dtype=float)", "y = np.asarray(y, )", _RS_FLOAT_T),
+    ],
     "surrogate/gp.py": [
         Equivalent("fit_gp", _GP_XY, _GP_XY.replace("coded, dtype=float", "coded, dtype=None"), _GP_TABLE),
         Equivalent("fit_gp", _GP_XY, _GP_XY.replace("coded, dtype=float", "coded, "), _GP_TABLE),
