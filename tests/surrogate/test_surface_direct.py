@@ -212,3 +212,42 @@ def test_one_residual_degree_of_freedom_is_enough_for_intervals():
     assert lo == pytest.approx(frame.obs_ci_lower, rel=1e-7) and hi == pytest.approx(frame.obs_ci_upper, rel=1e-7)
     want = frame["mean"] + stats.t.ppf(0.95, 1) * np.sqrt(frame.mean_se ** 2 + ols.scale)
     assert rs._bound(_coded(new), 0.95) == pytest.approx(want.to_numpy(), rel=1e-7)
+
+
+def test_predictions_are_float_arrays():
+    rs = surrogate.fit(_data(), list(CODING), "y", coding=CODING)
+    new = _new(5)
+    assert rs.predict(**{f: new[f] for f in CODING}).dtype == np.float64
+    assert np.asarray(rs.predict(a=15.0, b=1.0, c=0.0)).dtype == np.float64
+
+
+def test_the_canonical_analysis_on_call_is_the_closed_form_stationary_point():
+    d = _data()
+    rs = surrogate.fit(d, list(CODING), "y", coding=CODING)
+    beta = sm.OLS(d["y"].to_numpy(), _design(d)).fit().params
+    # coded model: b0 + b'x + x'Bx, with B's diagonal the squares and half the products off it
+    b = beta[1:4]
+    B = np.diag(beta[7:10])
+    for (i, j), v in zip([(0, 1), (0, 2), (1, 2)], beta[4:7]):
+        B[i, j] = B[j, i] = 0.5 * v
+    xs = -0.5 * np.linalg.solve(B, b)
+    can = rs.canonical(threshold=0.0)
+    assert can.stationary_coded.to_numpy() == pytest.approx(xs, rel=1e-8, abs=1e-10)
+    assert sorted(can.eigenvalues) == pytest.approx(sorted(np.linalg.eigvalsh(B)), rel=1e-8)
+
+
+def test_backward_elimination_is_recorded_with_the_terms_it_removed():
+    d = _data()
+    d["y"] = 5.0 + 3.0 * (d["a"] - 15.0) / 5.0 + 0.3 * np.random.default_rng(1).standard_normal(len(d))
+    rs = surrogate.fit(d, list(CODING), "y", coding=CODING, reduce=True)
+    assert rs.reduction == rs.model.reduction
+    removed = [r["term"] for r in rs.reduction["removed"]]
+    assert rs.terms == ["Intercept", "a"] and sorted(removed) == sorted(
+        ["b", "c", "a*b", "a*c", "b*c", "a^2", "b^2", "c^2"])
+    # the first term dropped is the least significant of the full fit's removable ones (no main
+    # effect while a product or square of it stays), with statsmodels' p-value
+    names = ["a", "b", "c", "a*b", "a*c", "b*c", "a^2", "b^2", "c^2"]
+    p = dict(zip(names, sm.OLS(d["y"].to_numpy(), _design(d)).fit().pvalues[1:]))
+    first = rs.reduction["removed"][0]
+    assert first["term"] == max(names[3:], key=p.get)
+    assert first["p_value"] == pytest.approx(p[first["term"]], rel=1e-8)
