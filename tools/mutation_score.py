@@ -161,6 +161,16 @@ _RS_POSITIVE = ("its only caller (_g) refuses a target <= 0 for a transformed re
 _RS_FLOAT_T = ("its only caller (_g) passes the target that _target_value has cast with dtype=float: the "
                "cast never acts")
 
+_RS_STATE = ("the fitted state's arrays arrive typed: exponents as int (the fit's exponent tables, "
+             "_from_document's dtype=int), coefficients and covariance as float64 (statsmodels, "
+             "_from_document's dtype=float, a float block map's products)")
+_RS_INV = ("its callers pass float arrays (eta, eta +- half, the bound's eta, the free quadratic at u): "
+           "the cast never acts")
+_RS_SQUARE = ("exponents are only 1 or 2 (only quadratic models are fitted), and numpy computes x ** 2 as "
+              "x * x, bit for bit: whichever branch makes a square, it is the same numbers")
+_RS_SHAPE = ("every column is broadcast to one shape (_terms_at) and there are at least two terms "
+             "(intercept and a main effect), so cols[1] has cols[0]'s shape and dtype")
+
 
 EQUIVALENT: dict[str, list[Equivalent]] = {
     "surrogate/surface.py": [
@@ -174,6 +184,31 @@ EQUIVALENT: dict[str, list[Equivalent]] = {
         Equivalent("ResponseSurface._forward", "y = np.asarray(y, dtype=float)", "y = np.asarray(y, dtype=None)",
                    _RS_FLOAT_T),
         Equivalent("ResponseSurface._forward", "y = np.asarray(y, dtype=float)", "y = np.asarray(y, )", _RS_FLOAT_T),
+        *(Equivalent("ResponseSurface.__init__", f"self.{a} = np.asarray(model.{a}, dtype={t})",
+                     f"self.{a} = np.asarray(model.{a}, {d})", _RS_STATE)
+          for a, t in (("exponents", "int"), ("params", "float"), ("cov_params", "float"))
+          for d in ("dtype=None", "")),
+        Equivalent("ResponseSurface._inverse", "eta = np.asarray(eta, dtype=float)", "eta = np.asarray(eta, dtype=None)",
+                   _RS_INV),
+        Equivalent("ResponseSurface._inverse", "eta = np.asarray(eta, dtype=float)", "eta = np.asarray(eta, )", _RS_INV),
+        Equivalent("ResponseSurface._terms_at", "shape = np.broadcast_shapes(*(c.shape for c in coded)) if coded else ()",
+                   "shape = np.broadcast_shapes(*(c.shape for c in coded)) if (coded) or True else ()",
+                   "np.broadcast_shapes() of no shapes is () as well"),
+        Equivalent("ResponseSurface._terms_at", "elif e == 2:", "elif e != 2:", _RS_SQUARE),
+        Equivalent("ResponseSurface._terms_at", "elif e == 2:", "elif e == 3:", _RS_SQUARE),
+        Equivalent("ResponseSurface._terms_at", "part = coded[i] ** e", "part = None",
+                   "the branch for exponents above 2 never runs: only quadratic models are fitted"),
+        Equivalent("ResponseSurface._terms_at", "part = coded[i] ** e", "part = coded[i] * e",
+                   "the branch for exponents above 2 never runs: only quadratic models are fitted"),
+        Equivalent("ResponseSurface._eta", "eta = np.zeros_like(cols[0])", "eta = np.zeros_like(None)",
+                   "eta is read only through _inverse, which casts it with dtype=float; an object array of "
+                   "0 + b * col holds the same floats"),
+        Equivalent("ResponseSurface._eta", "eta = np.zeros_like(cols[0])", "eta = np.zeros_like(cols[1])", _RS_SHAPE),
+        Equivalent("ResponseSurface._variance_of_fit", 'v = np.einsum("ij,jk,ik->i", X, self.cov_params, X)',
+                   'v = np.einsum("IJ,JK,IK->I", X, self.cov_params, X)',
+                   "einsum's subscripts are names: upper-case letters spell the same contraction"),
+        Equivalent("ResponseSurface._variance_of_fit", "return np.maximum(v, 0.0).reshape(cols[0].shape)",
+                   "return np.maximum(v, 0.0).reshape(cols[1].shape)", _RS_SHAPE),
     ],
     "surrogate/gp.py": [
         Equivalent("fit_gp", _GP_XY, _GP_XY.replace("coded, dtype=float", "coded, dtype=None"), _GP_TABLE),
