@@ -195,6 +195,8 @@ def test_scores_add_the_worst_excess_error_next_to_a_candidate():
     assert _scores(g, unc, nan_err, tol) == pytest.approx([0.01 + 1.0, 0.02, 0.03])
     empty = _Grids([{}], [], np.zeros((0, 1)), 1.0, np.zeros((0, 1), bool))
     assert _scores(empty, np.zeros(0), np.array([0.5]), tol).shape == (0,)
+    nothing = _Grids([], [], np.zeros((0, 1)), 1.0, np.zeros((0, 0), bool))
+    assert _scores(nothing, np.zeros(0), np.zeros(0), tol).shape == (0,)
 
 
 def _line_grid():
@@ -215,6 +217,48 @@ def test_the_best_candidate_is_simulated_on_its_predicted_contour():
     pts, keys = _choose_batch(_plan(), g, [A], S, "upper", va, sa, score, set(), 1)
     assert pts == [{"pa": a[2], "ps": 3.0 + a[2]}]
     assert keys == [run_key("fp", pts[0])]
+
+
+@pytest.mark.parametrize("side, end, other", [("upper", 2.0, 10.0), ("lower", 10.0, 2.0)])
+def test_a_candidate_without_a_limit_is_simulated_at_its_sides_feasible_end(side, end, other):
+    g = _line_grid()
+    score = np.array([0.9, 0.8, 0.0, 0.0, 0.0, 0.0])
+    va = np.array([np.nan, 5.0, 5.0, 5.0, 5.0, 5.0])
+    sa = np.array(["none_feasible", "all_feasible"] + ["inside"] * 4, dtype=object)
+    pts, _ = _choose_batch(_plan(), g, [A], S, side, va, sa, score, set(), 2)
+    # no limit: the feasible end; feasible everywhere: the other end, where it would fail first
+    assert [p["ps"] for p in pts] == [end, other]
+
+
+def test_equal_scores_are_taken_in_the_candidates_order():
+    n = 40
+    cands = [{"a": 1.0 + 2.0 * i / (n - 1)} for i in range(n)]
+    Xa = np.array([[-1.0 + 2.0 * i / (n - 1)] for i in range(n)])
+    g = _Grids([{"a": 1.0}], cands, Xa, 0.01, np.ones((n, 1), bool))
+    score = np.array([0.5] * 20 + [1.0] * 20)
+    va, sa = np.full(n, 5.0), np.array(["inside"] * n, dtype=object)
+    pts, _ = _choose_batch(_plan(), g, [A], S, "upper", va, sa, score, set(), 6)
+    # a spacing far below the candidates' distances: no discount, the order of the grid breaks ties
+    assert [p["pa"] for p in pts] == [c["a"] for c in cands[20:26]]
+
+
+def test_a_discount_reaches_one_at_twice_the_spacing_and_stops_there():
+    # spacing 0.5 coded: a candidate 1.0 from the pick is not discounted, nor is one 1.5 away more
+    cands = [{"a": 1.0}, {"a": 2.0}, {"a": 2.5}]
+    g = _Grids([{"a": 1.0}], cands, np.array([[-1.0], [0.0], [0.5]]), 0.5, np.ones((3, 1), bool))
+    va, sa = np.full(3, 5.0), np.array(["inside"] * 3, dtype=object)
+    pts, _ = _choose_batch(_plan(), g, [A], S, "upper", va, sa, np.array([1.0, 0.5, 0.4]), set(), 2)
+    assert [p["pa"] for p in pts] == [1.0, 2.0]
+
+
+def test_discounts_add_up_over_the_picks_of_a_batch():
+    g = _line_grid()  # coded -0.75, -0.5, -0.25, 0.25, 0.5, 0.75; spacing 1
+    score = np.array([1.0, 0.95, 0.0, 0.8, 0.0, 0.9])
+    va, sa = np.full(6, 5.0), np.array(["inside"] * 6, dtype=object)
+    pts, _ = _choose_batch(_plan(), g, [A], S, "upper", va, sa, score, set(), 3)
+    # after -0.75 and 0.75: -0.5 keeps 1/8 of the first discount times 5/8 of the second (0.074),
+    # 0.25 keeps 1/2 times 1/4 (0.1)
+    assert [p["pa"] for p in pts] == [1.25, 2.75, 2.25]
 
 
 def test_a_batch_spreads_each_pick_discounting_its_neighbours():
@@ -353,16 +397,17 @@ class FakeSurrogate:
 
 class FakeSim:
     def __init__(self):
-        self.batches = []
+        self.batches, self.asked = [], []
 
     def ensure(self, points, purpose, label=""):
         self.batches.append(list(points))
+        self.asked.append((purpose, label))
         return {run_key("fp", p): SimpleNamespace(status="done", responses={"y": 1.0}) for p in points}
 
 
-def _setup(monkeypatch, miss_of_runs, budget=100, batch=5, grid_levels=(5,)):
-    rf = Refine(tolerance=0.02, budget=budget, batch=batch, grid=grid_points([A], (5,)),
-                grid_levels=grid_levels, kind="gp")
+def _setup(monkeypatch, miss_of_runs, budget=100, batch=5, levels=5, candidates=True):
+    rf = Refine(tolerance=0.02, budget=budget, batch=batch, grid=grid_points([A], (levels,)),
+                grid_levels=(levels,) if candidates else None, kind="gp")
     an = Analysis(target=1.0, solve="s", response="y", side="upper")
     study = SimpleNamespace(analysis=an, refine=rf, factor_names=["a", "s"], factors=[A, S],
                             factor={"a": A, "s": S}.__getitem__)
@@ -411,6 +456,9 @@ def test_refinement_checks_once_settled_and_stops_at_the_tolerance(monkeypatch):
     assert list(rounds["hyperparameters"]) == ["optimised", "re-optimised", "kept"]
     assert seen[0][0] == 0 and math.isnan(seen[0][1]) and seen[1:] == [(1, pytest.approx(0.1)), (2, 0.0)]
     assert len(res.training) == 20 and res.surrogate.miss == 0.0
+    assert list(res.training.columns) == ["a", "s", "y"] and list(res.training.index) == list(range(20))
+    # the store is asked for refinement runs, labelled with the round and what drives it
+    assert sim.asked == [("refine", "refine round 1 (uncertainty 5 %)"), ("refine", "refine round 2 (error 10 %)")]
     assert res.keys >= {"design", "check 1.0", "check 2.0", "check 3.0"} and len(res.keys) == 16
     assert set(res.truths) == {point_key(p) for p in plan.study.refine.grid}
     # limits.csv: the last round's limits against the simulator's
@@ -438,7 +486,7 @@ def test_the_budget_stops_a_surrogate_that_never_reaches_the_tolerance(monkeypat
 
 
 def test_without_candidates_the_check_comes_at_once_and_refinement_ends(monkeypatch):
-    plan, sim, train, fit, log = _setup(monkeypatch, lambda n: 0.1, grid_levels=None)
+    plan, sim, train, fit, log = _setup(monkeypatch, lambda n: 0.1, candidates=False)
     res = refine(plan, sim, train, fit, set(), first_round=4)
     assert res.stop == "no candidates" and list(res.rounds["round"]) == [4]
     assert res.rounds["checked"].iloc[0] and res.rounds["check_runs"].iloc[0] == 5
@@ -475,3 +523,84 @@ def test_the_limits_table_marks_extra_checks_and_confirms_only_the_same_kind():
     assert list(t["conservative_limit"]) == pytest.approx(list(0.95 * L))
     assert (t["simulator_tolerance"] == root_tolerance(rf, S)).all()
     assert list(t["a"]) == [1.0, 2.0, 3.0]
+
+
+def test_hyperparameters_stay_after_the_check_however_the_runs_grow(monkeypatch):
+    # nine check levels: 24 candidates, enough for four batches of five
+    plan, sim, train, fit, log = _setup(monkeypatch, lambda n: 0.1 if n < 30 else 0.0, levels=9)
+    res = refine(plan, sim, train, fit, set())
+    assert res.stop == "tolerance" and list(res.rounds["training_runs"]) == [10, 15, 20, 25, 30]
+    assert list(res.rounds["checked"]) == [False, True, True, True, True]
+    # 25 runs are 1.5 x the 15 last optimised on, but the check was made: kept
+    assert list(res.rounds["hyperparameters"]) == ["optimised", "re-optimised", "kept", "kept", "kept"]
+
+
+def test_before_the_check_hyperparameters_are_re_optimised_at_half_as_many_runs_again(monkeypatch):
+    # limits that move by 4 % a round never settle, and a 5 % gap is never sure: no check until the budget
+    plan, sim, train, fit, log = _setup(monkeypatch, lambda n: 0.02 * (n - 10), budget=8, batch=2)
+    res = refine(plan, sim, train, fit, set())
+    assert res.stop == "budget"
+    assert list(res.rounds["training_runs"]) == [10, 12, 14, 16, 18]
+    assert list(res.rounds["checked"]) == [False, False, False, False, True]
+    # 16 >= 1.5 x 10: re-optimised; 18 < 1.5 x 16: kept
+    assert list(res.rounds["hyperparameters"]) == ["optimised", "kept", "kept", "re-optimised", "kept"]
+    assert [o for _, o in log["fits"]] == [{}, {"optimize": False}, {"optimize": False}, {"optimize": True},
+                                           {"optimize": False}]
+
+
+def test_a_kind_without_hyperparameters_is_fitted_afresh_every_round(monkeypatch):
+    plan, sim, train, fit, log = _setup(monkeypatch, lambda n: 0.1, budget=10)
+    monkeypatch.setattr(FakeSurrogate, "refit_options", lambda self, optimize=True: {})
+    res = refine(plan, sim, train, fit, set())
+    assert set(res.rounds["hyperparameters"]) == {"fitted"}
+    assert all(o == {} for _, o in log["fits"])
+
+
+def test_training_keeps_the_component_columns_and_a_fresh_index(monkeypatch):
+    plan, sim, train, fit, log = _setup(monkeypatch, lambda n: 0.1 if n < 20 else 0.0)
+    from dataclasses import replace
+
+    plan.study.refine = replace(plan.study.refine, components=("y", "c1"))
+    train = train.assign(c1=2.0, junk="x")
+    train.index = range(100, 110)
+    res = refine(plan, sim, train, fit, set())
+    assert list(res.training.columns) == ["a", "s", "y", "c1"]
+    assert list(res.training.index) == list(range(len(res.training)))
+    assert res.training["c1"].iloc[:10].tolist() == [2.0] * 10
+    assert res.training["c1"].iloc[10:].isna().all()  # the fake simulator records no c1
+
+
+def test_after_the_check_the_next_run_goes_where_the_simulator_disagrees(monkeypatch):
+    """Uncertainty grows with a (conservative limit 2 a % low), the surrogate is 20 % off only near
+    a = 1: before the check the run goes to high a, after it next to the check point a = 1."""
+    plan, sim, train, fit, log = _setup(monkeypatch, lambda n: 0.0, batch=1, budget=2)
+
+    def limit(self, solve, target, side, at, confidence=None):
+        a = np.asarray(at["a"], float)
+        v = truth(a) * np.where(a < 1.3, 1.2, 1.0)
+        if confidence is not None:
+            v = v * (1.0 - 0.02 * a)
+        return SimpleNamespace(value=v, status=np.array(["inside"] * len(v), dtype=object))
+
+    monkeypatch.setattr(FakeSurrogate, "limit", limit)
+    res = refine(plan, sim, train, fit, set())
+    assert list(res.rounds["checked"]) == [False, True, True]
+    first, second = (b[0]["pa"] for b in sim.batches)
+    assert first == 2.875  # the largest uncertainty (the candidates run from 1.125 to 2.875)
+    assert second == 1.375  # next to a = 1, whose 20 % error is the largest excess
+
+
+def test_the_simulators_failures_of_a_batch_do_not_train(monkeypatch):
+    plan, sim, train, fit, log = _setup(monkeypatch, lambda n: 0.1, budget=5)
+    original = FakeSim.ensure
+
+    def half_fail(self, points, purpose, label=""):
+        out = original(self, points, purpose, label)
+        for k in list(out)[::2]:
+            out[k] = SimpleNamespace(status="failed", responses={})
+        return out
+
+    monkeypatch.setattr(FakeSim, "ensure", half_fail)
+    res = refine(plan, sim, train, fit, set())
+    assert list(res.rounds["training_runs"]) == [10, 12]  # 2 of the 5 new runs finished
+    assert list(res.rounds["refine_runs"]) == [0, 5]  # all 5 count against the budget
