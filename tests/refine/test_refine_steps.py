@@ -15,6 +15,7 @@ import math
 from types import SimpleNamespace
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import doe.refine as refine_mod
@@ -418,17 +419,17 @@ def _setup(monkeypatch, miss_of_runs, budget=100, batch=5, levels=5, candidates=
         log["fits"].append((len(table), options))
         return FakeSurrogate(miss_of_runs(len(table)), log, options)
 
+    sim = FakeSim()
+
     def fake_true_limits(plan_, sim_, points, hints, hint_width, scan, xtol):
+        assert plan_ is plan and sim_ is sim  # the study's plan and simulator find the limits
         log["checks"].append((points, list(hints)))
         return [{"true_limit": float(truth(p["a"])), "true_status": "inside", "keys": {f"check {p['a']}"}}
                 for p in points]
 
     monkeypatch.setattr(refine_mod, "true_limits", fake_true_limits)
-    train = SimpleNamespace()
-    import pandas as pd
-
     train = pd.DataFrame({"a": np.linspace(1.0, 3.0, 10), "s": np.full(10, 4.0), "y": np.ones(10)})
-    return plan, FakeSim(), train, fit, log
+    return plan, sim, train, fit, log
 
 
 def test_refinement_checks_once_settled_and_stops_at_the_tolerance(monkeypatch):
@@ -457,6 +458,9 @@ def test_refinement_checks_once_settled_and_stops_at_the_tolerance(monkeypatch):
     assert seen[0][0] == 0 and math.isnan(seen[0][1]) and seen[1:] == [(1, pytest.approx(0.1)), (2, 0.0)]
     assert len(res.training) == 20 and res.surrogate.miss == 0.0
     assert list(res.training.columns) == ["a", "s", "y"] and list(res.training.index) == list(range(20))
+    # the new runs train at the factors they were simulated at
+    new = pd.DataFrame([{"a": p["pa"], "s": p["ps"]} for b in sim.batches for p in b])
+    assert res.training[["a", "s"]].iloc[10:].to_numpy() == pytest.approx(new.to_numpy())
     # the store is asked for refinement runs, labelled with the round and what drives it
     assert sim.asked == [("refine", "refine round 1 (uncertainty 5 %)"), ("refine", "refine round 2 (error 10 %)")]
     assert res.keys >= {"design", "check 1.0", "check 2.0", "check 3.0"} and len(res.keys) == 16
@@ -481,7 +485,7 @@ def test_the_budget_stops_a_surrogate_that_never_reaches_the_tolerance(monkeypat
     assert list(res.rounds["stop"]) == ["", "", "budget"]
     assert res.rounds["checked"].iloc[-1]
     # a budget given to the call replaces [refine] budget
-    res = refine(plan, FakeSim(), train, fit, set(), budget=5)
+    res = refine(plan, sim, train, fit, set(), budget=5)
     assert list(res.rounds["refine_runs"]) == [0, 5] and res.stop == "budget"
 
 
@@ -499,7 +503,7 @@ def test_candidates_all_simulated_already_end_refinement_with_the_check_made(mon
     # every candidate's contour run is in the store already
     seen = {run_key("fp", {"pa": p["a"], "ps": float(1.1 * truth(p["a"]))}) for p in g.cands}
     res = refine(plan, sim, train, fit, seen)
-    assert res.stop == "no candidates" and len(res.rounds) == 1
+    assert res.stop == "no candidates" and len(res.rounds) == 1 and list(res.rounds["stop"]) == ["no candidates"]
     row = res.rounds.iloc[0]
     # the check was not due (nothing settled yet), so it is made after the last round
     assert row["checked"] and row["check_runs"] == 5 and row["simulations"] == len(seen) + 5
@@ -537,9 +541,11 @@ def test_hyperparameters_stay_after_the_check_however_the_runs_grow(monkeypatch)
 
 def test_before_the_check_hyperparameters_are_re_optimised_at_half_as_many_runs_again(monkeypatch):
     # limits that move by 4 % a round never settle, and a 5 % gap is never sure: no check until the budget
-    plan, sim, train, fit, log = _setup(monkeypatch, lambda n: 0.02 * (n - 10), budget=8, batch=2)
+    plan, sim, train, fit, log = _setup(monkeypatch, lambda n: 0.02 * (n - 10) if n < 18 else 0.0, budget=8,
+                                        batch=2)
     res = refine(plan, sim, train, fit, set())
-    assert res.stop == "budget"
+    # the next batch would pass the budget: the check is due, and it finds the last fit exact
+    assert res.stop == "tolerance"
     assert list(res.rounds["training_runs"]) == [10, 12, 14, 16, 18]
     assert list(res.rounds["checked"]) == [False, False, False, False, True]
     # 16 >= 1.5 x 10: re-optimised; 18 < 1.5 x 16: kept
@@ -588,6 +594,33 @@ def test_after_the_check_the_next_run_goes_where_the_simulator_disagrees(monkeyp
     first, second = (b[0]["pa"] for b in sim.batches)
     assert first == 2.875  # the largest uncertainty (the candidates run from 1.125 to 2.875)
     assert second == 1.375  # next to a = 1, whose 20 % error is the largest excess
+    # the largest gap of both grids: at the check point a = 3
+    assert res.rounds["max_rel_uncertainty"].iloc[0] == pytest.approx(0.06)
+
+
+@pytest.mark.parametrize("side, end", [("upper", 2.0), ("lower", 10.0)])
+def test_a_rounds_uncertainty_is_the_largest_gap_on_either_grid(side, end):
+    from doe.refine import _round_limits
+
+    class Rs:
+        def limit(self, solve, target, side, at, confidence=None):
+            a = np.asarray(at["a"], float)
+            v = np.where(a > 2.6, np.nan, 4.0 + a)  # no nominal limit at a = 3
+            return SimpleNamespace(value=v if confidence is None else 0.9 * (4.0 + a),
+                                   status=np.array(["inside"] * len(a), dtype=object))
+
+    an = Analysis(target=1.0, solve="s", response="y", side=side)
+    rf = Refine(grid=grid_points([A], (3,)), grid_levels=(3,), confidence=0.9)
+    g = _grids([A], rf, [])
+    v, s, va, sa, unc_a, unc = _round_limits(Rs(), an, rf, g, S)
+    a_c = np.array([c["a"] for c in g.cands])
+    assert unc_a == pytest.approx(np.where(a_c > 2.6, np.abs(end - 0.9 * (4.0 + a_c)) / end, 0.1))
+    # the check point a = 3 has no nominal limit: it stands at the feasible end
+    assert unc == pytest.approx(max(abs(end - 0.9 * 7.0) / end, float(unc_a.max())))
+    assert math.isnan(v[2]) and list(v[:2]) == [5.0, 6.0]
+    # with no check points, the candidates alone
+    g0 = _Grids([], g.cands, g.Xa, g.step, np.zeros((len(g.cands), 0), bool))
+    assert _round_limits(Rs(), an, rf, g0, S)[5] == pytest.approx(float(unc_a.max()))
 
 
 def test_the_simulators_failures_of_a_batch_do_not_train(monkeypatch):
