@@ -59,6 +59,13 @@ def test_a_check_point_off_the_finer_grid_removes_no_candidate_and_rounding_nois
     assert [p["a"] for p in fewer] == [p["a"] for p in base if p["a"] != 1.25]
 
 
+def test_a_check_level_with_more_digits_than_the_rounding_still_removes_its_candidate():
+    third = Factor("f", "", 0.0, 2.0 / 3.0, "pf")  # the middle check level is 1/3
+    check = list(grid_points([third], (3,)))
+    cands = candidate_points([third], (3,), check)
+    assert len(cands) == 6 and all(abs(p["f"] - 1.0 / 3.0) > 1e-3 for p in cands)
+
+
 def test_neighbourhoods_are_one_check_spacing_in_coded_units():
     rf = Refine(grid=grid_points([A], (3,)), grid_levels=(3,))
     extra = {"a": 1.8}
@@ -97,6 +104,12 @@ def test_relative_error_uses_the_truths_magnitude():
     err = relative_errors(np.array([-1.1, 1.0]), np.array([-1.0, 0.0]))
     assert err[0] == pytest.approx(0.1, rel=1e-12)
     assert err[1] > 1e299  # any miss of a zero limit is as good as infinitely far
+    # no limit on either side agrees; a limit against none is infinitely wrong, either way round
+    err = relative_errors(np.array([np.nan, np.nan, 2.0, 2.0]), np.array([np.nan, 1.0, np.nan, 2.0]))
+    assert err[0] == 0.0 and np.isinf(err[1]) and np.isinf(err[2]) and err[3] == 0.0
+    # a table's column of objects (None for no limit) is read as numbers
+    err = relative_errors(pd.Series([1.1, None], dtype=object), pd.Series([1.0, None], dtype=object))
+    assert err[0] == pytest.approx(0.1) and err[1] == 0.0
 
 
 def _g(check=(1, 2), cands=(1,)):
@@ -120,6 +133,9 @@ def test_settled_limits_make_the_check_due():
     assert _check_due(np.array([1.25, 2.0]), prev, g, tol, 9.0, False)  # moved by 25 %: the bound
     assert not _check_due(np.array([1.26, 2.0]), prev, g, tol, 9.0, False)
     assert not _check_due(np.array([1.0, 2.6]), prev, g, tol, 9.0, False)  # the largest move counts
+    # one check point is enough to settle
+    one = _g(check=(1,))
+    assert _check_due(np.array([1.25]), [(np.array([1.0]), None)], one, tol, 9.0, False)
     # no check points: nothing can have settled (and nothing is compared)
     assert not _check_due(np.zeros(0), [(np.zeros(0), None)], _g(check=()), tol, 9.0, False)
 
@@ -145,8 +161,10 @@ def test_refinement_stops_at_half_the_tolerance_with_every_status_of_the_simulat
     assert err == pytest.approx([0.0, 0.125, 0.0, 0.0])
     assert row["max_rel_error"] == 0.125 and row["median_rel_error"] == 0.0
     assert stop  # 12.5 % is at the bound, and all_feasible is the same answer as high_feasible
-    assert not _checked_errors({}, np.array([1.0, 2.26, np.nan, 4.0]),
+    row = {}
+    assert not _checked_errors(row, np.array([1.25, 2.26, np.nan, 4.5]),
                                ["inside", "inside", "none_feasible", "all_feasible"], L, Ls, tol)[1]
+    assert row["median_rel_error"] == pytest.approx(0.125 + 0.005 / 2)  # of 0.25, 0.13, 0, 0.125
     # one status of another kind is enough to go on, even with no error
     assert not _checked_errors({}, v, ["inside", "inside", "inside", "all_feasible"], L, Ls, tol)[1]
     row = {}
@@ -168,6 +186,11 @@ def test_every_round_is_judged_against_the_simulators_limits():
     assert rows[1]["max_rel_error"] == 0.5 and rows[1]["median_rel_error"] == 0.5
     assert rows[1]["points_above_tolerance"] == 0  # 12.5 % is not above 12.5 %
     assert rows[1]["status_mismatches"] == 1
+    # every status of the simulator's kind: no mismatch
+    alike = [{"checked": True, "max_rel_error": 0.0, "median_rel_error": 0.0}]
+    _judge_rounds(alike, [(np.array([1.0, 2.0]), ["all_feasible", "all_feasible"])], np.array([1.0, 2.0]),
+                  ["low_feasible", "high_feasible"], tol)
+    assert alike[0]["status_mismatches"] == 0
     empty = [{"checked": False}]
     _judge_rounds(empty, [(np.zeros(0), [])], np.zeros(0), [], tol)
     assert empty[0]["max_rel_error"] == 0.0 and empty[0]["median_rel_error"] == 0.0
@@ -343,7 +366,7 @@ def test_uncertainty_is_the_gap_relative_to_the_nominal_limit():
 
 
 @pytest.mark.parametrize("low, high, smallest", [(2.0, 10.0, 2.0), (-10.0, -2.0, 2.0), (-3.0, 5.0, 3.0),
-                                                  (0.0, 8.0, 8e-3)])
+                                                  (0.0, 8.0, 8e-3), (-8.0, 0.0, 8e-3)])
 def test_the_simulators_resolution_is_a_twentieth_of_the_tolerance_at_the_smallest_limit(low, high, smallest):
     assert CHECK_XTOL == 0.05
     solve = Factor("s", "", low, high, "ps")
@@ -523,6 +546,13 @@ def test_the_limits_table_marks_extra_checks_and_confirms_only_the_same_kind():
     assert list(t["rel_error"]) == pytest.approx([0.0, 0.0, 0.0625])
     # within 2 % and of the simulator's kind; a wrong kind or a 6 % miss is not confirmed
     assert list(t["confirmed"]) == [True, False, False]
+    assert list(t["status"]) == ["inside"] * 3 and list(t["conservative_status"]) == ["inside"] * 3
+    # at the tolerance itself, and all_feasible for the simulator's high_feasible: confirmed
+    rf4 = Refine(tolerance=0.25, grid=rf.grid, grid_levels=None)
+    last = (np.array([5.0, 6.0, 8.0]), np.array(["inside", "all_feasible", "inside"], dtype=object))
+    t4 = _limits_table(rs, an, rf4, S, check, last, L, ["inside", "high_feasible", "inside"])
+    assert list(t4["rel_error"]) == [0.25, 0.0, 0.0] and list(t4["confirmed"]) == [True, True, True]
+    assert list(t4["status"]) == ["inside", "all_feasible", "inside"]
     assert list(t["simulator_limit"]) == pytest.approx(list(L)) and list(t["simulator_status"]) == Ls
     assert list(t["conservative_limit"]) == pytest.approx(list(0.95 * L))
     assert (t["simulator_tolerance"] == root_tolerance(rf, S)).all()
