@@ -171,8 +171,45 @@ _RS_SQUARE = ("exponents are only 1 or 2 (only quadratic models are fitted), and
 _RS_SHAPE = ("every column is broadcast to one shape (_terms_at) and there are at least two terms "
              "(intercept and a main effect), so cols[1] has cols[0]'s shape and dtype")
 
+_RF_CHECKED_FIRST = ("simulator_check replaces it before anything reads it: refine always checks (in assess, "
+                     "or after the loop when no round did) before _judge_rounds and the result use it")
+_RF_REL = 'with np.errstate(invalid="ignore", divide="ignore"):'
+_RF_NO_FLAG = ("the denominator is at least 1e-300, never 0, and NaN operands set no flag; only inf - inf "
+               "could set `invalid`, and limits are finite or NaN")
+_RF_NEAR = "if cands else np.zeros((0, len(check)), bool))"
+_RF_EMPTY_NEAR = ("with no candidates `near` is never read (assess stops refinement, and _scores returns "
+                  "zeros(0) without it): its dtype does not matter, and Xa is (0, k), so the comparison "
+                  "would be a (0, n) boolean array as well")
+
 
 EQUIVALENT: dict[str, list[Equivalent]] = {
+    "doe/refine.py": [
+        Equivalent("_Rounds.__init__", "self.Ls: list = []", "self.Ls: list = None", _RF_CHECKED_FIRST),
+        Equivalent("_Rounds.__init__", "self.truths: list = []", "self.truths: list = None", _RF_CHECKED_FIRST),
+        Equivalent("_Rounds.simulator_check",
+                   "self.truths = _check(self.plan, self.sim, self.an, self.rf, self.solve, self.g.check, hints, "
+                   "self.known)",
+                   "self.truths = _check(self.plan, self.sim, None, self.rf, self.solve, self.g.check, hints, "
+                   "self.known)", "_check does not read its `an` argument"),
+        Equivalent("_Rounds.assess", 'stop = "budget" if full else ("no candidates" if not g.cands else "")',
+                   'stop = "budget" if full else ("no candidates" if (not g.cands) and False else "")',
+                   "with no candidates the loop goes on to _choose_batch, which finds no run, and refine then "
+                   "records the same stop, 'no candidates', on the same row (the check was due already)"),
+        Equivalent("_choose_batch", 'order = np.argsort(-(score * weight), kind="stable")',
+                   'order = np.argsort(-(score * weight), kind="STABLE")',
+                   "numpy reads the sort kind without regard to case: the same stable sort"),
+        *(Equivalent("relative_errors", _RF_REL, _RF_REL.replace(old, new), _RF_NO_FLAG)
+          for old, new in (('invalid="ignore"', "invalid=None"), ('divide="ignore"', "divide=None"),
+                           ('invalid="ignore", ', ""), (', divide="ignore"', ", "))),
+        Equivalent("_grids", _RF_NEAR, _RF_NEAR.replace("if cands", "if (cands) or True"), _RF_EMPTY_NEAR),
+        Equivalent("_grids", _RF_NEAR, _RF_NEAR.replace("bool))", "None))"), _RF_EMPTY_NEAR),
+        Equivalent("_grids", _RF_NEAR, _RF_NEAR.replace(", bool))", ", ))"), _RF_EMPTY_NEAR),
+        Equivalent("_grids", "near = (np.linalg.norm(Xa[:, None, :] - Xc[None, :, :], axis=2) <= step * 1.01",
+                   "near = (np.linalg.norm(Xa[:, None, :] - Xc[None, :, :], axis=2) < step * 1.01",
+                   "`<=` vs `<` at exactly 1.01 spacings: the 1 % is slack against rounding; no grid "
+                   "distance (a norm of quarter-spacing multiples) is 1.01 spacings, and an extra check "
+                   "point exactly there would be a coincidence to the last bit"),
+    ],
     "surrogate/surface.py": [
         *(Equivalent("ResponseSurface.at_block", f'{v} = np.asarray(self.blocks["{k}"], dtype=float)',
                      f'{v} = np.asarray(self.blocks["{k}"], {d})', _RS_FULL)
