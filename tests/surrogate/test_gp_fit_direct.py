@@ -387,3 +387,15 @@ def test_the_last_four_large_predictions_are_kept_and_a_fifth_pushes_out_the_old
     assert n() == 9 and again[0].shape == again[1].shape == (32, 32)
     assert np.array_equal(again[0], first[0]) and np.array_equal(again[1], first[1])
     assert rs._mean_std([ga, gb], False)[0].shape == (32, 32)
+
+
+def test_fit_gp_called_directly_checks_its_options_too():
+    # surrogate.fit checks the options before; fit_gp is public and takes training data as well
+    from surrogate._data import training_data
+    from surrogate.gp import fit_gp
+
+    td = training_data(_data(), ["a", "b"], "y", coding=CODING)
+    with pytest.raises(SurrogateError, match="optimize = false needs theta"):
+        fit_gp(td, optimize=False)
+    rs = fit_gp(td, theta=THETA, optimize=False)
+    assert rs.model.theta == pytest.approx(THETA, rel=1e-15, abs=1e-15)
