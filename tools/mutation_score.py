@@ -263,7 +263,6 @@ EQUIVALENT: dict[str, list[Equivalent]] = {
         Equivalent("GaussianProcessSurrogate._mean_std", _GP_KEY, _GP_KEY.replace("digest_size=16", ""), _GP_DIGEST),
         Equivalent("GaussianProcessSurrogate._mean_std", _GP_KEY, _GP_KEY.replace("16", "17"), _GP_DIGEST),
         Equivalent("GaussianProcessSurrogate._mean_std", _GP_MEAN, _GP_MEAN.replace("False", "None"), _GP_SAME_MEAN),
-        Equivalent("GaussianProcessSurrogate._mean_std", _GP_MEAN, _GP_MEAN.replace("False", "True"), _GP_SAME_MEAN),
         Equivalent("GaussianProcessSurrogate._mean_std", "self._recent.popitem(last=False)",
                    "self._recent.popitem(last=None)", "popitem reads `last` as a truth value: None is False"),
         Equivalent("GaussianProcessSurrogate._predict", _GP_PREDICT, _GP_PREDICT.replace("False", "None"),
