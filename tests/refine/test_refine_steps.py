@@ -667,3 +667,26 @@ def test_the_simulators_failures_of_a_batch_do_not_train(monkeypatch):
     res = refine(plan, sim, train, fit, set())
     assert list(res.rounds["training_runs"]) == [10, 12]  # 2 of the 5 new runs finished
     assert list(res.rounds["refine_runs"]) == [0, 5]  # all 5 count against the budget
+
+
+def test_a_round_label_gives_the_error_to_two_digits(monkeypatch):
+    plan, sim, train, fit, log = _setup(monkeypatch, lambda n: 0.0124 if n < 20 else 0.0)
+    res = refine(plan, sim, train, fit, set())
+    assert res.stop == "tolerance"
+    assert [label for _, label in sim.asked] == ["refine round 1 (uncertainty 5 %)", "refine round 2 (error 1.2 %)"]
+
+
+def test_candidates_without_a_limit_are_run_at_the_studys_feasible_end(monkeypatch):
+    plan, sim, train, fit, log = _setup(monkeypatch, lambda n: 0.1, batch=12, budget=12)
+
+    def limit(self, solve, target, side, at, confidence=None):
+        a = np.asarray(at["a"], float)
+        v = np.where(a > 2.6, np.nan, truth(a) * (0.95 if confidence is not None else 1.1))
+        st = np.where(a > 2.6, "none_feasible", "inside").astype(object)
+        return SimpleNamespace(value=v, status=st)
+
+    monkeypatch.setattr(FakeSurrogate, "limit", limit)
+    refine(plan, sim, train, fit, set())
+    (batch,) = sim.batches  # every candidate once
+    ends = {p["pa"]: p["ps"] for p in batch if p["pa"] > 2.6}
+    assert ends == {2.625: 2.0, 2.75: 2.0, 2.875: 2.0}  # side "upper": the low end of s
