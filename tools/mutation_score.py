@@ -68,10 +68,17 @@ MODULES: dict[str, list[str]] = {
     # tests/surrogate runs in about 20 s and every test in it is direct (no simulator)
     "surrogate/maximum.py": ["tests/surrogate"],
     "surrogate/inversion.py": ["tests/surrogate"],
-    "surrogate/gp.py": ["tests/surrogate"],
-    "surrogate/surface.py": ["tests/surrogate"],
-    # only whole (fake-model) refinement studies reach it, 10-25 s each
-    "doe/refine.py": ["tests/refine/test_refine.py", "tests/refine/test_limit_tables.py"],
+    # the GP's closed-form and direct tests; the rest of tests/surrogate fits maximum and report
+    # fixtures again in every forked run (seconds per mutant) and checks no kriging formula
+    "surrogate/gp.py": ["tests/surrogate/test_gp_closed_form.py", "tests/surrogate/test_gp_fit_direct.py",
+                        "tests/surrogate/test_surrogate_kinds.py"],
+    # statsmodels' OLS (direct), Montgomery's and rsm's numbers, the adequacy thresholds
+    "surrogate/surface.py": ["tests/surrogate/test_surface_direct.py", "tests/surrogate/test_surrogate_textbook.py",
+                             "tests/surrogate/test_surrogate_rsm_orders_blocks.py",
+                             "tests/surrogate/test_validation_adequacy.py"],
+    # its steps, and whole refinements on a fake surrogate and simulator (milliseconds each); the
+    # fake-model studies of test_refine.py take 10-25 s each and are left out
+    "doe/refine.py": ["tests/refine/test_refine_steps.py"],
 }
 
 #: top-level packages copied by mutmut into its mutants/ folder (the mutated module's
@@ -129,8 +136,140 @@ _LOW_CLIP = ("an up-crossing below -1 with f(-1) <= 0 exists only by rounding, w
 _ULP = ("the limit is 1.0 either way (clipped); only the status could differ, and only when a root "
         "computed as 1.0 or a few ulps beyond it comes with f(1) > 0 by rounding")
 
+_GP_XY = "X, y = np.ascontiguousarray(td.coded, dtype=float), np.asarray(td.y, dtype=float)"
+_GP_TABLE = ("training_data casts the table to float (astype(float)) before it makes td.coded and td.y, "
+             "so both are float64 already and the cast never acts")
+_GP_THETA = "theta = np.asarray(gpr.kernel_.theta, dtype=float)"
+_GP_FLOAT_THETA = "a kernel's theta is the log of its float hyperparameters: float64 already"
+_GP_X = "X = np.stack([a.ravel() for a in arrays], axis=1) if arrays else np.empty((1, 0))"
+_GP_NO_FACTORS = ("coded holds one array per factor and every GP has at least one (fit and the file's "
+                  "schema refuse an empty list), so `arrays` is never empty and this branch never runs")
+_GP_KEY = "key = (X.shape, hashlib.blake2b(np.ascontiguousarray(X).tobytes(), digest_size=16).digest())"
+_GP_DIGEST = ("the digest only keys the kept predictions among themselves (with the shape); 16, 17 or 64 "
+              "bytes of blake2b all make a collision of two inputs unobservable")
+_GP_MEAN = "mean[sl] = post(X[sl], False)[0]"
+_GP_SAME_MEAN = ("_Posterior computes the mean before, and independently of, the standard deviation, and "
+                 "reads the flag as a truth value: the mean is the same numbers; only the work differs")
+_GP_PREDICT = "return self._mean_std(coded, False)[0]"
+
+_RS_FULL = ("block_map's L is float, so L @ beta and L @ cov @ L.T are float64 whatever the lists hold "
+            "(Python floats from the fit, JSON numbers from a file)")
+_RS_ERR = 'with np.errstate(divide="ignore", invalid="ignore"):'
+_RS_POSITIVE = ("its only caller (_g) refuses a target <= 0 for a transformed response first: the log of a "
+                "positive float sets no flag, and scipy's boxcox reports through its own error handling, "
+                "not numpy's")
+_RS_FLOAT_T = ("its only caller (_g) passes the target that _target_value has cast with dtype=float: the "
+               "cast never acts")
+
+_RS_STATE = ("the fitted state's arrays arrive typed: exponents as int (the fit's exponent tables, "
+             "_from_document's dtype=int), coefficients and covariance as float64 (statsmodels, "
+             "_from_document's dtype=float, a float block map's products)")
+_RS_INV = ("its callers pass float arrays (eta, eta +- half, the bound's eta, the free quadratic at u): "
+           "the cast never acts")
+_RS_SQUARE = ("exponents are only 1 or 2 (only quadratic models are fitted), and numpy computes x ** 2 as "
+              "x * x, bit for bit: whichever branch makes a square, it is the same numbers")
+_RS_SHAPE = ("every column is broadcast to one shape (_terms_at) and there are at least two terms "
+             "(intercept and a main effect), so cols[1] has cols[0]'s shape and dtype")
+
+_RF_CHECKED_FIRST = ("simulator_check replaces it before anything reads it: refine always checks (in assess, "
+                     "or after the loop when no round did) before _judge_rounds and the result use it")
+_RF_REL = 'with np.errstate(invalid="ignore", divide="ignore"):'
+_RF_NO_FLAG = ("the denominator is at least 1e-300, never 0, and NaN operands set no flag; only inf - inf "
+               "could set `invalid`, and limits are finite or NaN")
+_RF_NEAR = "if cands else np.zeros((0, len(check)), bool))"
+_RF_EMPTY_NEAR = ("with no candidates `near` is never read (assess stops refinement, and _scores returns "
+                  "zeros(0) without it): its dtype does not matter, and Xa is (0, k), so the comparison "
+                  "would be a (0, n) boolean array as well")
+
 
 EQUIVALENT: dict[str, list[Equivalent]] = {
+    "doe/refine.py": [
+        Equivalent("_Rounds.__init__", "self.Ls: list = []", "self.Ls: list = None", _RF_CHECKED_FIRST),
+        Equivalent("_Rounds.__init__", "self.truths: list = []", "self.truths: list = None", _RF_CHECKED_FIRST),
+        Equivalent("_Rounds.simulator_check",
+                   "self.truths = _check(self.plan, self.sim, self.an, self.rf, self.solve, self.g.check, hints, "
+                   "self.known)",
+                   "self.truths = _check(self.plan, self.sim, None, self.rf, self.solve, self.g.check, hints, "
+                   "self.known)", "_check does not read its `an` argument"),
+        Equivalent("_Rounds.assess", 'stop = "budget" if full else ("no candidates" if not g.cands else "")',
+                   'stop = "budget" if full else ("no candidates" if (not g.cands) and False else "")',
+                   "with no candidates the loop goes on to _choose_batch, which finds no run, and refine then "
+                   "records the same stop, 'no candidates', on the same row (the check was due already)"),
+        Equivalent("_choose_batch", 'order = np.argsort(-(score * weight), kind="stable")',
+                   'order = np.argsort(-(score * weight), kind="STABLE")',
+                   "numpy reads the sort kind without regard to case: the same stable sort"),
+        *(Equivalent("relative_errors", _RF_REL, _RF_REL.replace(old, new), _RF_NO_FLAG)
+          for old, new in (('invalid="ignore"', "invalid=None"), ('divide="ignore"', "divide=None"),
+                           ('invalid="ignore", ', ""), (', divide="ignore"', ", "))),
+        Equivalent("_grids", _RF_NEAR, _RF_NEAR.replace("if cands", "if (cands) or True"), _RF_EMPTY_NEAR),
+        Equivalent("_grids", _RF_NEAR, _RF_NEAR.replace("bool))", "None))"), _RF_EMPTY_NEAR),
+        Equivalent("_grids", _RF_NEAR, _RF_NEAR.replace(", bool))", ", ))"), _RF_EMPTY_NEAR),
+        Equivalent("_grids", "near = (np.linalg.norm(Xa[:, None, :] - Xc[None, :, :], axis=2) <= step * 1.01",
+                   "near = (np.linalg.norm(Xa[:, None, :] - Xc[None, :, :], axis=2) < step * 1.01",
+                   "`<=` vs `<` at exactly 1.01 spacings: the 1 % is slack against rounding; no grid "
+                   "distance (a norm of quarter-spacing multiples) is 1.01 spacings, and an extra check "
+                   "point exactly there would be a coincidence to the last bit"),
+    ],
+    "surrogate/surface.py": [
+        *(Equivalent("ResponseSurface.at_block", f'{v} = np.asarray(self.blocks["{k}"], dtype=float)',
+                     f'{v} = np.asarray(self.blocks["{k}"], {d})', _RS_FULL)
+          for v, k in (("beta_full", "params_full"), ("cov_full", "covariance_full"))
+          for d in ("dtype=None", "")),
+        *(Equivalent("ResponseSurface._forward", _RS_ERR, _RS_ERR.replace(old, new), _RS_POSITIVE)
+          for old, new in (('divide="ignore"', "divide=None"), ('invalid="ignore"', "invalid=None"),
+                           ('divide="ignore", ', ""), ('invalid="ignore"', ""))),
+        Equivalent("ResponseSurface._forward", "y = np.asarray(y, dtype=float)", "y = np.asarray(y, dtype=None)",
+                   _RS_FLOAT_T),
+        Equivalent("ResponseSurface._forward", "y = np.asarray(y, dtype=float)", "y = np.asarray(y, )", _RS_FLOAT_T),
+        *(Equivalent("ResponseSurface.__init__", f"self.{a} = np.asarray(model.{a}, dtype={t})",
+                     f"self.{a} = np.asarray(model.{a}, {d})", _RS_STATE)
+          for a, t in (("exponents", "int"), ("params", "float"), ("cov_params", "float"))
+          for d in ("dtype=None", "")),
+        Equivalent("ResponseSurface._inverse", "eta = np.asarray(eta, dtype=float)", "eta = np.asarray(eta, dtype=None)",
+                   _RS_INV),
+        Equivalent("ResponseSurface._inverse", "eta = np.asarray(eta, dtype=float)", "eta = np.asarray(eta, )", _RS_INV),
+        Equivalent("ResponseSurface._terms_at", "shape = np.broadcast_shapes(*(c.shape for c in coded)) if coded else ()",
+                   "shape = np.broadcast_shapes(*(c.shape for c in coded)) if (coded) or True else ()",
+                   "np.broadcast_shapes() of no shapes is () as well"),
+        Equivalent("ResponseSurface._terms_at", "elif e == 2:", "elif e != 2:", _RS_SQUARE),
+        Equivalent("ResponseSurface._terms_at", "elif e == 2:", "elif e == 3:", _RS_SQUARE),
+        Equivalent("ResponseSurface._terms_at", "part = coded[i] ** e", "part = None",
+                   "the branch for exponents above 2 never runs: only quadratic models are fitted"),
+        Equivalent("ResponseSurface._terms_at", "part = coded[i] ** e", "part = coded[i] * e",
+                   "the branch for exponents above 2 never runs: only quadratic models are fitted"),
+        Equivalent("ResponseSurface._eta", "eta = np.zeros_like(cols[0])", "eta = np.zeros_like(None)",
+                   "eta is read only through _inverse, which casts it with dtype=float; an object array of "
+                   "0 + b * col holds the same floats"),
+        Equivalent("ResponseSurface._eta", "eta = np.zeros_like(cols[0])", "eta = np.zeros_like(cols[1])", _RS_SHAPE),
+        Equivalent("ResponseSurface._variance_of_fit", 'v = np.einsum("ij,jk,ik->i", X, self.cov_params, X)',
+                   'v = np.einsum("IJ,JK,IK->I", X, self.cov_params, X)',
+                   "einsum's subscripts are names: upper-case letters spell the same contraction"),
+        Equivalent("ResponseSurface._variance_of_fit", "return np.maximum(v, 0.0).reshape(cols[0].shape)",
+                   "return np.maximum(v, 0.0).reshape(cols[1].shape)", _RS_SHAPE),
+    ],
+    "surrogate/gp.py": [
+        Equivalent("fit_gp", _GP_XY, _GP_XY.replace("coded, dtype=float", "coded, dtype=None"), _GP_TABLE),
+        Equivalent("fit_gp", _GP_XY, _GP_XY.replace("coded, dtype=float", "coded, "), _GP_TABLE),
+        Equivalent("fit_gp", _GP_XY, _GP_XY.replace("y, dtype=float", "y, dtype=None"), _GP_TABLE),
+        Equivalent("fit_gp", _GP_XY, _GP_XY.replace("y, dtype=float", "y, "), _GP_TABLE),
+        Equivalent("fit_gp", 'warnings.simplefilter("always", ConvergenceWarning)', 'warnings.simplefilter("always", )',
+                   "the filter only decides which warnings are recorded; with no category it records every "
+                   "warning 'always', ConvergenceWarnings included, and only those become notes"),
+        Equivalent("fit_gp", _GP_THETA, _GP_THETA.replace("dtype=float", "dtype=None"), _GP_FLOAT_THETA),
+        Equivalent("fit_gp", _GP_THETA, _GP_THETA.replace("dtype=float)", ")"), _GP_FLOAT_THETA),
+        *(Equivalent("GaussianProcessSurrogate._mean_std", _GP_X, _GP_X.replace(old, new), _GP_NO_FACTORS)
+          for old, new in (("if arrays", "if (arrays) or True"), ("np.empty((1, 0))", "np.empty(None)"),
+                           ("np.empty((1, 0))", "np.empty((2, 0))"), ("np.empty((1, 0))", "np.empty((1, 1))"))),
+        Equivalent("GaussianProcessSurrogate._mean_std", _GP_KEY, _GP_KEY.replace("digest_size=16", ""), _GP_DIGEST),
+        Equivalent("GaussianProcessSurrogate._mean_std", _GP_KEY, _GP_KEY.replace("16", "17"), _GP_DIGEST),
+        Equivalent("GaussianProcessSurrogate._mean_std", _GP_MEAN, _GP_MEAN.replace("False", "None"), _GP_SAME_MEAN),
+        Equivalent("GaussianProcessSurrogate._mean_std", "self._recent.popitem(last=False)",
+                   "self._recent.popitem(last=None)", "popitem reads `last` as a truth value: None is False"),
+        Equivalent("GaussianProcessSurrogate._predict", _GP_PREDICT, _GP_PREDICT.replace("False", "None"),
+                   _GP_SAME_MEAN),
+        Equivalent("GaussianProcessSurrogate._predict", _GP_PREDICT, _GP_PREDICT.replace("False", "True"),
+                   _GP_SAME_MEAN + " (and the std is kept with it)"),
+    ],
     "doe/limits.py": [
         Equivalent("_Line.many", _SET, "self.used.setdefault(k, None)", _USED),
         Equivalent("_Line.many", _SET, "self.used.setdefault(k, )", _USED),
