@@ -489,8 +489,8 @@ FAULTS: list[Fault] = [
       (COEF_CI,), "every coefficient's p-value would be halved: terms would look significant that are not "
       "(and reduce = true would keep them)"),
     F("gp-noise-nugget-times-std", "statistics", "surrogate/gp.py",
-      'return self.model.nugget * float(self.stats.get("y_std", 1.0)) ** 2',
-      'return self.model.nugget * float(self.stats.get("y_std", 1.0))',
+      "return self.model.nugget * float(np.ravel(self.posterior.y_std)[0]) ** 2",
+      "return self.model.nugget * float(np.ravel(self.posterior.y_std)[0])",
       (f"{GP}::test_prediction_interval_adds_the_nugget_times_the_response_variance",
        f"{GP}::test_lower_conservative_limit_is_a_dense_scan_of_the_kriging_bound"),
       "a GP's prediction intervals and conservative limits would add nugget * y_std instead of the "
