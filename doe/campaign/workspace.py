@@ -85,17 +85,23 @@ def cache_key(task, *, seed: int = 0, hobm_min_margin: float | None = None, lwr_
     from sim_backend.workspace import HOBM_MIN_MARGIN, LWR_MIN_MARGIN, CooperativeTask
 
     t = CooperativeTask.from_dict(task)
-    h, lw = t.hobm, t.lwr
-    geometry = {
-        "hobm": {"base": list(h.base), "l1": h.l1, "l2": h.l2, "elbow": h.elbow, "z_range": list(h.z_range)},
-        "lwr": None if lw is None else {"base": list(lw.base), "yaw": lw.yaw,
-                                        "q0": None if lw.q0 is None else list(lw.q0)},
-        "t": t.t, "xyz": t.xyz,
-    }
+    # every field of the parsed machines, whatever the model calls them: doe/ knows none of them
+    geometry = {"hobm": _plain(dataclasses.asdict(t.hobm)),
+                "lwr": None if t.lwr is None else _plain(dataclasses.asdict(t.lwr)),
+                "t": t.t, "xyz": t.xyz}
     hmin = HOBM_MIN_MARGIN if hobm_min_margin is None else hobm_min_margin
     lmin = LWR_MIN_MARGIN if lwr_min_margin is None else lwr_min_margin
     return content_key("workspace-cache", CACHE_VERSION, geometry, float(hmin), float(lmin), str(objective),
                        int(seed), code_version())
+
+
+def _plain(value):
+    """Tuples as lists, recursively: the form content_key hashes a parsed spec's fields in."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    return value
 
 
 # -- an entry: every field of the analysis, arrays in data.npz, scalars typed in entry.json ----------------
