@@ -105,13 +105,10 @@ def prepare_design(study, backend=None, reuse: Manifest | None = None) -> Plan:
             task = backend.task(prepared)
             keys["workspace"] = workspace_key(task, study.seed)
             if reuse is None or not reuse.is_current("workspace/workspace.json", keys["workspace"]):
-                from doe.campaign.workspace import cached_margins
-                from sim_backend.workspace import check_task
+                from doe.campaign.workspace import checked_margins
 
                 # margins of this geometry in the user's cache, if they pass; else computed (and refused)
-                margins = cached_margins(task, study.seed)
-                if margins is None or not margins.ok:
-                    margins = check_task(task)
+                margins = checked_margins(task, study.seed)
     except ParameterError as exc:
         raise study_error(study, backend, exc) from None
     except TrajectoryError as exc:

@@ -21,6 +21,8 @@ from doe.folder.atomic import write_json
 
 #: the kind of the cache's workspace entries (their folder under the cache root)
 CACHE_KIND = "workspace"
+#: the kind of the path's own margins (what every command's path check computes)
+MARGINS_KIND = "margins"
 #: bump when what an entry holds changes (the code's version is in the key too)
 CACHE_VERSION = 1
 
@@ -82,17 +84,85 @@ def cache_key(task, *, seed: int = 0, hobm_min_margin: float | None = None, lwr_
     its design do not enter.
     """
     from doe.folder.keys import code_version, content_key
-    from sim_backend.workspace import HOBM_MIN_MARGIN, LWR_MIN_MARGIN, CooperativeTask
+    from sim_backend.workspace import HOBM_MIN_MARGIN, LWR_MIN_MARGIN
 
-    t = CooperativeTask.from_dict(task)
-    # every field of the parsed machines, whatever the model calls them: doe/ knows none of them
-    geometry = {"hobm": _plain(dataclasses.asdict(t.hobm)),
-                "lwr": None if t.lwr is None else _plain(dataclasses.asdict(t.lwr)),
-                "t": t.t, "xyz": t.xyz}
+    geometry = _geometry(task)
     hmin = HOBM_MIN_MARGIN if hobm_min_margin is None else hobm_min_margin
     lmin = LWR_MIN_MARGIN if lwr_min_margin is None else lwr_min_margin
     return content_key("workspace-cache", CACHE_VERSION, geometry, float(hmin), float(lmin), str(objective),
                        int(seed), code_version())
+
+
+def _geometry(task) -> dict:
+    """The task as parsed, every field of its machines and its path, whatever the model calls them."""
+    from sim_backend.workspace import CooperativeTask
+
+    t = CooperativeTask.from_dict(task)
+    return {"hobm": _plain(dataclasses.asdict(t.hobm)),
+            "lwr": None if t.lwr is None else _plain(dataclasses.asdict(t.lwr)),
+            "t": t.t, "xyz": t.xyz}
+
+
+def checked_margins(task, seed: int = 0):
+    """The path's margins under the default thresholds, refusing a path they flag (``check_task``), cached.
+
+    From ``doe run``'s analysis entry of this geometry, else from the path's own
+    entry (written by any command that checked the path: ``doe design`` too), else
+    computed by :func:`sim_backend.workspace.check_task` (which raises on a flagged
+    path; only margins that pass are kept).
+    """
+    from sim_backend.workspace import check_task
+
+    margins = cached_margins(task, seed)
+    if margins is None or not margins.ok:
+        margins = _read_margins(margins_key(task))
+    if margins is None or not margins.ok:
+        margins = check_task(task)
+        _write_margins(margins, margins_key(task))
+    return margins
+
+
+def margins_key(task) -> str:
+    """The key of the path's margins in the cache: its geometry, the default thresholds and the code."""
+    from doe.folder.keys import code_version, content_key
+    from sim_backend.workspace import HOBM_MIN_MARGIN, LWR_MIN_MARGIN
+
+    return content_key("margins-cache", CACHE_VERSION, _geometry(task), float(HOBM_MIN_MARGIN),
+                       float(LWR_MIN_MARGIN), code_version())
+
+
+def _write_margins(margins, key: str) -> None:
+    import numpy as np
+
+    from doe.folder.cache import write_entry
+
+    arrays: dict = {}
+    try:
+        meta = {"margins": _fields(margins, "margins", arrays)}
+    except TypeError:
+        return
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    write_entry(MARGINS_KIND, key, meta, buf.getvalue())
+
+
+def _read_margins(key: str):
+    from doe.folder.cache import read_entry
+
+    found = read_entry(MARGINS_KIND, key)
+    if found is None:
+        return None
+    meta, data = found
+    import numpy as np
+
+    from sim_backend.workspace import TaskMargins
+
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+        return TaskMargins(**{k: _decode(v, arrays) for k, v in meta["margins"].items()})
+    except Exception:  # noqa: BLE001 - an entry this code cannot read is computed again, never trusted
+        return None
 
 
 def _plain(value):

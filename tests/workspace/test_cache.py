@@ -156,3 +156,45 @@ def test_the_test_session_never_uses_the_users_cache():
     root = cache.cache_root()
     assert root is not None and Path(os.environ["HOBM_DOE_CACHE_DIR"]) == root
     assert Path.home() / ".cache" not in [root, *root.parents]
+
+
+def test_the_path_check_of_doe_design_is_computed_once_per_geometry_and_gives_the_same_design(
+        own_cache, tmp_path, monkeypatch):
+    """``doe design`` checks the path too: its margins are kept, a second study of the geometry reads them."""
+    import sim_backend.workspace.margins as wm
+
+    count = [0]
+    real = wm.check_task
+
+    def counted(*a, **k):
+        count[0] += 1
+        return real(*a, **k)
+
+    monkeypatch.setattr(ws, "check_task", counted)
+    a, b = _study(tmp_path, "a"), _study(tmp_path, "b", replace=[("seed = ", "seed = 1")])
+    assert main(["design", str(a), "--out", str(tmp_path / "da")]) == 0
+    assert count[0] == 1
+    assert main(["design", str(b), "--out", str(tmp_path / "db")]) == 0
+    assert count[0] == 1  # another seed, the same path: the same margins
+    # the margins read back are those computed, field for field
+    from sim_backend.registry import get_backend
+
+    backend = get_backend("coupled_lwr")
+    task = backend.task(backend.prepare({}))
+    import dataclasses
+
+    import numpy as np
+
+    kept, fresh = cws._read_margins(cws.margins_key(task)), real(task)
+    for f in dataclasses.fields(fresh):
+        k, v = getattr(kept, f.name), getattr(fresh, f.name)
+        if isinstance(v, np.ndarray):
+            assert k.dtype == v.dtype and np.array_equal(k, v, equal_nan=True), f.name
+        else:
+            assert repr(k) == repr(v), f.name
+    # an entry that does not verify is computed again
+    (entry,) = [p for p in own_cache.rglob("*") if p.is_file() and p.parent.parent.name == cws.MARGINS_KIND][:1]
+    entry.write_bytes(entry.read_bytes()[:-1] + b"x")
+    assert main(["design", str(a), "--out", str(tmp_path / "dc")]) == 0
+    assert count[0] == 2
+    assert (tmp_path / "dc" / "design.csv").read_bytes() == (tmp_path / "da" / "design.csv").read_bytes()
