@@ -64,16 +64,17 @@ def test_svgs_exist_exactly_while_asked_for_and_the_pngs_never_change(tmp_path):
 
 
 def test_the_study_key_asks_for_svgs_as_the_option_does(tmp_path):
-    asked, by_key = tmp_path / "asked", tmp_path / "by_key"
-    run_study(_study(tmp_path), out=asked, svg=True)
-    run_study(_study(tmp_path, SVG_TABLE, name="keyed.toml"), out=by_key)
-    assert _pairs(by_key)[0] == _pairs(by_key)[1]
-    # the same pictures either way (the key shapes no result: the study hash is the same)
-    assert _files(by_key, ".png") == _files(asked, ".png")
-    a = json.loads((asked / "study.json").read_text())
+    """One run by the key: an SVG beside every picture; the key enters no result (the study hash)."""
+    from doe.study import load_study
+
+    by_key = tmp_path / "by_key"
+    keyed = _study(tmp_path, SVG_TABLE, name="keyed.toml")
+    run_study(keyed, out=by_key)
+    pngs, svgs = _pairs(by_key)
+    assert pngs and svgs == pngs
+    assert load_study(keyed).hash() == load_study(_study(tmp_path)).hash()
     b = json.loads((by_key / "study.json").read_text())
-    assert a["study_hash"] == b["study_hash"]
-    assert b["study"]["report"] == {"svg": True} and a["study"]["report"] == {"svg": False}
+    assert b["study"]["report"] == {"svg": True}
 
 
 @pytest.mark.parametrize("table, key, allowed", [
