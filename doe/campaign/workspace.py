@@ -132,36 +132,52 @@ def margins_key(task) -> str:
 
 
 def _write_margins(margins, key: str) -> None:
+    _put(MARGINS_KIND, key, lambda arrays: {"margins": _fields(margins, "margins", arrays)})
+
+
+def _read_margins(key: str):
+    got = _get(MARGINS_KIND, key)
+    if got is None:
+        return None
+    from sim_backend.workspace import TaskMargins
+
+    meta, arrays = got
+    try:
+        return TaskMargins(**{k: _decode(v, arrays) for k, v in meta["margins"].items()})
+    except Exception:  # noqa: BLE001 - an entry this code cannot read is computed again, never trusted
+        return None
+
+
+def _put(kind: str, key: str, meta_of) -> None:
+    """Write entry ``kind/key``: ``meta_of(arrays)`` gives its scalars and fills ``arrays`` (data.npz)."""
     import numpy as np
 
     from doe.folder.cache import write_entry
 
     arrays: dict = {}
     try:
-        meta = {"margins": _fields(margins, "margins", arrays)}
+        meta = meta_of(arrays)
     except TypeError:
-        return
+        return  # a field of a kind the entry cannot hold: computed every time, never half kept
     buf = io.BytesIO()
     np.savez(buf, **arrays)
-    write_entry(MARGINS_KIND, key, meta, buf.getvalue())
+    write_entry(kind, key, meta, buf.getvalue())
 
 
-def _read_margins(key: str):
+def _get(kind: str, key: str):
+    """Entry ``kind/key`` as (scalars, arrays), or None (no entry, cache off, or one that does not verify)."""
+    import numpy as np
+
     from doe.folder.cache import read_entry
 
-    found = read_entry(MARGINS_KIND, key)
+    found = read_entry(kind, key)
     if found is None:
         return None
     meta, data = found
-    import numpy as np
-
-    from sim_backend.workspace import TaskMargins
-
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-        return TaskMargins(**{k: _decode(v, arrays) for k, v in meta["margins"].items()})
-    except Exception:  # noqa: BLE001 - an entry this code cannot read is computed again, never trusted
+            return meta, {k: z[k] for k in z.files}
+    except Exception:  # noqa: BLE001 - data this code cannot read is computed again, never trusted
         return None
 
 
@@ -218,39 +234,23 @@ def _fields(obj, name: str, arrays: dict, skip=()) -> dict:
 
 
 def _write(analysis, key: str) -> None:
-    import numpy as np
-
-    from doe.folder.cache import write_entry
-
-    arrays: dict = {}
-    try:
-        meta = {"margins": _fields(analysis.margins, "margins", arrays),
-                "maps": _fields(analysis.maps, "maps", arrays, skip=("task",)),
-                "placement": _fields(analysis.placement, "placement", arrays),
-                "hobm_threshold": _encode(analysis.hobm_threshold, "hobm_threshold", arrays),
-                "lwr_threshold": _encode(analysis.lwr_threshold, "lwr_threshold", arrays)}
-    except TypeError:
-        return  # a field of a kind the entry cannot hold: computed every time, never half kept
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
-    write_entry(CACHE_KIND, key, meta, buf.getvalue())
+    _put(CACHE_KIND, key, lambda arrays: {
+        "margins": _fields(analysis.margins, "margins", arrays),
+        "maps": _fields(analysis.maps, "maps", arrays, skip=("task",)),
+        "placement": _fields(analysis.placement, "placement", arrays),
+        "hobm_threshold": _encode(analysis.hobm_threshold, "hobm_threshold", arrays),
+        "lwr_threshold": _encode(analysis.lwr_threshold, "lwr_threshold", arrays)})
 
 
 def _read(task, key: str):
     """The analysis of entry ``key`` for ``task``, or None (no entry, cache off, or an entry that does not verify)."""
-    from doe.folder.cache import read_entry
-
-    found = read_entry(CACHE_KIND, key)
-    if found is None:
+    got = _get(CACHE_KIND, key)
+    if got is None:
         return None
-    meta, data = found
-    import numpy as np
-
     from sim_backend.workspace import ColumnPlacement, CooperativeTask, TaskMargins, WorkspaceAnalysis, WorkspaceMaps
 
+    meta, arrays = got
     try:
-        with np.load(io.BytesIO(data), allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
         t = CooperativeTask.from_dict(task)
         margins = TaskMargins(**{k: _decode(v, arrays) for k, v in meta["margins"].items()})
         maps = WorkspaceMaps(task=t, **{k: _decode(v, arrays) for k, v in meta["maps"].items()})
