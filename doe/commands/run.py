@@ -101,8 +101,8 @@ def run(args: argparse.Namespace) -> int:
     for note in t["notes"]:
         print(f"  note: {note}")
     if s.fit_error:
-        print(f"doe run: error: {s.fit_error}; results.csv and report.html show every run and why it failed",
-              file=sys.stderr)
+        shown = "results.csv and report.html show" if (s.out / "report.html").is_file() else "results.csv shows"
+        print(f"doe run: error: {s.fit_error}; {shown} every run and why it failed", file=sys.stderr)
         return 1
     answer = s.answer or {}
     for line in answer.get("lines", ()):

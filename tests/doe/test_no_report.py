@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from doe.cli import main
 from doe.folder.manifest import MANIFEST_NAME
 from doe.pipeline import run_study
@@ -56,3 +58,15 @@ def test_a_stale_report_is_removed_and_the_next_full_run_draws_it_again(write_st
     s = run_study(changed, out=out)
     assert (out / "report.html").is_file()
     assert not any(n.startswith("nothing to do") for n in s.timings["notes"])
+
+
+@pytest.mark.parametrize("flags, shown", [([], "results.csv and report.html show"),
+                                          (["--no-report"], "results.csv shows")])
+def test_a_fit_that_fails_points_to_the_files_that_exist(write_study, tmp_path, capsys, flags, shown):
+    """Every run failed: the error names where the runs are shown, and only files that are there."""
+    path = write_study(replace=FIT + [("[trajectory]", "[model]\nfail_above = 0.0\n[trajectory]")])
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "--quiet", *flags]) == 1
+    err = capsys.readouterr().err
+    assert f"{shown} every run and why it failed" in err
+    assert (out / "report.html").is_file() == (not flags)
