@@ -48,3 +48,20 @@ target = 120.0
 validation_runs = 5
 fit = false
 """
+
+
+def stored_runs(db) -> int:
+    """Runs in the result store ``db`` (a runs.sqlite) so far: 0 before it or its table exists.
+
+    Read-only and without the store's lock, so a test can watch a campaign that is running.
+    """
+    import sqlite3
+
+    try:
+        con = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=1.0)
+        try:
+            return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+        finally:
+            con.close()
+    except sqlite3.Error:  # no file yet, or no table yet
+        return 0

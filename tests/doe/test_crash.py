@@ -19,20 +19,10 @@ from doe_cases import REPO
 from doe.cli import main
 from doe.pipeline import run_study
 from doe.runner import run_campaign
+from doe_cases import stored_runs
 from real_study import CRASH_STUDY
 
 
-def _stored(db) -> int:
-    if not db.exists():
-        return 0
-    try:
-        con = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=1.0)
-        try:
-            return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-        finally:
-            con.close()
-    except sqlite3.OperationalError:  # table not created yet
-        return 0
 
 
 def test_kill_9_then_rerun_completes_with_identical_results(tmp_path, capsys):
@@ -47,7 +37,7 @@ def test_kill_9_then_rerun_completes_with_identical_results(tmp_path, capsys):
     db = out / "runs.sqlite"
     try:
         deadline = time.monotonic() + 120
-        while _stored(db) < 100 and proc.poll() is None and time.monotonic() < deadline:
+        while stored_runs(db) < 100 and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.01)
         assert proc.poll() is None, "the campaign finished before it could be killed"
         # the live run holds the folder: a second one is refused, in one line
@@ -59,7 +49,7 @@ def test_kill_9_then_rerun_completes_with_identical_results(tmp_path, capsys):
         proc.kill()
         proc.wait()
     assert proc.returncode == -signal.SIGKILL
-    before = _stored(db)
+    before = stored_runs(db)
     assert 100 <= before < 1000
     assert not (out / "results.csv").exists()
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import signal
-import sqlite3
 import subprocess
 import sys
 import time
@@ -15,6 +14,7 @@ import pytest
 
 from doe.augment import augment_folder
 from doe.pipeline import run_study
+from doe_cases import stored_runs
 from folder_checks import one_line
 
 TABLES = ("design.csv", "results.csv")
@@ -42,15 +42,6 @@ def _text(path) -> str:
         return ""
 
 
-def _stored(db) -> int:
-    try:
-        con = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=1.0)
-        try:
-            return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-        finally:
-            con.close()
-    except sqlite3.OperationalError:
-        return 0
 
 
 @pytest.mark.parametrize("add", ["lhs:6", "lhs:3"])
@@ -93,7 +84,7 @@ def test_kill_9_during_augment_then_the_same_command_gives_the_uninterrupted_tab
     want = _reference(write_study, tmp_path, "lhs:6")
     out = tmp_path / "out"
     study = _finished(write_study, out)
-    n0 = _stored(out / "runs.sqlite")
+    n0 = stored_runs(out / "runs.sqlite")
     # the same model, each run slowed down (at run time: its fingerprint, and so the runs' keys, stay)
     code = (f"import sys, time; sys.path.insert(0, {str(DOE_TESTS)!r}); import fakebackend;"
             "run = fakebackend.FakeBackend.run_batch;"
@@ -117,7 +108,7 @@ def test_kill_9_during_augment_then_the_same_command_gives_the_uninterrupted_tab
         proc.wait()
     assert proc.returncode == -signal.SIGKILL
     assert '"augment"' in (out / "study.json").read_text()
-    assert _stored(out / "runs.sqlite") < n0 + 6
+    assert stored_runs(out / "runs.sqlite") < n0 + 6
     s = augment_folder(out, "lhs:6", study=study)
     assert s.runs_total == 21
     for name in TABLES:

@@ -6,7 +6,6 @@ from __future__ import annotations
 import os
 import signal
 import socket
-import sqlite3
 import subprocess
 import sys
 import time
@@ -14,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from doe_cases import stored_runs
 from folder_checks import one_line
 
 pytest.importorskip("distributed")
@@ -85,15 +85,6 @@ def _stop(*procs):
         p.wait()
 
 
-def _stored(db) -> int:
-    try:
-        con = sqlite3.connect(db, timeout=1.0)
-        try:
-            return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-        finally:
-            con.close()
-    except sqlite3.Error:
-        return 0
 
 
 def test_a_scheduler_lost_mid_run_is_one_line_and_the_same_command_resumes(write_study, tmp_path):
@@ -109,7 +100,7 @@ def test_a_scheduler_lost_mid_run_is_one_line_and_the_same_command_resumes(write
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 60
-        while _stored(out / "runs.sqlite") < 3 and proc.poll() is None and time.monotonic() < deadline:
+        while stored_runs(out / "runs.sqlite") < 3 and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.05)
         assert proc.poll() is None, proc.stderr.read()
         sched.send_signal(signal.SIGKILL)
@@ -119,7 +110,7 @@ def test_a_scheduler_lost_mid_run_is_one_line_and_the_same_command_resumes(write
     assert proc.returncode == 2, err
     line = one_line(err)
     assert "the Dask cluster at" in line and "run the same command again" in line, line
-    stored = _stored(out / "runs.sqlite")
+    stored = stored_runs(out / "runs.sqlite")
     assert 3 <= stored < 20
     sched, worker = _start_cluster(port, tmp_path)
     try:
