@@ -135,9 +135,9 @@ def _without_report(ctx: Context) -> bool:
     from doe.campaign.steps import is_kept
     from doe.folder.manifest import REPORT_OUTPUTS
 
-    kept, _ = is_kept(REPORT_STEP, ctx, _report_key(ctx))
+    kept, names = is_kept(REPORT_STEP, ctx, _report_key(ctx))
     if kept:
-        ctx.clock.notes.append("report.html kept: made from these same files")
+        ctx.clock.notes.append(REPORT_STEP.kept(ctx, names))  # what a full run says of a kept report
         return True
     # a report of earlier files must not look like this folder's
     ctx.manifest.remove_stale(keep=(), patterns=REPORT_OUTPUTS)

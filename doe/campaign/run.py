@@ -132,6 +132,7 @@ def campaign(plan: Plan, sim: SimulationService, out: Path, clock: Timings,
     ``svg``: draw the maps' SVGs too (None: as the study's ``[report] svg`` says).
     """
     study = plan.study
+    svg = study.report.svg if svg is None else bool(svg)  # resolved once: the carried maps and the steps agree
     study_hash = study.hash(plan.fingerprint)
     points = plan.points
     keys = sim.keys(points)
@@ -144,8 +145,7 @@ def campaign(plan: Plan, sim: SimulationService, out: Path, clock: Timings,
     ws_key = plan.keys.get("workspace")
     if ws_key is not None:
         # (an SVG no longer asked for is not carried: it goes with what this run does not keep)
-        wants_svg = study.report.svg if svg is None else bool(svg)
-        carry.update({n: ws_key for n in ("workspace/workspace.json", *map_files(wants_svg))})
+        carry.update({n: ws_key for n in ("workspace/workspace.json", *map_files(svg))})
     man.remove_foreign(study_hash, keys=carry)
     man.save()
 
