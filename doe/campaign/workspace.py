@@ -55,7 +55,8 @@ def analyse_workspace_cached(task, *, hobm_min_margin: float | None = None, lwr_
                     objective=objective)
     hit = _read(task, key)
     if hit is not None:
-        if progress is not None:
+        if progress is not None:  # one step, told from its start as a computed analysis is
+            progress(0, 1)
             progress(1, 1)
         return hit, True
     analysis = analyse(task, hobm_min_margin=hobm_min_margin, lwr_min_margin=lwr_min_margin, objective=objective,

@@ -39,24 +39,34 @@ def test_the_report_tells_each_part_drawn(tmp_path):
     assert (folder / "report.html").is_file()
 
 
-def test_the_workspace_step_tells_the_analysis_and_the_maps(tmp_path):
+def test_the_workspace_step_tells_the_analysis_and_the_maps(tmp_path, monkeypatch):
     from doe.campaign.study_steps import CampaignContext, _run_workspace
     from doe.commands.workspace import task_of
     from doe.folder.manifest import Manifest
     from doe.study import load_study
     from doe.summary import Timings
 
+    # a cache of this test's own: the first run computes the analysis, the second reads it back,
+    # whatever other tests of the session put in theirs
+    monkeypatch.setenv("HOBM_DOE_CACHE_DIR", str(tmp_path / "cache"))
     study = load_study(REPO / "studies" / "cable_lift_ccd.toml")
-    events, drawn = [], []
     plan = SimpleNamespace(task=task_of(study), margins=None, study=study)
-    ctx = CampaignContext(tmp_path, Manifest(tmp_path), Timings(0.0), "h", plan=plan,
-                          sim=SimpleNamespace(progress=events.append),
-                          draw_maps=lambda analysis, folder: drawn.append(folder) or [])
-    files = _run_workspace(ctx, None)
-    _check(events, "workspace")
-    # the margins, the maps, the placement, then the maps drawn: one step each
-    assert events[0].total == 4 and drawn == [tmp_path / "workspace"]
-    assert [Path(f).name for f in files] == ["workspace.json"]
+    totals = []
+    for run in ("computed", "cached"):
+        out = tmp_path / run
+        out.mkdir()
+        events, drawn = [], []
+        ctx = CampaignContext(out, Manifest(out), Timings(0.0), "h", plan=plan,
+                              sim=SimpleNamespace(progress=events.append),
+                              draw_maps=lambda analysis, folder: drawn.append(folder) or [])
+        files = _run_workspace(ctx, None)
+        _check(events, "workspace")
+        assert drawn == [out / "workspace"]
+        assert [Path(f).name for f in files] == ["workspace.json"]
+        assert ("read from the cache" in " ".join(ctx.clock.notes)) == (run == "cached")
+        totals.append(events[0].total)
+    # computed: the margins, the maps, the placement, then the maps drawn; cached: the read, the maps drawn
+    assert totals == [4, 2]
 
 
 @pytest.mark.parametrize("tty", [True, False])
