@@ -73,6 +73,12 @@ def main(argv: list[str] | None = None) -> int:
     # no command renders: without this, importing MuJoCo loads its GLFW context (glfw, cffi and a
     # C parser) for nothing; a MUJOCO_GL the user set is kept
     os.environ.setdefault("MUJOCO_GL", "disable")
+    # one BLAS thread, set before NumPy loads (doe.execution.one_blas_thread says why); a count the
+    # user set is kept here, and a campaign still runs its own arithmetic on one thread
+    from doe.execution import BLAS_THREAD_VARIABLES
+
+    for name in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
     parser = _build_parser()
     args = parser.parse_args(negative_values(list(sys.argv[1:] if argv is None else argv)))
     try:

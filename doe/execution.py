@@ -19,6 +19,7 @@ change a number. ``[execution] executor`` (also accepted as ``backend``) and
 
 from __future__ import annotations
 
+import contextlib
 import math
 import traceback
 from typing import TYPE_CHECKING, Any, Iterator, Mapping, Protocol, Sequence, runtime_checkable
@@ -28,6 +29,32 @@ from doe.registry import Registry
 
 if TYPE_CHECKING:  # imported where needed: the CLI's --help reads EXECUTORS without numpy
     from sim_backend.backend import RunOutcome
+
+#: environment variables that set the thread count of the BLAS and OpenMP libraries NumPy, SciPy
+#: and scikit-learn load (OpenBLAS, MKL, OpenMP), read when each library loads
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
+
+
+@contextlib.contextmanager
+def one_blas_thread():
+    """Run the block with one thread in every BLAS library NumPy and SciPy have loaded.
+
+    The matrices a campaign factors and multiplies (a fit's design matrix, a
+    Gaussian process's kernel over at most a few thousand runs) are too small for
+    threads to pay: a threaded BLAS spins its threads on cores the simulations, a
+    second process or another test worker are using, and a Gaussian-process fit
+    took twice as long with two threads as with one on two busy cores. One thread
+    also makes the numbers independent of the machine's core count: the threaded
+    triangular solves round differently (in the last bits of a posterior standard
+    deviation). The simulations do not use BLAS; MuJoCo's own threads are untouched.
+    """
+    import numpy  # noqa: F401  (its BLAS)
+    import scipy.linalg  # noqa: F401  (SciPy's own BLAS, which the fits and GP posteriors call)
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
+
 
 #: where the work runs (``[execution] executor``, ``doe run --executor``): name -> executor class
 EXECUTORS = Registry("executor", {

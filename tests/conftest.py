@@ -25,6 +25,17 @@ _TEST_CACHE = tempfile.mkdtemp(prefix="hobm-doe-test-cache-")
 os.environ["HOBM_DOE_CACHE_DIR"] = _TEST_CACHE
 atexit.register(shutil.rmtree, _TEST_CACHE, True)
 
+# one BLAS thread in every test worker and every command it starts, as `doe` itself runs its
+# arithmetic (doe.execution.one_blas_thread): the suite runs a worker per core, where a threaded
+# BLAS in each would spin against the other's; set before the tests import NumPy, and kept
+# for the libraries already loaded
+for _name in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
+if "numpy" in sys.modules:
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1, user_api="blas")
+
 
 @pytest.fixture(scope="session", autouse=True)
 def _own_cache_folder():

@@ -23,6 +23,7 @@ from doe.campaign.simulation import ProgressCallback, SimulationService
 from doe.campaign.steps import run_steps
 from doe.campaign.study_steps import CAMPAIGN_STEPS, CampaignContext, map_files
 from doe.errors import HobmError
+from doe.execution import one_blas_thread
 from doe.folder.claim import claim_folder, open_session, release_folder
 from doe.folder.manifest import CAMPAIGN_OUTPUTS, Manifest
 from doe.folder.store import ResultStore
@@ -38,6 +39,7 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+@one_blas_thread()  # the fits', GP posteriors' and report's arithmetic (see there)
 def run_campaign(study, out=None, workers: int | None = None, executor: str | None = None,
                  scheduler: str | None = None, progress: ProgressCallback | None = None,
                  batch_size: int | None = None, backend=None,

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from doe.execution import one_blas_thread
 from doe.report.inputs import ReportError, StudyFolder, load_folder
 
 __all__ = ["build_report", "ReportError", "StudyFolder", "load_folder", "svg_requested"]
@@ -35,6 +36,7 @@ def svg_requested(folder) -> bool:
         return False
 
 
+@one_blas_thread()  # the surrogate's scans, as in the campaign (doe.execution.one_blas_thread)
 def build_report(folder, key: str | None = None, progress=None, svg: bool | None = None) -> Path:
     """Write ``folder/report.html`` and ``folder/figures/*.png`` (and ``*.svg``); return the HTML path.
 
