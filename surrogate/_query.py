@@ -344,11 +344,14 @@ class QueryFront(QueryInputs):
         return out
 
     # ------------------------------------------------ generic inversion hooks
-    def _free_function(self, k: int, coded: list[np.ndarray], t, level):
+    def _free_function(self, k: int, coded: list[np.ndarray], t, level, screen: bool = False):
         """``h(u, sl)``: prediction (or bound) minus target along the free coded factor ``k``.
 
         ``u`` has shape ``(m,)`` or ``(m, n_grid)`` for the points ``sl`` of the
-        flattened broadcast of the fixed factors and the target.
+        flattened broadcast of the fixed factors and the target. With ``screen``
+        (and a ``level``) ``h`` has the sign of the bound minus the target but is
+        the bound only where the prediction meets the target
+        (:meth:`_screened_values`): for a scan, which reads signs only.
         """
         shape = np.broadcast_shapes(coded[0].shape, np.shape(t))
         flat = [np.broadcast_to(c, shape).ravel() for c in coded]
@@ -359,8 +362,11 @@ class QueryFront(QueryInputs):
             ex = (slice(None),) + (None,) * (u.ndim - 1)
             cols = [np.broadcast_to(c[sl][ex], u.shape) if i != k else u for i, c in enumerate(flat)]
             X = np.stack([c.ravel() for c in cols], axis=1)
-            y = self._scan_values(X, level).reshape(u.shape)
-            return y - tf[sl][ex]
+            if screen:
+                y = self._screened_values(X, level, np.broadcast_to(tf[sl][ex], u.shape).ravel())
+            else:
+                y = self._scan_values(X, level)
+            return y.reshape(u.shape) - tf[sl][ex]
 
         return h, shape, int(np.prod(shape, dtype=int))
 
@@ -369,11 +375,33 @@ class QueryFront(QueryInputs):
         cols = [X[:, i] for i in range(X.shape[1])]
         return self._predict(cols) if level is None else self._bound(cols, level)
 
+    def _screened_values(self, X: np.ndarray, level: float, t: np.ndarray) -> np.ndarray:
+        """The upper one-sided bound at rows ``X`` where the prediction is at most ``t``, the prediction elsewhere.
+
+        Either way the value minus ``t`` has the bound's sign: every kind's bound at a
+        level of at least 0.5 is the prediction plus a non-negative multiple of a
+        standard deviation (the maximum's, the largest of such bounds), so where the
+        prediction exceeds the target the bound does too, and the standard deviation,
+        the costly part of a GP's bound, is not computed there.
+        """
+        cols = [X[:, i] for i in range(X.shape[1])]
+        y = np.array(self._predict(cols), dtype=float)
+        need = ~(y > t)  # NaN too: its bound decides
+        if need.any():
+            y[need] = self._bound([c[need] for c in cols], level)
+        elif len(y):  # a kind that cannot bound (a quadratic without residual freedom) still says so
+            self._bound([c[:1] for c in cols], level)
+        return y
+
     def _limit(self, k, coded, t, side, level):
         """Hook: ``value, predicted, code, bound`` (natural units; code into the status tables)."""
         h, shape, n = self._free_function(k, coded, t, level)
         mirror = -1.0 if side == "lower" else 1.0
-        u, code = inv.first_crossing(lambda v, sl: h(mirror * v, sl), n, method="bracket")
+        scan = None
+        if level is not None and level >= 0.5:  # the scan reads signs; the root polish, values
+            hs = self._free_function(k, coded, t, level, screen=True)[0]
+            scan = lambda v, sl: hs(mirror * v, sl)  # noqa: E731
+        u, code = inv.first_crossing(lambda v, sl: h(mirror * v, sl), n, method="bracket", scan=scan)
         u = (mirror * u).reshape(shape)
         code = code.reshape(shape)
         value = self._u_to_natural(u, k)

@@ -464,6 +464,8 @@ def check_gp(doc: Mapping, *, constant_bounds, length_bounds) -> None:
         number(key(st, s, "statistics"), _join("statistics", s), nullable=True)
     number(key(st, "pred_r2", "statistics"), "statistics.pred_r2", nullable=True)
     integer(key(st, "n", "statistics"), "statistics.n")
+    if "hyperparameter_runs" in st:  # the likelihood was optimised on this many of the n runs
+        integer(st["hyperparameter_runs"], "statistics.hyperparameter_runs", low=2)
     for s in ("length_scale_coded", "length_scale_natural"):
         ls = obj(key(st, s, "statistics"), _join("statistics", s))
         for f in factors:

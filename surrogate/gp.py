@@ -42,6 +42,22 @@ KERNEL = "ConstantKernel * Matern(nu=2.5), one length scale per factor (ARD), co
 #: cache and its memory is reused (benchmarks/README.md); a row's last bits can depend on the
 #: chunk it is in, so changing it can change a limit in its last digits
 _PREDICT_CHUNK = 2048
+#: most numbers of a chunk's kernel matrix once ``_PREDICT_CHUNK`` rows would not fit in the cache
+#: (beyond 256 training runs): a GP conditioned on many runs predicts fewer rows at a time, so its
+#: kernel matrix and the triangular solve's right-hand sides stay in the cache
+#: (benchmarks/README.md); a GP of at most 256 runs keeps ``_PREDICT_CHUNK``, and its last bits
+_PREDICT_NUMBERS = 2 ** 18
+
+
+def _chunk_rows(n_train: int) -> int:
+    """Rows per posterior evaluation of a GP conditioned on ``n_train`` runs."""
+    if n_train * _PREDICT_CHUNK <= 2 * _PREDICT_NUMBERS:
+        return _PREDICT_CHUNK
+    return max(64, _PREDICT_NUMBERS // n_train)
+
+
+
+
 #: predictions kept for a repeated call (:meth:`GaussianProcessSurrogate._mean_std`), and the
 #: smallest call kept
 _RECENT = 4
@@ -58,10 +74,25 @@ OPTIONS = {
     "theta": (None, "log-hyperparameters to start the optimiser from (a warm start: the 'theta' of an "
                     "earlier fit's model), or to keep when optimize is false; default: the kernel's start"),
     "optimize": (True, "false: keep theta as given (no optimisation; the GP is only conditioned on the runs)"),
+    "hyperparameter_runs": (None, "most training runs the hyperparameters are optimised on: with more, on "
+                                  "that many space-filling runs of them, and the GP is then conditioned on "
+                                  "every run; 0: on every run; default HYPERPARAMETER_RUNS"),
+    "theta_runs": (None, "with optimize false: how many space-filling runs theta was optimised on, when an "
+                         "earlier fit took it from a subset (recorded as stats['hyperparameter_runs'])"),
 }
 
+#: most training runs the likelihood is optimised on by default (``hyperparameter_runs``). Each
+#: evaluation of the likelihood and its gradient factorises and inverts the n x n kernel, O(n^3),
+#: and the optimiser's starts take a few hundred of them, while conditioning the GP on every run
+#: with the hyperparameters found is one factorisation. A space-filling subset of a few hundred
+#: runs determines the length scales and the signal variance of a smooth response nearly as
+#: well as all of them (what refinement over a large design needs; benchmarks/README.md); below
+#: this bound a fit is exactly what it always was.
+HYPERPARAMETER_RUNS = 250
 
-def check_options(restarts=5, random_state=0, nugget=1e-8, theta=None, optimize=True) -> None:
+
+def check_options(restarts=5, random_state=0, nugget=1e-8, theta=None, optimize=True,
+                  hyperparameter_runs=None, theta_runs=None) -> None:
     if not isinstance(restarts, (int, np.integer)) or isinstance(restarts, bool) or restarts < 0:
         raise SurrogateError(f"restarts must be an integer >= 0, got {restarts!r}")
     if not isinstance(random_state, (int, np.integer)) or isinstance(random_state, bool):
@@ -70,6 +101,16 @@ def check_options(restarts=5, random_state=0, nugget=1e-8, theta=None, optimize=
         raise SurrogateError(f"nugget must be a positive number, got {nugget!r}")
     if not isinstance(optimize, (bool, np.bool_)):
         raise SurrogateError(f"optimize must be true or false, got {optimize!r}")
+    if hyperparameter_runs is not None and (
+            not isinstance(hyperparameter_runs, (int, np.integer)) or isinstance(hyperparameter_runs, bool)
+            or hyperparameter_runs < 0 or hyperparameter_runs == 1):
+        raise SurrogateError(f"hyperparameter_runs must be 0 (every run) or an integer >= 2, "
+                             f"got {hyperparameter_runs!r}")
+    if theta_runs is not None:
+        if optimize:
+            raise SurrogateError("theta_runs goes with optimize = false (it says where a kept theta came from)")
+        if not isinstance(theta_runs, (int, np.integer)) or isinstance(theta_runs, bool) or theta_runs < 2:
+            raise SurrogateError(f"theta_runs must be an integer >= 2, got {theta_runs!r}")
     if theta is None:
         if not optimize:
             raise SurrogateError("optimize = false needs theta (the hyperparameters to keep)")
@@ -117,7 +158,8 @@ class GPFit:
     stats : dict
         n, n_dropped, leave-one-out statistics (``loo_rmse``, ``loo_max_abs_error``,
         ``pred_r2``), ``y_mean`` and ``y_std`` (the normalisation), hyperparameters
-        in readable units, notes of the optimiser.
+        in readable units, notes of the optimiser; ``hyperparameter_runs`` when the
+        likelihood was optimised on a subset of the runs (:func:`fit_gp`).
     """
 
     theta: np.ndarray
@@ -130,21 +172,60 @@ class GPFit:
     stats: dict = field(default_factory=dict)
 
 
+def space_filling_subset(X: np.ndarray, y: np.ndarray, m: int) -> np.ndarray:
+    """Indices of ``m`` of the runs ``(X, y)`` spread over the inputs: farthest-point (maximin) selection.
+
+    The first run is the one nearest the centre of the coded box; each next one
+    is the run farthest (Euclidean, coded units) from those chosen (Gonzalez's
+    greedy k-centre selection, whose covering radius is at most twice the best
+    possible). Ties go to the lexicographically first run (its coded inputs,
+    then its response), so the chosen runs, and their order, depend only on the
+    set of runs and not on the order they come in; nothing is random. All runs
+    when ``m >= len(X)``.
+    """
+    X = np.asarray(X, dtype=float)
+    n = len(X)
+    if m >= n:
+        return np.arange(n)
+    # lexicographic order of (inputs, response): np.lexsort's last key is the first criterion
+    order = np.lexsort((np.asarray(y, dtype=float),) + tuple(X[:, j] for j in range(X.shape[1] - 1, -1, -1)))
+    Xs = X[order]
+    pick = int(np.argmin(np.einsum("ij,ij->i", Xs, Xs)))
+    chosen = [pick]
+    dist = np.linalg.norm(Xs - Xs[pick], axis=1)
+    for _ in range(m - 1):
+        pick = int(np.argmax(dist))  # the first of equal distances: the lexicographically first run
+        chosen.append(pick)
+        np.minimum(dist, np.linalg.norm(Xs - Xs[pick], axis=1), out=dist)
+    return order[np.asarray(chosen)]
+
+
 def fit_gp(td: TrainingData, *, restarts: int = 5, random_state: int = 0, nugget: float = 1e-8,
-           theta=None, optimize: bool = True,
-           study_hash: str | None = None, question: Question | None = None) -> "GaussianProcessSurrogate":
+           theta=None, optimize: bool = True, hyperparameter_runs: int | None = None,
+           theta_runs: int | None = None, study_hash: str | None = None, question: Question | None = None) -> "GaussianProcessSurrogate":
     """Fit the GP kind (see the module docstring); ``surrogate.fit(..., kind="gp")`` calls it.
 
     ``theta`` starts the optimiser at an earlier fit's log-hyperparameters (a warm
     start, plus ``restarts`` random starts); with ``optimize=False`` the GP keeps
     ``theta`` and is only conditioned on the runs (one Cholesky factorisation):
     what sequential refinement uses between hyperparameter updates.
+
+    With more training runs than ``hyperparameter_runs`` (default
+    :data:`HYPERPARAMETER_RUNS`; 0: never), the likelihood is optimised on
+    :func:`space_filling_subset` of that many runs (their own normalisation) and
+    the GP is then conditioned on every run with the hyperparameters found:
+    ``stats["hyperparameter_runs"]`` and a note say so. A kept ``theta`` that came
+    from such a subset carries its count as ``theta_runs`` (what
+    :meth:`GaussianProcessSurrogate.refit_options` passes on), so the record of a
+    refined GP still says where its hyperparameters came from.
     """
     import sklearn
     from sklearn.exceptions import ConvergenceWarning
     from sklearn.gaussian_process import GaussianProcessRegressor
 
-    check_options(restarts, random_state, nugget, theta, optimize)
+    check_options(restarts, random_state, nugget, theta, optimize, hyperparameter_runs, theta_runs)
+    if hyperparameter_runs is None:
+        hyperparameter_runs = HYPERPARAMETER_RUNS
     k = len(td.factors)
     if len(td.y) < 2:
         raise SurrogateError(f"{len(td.y)} complete runs cannot fit a Gaussian process; need at least 2")
@@ -154,16 +235,28 @@ def fit_gp(td: TrainingData, *, restarts: int = 5, random_state: int = 0, nugget
     start = _start_theta(theta, k)
     kernel = _kernel(k) if start is None else _kernel(k).clone_with_theta(start)
     notes = []
+    subset = (space_filling_subset(X, y, int(hyperparameter_runs))
+              if optimize and hyperparameter_runs and len(y) > hyperparameter_runs else None)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ConvergenceWarning)
-        if optimize:
+        if optimize and subset is None:
             gpr = GaussianProcessRegressor(kernel=kernel, alpha=float(nugget), normalize_y=True,
                                            n_restarts_optimizer=int(restarts),
                                            random_state=int(random_state)).fit(X, y)
+        elif optimize:
+            gpr = GaussianProcessRegressor(kernel=kernel, alpha=float(nugget), normalize_y=True,
+                                           n_restarts_optimizer=int(restarts),
+                                           random_state=int(random_state)).fit(X[subset], y[subset])
+            # every run conditions the GP, on the subset's hyperparameters: one factorisation
+            gpr = _regressor(np.asarray(gpr.kernel_.theta, dtype=float), X, y, float(nugget))
+            notes.append(f"hyperparameters optimised on {len(subset):,} space-filling runs of "
+                         f"{len(y):,} (hyperparameter_runs), then conditioned on every run")
         else:
             gpr = _regressor(start, X, y, float(nugget))
             restarts = 0
-            notes.append("hyperparameters kept as given (not optimised on these runs)")
+            notes.append("hyperparameters kept as given (not optimised on these runs)" if theta_runs is None else
+                         f"hyperparameters kept as given (optimised on {int(theta_runs):,} space-filling runs "
+                         "of an earlier fit, not on these runs)")
     for w in caught:
         if issubclass(w.category, ConvergenceWarning):
             notes.append(str(w.message).split("\n")[0])
@@ -176,6 +269,9 @@ def fit_gp(td: TrainingData, *, restarts: int = 5, random_state: int = 0, nugget
                    study_hash=study_hash, question=question)
     rs = GaussianProcessSurrogate(info, model)
     model.stats.update(rs._statistics(td.n_dropped, notes))
+    # only then: a fit whose hyperparameters saw every run keeps its statistics as they were
+    if subset is not None or theta_runs is not None:
+        model.stats["hyperparameter_runs"] = int(len(subset) if subset is not None else theta_runs)
     return rs
 
 
@@ -239,7 +335,10 @@ class GaussianProcessSurrogate(Surrogate):
         """``theta`` of this fit as a warm start (``optimize``, no random restarts) or kept as is."""
         m = self.model
         opts = {"theta": m.theta.tolist(), "nugget": m.nugget, "random_state": m.random_state}
-        return {**opts, "restarts": 0} if optimize else {**opts, "optimize": False}
+        if optimize:
+            return {**opts, "restarts": 0}
+        sub = self.stats.get("hyperparameter_runs")
+        return {**opts, "optimize": False, **({"theta_runs": int(sub)} if sub else {})}
 
     @property
     def length_scales(self) -> dict[str, float]:
@@ -271,8 +370,9 @@ class GaussianProcessSurrogate(Surrogate):
         mean = np.empty(len(X))
         std = np.empty(len(X)) if want_std else None
         post = self.posterior
-        for s in range(0, len(X), _PREDICT_CHUNK):
-            sl = slice(s, s + _PREDICT_CHUNK)
+        step = _chunk_rows(len(self.model.y))
+        for s in range(0, len(X), step):
+            sl = slice(s, s + step)
             if want_std:
                 mean[sl], std[sl] = post(X[sl], True)
             else:
@@ -385,7 +485,9 @@ class GaussianProcessSurrogate(Surrogate):
                f"Kernel: {KERNEL}; scikit-learn GaussianProcessRegressor, normalize_y, nugget "
                f"{self.model.nugget:g}, {self.model.restarts} optimiser restarts (random_state "
                f"{self.model.random_state})",
-               f"Runs used: {s.get('n')}" + (f" ({s['n_dropped']} dropped)" if s.get("n_dropped") else ""),
+               f"Runs used: {s.get('n')}" + (f" ({s['n_dropped']} dropped)" if s.get("n_dropped") else "")
+               + (f"; hyperparameters optimised on {s['hyperparameter_runs']} space-filling runs of them"
+                  if s.get("hyperparameter_runs") else ""),
                "Coding: coded = (natural - centre) / half-range"]
         for f in self.factors:
             lo, hi = self.coding[f]
@@ -449,4 +551,5 @@ class GaussianProcessSurrogate(Surrogate):
 #: The registry entry of this kind (see :data:`surrogate.kinds.KINDS`).
 KIND = KindSpec(GaussianProcessSurrogate, fit_gp, OPTIONS, check_options)
 
-__all__ = ["GaussianProcessSurrogate", "GPFit", "fit_gp", "KIND", "OPTIONS", "KERNEL"]
+__all__ = ["GaussianProcessSurrogate", "GPFit", "fit_gp", "space_filling_subset", "KIND", "OPTIONS", "KERNEL",
+           "HYPERPARAMETER_RUNS"]

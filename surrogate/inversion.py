@@ -210,7 +210,7 @@ _POLISH_XATOL = 1e-12
 
 
 def first_crossing(h, n: int, grid_n: int = SCAN_GRID, bisections: int = _BISECTIONS,
-                   method: str = "bisect"):
+                   method: str = "bisect", scan=None):
     """First crossing of ``h(u) <= 0`` from ``u = -1`` for ``n`` query points, by scan and bisection.
 
     Parameters
@@ -227,6 +227,10 @@ def first_crossing(h, n: int, grid_n: int = SCAN_GRID, bisections: int = _BISECT
         Chandrupatla root finder (:func:`scipy.optimize.elementwise.find_root`)
         to 1e-12 coded, which needs far fewer evaluations of a costly ``h``
         (a GP's prediction).
+    scan : callable, optional
+        ``scan(u, sl)`` with the sign of ``h`` (``scan <= 0`` exactly where
+        ``h <= 0``), for the scan over the grid, which reads signs only; it may
+        skip work ``h`` needs for its values. Default: ``h``.
 
     Returns
     -------
@@ -243,7 +247,7 @@ def first_crossing(h, n: int, grid_n: int = SCAN_GRID, bisections: int = _BISECT
     code = np.full(n, 3)
     for sl in _chunks(n, grid_n):
         m = sl.stop - sl.start
-        ok = h(np.broadcast_to(grid, (m, grid_n)), sl) <= 0.0
+        ok = (h if scan is None else scan)(np.broadcast_to(grid, (m, grid_n)), sl) <= 0.0
         bad = ~ok
         first_bad = np.where(bad.any(axis=1), bad.argmax(axis=1), grid_n)
         lo_ok = ok[:, 0]
