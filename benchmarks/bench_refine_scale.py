@@ -7,7 +7,7 @@ refinement fits its maximum of Gaussian processes to about N + the
 validation runs + its budget), and ``python -m doe run STUDY --no-report`` runs
 it in a fresh subprocess into a new temporary folder. Printed per run count:
 
-* the wall time of the command, ``simulation_seconds`` and every phase of the
+* the wall time of the command (and its CPU time), ``simulation_seconds`` and every phase of the
   folder's ``timings.json`` (the ``refine`` phase especially);
 * wall / ``simulation_seconds`` (issue 29's target: at most 2);
 * the refinement's stop reason, its rounds and training runs (``refine.csv``),
@@ -17,9 +17,20 @@ it in a fresh subprocess into a new temporary folder. Printed per run count:
   (``statistics.hyperparameter_runs`` when fitted on a subset);
 * the load average before and after (the machine may be shared).
 
+With ``--memory N [N ...]`` it measures instead what the refinement's
+Gaussian processes cost in memory at N training runs (the bound behind
+``doe.study.MAX_GP_TRAINING``): in a fresh subprocess per N, the maximum of
+three GP components (the shipped study's refined kind) on N synthetic runs of
+three factors, fitted as refinement fits it (hyperparameters on the default
+subset, then conditioned on every run), refitted with the hyperparameters kept
+while the first fit is still held (as a round does), and asked for the mean and
+standard deviation at 4,096 points (more than one chunk of its predictions); printed:
+the peak resident memory above the process after its imports and data
+(``ru_maxrss``), and that peak over 8 n^2 bytes (one n x n matrix).
+
 Nothing is asserted.
 
-Usage: ``python benchmarks/bench_refine_scale.py [--runs 1000 [2000 ...]] [--keep DIR]``.
+Usage: ``python benchmarks/bench_refine_scale.py [--runs 1000 [2000 ...]] [--keep DIR] [--memory N ...]``.
 """
 
 from __future__ import annotations
@@ -79,7 +90,7 @@ def _csv(path: Path) -> list[dict]:
 def _hyperparameter_runs(doc: dict) -> list:
     """Each GP component's ``statistics.hyperparameter_runs`` (None: optimised on every run)."""
     parts = doc.get("components") or [doc]
-    return [(p.get("response"), (p.get("statistics") or {}).get("hyperparameter_runs"))
+    return [((p.get("response") or {}).get("name"), (p.get("statistics") or {}).get("hyperparameter_runs"))
             for p in parts if p.get("kind") == "gp"]
 
 
@@ -87,16 +98,21 @@ def measure(tmp: Path, runs: int) -> None:
     study = refine_study(tmp, runs)
     out = tmp / f"run_{runs}"
     before = _load()
+    import resource
+
+    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "doe", "run", str(study), "--out", str(out), "--no-report",
                            "--quiet"], env=_env(), cwd=ROOT, stdout=subprocess.DEVNULL,
                           stderr=subprocess.PIPE, text=True)
     wall = time.perf_counter() - t0
+    cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
     print(f"{runs}-run LHS with [refine] ({before} before)")
     _row("exit code", str(proc.returncode), proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else "")
     timings = json.loads((out / "timings.json").read_text()) if (out / "timings.json").exists() else {}
     sim = timings.get("simulation_seconds", float("nan"))
-    _row("wall", f"{wall:.1f} s")
+    _row("wall", f"{wall:.1f} s", f"CPU {cpu:.1f} s (user + system, every thread)")
     _row("simulation_seconds", f"{sim:.1f} s")
     _row("wall / simulation_seconds", f"{wall / sim:.2f}", "(target <= 2)")
     for phase, sec in (timings.get("phases") or {}).items():
@@ -122,11 +138,57 @@ def measure(tmp: Path, runs: int) -> None:
     print(f"  {_load()} after")
 
 
+_MEMORY = """
+import resource, sys
+import numpy as np, pandas as pd
+import sklearn.gaussian_process  # noqa: F401 - imported before the baseline: its import is no GP's memory
+import surrogate
+
+
+n = int(sys.argv[1])
+rng = np.random.default_rng(0)
+X = rng.uniform(-1.0, 1.0, (n, 3))
+data = pd.DataFrame(X, columns=["f", "m", "a"])
+data["c1"] = 100 + 20 * np.sin(1.5 * X[:, 0]) + 15 * X[:, 2] + 5 * X[:, 1] * X[:, 2]
+data["c2"] = 95 + 25 * X[:, 2] ** 2 + 10 * np.cos(X[:, 1])
+data["c3"] = 90 + 8 * X[:, 0] + 12 * X[:, 1]
+data["y"] = data[["c1", "c2", "c3"]].max(axis=1)
+coding = {"f": (-1.0, 1.0), "m": (-1.0, 1.0), "a": (-1.0, 1.0)}
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+kw = dict(kind="maximum", components=["c1", "c2", "c3"], coding=coding)
+rs = surrogate.fit(data, ["f", "m", "a"], "y", **kw)
+again = surrogate.fit(data, ["f", "m", "a"], "y", **{**kw, **rs.refit_options(optimize=False)})
+u = rng.uniform(-1.0, 1.0, (4096, 3))
+again.predict_interval(f=u[:, 0], m=u[:, 1], a=u[:, 2])
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print((peak - base) * 1024)
+"""
+
+
+def memory(n: int, last: tuple | None) -> tuple:
+    out = subprocess.run([sys.executable, "-c", _MEMORY, str(n)], env=_env(), cwd=ROOT, check=True,
+                         capture_output=True, text=True).stdout.split()
+    peak = int(out[-1])
+    # the growth since the previous run count, in n x n float64 matrices (what doe.study's bound counts)
+    slope = "" if last is None else f"; {(peak - last[1]) / (8 * (n * n - last[0] ** 2)):.1f} n x n matrices since {last[0]:,}"
+    _row(f"{n:,} training runs: peak above imports", f"{peak / 2**20:.0f} MiB",
+         f"{peak / (8 * n * n):.1f} x 8 n^2 bytes{slope}")
+    return n, peak
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=int, nargs="+", default=[1000], help="LHS runs of the design")
     ap.add_argument("--keep", type=Path, default=None, help="keep the folders under this directory")
+    ap.add_argument("--memory", type=int, nargs="+", default=None,
+                    help="measure the refined GPs' peak memory at these training runs instead")
     args = ap.parse_args()
+    if args.memory:
+        print(f"{_load()}; the maximum of 3 GP components, 3 factors")
+        last = None
+        for n in args.memory:
+            last = memory(n, last)
+        return
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     print(f"{cores} cores, {_load()}")
     if args.keep:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from doe.errors import StudyError
@@ -13,9 +14,36 @@ from doe.toml_table import TomlTable as _Table
 
 #: ``[refine] kind`` when left out and the model declares no maximum the study records
 DEFAULT_REFINE_KIND = "gp"
-#: most training runs refinement fits a Gaussian-process kind to: each fit costs O(n^3) per
-#: likelihood evaluation, about 4 min of a round's fits on 1,000 runs of three components
-MAX_GP_TRAINING = 2000
+#: memory the Gaussian processes of a refinement may hold at once [bytes]: ``doe run`` keeps to
+#: 1 GiB, and the campaign, its imports and its tables take a few hundred MiB of it
+GP_MEMORY = 640 * 2 ** 20
+
+
+def gp_matrices(gps: int) -> int:
+    """n x n float64 matrices a refinement round fitting ``gps`` Gaussian processes holds at its peak.
+
+    Each component's Cholesky factor twice (the last round's surrogate is kept
+    while the next is fitted), and for the component being fitted the kernel's
+    temporaries and the leave-one-out statistics' identity and inverse: 2 gps + 4
+    (``benchmarks/bench_refine_scale.py --memory`` measures it). Time no longer
+    bounds the runs: the hyperparameters are optimised on at most
+    ``surrogate.gp.HYPERPARAMETER_RUNS`` of them, and conditioning on n runs is one
+    factorisation.
+    """
+    return 2 * gps + 4
+
+
+def max_gp_training(gps: int) -> int:
+    """Most training runs a refinement fitting ``gps`` Gaussian processes takes: :func:`gp_matrices`
+    of them within :data:`GP_MEMORY`, and never more than one GP takes (``MAX_GP_POINTS``)."""
+    from surrogate._schema import MAX_GP_POINTS
+
+    return min(MAX_GP_POINTS, math.isqrt(GP_MEMORY // (8 * gp_matrices(gps))))
+
+
+#: most training runs a refinement of one Gaussian process (``kind = "gp"``) takes; the maximum
+#: of m GP components takes :func:`max_gp_training` (m)
+MAX_GP_TRAINING = max_gp_training(1)
 #: most fresh verification points ``[refine] verify`` takes
 MAX_VERIFY = 10_000
 
@@ -50,12 +78,15 @@ def read_refine(path: Path, top: _Table, factors: list[Factor], solve: str | Non
     kind, components, component_kind = _read_kind(t, backend, response, recorded)
     grid, levels = _read_grid(t, path, factors, solve)
     gp_like = kind == "gp" or (kind == "maximum" and component_kind == "gp")
-    if gp_like and planned + budget > MAX_GP_TRAINING:
-        raise t.error("kind", f"{kind!r} fits Gaussian processes to every training run: "
-                              f"{planned:,} design and validation runs + budget {budget:,} = "
-                              f"{planned + budget:,}, more than {MAX_GP_TRAINING:,} (each fit grows as "
-                              "n^3: hours here); use a smaller design or budget, kind = \"quadratic\", "
-                              "or no [refine]")
+    gps = len(components) if kind == "maximum" else 1
+    n = planned + budget
+    if gp_like and n > max_gp_training(gps):
+        need = 8 * gp_matrices(gps) * n * n / 2 ** 30
+        raise t.error("kind", f"{kind!r} fits {gps} Gaussian process{'es' if gps > 1 else ''} to every "
+                              f"training run: {planned:,} design and validation runs + budget {budget:,} = "
+                              f"{n:,}, more than {max_gp_training(gps):,} (their n x n matrices would take "
+                              f"{need:.2f} GiB, a refinement's GPs at most {GP_MEMORY / 2 ** 30:.3g} GiB); "
+                              "use a smaller design or budget, kind = \"quadratic\", or no [refine]")
     return Refine(tolerance=tolerance, budget=budget, batch=batch, grid=grid,
                   grid_levels=levels, kind=kind, confidence=confidence,
                   components=components, component_kind=component_kind, verify=verify)

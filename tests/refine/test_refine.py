@@ -199,16 +199,27 @@ def test_component_mistakes_are_one_line_errors(tmp_path, capsys, tail, words):
     assert len(err.splitlines()) == 1 and all(w in err for w in words), err
 
 
-def test_a_gp_refinement_too_large_to_fit_is_refused_at_load(tmp_path, capsys):
-    """A GP's fit grows as n^3: 2,500 LHS runs + the budget would take hours; refused before anything runs."""
+def test_a_gp_refinement_too_large_for_memory_is_refused_at_load(tmp_path, capsys):
+    """Memory bounds a GP refinement, not time: 2,500 LHS runs + the budget now load (the old
+    2,000-run refusal is gone), 3,850 + the budget would hold more n x n matrices than the
+    refinement may take and are refused in one line before anything runs."""
+    from doe.study.refine_table import GP_MEMORY, gp_matrices, max_gp_training
+
     text = study_text(shape="max2", friction_high=30.0, validation=10, tail=REFINE)
-    text = text.replace('type = "ccd"\nface = "faced"', 'type = "lhs"\nruns = 2500')
     study = tmp_path / "big.toml"
-    study.write_text(text)
+    study.write_text(text.replace('type = "ccd"\nface = "faced"', 'type = "lhs"\nruns = 2500'))
+    rf = load_study(study).refine
+    gps = len(rf.components) if rf.kind == "maximum" else 1
+    bound = max_gp_training(gps)
+    # the bound is the largest n whose 2 gps + 4 matrices of n x n float64 fit in the memory allowed
+    assert 8 * gp_matrices(gps) * bound ** 2 <= GP_MEMORY < 8 * gp_matrices(gps) * (bound + 1) ** 2
+    assert 2_660 <= bound
+    study.write_text(text.replace('type = "ccd"\nface = "faced"', 'type = "lhs"\nruns = 3850'))
     assert main(["run", str(study), "--out", str(tmp_path / "out"), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "[refine.kind]" in err and "2,660" in err, err
+    assert len(err.splitlines()) == 1, err
+    assert "[refine.kind]" in err and "4,010" in err and f"more than {bound:,}" in err and "GiB" in err, err
     assert not (tmp_path / "out").exists()
     # the paper's quadratic refines any size
-    study.write_text(text.replace("[refine]\n", '[refine]\nkind = "quadratic"\n'))
+    study.write_text(study.read_text().replace("[refine]\n", '[refine]\nkind = "quadratic"\n'))
     assert load_study(study).refine.kind == "quadratic"
