@@ -223,3 +223,25 @@ def test_a_gp_refinement_too_large_for_memory_is_refused_at_load(tmp_path, capsy
     # the paper's quadratic refines any size
     study.write_text(study.read_text().replace("[refine]\n", '[refine]\nkind = "quadratic"\n'))
     assert load_study(study).refine.kind == "quadratic"
+
+
+def test_a_refinement_over_many_runs_records_where_its_hyperparameters_came_from(tmp_path, gp_kind):
+    """Past surrogate.gp.HYPERPARAMETER_RUNS training runs the refined GP's hyperparameters are
+    optimised on that many space-filling runs, and the GP is conditioned on all of them: the
+    surrogate file says so, in every round's refit (kept hyperparameters) too."""
+    import json
+
+    from surrogate.gp import HYPERPARAMETER_RUNS
+
+    text = study_text(shape="max2", friction_high=30.0, validation=10,
+                      tail="\n[refine]\nbudget = 24\nbatch = 12\nverify = 4\n")
+    study = tmp_path / "many.toml"
+    study.write_text(text.replace('type = "ccd"\nface = "faced"', 'type = "lhs"\nruns = 300'))
+    run_campaign(study, out=tmp_path / "out", workers=2)
+    doc = json.loads((tmp_path / "out" / "surrogate.json").read_text())
+    rounds = pd.read_csv(tmp_path / "out" / "refine.csv")
+    st = doc["statistics"]
+    assert st["n"] == rounds.training_runs.iloc[-1] > HYPERPARAMETER_RUNS
+    assert st["hyperparameter_runs"] == HYPERPARAMETER_RUNS
+    assert len(doc["model"]["y_train"]) == st["n"]  # conditioned on every run
+    assert any(f"{HYPERPARAMETER_RUNS} space-filling runs" in n for n in st["optimizer_notes"])
