@@ -112,7 +112,8 @@ def measure(tmp: Path, runs: int) -> None:
     _row("exit code", str(proc.returncode), proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else "")
     timings = json.loads((out / "timings.json").read_text()) if (out / "timings.json").exists() else {}
     sim = timings.get("simulation_seconds", float("nan"))
-    _row("wall", f"{wall:.1f} s", f"CPU {cpu:.1f} s (user + system, every thread)")
+    _row("wall", f"{wall:.1f} s", f"CPU {cpu:.1f} s (user + system, every thread); peak RSS "
+                                   f"{cpu1.ru_maxrss / 1024:.0f} MiB (largest child so far)")
     _row("simulation_seconds", f"{sim:.1f} s")
     _row("wall / simulation_seconds", f"{wall / sim:.2f}", "(target <= 2)")
     for phase, sec in (timings.get("phases") or {}).items():
