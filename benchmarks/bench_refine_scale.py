@@ -171,7 +171,8 @@ def memory(n: int, last: tuple | None) -> tuple:
                          capture_output=True, text=True).stdout.split()
     peak = int(out[-1])
     # the growth since the previous run count, in n x n float64 matrices (what doe.study's bound counts)
-    slope = "" if last is None else f"; {(peak - last[1]) / (8 * (n * n - last[0] ** 2)):.1f} n x n matrices since {last[0]:,}"
+    slope = ("" if last is None else
+             f"; {(peak - last[1]) / (8 * (n * n - last[0] ** 2)):.1f} n x n matrices since {last[0]:,}")
     _row(f"{n:,} training runs: peak above imports", f"{peak / 2**20:.0f} MiB",
          f"{peak / (8 * n * n):.1f} x 8 n^2 bytes{slope}")
     return n, peak

@@ -56,8 +56,6 @@ def _chunk_rows(n_train: int) -> int:
     return max(64, _PREDICT_NUMBERS // n_train)
 
 
-
-
 #: predictions kept for a repeated call (:meth:`GaussianProcessSurrogate._mean_std`), and the
 #: smallest call kept
 _RECENT = 4
@@ -202,7 +200,8 @@ def space_filling_subset(X: np.ndarray, y: np.ndarray, m: int) -> np.ndarray:
 
 def fit_gp(td: TrainingData, *, restarts: int = 5, random_state: int = 0, nugget: float = 1e-8,
            theta=None, optimize: bool = True, hyperparameter_runs: int | None = None,
-           theta_runs: int | None = None, study_hash: str | None = None, question: Question | None = None) -> "GaussianProcessSurrogate":
+           theta_runs: int | None = None, study_hash: str | None = None,
+           question: Question | None = None) -> "GaussianProcessSurrogate":
     """Fit the GP kind (see the module docstring); ``surrogate.fit(..., kind="gp")`` calls it.
 
     ``theta`` starts the optimiser at an earlier fit's log-hyperparameters (a warm
