@@ -70,13 +70,14 @@ def main() -> None:
     print("load average {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()),
           f"; {cores} cores; {'one core kept busy' if args.busy else 'nothing else started'}")
     Xq = np.random.default_rng(1).uniform(-1.0, 1.0, (2000, 3))
+    _fit(*_data(20))  # imports and first-call costs out of the timings
     try:
         for n in args.n:
             X, y = _data(n)
             best = {1: np.inf, cores: np.inf}
             pred = {}
-            for _ in range(args.repeat):
-                for threads in (1, cores):
+            for r in range(args.repeat):
+                for threads in ((1, cores) if r % 2 == 0 else (cores, 1)):  # alternate which goes first
                     with threadpool_limits(limits=threads, user_api="blas"):
                         t = time.perf_counter()
                         gpr = _fit(X, y)
