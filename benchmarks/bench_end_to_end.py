@@ -96,8 +96,8 @@ def _lhs_study(tmp: Path, runs: int, name: str, executor: str = "") -> Path:
     lines, out, skip = STUDY.read_text().splitlines(), [], False
     for line in lines:  # the [design] table replaced by an LHS of `runs` points
         if line.startswith("["):
-            # the campaign engine is measured: no [refine] (its Gaussian-process fits grow as n^3
-            # with the runs; the study refuses one past doe.study.MAX_GP_TRAINING)
+            # the campaign engine is measured: no [refine] (bench_refine_scale.py measures a
+            # refinement over such a design)
             skip = line.strip() in ("[design]", "[refine]")
             if line.strip() == "[design]":
                 out += ["[design]", 'type = "lhs"', f"runs = {runs}", ""]
