@@ -42,8 +42,9 @@ def one_blas_thread():
     The matrices a campaign factors and multiplies (a fit's design matrix, a
     Gaussian process's kernel over at most a few thousand runs) are too small for
     threads to pay: a threaded BLAS spins its threads on cores the simulations, a
-    second process or another test worker are using, and a Gaussian-process fit
-    took twice as long with two threads as with one on two busy cores. One thread
+    second process or another test worker are using, and a Gaussian-process fit is
+    slower on threads than on one, idle or busy (benchmarks/bench_blas_threads.py,
+    figures in benchmarks/README.md). One thread
     also makes the numbers independent of the machine's core count: the threaded
     triangular solves round differently (in the last bits of a posterior standard
     deviation). The simulations do not use BLAS; MuJoCo's own threads are untouched.
