@@ -83,7 +83,7 @@ class SimulationService:
 
     def ensure(self, points: Sequence[Mapping[str, float]], kind: str,
                force: Sequence[bool] | None = None, on_chunk: ChunkCallback | None = None,
-               quiet: bool = False, label: str = "") -> dict[str, StoredRun]:
+               quiet: bool = False, label: str = "", keep: bool = True) -> dict[str, StoredRun]:
         """Make sure every point is in the store; return the stored runs by key.
 
         Parameters
@@ -104,18 +104,26 @@ class SimulationService:
             the caller reports per limit point instead).
         label : str
             The progress events' :attr:`~doe.summary.ProgressEvent.label`.
+        keep : bool
+            False: hold no run and return an empty dict; the caller reads the
+            store afterwards, a slice at a time (a design of 10^5 runs, whose
+            runs together would take more memory than the rest of the campaign).
 
         Returns
         -------
         dict of str to StoredRun
-            Every point's run (and any other stored run of the same keys).
+            Every point's run (and any other stored run of the same keys); empty
+            when ``keep`` is false.
         """
         keys = self.keys(points)
         # a stored row that fails its checksum or lacks a response counts as missing
-        stored = self.store.get_many(keys, require=self.require)
+        if keep:
+            stored = present = self.store.get_many(keys, require=self.require)
+        else:
+            stored, present = {}, self.store.trusted_keys(keys, require=self.require)
         todo: dict[str, int] = {}  # key -> first index; repeated points are simulated once
         for i, k in enumerate(keys):
-            if (k not in stored or (force is not None and force[i])) and k not in todo:
+            if (k not in present or (force is not None and force[i])) and k not in todo:
                 todo[k] = i
         if not todo:
             return stored
@@ -134,8 +142,9 @@ class SimulationService:
             rows = [StoredRun(keys[i], points[i], o.status, dict(o.responses), o.reason or "",
                               int(o.steps), kind) for i, o in zip(chunks_idx[c], outcomes)]
             self.store.put_many(rows)
-            for r in rows:
-                stored[r.key] = r
+            if keep:
+                for r in rows:
+                    stored[r.key] = r
             done += len(rows)
             self.runs_simulated += len(rows)
             self.steps_simulated += sum(r.steps for r in rows)

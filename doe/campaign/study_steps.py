@@ -39,7 +39,7 @@ from doe.campaign import comparisons
 from doe.campaign.plan import Plan, package_version
 from doe.campaign.simulation import ChunkCallback, SimulationService
 from doe.campaign.steps import Context, Step
-from doe.campaign.tables import events_table, natural_from_table, results_table
+from doe.campaign.tables import events_table, natural_from_table, results_table, results_table_from_store
 from doe.design import validation_points
 from doe.folder.atomic import safe_child, stage_files, write_csv, write_json
 from doe.folder.keys import code_version, content_key
@@ -161,10 +161,12 @@ def _run_design(ctx: CampaignContext, key) -> list[Path]:
         force = [k in missing for k in keys]
         on_chunk = _trace_writer(ctx, tdir, ids_by_key)
 
-    stored = ctx.sim.ensure(points, "design", force=force, on_chunk=on_chunk)
+    # the design's runs are read back a slice at a time, never all held at once (10^5 runs)
+    ctx.sim.ensure(points, "design", force=force, on_chunk=on_chunk, keep=False)
     if study.analysis.traces and "events" in plan.backend.capabilities:
         files.append(write_csv(events_table(plan.backend, plan.prepared, points, run_ids), tdir / "events.csv"))
-    results = results_table(plan.natural, factors, study.responses, keys, stored)
+    results = results_table_from_store(plan.natural, factors, study.responses, keys,
+                                       lambda part: ctx.sim.store.get_many(part, require=ctx.sim.require))
     if "block" in plan.table.columns:  # a blocked design: the fit's block column
         results.insert(1 + len(factors), "block", plan.table["block"].to_numpy())
     if "augment" in plan.table.columns:  # doe augment: what added each run (doe.augment)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -23,6 +23,40 @@ def results_table(natural: pd.DataFrame, factors, responses: Sequence[str], keys
         table[r] = [float(stored[k].responses.get(r, math.nan)) for k in keys]
     table["status"] = [stored[k].status for k in keys]
     table["reason"] = [stored[k].reason for k in keys]
+    return table
+
+
+#: design runs read back from the store at a time for ``results.csv`` (:func:`results_table_from_store`)
+RESULTS_SLICE = 10_000
+
+
+def results_table_from_store(natural: pd.DataFrame, factors, responses: Sequence[str], keys: list[str],
+                             read: Callable[[Sequence[str]], Mapping[str, StoredRun]],
+                             slice_size: int = RESULTS_SLICE) -> pd.DataFrame:
+    """:func:`results_table` with the runs read ``slice_size`` keys at a time by ``read`` (the store's ``get_many``).
+
+    The same table, value for value; only a slice of the runs is held at once,
+    so the memory a campaign needs for its design does not grow with a stored
+    run's size times the run count.
+    """
+    n = len(keys)
+    cols = {r: np.empty(n) for r in responses}
+    status: list[str] = []
+    reason: list[str] = []
+    for j in range(0, n, slice_size):
+        part = keys[j:j + slice_size]
+        runs = read(part)
+        for r in responses:
+            cols[r][j:j + len(part)] = [float(runs[k].responses.get(r, math.nan)) for k in part]
+        status.extend(runs[k].status for k in part)
+        reason.extend(runs[k].reason for k in part)
+    table = pd.DataFrame({"run_id": np.arange(1, n + 1)})
+    for f in factors:
+        table[f.name] = natural[f.name].to_numpy(dtype=float)
+    for r in responses:
+        table[r] = cols[r]
+    table["status"] = status
+    table["reason"] = reason
     return table
 
 

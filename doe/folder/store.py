@@ -43,7 +43,7 @@ import sqlite3
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 from doe.errors import StoreError
 
@@ -358,9 +358,21 @@ class ResultStore:
         or that lacks a required response is left out too (to be simulated
         again, which replaces it), with one line in :attr:`warnings`.
         """
+        return {run.key: run for run in self._trusted(keys, require)}
+
+    def trusted_keys(self, keys: Iterable[str], require: Iterable[str] = ()) -> set[str]:
+        """The keys among ``keys`` whose runs :meth:`get_many` would return, without holding the runs.
+
+        The same rows are read and judged, and the same lines go to :attr:`warnings`;
+        only the keys are kept, so a campaign of 10^5 runs can ask which of its runs
+        are stored without holding every one of them.
+        """
+        return {run.key for run in self._trusted(keys, require)}
+
+    def _trusted(self, keys: Iterable[str], require: Iterable[str]) -> Iterator[StoredRun]:
+        """Each trustworthy stored run among ``keys``; the warnings about the others once all are read."""
         keys = list(dict.fromkeys(keys))
         require = tuple(dict.fromkeys(require))
-        found: dict[str, StoredRun] = {}
         bad: dict[str, list[str]] = {}
         # SQLite limits bound parameters per statement; query in slices
         with self._sql("reading stored runs"):
@@ -368,16 +380,15 @@ class ResultStore:
                 part = keys[i:i + 500]
                 q = (f"SELECT {', '.join(_COLUMNS)} FROM runs "
                      f"WHERE key IN ({','.join('?' * len(part))})")
-                for row in self._db.execute(q, part):
+                for row in self._db.execute(q, part).fetchall():
                     run, problem = self._decode(row, require)
                     if run is None:
                         bad.setdefault(problem, []).append(row[0])
                     else:
-                        found[run.key] = run
+                        yield run
         for problem, ks in bad.items():
             self.warnings.append(f"{self.path}: {len(ks)} stored run(s) {problem}; "
                                  "they are simulated again")
-        return found
 
     @staticmethod
     def _decode(row, require) -> tuple[StoredRun | None, str]:
