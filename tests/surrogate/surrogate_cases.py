@@ -76,3 +76,20 @@ def lstsq_quadratic(d: pd.DataFrame, coding: dict, response):
     y = response(*(d[n] for n in names))
     beta = np.linalg.lstsq(quadratic_columns(d, coding), np.asarray(y, float), rcond=None)[0]
     return lambda new: quadratic_columns(new, coding) @ beta
+
+
+#: the two-factor GP cases (tests/surrogate/test_gp_fit_direct.py, test_gp_hyperparameter_subset.py)
+GP_CODING = {"a": (0.0, 2.0), "b": (-1.0, 3.0)}
+
+
+def gp_data(n: int, seed: int) -> pd.DataFrame:
+    """``n`` uniform runs of a smooth two-factor response over :data:`GP_CODING`."""
+    rng = np.random.default_rng(seed)
+    a, b = rng.uniform(*GP_CODING["a"], n), rng.uniform(*GP_CODING["b"], n)
+    return pd.DataFrame({"a": a, "b": b, "y": 50.0 + 8.0 * np.sin(2.0 * a) + 3.0 * b * a})
+
+
+def gp_coded(data: pd.DataFrame) -> np.ndarray:
+    """The runs' factors in coded units ([-1, 1] over :data:`GP_CODING`), columns a, b."""
+    return np.column_stack([(data[f].to_numpy() - np.mean(GP_CODING[f])) / (0.5 * np.ptp(GP_CODING[f]))
+                            for f in ("a", "b")])

@@ -13,22 +13,16 @@ from scipy import stats
 
 import surrogate
 from surrogate.errors import SurrogateError
+from surrogate_cases import GP_CODING, gp_coded, gp_data
 
-CODING = {"a": (0.0, 2.0), "b": (-1.0, 3.0)}
+CODING = GP_CODING
 # the kernel's documented bounds in coded units (surrogate/_gp_kernel.py): signal variance of
 # the normalised response 1e-3 .. 1e3, length scales 1e-2 .. 1e2
 VAR_BOUNDS, ELL_BOUNDS = (1e-3, 1e3), (1e-2, 1e2)
 
 
 def _data(n=14, seed=3):
-    rng = np.random.default_rng(seed)
-    a, b = rng.uniform(*CODING["a"], n), rng.uniform(*CODING["b"], n)
-    return pd.DataFrame({"a": a, "b": b, "y": 50.0 + 8.0 * np.sin(2.0 * a) + 3.0 * b * a})
-
-
-def _coded(data):
-    return np.column_stack([(data[f].to_numpy() - np.mean(CODING[f])) / (0.5 * np.ptp(CODING[f]))
-                            for f in ("a", "b")])
+    return gp_data(n, seed)
 
 
 def _matern52(X1, X2, ell, variance):
@@ -40,7 +34,7 @@ def _matern52(X1, X2, ell, variance):
 def _kriging(data, theta, nugget, Xs):
     """Posterior mean and sd (R&W eq. 2.25-2.26) and the log-marginal likelihood (eq. 2.30) of the
     normalised response, in coded units, from log-hyperparameters ``theta``."""
-    X, y = _coded(data), data["y"].to_numpy()
+    X, y = gp_coded(data), data["y"].to_numpy()
     mu, sd = y.mean(), y.std()
     z = (y - mu) / sd
     variance, ell = np.exp(theta[0]), np.exp(theta[1:])

@@ -14,21 +14,15 @@ from sklearn.gaussian_process.kernels import ConstantKernel, Matern
 
 import surrogate
 from surrogate.errors import SurrogateError
+from surrogate_cases import GP_CODING, gp_coded, gp_data
 from surrogate.gp import HYPERPARAMETER_RUNS, space_filling_subset
 
-CODING = {"a": (0.0, 2.0), "b": (-1.0, 3.0)}
+CODING = GP_CODING
 NUGGET = 1e-8
 
 
 def _data(n, seed=5):
-    rng = np.random.default_rng(seed)
-    a, b = rng.uniform(*CODING["a"], n), rng.uniform(*CODING["b"], n)
-    return pd.DataFrame({"a": a, "b": b, "y": 50.0 + 8.0 * np.sin(2.0 * a) + 3.0 * b * a})
-
-
-def _coded(data):
-    return np.column_stack([(data[f].to_numpy() - np.mean(CODING[f])) / (0.5 * np.ptp(CODING[f]))
-                            for f in ("a", "b")])
+    return gp_data(n, seed)
 
 
 def _kernel(theta=None):
@@ -42,7 +36,7 @@ def _kernel(theta=None):
 def test_a_subset_fitted_gp_is_sklearns_optimum_on_the_subset_conditioned_on_every_run(tmp_path):
     data = _data(60)
     rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, restarts=1, hyperparameter_runs=20)
-    X, y = _coded(data), data["y"].to_numpy()
+    X, y = gp_coded(data), data["y"].to_numpy()
     sub = space_filling_subset(X, y, 20)
     # the hyperparameters: scikit-learn's own optimum of the likelihood of the 20 runs, same starts
     own = GaussianProcessRegressor(kernel=_kernel(), alpha=NUGGET, normalize_y=True, n_restarts_optimizer=1,
@@ -86,7 +80,7 @@ def test_below_the_bound_a_fit_is_the_plain_fit_bit_for_bit():
     assert "hyperparameter_runs" not in default.stats
     # and it is scikit-learn's optimum on every run
     own = GaussianProcessRegressor(kernel=_kernel(), alpha=NUGGET, normalize_y=True, n_restarts_optimizer=1,
-                                   random_state=0).fit(_coded(data), data["y"].to_numpy())
+                                   random_state=0).fit(gp_coded(data), data["y"].to_numpy())
     assert default.model.theta.tobytes() == np.asarray(own.kernel_.theta, dtype=float).tobytes()
 
 
