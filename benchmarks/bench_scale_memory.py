@@ -54,15 +54,6 @@ def _reap(p: subprocess.Popen) -> tuple[int, float, bytes]:
     return p.returncode, usage.ru_maxrss / 1024.0, err
 
 
-def _stored(db: Path) -> int:
-    """Runs committed to the store so far (read-only: the campaign holds the writer)."""
-    try:
-        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
-            return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-    except sqlite3.Error:  # not created yet
-        return 0
-
-
 def measure(runs: int, tmp: Path) -> dict:
     """Run an LHS of ``runs`` points in a child; its wall time [s], peak RSS [MiB] and table sizes."""
     study = netns.lhs_study(tmp, runs, f"lhs{runs}")
@@ -84,13 +75,13 @@ def kill_and_resume(ref: dict, fraction: float, tmp: Path) -> dict:
     runs, study = ref["runs"], ref["study"]
     out = tmp / f"killed{runs}"
     p = _child(study, out)
-    while _stored(out / "runs.sqlite") < fraction * runs and p.poll() is None:
+    while netns.stored_runs(out) < fraction * runs and p.poll() is None:
         time.sleep(0.05)
     if p.poll() is not None:
         raise SystemExit(f"the {runs}-run campaign finished before it could be killed")
     os.kill(p.pid, signal.SIGKILL)
     code, _, _ = _reap(p)
-    at_kill = _stored(out / "runs.sqlite")
+    at_kill = netns.stored_runs(out)
     t = time.perf_counter()
     code2, peak, err = _reap(_child(study, out))
     wall = time.perf_counter() - t
