@@ -14,16 +14,10 @@ from doe.folder.store import StoredRun
 
 
 def results_table(natural: pd.DataFrame, factors, responses: Sequence[str], keys: list[str],
-                  stored: dict[str, StoredRun]) -> pd.DataFrame:
+                  stored: Mapping[str, StoredRun]) -> pd.DataFrame:
     """One row per run: ``run_id``, the factors (natural units), the responses, ``status``, ``reason``."""
-    table = pd.DataFrame({"run_id": np.arange(1, len(natural) + 1)})
-    for f in factors:
-        table[f.name] = natural[f.name].to_numpy(dtype=float)
-    for r in responses:
-        table[r] = [float(stored[k].responses.get(r, math.nan)) for k in keys]
-    table["status"] = [stored[k].status for k in keys]
-    table["reason"] = [stored[k].reason for k in keys]
-    return table
+    return results_table_from_store(natural, factors, responses, keys, lambda part: stored,
+                                    slice_size=max(len(keys), 1))
 
 
 #: design runs read back from the store at a time for ``results.csv`` (:func:`results_table_from_store`)
@@ -35,9 +29,9 @@ def results_table_from_store(natural: pd.DataFrame, factors, responses: Sequence
                              slice_size: int = RESULTS_SLICE) -> pd.DataFrame:
     """:func:`results_table` with the runs read ``slice_size`` keys at a time by ``read`` (the store's ``get_many``).
 
-    The same table, value for value; only a slice of the runs is held at once,
-    so the memory a campaign needs for its design does not grow with a stored
-    run's size times the run count.
+    ``read(part)`` maps each key of ``part`` to its run. Only a slice of the runs
+    is held at once, so the memory a campaign needs for its design does not grow
+    with a stored run's size times the run count.
     """
     n = len(keys)
     cols = {r: np.empty(n) for r in responses}

@@ -47,7 +47,11 @@ def test_the_table_read_a_slice_at_a_time_is_the_table_of_every_run_at_once(tmp_
     class F:
         name = "a"
 
-    whole = results_table(natural, [F], ["y", "z"], keys, runs)
+    # the table as results.csv documents it, built here from the runs themselves
+    whole = pd.DataFrame({"run_id": np.arange(1, len(keys) + 1), "a": natural["a"].to_numpy(),
+                          "y": [runs[k].responses["y"] for k in keys], "z": [runs[k].responses["z"] for k in keys],
+                          "status": [runs[k].status for k in keys], "reason": [runs[k].reason for k in keys]})
+    pd.testing.assert_frame_equal(results_table(natural, [F], ["y", "z"], keys, runs), whole)
     reads = []
 
     def read(part):
