@@ -82,6 +82,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = _build_parser()
     args = parser.parse_args(negative_values(list(sys.argv[1:] if argv is None else argv)))
     try:
+        from doe.execution import figure_workers
+
+        figure_workers()  # a malformed HOBM_DOE_FIGURE_WORKERS is one line before anything runs
         with warnings.catch_warnings():
             # a warning is for the user: one plain line, never our source file and line of code
             warnings.showwarning = _plain_warning

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import traceback
 from typing import TYPE_CHECKING, Any, Iterator, Mapping, Protocol, Sequence, runtime_checkable
 
@@ -33,6 +34,41 @@ if TYPE_CHECKING:  # imported where needed: the CLI's --help reads EXECUTORS wit
 #: environment variables that set the thread count of the BLAS and OpenMP libraries NumPy, SciPy
 #: and scikit-learn load (OpenBLAS, MKL, OpenMP), read when each library loads
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
+
+
+#: environment variable: how many processes save the report's figures (default one per core the
+#: process may run on; 1 saves them in the drawing process itself)
+FIGURE_WORKERS_VARIABLE = "HOBM_DOE_FIGURE_WORKERS"
+
+
+def cores() -> int:
+    """Cores this process may run on (its affinity mask on Linux)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def figure_workers() -> int:
+    """Processes that save the report's figures: ``$HOBM_DOE_FIGURE_WORKERS``, else one per core.
+
+    One process saves in the process that draws, with no pickling and no fork:
+    what a caller already running one job per core (a test suite, a batch of
+    studies) wants, where a pool in each job would contend for the same cores.
+    The figures are the same bytes for any count.
+
+    Raises
+    ------
+    HobmError
+        If the variable is set to anything but a whole number >= 1.
+    """
+    raw = os.environ.get(FIGURE_WORKERS_VARIABLE, "").strip()
+    if not raw:
+        return cores()
+    if raw.isascii() and raw.isdigit() and int(raw) >= 1:
+        return int(raw)
+    raise HobmError(f"environment variable {FIGURE_WORKERS_VARIABLE}: expected a whole number >= 1 "
+                    f"(processes saving the report's figures), got {raw!r}")
 
 
 @contextlib.contextmanager

@@ -42,6 +42,7 @@ from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 
+from doe.execution import cores
 from doe.folder.keys import code_version, content_key
 from doe.folder.manifest import MANIFEST_NAME, Manifest
 from doe.summary import RunSummary, Timings
@@ -110,7 +111,7 @@ def probe(study, out=None, workers=None, executor=None, scheduler=None, batch_si
     if svg is not None:  # a run asked for SVGs (or not) on its command line is not the study's default run
         options["svg"] = bool(svg)
     key = content_key("rerun", _RECORD_VERSION, str(path), text, code_version(), _versions(), model, target,
-                      options, _cores())
+                      options, cores())
     return Probe(path, text, folder, key)
 
 
@@ -122,13 +123,6 @@ def _versions() -> dict[str, str]:
         except metadata.PackageNotFoundError:
             out[name] = "not installed"
     return out
-
-
-def _cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
 
 
 def _recorded_names(folder: Path) -> list[str]:

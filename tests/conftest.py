@@ -29,8 +29,15 @@ atexit.register(shutil.rmtree, _TEST_CACHE, True)
 # arithmetic (doe.execution.one_blas_thread): the suite runs a worker per core, where a threaded
 # BLAS in each would spin against the other's; set before the tests import NumPy, and kept
 # for the libraries already loaded
-for _name in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS"):
+from doe.execution import BLAS_THREAD_VARIABLES, FIGURE_WORKERS_VARIABLE  # noqa: E402 - imports no NumPy
+
+for _name in BLAS_THREAD_VARIABLES:
     os.environ.setdefault(_name, "1")
+# and for the same reason the report's figures are saved in the drawing process
+# (doe.execution.figure_workers): a pool of a process per core in each test worker would fork
+# and pickle against the other worker for nothing; tests/report/test_parallel_saves.py builds
+# with the pool and holds its files to these
+os.environ.setdefault(FIGURE_WORKERS_VARIABLE, "1")
 if "numpy" in sys.modules:
     from threadpoolctl import threadpool_limits
 

@@ -13,7 +13,6 @@ described in ``docs/outputs.md``.
 
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -23,7 +22,7 @@ from doe.campaign.simulation import ProgressCallback, SimulationService
 from doe.campaign.steps import run_steps
 from doe.campaign.study_steps import CAMPAIGN_STEPS, CampaignContext, map_files
 from doe.errors import HobmError
-from doe.execution import one_blas_thread
+from doe.execution import cores, one_blas_thread
 from doe.folder.claim import claim_folder, open_session, release_folder
 from doe.folder.manifest import CAMPAIGN_OUTPUTS, Manifest
 from doe.folder.store import ResultStore
@@ -32,11 +31,8 @@ from doe.summary import RunSummary, Timings
 
 
 def default_workers() -> int:
-    """Cores this process may use."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
+    """Simulation threads when neither the study nor the caller says: the cores this process may use."""
+    return cores()
 
 
 @one_blas_thread()  # the fits', GP posteriors' and report's arithmetic (see there)

@@ -7,7 +7,7 @@ and the library stays usable from any backend or thread.
 Saving is most of a report's time, so it can run in worker processes while the
 caller draws the next figure: inside ``with parallel_saves():`` every
 :func:`save_async` pickles the figure to a pool of forked processes (one per
-core) that lay it out once, write the PNG (and the SVG, when asked) and hand
+core, or ``$HOBM_DOE_FIGURE_WORKERS``) that lay it out once, write the PNG (and the SVG, when asked) and hand
 back the PNG bytes. Outside it (or where ``fork`` is not available) :func:`save_async` saves
 in the calling process. The files are the same either way.
 """
@@ -27,6 +27,7 @@ import matplotlib
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from doe.execution import figure_workers
 from surrogate.units import display_unit
 
 #: A4 text width is about 6.3 in; figures are drawn at that width so that their
@@ -218,23 +219,16 @@ def _own_file_offsets() -> None:
 _POOL: contextvars.ContextVar = contextvars.ContextVar("hobm_doe_figure_pool", default=None)
 
 
-def _cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
-
-
 @contextlib.contextmanager
 def parallel_saves(workers: int | None = None):
-    """Save figures in ``workers`` forked processes (default: one per core) inside the block.
+    """Save figures in ``workers`` forked processes (default: :func:`figure_workers`) inside the block.
 
     Leaving the block waits for every save. Without ``fork`` (not POSIX) or with
     one worker, figures are saved in this process.
     """
     import multiprocessing
 
-    n = _cores() if workers is None else int(workers)
+    n = figure_workers() if workers is None else int(workers)
     if n < 2 or "fork" not in multiprocessing.get_all_start_methods() or _POOL.get() is not None:
         yield
         return

@@ -3,6 +3,7 @@
 import hashlib
 
 import numpy as np
+import pytest
 
 from doe.report._style import new_figure, parallel_saves, save, save_async, style
 
@@ -51,16 +52,48 @@ def test_svg_is_reproducible(tmp_path):
     assert _digest(tmp_path / "a", "f") == _digest(tmp_path / "b", "f")
 
 
-def test_report_built_in_parallel_embeds_the_figure_files(ccd_report):
+def _report_files(folder):
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and p.suffix in (".png", ".svg")}
+
+
+def test_a_report_saved_by_a_pool_is_the_report_saved_in_process(tmp_path, monkeypatch, ccd_report):
+    """``doe``'s default (a process per core) writes the files and page the suite's one process does.
+
+    ``ccd_report`` is the same folder reported with SVGs in this process (the suite sets
+    HOBM_DOE_FIGURE_WORKERS=1, tests/conftest.py).
+    """
     import base64
+    import os
     import re
 
-    folder, html_path = ccd_report
-    found = re.findall(r'<figure id="fig-([\w.-]+)"><img alt="[^"]*" src="data:image/png;base64,([^"]+)"',
-                       html_path.read_text())
+    from doe.report import build_report
+    from report_folders import fit_surrogate, make_ccd_folder
+
+    assert os.environ["HOBM_DOE_FIGURE_WORKERS"] == "1"
+    monkeypatch.setenv("HOBM_DOE_FIGURE_WORKERS", "2")
+    folder = make_ccd_folder(tmp_path / "ccd")
+    fit_surrogate(folder)
+    html = build_report(folder, svg=True).read_text()
+    found = re.findall(r'<figure id="fig-([\w.-]+)"><img alt="[^"]*" src="data:image/png;base64,([^"]+)"', html)
     assert len(found) >= 5
-    for name, b64 in found:
+    for name, b64 in found:  # the page embeds the very bytes of each file
         assert base64.b64decode(b64) == (folder / "figures" / f"{name}.png").read_bytes()
+    in_process, in_html = ccd_report
+    assert _report_files(folder) == _report_files(in_process)
+    assert found == re.findall(r'<figure id="fig-([\w.-]+)"><img alt="[^"]*" src="data:image/png;base64,([^"]+)"',
+                               in_html.read_text())
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "two", "1.5", "\u0663"])
+def test_a_malformed_figure_worker_count_is_one_line_before_anything_runs(tmp_path, monkeypatch, capsys, value):
+    from doe.cli import main
+
+    monkeypatch.setenv("HOBM_DOE_FIGURE_WORKERS", value)
+    assert main(["report", str(tmp_path / "missing")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "HOBM_DOE_FIGURE_WORKERS" in err and "whole number >= 1" in err
+    assert not (tmp_path / "missing").exists()
 
 
 def _font_fds() -> list[int]:
