@@ -238,18 +238,16 @@ def fit_gp(td: TrainingData, *, restarts: int = 5, random_state: int = 0, nugget
               if optimize and hyperparameter_runs and len(y) > hyperparameter_runs else None)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ConvergenceWarning)
-        if optimize and subset is None:
+        if optimize:
+            on = slice(None) if subset is None else subset
             gpr = GaussianProcessRegressor(kernel=kernel, alpha=float(nugget), normalize_y=True,
                                            n_restarts_optimizer=int(restarts),
-                                           random_state=int(random_state)).fit(X, y)
-        elif optimize:
-            gpr = GaussianProcessRegressor(kernel=kernel, alpha=float(nugget), normalize_y=True,
-                                           n_restarts_optimizer=int(restarts),
-                                           random_state=int(random_state)).fit(X[subset], y[subset])
-            # every run conditions the GP, on the subset's hyperparameters: one factorisation
-            gpr = _regressor(np.asarray(gpr.kernel_.theta, dtype=float), X, y, float(nugget))
-            notes.append(f"hyperparameters optimised on {len(subset):,} space-filling runs of "
-                         f"{len(y):,} (hyperparameter_runs), then conditioned on every run")
+                                           random_state=int(random_state)).fit(X[on], y[on])
+            if subset is not None:
+                # every run conditions the GP, on the subset's hyperparameters: one factorisation
+                gpr = _regressor(np.asarray(gpr.kernel_.theta, dtype=float), X, y, float(nugget))
+                notes.append(f"hyperparameters optimised on {len(subset):,} space-filling runs of "
+                             f"{len(y):,} (hyperparameter_runs), then conditioned on every run")
         else:
             gpr = _regressor(start, X, y, float(nugget))
             restarts = 0

@@ -245,3 +245,17 @@ def test_a_refinement_over_many_runs_records_where_its_hyperparameters_came_from
     assert st["hyperparameter_runs"] == HYPERPARAMETER_RUNS
     assert len(doc["model"]["y_train"]) == st["n"]  # conditioned on every run
     assert any(f"{HYPERPARAMETER_RUNS} space-filling runs" in n for n in st["optimizer_notes"])
+
+
+def test_the_documented_gp_run_bounds_are_the_codes():
+    """docs/study_files.md quotes max_gp_training for one, two and three GPs: the same numbers."""
+    import re
+    from pathlib import Path
+
+    from doe.study.refine_table import max_gp_training
+
+    text = " ".join((Path(__file__).resolve().parents[2] / "docs" / "study_files.md").read_text().split())
+    m = re.search(r"([\d,]+) runs for `kind = \"gp\"`, ([\d,]+) for the maximum of two GPs, ([\d,]+) for three",
+                  text)
+    assert m, "the bounds' sentence is gone from docs/study_files.md"
+    assert [int(g.replace(",", "")) for g in m.groups()] == [max_gp_training(n) for n in (1, 2, 3)]
