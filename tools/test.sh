@@ -14,6 +14,9 @@ if ! command -v chromium >/dev/null 2>&1; then
     if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
     $SUDO apt-get update -qq && $SUDO apt-get install -y -qq chromium >/dev/null
 fi
+# byte-compile the project once (an editable install does not, and PYTHONDONTWRITEBYTECODE may be set):
+# each test worker and each `doe` the tests start then loads the modules instead of compiling them
+python -m compileall -q -j 0 doe surrogate sim_backend >/dev/null
 python -m pytest -n 2 --dist loadscope "$@"
 if [ "$#" -eq 0 ]; then
     # the suite has just passed on this tree: no need for the check's own baseline run

@@ -65,3 +65,29 @@ def stored_runs(db) -> int:
             con.close()
     except sqlite3.Error:  # no file yet, or no table yet
         return 0
+
+
+def run_fake_study(root: Path, replace=(), name: str = "study.toml", out: str = "out") -> tuple[Path, Path]:
+    """Write FAKE_STUDY with ``replace`` pairs as ``root/name`` and run it whole into ``root/out``.
+
+    For module-scoped fixtures, which run before the function-scoped ``fake_model``
+    fixture: the fake model is registered for the run alone. Returns ``(study file, folder)``;
+    the tests copy the folder (a finished folder is its files: the manifest keys them by
+    content and the run record by the study file's path and text, not by the folder's path).
+    """
+    import pytest
+
+    from doe.pipeline import run_study
+    from sim_backend import registry
+
+    body = FAKE_STUDY
+    for old, new in replace:
+        if old not in body:
+            raise KeyError(old)
+        body = body.replace(old, new)
+    path = root / name
+    path.write_text(body)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setitem(registry.BACKENDS, "fake_hobm", "fakebackend:FakeBackend")
+        run_study(path, out=root / out)
+    return path, root / out

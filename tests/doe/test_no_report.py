@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 
 import pytest
 
@@ -29,10 +30,22 @@ def _figures(out):
     return {p.name: p.read_bytes() for p in sorted((out / "figures").glob("*"))}
 
 
-def test_no_report_writes_the_full_runs_tables_and_doe_report_draws_its_figures(write_study, tmp_path, capsys):
-    path = write_study(replace=FIT)
-    full, bare = tmp_path / "full", tmp_path / "bare"
-    run_study(path, out=full)
+@pytest.fixture(scope="module")
+def full(tmp_path_factory):
+    """The fitted study's file and the folder of a full run of it (report and all), built once.
+
+    The first test reads the folder; the second copies it: a run record keys on the study file's
+    path and bytes and on the folder's files, not on the folder's own path (doe/rerun.py), so
+    a copy run from the same study file is the folder run again in place.
+    """
+    from doe_cases import run_fake_study
+
+    return run_fake_study(tmp_path_factory.mktemp("no_report"), FIT, out="full")
+
+
+def test_no_report_writes_the_full_runs_tables_and_doe_report_draws_its_figures(full, tmp_path, capsys):
+    path, full = full
+    bare = tmp_path / "bare"
     assert main(["run", str(path), "--out", str(bare), "--quiet", "--no-report"]) == 0
     said = capsys.readouterr().out
     assert f"doe report {bare}" in said and "report:" not in said.replace("no report drawn", "")
@@ -44,12 +57,13 @@ def test_no_report_writes_the_full_runs_tables_and_doe_report_draws_its_figures(
     assert _figures(bare) == _figures(full)
 
 
-def test_a_stale_report_is_removed_and_the_next_full_run_draws_it_again(write_study, tmp_path, capsys):
+def test_a_stale_report_is_removed_and_the_next_full_run_draws_it_again(full, write_study, tmp_path, capsys):
+    path, full = full
     out = tmp_path / "out"
-    run_study(write_study(replace=FIT), out=out)
+    shutil.copytree(full, out)  # a full run of `path` into out (the fixture's docstring)
     assert (out / "report.html").is_file()
     # an unchanged folder keeps its report: it is still the report of these files
-    s = run_study(write_study(replace=FIT), out=out, report=False)
+    s = run_study(path, out=out, report=False)
     assert (out / "report.html").is_file() and s.runs_simulated == 0
     changed = write_study(replace=FIT + [("target = 120.0", "target = 110.0")], name="b.toml")
     run_study(changed, out=out, report=False)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 
 import numpy as np
 import pytest
@@ -14,6 +15,28 @@ from doe.folder.manifest import MANIFEST_NAME, Manifest
 from doe.pipeline import run_study
 
 FIT = [("fit = false", "fit = true\nlimit_checks = [{friction = 8.0, mass = 35.0}]\nsolve = \"acceleration\"")]
+
+
+@pytest.fixture(scope="module")
+def _fitted_once(tmp_path_factory):
+    """The FIT study's file and its finished folder (report and all), built once for the module."""
+    from doe_cases import run_fake_study
+
+    return run_fake_study(tmp_path_factory.mktemp("fitted"), FIT)
+
+
+@pytest.fixture
+def fitted(_fitted_once, tmp_path):
+    """``(study path, out)``: a copy of the FIT study's finished folder, as its run left it.
+
+    A finished folder is its files: the manifest keys them by content and the
+    run record (doe.rerun) by the study file's path and text, neither by the
+    folder's own path, so the copy is what a run of that study into ``out`` writes.
+    """
+    path, built = _fitted_once
+    out = tmp_path / "out"
+    shutil.copytree(built, out, symlinks=True)
+    return path, out
 
 
 def _files(out):
@@ -51,9 +74,8 @@ def test_manifest_is_not_fooled_by_an_edited_or_deleted_file(tmp_path):
     assert not Manifest(tmp_path).is_fresh("t.csv", "k1")
 
 
-def test_rerun_remakes_nothing_and_every_output_is_byte_identical(write_study, tmp_path):
-    path, out = write_study(replace=FIT), tmp_path / "out"
-    run_study(path, out=out)
+def test_rerun_remakes_nothing_and_every_output_is_byte_identical(fitted):
+    path, out = fitted
     before = _files(out)
     assert "surrogate.json" in before and "report.html" in before and any(k.startswith("figures/") for k in before)
     s = run_study(path, out=out)
@@ -63,9 +85,8 @@ def test_rerun_remakes_nothing_and_every_output_is_byte_identical(write_study, t
     assert "surrogate.json and limit_check.csv kept" in notes and "report.html kept" in notes
 
 
-def test_changed_results_redraw_the_figures_as_a_fresh_folder_draws_them(write_study, tmp_path):
-    out, fresh = tmp_path / "out", tmp_path / "fresh"
-    run_study(write_study(replace=FIT), out=out)
+def test_changed_results_redraw_the_figures_as_a_fresh_folder_draws_them(fitted, write_study, tmp_path):
+    (_, out), fresh = fitted, tmp_path / "fresh"
     old = _files(out)
     changed = write_study(replace=FIT + [("cruise_speed = 0.6", "cruise_speed = 0.7")], name="changed.toml")
     run_study(changed, out=out)
@@ -81,9 +102,8 @@ def test_changed_results_redraw_the_figures_as_a_fresh_folder_draws_them(write_s
     assert a == b
 
 
-def test_changed_description_redraws_only_the_report(write_study, tmp_path):
-    out = tmp_path / "out"
-    run_study(write_study(replace=FIT), out=out)
+def test_changed_description_redraws_only_the_report(fitted, write_study):
+    _, out = fitted
     old = _files(out)
     changed = write_study(replace=FIT + [('seed = 7', 'seed = 7\ndescription = "a second look"')],
                           name="described.toml")
@@ -94,9 +114,8 @@ def test_changed_description_redraws_only_the_report(write_study, tmp_path):
     assert "report.html kept" not in " ".join(s.timings["notes"])
 
 
-def test_a_study_that_stops_fitting_leaves_no_old_surrogate(write_study, tmp_path):
-    out = tmp_path / "out"
-    run_study(write_study(replace=FIT), out=out)
+def test_a_study_that_stops_fitting_leaves_no_old_surrogate(fitted, write_study):
+    _, out = fitted
     assert (out / "surrogate.json").exists() and (out / "figures" / "pareto_effects.png").exists()
     run_study(write_study(), out=out)  # fit = false
     for name in ("surrogate.json", "limit_check.csv", "validation.csv"):
@@ -105,12 +124,11 @@ def test_a_study_that_stops_fitting_leaves_no_old_surrogate(write_study, tmp_pat
     assert 'id="surface"' not in (out / "report.html").read_text()
 
 
-def test_an_edited_surrogate_is_refitted(write_study, tmp_path):
-    path, out = write_study(replace=FIT), tmp_path / "out"
-    run_study(path, out=out)
+def test_an_edited_surrogate_is_refitted(fitted):
+    path, out = fitted
     good = (out / "surrogate.json").read_bytes()
     (out / "surrogate.json").write_text("{}")
-    s = run_study(path, out=out)
+    s = run_study(path, out=out, report=False)  # the fit step's rule: the report has no part in it
     assert "surrogate.json and limit_check.csv kept" not in " ".join(s.timings["notes"])
     a, b = json.loads(good), json.loads((out / "surrogate.json").read_text())
     a.pop("created"), b.pop("created")
@@ -123,9 +141,11 @@ def test_an_edited_surrogate_is_refitted(write_study, tmp_path):
 ])
 def test_stale_traces_are_removed(write_study, tmp_path, second):
     out = tmp_path / "out"
-    run_study(write_study(replace=[("fit = false", "fit = false\ntraces = true")], name="a.toml"), out=out)
+    # traces are the simulation step's: no report in either run
+    run_study(write_study(replace=[("fit = false", "fit = false\ntraces = true")], name="a.toml"), out=out,
+              report=False)
     assert sorted(p.name for p in (out / "traces").iterdir()) == sorted(f"{i}.csv" for i in range(1, 16))
-    s = run_study(write_study(replace=second, name="b.toml"), out=out)
+    s = run_study(write_study(replace=second, name="b.toml"), out=out, report=False)
     left = sorted(p.name for p in (out / "traces").glob("*.csv")) if (out / "traces").exists() else []
     expected = sorted(f"{i}.csv" for i in range(1, s.runs_total + 1)) if second else []
     assert s.runs_total < 15 or not second

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 
 import pytest
 
@@ -54,9 +53,10 @@ def test_a_link_at_the_name_is_replaced_not_followed(tmp_path):
 def test_crafted_factor_name_in_a_folder_writes_nothing_outside(write_study, tmp_path):
     """The issue's reproduction: a surrogate factor named ``x/`` + ``../`` * n + ``PWNED``."""
     out = tmp_path / "deep" / "a" / "b" / "out"
+    # the folder's tables and surrogate only: the report under test is the one `doe report` draws below
     assert main(["run", str(write_study(replace=[("fit = false", "fit = true")])), "--out", str(out),
-                 "--quiet"]) == 0
-    shutil.rmtree(out / "figures")
+                 "--quiet", "--no-report"]) == 0
+    assert not (out / "figures").exists()
     # enough ../ to climb from figures/ to the root of the file system
     evil = "x/" + "../" * (len((out / "figures").resolve().parts) + 2) + "PWNED"
     doc = (out / "surrogate.json").read_text().replace("friction", json.dumps(evil)[1:-1])

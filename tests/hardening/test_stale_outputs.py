@@ -4,7 +4,6 @@ ends with the same files, with the same contents, as the study run in a fresh fo
 from __future__ import annotations
 
 import json
-import os
 import time
 
 import pytest
@@ -70,7 +69,8 @@ def test_changed_study_in_old_folder_equals_fresh_folder(write_study, tmp_path, 
 
 def test_folder_from_before_the_manifest_is_refused_and_left_as_it_is(write_study, tmp_path):
     old = tmp_path / "old"
-    run_study(write_study(replace=FITTED, name="a.toml"), out=old)
+    # the ownership rule reads the manifest, before any step: the old folder needs no report
+    run_study(write_study(replace=FITTED, name="a.toml"), out=old, report=False)
     (old / MANIFEST_NAME).unlink()  # as written by a hobm-doe without manifest: nothing says whose files these are
     (old / "my_notes.txt").write_text("mine")
     before = {p.relative_to(old).as_posix(): p.read_bytes() for p in old.rglob("*") if p.is_file()}
@@ -100,19 +100,22 @@ def test_a_run_that_stops_half_way_leaves_no_file_of_the_old_study(write_study, 
 
 
 def test_traces_of_unchanged_runs_are_kept_changed_ones_resimulated(write_study, tmp_path):
+    # traces are the simulation step's and the store's: the report has no part in the rule
     out = tmp_path / "out"
-    run_study(write_study(replace=TRACED, name="a.toml"), out=out)
+    run_study(write_study(replace=TRACED, name="a.toml"), out=out, report=False)
+
     def stamps():
         return {p.name: p.stat().st_mtime_ns for p in (out / "traces").iterdir()}
 
     before = stamps()
     # a new target changes the study hash but no design run: every trace stays as it is
-    run_study(write_study(replace=TRACED + [("target = 120.0", "target = 110.0")], name="b.toml"), out=out)
+    run_study(write_study(replace=TRACED + [("target = 120.0", "target = 110.0")], name="b.toml"), out=out,
+              report=False)
     assert stamps() == before and len(before) == 15
     # an edited trace is not reused: its run is simulated again and the trace rewritten
     (out / "traces" / "2.csv").write_text("t,force\n0,0\n")
     s = run_study(write_study(replace=TRACED + [("target = 120.0", "target = 110.0")], name="c.toml"),
-                  out=out)
+                  out=out, report=False)
     assert s.runs_simulated == 1 and (out / "traces" / "2.csv").read_text() != "t,force\n0,0\n"
     assert {n: t for n, t in stamps().items() if n != "2.csv"} == {n: t for n, t in before.items()
                                                                    if n != "2.csv"}

@@ -17,17 +17,26 @@ import pytest
 from scipy import optimize, stats
 
 from doe.cli import main
-from refine_backend import A_HI, A_LO, dip, max2, max2_limit, ripple
+from refine_backend import A_HI, A_LO, dip, max2, max2_limit, mech_accel, mech_brake, ripple
 from refine_cases import study_text
 from surrogate import verification as ver
 
 REFINE = "\n[refine]\nbudget = 150\nbatch = 12\n"
 
 
-def first_crossing(fn, target=120.0, lo=A_LO, hi=A_HI, n=4001):
-    """The first-crossing limit of a closed form: a dense scan, then brentq in the bracket."""
+def first_crossing(fn, target=120.0, lo=A_LO, hi=A_HI, n=4001, scan=None):
+    """The first-crossing limit of a closed form: a dense scan, then brentq in the bracket.
+
+    ``scan``, if given, is the same closed form over an array of accelerations (NumPy): the scan's
+    values at once; brentq always solves ``fn`` itself (a bracket the two disagreed on would raise).
+    """
     a = np.linspace(lo, hi, n)
-    y = np.array([fn(x) for x in a])
+    if scan is None:
+        y = np.array([fn(x) for x in a])
+    else:
+        y = np.asarray(scan(a), float)
+        # the array form is the closed form: equal to it at every 500th point of the scan
+        assert np.allclose(y[::500], [fn(x) for x in a[::500]], rtol=0.0, atol=1e-9)
     if y[0] > target:
         return math.nan
     bad = np.flatnonzero(y > target)
@@ -185,7 +194,10 @@ def test_the_safe_limit_holds_on_a_noisy_response_where_the_nominal_one_does_not
     assert main(["run", str(study), "--out", str(out), "--quiet", "--no-report"]) in (0, 3)
 
     def exact(f, m):
-        return first_crossing(lambda a: max2(f, m, a) + noise * ripple(f, m, a), n=20001)
+        # the scan of 20001 points over NumPy arrays: max2 and ripple, written for arrays
+        return first_crossing(lambda a: max2(f, m, a) + noise * ripple(f, m, a), n=20001,
+                              scan=lambda a: (np.maximum(mech_accel(f, m, a), mech_brake(f, m, a))
+                                              + noise * np.sin(97.0 * a + 13.0 * f + 7.0 * m)))
 
     import surrogate
 

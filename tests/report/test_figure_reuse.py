@@ -16,9 +16,11 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+import shutil
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from doe.report import build_report
 from report_folders import fit_surrogate, make_ccd_folder
@@ -116,11 +118,26 @@ def _svg_folder(tmp_path, name):
     return folder
 
 
-def test_svgs_are_written_on_request_only_and_never_left_looking_current(tmp_path, monkeypatch):
+@pytest.fixture(scope="module")
+def _reported_once(tmp_path_factory):
+    """A fitted CCD folder reported once without SVGs, for the module's tests to copy."""
+    folder = _svg_folder(tmp_path_factory.mktemp("reported"), "f")
+    build_report(folder)
+    return folder
+
+
+@pytest.fixture
+def reported(_reported_once, tmp_path):
+    """A copy of that folder: what ``build_report(folder)`` left (the manifest keys files by content)."""
+    folder = tmp_path / "f"
+    shutil.copytree(_reported_once, folder, symlinks=True)
+    return folder
+
+
+def test_svgs_are_written_on_request_only_and_never_left_looking_current(reported, monkeypatch):
     from doe.report import fig_diagnostics
 
-    folder = _svg_folder(tmp_path, "f")
-    build_report(folder)
+    folder = reported
     figures = folder / "figures"
     pngs = sorted(p.stem for p in figures.glob("*.png"))
     assert pngs and not list(figures.glob("*.svg"))
@@ -149,12 +166,11 @@ def test_svgs_are_written_on_request_only_and_never_left_looking_current(tmp_pat
     assert {n: _state(folder)[n] for n in s0} == s0
 
 
-def test_an_svg_added_later_is_the_svg_drawn_with_its_png(tmp_path):
-    # the SVG keeps the layout its PNG's draw solves: asked for later, it is the same file
-    later, at_once = _svg_folder(tmp_path, "later"), _svg_folder(tmp_path, "at_once")
-    build_report(later)
+def test_an_svg_added_later_is_the_svg_drawn_with_its_png(reported, ccd_report):
+    # the SVG keeps the layout its PNG's draw solves: asked for later, it is the same file as the
+    # SVG of the same folder reported with SVGs at once (ccd_report: the same folder, svg=True)
+    later, (at_once, _) = reported, ccd_report
     build_report(later, svg=True)
-    build_report(at_once, svg=True)
     names = sorted(p.name for p in (at_once / "figures").iterdir())
     assert names == sorted(p.name for p in (later / "figures").iterdir())
     assert any(n.endswith(".svg") for n in names)
