@@ -1,14 +1,16 @@
 """A cheap, deterministic stand-in for the cable-lift model (a :class:`~sim_backend.model.Model`, same names).
 
 Its response is a closed-form function of the point, so tests know every
-number the engine should store without running MuJoCo. ``delay`` slows each
-run down (for the kill -9 test); ``fail_above`` makes runs above an
+number the engine should store without running MuJoCo. ``delay``, or
+``$FAKE_HOBM_DELAY`` where the parameter is 0, slows each run down (for the tests that kill a
+run: the variable slows the process that is killed alone, with the study's text unchanged); ``fail_above`` makes runs above an
 acceleration fail, like a diverged simulation.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import time
 
 import numpy as np
@@ -18,6 +20,9 @@ from sim_backend.backend import Parameter, RunOutcome
 from sim_backend.model import AnalysisDefaults, Model
 
 G = 9.81
+
+#: environment variable: wall time per run [s] where the study's ``delay`` is 0
+DELAY_VARIABLE = "FAKE_HOBM_DELAY"
 
 
 class FakeBackend(Model):
@@ -52,8 +57,9 @@ class FakeBackend(Model):
         for pt in points:
             q = dict(prepared.resolved)
             q.update(pt)
-            if q["delay"]:
-                time.sleep(q["delay"])
+            delay = q["delay"] or float(os.environ.get(DELAY_VARIABLE, "0"))
+            if delay:
+                time.sleep(delay)
             if q["acceleration"] > q["fail_above"]:
                 out.append(RunOutcome("failed", {r: math.nan for r in self.responses},
                                       "diverged: qacc not finite at t = 0.42 s", 210))

@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from doe_cases import stored_runs
+from fakebackend import DELAY_VARIABLE
 from folder_checks import one_line
 
 pytest.importorskip("distributed")
@@ -26,8 +27,9 @@ CLI = ("import sys; sys.path.insert(0, {tests!r});"
        "from doe.cli import main; sys.exit(main(sys.argv[1:]))")
 
 
-def _env():
-    return dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), str(DOE_TESTS), os.environ.get("PYTHONPATH", "")]))
+def _env(**extra):
+    return dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), str(DOE_TESTS), os.environ.get("PYTHONPATH", "")]),
+                **extra)
 
 
 def _doe(*args, timeout=120):
@@ -58,8 +60,8 @@ def test_a_dead_or_wrong_address_is_one_line_within_5_s_and_leaves_no_folder(wri
     assert not (tmp_path / "out").exists()
 
 
-def _start_cluster(port: int, tmp_path: Path):
-    env = _env()
+def _start_cluster(port: int, tmp_path: Path, **env_extra):
+    env = _env(**env_extra)
     sched = subprocess.Popen(["dask", "scheduler", "--port", str(port), "--no-dashboard"], env=env, cwd=tmp_path,
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     worker = subprocess.Popen(["dask", "worker", f"tcp://127.0.0.1:{port}", "--nthreads", "1", "--nworkers", "1",
@@ -88,13 +90,14 @@ def _stop(*procs):
 
 
 def test_a_scheduler_lost_mid_run_is_one_line_and_the_same_command_resumes(write_study, tmp_path):
-    study = write_study(replace=[("cruise_speed = 0.6", "cruise_speed = 0.6\n\n[model]\ndelay = 0.15"),
-                                 ("fit = false", "fit = false\n\n[execution]\nbatch_size = 1")])
+    study = write_study(replace=[("fit = false", "fit = false\n\n[execution]\nbatch_size = 1")])
     ref, out = tmp_path / "ref", tmp_path / "out"
     r = _doe("run", study, "--out", ref, "--quiet", "--no-report")
     assert r.returncode == 0, r.stderr
     port = _free_port()
-    sched, worker = _start_cluster(port, tmp_path)
+    # the first cluster's worker is slowed, so that the scheduler dies mid-run; the reference
+    # and the resumed run go at full speed, on the same study text
+    sched, worker = _start_cluster(port, tmp_path, **{DELAY_VARIABLE: "0.15"})
     args = ["run", study, "--out", out, "--quiet", "--no-report", "--executor", "dask", "--scheduler", f"tcp://127.0.0.1:{port}"]
     proc = subprocess.Popen([sys.executable, "-c", CLI.format(tests=str(DOE_TESTS)), *map(str, args)], env=_env(),
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)

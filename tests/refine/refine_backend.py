@@ -6,17 +6,22 @@ a band around 1.4 m/s^2, falls back below it and crosses again at 1.875 m/s^2
 ``shape = "max2"``: the larger of two smooth mechanisms, each linear in the
 acceleration, trading places along a ridge in (friction, mass): the limit is
 the smaller of two closed-form roots. ``mirror = 1`` reflects the acceleration
-range (the response then falls with it, for ``side = "lower"``); ``delay``
-slows each run (for the kill -9 test).
+range (the response then falls with it, for ``side = "lower"``); ``delay``, or
+``$REFINE_FAKE_DELAY`` where the parameter is 0, slows each run (for the kill -9 test: the
+variable slows the process that is killed alone, with the study's text and results unchanged).
 """
 
 from __future__ import annotations
 
 import math
+import os
 import time
 
 from sim_backend.model import AnalysisDefaults, Model
 from sim_backend.backend import Parameter, RunOutcome
+
+#: environment variable: wall time per run [s] where the study's ``delay`` is 0
+DELAY_VARIABLE = "REFINE_FAKE_DELAY"
 
 A_LO, A_HI = 0.5, 3.0
 
@@ -82,8 +87,9 @@ class RefineBackend(Model):
         for pt in points:
             q = dict(prepared.resolved)
             q.update(pt)
-            if q["delay"]:
-                time.sleep(q["delay"])
+            delay = q["delay"] or float(os.environ.get(DELAY_VARIABLE, "0"))
+            if delay:
+                time.sleep(delay)
             a = q["acceleration"]
             if a > q["fail_above"]:
                 out.append(RunOutcome("failed", {r: math.nan for r in self.responses}, "diverged", 10))

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from doe.pipeline import run_study
 from doe.runner import run_campaign
+from refine_backend import DELAY_VARIABLE
 from refine_cases import study_text
 
 HERE = Path(__file__).resolve().parent
@@ -36,14 +37,16 @@ def _rows(db, kind=None):
 def test_kill_9_during_refinement_then_rerun(tmp_path):
     study = tmp_path / "s.toml"
     study.write_text(study_text(shape="max2", friction_high=30.0, validation=10,
-                                model_extra="delay = 0.02",
                                 analysis_extra="limit_checks = [[10.0, 30.0]]", tail=TAIL))
     out, ref = tmp_path / "killed", tmp_path / "ref"
     # the child registers the closed-form backend before running the CLI
     code = ("import sys; sys.path.insert(0, %r); from sim_backend import registry; "
             "registry.BACKENDS['refine_fake'] = 'refine_backend:RefineBackend'; "
             "from doe.cli import main; sys.exit(main(sys.argv[1:]))" % str(HERE))
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]))
+    # only the run that is killed is slowed, long enough to be caught mid-refinement; the resumed
+    # and the uninterrupted runs go at full speed, on the same study text
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
+               **{DELAY_VARIABLE: "0.02"})
     proc = subprocess.Popen([sys.executable, "-c", code, "run", str(study), "--out", str(out),
                              "--quiet", "--workers", "2"], cwd=tmp_path, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
