@@ -1,10 +1,11 @@
 """Open an HTML file in headless Chromium: screenshot, console messages, broken images.
 
-Driven with plain subprocess calls (no browser-automation package): one run
-takes the screenshot with logging on (any ``CONSOLE`` line is a message from
-the page, which has no scripts of its own), a second dumps the DOM of a copy
-with a probe script that records images that failed to decode and any error
-event, including failed resource loads.
+Driven with plain subprocess calls (no browser-automation package): one run of
+Chromium opens a copy of the page with a probe script that records images that
+failed to decode and any error event, including failed resource loads; it takes
+the screenshot with logging on (any ``CONSOLE`` line is a message from the page,
+which has no scripts of its own, or the probe's echo of one) and dumps the DOM the
+probe wrote its findings into.
 """
 
 from __future__ import annotations
@@ -68,25 +69,25 @@ def check_page(html_path: Path, workdir: Path, timeout: float = 60.0) -> PageChe
     exe = executable()
     workdir.mkdir(parents=True, exist_ok=True)
     shot = workdir / "report.png"
-    run = subprocess.run(
-        [exe, *FLAGS, f"--user-data-dir={workdir / 'profile1'}", "--enable-logging=stderr", "--v=0",
-         f"--screenshot={shot}", "--window-size=1280,4000", html_path.resolve().as_uri()],
-        capture_output=True, text=True, timeout=timeout)
-    console = [ln for ln in run.stderr.splitlines() if "CONSOLE" in ln]
-
-    probed = workdir / "probed.html"
+    # the probed copy sits beside the page, so that its relative links resolve as the page's do
+    probed = html_path.resolve().with_name(f".{html_path.stem}.probed.html")
     text = html_path.read_text(encoding="utf-8")
     probed.write_text(re.sub(r"<head>", "<head>" + PROBE, text, count=1), encoding="utf-8")
-    dump = subprocess.run(
-        [exe, *FLAGS, f"--user-data-dir={workdir / 'profile2'}", "--virtual-time-budget=10000",
-         "--dump-dom", probed.resolve().as_uri()],
-        capture_output=True, text=True, timeout=timeout)
-    m = re.search(r'<pre id="__probe">(.*?)</pre>', dump.stdout, re.S)
+    try:
+        run = subprocess.run(
+            [exe, *FLAGS, f"--user-data-dir={workdir / 'profile'}", "--enable-logging=stderr", "--v=0",
+             "--virtual-time-budget=10000", f"--screenshot={shot}", "--window-size=1280,4000", "--dump-dom",
+             probed.as_uri()],
+            capture_output=True, text=True, timeout=timeout)
+    finally:
+        probed.unlink(missing_ok=True)
+    console = [ln for ln in run.stderr.splitlines() if "CONSOLE" in ln]
+    m = re.search(r'<pre id="__probe">(.*?)</pre>', run.stdout, re.S)
     if not m:
-        raise AssertionError(f"probe did not run; chromium stderr: {dump.stderr[-2000:]}")
+        raise AssertionError(f"probe did not run; chromium stderr: {run.stderr[-2000:]}")
     raw = m.group(1).replace("&quot;", '"').replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&")
     info = json.loads(raw)
-    return PageCheck(info["images"], info["broken"], info["errors"], info["overflow"], console, shot, dump.stdout)
+    return PageCheck(info["images"], info["broken"], info["errors"], info["overflow"], console, shot, run.stdout)
 
 
 #: appended before </body>: sets every profiler slider to each setting in turn and records the readouts
