@@ -4,6 +4,7 @@ ends with the same files, with the same contents, as the study run in a fresh fo
 from __future__ import annotations
 
 import json
+import shutil
 import time
 
 import pytest
@@ -47,15 +48,34 @@ def assert_same_folder(old, fresh):
     assert different == []
 
 
+@pytest.fixture(scope="module")
+def _fitted_once(tmp_path_factory):
+    """The FITTED study run whole once, for the tests that start from it to copy."""
+    from doe_cases import run_fake_study
+
+    return run_fake_study(tmp_path_factory.mktemp("fitted"), replace=FITTED, name="a.toml", out="old")[1]
+
+
+def _old_folder(request, tmp_path, first):
+    """``tmp_path/old`` as ``first`` run whole into it left it (a copy of the module's FITTED run)."""
+    old = tmp_path / "old"
+    if first is FITTED:
+        # a finished folder is its files: the manifest keys them by content, the run record by
+        # the study file's path and text (the copy's next study is another file: the full path)
+        shutil.copytree(request.getfixturevalue("_fitted_once"), old, symlinks=True)
+    else:
+        run_study(request.getfixturevalue("write_study")(replace=first, name="a.toml"), out=old)
+    return old
+
+
 @pytest.mark.parametrize("first, second", [
     pytest.param(FITTED, FITTED + CHANGED, id="fitted-changed-range-and-design"),
     pytest.param(FITTED, [(BOX_FROM, BOX_TO)], id="fit-false-after-fitted"),
     pytest.param(TRACED, TRACED + [("low = 4.0\nhigh = 12.0", "low = 6.0\nhigh = 16.0")],
                  id="traces-same-design-new-range"),
 ])
-def test_changed_study_in_old_folder_equals_fresh_folder(write_study, tmp_path, first, second):
-    old, fresh = tmp_path / "old", tmp_path / "fresh"
-    run_study(write_study(replace=first, name="a.toml"), out=old)
+def test_changed_study_in_old_folder_equals_fresh_folder(write_study, tmp_path, request, first, second):
+    old, fresh = _old_folder(request, tmp_path, first), tmp_path / "fresh"
     assert len(list((old / "traces").glob("*.csv"))) == 15
     b = write_study(replace=second, name="b.toml")
     run_study(b, out=old)
@@ -84,9 +104,8 @@ def test_folder_from_before_the_manifest_is_refused_and_left_as_it_is(write_stud
     assert after == before
 
 
-def test_a_run_that_stops_half_way_leaves_no_file_of_the_old_study(write_study, tmp_path):
-    out = tmp_path / "out"
-    run_study(write_study(replace=FITTED, name="a.toml"), out=out)
+def test_a_run_that_stops_half_way_leaves_no_file_of_the_old_study(write_study, tmp_path, request):
+    out = _old_folder(request, tmp_path, FITTED)
 
     def stop(event):
         raise KeyboardInterrupt
