@@ -4,12 +4,14 @@ A small study of the real cable-lift model (it has a cooperative task, so the
 run draws workspace maps too) is run three times into one folder: without the
 request, with ``svg=True`` (what ``doe run --svg`` passes), and without it
 again. Every PNG keeps its bytes throughout, and the SVGs exist exactly while
-they are asked for, on disk and in the manifest.
+they are asked for, on disk and in the manifest. The first run is the module's,
+copied for each test (a finished folder is its files).
 """
 
 from __future__ import annotations
 
 import json
+import shutil
 
 import pytest
 
@@ -44,9 +46,26 @@ def _pairs(out):
     return pngs, svgs
 
 
-def test_svgs_exist_exactly_while_asked_for_and_the_pngs_never_change(tmp_path):
-    path, out = _study(tmp_path), tmp_path / "out"
-    run_study(path, out=out)
+@pytest.fixture(scope="module")
+def _run_once(tmp_path_factory):
+    """The study run whole once without the request: ``(study file, folder)``."""
+    root = tmp_path_factory.mktemp("plain")
+    path = _study(root)
+    run_study(path, out=root / "out")
+    return path, root / "out"
+
+
+@pytest.fixture
+def plain(_run_once, tmp_path):
+    """A copy of that folder, and the study file that made it."""
+    path, built = _run_once
+    out = tmp_path / "out"
+    shutil.copytree(built, out, symlinks=True)
+    return path, out
+
+
+def test_svgs_exist_exactly_while_asked_for_and_the_pngs_never_change(plain):
+    path, out = plain
     pngs0 = _files(out, ".png")
     assert "workspace/workspace_top.png" in pngs0 and any(n.startswith("figures/") for n in pngs0)
     assert _files(out, ".svg") == {} and _recorded_svgs(out) == []
@@ -63,16 +82,17 @@ def test_svgs_exist_exactly_while_asked_for_and_the_pngs_never_change(tmp_path):
     assert _files(out, ".png") == pngs0
 
 
-def test_the_study_key_asks_for_svgs_as_the_option_does(tmp_path):
+def test_the_study_key_asks_for_svgs_as_the_option_does(plain, tmp_path):
     """One run by the key: an SVG beside every picture; the key enters no result (the study hash)."""
     from doe.study import load_study
 
-    by_key = tmp_path / "by_key"
+    path, by_key = plain
     keyed = _study(tmp_path, SVG_TABLE, name="keyed.toml")
-    run_study(keyed, out=by_key)
+    assert load_study(keyed).hash() == load_study(path).hash()
+    # the folder of the study without the key: the keyed study is the same study, asking for SVGs
+    assert run_study(keyed, out=by_key).runs_simulated == 0
     pngs, svgs = _pairs(by_key)
     assert pngs and svgs == pngs
-    assert load_study(keyed).hash() == load_study(_study(tmp_path)).hash()
     b = json.loads((by_key / "study.json").read_text())
     assert b["study"]["report"] == {"svg": True}
 
