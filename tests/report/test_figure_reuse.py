@@ -134,19 +134,31 @@ def reported(_reported_once, tmp_path):
     return folder
 
 
-def test_svgs_are_written_on_request_only_and_never_left_looking_current(reported, monkeypatch):
+@pytest.fixture(scope="module")
+def _svgs_added(_reported_once, tmp_path_factory):
+    """A copy of the reported folder reported again with ``svg=True``; and the state it had before."""
+    folder = tmp_path_factory.mktemp("svgs_added") / "f"
+    shutil.copytree(_reported_once, folder, symlinks=True)  # file times too: the state is the original's
+    before = _state(folder)
+    build_report(folder, svg=True)
+    return folder, before
+
+
+def test_svgs_are_written_on_request_only_and_never_left_looking_current(_reported_once, _svgs_added, tmp_path,
+                                                                        monkeypatch):
     from doe.report import fig_diagnostics
 
-    folder = reported
-    figures = folder / "figures"
-    pngs = sorted(p.stem for p in figures.glob("*.png"))
-    assert pngs and not list(figures.glob("*.svg"))
-    assert not any(n.endswith(".svg") for n in _recorded(folder))
-    assert ", .svg)" not in (folder / "report.html").read_text()  # the captions name the PNG only
-    s0 = _state(folder)
+    figures0 = _reported_once / "figures"
+    pngs = sorted(p.stem for p in figures0.glob("*.png"))
+    assert pngs and not list(figures0.glob("*.svg"))
+    assert not any(n.endswith(".svg") for n in _recorded(_reported_once))
+    assert ", .svg)" not in (_reported_once / "report.html").read_text()  # the captions name the PNG only
 
     # asked for on the finished folder: an SVG beside every PNG; each PNG keeps its bytes and time stamp
-    build_report(folder, svg=True)
+    folder = tmp_path / "f"
+    shutil.copytree(_svgs_added[0], folder, symlinks=True)
+    s0 = _svgs_added[1]
+    figures = folder / "figures"
     s1 = _state(folder)
     assert sorted(p.stem for p in figures.glob("*.svg")) == pngs
     assert {n: s1[n] for n in s0} == s0
@@ -166,11 +178,10 @@ def test_svgs_are_written_on_request_only_and_never_left_looking_current(reporte
     assert {n: _state(folder)[n] for n in s0} == s0
 
 
-def test_an_svg_added_later_is_the_svg_drawn_with_its_png(reported, ccd_report):
+def test_an_svg_added_later_is_the_svg_drawn_with_its_png(_svgs_added, ccd_report):
     # the SVG keeps the layout its PNG's draw solves: asked for later, it is the same file as the
     # SVG of the same folder reported with SVGs at once (ccd_report: the same folder, svg=True)
-    later, (at_once, _) = reported, ccd_report
-    build_report(later, svg=True)
+    (later, _), (at_once, _) = _svgs_added, ccd_report
     names = sorted(p.name for p in (at_once / "figures").iterdir())
     assert names == sorted(p.name for p in (later / "figures").iterdir())
     assert any(n.endswith(".svg") for n in names)
