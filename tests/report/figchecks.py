@@ -26,7 +26,9 @@ def check_png(data: bytes, min_size=(500, 300)) -> tuple[int, int]:
     px = png_pixels(data)
     h, w, _ = px.shape
     assert w >= min_size[0] and h >= min_size[1], (w, h)
-    colours = len(np.unique(px.reshape(-1, 3), axis=0))
+    rgb = px.astype(np.uint32)
+    # each colour as one 24-bit number: the same count as unique rows, without sorting rows
+    colours = len(np.unique((rgb[..., 0] << 16) | (rgb[..., 1] << 8) | rgb[..., 2]))
     assert colours >= 30, colours  # text antialiasing alone gives dozens: a blank or flat image has 1..2
     ink = float((px.min(axis=2) < 240).mean())
     assert 0.01 < ink < 0.95, ink
