@@ -51,8 +51,17 @@ def run_study(study, out=None, workers: int | None = None, executor: str | None 
     -------
     RunSummary
         With ``timings`` the final ``timings.json`` and ``files`` every file written.
+
+    Raises
+    ------
+    HobmError
+        Among the campaign's errors: a malformed ``$HOBM_DOE_FIGURE_WORKERS`` (the report's and
+        the workspace maps' savers), before anything is simulated or written.
     """
+    from doe.execution import figure_workers
+
     t_start = time.perf_counter()
+    figure_workers()  # refused now, not after the simulations (maps are drawn even without a report)
     pr = None
     if backend is None:
         from doe import rerun

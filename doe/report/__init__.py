@@ -72,13 +72,17 @@ def build_report(folder, key: str | None = None, progress=None, svg: bool | None
     ReportError
         If the folder is missing, holds nothing to report, or a file a present
         section needs is missing or unreadable (the message names the file).
+    HobmError
+        If ``$HOBM_DOE_FIGURE_WORKERS`` is malformed (before anything is read or written).
     """
+    from doe.execution import figure_workers
     from doe.folder.atomic import safe_name, write_text_atomic
     from doe.folder.keys import report_key
     from doe.folder.manifest import Manifest, REPORT_OUTPUTS
     from doe.report._style import parallel_saves
     from doe.report.build import render
 
+    figure_workers()  # a malformed count is refused before the folder is touched
     sf = load_folder(folder)
     svg = svg_requested(sf.path) if svg is None else bool(svg)
     exts = (".png", ".svg") if svg else (".png",)

@@ -96,6 +96,35 @@ def test_a_malformed_figure_worker_count_is_one_line_before_anything_runs(tmp_pa
     assert not (tmp_path / "missing").exists()
 
 
+@pytest.mark.parametrize("call", ["run_study", "build_report"])
+def test_the_python_api_refuses_a_malformed_count_before_it_simulates_or_writes(tmp_path, monkeypatch, write_study,
+                                                                                fake_model,
+                                                                                call):
+    from doe.errors import HobmError
+
+    study = write_study()
+    out = tmp_path / "out"
+    if call == "build_report":
+        from doe.pipeline import run_study
+
+        run_study(study, out=out, report=False)
+        before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    monkeypatch.setenv("HOBM_DOE_FIGURE_WORKERS", "two")
+    with pytest.raises(HobmError, match="HOBM_DOE_FIGURE_WORKERS.*whole number >= 1"):
+        if call == "run_study":
+            from doe.pipeline import run_study
+
+            run_study(study, out=out)
+        else:
+            from doe.report import build_report
+
+            build_report(out)
+    if call == "run_study":
+        assert not out.exists()  # nothing simulated, no folder made
+    else:
+        assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+
+
 def _font_fds() -> list[int]:
     import os
 
