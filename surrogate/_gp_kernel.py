@@ -93,3 +93,41 @@ class _Posterior:
         var[var < 0] = 0.0  # rounding (scikit-learn warns and does the same)
         var = np.outer(var, self.y_std ** 2).reshape(-1)
         return mean, np.sqrt(var)
+
+
+class _SubsetStd:
+    """The posterior standard deviation given only some of the training runs: an upper bound of the full one.
+
+    Conditioning a Gaussian process on more observations never increases its
+    posterior variance, so the standard deviation of the same GP (the same
+    kernel, nugget and normalisation) given the runs ``rows`` alone is at least
+    the one given every run, at every input. It costs ``len(rows)²`` per input
+    instead of ``n²``: what a scan that reads only the sign of a bound minus a
+    target needs where the cheap bound already settles it
+    (:meth:`surrogate.gp.GaussianProcessSurrogate._screened_bound`).
+    """
+
+    def __init__(self, post: _Posterior, rows: np.ndarray, nugget: float):
+        from scipy.linalg import cholesky
+
+        self.post = post
+        self.train = post.train[np.asarray(rows)]
+        K = self._kernel(self.train)
+        K[np.diag_indices_from(K)] += float(nugget)
+        self.L = cholesky(K, lower=True, check_finite=False)
+
+    def _kernel(self, scaled: np.ndarray) -> np.ndarray:
+        from scipy.spatial.distance import cdist
+
+        r = cdist(scaled, self.train, metric="euclidean") * _Posterior._SQRT5
+        return self.post.constant * (1.0 + r + r * r / 3.0) * np.exp(-r)
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        """Standard deviation [response units] at coded rows ``X`` given the subset."""
+        from scipy.linalg import solve_triangular
+
+        X = np.asarray(X, dtype=float)
+        V = solve_triangular(self.L, self._kernel(X / self.post.length_scale).T, lower=True, check_finite=False)
+        var = self.post.constant - np.einsum("ij,ij->j", V, V)
+        var[var < 0] = 0.0
+        return np.sqrt(var) * float(np.ravel(self.post.y_std)[0])

@@ -388,10 +388,19 @@ class QueryFront(QueryInputs):
         y = np.array(self._predict(cols), dtype=float)
         need = ~(y > t)  # NaN too: its bound decides
         if need.any():
-            y[need] = self._bound([c[need] for c in cols], level)
+            y[need] = self._screened_bound([c[need] for c in cols], level, t[need])
         elif len(y):  # a kind that cannot bound (a quadratic without residual freedom) still says so
             self._bound([c[:1] for c in cols], level)
         return y
+
+    def _screened_bound(self, coded, level: float, t):
+        """Hook: a value with the sign of the bound minus ``t`` at each row (default: the bound itself).
+
+        A kind whose exact bound is costly may return, where it can prove the bound
+        below ``t``, a cheaper upper bound of it that is below ``t`` too
+        (:meth:`surrogate.gp.GaussianProcessSurrogate._screened_bound`).
+        """
+        return self._bound(coded, level)
 
     def _limit(self, k, coded, t, side, level):
         """Hook: ``value, predicted, code, bound`` (natural units; code into the status tables)."""

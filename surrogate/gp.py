@@ -34,7 +34,7 @@ from surrogate.base import (KindSpec, Question, Surrogate, SurrogateInfo, create
 from surrogate.errors import SurrogateError
 from surrogate.quantiles import norm_ppf
 from surrogate.surface import ADEQUACY_THRESHOLDS, CODING_RULE
-from surrogate._gp_kernel import _CONSTANT_BOUNDS, _LENGTH_BOUNDS, _Posterior, _kernel, _regressor
+from surrogate._gp_kernel import _CONSTANT_BOUNDS, _LENGTH_BOUNDS, _Posterior, _SubsetStd, _kernel, _regressor
 from surrogate.units import display_unit
 
 KERNEL = "ConstantKernel * Matern(nu=2.5), one length scale per factor (ARD), coded units"
@@ -87,6 +87,11 @@ OPTIONS = {
 #: well as all of them (what refinement over a large design needs; benchmarks/README.md); below
 #: this bound a fit is exactly what it always was.
 HYPERPARAMETER_RUNS = 250
+
+#: a GP over more training runs screens a scan's conservative bound with its posterior on this
+#: many space-filling runs (GaussianProcessSurrogate._screened_bound); at most this many, every
+#: bound is the exact one
+SCREEN_RUNS = 250
 
 
 def check_options(restarts=5, random_state=0, nugget=1e-8, theta=None, optimize=True,
@@ -306,6 +311,7 @@ class GaussianProcessSurrogate(Surrogate):
         self.stats = model.stats
         self._gpr = None
         self._posterior = None
+        self._subset_std: _SubsetStd | None = None  # built on a scan's first screened bound
         # the last few predictions, keyed by their inputs' bytes (see _mean_std)
         self._recent: collections.OrderedDict = collections.OrderedDict()
 
@@ -424,6 +430,36 @@ class GaussianProcessSurrogate(Surrogate):
         # the upper one-sided prediction bound of a new run, as for the quadratic
         mean, std = self._mean_std(coded, True)
         return mean + norm_ppf(level) * np.sqrt(std ** 2 + self._noise_variance())
+
+    def _screened_bound(self, coded, level, t):
+        """:meth:`_bound` where it may exceed ``t``; elsewhere an upper bound of it that does not.
+
+        Over :data:`SCREEN_RUNS` training runs the standard deviation of the bound,
+        O(n²) per input, is first taken from the posterior on a space-filling
+        subset of them (:class:`surrogate._gp_kernel._SubsetStd`), which is never
+        smaller. Where the bound so widened stays below ``t`` (by a margin of
+        1e-6 of the response's scale, far beyond rounding) the exact bound does
+        too, and the widened one is returned; elsewhere the exact one. So the
+        value minus ``t`` has the exact bound's sign everywhere: what a scan reads.
+        """
+        n = len(self.model.y)
+        if n <= SCREEN_RUNS or float(level) < 0.5:
+            return self._bound(coded, level)
+        arrays = np.broadcast_arrays(*coded, np.asarray(t, dtype=float))
+        shape = arrays[0].shape
+        cols = [a.ravel() for a in arrays[:-1]]
+        tt = arrays[-1].ravel()
+        if self._subset_std is None:
+            rows = space_filling_subset(self.model.X, self.model.y, SCREEN_RUNS)
+            self._subset_std = _SubsetStd(self.posterior, rows, self.model.nugget)
+        mean = np.asarray(self._predict(cols), dtype=float).ravel()
+        sd = self._subset_std(np.stack(cols, axis=1))
+        out = mean + norm_ppf(level) * np.sqrt(sd ** 2 + self._noise_variance())
+        scale = float(np.ravel(self.posterior.y_std)[0])
+        open_ = ~(out <= tt - 1e-6 * scale)
+        if open_.any():
+            out[open_] = np.asarray(self._bound([c[open_] for c in cols], level), dtype=float).ravel()
+        return out.reshape(shape)
 
     def _statistics(self, n_dropped: int, notes: list) -> dict:
         """Leave-one-out residuals in closed form (Rasmussen & Williams, eq. 5.12), normalisation."""

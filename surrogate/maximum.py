@@ -226,6 +226,12 @@ class MaximumSurrogate(Surrogate):
         lv = self._component_level(level)
         return np.max(np.stack([np.asarray(c._bound(coded, lv)) for c in self.components]), axis=0)
 
+    def _screened_bound(self, coded, level, t):
+        # the largest of values with each component's bound's sign against t has the sign of the
+        # largest bound: below t exactly where every component's bound is
+        lv = self._component_level(level)
+        return np.max(np.stack([np.asarray(c._screened_bound(coded, lv, t)) for c in self.components]), axis=0)
+
     # -------------------------------------------------------- statistics
     def _statistics(self, td: TrainingData, n_dropped: int) -> dict:
         cols = [td.coded[:, i] for i in range(td.coded.shape[1])]

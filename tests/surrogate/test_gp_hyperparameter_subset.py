@@ -214,3 +214,67 @@ def test_a_conservative_limit_is_the_first_crossing_of_scikit_learns_bound(kind)
             assert value == pytest.approx(root, abs=1e-9)
             # where the bound meets the target again at the range's end, the scan saw it too
             assert str(status) == ("high_feasible" if h[-1] <= 0 else "inside")
+
+
+def test_the_subset_posterior_sd_bounds_scikit_learns_full_sd_from_above():
+    """Conditioning a GP on more runs never raises its variance: the sd given the screening subset
+    (scikit-learn's own regressor on those runs, same hyperparameters and nugget) is at least the sd
+    given every run, at random points and at the training runs."""
+    from surrogate import gp as gp_module
+    from surrogate._gp_kernel import _SubsetStd
+
+    data = _data(400)
+    theta = [np.log(2.0), np.log(0.7), np.log(1.3)]
+    rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, theta=theta, optimize=False)
+    X, y = gp_coded(data), data["y"].to_numpy()
+    rows = space_filling_subset(X, y, gp_module.SCREEN_RUNS)
+    sub = _SubsetStd(rs.posterior, rows, rs.model.nugget)
+    own = GaussianProcessRegressor(kernel=_kernel(theta), alpha=NUGGET, normalize_y=False, optimizer=None)
+    # the subset's GP on the full fit's normalisation: scikit-learn's, fitted on the normalised runs
+    scale, shift = float(np.ravel(rs.posterior.y_std)[0]), float(np.ravel(rs.posterior.y_mean)[0])
+    own.fit(X[rows], (y[rows] - shift) / scale)
+    pts = np.vstack([np.random.default_rng(7).uniform(-1.0, 1.0, (3000, 2)), X])
+    np.testing.assert_allclose(sub(pts), own.predict(pts, return_std=True)[1] * scale, rtol=1e-7, atol=1e-9 * scale)
+    full = rs.regressor.predict(pts, return_std=True)[1]
+    assert np.all(sub(pts) >= full - 1e-9 * scale)
+    assert np.mean(sub(pts) > 1.5 * full) > 0.2  # it is a real widening, not the same numbers
+
+
+@pytest.mark.parametrize("kind", ["gp", "maximum"])
+def test_screening_changes_no_conservative_limit_by_a_bit(kind, monkeypatch):
+    """Over SCREEN_RUNS training runs a scan's bound is screened by the subset's sd; the limits,
+    their statuses and the bounds at them are the same numbers as with every bound exact."""
+    from surrogate import gp as gp_module
+
+    data = _data(400)
+    data["y2"] = 45.0 + 6.0 * data["a"] + 2.0 * data["b"]
+    data["top"] = np.maximum(data["y"], data["y2"])
+    theta = [np.log(2.0), np.log(0.7), np.log(1.3)]
+
+    def limits():
+        if kind == "gp":
+            rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING, theta=theta, optimize=False)
+        else:
+            rs = surrogate.fit(data, ["a", "b"], "top", kind="maximum", components=["y", "y2"], coding=CODING,
+                               component_options={"theta": theta, "optimize": False})
+        calls = []
+        real = gp_module.GaussianProcessSurrogate._bound
+
+        def counted(self, coded, level):
+            calls.append(int(np.size(coded[0])))
+            return real(self, coded, level)
+
+        monkeypatch.setattr(gp_module.GaussianProcessSurrogate, "_bound", counted)
+        bs = np.linspace(-1.0, 3.0, 41)
+        out = [rs.limit("a", t, confidence=0.95, b=bs) for t in (52.0, 58.0, 64.0)]
+        monkeypatch.undo()
+        return out, sum(calls)
+
+    screened, exact_rows_screened = limits()
+    monkeypatch.setattr(gp_module, "SCREEN_RUNS", 10 ** 9)
+    exact, exact_rows = limits()
+    for a, b in zip(screened, exact):
+        assert np.asarray(a.value).tobytes() == np.asarray(b.value).tobytes()
+        assert list(np.atleast_1d(a.status)) == list(np.atleast_1d(b.status))
+        assert np.asarray(a.bound).tobytes() == np.asarray(b.bound).tobytes()
+    assert exact_rows_screened < 0.5 * exact_rows  # the exact sd was needed for far fewer points
