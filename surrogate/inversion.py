@@ -257,7 +257,7 @@ def first_crossing(h, n: int, grid_n: int = SCAN_GRID, bisections: int = _BISECT
         hi_u = np.where(found, grid[j], 0.0)
         if method == "bracket" and found.any():
             lo_u = _polish(h, sl, found, lo_u, hi_u)
-        else:
+        elif found.any():  # no crossing in the chunk: nothing to refine (h would be asked in vain)
             for _ in range(bisections):
                 mid = 0.5 * (lo_u + hi_u)
                 feas = h(np.where(found, mid, 0.0), sl) <= 0.0
