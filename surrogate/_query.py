@@ -349,9 +349,10 @@ class QueryFront(QueryInputs):
 
         ``u`` has shape ``(m,)`` or ``(m, n_grid)`` for the points ``sl`` of the
         flattened broadcast of the fixed factors and the target. With ``screen``
-        (and a ``level``) ``h`` has the sign of the bound minus the target but is
-        the bound only where the prediction meets the target
-        (:meth:`_screened_values`): for a scan, which reads signs only.
+        ``h`` has the sign of the prediction (or, with a ``level``, of the bound)
+        minus the target but is that value only where a kind cannot prove its sign
+        more cheaply (:meth:`_screened_predict`, :meth:`_screened_values`): for a
+        scan, which reads signs only.
         """
         shape = np.broadcast_shapes(coded[0].shape, np.shape(t))
         flat = [np.broadcast_to(c, shape).ravel() for c in coded]
@@ -362,7 +363,11 @@ class QueryFront(QueryInputs):
             ex = (slice(None),) + (None,) * (u.ndim - 1)
             cols = [np.broadcast_to(c[sl][ex], u.shape) if i != k else u for i, c in enumerate(flat)]
             X = np.stack([c.ravel() for c in cols], axis=1)
-            if screen:
+            if screen and level is None:
+                cols_ = [X[:, i] for i in range(X.shape[1])]
+                y = np.asarray(self._screened_predict(cols_, np.broadcast_to(tf[sl][ex], u.shape).ravel()),
+                               dtype=float)
+            elif screen:
                 y = self._screened_values(X, level, np.broadcast_to(tf[sl][ex], u.shape).ravel())
             else:
                 y = self._scan_values(X, level)
@@ -385,13 +390,22 @@ class QueryFront(QueryInputs):
         the costly part of a GP's bound, is not computed there.
         """
         cols = [X[:, i] for i in range(X.shape[1])]
-        y = np.array(self._predict(cols), dtype=float)
+        y = np.array(self._screened_predict(cols, t), dtype=float)
         need = ~(y > t)  # NaN too: its bound decides
         if need.any():
             y[need] = self._screened_bound([c[need] for c in cols], level, t[need])
         elif len(y):  # a kind that cannot bound (a quadratic without residual freedom) still says so
             self._bound([c[:1] for c in cols], level)
         return y
+
+    def _screened_predict(self, coded, t):
+        """Hook: a value with the sign of the prediction minus ``t`` at each row (default: the prediction).
+
+        Where a kind can prove its prediction below ``t`` it may return a cheaper value
+        below ``t`` instead (:meth:`surrogate.gp.GaussianProcessSurrogate._screened_predict`);
+        it must be the prediction wherever that exceeds ``t``.
+        """
+        return self._predict(coded)
 
     def _screened_bound(self, coded, level: float, t):
         """Hook: a value with the sign of the bound minus ``t`` at each row (default: the bound itself).
@@ -407,7 +421,7 @@ class QueryFront(QueryInputs):
         h, shape, n = self._free_function(k, coded, t, level)
         mirror = -1.0 if side == "lower" else 1.0
         scan = None
-        if level is not None and level >= 0.5:  # the scan reads signs; the root polish, values
+        if level is None or level >= 0.5:  # the scan reads signs; the root polish, values
             hs = self._free_function(k, coded, t, level, screen=True)[0]
             scan = lambda v, sl: hs(mirror * v, sl)  # noqa: E731
         u, code = inv.first_crossing(lambda v, sl: h(mirror * v, sl), n, method="bracket", scan=scan)

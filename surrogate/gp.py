@@ -312,6 +312,7 @@ class GaussianProcessSurrogate(Surrogate):
         self._gpr = None
         self._posterior = None
         self._subset_std: _SubsetStd | None = None  # built on a scan's first screened bound
+        self._ceiling: float | None = None  # the mean's largest possible value (_mean_ceiling)
         # the last few predictions, keyed by their inputs' bytes (see _mean_std)
         self._recent: collections.OrderedDict = collections.OrderedDict()
 
@@ -431,6 +432,47 @@ class GaussianProcessSurrogate(Surrogate):
         mean, std = self._mean_std(coded, True)
         return mean + norm_ppf(level) * np.sqrt(std ** 2 + self._noise_variance())
 
+    def _mean_ceiling(self) -> float:
+        """A value the posterior mean exceeds nowhere, at any input [response units].
+
+        The mean is ``y_mean + y_std k(x)ᵀα`` with ``k(x)ᵀα = <f, k(x, ·)>`` in the kernel's
+        reproducing-kernel Hilbert space, ``f = Σ α_i k(x_i, ·)``; by Cauchy–Schwarz
+        ``|k(x)ᵀα| <= ||f|| sqrt(k(x, x)) = sqrt(αᵀKα) sqrt(c)`` (``K`` the kernel matrix of the
+        training inputs without the nugget, ``c`` the signal variance). A response far below
+        the target everywhere is so told without evaluating it.
+        """
+        if self._ceiling is None:
+            post = self.posterior
+            a = np.asarray(post.alpha, dtype=float).ravel()
+            K = post.kernel(np.asarray(self.regressor.X_train_, dtype=float))
+            norm2 = max(float(a @ K @ a), 0.0)
+            self._ceiling = (float(np.ravel(post.y_mean)[0])
+                             + float(np.ravel(post.y_std)[0]) * float(np.sqrt(post.constant * norm2)))
+        return self._ceiling
+
+    def _bound_ceiling(self, level: float) -> float:
+        """A value :meth:`_bound` at ``level`` (at least 0.5) exceeds nowhere: the mean's ceiling
+        plus the bound's widening at the prior's standard deviation (the posterior's is never larger)."""
+        y_std = float(np.ravel(self.posterior.y_std)[0])
+        return self._mean_ceiling() + norm_ppf(level) * float(
+            np.sqrt(self.posterior.constant * y_std ** 2 + self._noise_variance()))
+
+    def _below(self, ceiling: float, t) -> np.ndarray:
+        """Where ``ceiling`` is below the targets ``t`` by a margin far beyond rounding."""
+        scale = float(np.ravel(self.posterior.y_std)[0])
+        return ceiling <= np.asarray(t, dtype=float) - 1e-6 * scale
+
+    def _screened_predict(self, coded, t):
+        # where even the mean's ceiling is below the target, the ceiling has the prediction's sign
+        arrays = np.broadcast_arrays(*coded, np.asarray(t, dtype=float))
+        below = self._below(self._mean_ceiling(), arrays[-1])
+        if not below.any():
+            return self._predict(coded)
+        out = np.full(arrays[0].shape, self._mean_ceiling())
+        if not below.all():
+            out[~below] = np.asarray(self._predict([a[~below] for a in arrays[:-1]]), dtype=float)
+        return out
+
     def _screened_bound(self, coded, level, t):
         """:meth:`_bound` where it may exceed ``t``; elsewhere an upper bound of it that does not.
 
@@ -442,13 +484,22 @@ class GaussianProcessSurrogate(Surrogate):
         too, and the widened one is returned; elsewhere the exact one. So the
         value minus ``t`` has the exact bound's sign everywhere: what a scan reads.
         """
-        n = len(self.model.y)
-        if n <= SCREEN_RUNS or float(level) < 0.5:
+        if float(level) < 0.5:
             return self._bound(coded, level)
         arrays = np.broadcast_arrays(*coded, np.asarray(t, dtype=float))
         shape = arrays[0].shape
         cols = [a.ravel() for a in arrays[:-1]]
         tt = arrays[-1].ravel()
+        ceiling = self._bound_ceiling(level)
+        below = self._below(ceiling, tt)
+        if below.any():  # the bound's ceiling already below the target: it has the bound's sign
+            out = np.full(len(tt), ceiling)
+            if not below.all():
+                out[~below] = np.asarray(self._screened_bound([c[~below] for c in cols], level, tt[~below]),
+                                         dtype=float).ravel()
+            return out.reshape(shape)
+        if len(self.model.y) <= SCREEN_RUNS:
+            return self._bound(coded, level)
         if self._subset_std is None:
             rows = space_filling_subset(self.model.X, self.model.y, SCREEN_RUNS)
             self._subset_std = _SubsetStd(self.posterior, rows, self.model.nugget)
