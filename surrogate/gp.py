@@ -93,6 +93,10 @@ HYPERPARAMETER_RUNS = 250
 #: bound is the exact one
 SCREEN_RUNS = 250
 
+#: how far below a target (in units of the response's scale) a cheaper value must be for a
+#: scan to take it for the exact one: far beyond the rounding of either (screened methods)
+SCREEN_MARGIN = 1e-6
+
 
 def check_options(restarts=5, random_state=0, nugget=1e-8, theta=None, optimize=True,
                   hyperparameter_runs=None, theta_runs=None) -> None:
@@ -457,60 +461,48 @@ class GaussianProcessSurrogate(Surrogate):
         return self._mean_ceiling() + norm_ppf(level) * float(
             np.sqrt(self.posterior.constant * y_std ** 2 + self._noise_variance()))
 
-    def _below(self, ceiling: float, t) -> np.ndarray:
-        """Where ``ceiling`` is below the targets ``t`` by a margin far beyond rounding."""
+    def _below(self, value, t) -> np.ndarray:
+        """Where ``value`` is below the targets ``t`` by :data:`SCREEN_MARGIN` of the response's scale."""
         scale = float(np.ravel(self.posterior.y_std)[0])
-        return ceiling <= np.asarray(t, dtype=float) - 1e-6 * scale
+        return np.asarray(value, dtype=float) <= np.asarray(t, dtype=float) - SCREEN_MARGIN * scale
 
     def _screened_predict(self, coded, t):
-        # where even the mean's ceiling is below the target, the ceiling has the prediction's sign
+        """:meth:`_predict` where it may exceed ``t``; elsewhere the mean's ceiling (below ``t``)."""
         arrays = np.broadcast_arrays(*coded, np.asarray(t, dtype=float))
-        below = self._below(self._mean_ceiling(), arrays[-1])
-        if not below.any():
-            return self._predict(coded)
         out = np.full(arrays[0].shape, self._mean_ceiling())
-        if not below.all():
-            out[~below] = np.asarray(self._predict([a[~below] for a in arrays[:-1]]), dtype=float)
+        open_ = ~self._below(out, arrays[-1])
+        if open_.any():
+            out[open_] = self._predict([a[open_] for a in arrays[:-1]])
         return out
 
     def _screened_bound(self, coded, level, t):
         """:meth:`_bound` where it may exceed ``t``; elsewhere an upper bound of it that does not.
 
-        Over :data:`SCREEN_RUNS` training runs the standard deviation of the bound,
-        O(n²) per input, is first taken from the posterior on a space-filling
-        subset of them (:class:`surrogate._gp_kernel._SubsetStd`), which is never
-        smaller. Where the bound so widened stays below ``t`` (by a margin of
-        1e-6 of the response's scale, far beyond rounding) the exact bound does
-        too, and the widened one is returned; elsewhere the exact one. So the
-        value minus ``t`` has the exact bound's sign everywhere: what a scan reads.
+        Each row takes the first of these that is below ``t`` by :data:`SCREEN_MARGIN` of
+        the response's scale (far beyond rounding), or else the exact bound: the bound's
+        ceiling (:meth:`_bound_ceiling`); over :data:`SCREEN_RUNS` training runs, the
+        bound widened to the standard deviation of the posterior on a space-filling subset
+        of them (:class:`surrogate._gp_kernel._SubsetStd`, never smaller, a fraction of the
+        O(n²) cost per input). The exact bound is below each of them, so the value minus
+        ``t`` has the exact bound's sign everywhere: what a scan reads.
         """
         if float(level) < 0.5:
             return self._bound(coded, level)
         arrays = np.broadcast_arrays(*coded, np.asarray(t, dtype=float))
-        shape = arrays[0].shape
-        cols = [a.ravel() for a in arrays[:-1]]
-        tt = arrays[-1].ravel()
-        ceiling = self._bound_ceiling(level)
-        below = self._below(ceiling, tt)
-        if below.any():  # the bound's ceiling already below the target: it has the bound's sign
-            out = np.full(len(tt), ceiling)
-            if not below.all():
-                out[~below] = np.asarray(self._screened_bound([c[~below] for c in cols], level, tt[~below]),
-                                         dtype=float).ravel()
-            return out.reshape(shape)
-        if len(self.model.y) <= SCREEN_RUNS:
-            return self._bound(coded, level)
-        if self._subset_std is None:
-            rows = space_filling_subset(self.model.X, self.model.y, SCREEN_RUNS)
-            self._subset_std = _SubsetStd(self.posterior, rows, self.model.nugget)
-        mean = np.asarray(self._predict(cols), dtype=float).ravel()
-        sd = self._subset_std(np.stack(cols, axis=1))
-        out = mean + norm_ppf(level) * np.sqrt(sd ** 2 + self._noise_variance())
-        scale = float(np.ravel(self.posterior.y_std)[0])
-        open_ = ~(out <= tt - 1e-6 * scale)
+        cols, tt = arrays[:-1], arrays[-1]
+        out = np.full(tt.shape, self._bound_ceiling(level))
+        open_ = ~self._below(out, tt)
+        if open_.any() and len(self.model.y) > SCREEN_RUNS:
+            if self._subset_std is None:
+                rows = space_filling_subset(self.model.X, self.model.y, SCREEN_RUNS)
+                self._subset_std = _SubsetStd(self.posterior, rows, self.model.nugget)
+            at = [c[open_] for c in cols]
+            sd = self._subset_std(np.stack(at, axis=-1))
+            out[open_] = self._predict(at) + norm_ppf(level) * np.sqrt(sd ** 2 + self._noise_variance())
+            open_ &= ~self._below(out, tt)
         if open_.any():
-            out[open_] = np.asarray(self._bound([c[open_] for c in cols], level), dtype=float).ravel()
-        return out.reshape(shape)
+            out[open_] = self._bound([c[open_] for c in cols], level)
+        return out
 
     def _statistics(self, n_dropped: int, notes: list) -> dict:
         """Leave-one-out residuals in closed form (Rasmussen & Williams, eq. 5.12), normalisation."""

@@ -24,6 +24,7 @@ document (its kind's format), so a loaded surrogate predicts bit for bit the sam
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Mapping, Sequence
 from typing import ClassVar
 
@@ -230,16 +231,12 @@ class MaximumSurrogate(Surrogate):
         # the largest of values with each component's bound's sign against t has the sign of the
         # largest bound: below t exactly where every component's bound is
         lv = self._component_level(level)
-        shape = np.broadcast_shapes(*(np.shape(x) for x in coded), np.shape(t))
-        return np.max(np.stack([np.broadcast_to(np.asarray(c._screened_bound(coded, lv, t), dtype=float), shape)
-                                for c in self.components]), axis=0)
+        return functools.reduce(np.maximum, (c._screened_bound(coded, lv, t) for c in self.components))
 
     def _screened_predict(self, coded, t):
         # likewise for the prediction: a component whose mean stays below the target (its own
         # screened prediction says so, e.g. a GP's ceiling) costs nothing there
-        shape = np.broadcast_shapes(*(np.shape(x) for x in coded), np.shape(t))
-        return np.max(np.stack([np.broadcast_to(np.asarray(c._screened_predict(coded, t), dtype=float), shape)
-                                for c in self.components]), axis=0)
+        return functools.reduce(np.maximum, (c._screened_predict(coded, t) for c in self.components))
 
     # -------------------------------------------------------- statistics
     def _statistics(self, td: TrainingData, n_dropped: int) -> dict:

@@ -71,7 +71,8 @@ MODULES: dict[str, list[str]] = {
     # the GP's closed-form and direct tests; the rest of tests/surrogate fits maximum and report
     # fixtures again in every forked run (seconds per mutant) and checks no kriging formula
     "surrogate/gp.py": ["tests/surrogate/test_gp_closed_form.py", "tests/surrogate/test_gp_fit_direct.py",
-                        "tests/surrogate/test_surrogate_kinds.py"],
+                        "tests/surrogate/test_surrogate_kinds.py", "tests/surrogate/test_gp_ceiling.py",
+                        "tests/surrogate/test_gp_hyperparameter_subset.py"],
     # statsmodels' OLS (direct), Montgomery's and rsm's numbers, the adequacy thresholds
     "surrogate/surface.py": ["tests/surrogate/test_surface_direct.py", "tests/surrogate/test_surrogate_textbook.py",
                              "tests/surrogate/test_surrogate_rsm_orders_blocks.py",
@@ -136,6 +137,12 @@ _LOW_CLIP = ("an up-crossing below -1 with f(-1) <= 0 exists only by rounding, w
 _ULP = ("the limit is 1.0 either way (clipped); only the status could differ, and only when a root "
         "computed as 1.0 or a few ulps beyond it comes with f(1) > 0 by rounding")
 
+_GP_FLOAT_SCREEN = ("the arrays are float64 already (the fitted regressor's, the scan's targets); a target "
+                    "given as an integer compares with a float margin as its float does")
+_GP_ALPHA = "a = np.asarray(post.alpha, dtype=float).ravel()"
+_GP_TRAIN = "K = post.kernel(np.asarray(self.regressor.X_train_, dtype=float))"
+_GP_SCREEN_T = "arrays = np.broadcast_arrays(*coded, np.asarray(t, dtype=float))"
+_GP_BELOW = "return np.asarray(value, dtype=float) <= np.asarray(t, dtype=float) - SCREEN_MARGIN * scale"
 _GP_XY = "X, y = np.ascontiguousarray(td.coded, dtype=float), np.asarray(td.y, dtype=float)"
 _GP_TABLE = ("training_data casts the table to float (astype(float)) before it makes td.coded and td.y, "
              "so both are float64 already and the cast never acts")
@@ -269,6 +276,42 @@ EQUIVALENT: dict[str, list[Equivalent]] = {
                    _GP_SAME_MEAN),
         Equivalent("GaussianProcessSurrogate._predict", _GP_PREDICT, _GP_PREDICT.replace("False", "True"),
                    _GP_SAME_MEAN + " (and the std is kept with it)"),
+        # the screened scans (_mean_ceiling, _below, _screened_predict, _screened_bound): what a
+        # scan reads is the sign of the value minus the target, which these cannot change
+        *(Equivalent(fn, line, line.replace(old, new), _GP_FLOAT_SCREEN)
+          for fn, line in (("GaussianProcessSurrogate._mean_ceiling", _GP_ALPHA),
+                           ("GaussianProcessSurrogate._mean_ceiling", _GP_TRAIN),
+                           ("GaussianProcessSurrogate._screened_predict", _GP_SCREEN_T),
+                           ("GaussianProcessSurrogate._screened_bound", _GP_SCREEN_T))
+          for old, new in (("dtype=float", "dtype=None"), ("dtype=float", ""))),
+        *(Equivalent("GaussianProcessSurrogate._below", _GP_BELOW, _GP_BELOW.replace(old, new), _GP_FLOAT_SCREEN)
+          for old, new in (("value, dtype=float", "value, dtype=None"), ("value, dtype=float", "value, "),
+                           ("t, dtype=float", "t, dtype=None"), ("t, dtype=float", "t, "))),
+        Equivalent("GaussianProcessSurrogate._below", _GP_BELOW, _GP_BELOW.replace("<=", "<"),
+                   "a value exactly the margin below the target is taken or not: either way below the "
+                   "target, where the exact value is too (a set of measure zero besides)"),
+        Equivalent("GaussianProcessSurrogate._mean_ceiling", "norm2 = max(float(a @ K @ a), 0.0)",
+                   "norm2 = max(float(a @ K @ a), 1.0)",
+                   "raises the ceiling only where a'Ka < 1: a larger ceiling is still one (Cauchy-Schwarz), so "
+                   "fewer rows are screened and no sign changes"),
+        Equivalent("GaussianProcessSurrogate._screened_predict", "out = np.full(arrays[0].shape, self._mean_ceiling())",
+                   "out = np.full(arrays[1].shape, self._mean_ceiling())",
+                   "np.broadcast_arrays gives every array the one broadcast shape"),
+        Equivalent("GaussianProcessSurrogate._screened_bound", "if float(level) < 0.5:", "if float(level) <= 0.5:",
+                   "at level 0.5 the bound is the mean (z = 0) and the exact path gives the same signs as "
+                   "the screened one"),
+        Equivalent("GaussianProcessSurrogate._screened_bound",
+                   "if open_.any() and len(self.model.y) > SCREEN_RUNS:",
+                   "if open_.any() and len(self.model.y) >= SCREEN_RUNS:",
+                   "at exactly SCREEN_RUNS runs the space-filling subset is every run: the widened bound is "
+                   "the exact one (up to rounding far inside the margin)"),
+        Equivalent("GaussianProcessSurrogate._screened_bound", "sd = self._subset_std(np.stack(at, axis=-1))",
+                   "sd = self._subset_std(np.stack(at, axis=+1))",
+                   "the rows are 1-D: stacking them on axis 1 is stacking them on the last axis"),
+        Equivalent("GaussianProcessSurrogate._screened_bound", "open_ &= ~self._below(out, tt)",
+                   "open_ = ~self._below(out, tt)",
+                   "the rows not open hold the ceiling, already below the target: ~below is False there, "
+                   "so '=' and '&=' give the same mask"),
     ],
     "doe/limits.py": [
         Equivalent("_Line.many", _SET, "self.used.setdefault(k, None)", _USED),
@@ -320,6 +363,10 @@ EQUIVALENT: dict[str, list[Equivalent]] = {
                    'nominal = np.array([float(c["surrogate_limit"]) for c in checks], )', _FLOATS),
     ],
     "surrogate/inversion.py": [
+        *(Equivalent("first_crossing", 'method: str = "bisect", scan=None):',
+                     f'method: str = "{other}", scan=None):',
+                     'any method but "bracket" is the bisection: the default names it, nothing reads the string')
+          for other in ("XXbisectXX", "BISECT")),
         *(Equivalent(fn, _ASARRAY, _ASARRAY.replace(old, new), _INTS)
           for fn in ("quadratic_roots", "limit_coded")
           for old, new in (("dtype=float", "dtype=None"), ("dtype=float)", ")"))),

@@ -85,3 +85,96 @@ def test_a_gp_below_the_target_everywhere_is_feasible_over_the_whole_range_witho
     assert list(np.atleast_1d(got.status)) == ["all_feasible"] * 9
     assert np.all(np.asarray(got.value) == 2.0)
     assert sum(calls) <= 9  # the values at the (top) ends alone
+
+
+@pytest.mark.parametrize("n", [60, 400])  # below and above gp.SCREEN_RUNS (the subset's sd too)
+@pytest.mark.parametrize("what", ["prediction", "bound"])
+def test_a_screened_value_is_the_exact_one_or_lies_between_it_and_the_target_less_the_margin(n, what):
+    """The contract a sign-reading scan relies on, row by row, for targets all around the values and
+    the ceilings (some a fraction of the margin from a ceiling): the exact value wherever that
+    exceeds the target; elsewhere the exact value or one at least as large, below the target by
+    gp.SCREEN_MARGIN of the response's scale. Shapes follow the broadcast of inputs and targets."""
+    rs = _gp(gp_data(n, 8))
+    rng = np.random.default_rng(n)
+    coded = [rng.uniform(-1.0, 1.0, (40, 75)), rng.uniform(-1.0, 1.0, (40, 75))]
+    scale = float(np.ravel(rs.posterior.y_std)[0])
+    margin = gp_module.SCREEN_MARGIN * scale
+    if what == "prediction":
+        exact, ceiling = rs._predict(coded), rs._mean_ceiling()
+        screened = lambda t: rs._screened_predict(coded, t)  # noqa: E731
+    else:
+        exact, ceiling = rs._bound(coded, 0.95), rs._bound_ceiling(0.95)
+        screened = lambda t: rs._screened_bound(coded, 0.95, t)  # noqa: E731
+    t = exact + rng.normal(0.0, 0.5 * np.std(exact), exact.shape)
+    t[:5] = ceiling + margin * np.array([-2.0, -0.5, 0.5, 0.9, 1.5])[:, None]  # about the ceiling's margin
+    got = screened(t)
+    assert got.shape == exact.shape
+    # "the exact value": the same but for the rounding of a prediction made on other rows at once
+    same = np.isclose(got, exact, rtol=1e-12, atol=1e-12 * scale)
+    other = ~same
+    assert other.any() and same.any()  # both kinds of row occur
+    assert np.all(same[exact > t])
+    assert np.all(got[other] >= exact[other]) and np.all(got[other] <= t[other] - margin)
+    # a ceiling more than the margin below the target is taken; one less than it below is not (and
+    # the row gets the exact value, or over SCREEN_RUNS runs the subset's bound, far below there)
+    assert np.all(got[4] == ceiling)
+    if what == "prediction" or n <= gp_module.SCREEN_RUNS:
+        assert np.all(same[:4])
+    else:
+        assert np.all(got[:4] < ceiling) and np.all(got[:4] >= exact[:4])
+    if what == "bound" and n > gp_module.SCREEN_RUNS:
+        # the rows neither exact nor the ceiling hold the bound widened to the subset's sd, exactly
+        rs._screened_bound(coded, 0.95, t)
+        widened = (rs._predict(coded) + norm.ppf(0.95) * np.sqrt(
+            rs._subset_std(np.stack([c.ravel() for c in coded], axis=1)).reshape(t.shape) ** 2
+            + rs._noise_variance()))
+        mid = other & (got != ceiling)
+        assert mid.any() and np.allclose(got[mid], widened[mid], rtol=1e-12, atol=1e-12 * scale)
+    # one target for every row broadcasts as well
+    one = float(np.median(exact))
+    assert np.array_equal(screened(one) > one, exact > one)
+
+
+def test_a_bound_below_the_median_level_is_never_screened():
+    rs = _gp(gp_data(400, 9))
+    coded = [np.linspace(-1.0, 1.0, 50), np.zeros(50)]
+    t = np.full(50, 1e6)  # every ceiling far below: a screened value would show
+    assert rs._screened_bound(coded, 0.3, t).tobytes() == rs._bound(coded, 0.3).tobytes()
+
+
+def test_the_ceilings_are_their_closed_forms_from_scikit_learns_fitted_regressor():
+    """y_mean + y_std sqrt(c αᵀKα) with scikit-learn's own kernel matrix, weights and normalisation,
+    and the bound's: plus Φ⁻¹(level) sqrt(c y_std² + nugget y_std²) (the prior's predictive sd)."""
+    rs = _gp(gp_data(60, 3))
+    gpr = rs.regressor
+    K = gpr.kernel_(gpr.X_train_)  # without the nugget
+    a = gpr.alpha_.ravel()
+    c = gpr.kernel_.k1.constant_value
+    s, m = float(np.ravel(gpr._y_train_std)[0]), float(np.ravel(gpr._y_train_mean)[0])
+    ceiling = m + s * np.sqrt(c * (a @ K @ a))
+    assert rs._mean_ceiling() == pytest.approx(ceiling, rel=1e-12)
+    for level in (0.5, 0.9, 0.975):
+        want = ceiling + norm.ppf(level) * np.sqrt(c * s ** 2 + rs.model.nugget * s ** 2)
+        assert rs._bound_ceiling(level) == pytest.approx(want, rel=1e-12)
+
+
+@pytest.mark.parametrize("what", ["prediction", "bound"])
+def test_the_maximums_screened_value_has_the_largest_components_sign(what):
+    """Row by row: the exact largest value wherever that exceeds the target; elsewhere at least it
+    and still at most the target (the skipped components stand in at their ceilings)."""
+    rs = _pair()
+    rng = np.random.default_rng(2)
+    coded = [rng.uniform(-1.0, 1.0, (30, 50)), rng.uniform(-1.0, 1.0, (30, 50))]
+    if what == "prediction":
+        exact = rs._predict(coded)
+        screened = lambda t: rs._screened_predict(coded, t)  # noqa: E731
+    else:
+        exact = rs._bound(coded, 0.95)
+        screened = lambda t: rs._screened_bound(coded, 0.95, t)  # noqa: E731
+    t = exact + rng.normal(0.0, 0.5 * np.std(exact), exact.shape)
+    got = screened(t)
+    assert got.shape == exact.shape
+    above = exact > t
+    assert above.any() and (~above).any()
+    assert np.allclose(got[above], exact[above], rtol=1e-12, atol=0.0)
+    assert np.all(got[~above] <= t[~above]) and np.all(got >= exact - 1e-12 * np.abs(exact))
