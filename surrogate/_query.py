@@ -438,7 +438,9 @@ class QueryFront(QueryInputs):
         return [np.broadcast_to(c, shape) if i != k else np.asarray(u) for i, c in enumerate(coded)]
 
     def _window(self, k, coded, t):
-        h, shape, n = self._free_function(k, coded, t, None)
+        # the scan and the bisection of every boundary read signs only: a kind's screened
+        # prediction (_screened_predict) gives the same intervals
+        h, shape, n = self._free_function(k, coded, t, None, screen=True)
         iv, code, count = inv.scan_window(h, n)
         return iv.reshape(shape + iv.shape[1:]), code.reshape(shape), count.reshape(shape)
 

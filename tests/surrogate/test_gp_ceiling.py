@@ -178,3 +178,30 @@ def test_the_maximums_screened_value_has_the_largest_components_sign(what):
     assert above.any() and (~above).any()
     assert np.allclose(got[above], exact[above], rtol=1e-12, atol=0.0)
     assert np.all(got[~above] <= t[~above]) and np.all(got >= exact - 1e-12 * np.abs(exact))
+
+
+def test_a_window_is_the_same_numbers_with_the_component_below_the_target_skipped(monkeypatch):
+    rs = _pair()
+    bs = np.linspace(-1.0, 3.0, 41)
+    rows = {"y": 0, "low": 0}
+    real = gp_module.GaussianProcessSurrogate._mean_std
+
+    def counted(self, coded, want_std):
+        rows[self.response] += int(np.size(np.broadcast_arrays(*coded)[0]))
+        return real(self, coded, want_std)
+
+    def windows():
+        for k in rows:
+            rows[k] = 0
+        with monkeypatch.context() as m:
+            m.setattr(gp_module.GaussianProcessSurrogate, "_mean_std", counted)
+            out = [rs.window("a", t, b=bs) for t in (52.0, 58.0, 64.0)]
+        return out, dict(rows)
+
+    screened, seen = windows()
+    monkeypatch.setattr(gp_module.GaussianProcessSurrogate, "_mean_ceiling", lambda self: np.inf)
+    exact, seen_exact = windows()
+    for a, b in zip(screened, exact):
+        assert np.asarray(a.intervals).tobytes() == np.asarray(b.intervals).tobytes()
+        assert list(np.atleast_1d(a.status)) == list(np.atleast_1d(b.status))
+    assert seen["low"] == 0 < seen_exact["low"] and seen["y"] == seen_exact["y"]
