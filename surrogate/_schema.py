@@ -36,6 +36,13 @@ def _show(v) -> str:
 #: copies scikit-learn makes of it take about 4 n^2 x 8 bytes (0.8 GB at this bound)
 MAX_GP_POINTS = 5_000
 
+#: largest |coded input| of a GP's training run a document may hold: a run of a study lies
+#: within its factors' ranges (|x| <= 1) or an axial distance beyond them
+MAX_GP_CODED = 1e6
+
+#: largest |response| of a GP's training run a document may hold (its square stays finite)
+MAX_GP_RESPONSE = 1e150
+
 
 def gp_size_error(n: int, what: str) -> str:
     """Why ``n`` training runs are too many for a Gaussian process (one line)."""
@@ -453,8 +460,18 @@ def check_gp(doc: Mapping, *, constant_bounds, length_bounds) -> None:
         _fail("model.X_train_coded", "must list at least 2 training runs", X)
     if len(X) > MAX_GP_POINTS:  # counted before a number is read: 40,000 runs would ask for 12 GiB
         raise SurrogateError(gp_size_error(len(X), "model.X_train_coded"))
-    array(X, "model.X_train_coded", (len(X), k))
-    array(key(model, "y_train", "model"), "model.y_train", (len(X),))
+    Xa = array(X, "model.X_train_coded", (len(X), k))
+    far = np.argwhere(np.abs(Xa) > MAX_GP_CODED)
+    if far.size:
+        i, j = far[0]
+        _fail(f"model.X_train_coded[{i}][{j}]", f"must lie within ±{MAX_GP_CODED:g} coded units (a training "
+              "run is inside its factors' ranges or near them; beyond, the kernel's distances overflow)",
+              float(Xa[i, j]))
+    ya = array(key(model, "y_train", "model"), "model.y_train", (len(X),))
+    huge = np.flatnonzero(np.abs(ya) > MAX_GP_RESPONSE)
+    if huge.size:
+        _fail(f"model.y_train[{huge[0]}]", f"must lie within ±{MAX_GP_RESPONSE:g} (the normalisation squares it)",
+              float(ya[huge[0]]))
     st = obj(key(doc, "statistics", ""), "statistics")
     if "y_std" in st:
         number(st["y_std"], "statistics.y_std", positive=True)

@@ -100,6 +100,10 @@ VARIANTS = [
     ("gp", _set(["model", "theta", 1], 800.0), "model.theta[1] must lie in the kernel's bounds"),
     ("gp", _set(["model", "X_train_coded", 3, 1], None), "model.X_train_coded[3][1] must be a number"),
     ("gp", _set(["model", "nugget"], 0.0), "model.nugget must be > 0"),
+    # the property test found it: a run 7e154 half-ranges out overflowed the kernel into NaN predictions
+    ("gp", _set(["model", "X_train_coded", 0, 0], 6.829243384077829e+154),
+     "model.X_train_coded[0][0] must lie within ±1e+06 coded units"),
+    ("gp", _set(["model", "y_train", 2], -3e200), "model.y_train[2] must lie within ±1e+150"),
     ("gp", _set(["model", "normalize_y"], False), "model.normalize_y must be true"),
     ("gp", _delete(["model", "y_train", 0]), "model.y_train must have 14 entries"),
     ("gp", _set(["statistics", "y_std"], -2.0), "statistics.y_std must be > 0"),
