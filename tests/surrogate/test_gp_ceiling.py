@@ -40,12 +40,9 @@ def _pair(n=60):
                          component_options={"theta": THETA, "optimize": False})
 
 
-@pytest.mark.parametrize("confidence", [None, 0.95])
-def test_a_component_below_the_target_is_skipped_and_no_limit_moves_by_a_bit(confidence, monkeypatch):
-    rs = _pair()
-    low = rs.components[1]
-    assert low._mean_ceiling() < 52.0 and low._bound_ceiling(1 - 0.05 / 2) < 52.0  # the premise
-    bs = np.linspace(-1.0, 3.0, 41)
+def _screened_and_exact(ask, monkeypatch):
+    """``ask()`` with the GPs' ceilings, then without (every component evaluated everywhere): each
+    answer, and the rows of inputs each component's posterior was asked for."""
     rows = {"y": 0, "low": 0}
     real = gp_module.GaussianProcessSurrogate._mean_std
 
@@ -53,17 +50,29 @@ def test_a_component_below_the_target_is_skipped_and_no_limit_moves_by_a_bit(con
         rows[self.response] += int(np.size(np.broadcast_arrays(*coded)[0]))
         return real(self, coded, want_std)
 
-    def limits():
+    def run():
         for k in rows:
             rows[k] = 0
         with monkeypatch.context() as m:
             m.setattr(gp_module.GaussianProcessSurrogate, "_mean_std", counted)
-            out = [rs.limit("a", t, confidence=confidence, b=bs) for t in (52.0, 58.0, 64.0)]
+            out = ask()
         return out, dict(rows)
 
-    screened, seen = limits()
-    monkeypatch.setattr(gp_module.GaussianProcessSurrogate, "_mean_ceiling", lambda self: np.inf)
-    exact, seen_exact = limits()
+    screened, seen = run()
+    with monkeypatch.context() as m:
+        m.setattr(gp_module.GaussianProcessSurrogate, "_mean_ceiling", lambda self: np.inf)
+        exact, seen_exact = run()
+    return screened, seen, exact, seen_exact
+
+
+@pytest.mark.parametrize("confidence", [None, 0.95])
+def test_a_component_below_the_target_is_skipped_and_no_limit_moves_by_a_bit(confidence, monkeypatch):
+    rs = _pair()
+    low = rs.components[1]
+    assert low._mean_ceiling() < 52.0 and low._bound_ceiling(1 - 0.05 / 2) < 52.0  # the premise
+    bs = np.linspace(-1.0, 3.0, 41)
+    screened, seen, exact, seen_exact = _screened_and_exact(
+        lambda: [rs.limit("a", t, confidence=confidence, b=bs) for t in (52.0, 58.0, 64.0)], monkeypatch)
     for a, b in zip(screened, exact):
         assert np.asarray(a.value).tobytes() == np.asarray(b.value).tobytes()
         assert list(np.atleast_1d(a.status)) == list(np.atleast_1d(b.status))
@@ -183,24 +192,8 @@ def test_the_maximums_screened_value_has_the_largest_components_sign(what):
 def test_a_window_is_the_same_numbers_with_the_component_below_the_target_skipped(monkeypatch):
     rs = _pair()
     bs = np.linspace(-1.0, 3.0, 41)
-    rows = {"y": 0, "low": 0}
-    real = gp_module.GaussianProcessSurrogate._mean_std
-
-    def counted(self, coded, want_std):
-        rows[self.response] += int(np.size(np.broadcast_arrays(*coded)[0]))
-        return real(self, coded, want_std)
-
-    def windows():
-        for k in rows:
-            rows[k] = 0
-        with monkeypatch.context() as m:
-            m.setattr(gp_module.GaussianProcessSurrogate, "_mean_std", counted)
-            out = [rs.window("a", t, b=bs) for t in (52.0, 58.0, 64.0)]
-        return out, dict(rows)
-
-    screened, seen = windows()
-    monkeypatch.setattr(gp_module.GaussianProcessSurrogate, "_mean_ceiling", lambda self: np.inf)
-    exact, seen_exact = windows()
+    screened, seen, exact, seen_exact = _screened_and_exact(
+        lambda: [rs.window("a", t, b=bs) for t in (52.0, 58.0, 64.0)], monkeypatch)
     for a, b in zip(screened, exact):
         assert np.asarray(a.intervals).tobytes() == np.asarray(b.intervals).tobytes()
         assert list(np.atleast_1d(a.status)) == list(np.atleast_1d(b.status))
