@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from surrogate._polynomial import to_coded
+from surrogate._schema import MAX_MAGNITUDE  # largest |value| a column may hold
 from surrogate.base import Question, SurrogateInfo
 from surrogate.errors import SurrogateError
 
@@ -62,10 +63,6 @@ class TrainingData:
             coding_source=self.coding_source, study_hash=study_hash, created=created,
             question=question,
         )
-
-
-#: largest |value| a factor or response column may hold: its squares and their sums stay finite
-MAX_MAGNITUDE = 1e150
 
 
 def check_names(data, factors, response) -> tuple[list[str], str]:

@@ -40,8 +40,9 @@ MAX_GP_POINTS = 5_000
 #: within its factors' ranges (|x| <= 1) or an axial distance beyond them
 MAX_GP_CODED = 1e6
 
-#: largest |response| of a GP's training run a document may hold (its square stays finite)
-MAX_GP_RESPONSE = 1e150
+#: largest |value| a factor or response column may hold: its squares and their sums stay finite
+#: (the table's reader, surrogate._data, and a GP document's training responses)
+MAX_MAGNITUDE = 1e150
 
 
 def gp_size_error(n: int, what: str) -> str:
@@ -468,9 +469,9 @@ def check_gp(doc: Mapping, *, constant_bounds, length_bounds) -> None:
               "run is inside its factors' ranges or near them; beyond, the kernel's distances overflow)",
               float(Xa[i, j]))
     ya = array(key(model, "y_train", "model"), "model.y_train", (len(X),))
-    huge = np.flatnonzero(np.abs(ya) > MAX_GP_RESPONSE)
+    huge = np.flatnonzero(np.abs(ya) > MAX_MAGNITUDE)
     if huge.size:
-        _fail(f"model.y_train[{huge[0]}]", f"must lie within ±{MAX_GP_RESPONSE:g} (the normalisation squares it)",
+        _fail(f"model.y_train[{huge[0]}]", f"must lie within ±{MAX_MAGNITUDE:g} (the normalisation squares it)",
               float(ya[huge[0]]))
     st = obj(key(doc, "statistics", ""), "statistics")
     if "y_std" in st:

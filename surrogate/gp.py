@@ -240,6 +240,14 @@ def fit_gp(td: TrainingData, *, restarts: int = 5, random_state: int = 0, nugget
     if len(td.y) > _schema.MAX_GP_POINTS:
         raise SurrogateError(_schema.gp_size_error(len(td.y), "the table"))
     X, y = np.ascontiguousarray(td.coded, dtype=float), np.asarray(td.y, dtype=float)
+    # what a saved GP must hold to load again (surrogate._schema.check_gp): refused here, not after the
+    # fit (the table's reader already holds responses to ±MAX_MAGNITUDE)
+    far = np.argwhere(np.abs(X) > _schema.MAX_GP_CODED)
+    if far.size:
+        i, j = far[0]
+        raise SurrogateError(f"run {td.index[i]!r}: {td.factors[j]} is {X[i, j]:.4g} coded units from its range's "
+                             f"centre; a Gaussian process takes runs within ±{_schema.MAX_GP_CODED:g} (check the "
+                             "coding against the table)")
     start = _start_theta(theta, k)
     kernel = _kernel(k) if start is None else _kernel(k).clone_with_theta(start)
     notes = []

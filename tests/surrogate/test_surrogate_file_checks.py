@@ -231,3 +231,19 @@ def test_mutated_documents_load_or_fail_in_one_line(docs, data):
         _exercise(rs)
     except SurrogateError as exc:
         assert "\n" not in str(exc)
+
+
+@pytest.mark.parametrize("column, value, needle", [
+    ("a", 3e6, "coded units from its range's centre"),
+    ("y", 1e200, "within ±1e+150"),  # the table's reader, as for any kind
+])
+def test_a_gp_fit_refuses_what_its_saved_file_could_not_load(column, value, needle):
+    """The bounds surrogate._schema.check_gp puts on a GP document hold at the fit, in one line."""
+    from surrogate_cases import GP_CODING, gp_data
+
+    data = gp_data(12, 1)
+    data.loc[3, column] = value
+    with pytest.raises(SurrogateError) as info:
+        surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=GP_CODING, restarts=0)
+    msg = str(info.value)
+    assert "\n" not in msg and needle in msg and ("run 3" in msg or "row 3" in msg)
