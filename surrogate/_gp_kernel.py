@@ -36,6 +36,24 @@ def _regressor(theta: np.ndarray, X: np.ndarray, y: np.ndarray, nugget: float):
                                     optimizer=None).fit(X, y)
 
 
+def _matern52(a: np.ndarray, b: np.ndarray, constant: float) -> np.ndarray:
+    """``constant * Matérn 5/2`` between length-scaled rows ``a`` and ``b``, evaluated in place
+    in scikit-learn's order of operations (so :class:`_Posterior` is its predict bit for bit)."""
+    from scipy.spatial.distance import cdist
+
+    K = cdist(a, b, metric="euclidean")
+    K *= _Posterior._SQRT5
+    e = np.negative(K)
+    np.exp(e, out=e)
+    q = np.square(K)
+    q /= 3.0
+    K += 1.0
+    K += q
+    K *= e
+    K *= constant
+    return K
+
+
 class _Posterior:
     """The posterior mean and standard deviation of a fitted ``GaussianProcessRegressor``.
 
@@ -65,19 +83,7 @@ class _Posterior:
         self.y_std = gpr._y_train_std
 
     def kernel(self, X: np.ndarray) -> np.ndarray:
-        from scipy.spatial.distance import cdist
-
-        K = cdist(X / self.length_scale, self.train, metric="euclidean")
-        K *= self._SQRT5
-        e = np.negative(K)
-        np.exp(e, out=e)
-        q = np.square(K)
-        q /= 3.0
-        K += 1.0
-        K += q
-        K *= e
-        K *= self.constant
-        return K
+        return _matern52(X / self.length_scale, self.train, self.constant)
 
     def __call__(self, X: np.ndarray, want_std: bool):
         K = self.kernel(np.asarray(X, dtype=float))
@@ -112,22 +118,17 @@ class _SubsetStd:
 
         self.post = post
         self.train = post.train[np.asarray(rows)]
-        K = self._kernel(self.train)
+        K = _matern52(self.train, self.train, post.constant)
         K[np.diag_indices_from(K)] += float(nugget)
         self.L = cholesky(K, lower=True, check_finite=False)
-
-    def _kernel(self, scaled: np.ndarray) -> np.ndarray:
-        from scipy.spatial.distance import cdist
-
-        r = cdist(scaled, self.train, metric="euclidean") * _Posterior._SQRT5
-        return self.post.constant * (1.0 + r + r * r / 3.0) * np.exp(-r)
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         """Standard deviation [response units] at coded rows ``X`` given the subset."""
         from scipy.linalg import solve_triangular
 
         X = np.asarray(X, dtype=float)
-        V = solve_triangular(self.L, self._kernel(X / self.post.length_scale).T, lower=True, check_finite=False)
+        K = _matern52(X / self.post.length_scale, self.train, self.post.constant)
+        V = solve_triangular(self.L, K.T, lower=True, check_finite=False)
         var = self.post.constant - np.einsum("ij,ij->j", V, V)
         var[var < 0] = 0.0
         return np.sqrt(var) * float(np.ravel(self.post.y_std)[0])

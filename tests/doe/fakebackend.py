@@ -2,9 +2,10 @@
 
 Its response is a closed-form function of the point, so tests know every
 number the engine should store without running MuJoCo. ``delay``, or
-``$FAKE_HOBM_DELAY`` where the parameter is 0, slows each run down (for the tests that kill a
-run: the variable slows the process that is killed alone, with the study's text unchanged); ``fail_above`` makes runs above an
-acceleration fail, like a diverged simulation.
+``$FAKE_HOBM_DELAY`` where the parameter is 0, slows each run down (for the tests that
+kill a run: the variable slows the killed process alone, with the study's text
+unchanged); ``fail_above`` makes runs above an acceleration fail, like a diverged
+simulation.
 """
 
 from __future__ import annotations
