@@ -264,15 +264,17 @@ def test_screening_changes_no_conservative_limit_by_a_bit(kind, monkeypatch):
             calls.append(int(np.size(coded[0])))
             return real(self, coded, level)
 
-        monkeypatch.setattr(gp_module.GaussianProcessSurrogate, "_bound", counted)
-        bs = np.linspace(-1.0, 3.0, 41)
-        out = [rs.limit("a", t, confidence=0.95, b=bs) for t in (52.0, 58.0, 64.0)]
-        monkeypatch.undo()
+        with monkeypatch.context() as m:
+            m.setattr(gp_module.GaussianProcessSurrogate, "_bound", counted)
+            bs = np.linspace(-1.0, 3.0, 41)
+            out = [rs.limit("a", t, confidence=0.95, b=bs) for t in (52.0, 58.0, 64.0)]
         return out, sum(calls)
 
     screened, exact_rows_screened = limits()
-    monkeypatch.setattr(gp_module, "SCREEN_RUNS", 10 ** 9)
-    exact, exact_rows = limits()
+    with monkeypatch.context() as m:  # every bound exact: no subset, no ceiling
+        m.setattr(gp_module, "SCREEN_RUNS", 10 ** 9)
+        m.setattr(gp_module.GaussianProcessSurrogate, "_mean_ceiling", lambda self: np.inf)
+        exact, exact_rows = limits()
     for a, b in zip(screened, exact):
         assert np.asarray(a.value).tobytes() == np.asarray(b.value).tobytes()
         assert list(np.atleast_1d(a.status)) == list(np.atleast_1d(b.status))
