@@ -3,7 +3,9 @@
 Each shipped study's limit check (:func:`doe.limits.true_limits`: a scan of the solve
 factor at every point of a grid of the other factors, then ``brentq``; every round of
 all points simulated in one parallel ``ensure`` call) runs here as ``doe run`` runs it,
-into a fresh result store, on the same executor and workers:
+into a fresh result store, on the same executor and workers, after the study's design
+runs as in ``doe run`` (so a model whose batches go to worker processes finds them
+started; the design's own time, start-up included, is printed beside):
 
 * ``studies/cable_lift_ccd.toml``: the 120 N acceleration limit over friction x mass;
 * ``studies/coupled_torques.toml``: the lower limit of the motion time over mass x base
@@ -46,6 +48,7 @@ def check(study: Path, grid: int, workers: int, folder: Path) -> dict:
     """Run the study's limit check on a ``grid`` x ``grid`` grid into a fresh store; its figures."""
     from doe.campaign.plan import prepare_design
     from doe.campaign.simulation import SimulationService
+    from doe.design import points_for_model
     from doe.execution import make_executor
     from doe.folder.store import ResultStore
     from doe.grids import grid_points
@@ -61,16 +64,23 @@ def check(study: Path, grid: int, workers: int, folder: Path) -> dict:
         with ResultStore(folder) as store:
             sim = SimulationService.for_plan(plan, store, exe)
             t0 = time.perf_counter()
+            design_points = points_for_model(plan.natural, st.factors)
+            sim.ensure(design_points, "design", keep=False)
+            design = time.perf_counter() - t0
+            design_runs, design_sim = sim.runs_simulated, sim.simulation_seconds
+            t0 = time.perf_counter()
             found = true_limits(plan, sim, points)
             wall = time.perf_counter() - t0
-            keys = {k for f in found for k in f["keys"]}
+            # the check's own simulations: a grid point's run the design already made costs it nothing
+            keys = {k for f in found for k in f["keys"]} - set(sim.keys(design_points))
             runs = store.get_many(sorted(keys))
     finally:
         exe.close()
     fixed = dict(plan.prepared.fixed)
     simulated = sum(_duration(st.model, {**fixed, **r.params}) for r in runs.values())
-    return {"points": len(points), "runs": sim.runs_simulated, "simulated": simulated, "wall": wall,
-            "sim_seconds": sim.simulation_seconds,
+    return {"points": len(points), "runs": sim.runs_simulated - design_runs, "simulated": simulated,
+            "wall": wall, "sim_seconds": sim.simulation_seconds - design_sim, "design": design,
+            "design_runs": design_runs,
             "inside": sum(f["true_status"] == "inside" for f in found)}
 
 
@@ -86,11 +96,11 @@ def main(argv=None) -> None:
     print(f"limit check on a {args.grid} x {args.grid} grid, {args.workers} worker(s), "
           f"load average {os.getloadavg()[0]:.2f}")
     print(f"{'study':18s} {'points':>6s} {'inside':>6s} {'runs':>5s} {'simulated [s]':>13s} {'wall [s]':>8s} "
-          f"{'in batches [s]':>14s} {'ms / sim. s':>11s} {'ms / run':>8s}")
+          f"{'in batches [s]':>14s} {'ms / sim. s':>11s} {'ms / run':>8s} {'design first [s]':>16s}")
     for name, r in rows.items():
         print(f"{name:18s} {r['points']:6d} {r['inside']:6d} {r['runs']:5d} {r['simulated']:13.1f} "
               f"{r['wall']:8.2f} {r['sim_seconds']:14.2f} {1e3 * r['wall'] / r['simulated']:11.2f} "
-              f"{1e3 * r['wall'] / max(r['runs'], 1):8.2f}")
+              f"{1e3 * r['wall'] / max(r['runs'], 1):8.2f} {r['design']:9.2f} ({r['design_runs']} runs)")
     c, k = rows["cable_lift_ccd"], rows["coupled_torques"]
     ratio = (k["wall"] / k["simulated"]) / (c["wall"] / c["simulated"])
     print(f"coupled / cable lift, wall per simulated second: {ratio:.2f} (target <= 1)")

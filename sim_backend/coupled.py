@@ -87,16 +87,16 @@ def responses_of(result: CoupledResult, corners: CoupledResult | None = None) ->
         bounds = [float(corners.t[0] + CORNER_OFFSET), float(corners.t[2] + CORNER_OFFSET)]
         pieces = [0, 0, 0]
 
-    def peak(name: str, i: slice) -> float:
-        series = getattr(result, name)[:, i]
-        if corners is not None:
-            series = np.concatenate([series, getattr(corners, name)[:, i]])[order]
-        return float(peaks.phase_peaks(t, series, bounds, pieces)[0])
+    def series(name: str) -> np.ndarray:
+        values = getattr(result, name)
+        return values if corners is None else np.concatenate([values, getattr(corners, name)])[order]
 
-    out = {f"peak_tau{i + 1}": peak("tau_lm", slice(i, i + 1)) for i in range(6)}
-    out.update({f"peak_tau{i + 1}_hobm": peak("tau", slice(i, i + 1)) for i in range(6)})
+    # every joint's torque, without and with the HOBM, as scalar columns read in one pass
+    joints = peaks.column_peaks(t, np.hstack([series("tau_lm"), series("tau")]), bounds, pieces)[0]
+    out = {f"peak_tau{i + 1}": float(joints[i]) for i in range(6)}
+    out.update({f"peak_tau{i + 1}_hobm": float(joints[6 + i]) for i in range(6)})
     out["peak_tau_max_hobm"] = max(out[f"peak_tau{i}_hobm"] for i in range(1, 7))
-    out["peak_force_hobm"] = peak("force_hobm", slice(None))
+    out["peak_force_hobm"] = float(peaks.phase_peaks(t, series("force_hobm"), bounds, pieces)[0])
     out["min_hobm_margin"] = float(result.margin.min())
     return out
 
@@ -123,8 +123,8 @@ def trace_frame(result: CoupledResult):
 class CoupledBackend(Model):
     """The coupled rigid HOBM + LWR as a DOE model (study model ``coupled_lwr``).
 
-    A run is the §4 inverse dynamics along the trajectory (a few hundred
-    ``mj_inverse`` calls, about 20 ms). Responses [N*m]: ``peak_tau{i}`` = max |tau_i|
+    A run is the §4 inverse dynamics along the trajectory, from MuJoCo's quantities
+    identified once per model (:mod:`sim_backend.coupled_dynamics`). Responses [N*m]: ``peak_tau{i}`` = max |tau_i|
     without the HOBM, ``peak_tau{i}_hobm`` with it, ``peak_tau_max_hobm`` the
     largest of those; ``peak_force_hobm`` [N] the largest |F_H|; ``min_hobm_margin``
     [-] the smallest |sin phi2|. A point whose path leaves the HOBM's workspace or
@@ -209,9 +209,10 @@ class CoupledBackend(Model):
     ) -> list[RunOutcome]:
         """Evaluate each point (overrides of the fixed parameters); outcomes in order.
 
-        A point costs about 20 ms of mostly Python-level work (one mj_inverse
-        per sample), so large batches are split over ``nthread`` joblib worker
-        processes, where threads would share one interpreter lock; small ones
+        A point is mostly Python-level numpy work (the method's structured
+        evaluation, :mod:`sim_backend.coupled_dynamics`), so large batches are split
+        over ``nthread`` joblib worker processes, where threads would share one
+        interpreter lock; small ones
         stay in-process (a worker costs more to start than they take). Each
         point's numbers are the same either way. With ``traces`` each outcome
         carries the :func:`trace_frame` table.

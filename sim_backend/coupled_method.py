@@ -24,7 +24,11 @@ MuJoCo does every dynamics computation:
 
 The payload is a point mass on the HOBM side (bottom of link 3, balanced with
 link 3); no moment passes between flange and payload. Here too: the parameters,
-the trajectory and the two MuJoCo models the method runs on.
+the trajectory and the two MuJoCo models the method runs on. Steps 1-4 need MuJoCo's
+quantities at every sample; :mod:`sim_backend.coupled_dynamics` gets them from a few
+MuJoCo calls per model (both arms' dynamics have a closed structure along this
+trajectory, checked against MuJoCo's own per-sample calls before use), and falls back
+to those calls, one sample at a time, for a model the structure does not fit.
 Units: SI throughout (m, rad, s, kg, N, N*m).
 """
 
@@ -40,7 +44,7 @@ from typing import Any, Mapping
 import mujoco
 import numpy as np
 
-from sim_backend import kinematics, lwr
+from sim_backend import coupled_dynamics, kinematics, lwr
 from sim_backend.backend import Parameter, resolve_parameters
 from sim_backend.errors import ParameterError, TrajectoryError
 
@@ -213,6 +217,23 @@ def hobm_model(v: Mapping[str, Any]) -> mujoco.MjModel:
     return _hobm_model_cached(_hobm_key(v))
 
 
+@functools.lru_cache(maxsize=64)
+def _lwr_sweep(pose: tuple[float, ...]) -> coupled_dynamics.LwrSweep | None:
+    """The LWR turning joint 1 in the pose ``(theta2..6)`` (None: evaluate per sample)."""
+    ml = _lwr_model()
+    return coupled_dynamics.lwr_sweep(ml, ml.site(lwr.FLANGE_SITE).id, (0.0, *pose))
+
+
+@functools.lru_cache(maxsize=64)
+def _hobm_structure(key: str) -> tuple[bool, coupled_dynamics.HobmDynamics | None]:
+    """For the HOBM of ``key``: whether its closed-form Jacobians hold, and its identified dynamics."""
+    mh = _hobm_model_cached(key)
+    lo, hi = mh.jnt_range[mh.joint("hobm_s").id]
+    s_mid = 0.5 * (lo + hi)
+    closed = coupled_dynamics.hobm_kinematics_hold(mh, mh.site(HOBM_SITE).id, HOBM_L1, HOBM_L2, s_mid)
+    return closed, coupled_dynamics.hobm_dynamics(mh, s_mid)
+
+
 @functools.lru_cache(maxsize=1)
 def _lwr_model() -> mujoco.MjModel:
     return lwr.load_lwr_model()
@@ -305,26 +326,16 @@ def coupled_torques(params: Mapping[str, Any] | None = None, t=None) -> CoupledR
     n = t.size
     q, qd, qdd = lwr_trajectory(v, t)
 
-    # Each sample's MuJoCo calls run in a loop (the bindings evaluate one state at a time); the
-    # 3 x 3 solves and the products with the Jacobians run batched over all samples at once,
-    # where one numpy call per sample would cost more than MuJoCo's work
+    # The per-sample MuJoCo work in closed structure where the models have it
+    # (sim_backend.coupled_dynamics: identified from MuJoCo and probed against it once per
+    # model); otherwise MuJoCo's calls one sample at a time
     ml = _lwr_model()
-    dl = mujoco.MjData(ml)
     sid = ml.site(lwr.FLANGE_SITE).id
-    bid = ml.site_bodyid[sid]
-    xyz = np.empty((n, 3))
-    jl = np.zeros((n, 3, ml.nv))
-    jdl = np.zeros((n, 3, ml.nv))
-    tau_lm = np.empty((n, 6))
-    for k in range(n):
-        dl.qpos[:], dl.qvel[:], dl.qacc[:] = q[k], qd[k], qdd[k]
-        mujoco.mj_inverse(ml, dl)  # positions, velocities and the torques: all the Jacobians need
-        tau_lm[k] = dl.qfrc_inverse
-        xyz[k] = dl.site_xpos[sid]
-        mujoco.mj_jacSite(ml, dl, jl[k], None, sid)
-        mujoco.mj_jacDot(ml, dl, jdl[k], None, xyz[k], bid)
-    dxyz = _mv(jl, qd)
-    ddxyz = _mv(jl, qdd) + _mv(jdl, qd)
+    sweep = _lwr_sweep(tuple(q[0, 1:])) if n and not (qd[:, 1:].any() or qdd[:, 1:].any()) else None
+    if sweep is not None:
+        xyz, jl, dxyz, ddxyz, tau_lm = sweep.evaluate(q[:, 0], qd[:, 0], qdd[:, 0])
+    else:
+        xyz, jl, dxyz, ddxyz, tau_lm = coupled_dynamics.lwr_states(ml, sid, q, qd, qdd)
 
     base = hobm_base(v)
     phi1, phi2 = kinematics.check_path(
@@ -339,32 +350,23 @@ def coupled_torques(params: Mapping[str, Any] | None = None, t=None) -> CoupledR
             f"link 3 reaches {zmin:.3f} to {zmax:.3f} m (hobm_height = {v['hobm_height']:g} m)"
         )
 
-    mh = hobm_model(v)
-    dh = mujoco.MjData(mh)
+    key = _hobm_key(v)
+    mh = _hobm_model_cached(key)
     hid = mh.site(HOBM_SITE).id
-    hbody = mh.site_bodyid[hid]
+    closed, dyn = _hobm_structure(key)
     phi = np.column_stack([phi1, phi2, xyz[:, 2]])
     # the HOBM's joint rates, then its acceleration bias J' phi', then its joint loads
-    jh = np.zeros((n, 3, 3))
-    for k in range(n):
-        dh.qpos[:] = phi[k]
-        mujoco.mj_kinematics(mh, dh)
-        mujoco.mj_comPos(mh, dh)
-        mujoco.mj_jacSite(mh, dh, jh[k], None, hid)
+    if closed:
+        jh, _ = coupled_dynamics.hobm_jacobians(phi, np.zeros_like(phi), HOBM_L1, HOBM_L2)
+    else:
+        jh, _ = coupled_dynamics.hobm_jacobians_mujoco(mh, hid, phi, np.zeros_like(phi))
     dphi = np.linalg.solve(jh, dxyz[..., None])[..., 0]
-    jdh = np.zeros((n, 3, 3))
-    for k in range(n):
-        dh.qpos[:], dh.qvel[:] = phi[k], dphi[k]
-        mujoco.mj_kinematics(mh, dh)
-        mujoco.mj_comPos(mh, dh)
-        mujoco.mj_comVel(mh, dh)
-        mujoco.mj_jacDot(mh, dh, jdh[k], None, dh.site_xpos[hid].copy(), hbody)
-    ddphi = np.linalg.solve(jh, (ddxyz - _mv(jdh, dphi))[..., None])[..., 0]
-    tau_h = np.empty((n, 3))
-    for k in range(n):
-        dh.qpos[:], dh.qvel[:], dh.qacc[:] = phi[k], dphi[k], ddphi[k]
-        mujoco.mj_inverse(mh, dh)
-        tau_h[k] = dh.qfrc_inverse
+    if closed:
+        _, bias = coupled_dynamics.hobm_jacobians(phi, dphi, HOBM_L1, HOBM_L2)
+    else:
+        _, bias = coupled_dynamics.hobm_jacobians_mujoco(mh, hid, phi, dphi)
+    ddphi = np.linalg.solve(jh, (ddxyz - bias)[..., None])[..., 0]
+    tau_h = dyn.loads(phi, dphi, ddphi) if dyn is not None else coupled_dynamics.hobm_states(mh, phi, dphi, ddphi)
     force = np.linalg.solve(np.swapaxes(jh, 1, 2), tau_h[..., None])[..., 0]
     tau = tau_lm + _mv(np.swapaxes(jl, 1, 2), force)
     return CoupledResult(t, q, qd, qdd, xyz, dxyz, ddxyz, phi, dphi, ddphi, tau_lm, tau_h, force, tau,

@@ -113,3 +113,59 @@ def phase_peaks(t: np.ndarray, f: np.ndarray, boundaries: Sequence[float],
         if not value <= peaks[phase]:  # NaN-aware max
             peaks[phase] = value
     return peaks
+
+
+def _lagrange_weights(t: np.ndarray, at: float) -> np.ndarray:
+    """Weights w with p(at) = w @ f for the Lagrange polynomial p through the samples (t, f)."""
+    n = t.size
+    w = np.ones(n)
+    for j in range(n):
+        for i in range(n):
+            if i != j:
+                w[j] *= (at - t[i]) / (t[j] - t[i])
+    return w
+
+
+def column_peaks(t: np.ndarray, f: np.ndarray, boundaries: Sequence[float],
+                 phases: Sequence[int], end: float | None = None) -> np.ndarray:
+    """:func:`phase_peaks` of each column of ``f`` as a scalar response, all columns at once.
+
+    Returns an array of shape ``(max(phases) + 1, d)``: the peak of ``|f[:, k]|`` in each
+    phase, read from the phase's smooth pieces as :func:`phase_peaks` reads it (the
+    pieces' ends extrapolated from their own three nearest samples, a peak between
+    samples located by the parabola through the largest sample and its neighbours);
+    NaN for a phase none of whose pieces holds a sample.
+    """
+    t = np.asarray(t, dtype=float)
+    f = np.asarray(f, dtype=float).reshape(t.size, -1)
+    mag = np.abs(f)
+    cuts = np.searchsorted(t, np.asarray(boundaries, dtype=float) - EPS, side="left")
+    edges = [0, *cuts.tolist(), t.size]
+    starts = [float(t[0]) if t.size else 0.0, *map(float, boundaries)]
+    ends = [*map(float, boundaries), None if end is None else float(end)]
+    out = np.full((max(phases) + 1, f.shape[1]), np.nan)
+    cols = np.arange(f.shape[1])
+    for piece, phase in enumerate(phases):
+        a, b = edges[piece], edges[piece + 1]
+        if b <= a:
+            continue
+        tp, fp, mp = t[a:b], f[a:b], mag[a:b]
+        i = mp.argmax(axis=0)
+        best = mp[i, cols]
+        inner = (i > 0) & (i < mp.shape[0] - 1)
+        if inner.any():
+            k, c = i[inner], cols[inner]
+            h0, h1 = tp[k] - tp[k - 1], tp[k + 1] - tp[k]
+            y0, y1, y2 = mp[k - 1, c], mp[k, c], mp[k + 1, c]
+            d0, d1 = (y1 - y0) / h0, (y2 - y1) / h1
+            curv = (d1 - d0) / (h0 + h1)  # half the second derivative
+            slope = d0 + curv * h0  # at the largest sample
+            with np.errstate(divide="ignore", invalid="ignore"):
+                top = np.where(curv < 0.0, y1 - slope * slope / (4.0 * np.where(curv < 0.0, curv, -1.0)), y1)
+            best[inner] = np.maximum(best[inner], top)
+        if tp[0] > starts[piece] + EPS:
+            best = np.maximum(best, np.abs(_lagrange_weights(tp[:3], starts[piece]) @ fp[:3]))
+        if ends[piece] is not None:
+            best = np.maximum(best, np.abs(_lagrange_weights(tp[-3:], ends[piece]) @ fp[-3:]))
+        out[phase] = np.where(best <= out[phase], out[phase], best)  # NaN-aware max
+    return out

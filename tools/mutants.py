@@ -89,6 +89,8 @@ CAMPAIGN = "tests/doe/test_campaign.py"
 E2E = "tests/doe/test_end_to_end.py"
 COUPLED = "tests/coupled/test_coupled.py"
 COUPLED_DOCS = "tests/coupled/test_coupled_docs.py"
+COUPLED_STRUCTURE = "tests/coupled/test_coupled_structure.py"
+COLUMN_PEAKS = "tests/sim/test_column_peaks.py"
 CLI_OK = "tests/cli/test_cli_success.py"
 MAXK = "tests/surrogate/test_maximum_kind.py"
 COEF_CI = "tests/surrogate/test_coefficient_intervals.py"
@@ -186,6 +188,24 @@ FAULTS: list[Fault] = [
       'out["peak_tau_max_hobm"] = max(out[f"peak_tau{i}_hobm"] for i in range(1, 7))',
       'out["peak_tau_max_hobm"] = max(out[f"peak_tau{i}"] for i in range(1, 7))',
       (COUPLED,), "the coupled DOE's response would leave out the HOBM"),
+    F("coupled-christoffel-sign", "physics", "sim_backend/coupled_dynamics.py",
+      'tau[:, 1] -= 0.5 * np.einsum("ki,ki->k", dphi, slope_rate)',
+      'tau[:, 1] += 0.5 * np.einsum("ki,ki->k", dphi, slope_rate)',
+      (COUPLED_STRUCTURE,), "the HOBM's structured dynamics would be wrong: its probe must refuse it, and a "
+      "structure that never passes would leave every coupled run on the slow per-sample calls"),
+    F("coupled-probe-accepts-anything", "physics", "sim_backend/coupled_dynamics.py",
+      "return bool(np.all(np.isfinite(a))) and float(np.abs(a - b).max(initial=0.0)) <= PROBE_TOLERANCE * scale",
+      "return True",
+      (COUPLED_STRUCTURE,), "a model the structure does not fit (HOBM joint damping, a joint spring) would be "
+      "evaluated with the wrong dynamics instead of MuJoCo's per-sample calls"),
+    F("coupled-lwr-rotation-sense", "physics", "sim_backend/coupled_dynamics.py",
+      "rot = _rotations(self.axis, theta1 - self.rest[0])", "rot = _rotations(self.axis, self.rest[0] - theta1)",
+      (COUPLED_STRUCTURE,), "the flange would turn the wrong way about joint 1: the payload path, the HOBM's "
+      "motion and every coupled torque wrong"),
+    F("column-peaks-vertex-sign", "physics", "sim_backend/peaks.py",
+      "top = np.where(curv < 0.0, y1 - slope * slope / (4.0 * np.where(curv < 0.0, curv, -1.0)), y1)",
+      "top = np.where(curv < 0.0, y1 + slope * slope / (4.0 * np.where(curv < 0.0, curv, -1.0)), y1)",
+      (COLUMN_PEAKS,), "a coupled torque's peak between two samples would be read below the samples' parabola"),
     # ------------------------------------------------------------------ designs
     F("coding-mirrored", "designs", "doe/design.py",
       "f.center + x * f.half_range", "f.center - x * f.half_range",
