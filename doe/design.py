@@ -175,8 +175,52 @@ def validation_points(factors: Sequence, n: int, seed: int) -> pd.DataFrame:
     return to_natural(coded, factors)
 
 
-def points_for_model(natural: pd.DataFrame, factors: Sequence) -> list[dict[str, float]]:
+class DesignPoints(Sequence):
+    """Runs as ``{parameter: value}`` dicts, each made when asked for from one array of values.
+
+    A list of 10^5 small dicts takes a few hundred bytes a run; the array takes eight
+    bytes a value, so a campaign's memory does not grow with its run count by more
+    than its design table's. Indexing gives a fresh dict (or, with a slice, a
+    ``DesignPoints`` of those rows); it compares equal to a list of the same dicts.
+    """
+
+    __slots__ = ("_values", "_names")
+
+    def __init__(self, values: np.ndarray, names: Sequence[str]):
+        values = np.asarray(values, dtype=float)
+        self._values = values if values.ndim == 2 else values.reshape(-1, len(names))
+        self._names = tuple(names)
+
+    def __len__(self) -> int:
+        return self._values.shape[0]
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return DesignPoints(self._values[i], self._names)
+        return dict(zip(self._names, self._values[i].tolist()))
+
+    def __iter__(self):
+        names = self._names
+        for j in range(0, len(self), 4096):  # a block of rows at a time: never every run's values as floats
+            for row in self._values[j:j + 4096].tolist():
+                yield dict(zip(names, row))
+
+    def __eq__(self, other) -> bool:
+        if isinstance(other, DesignPoints):
+            return self._names == other._names and np.array_equal(self._values, other._values)
+        if isinstance(other, Sequence):
+            return len(other) == len(self) and all(a == b for a, b in zip(self, other))
+        return NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"DesignPoints({len(self)} runs of {', '.join(self._names)})"
+
+
+def points_for_model(natural: pd.DataFrame, factors: Sequence) -> DesignPoints:
     """Rows of natural values as ``{parameter: value}`` dicts for the model's ``run_batch``."""
-    cols = [natural[f.name].to_numpy(dtype=float) for f in factors]
-    return [{f.parameter: float(c[i]) for f, c in zip(factors, cols)} for i in range(len(natural))]
+    values = np.column_stack([natural[f.name].to_numpy(dtype=float) for f in factors]) if len(factors) else \
+        np.empty((len(natural), 0))
+    return DesignPoints(values, [f.parameter for f in factors])
 

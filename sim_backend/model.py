@@ -297,12 +297,18 @@ class Model:
         ParameterError
             Naming the parameter that sets the size (``key``), the estimate and the limit.
         """
-        seen: set = set()
+        def canonical(point):
+            return tuple(sorted((k, tuple(x) if isinstance(x, (list, tuple)) else x) for k, x in point.items()))
+
+        # a replicate (a design's centre runs) needs what its first copy needs; the points seen are
+        # remembered by hash and index only (10^5 runs' canonical tuples would outweigh the design)
+        # (two different points of one hash: the second is simply checked every time it comes)
+        seen: dict[int, int] = {}
         for i, point in enumerate(points):
-            same = tuple(sorted((k, tuple(x) if isinstance(x, (list, tuple)) else x) for k, x in point.items()))
-            if same in seen:  # a replicate (a design's centre runs) needs what its first copy needs
+            same = canonical(point)
+            j = seen.setdefault(hash(same), i)
+            if j != i and canonical(points[j]) == same:
                 continue
-            seen.add(same)
             v = self._resolve({**prepared.fixed, **point}, "point")
             need, key, why = self._run_bytes(v)
             if not need <= self.max_run_bytes:  # NaN and inf too

@@ -17,9 +17,11 @@ from __future__ import annotations
 import time
 from typing import Callable, Iterable, Iterator, Mapping, Sequence
 
+import numpy as np
+
 from doe.errors import ResourceError
 from doe.execution import Executor
-from doe.folder.store import ResultStore, StoredRun, run_key
+from doe.folder.store import ResultStore, RunKeys, StoredRun
 from doe.summary import ProgressEvent
 
 ProgressCallback = Callable[[ProgressEvent], None]
@@ -72,9 +74,9 @@ class SimulationService:
         return cls(store, executor, plan.fingerprint, require=(*study.responses, study.analysis.response),
                    batch_size=batch_size, progress=progress)
 
-    def keys(self, points: Sequence[Mapping[str, float]]) -> list[str]:
-        """The store key of each point (model parameter -> value)."""
-        return [run_key(self.fingerprint, p) for p in points]
+    def keys(self, points: Sequence[Mapping[str, float]]) -> RunKeys:
+        """The store key of each point (model parameter -> value), as a compact sequence of strings."""
+        return RunKeys.of(self.fingerprint, points)
 
     def tell(self, phase: str, done: int, total: int, t0: float, label: str = "") -> None:
         """Tell the progress callback (if any) that ``done`` of ``total`` are finished since ``t0``."""
@@ -121,16 +123,17 @@ class SimulationService:
             stored = present = self.store.get_many(keys, require=self.require)
         else:
             stored, present = {}, self.store.trusted_keys(keys, require=self.require)
-        todo: dict[str, int] = {}  # key -> first index; repeated points are simulated once
-        for i, k in enumerate(keys):
-            if (k not in present or (force is not None and force[i])) and k not in todo:
-                todo[k] = i
-        if not todo:
+        # each key's first row that is missing or forced; repeated points are simulated once
+        need = np.fromiter((k not in present for k in keys), dtype=bool, count=len(keys)) if present else \
+            np.ones(len(keys), dtype=bool)
+        if force is not None:
+            need |= np.asarray(force, dtype=bool)
+        idx = keys.first_of_each(need)
+        if not idx.size:
             return stored
-        idx = list(todo.values())
         bs = self.batch_size or self.executor.default_batch_size(len(idx))
-        chunks_idx = [idx[j:j + bs] for j in range(0, len(idx), bs)]
-        chunks = [[points[i] for i in ch] for ch in chunks_idx]
+        chunks_idx = _Chunks(idx, bs)
+        chunks = _ChunkPoints(points, chunks_idx)
         t0, done = time.perf_counter(), 0
         phase = None if quiet else kind
         if phase and self.progress:
@@ -169,6 +172,36 @@ class SimulationService:
                 return
             self.simulation_seconds += time.perf_counter() - t
             yield item
+
+
+class _Chunks(Sequence):
+    """Indices of the points to simulate, ``size`` at a time (chunk ``c``: a list of ints, made when asked for)."""
+
+    def __init__(self, idx: np.ndarray, size: int):
+        self._idx, self._size = idx, int(size)
+
+    def __len__(self) -> int:
+        return -(-len(self._idx) // self._size)
+
+    def __getitem__(self, c: int) -> list[int]:
+        if not -len(self) <= c < len(self):
+            raise IndexError(c)
+        c %= len(self)
+        return self._idx[c * self._size:(c + 1) * self._size].tolist()
+
+
+class _ChunkPoints(Sequence):
+    """Each chunk's points, made when the executor asks for them: a local campaign of 10^5 runs
+    never holds every point as a dict at once (a Dask executor submits every chunk at the start)."""
+
+    def __init__(self, points: Sequence[Mapping[str, float]], chunks: _Chunks):
+        self._points, self._chunks = points, chunks
+
+    def __len__(self) -> int:
+        return len(self._chunks)
+
+    def __getitem__(self, c: int) -> list[Mapping[str, float]]:
+        return [self._points[i] for i in self._chunks[c]]
 
 
 def out_of_memory_is_fatal(results: Iterable) -> Iterator:

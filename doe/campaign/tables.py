@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
@@ -42,7 +43,7 @@ def results_table_from_store(natural: pd.DataFrame, factors, responses: Sequence
         runs = read(part)
         for r in responses:
             cols[r][j:j + len(part)] = [float(runs[k].responses.get(r, math.nan)) for k in part]
-        status.extend(runs[k].status for k in part)
+        status.extend(sys.intern(runs[k].status) for k in part)  # one "done" for every run, not one each
         reason.extend(runs[k].reason for k in part)
     table = pd.DataFrame({"run_id": np.arange(1, n + 1)})
     for f in factors:

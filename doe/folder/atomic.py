@@ -368,7 +368,13 @@ def write_csv(df, path, **to_csv) -> Path:
     an empty field.
     """
     to_csv.setdefault("index", False)
-    return write_text_atomic(path, df.to_csv(None, **to_csv))
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        # streamed a block of rows at a time: a 10^5-run results.csv never stands in memory as one text
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+            df.to_csv(f, **to_csv)
+    return path
 
 
 def write_json(obj, path) -> Path:

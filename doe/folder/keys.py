@@ -10,6 +10,7 @@ from __future__ import annotations
 import fnmatch
 import hashlib
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +35,10 @@ def content_key(*parts: Any) -> str:
     for part in parts:
         if isinstance(part, Path):
             try:
+                streamed = _with_file(h, part)
+                if streamed is not None:
+                    h = streamed
+                    continue
                 data = b"F" + part.read_bytes()
             except FileNotFoundError:
                 data = b"M"
@@ -48,6 +53,25 @@ def content_key(*parts: Any) -> str:
     return h.hexdigest()
 
 
+def _with_file(h, path: Path):
+    """A copy of ``h`` with ``path``'s part added as :func:`content_key` hashes it, read a block at a time.
+
+    The part is the length, ``F`` and the file's bytes, so a 10^5-run results.csv is
+    never held whole. None when the file's length changed while it was read (the
+    caller then hashes it whole).
+    """
+    out = h.copy()
+    with open(path, "rb") as fh:
+        size = os.fstat(fh.fileno()).st_size
+        out.update((1 + size).to_bytes(8, "little"))
+        out.update(b"F")
+        got = 0
+        while chunk := fh.read(1 << 20):
+            out.update(chunk)
+            got += len(chunk)
+    return out if got == size else None
+
+
 def _json_part(obj: Any):
     """What :func:`content_key` hashes for a value :func:`json.dumps` cannot write."""
     if hasattr(obj, "dtype") and hasattr(obj, "tobytes"):  # numpy arrays and scalars
@@ -58,7 +82,8 @@ def _json_part(obj: Any):
                 "sha256": hashlib.sha256(a.tobytes()).hexdigest()}
     if isinstance(obj, Path):
         try:
-            return {"file": hashlib.sha256(obj.read_bytes()).hexdigest()}
+            with open(obj, "rb") as fh:
+                return {"file": hashlib.file_digest(fh, "sha256").hexdigest()}
         except FileNotFoundError:
             return {"file": None}
     if isinstance(obj, (set, frozenset)):

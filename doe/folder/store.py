@@ -57,6 +57,11 @@ _COLUMNS = _COLUMNS_V1 + ("checksum",)
 _STATUSES = ("done", "failed")
 
 
+def _key_text(fingerprint: str, params: Mapping[str, float]) -> bytes:
+    # repr(float) round-trips exactly, so two points share a key only if every bit agrees
+    return (fingerprint + "\n" + "\n".join(f"{k}={float(v)!r}" for k, v in sorted(params.items()))).encode()
+
+
 def run_key(fingerprint: str, params: Mapping[str, float]) -> str:
     """Key of one run: sha256 of the model fingerprint and the exact parameter values.
 
@@ -67,9 +72,75 @@ def run_key(fingerprint: str, params: Mapping[str, float]) -> str:
     params : mapping of str to float
         The point handed to ``run_batch`` (parameter name -> natural value).
     """
-    # repr(float) round-trips exactly, so two points share a key only if every bit agrees
-    text = fingerprint + "\n" + "\n".join(f"{k}={float(v)!r}" for k, v in sorted(params.items()))
-    return hashlib.sha256(text.encode()).hexdigest()
+    return hashlib.sha256(_key_text(fingerprint, params)).hexdigest()
+
+
+class RunKeys(Sequence):
+    """The :func:`run_key` of many points, held as 32-byte digests.
+
+    A list of 10^5 key strings takes about 113 bytes a key, and a campaign holds its
+    design's keys from start to end; this takes 32. Indexing gives the key string
+    (or, with a slice, the ``RunKeys`` of those rows); it compares equal to a list of
+    the same strings.
+    """
+
+    __slots__ = ("_digests",)
+
+    def __init__(self, digests):
+        import numpy as np  # not at import: a rerun of a finished folder never needs numpy (doe.rerun)
+
+        self._digests = np.asarray(digests, dtype=np.uint8).reshape(-1, 32)
+
+    @classmethod
+    def of(cls, fingerprint: str, points: Iterable[Mapping[str, float]]) -> "RunKeys":
+        """The keys of ``points`` (the same strings as :func:`run_key` of each)."""
+        import numpy as np
+
+        digests = bytearray()
+        for p in points:
+            digests += hashlib.sha256(_key_text(fingerprint, p)).digest()
+        return cls(np.frombuffer(bytes(digests), dtype=np.uint8))
+
+    def __len__(self) -> int:
+        return self._digests.shape[0]
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return RunKeys(self._digests[i])
+        return self._digests[i].tobytes().hex()
+
+    def __iter__(self):
+        raw = self._digests.tobytes()
+        for j in range(0, len(raw), 32):
+            yield raw[j:j + 32].hex()
+
+    def __eq__(self, other) -> bool:
+        import numpy as np
+
+        if isinstance(other, RunKeys):
+            return np.array_equal(self._digests, other._digests)
+        if isinstance(other, Sequence) and not isinstance(other, (str, bytes)):
+            return len(other) == len(self) and all(a == b for a, b in zip(self, other))
+        return NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def first_of_each(self, among=None) -> np.ndarray:
+        """Ascending indices of each distinct key's first row (only rows where ``among`` is true, if given)."""
+        import numpy as np
+
+        rows = np.arange(len(self)) if among is None else np.flatnonzero(np.asarray(among, dtype=bool))
+        if not rows.size:
+            return rows
+        _, first = np.unique(np.ascontiguousarray(self._digests[rows]).view("V32").ravel(), return_index=True)
+        return np.sort(rows[first])
+
+    def distinct(self) -> "RunKeys":
+        """The distinct keys, in the order of their first rows."""
+        return RunKeys(self._digests[self.first_of_each()])
+
+    def __repr__(self) -> str:
+        return f"RunKeys({len(self)} keys)"
 
 
 @dataclass(frozen=True)
@@ -371,13 +442,13 @@ class ResultStore:
 
     def _trusted(self, keys: Iterable[str], require: Iterable[str]) -> Iterator[StoredRun]:
         """Each trustworthy stored run among ``keys``; the warnings about the others once all are read."""
-        keys = list(dict.fromkeys(keys))
+        keys = keys.distinct() if isinstance(keys, RunKeys) else list(dict.fromkeys(keys))
         require = tuple(dict.fromkeys(require))
         bad: dict[str, list[str]] = {}
         # SQLite limits bound parameters per statement; query in slices
         with self._sql("reading stored runs"):
             for i in range(0, len(keys), 500):
-                part = keys[i:i + 500]
+                part = list(keys[i:i + 500])
                 q = (f"SELECT {', '.join(_COLUMNS)} FROM runs "
                      f"WHERE key IN ({','.join('?' * len(part))})")
                 for row in self._db.execute(q, part).fetchall():
