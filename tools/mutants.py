@@ -366,7 +366,7 @@ FAULTS: list[Fault] = [
       'f"{k}={float(v)!r}"', 'f"{k}={float(v):.3g}"',
       (E2E,), "two nearby points (root-finding steps) would share one stored run", core=True),
     F("run-key-without-fingerprint", "store", "doe/folder/store.py",
-      'text = fingerprint + "\\n" + ', 'text = "\\n" + ',
+      'return (fingerprint + "\\n" + ', 'return ("\\n" + ',
       (CAMPAIGN,), "a changed study would reuse the runs of the old one"),
     F("store-rounds-responses", "store", "doe/folder/store.py",
       "json.dumps({k: float(v) for k, v in r.responses.items()})",
