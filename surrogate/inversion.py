@@ -247,7 +247,10 @@ def first_crossing(h, n: int, grid_n: int = SCAN_GRID, bisections: int = _BISECT
     code = np.full(n, 3)
     for sl in _chunks(n, grid_n):
         m = sl.stop - sl.start
-        ok = (h if scan is None else scan)(np.broadcast_to(grid, (m, grid_n)), sl) <= 0.0
+        if method == "bracket":  # a costly h: each row is scanned only as far as its answer needs
+            ok = _scan_as_needed(h if scan is None else scan, grid, sl)
+        else:
+            ok = h(np.broadcast_to(grid, (m, grid_n)), sl) <= 0.0
         bad = ~ok
         first_bad = np.where(bad.any(axis=1), bad.argmax(axis=1), grid_n)
         lo_ok = ok[:, 0]
@@ -267,6 +270,44 @@ def first_crossing(h, n: int, grid_n: int = SCAN_GRID, bisections: int = _BISECT
         code[sl] = np.where(lo_ok, np.where(found, np.where(ok[:, -1], 2, 0), 1),
                             np.where(ok.any(axis=1), 4, 3))
     return u_out, code
+
+
+#: column blocks of a costly scan (:func:`_scan_as_needed`): rows decided in a block skip the rest
+_SCAN_BLOCKS = 4
+
+
+def _scan_as_needed(scan, grid: np.ndarray, sl: slice) -> np.ndarray:
+    """``scan(grid) <= 0`` for the rows of ``sl`` wherever :func:`first_crossing` reads it.
+
+    The grid is scanned a block of columns at a time. A row feasible at the low end
+    is decided at its first infeasible value (the crossing's cell; then only its
+    last value is still needed, for the "feasible again at the high end" status);
+    a row infeasible at the low end, at its first feasible value. Decided rows skip
+    the later blocks, whose entries are left True: every status and cell comes out
+    as from the whole grid.
+    """
+    m, g = sl.stop - sl.start, grid.size
+    ok = np.ones((m, g), dtype=bool)
+    rows = np.arange(m)
+    seen_bad = np.zeros(m, dtype=bool)
+    seen_ok = np.zeros(m, dtype=bool)
+    has_last = np.zeros(m, dtype=bool)
+    edges = np.unique(np.linspace(0, g, min(_SCAN_BLOCKS, g) + 1).round().astype(int))
+    for c0, c1 in zip(edges[:-1], edges[1:]):
+        if not rows.size:
+            break
+        where = sl if rows.size == m else (sl.start + rows).astype(np.intp)
+        part = np.asarray(scan(np.broadcast_to(grid[c0:c1], (rows.size, c1 - c0)), where) <= 0.0)
+        ok[rows, c0:c1] = part
+        seen_bad[rows] |= ~part.all(axis=1)
+        seen_ok[rows] |= part.any(axis=1)
+        has_last[rows] = c1 == g
+        rows = rows[~np.where(ok[rows, 0], seen_bad[rows], seen_ok[rows])]
+    need = np.flatnonzero(ok[:, 0] & seen_bad & ~has_last)
+    if need.size:
+        ok[need, -1] = np.asarray(scan(np.broadcast_to(grid[-1:], (need.size, 1)),
+                                       (sl.start + need).astype(np.intp)) <= 0.0)[:, 0]
+    return ok
 
 
 def scan_window(h, n: int, grid_n: int = SCAN_GRID, bisections: int = _BISECTIONS, max_intervals: int = 4):
