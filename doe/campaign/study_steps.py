@@ -263,7 +263,7 @@ def _workspace_writes(ctx: CampaignContext) -> tuple[str, ...]:
 
 
 def _run_workspace(ctx: CampaignContext, key) -> list[Path]:
-    from doe.campaign.workspace import analyse_workspace_cached, write_workspace_json
+    from doe.campaign.workspace import analyse_workspace_cached, cache_key, cached_maps, maps_key, write_workspace_json
     from doe.folder.cache import cache_root
 
     plan = ctx.plan
@@ -277,9 +277,17 @@ def _run_workspace(ctx: CampaignContext, key) -> list[Path]:
         ctx.clock.notes.append(f"workspace analysis read from the cache ({cache_root()}): same task geometry")
     files = [write_workspace_json(ctx.workspace, ctx.out / "workspace")]
     if ctx.draw_maps is not None:
-        # a draw_maps of two arguments draws the PNGs only; the SVGs are asked for by keyword
-        files.extend(ctx.draw_maps(ctx.workspace, ctx.out / "workspace", svg=True) if ctx.wants_svg
-                     else ctx.draw_maps(ctx.workspace, ctx.out / "workspace"))
+        # a draw_maps of two arguments draws the PNGs only; the SVGs are asked for by keyword.
+        # Maps of the same analysis drawn for any folder before are copied from the user's cache
+        def draw():
+            return (ctx.draw_maps(ctx.workspace, ctx.out / "workspace", svg=True) if ctx.wants_svg
+                    else ctx.draw_maps(ctx.workspace, ctx.out / "workspace"))
+
+        key = maps_key(cache_key(plan.task, seed=ctx.study.seed), ctx.wants_svg)
+        drawn, hit = cached_maps(key, ctx.out / "workspace", draw)
+        files.extend(drawn)
+        if hit:
+            ctx.clock.notes.append(f"workspace maps read from the cache ({cache_root()}): the same analysis")
         bar.step()
     return files
 

@@ -266,3 +266,54 @@ def write_workspace_json(analysis, folder) -> Path:
     """Write ``folder/workspace.json`` (the analysis' summary; docs/outputs.md)."""
     folder = Path(folder)
     return write_json(analysis.summary(), folder / "workspace.json")
+
+
+#: the kind of the drawn maps' entries: the PNG (and SVG) files of one analysis, drawn by this code
+MAPS_KIND = "workspace-maps"
+
+
+def maps_key(analysis_key: str, svg: bool) -> str:
+    """The cache key of the maps drawn from the analysis of ``analysis_key`` (:func:`cache_key`).
+
+    The drawing code is in :func:`doe.folder.keys.code_version`; matplotlib, which
+    renders them (with the fonts it bundles), by its version.
+    """
+    from importlib.metadata import version
+
+    from doe.folder.keys import code_version, content_key
+
+    return content_key("workspace-maps", CACHE_VERSION, analysis_key, bool(svg), code_version(),
+                       version("matplotlib"))
+
+
+def cached_maps(key: str, folder: Path, draw) -> tuple[list[Path], bool]:
+    """The maps of entry ``key`` written into ``folder``, or ``draw()``'s (then stored); whether they were cached.
+
+    ``draw()`` draws the maps into ``folder`` and returns their paths. An entry holds
+    every file's bytes; on reuse they are verified (:func:`doe.folder.cache.read_entry`)
+    and written as drawn, so a folder's maps are the same bytes either way.
+    """
+    from doe.folder.atomic import write_bytes_atomic
+    from doe.folder.cache import read_entry, write_entry
+
+    folder = Path(folder)
+    hit = read_entry(MAPS_KIND, key)
+    if hit is not None:
+        meta, data = hit
+        files = meta.get("files") if isinstance(meta, dict) else None
+        if (isinstance(files, list) and all(isinstance(f, list) and len(f) == 2 and isinstance(f[0], str)
+                                            and isinstance(f[1], int) and Path(f[0]).name == f[0] for f in files)
+                and sum(f[1] for f in files) == len(data)):
+            out, at = [], 0
+            for name, size in files:
+                out.append(write_bytes_atomic(folder / name, data[at:at + size]))
+                at += size
+            return out, True
+    paths = [Path(p) for p in draw()]
+    try:
+        blobs = [p.read_bytes() for p in paths]
+    except OSError:
+        return paths, False
+    if all(p.parent == folder for p in paths):
+        write_entry(MAPS_KIND, key, {"files": [[p.name, len(b)] for p, b in zip(paths, blobs)]}, b"".join(blobs))
+    return paths, False

@@ -60,7 +60,7 @@ def task_of(study) -> dict:
 
 def run(args) -> int:
     from doe.report.fig_workspace import write_workspace_maps
-    from doe.campaign.workspace import write_workspace_json
+    from doe.campaign.workspace import cache_key, cached_maps, maps_key, write_workspace_json
     from doe.study import load_study
     from sim_backend import workspace as ws
     from surrogate.units import display_unit as shown
@@ -92,7 +92,11 @@ def run(args) -> int:
         out = root / "workspace"
     open_session(root)
     svg = bool(getattr(args, "svg", False)) or study.report.svg
-    written = [*write_workspace_maps(analysis, out, svg=svg), write_workspace_json(analysis, out)]
+    # maps of the same analysis drawn before, for any folder, are copied from the user's cache
+    key = maps_key(cache_key(task, hobm_min_margin=hmin, lwr_min_margin=lmin, objective=args.objective,
+                             seed=args.seed), svg)
+    maps, _ = cached_maps(key, out, lambda: write_workspace_maps(analysis, out, svg=svg))
+    written = [*maps, write_workspace_json(analysis, out)]
     man = Manifest(root)  # of no study: the next doe run makes its own maps over these
     for p in written:
         man.record(Path(p).relative_to(root).as_posix(), "doe workspace")

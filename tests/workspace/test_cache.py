@@ -198,3 +198,62 @@ def test_the_path_check_of_doe_design_is_computed_once_per_geometry_and_gives_th
     assert main(["design", str(a), "--out", str(tmp_path / "dc")]) == 0
     assert count[0] == 2
     assert (tmp_path / "dc" / "design.csv").read_bytes() == (tmp_path / "da" / "design.csv").read_bytes()
+
+
+def _maps(root: Path) -> list[Path]:
+    kind = root / cws.MAPS_KIND
+    return sorted(kind.iterdir()) if kind.is_dir() else []
+
+
+def test_the_maps_of_one_analysis_are_drawn_once_and_copied_byte_for_byte(tmp_path, own_cache, monkeypatch):
+    import doe.report.fig_workspace as fw
+
+    drawn = [0]
+    real = fw.write_workspace_maps
+
+    def counted(*a, **k):
+        drawn[0] += 1
+        return real(*a, **k)
+
+    monkeypatch.setattr(fw, "write_workspace_maps", counted)
+    study = _study(tmp_path, "coupled")
+    monkeypatch.setenv("HOBM_DOE_CACHE_DIR", "off")
+    without = _workspace(study, tmp_path / "off")
+    monkeypatch.setenv("HOBM_DOE_CACHE_DIR", str(own_cache))
+    assert _workspace(study, tmp_path / "miss") == without and drawn[0] == 2
+    (entry,) = _maps(own_cache)
+    assert _workspace(study, tmp_path / "hit") == without and drawn[0] == 2  # copied, not drawn
+
+    # a flipped byte of the stored files: drawn again, the same bytes, the entry whole again
+    data = entry / cache.DATA_NAME
+    good = data.read_bytes()
+    raw = bytearray(good)
+    raw[len(raw) // 3] ^= 0x01
+    data.write_bytes(bytes(raw))
+    assert _workspace(study, tmp_path / "bad") == without and drawn[0] == 3
+    assert data.read_bytes() == good
+
+    # an entry whose file list does not add up to its data (edited, digest recomputed): drawn again
+    doc = json.loads((entry / cache.ENTRY_NAME).read_text())
+    doc["meta"]["files"][0][1] += 1
+    cache.write_entry(cws.MAPS_KIND, entry.name, doc["meta"], good)
+    assert _workspace(study, tmp_path / "sizes") == without and drawn[0] == 4
+
+    # the SVGs asked for are another entry; so is another analysis (another seed)
+    assert cws.maps_key("a" * 64, True) != cws.maps_key("a" * 64, False) != cws.maps_key("b" * 64, False)
+
+
+def test_doe_run_copies_the_maps_drawn_for_another_folder(tmp_path, own_cache):
+    text = (STUDIES / "coupled_torques.toml").read_text()
+    study = tmp_path / "coupled_design_only.toml"  # the campaign's steps up to the maps, nothing fitted
+    study.write_text(text[:text.index("[refine]")].replace('[analysis]\n', '[analysis]\nfit = false\n', 1)
+                     + text[text.index("[execution]"):])
+    first, second = tmp_path / "one", tmp_path / "two"
+    assert main(["run", str(study), "--out", str(first), "--quiet", "--no-report"]) == 0
+    assert main(["run", str(study), "--out", str(second), "--quiet", "--no-report"]) == 0
+    for name in ("workspace_top.png", "workspace_side.png"):
+        assert (first / "workspace" / name).read_bytes() == (second / "workspace" / name).read_bytes()
+    notes = json.loads((second / "timings.json").read_text())["notes"]
+    assert any("workspace maps read from the cache" in n for n in notes)
+    assert not any("workspace maps read from the cache" in n
+                   for n in json.loads((first / "timings.json").read_text())["notes"])
