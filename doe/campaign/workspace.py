@@ -314,6 +314,6 @@ def cached_maps(key: str, folder: Path, draw) -> tuple[list[Path], bool]:
         blobs = [p.read_bytes() for p in paths]
     except OSError:
         return paths, False
-    if all(p.parent == folder for p in paths):
+    if paths and all(p.parent == folder for p in paths):  # (a drawer that drew nothing is not remembered)
         write_entry(MAPS_KIND, key, {"files": [[p.name, len(b)] for p, b in zip(paths, blobs)]}, b"".join(blobs))
     return paths, False
