@@ -146,7 +146,6 @@ def timed(fig, folder, name, hooks=True, svg=False):
         seconds += time.process_time() - t
         count += 1
 st.save = timed
-st._cores = lambda: 1  # every save in this process, one after another
 from doe.report import build_report
 build_report(sys.argv[1])
 print(seconds, count)
@@ -173,20 +172,24 @@ def _outside_floor(folder: Path, study: Path, tmp: Path, repeat: int) -> tuple[f
     shutil.copytree(folder, copy)
     shutil.rmtree(copy / "figures", ignore_errors=True)
     (copy / "report.html").unlink(missing_ok=True)
+    # every save in this process, one after another (HOBM_DOE_FIGURE_WORKERS=1: no forked savers,
+    # whose saves this process could not time)
     out = subprocess.run([sys.executable, "-c", _FIGURE_SAVES, str(copy)], check=True, cwd=ROOT,
-                         env=_env(), capture_output=True, text=True).stdout.split()
+                         env={**_env(), "HOBM_DOE_FIGURE_WORKERS": "1"}, capture_output=True,
+                         text=True).stdout.split()
     return imports, float(out[-2]), int(out[-1])
 
 
 def _print_floor(folder: Path, study: Path, tmp: Path, repeat: int, cores: int, sim: float,
-                 target_outside: float, target_label: str) -> None:
+                 target_outside: float, target_label: str, wall: float) -> None:
     imports, saves, n = _outside_floor(folder, study, tmp, repeat)
     bound = imports + saves / cores
     _row("  floor outside simulation: start-up + imports", f"{imports:.3f} s")
     _row(f"  floor outside simulation: {n} figure saves", f"{saves:.3f} s", f"core-seconds, / {cores} cores")
     _row("  floor outside simulation (lower bound)", f"{bound:.3f} s",
          f"target {target_label}: {'reachable' if bound <= target_outside else 'NOT reachable on these cores'}")
-    _row("  floor of the whole run (+ simulation_seconds)", f"{bound + sim:.3f} s")
+    _row("  floor of the whole run (+ simulation_seconds)", f"{bound + sim:.3f} s",
+         f"the run's wall: {wall / (bound + sim):.2f} x this floor (issue 29 item 1: target <= 1.25)")
 
 
 def _row(what: str, value: str, ratio: str = "") -> None:
@@ -233,7 +236,8 @@ def main() -> None:
         _row("fresh doe run, wall", f"{med(fresh):.3f} s", f"{med(fresh) / floor:.2f} x floor (target <= 3 s)")
         _row("  simulation_seconds", f"{med(sims):.3f} s", f"{med(sims) / floor:.2f} x floor")
         _row("  wall outside simulation", f"{med(outside):.3f} s", "(target <= 1.5 s)")
-        _print_floor(out, STUDY, tmp, args.repeat, threads, med(sims), 1.5, "<= 1.5 s outside, <= 3 s in all")
+        _print_floor(out, STUDY, tmp, args.repeat, threads, med(sims), 1.5, "<= 1.5 s outside, <= 3 s in all",
+                     med(fresh))
         _row("rerun on the finished folder, wall", f"{med(reruns):.3f} s",
              f"{med(reruns) / floor:.2f} x floor (target <= 1 s); tables byte-identical: {same}")
 
@@ -252,7 +256,7 @@ def main() -> None:
             for phase, sec in t["phases"].items():
                 _row(f"  phase {phase}", f"{sec:.3f} s")
             sim = t["simulation_seconds"]
-            _print_floor(out, study, tmp, args.repeat, threads, sim, 0.25 * sim, f"<= 0.25 x {sim:.2f} s")
+            _print_floor(out, study, tmp, args.repeat, threads, sim, 0.25 * sim, f"<= 0.25 x {sim:.2f} s", wall)
 
         # -- Dask --------------------------------------------------------------------------
         if args.dask:
