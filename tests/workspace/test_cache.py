@@ -28,18 +28,23 @@ def own_cache(tmp_path, monkeypatch):
     return root
 
 
-@pytest.fixture
-def analyses(monkeypatch):
-    """The number of analyses computed (cache misses) so far, as a list of one counter."""
+def _counted(monkeypatch, module, name: str) -> list[int]:
+    """Wrap ``module.name`` to count its calls; the count, as a list of one counter."""
     count = [0]
-    real = ws.analyse_workspace
+    real = getattr(module, name)
 
     def counted(*a, **k):
         count[0] += 1
         return real(*a, **k)
 
-    monkeypatch.setattr(ws, "analyse_workspace", counted)
+    monkeypatch.setattr(module, name, counted)
     return count
+
+
+@pytest.fixture
+def analyses(monkeypatch):
+    """The number of analyses computed (cache misses) so far, as a list of one counter."""
+    return _counted(monkeypatch, ws, "analyse_workspace")
 
 
 def _study(tmp_path: Path, name: str, replace=()) -> Path:
@@ -208,14 +213,7 @@ def _maps(root: Path) -> list[Path]:
 def test_the_maps_of_one_analysis_are_drawn_once_and_copied_byte_for_byte(tmp_path, own_cache, monkeypatch):
     import doe.report.fig_workspace as fw
 
-    drawn = [0]
-    real = fw.write_workspace_maps
-
-    def counted(*a, **k):
-        drawn[0] += 1
-        return real(*a, **k)
-
-    monkeypatch.setattr(fw, "write_workspace_maps", counted)
+    drawn = _counted(monkeypatch, fw, "write_workspace_maps")
     study = _study(tmp_path, "coupled")
     monkeypatch.setenv("HOBM_DOE_CACHE_DIR", "off")
     without = _workspace(study, tmp_path / "off")
