@@ -331,7 +331,10 @@ def coupled_torques(params: Mapping[str, Any] | None = None, t=None) -> CoupledR
     # model); otherwise MuJoCo's calls one sample at a time
     ml = _lwr_model()
     sid = ml.site(lwr.FLANGE_SITE).id
-    sweep = _lwr_sweep(tuple(q[0, 1:])) if n and not (qd[:, 1:].any() or qdd[:, 1:].any()) else None
+    # (a path that reaches joint 1's limit, where a limit force would act, goes sample by sample)
+    lo, hi = ml.jnt_range[0] if ml.jnt_limited[0] else (-np.inf, np.inf)
+    sweep = (_lwr_sweep(tuple(q[0, 1:])) if n and not (qd[:, 1:].any() or qdd[:, 1:].any())
+             and lo < q[:, 0].min() and q[:, 0].max() < hi else None)
     if sweep is not None:
         xyz, jl, dxyz, ddxyz, tau_lm = sweep.evaluate(q[:, 0], qd[:, 0], qdd[:, 0])
     else:

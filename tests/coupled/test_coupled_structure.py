@@ -151,3 +151,16 @@ def test_hobm_mass_matrix_is_affine_in_cos_and_sin_of_phi2():
         m = np.zeros((3, 3))
         mujoco.mj_fullM(mh, d, m)
         np.testing.assert_allclose(dyn.m0 + np.cos(phi2) * dyn.mc + np.sin(phi2) * dyn.ms, m, rtol=0, atol=1e-12)
+
+
+def test_a_path_beyond_joint_1s_limit_is_evaluated_sample_by_sample():
+    """Past its range MuJoCo's inverse dynamics adds the limit's force, which the rotation cannot know."""
+    ml = cm._lwr_model()
+    hi = float(ml.jnt_range[0][1])
+    params = {"theta1_start": hi - 0.1, "theta1_end": hi + 0.6}
+    got, want = cm.coupled_torques(params), per_sample(params)
+    assert_same(got, want)
+    v = cm.resolve(params)
+    rotated = cm._lwr_sweep(tuple(v[f"theta{i}"] for i in range(2, 7))).evaluate(
+        got.theta[:, 0], got.dtheta[:, 0], got.ddtheta[:, 0])[4]
+    assert np.abs(rotated - got.tau_lm).max() > 1.0  # the limit's force: the structure alone would miss it
