@@ -164,3 +164,11 @@ def test_a_path_beyond_joint_1s_limit_is_evaluated_sample_by_sample():
     rotated = cm._lwr_sweep(tuple(v[f"theta{i}"] for i in range(2, 7))).evaluate(
         got.theta[:, 0], got.dtheta[:, 0], got.ddtheta[:, 0])[4]
     assert np.abs(rotated - got.tau_lm).max() > 1.0  # the limit's force: the structure alone would miss it
+
+
+def test_without_any_structure_the_method_is_mujocos_per_sample_calls(monkeypatch):
+    """The fallback branches themselves (a HOBM whose Jacobians and dynamics both failed their probes)."""
+    monkeypatch.setattr(cm, "_hobm_structure", lambda key: (False, None))
+    monkeypatch.setattr(cm, "_lwr_sweep", lambda pose: None)
+    params = {"payload_mass": 33.0, "t_final": 2.4, "hobm_base_dx": -0.15}
+    assert_same(cm.coupled_torques(params), per_sample(params), rtol=0.0)
