@@ -332,7 +332,8 @@ def coupled_torques(params: Mapping[str, Any] | None = None, t=None) -> CoupledR
     ml = _lwr_model()
     sid = ml.site(lwr.FLANGE_SITE).id
     # (a path that reaches joint 1's limit, where a limit force would act, goes sample by sample)
-    lo, hi = ml.jnt_range[0] if ml.jnt_limited[0] else (-np.inf, np.inf)
+    pad = float(ml.jnt_margin[0])  # a limit acts from its margin on
+    lo, hi = (ml.jnt_range[0][0] + pad, ml.jnt_range[0][1] - pad) if ml.jnt_limited[0] else (-np.inf, np.inf)
     sweep = (_lwr_sweep(tuple(q[0, 1:])) if n and not (qd[:, 1:].any() or qdd[:, 1:].any())
              and lo < q[:, 0].min() and q[:, 0].max() < hi else None)
     if sweep is not None:
