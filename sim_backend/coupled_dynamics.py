@@ -50,9 +50,14 @@ def _close(a, b) -> bool:
     return bool(np.all(np.isfinite(a))) and float(np.abs(a - b).max(initial=0.0)) <= PROBE_TOLERANCE * scale
 
 
+def _cross(axis: np.ndarray) -> np.ndarray:
+    """The cross-product matrix ``K`` of ``axis`` (``K v = axis x v``)."""
+    return np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+
+
 def _rotations(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     """Rodrigues' rotations about the unit ``axis`` by each ``angle``: shape (n, 3, 3)."""
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    k = _cross(axis)
     s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
     return np.eye(3) + s * k + (1.0 - c) * (k @ k)
 
@@ -127,13 +132,13 @@ def lwr_states(model: mujoco.MjModel, site: int, q, qd, qdd):
         xyz[k] = d.site_xpos[site]
         mujoco.mj_jacSite(model, d, jac[k], None, site)
         mujoco.mj_jacDot(model, d, jdot[k], None, xyz[k], body)
-    dxyz = _mv(jac, qd)
-    ddxyz = _mv(jac, qdd) + _mv(jdot, qd)
+    dxyz = matvec(jac, qd)
+    ddxyz = matvec(jac, qdd) + matvec(jdot, qd)
     return xyz, jac, dxyz, ddxyz, tau
 
 
-def _mv(a: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``a[k] @ x[k]`` for every k."""
+def matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``a[k] @ x[k]`` for every k (matmul's own products, so each row's sums are a single product's)."""
     return np.matmul(a, x[..., None])[..., 0]
 
 
@@ -161,7 +166,7 @@ def lwr_sweep(model: mujoco.MjModel, site: int, rest) -> LwrSweep | None:
     g = tau[0]
     sweep = LwrSweep(
         rest=rest, axis=axis, anchor=anchor,
-        cross=np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]]),
+        cross=_cross(axis),
         xyz0=xyz[0], jac0=jac[0], a=tau[1] - g, c=0.5 * (tau[2] + tau[3]) - g, d=0.5 * (tau[2] - tau[3]), g=g,
     )
     # probes away from the reference: other angles (both signs), rates and accelerations together
@@ -195,8 +200,8 @@ class HobmDynamics:
         c, s = np.cos(phi[:, 1])[:, None, None], np.sin(phi[:, 1])[:, None, None]
         mass = self.m0 + c * self.mc + s * self.ms
         slope = c * self.ms - s * self.mc
-        slope_rate = _mv(slope, dphi)
-        tau = _mv(mass, ddphi) + dphi[:, 1:2] * slope_rate + self.g
+        slope_rate = matvec(slope, dphi)
+        tau = matvec(mass, ddphi) + dphi[:, 1:2] * slope_rate + self.g
         tau[:, 1] -= 0.5 * np.einsum("ki,ki->k", dphi, slope_rate)
         return tau
 
@@ -211,6 +216,14 @@ def hobm_states(model: mujoco.MjModel, phi, dphi, ddphi) -> np.ndarray:
         mujoco.mj_inverse(model, d)
         tau[k] = d.qfrc_inverse
     return tau
+
+
+def _hobm_probes(s_mid: float):
+    """Off-reference HOBM states (both elbow signs, every rate and acceleration at once): ``phi, dphi, ddphi``."""
+    phi = np.array([[0.4, 1.1, s_mid], [-1.9, -2.2, s_mid], [2.6, -0.6, s_mid]])
+    dphi = np.array([[0.7, -1.2, 0.5], [-0.3, 0.9, -0.8], [1.5, 0.4, 0.2]])
+    ddphi = np.array([[-2.0, 3.0, 1.0], [1.2, -0.5, 2.5], [0.3, 0.8, -1.7]])
+    return phi, dphi, ddphi
 
 
 def hobm_dynamics(model: mujoco.MjModel, s_mid: float) -> HobmDynamics | None:
@@ -233,29 +246,31 @@ def hobm_dynamics(model: mujoco.MjModel, s_mid: float) -> HobmDynamics | None:
     g = hobm_states(model, [0.0, 0.0, s_mid], np.zeros(3), np.zeros(3))[0]
     m0 = 0.5 * (full[0] + full[2])
     dyn = HobmDynamics(m0=m0, mc=0.5 * (full[0] - full[2]), ms=full[1] - m0, g=g)
-    phi = np.array([[0.4, 1.1, s_mid], [-1.9, -2.2, s_mid], [2.6, -0.6, s_mid]])
-    dphi = np.array([[0.7, -1.2, 0.5], [-0.3, 0.9, -0.8], [1.5, 0.4, 0.2]])
-    ddphi = np.array([[-2.0, 3.0, 1.0], [1.2, -0.5, 2.5], [0.3, 0.8, -1.7]])
+    phi, dphi, ddphi = _hobm_probes(s_mid)
     return dyn if _close(hobm_states(model, phi, dphi, ddphi), dyn.loads(phi, dphi, ddphi)) else None
 
 
-def hobm_jacobians(phi, dphi, l1: float, l2: float):
-    """The payload point's Jacobian ``J_H`` (n, 3, 3) and bias ``J_H' phi'`` (n, 3) in closed form.
+def hobm_jacobian(phi, l1: float, l2: float) -> np.ndarray:
+    """The payload point's Jacobian ``J_H`` (n, 3, 3) in closed form [m/rad, m/m].
 
     The point is the 2R tip ``base + l1 u(phi1) + l2 u(phi1 + phi2)`` in the plane and the
-    slide coordinate ``s`` in height, so ``J_H' phi' = -l1 u(phi1) phi1'^2 - l2 u(phi1 + phi2)
-    (phi1' + phi2')^2`` in the plane and 0 in height [m/rad, m/s^2].
+    slide coordinate ``s`` in height.
     """
-    n = phi.shape[0]
-    jac = np.zeros((n, 3, 3))
+    jac = np.zeros((phi.shape[0], 3, 3))
     jac[:, :2, :2] = kinematics.jacobian(phi[:, 0], phi[:, 1], l1, l2)
     jac[:, 2, 2] = 1.0
+    return jac
+
+
+def hobm_bias(phi, dphi, l1: float, l2: float) -> np.ndarray:
+    """``J_H' phi'`` (n, 3) in closed form: ``-l1 u(phi1) phi1'^2 - l2 u(phi1 + phi2) (phi1' + phi2')^2``
+    in the plane, 0 in height [m/s^2]."""
     a1, a12 = phi[:, 0], phi[:, 0] + phi[:, 1]
     w1, w12 = dphi[:, 0] ** 2, (dphi[:, 0] + dphi[:, 1]) ** 2
-    bias = np.zeros((n, 3))
+    bias = np.zeros((phi.shape[0], 3))
     bias[:, 0] = -l1 * np.cos(a1) * w1 - l2 * np.cos(a12) * w12
     bias[:, 1] = -l1 * np.sin(a1) * w1 - l2 * np.sin(a12) * w12
-    return jac, bias
+    return bias
 
 
 def hobm_jacobians_mujoco(model: mujoco.MjModel, site: int, phi, dphi):
@@ -273,13 +288,11 @@ def hobm_jacobians_mujoco(model: mujoco.MjModel, site: int, phi, dphi):
         mujoco.mj_comVel(model, d)
         mujoco.mj_jacSite(model, d, jac[k], None, site)
         mujoco.mj_jacDot(model, d, jdot[k], None, d.site_xpos[site].copy(), body)
-    return jac, _mv(jdot, dphi)
+    return jac, matvec(jdot, dphi)
 
 
 def hobm_kinematics_hold(model: mujoco.MjModel, site: int, l1: float, l2: float, s_mid: float) -> bool:
-    """Whether :func:`hobm_jacobians` agrees with MuJoCo's Jacobians of ``model`` at probe states."""
-    phi = np.array([[0.4, 1.1, s_mid], [-1.9, -2.2, s_mid], [2.6, -0.6, s_mid]])
-    dphi = np.array([[0.7, -1.2, 0.5], [-0.3, 0.9, -0.8], [1.5, 0.4, 0.2]])
-    want = hobm_jacobians_mujoco(model, site, phi, dphi)
-    got = hobm_jacobians(phi, dphi, l1, l2)
-    return all(_close(w, x) for w, x in zip(want, got))
+    """Whether :func:`hobm_jacobian` and :func:`hobm_bias` agree with MuJoCo's of ``model`` at probe states."""
+    phi, dphi, _ = _hobm_probes(s_mid)
+    jac, bias = hobm_jacobians_mujoco(model, site, phi, dphi)
+    return _close(jac, hobm_jacobian(phi, l1, l2)) and _close(bias, hobm_bias(phi, dphi, l1, l2))

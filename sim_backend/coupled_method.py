@@ -283,11 +283,6 @@ class CoupledResult:
     margin: np.ndarray
 
 
-def _mv(a: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """``a[k] @ x[k]`` for every k (matmul's own products, so each row's sums are a single product's)."""
-    return np.matmul(a, x[..., None])[..., 0]
-
-
 def lwr_path(v: Mapping[str, Any], t=None):
     """Flange (payload) positions along the trajectory: ``(t, xyz)`` of shapes (n,), (n, 3) [s, m]."""
     t = sample_times(v) if t is None else np.asarray(t, dtype=float)
@@ -361,17 +356,17 @@ def coupled_torques(params: Mapping[str, Any] | None = None, t=None) -> CoupledR
     phi = np.column_stack([phi1, phi2, xyz[:, 2]])
     # the HOBM's joint rates, then its acceleration bias J' phi', then its joint loads
     if closed:
-        jh, _ = coupled_dynamics.hobm_jacobians(phi, np.zeros_like(phi), HOBM_L1, HOBM_L2)
+        jh = coupled_dynamics.hobm_jacobian(phi, HOBM_L1, HOBM_L2)
     else:
         jh, _ = coupled_dynamics.hobm_jacobians_mujoco(mh, hid, phi, np.zeros_like(phi))
     dphi = np.linalg.solve(jh, dxyz[..., None])[..., 0]
     if closed:
-        _, bias = coupled_dynamics.hobm_jacobians(phi, dphi, HOBM_L1, HOBM_L2)
+        bias = coupled_dynamics.hobm_bias(phi, dphi, HOBM_L1, HOBM_L2)
     else:
         _, bias = coupled_dynamics.hobm_jacobians_mujoco(mh, hid, phi, dphi)
     ddphi = np.linalg.solve(jh, (ddxyz - bias)[..., None])[..., 0]
     tau_h = dyn.loads(phi, dphi, ddphi) if dyn is not None else coupled_dynamics.hobm_states(mh, phi, dphi, ddphi)
     force = np.linalg.solve(np.swapaxes(jh, 1, 2), tau_h[..., None])[..., 0]
-    tau = tau_lm + _mv(np.swapaxes(jl, 1, 2), force)
+    tau = tau_lm + coupled_dynamics.matvec(np.swapaxes(jl, 1, 2), force)
     return CoupledResult(t, q, qd, qdd, xyz, dxyz, ddxyz, phi, dphi, ddphi, tau_lm, tau_h, force, tau,
                          kinematics.singularity_margin(phi2))

@@ -34,15 +34,21 @@ EPS = 1e-12
 
 def _extrapolated_norm(t: np.ndarray, f: np.ndarray, at: float) -> float:
     """|p(at)| for the Lagrange polynomial p through the samples (t, f), component-wise."""
-    n = t.size
     out = np.zeros(f.shape[1])
+    for w, fj in zip(_lagrange_weights(t, at), f):
+        out += w * fj
+    return float(np.sqrt(out @ out))
+
+
+def _lagrange_weights(t: np.ndarray, at: float) -> np.ndarray:
+    """Weights w with p(at) = w @ f for the Lagrange polynomial p through the samples (t, f)."""
+    n = t.size
+    w = np.ones(n)
     for j in range(n):
-        w = 1.0
         for i in range(n):
             if i != j:
-                w *= (at - t[i]) / (t[j] - t[i])
-        out += w * f[j]
-    return float(np.sqrt(out @ out))
+                w[j] *= (at - t[i]) / (t[j] - t[i])
+    return w
 
 
 def _vertex(t: np.ndarray, y: np.ndarray) -> float:
@@ -115,15 +121,6 @@ def phase_peaks(t: np.ndarray, f: np.ndarray, boundaries: Sequence[float],
     return peaks
 
 
-def _lagrange_weights(t: np.ndarray, at: float) -> np.ndarray:
-    """Weights w with p(at) = w @ f for the Lagrange polynomial p through the samples (t, f)."""
-    n = t.size
-    w = np.ones(n)
-    for j in range(n):
-        for i in range(n):
-            if i != j:
-                w[j] *= (at - t[i]) / (t[j] - t[i])
-    return w
 
 
 def column_peaks(t: np.ndarray, f: np.ndarray, boundaries: Sequence[float],

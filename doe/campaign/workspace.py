@@ -286,6 +286,11 @@ def maps_key(analysis_key: str, svg: bool) -> str:
                        version("matplotlib"))
 
 
+def _plain_file_name(name) -> bool:
+    # an entry names files inside the maps' folder only: no path, no "..", nothing hidden
+    return isinstance(name, str) and bool(name) and Path(name).name == name and not name.startswith(".")
+
+
 def cached_maps(key: str, folder: Path, draw) -> tuple[list[Path], bool]:
     """The maps of entry ``key`` written into ``folder``, or ``draw()``'s (then stored); whether they were cached.
 
@@ -301,8 +306,8 @@ def cached_maps(key: str, folder: Path, draw) -> tuple[list[Path], bool]:
     if hit is not None:
         meta, data = hit
         files = meta.get("files") if isinstance(meta, dict) else None
-        if (isinstance(files, list) and all(isinstance(f, list) and len(f) == 2 and isinstance(f[0], str)
-                                            and isinstance(f[1], int) and Path(f[0]).name == f[0] for f in files)
+        if (isinstance(files, list) and all(isinstance(f, list) and len(f) == 2 and _plain_file_name(f[0])
+                                            and isinstance(f[1], int) and f[1] >= 0 for f in files)
                 and sum(f[1] for f in files) == len(data)):
             out, at = [], 0
             for name, size in files:

@@ -255,3 +255,22 @@ def test_doe_run_copies_the_maps_drawn_for_another_folder(tmp_path, own_cache):
     assert any("workspace maps read from the cache" in n for n in notes)
     assert not any("workspace maps read from the cache" in n
                    for n in json.loads((first / "timings.json").read_text())["notes"])
+
+
+@pytest.mark.parametrize("name", ["..", ".hidden.png", "../escape.png", "sub/top.png", ""])
+def test_a_maps_entry_naming_a_file_outside_its_folder_is_not_trusted(tmp_path, own_cache, name):
+    key = "c" * 64
+    cache.write_entry(cws.MAPS_KIND, key, {"files": [[name, 3]]}, b"abc")  # verifies: the digest is its own
+    folder = tmp_path / "maps"
+    folder.mkdir()
+    drawn = []
+
+    def draw():
+        drawn.append(1)
+        (folder / "top.png").write_bytes(b"png")
+        return [folder / "top.png"]
+
+    files, hit = cws.cached_maps(key, folder, draw)
+    assert not hit and drawn and files == [folder / "top.png"]
+    written = [p for p in tmp_path.rglob("*") if p.is_file() and own_cache not in p.parents]
+    assert written == [folder / "top.png"]  # nothing beside it, above it or hidden
