@@ -12,7 +12,9 @@ is the truth, and the benchmark prints:
   verification included);
 - max and median relative error of the nominal limit at the fresh points
   (points where the simulator finds the whole range feasible count as right when
-  the surrogate agrees, and as infinitely wrong when it does not);
+  the surrogate agrees, and as infinitely wrong when its answer is of another
+  kind; a limit and "the whole range" are one answer read at the range's end,
+  judged by their error, as the product's verification does);
 - unsafe nominal limits and unsafe safe limits: beyond the simulator's limit by
   more than its root tolerance (this is the safe limit's measured coverage);
 - the refinement's stopping reason and the headline's verification verdict;
@@ -120,6 +122,7 @@ def main() -> None:
     from doe.campaign.plan import prepare_design
     from doe.limits import XTOL, surrogate_limits
     from doe.pipeline import run_study
+    from doe.refine import answers_agree
     from doe.refine_verify import fresh_points
     from surrogate import verification as ver
 
@@ -167,7 +170,9 @@ def main() -> None:
         wall = time.perf_counter() - t
         rs = s.surrogate
         v, st = surrogate_limits(rs, an, pts)
-        agree = np.array([(a == "inside") == c for a, c in zip(st, counted)])
+        # the product's own rule (doe.refine.answers_agree): a limit and the whole range agree when
+        # they are within the tolerance at the range's end; a limit and none never do
+        agree = answers_agree(st, v, Ls, L, study.refine.tolerance)
         with np.errstate(invalid="ignore", divide="ignore"):
             err = np.where(counted, np.abs(v - L) / np.abs(L), 0.0)
         err = np.where(agree, err, np.inf)

@@ -364,13 +364,13 @@ def _round_row(rnd, added, check_runs, simulations, refine_runs, training_runs, 
 def _checked_errors(row, v, s, L, Ls, tolerance) -> tuple[np.ndarray, bool]:
     """The round's errors against the simulator's limits, written into ``row``; and whether they stop refinement.
 
-    Refinement stops when every status is of the simulator's kind and every
+    Refinement stops when every answer is of the simulator's kind (:func:`answers_agree`) and every
     check point is within :data:`STOP_FRACTION` of the tolerance.
     """
     err = relative_errors(v, L)
     row.update(max_rel_error=float(np.max(err)) if len(err) else 0.0,
                median_rel_error=float(np.median(err)) if len(err) else 0.0)
-    mism = int(sum(_kind_of(a) != _kind_of(b) for a, b in zip(s, Ls)))
+    mism = int(np.sum(~answers_agree(s, v, Ls, L, tolerance)))
     return err, mism == 0 and float(np.max(err, initial=0.0)) <= STOP_FRACTION * tolerance
 
 
@@ -438,7 +438,7 @@ def _judge_rounds(rows, preds, L, Ls, tolerance) -> None:
                        median_rel_error=float(np.median(err)) if len(err) else 0.0)
         err = relative_errors(v, L)
         row["points_above_tolerance"] = int(np.sum(err > tolerance))
-        row["status_mismatches"] = int(sum(_kind_of(a) != _kind_of(b) for a, b in zip(s, Ls)))
+        row["status_mismatches"] = int(np.sum(~answers_agree(s, v, Ls, L, tolerance)))
 
 
 def _limits_table(rs, an, rf, solve, check, last, L, Ls) -> pd.DataFrame:
@@ -456,8 +456,7 @@ def _limits_table(rs, an, rf, solve, check, last, L, Ls) -> pd.DataFrame:
     table["simulator_status"] = Ls
     table["rel_error"] = err
     table["simulator_tolerance"] = root_tolerance(rf, solve)
-    table["confirmed"] = [bool(e <= rf.tolerance and _kind_of(a) == _kind_of(b))
-                          for e, a, b in zip(err, sn, Ls)]
+    table["confirmed"] = answers_agree(sn, vn, Ls, L, rf.tolerance) & (err <= rf.tolerance)
     return table
 
 
@@ -503,6 +502,21 @@ def _kind_of(status) -> str:
     if s == "none_feasible" or s.startswith("simulation failed"):
         return "none"
     return "inside"
+
+
+def answers_agree(status, value, truth_status, truth, tolerance: float) -> np.ndarray:
+    """Whether each of the surrogate's answers is of the simulator's kind (a limit, the whole range, none).
+
+    A limit inside the range and "the whole range meets the target" are one answer
+    read at the range's end: they agree when the two limits (the range's end for the
+    whole range) are within ``tolerance`` of each other, so that a limit just inside
+    the end is judged by its error like any other. A limit and no limit never agree.
+    """
+    a = np.array([_kind_of(x) for x in status], dtype=object)
+    b = np.array([_kind_of(x) for x in truth_status], dtype=object)
+    near_end = (np.isin(a, ["inside", "all"]) & np.isin(b, ["inside", "all"])
+                & (relative_errors(value, truth) <= tolerance)) if len(a) else np.zeros(0, bool)
+    return np.asarray((a == b) | near_end, dtype=bool)
 
 
 def _contour_value(value, status, solve, side) -> float:

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from doe.limits import point_key, surrogate_limits
-from doe.refine import RefineResult, _check, _kind_of, refine, relative_errors, root_tolerance
+from doe.refine import RefineResult, _check, _kind_of, answers_agree, refine, relative_errors, root_tolerance
 
 if TYPE_CHECKING:
     from doe.campaign.simulation import SimulationService
@@ -69,7 +69,7 @@ def verify(plan, sim, rs, res: RefineResult, stream: int = 0) -> tuple[pd.DataFr
     L = np.array([t["true_limit"] for t in truths], dtype=float)
     Ls = [t["true_status"] for t in truths]
     counted = np.array([_kind_of(x) == "inside" for x in Ls], dtype=bool)
-    status_ok = np.array([_kind_of(a) == _kind_of(b) for a, b in zip(s, Ls)], dtype=bool)
+    status_ok = answers_agree(s, v, Ls, L, rf.tolerance)
     grid = res.limits
     record = ver.summarise(
         side=an.side, tolerance=rf.tolerance, nominal_fresh=v, truth_fresh=L, counted=counted,

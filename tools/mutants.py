@@ -526,9 +526,15 @@ FAULTS: list[Fault] = [
       (LOWER,), "side = 'lower' with confidence would take the prediction variance at the mirror image "
       "of each point: the conservative limit would not be the bound's crossing"),
     F("limits-confirmed-either", "inversion", "doe/refine.py",
-      "bool(e <= rf.tolerance and _kind_of(a) == _kind_of(b))", "bool(e <= rf.tolerance or _kind_of(a) == _kind_of(b))",
+      "answers_agree(sn, vn, Ls, L, rf.tolerance) & (err <= rf.tolerance)",
+      "answers_agree(sn, vn, Ls, L, rf.tolerance) | (err <= rf.tolerance)",
       (f"{LIMIT_TABLES}::test_confirmed_needs_both_the_tolerance_and_the_same_kind_of_answer",),
       "limits.csv would call a limit confirmed when only its status agrees (or only its error is small)"),
+    F("range-end-agrees-at-any-distance", "inversion", "doe/refine.py",
+      "& (relative_errors(value, truth) <= tolerance)) if len(a)", ") if len(a)",
+      ("tests/refine/test_refine_steps.py::test_a_limit_at_the_ranges_end_and_the_whole_range_are_one_answer",),
+      "'the whole range meets the target' would agree with a simulator limit far inside the range: "
+      "verification would pass a surrogate that misses a limit"),
     F("limit-check-error-sign", "inversion", "doe/limits.py",
       'error=float(v) - truth["true_limit"]', 'error=truth["true_limit"] - float(v)',
       (f"{LIMIT_TABLES}::test_limit_check_error_is_the_surrogates_limit_minus_the_simulators",),

@@ -53,16 +53,20 @@ def test_confirmed_needs_both_the_tolerance_and_the_same_kind_of_answer(tmp_path
     an, rf = study.analysis, study.refine
     assert [dict(p) for p in rf.grid] == GRID and rf.tolerance == 0.01
     # simulator limits and statuses; the surrogate's nominal limits and statuses, one case a row:
-    truth = np.array([1.0, 2.0, 1.0, np.nan])
-    truth_status = ["inside", "inside", "inside", "none_feasible"]
-    nominal = np.array([1.004, 2.004, 1.05, np.nan])
-    status = np.array(["inside", "all_feasible", "inside", "none_feasible"], dtype=object)
-    table = _limits_table(_plane_surrogate(), an, rf, study.factor(an.solve), list(rf.grid),
+    truth = np.array([1.0, 2.0, 1.0, np.nan, 2.0, 1.0])
+    truth_status = ["inside", "inside", "inside", "none_feasible", "inside", "inside"]
+    nominal = np.array([1.004, 2.004, 1.05, np.nan, 2.1, np.nan])
+    status = np.array(["inside", "all_feasible", "inside", "none_feasible", "all_feasible", "none_feasible"],
+                      dtype=object)
+    grid = (list(rf.grid) * 2)[:6]
+    table = _limits_table(_plane_surrogate(), an, rf, study.factor(an.solve), grid,
                           (nominal, status), truth, truth_status)
-    # row 0: 0.4 % and both a limit; row 1: 0.2 % but the surrogate says the whole range;
-    # row 2: both a limit but 5 % apart; row 3: both say no limit (no error to have)
-    assert table["rel_error"].to_numpy()[:3] == pytest.approx([0.004, 0.002, 0.05], rel=1e-9)
-    assert table["confirmed"].tolist() == [True, False, False, True]
+    # row 0: 0.4 % and both a limit; row 1: the surrogate says the whole range, whose end is 0.2 %
+    # from the simulator's limit (one answer read at the end); row 2: both a limit but 5 % apart;
+    # row 3: both say no limit (no error to have); row 4: the whole range, 5 % beyond the limit;
+    # row 5: no limit where the simulator has one
+    assert table["rel_error"].to_numpy()[[0, 1, 2, 4]] == pytest.approx([0.004, 0.002, 0.05, 0.05], rel=1e-9)
+    assert table["confirmed"].tolist() == [True, True, False, True, False, False]
 
 
 CHECKS = [{"friction": 10.0, "mass": 30.0}, {"friction": 6.0, "mass": 27.0}, {"friction": 14.0, "mass": 34.0}]

@@ -24,7 +24,7 @@ from doe.grids import grid_points
 from doe.limits import point_key
 from doe.refine import (CHECK_SCAN, CHECK_XTOL, REOPTIMISE_GROWTH, STOP_FRACTION, UNCERTAINTY_FRACTION,
                         _check, _check_due, _checked_errors, _choose_batch, _contour_value, _Grids, _grids,
-                        _judge_rounds, _kind_of, _limits_table, _round_row, _scores, _training_rows,
+                        _judge_rounds, _kind_of, _limits_table, answers_agree, _round_row, _scores, _training_rows,
                         _uncertainty, candidate_points, refine, relative_errors, root_tolerance)
 from doe.study.schema import Analysis, Factor, Refine
 
@@ -185,7 +185,11 @@ def test_every_round_is_judged_against_the_simulators_limits():
     # a checked round keeps the errors written when it was checked
     assert rows[1]["max_rel_error"] == 0.5 and rows[1]["median_rel_error"] == 0.5
     assert rows[1]["points_above_tolerance"] == 0  # 12.5 % is not above 12.5 %
-    assert rows[1]["status_mismatches"] == 1
+    # a limit of 4.0 against the whole range whose end is 4.0: one answer read at the range's end
+    assert rows[1]["status_mismatches"] == 0
+    far = [{"checked": True, "max_rel_error": 0.5, "median_rel_error": 0.5}]
+    _judge_rounds(far, [(np.array([1.125, 2.0, 3.0]), ["inside", "inside", "inside"])], L, Ls, tol)
+    assert far[0]["points_above_tolerance"] == 1 and far[0]["status_mismatches"] == 1  # 25 % short of the end
     # every status of the simulator's kind: no mismatch
     alike = [{"checked": True, "max_rel_error": 0.0, "median_rel_error": 0.0}]
     _judge_rounds(alike, [(np.array([1.0, 2.0]), ["all_feasible", "all_feasible"])], np.array([1.0, 2.0]),
@@ -203,6 +207,26 @@ def test_every_round_is_judged_against_the_simulators_limits():
 def test_a_status_reduces_to_what_the_simulator_can_confirm(status, kind):
     assert _kind_of(status) == kind
     assert _kind_of(np.array([status], dtype=object)[0]) == kind
+
+
+@pytest.mark.parametrize("status, value, truth_status, truth, agree", [
+    # the whole range (its end, 2.0) against a limit 0.12 % inside it: one answer read at the end
+    ("all_feasible", 2.0, "inside", 1.9977, True),
+    ("inside", 1.9977, "all_feasible", 2.0, True),
+    # side = "lower": the whole range's answer is the low end
+    ("low_feasible", 0.5, "inside", 0.503, True),
+    # the whole range 5 % beyond the simulator's limit is a wrong answer, not a near one
+    ("all_feasible", 2.0, "inside", 1.9, False),
+    # a limit against none is never the same answer, however close the numbers
+    ("inside", 1.0, "none_feasible", np.nan, False),
+    ("none_feasible", np.nan, "inside", 1.0, False),
+    ("simulation failed: NaN", np.nan, "none_feasible", np.nan, True),
+    # two limits are the same kind of answer; how far apart they are is the error's business
+    ("inside", 1.5, "inside", 1.0, True)])
+def test_a_limit_at_the_ranges_end_and_the_whole_range_are_one_answer(status, value, truth_status, truth, agree):
+    got = answers_agree(np.array([status], dtype=object), np.array([value]), [truth_status],
+                        np.array([truth]), 0.01)
+    assert got.tolist() == [agree]
 
 
 # ------------------------------------------------------------- choosing runs
