@@ -97,6 +97,9 @@ def _hyperparameter_runs(doc: dict) -> list:
 def measure(tmp: Path, runs: int) -> None:
     study = refine_study(tmp, runs)
     out = tmp / f"run_{runs}"
+    if out.exists():
+        # a folder with stored runs would replay them: no simulation to compare the wall time with
+        raise SystemExit(f"{out} exists: --keep needs a folder without a run_{runs} in it")
     before = _load()
     import resource
 

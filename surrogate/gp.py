@@ -88,6 +88,13 @@ OPTIONS = {
 #: this bound a fit is exactly what it always was.
 HYPERPARAMETER_RUNS = 250
 
+#: with more than this many runs in the hyperparameter subset, the optimiser's random starts run on
+#: the subset's first SCOUT_RUNS (a space-filling subset of it), and only their best is optimised on the
+#: whole subset: each start on the subset costs (subset / SCOUT_RUNS)^3 as much, and on a smooth
+#: response the likelihood of the smaller subset has its optimum in the same basin
+#: (benchmarks/README.md, "Refinement that scales")
+SCOUT_RUNS = 100
+
 #: a GP over more training runs screens a scan's conservative bound with its posterior on this
 #: many space-filling runs (GaussianProcessSurrogate._screened_bound); at most this many, every
 #: bound is the exact one
@@ -257,8 +264,19 @@ def fit_gp(td: TrainingData, *, restarts: int = 5, random_state: int = 0, nugget
         warnings.simplefilter("always", ConvergenceWarning)
         if optimize:
             on = slice(None) if subset is None else subset
+            starts = int(restarts)
+            if subset is not None and starts > 0 and len(subset) > SCOUT_RUNS:
+                # the starts on the subset's first SCOUT_RUNS (space-filling themselves), then one
+                # optimisation on the whole subset from their best
+                scout = GaussianProcessRegressor(kernel=kernel, alpha=float(nugget), normalize_y=True,
+                                                 n_restarts_optimizer=starts,
+                                                 random_state=int(random_state)).fit(X[subset[:SCOUT_RUNS]],
+                                                                                     y[subset[:SCOUT_RUNS]])
+                kernel, starts = kernel.clone_with_theta(np.asarray(scout.kernel_.theta, dtype=float)), 0
+                notes.append(f"optimiser starts on {SCOUT_RUNS} space-filling runs, the best of them "
+                             f"optimised on {len(subset):,}")
             gpr = GaussianProcessRegressor(kernel=kernel, alpha=float(nugget), normalize_y=True,
-                                           n_restarts_optimizer=int(restarts),
+                                           n_restarts_optimizer=starts,
                                            random_state=int(random_state)).fit(X[on], y[on])
             if subset is not None:
                 # every run conditions the GP, on the subset's hyperparameters: one factorisation

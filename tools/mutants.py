@@ -525,6 +525,12 @@ FAULTS: list[Fault] = [
       "q = [qd * mirror**d for d, qd in enumerate(q)]", "q = list(q)",
       (LOWER,), "side = 'lower' with confidence would take the prediction variance at the mirror image "
       "of each point: the conservative limit would not be the bound's crossing"),
+    F("scout-starts-not-polished", "gp", "surrogate/gp.py",
+      "                                                 n_restarts_optimizer=starts,\n",
+      "                                                 n_restarts_optimizer=0,\n",
+      ("tests/surrogate/test_gp_hyperparameter_subset.py::"
+       "test_starts_on_the_subsets_first_runs_find_the_optimum_of_every_start_on_the_subset",),
+      "the optimiser's random starts would be skipped on the small subset: one start alone may miss the optimum"),
     F("limits-confirmed-either", "inversion", "doe/refine.py",
       "answers_agree(sn, vn, Ls, L, rf.tolerance) & (err <= rf.tolerance)",
       "answers_agree(sn, vn, Ls, L, rf.tolerance) | (err <= rf.tolerance)",

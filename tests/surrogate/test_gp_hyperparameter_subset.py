@@ -15,7 +15,7 @@ from sklearn.gaussian_process.kernels import ConstantKernel, Matern
 import surrogate
 from surrogate.errors import SurrogateError
 from surrogate_cases import GP_CODING, gp_coded, gp_data
-from surrogate.gp import HYPERPARAMETER_RUNS, space_filling_subset
+from surrogate.gp import HYPERPARAMETER_RUNS, SCOUT_RUNS, space_filling_subset
 
 CODING = GP_CODING
 NUGGET = 1e-8
@@ -59,6 +59,27 @@ def test_a_subset_fitted_gp_is_sklearns_optimum_on_the_subset_conditioned_on_eve
     back = surrogate.load(_saved(rs, tmp_path))
     assert back.stats["hyperparameter_runs"] == 20
     np.testing.assert_array_equal(back.predict(a=data["a"], b=data["b"]), rs.predict(a=data["a"], b=data["b"]))
+
+
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
+def test_starts_on_the_subsets_first_runs_find_the_optimum_of_every_start_on_the_subset():
+    data = _data(HYPERPARAMETER_RUNS + 50, seed=11)
+    rs = surrogate.fit(data, ["a", "b"], "y", kind="gp", coding=CODING)
+    X, y = gp_coded(data), data["y"].to_numpy()
+    sub = space_filling_subset(X, y, HYPERPARAMETER_RUNS)
+    # the recipe, with scikit-learn's own regressor: every start on the subset's first SCOUT_RUNS
+    # runs, then one optimisation on the whole subset from the best of them
+    scout = GaussianProcessRegressor(kernel=_kernel(), alpha=NUGGET, normalize_y=True, n_restarts_optimizer=5,
+                                     random_state=0).fit(X[sub[:SCOUT_RUNS]], y[sub[:SCOUT_RUNS]])
+    polish = GaussianProcessRegressor(kernel=_kernel(scout.kernel_.theta), alpha=NUGGET, normalize_y=True,
+                                      n_restarts_optimizer=0).fit(X[sub], y[sub])
+    np.testing.assert_allclose(rs.model.theta, polish.kernel_.theta, rtol=1e-12, atol=1e-12)
+    # and what it is for: the likelihood of the whole subset is as high as with every start on all of it
+    every = GaussianProcessRegressor(kernel=_kernel(), alpha=NUGGET, normalize_y=True, n_restarts_optimizer=5,
+                                     random_state=0).fit(X[sub], y[sub])
+    best = every.log_marginal_likelihood_value_
+    assert every.log_marginal_likelihood(rs.model.theta) >= best - 1e-6 * abs(best)
+    assert f"optimiser starts on {SCOUT_RUNS} space-filling runs" in rs.summary()
 
 
 def _saved(rs, tmp_path):
