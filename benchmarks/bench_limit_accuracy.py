@@ -19,7 +19,12 @@ is the truth, and the benchmark prints:
   more than its root tolerance (this is the safe limit's measured coverage);
 - the refinement's stopping reason and the headline's verification verdict;
 - the simulations as a ratio of direct root-finding at the same points (the
-  cost of answering those points without a surrogate).
+  cost of answering those points without a surrogate);
+- for the cable-lift CCD cases, the largest error on transects across the ridge
+  where the mechanism switches (friction 15, 16.5 and 18 N·m, mass 26 to 28 kg
+  in steps of 0.25 kg: where the limit falls from about 1.55 to 1.22 m/s² within
+  a quarter kilogram): a band too narrow for 30 random points to land in often,
+  which is what a smooth surrogate of the kinked maximum gets wrong.
 
 Cases: the shipped CCD with ``[refine] kind`` = ``maximum`` (as shipped), ``gp``
 and ``quadratic``; a Box–Behnken over the same factors at 100 N; the coupled
@@ -101,11 +106,33 @@ def _truth(plan, pts, folder: Path, workers: int | None):
     return found, _runs(folder)
 
 
+#: the transects across the cable-lift CCD's ridge: (friction [N·m], mass [kg]) points
+RIDGE = [{"friction": f, "mass": float(m)} for f in (15.0, 16.5, 18.0) for m in np.arange(26.0, 28.0001, 0.25)]
+
+
+def _errors(rs, an, pts, found, tolerance):
+    """Relative errors of ``rs``'s limit at ``pts`` against the simulator's (inf: another kind of answer)."""
+    from doe.limits import surrogate_limits
+    from doe.refine import answers_agree
+
+    L = np.array([f["true_limit"] for f in found], float)
+    Ls = [str(f["true_status"]) for f in found]
+    counted = np.array([s == "inside" for s in Ls])
+    v, st = surrogate_limits(rs, an, pts)
+    # the product's own rule (doe.refine.answers_agree): a limit and the whole range agree when
+    # they are within the tolerance at the range's end; a limit and none never do
+    agree = answers_agree(st, v, Ls, L, tolerance)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        err = np.where(counted, np.abs(v - L) / np.abs(L), 0.0)
+    return np.where(agree, err, np.inf), v, L, counted
+
+
 def _print_row(r: dict) -> None:
+    ridge = "" if r.get("ridge") is None else f"{100 * r['ridge']:8.2f}%"
     print(f"{r['case']:30s} {r['sims']:5d} {100 * r['max']:7.2f}% {100 * r['median']:6.2f}% "
           f"{r['unsafe_nom']:3d}/{r['counted']:<2d} {r['unsafe_safe']:3d}/{r['counted']:<2d} "
           f"{100 * r['margin']:6.2f}% {r['stop']:>10s} {r['verdict']:>10s} "
-          f"{r['sims'] / r['direct']:8.2f}x {r['wall']:8.1f}", flush=True)
+          f"{r['sims'] / r['direct']:8.2f}x {r['wall']:8.1f} {ridge:>9s}", flush=True)
 
 
 def main() -> None:
@@ -120,9 +147,8 @@ def main() -> None:
     args = ap.parse_args()
 
     from doe.campaign.plan import prepare_design
-    from doe.limits import XTOL, surrogate_limits
+    from doe.limits import XTOL
     from doe.pipeline import run_study
-    from doe.refine import answers_agree
     from doe.refine_verify import fresh_points
     from surrogate import verification as ver
 
@@ -143,10 +169,12 @@ def main() -> None:
     print(f"limits at {args.points} fresh points per study that neither refinement nor its "
           "verification saw; truth: the simulator's first crossing")
     head = (f"{'case':30s} {'sims':>5s} {'max err':>8s} {'median':>7s} {'unsafe':>6s} {'unsafe':>6s} "
-            f"{'margin':>7s} {'stop':>10s} {'verdict':>10s} {'vs direct':>9s} {'wall [s]':>8s}")
+            f"{'margin':>7s} {'stop':>10s} {'verdict':>10s} {'vs direct':>9s} {'wall [s]':>8s} {'ridge':>9s}")
     print(head)
-    print(f"{'':30s} {'':>5s} {'':>8s} {'':>7s} {'nominal':>6s} {'safe':>6s}")
+    print(f"{'':30s} {'':>5s} {'':>8s} {'':>7s} {'nominal':>6s} {'safe':>6s} {'':>7s} {'':>10s} {'':>10s} "
+          f"{'':>9s} {'':>8s} {'max err':>9s}")
     truths: dict[str, tuple] = {}
+    ridges: dict[str, list] = {}
     rows = []
     for name in chosen:
         family, label, text = cases[name]
@@ -161,21 +189,16 @@ def main() -> None:
             found, n_direct = _truth(plan, pts, tmp / f"truth_{family}", args.workers)
             truths[family] = (found, n_direct, time.perf_counter() - t)
         found, n_direct, _ = truths[family]
-        L = np.array([f["true_limit"] for f in found], float)
-        Ls = [str(f["true_status"]) for f in found]
-        counted = np.array([s == "inside" for s in Ls])
+        if family == "cable_lift_ccd" and family not in ridges:
+            ridges[family] = _truth(plan, RIDGE, tmp / "truth_ridge", args.workers)[0]
 
         t = time.perf_counter()
         s = run_study(p, out=tmp / f"out_{name}", workers=args.workers)
         wall = time.perf_counter() - t
         rs = s.surrogate
-        v, st = surrogate_limits(rs, an, pts)
-        # the product's own rule (doe.refine.answers_agree): a limit and the whole range agree when
-        # they are within the tolerance at the range's end; a limit and none never do
-        agree = answers_agree(st, v, Ls, L, study.refine.tolerance)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            err = np.where(counted, np.abs(v - L) / np.abs(L), 0.0)
-        err = np.where(agree, err, np.inf)
+        err, v, L, counted = _errors(rs, an, pts, found, study.refine.tolerance)
+        ridge = (float(np.max(_errors(rs, an, RIDGE, ridges[family], study.refine.tolerance)[0]))
+                 if family in ridges else None)
         record = rs.verification or {}
         margin = float(record.get("safe_margin", 0.0))
         safe = np.asarray(ver.safe_value(np.nan_to_num(v), margin, an.side), float)
@@ -187,7 +210,7 @@ def main() -> None:
                          n=len(pts), counted=int(counted.sum()), max=float(np.max(err)),
                          median=float(np.median(err)), unsafe_nom=unsafe_nom, unsafe_safe=unsafe_safe,
                          stop=str(rounds["stop"].iloc[-1]), verdict=str(record.get("status", "none")),
-                         margin=margin, wall=wall))
+                         margin=margin, wall=wall, ridge=ridge))
         _print_row(rows[-1])
 
     for fam, (_, n_direct, dt) in truths.items():

@@ -95,6 +95,8 @@ class CampaignContext(Context):
     surrogate: Any = None
     fit_error: str | None = None
     workspace: Any = None
+    #: the process drawing the workspace into the user's cache beside the fit (:func:`_start_workspace`)
+    warmer: Any = None
 
     @property
     def study(self):
@@ -262,10 +264,30 @@ def _workspace_writes(ctx: CampaignContext) -> tuple[str, ...]:
     return ("workspace/workspace.json", *map_files(ctx.wants_svg))
 
 
+def _start_workspace(ctx: CampaignContext, key) -> list[Path]:
+    """Start the workspace analysis and its maps in the user's cache, beside the fit that keeps one core busy.
+
+    Only when the workspace step will not be kept (:func:`doe.campaign.workspace.start_cache_warmer`).
+    """
+    from doe.campaign.workspace import start_cache_warmer
+
+    key = ctx.plan.keys.get("workspace")
+    if ctx.draw_maps is not None and not all(ctx.manifest.is_current(n, key) for n in _workspace_writes(ctx)):
+        ctx.warmer = start_cache_warmer(ctx.plan.task, seed=ctx.study.seed, margins=ctx.plan.margins,
+                                        svg=ctx.wants_svg, draw_maps=ctx.draw_maps)
+    return []
+
+
 def _run_workspace(ctx: CampaignContext, key) -> list[Path]:
-    from doe.campaign.workspace import analyse_workspace_cached, cache_key, cached_maps, maps_key, write_workspace_json
+    from doe.campaign.workspace import (analyse_workspace_cached, cache_key, cached_maps, join_cache_warmer, maps_key,
+                                        write_workspace_json)
     from doe.folder.cache import cache_root
 
+    warmed = join_cache_warmer(ctx.warmer)  # what it put in the cache is read below
+    ctx.warmer = None
+    if warmed:
+        ctx.clock.notes.append("workspace analysis and maps made beside the fit, in a second process, "
+                               f"and read from the cache ({cache_root()})")
     plan = ctx.plan
     maps = 1 if ctx.draw_maps is not None else 0  # drawing the maps: one step after the analysis'
     bar = PhaseProgress(ctx.sim.progress if ctx.sim is not None else None, "workspace", 0)
@@ -273,7 +295,7 @@ def _run_workspace(ctx: CampaignContext, key) -> list[Path]:
     # analysed for any folder or study before is read from the user's cache (doe.campaign.workspace)
     ctx.workspace, cached = analyse_workspace_cached(plan.task, seed=ctx.study.seed, margins=plan.margins,
                                                      progress=lambda done, total: bar.at(done, total + maps))
-    if cached:
+    if cached and not warmed:
         ctx.clock.notes.append(f"workspace analysis read from the cache ({cache_root()}): same task geometry")
     files = [write_workspace_json(ctx.workspace, ctx.out / "workspace")]
     if ctx.draw_maps is not None:
@@ -286,11 +308,20 @@ def _run_workspace(ctx: CampaignContext, key) -> list[Path]:
         key = maps_key(cache_key(plan.task, seed=ctx.study.seed), ctx.wants_svg)
         drawn, hit = cached_maps(key, ctx.out / "workspace", draw)
         files.extend(drawn)
-        if hit:
+        if hit and not warmed:
             ctx.clock.notes.append(f"workspace maps read from the cache ({cache_root()}): the same analysis")
         bar.step()
     return files
 
+
+def _has_workspace(ctx: CampaignContext) -> bool:
+    return ctx.plan.keys.get("workspace") is not None
+
+
+WORKSPACE = Step("workspace", _run_workspace, key=lambda ctx: ctx.plan.keys.get("workspace"),
+                 writes=_workspace_writes, when=_has_workspace,
+                 kept=lambda ctx, names: "workspace/workspace.json and its maps kept: same task geometry",
+                 phase="workspace")
 
 #: the campaign of a study, in order (see the module docstring)
 CAMPAIGN_STEPS: tuple[Step, ...] = (
@@ -301,14 +332,12 @@ CAMPAIGN_STEPS: tuple[Step, ...] = (
     # held-out runs only serve to judge a surrogate
     Step("validation", _run_validation, key=_validation_key,
          when=lambda ctx: bool(ctx.study.analysis.validation_runs and ctx.study.analysis.fit), phase="simulate"),
+    Step("workspace_start", _start_workspace, when=_has_workspace),
     Step("fit", _run_fit, key=_fit_key, writes=_fit_writes, kept=_fit_kept, phase="fit", subphases=_fit_subphases),
     # what the model's report sections ask the simulator for beside the limit (doe.campaign.comparisons)
     Step("comparisons", comparisons.run, key=comparisons.key, writes=comparisons.writes, when=comparisons.applies,
          kept=lambda ctx, names: f"{' and '.join(names)} kept: same limit grid and model", phase="comparisons"),
     Step("nominal_outputs", _run_nominal_outputs,
          when=lambda ctx: "nominal_outputs" in ctx.plan.backend.capabilities),
-    Step("workspace", _run_workspace, key=lambda ctx: ctx.plan.keys.get("workspace"), writes=_workspace_writes,
-         when=lambda ctx: ctx.plan.keys.get("workspace") is not None,
-         kept=lambda ctx, names: "workspace/workspace.json and its maps kept: same task geometry",
-         phase="workspace"),
+    WORKSPACE,
 )

@@ -322,3 +322,66 @@ def cached_maps(key: str, folder: Path, draw) -> tuple[list[Path], bool]:
     if paths and all(p.parent == folder for p in paths):  # (a drawer that drew nothing is not remembered)
         write_entry(MAPS_KIND, key, {"files": [[p.name, len(b)] for p, b in zip(paths, blobs)]}, b"".join(blobs))
     return paths, False
+
+
+def start_cache_warmer(task, *, seed: int, margins, svg: bool, draw_maps):
+    """Analyse the workspace and draw its maps into the user's cache in a forked process; the process, or None.
+
+    What the workspace step would compute, started while the campaign fits its
+    surrogates, which keep one core busy and leave the other idle: the step then
+    joins the process (:func:`join_cache_warmer`) and reads both from the cache,
+    the same bytes as drawing them itself (:func:`cached_maps`). Nothing is
+    started when the cache is off or already holds both entries. The process
+    writes only into the cache folder (the maps are drawn in a temporary folder
+    there), and a failure in it only leaves the step to compute what is missing.
+    """
+    import multiprocessing
+
+    from doe.folder.cache import cache_root, entry_folder
+
+    root = cache_root()
+    if root is None or draw_maps is None:
+        return None
+    key = cache_key(task, seed=seed)
+    held = [entry_folder(kind, k) for kind, k in ((CACHE_KIND, key), (MAPS_KIND, maps_key(key, svg)))]
+    if all(f is not None and f.is_dir() for f in held):
+        return None
+    try:
+        proc = multiprocessing.get_context("fork").Process(
+            target=_warm_cache, args=(task, seed, margins, bool(svg), draw_maps, root), daemon=True)
+        proc.start()
+    except (OSError, ValueError):  # no fork here, or no process left: the step computes as before
+        return None
+    return proc
+
+
+def join_cache_warmer(proc) -> bool:
+    """Wait for :func:`start_cache_warmer`'s process; whether it made both entries (False for None)."""
+    if proc is None:
+        return False
+    proc.join()
+    return proc.exitcode == 0
+
+
+def _warm_cache(task, seed, margins, svg, draw_maps, root) -> None:
+    import os
+    import tempfile
+
+    from doe.execution import FIGURE_WORKERS_VARIABLE
+
+    try:
+        # the maps are saved here, on the core the fit leaves idle: no pool of savers of its own
+        # (the same bytes for any count of them)
+        os.environ[FIGURE_WORKERS_VARIABLE] = "1"
+        analysis, _ = analyse_workspace_cached(task, seed=seed, margins=margins)
+        root.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(prefix=".maps-", dir=root) as tmp:
+            folder = Path(tmp)
+
+            def draw():
+                return draw_maps(analysis, folder, svg=True) if svg else draw_maps(analysis, folder)
+
+            cached_maps(maps_key(cache_key(task, seed=seed), svg), folder, draw)
+    except BaseException:  # noqa: BLE001 - the workspace step computes whatever is missing, and says why
+        os._exit(1)
+    os._exit(0)

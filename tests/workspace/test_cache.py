@@ -253,8 +253,53 @@ def test_doe_run_copies_the_maps_drawn_for_another_folder(tmp_path, own_cache):
         assert (first / "workspace" / name).read_bytes() == (second / "workspace" / name).read_bytes()
     notes = json.loads((second / "timings.json").read_text())["notes"]
     assert any("workspace maps read from the cache" in n for n in notes)
-    assert not any("workspace maps read from the cache" in n
-                   for n in json.loads((first / "timings.json").read_text())["notes"])
+    # the first run made them itself, in a second process beside the fit, through the cache
+    first_notes = json.loads((first / "timings.json").read_text())["notes"]
+    assert not any("workspace maps read from the cache" in n for n in first_notes)
+    assert any("maps made beside the fit, in a second process" in n for n in first_notes)
+
+
+def _design_only(tmp_path: Path) -> Path:
+    text = (STUDIES / "coupled_torques.toml").read_text()
+    study = tmp_path / "coupled_design_only.toml"
+    study.write_text(text[:text.index("[refine]")].replace('[analysis]\n', '[analysis]\nfit = false\n', 1)
+                     + text[text.index("[execution]"):])
+    return study
+
+
+def test_maps_made_beside_the_fit_are_the_bytes_drawn_without_any_cache(tmp_path, own_cache, monkeypatch):
+    study = _design_only(tmp_path)
+    monkeypatch.setenv("HOBM_DOE_CACHE_DIR", "off")
+    assert main(["run", str(study), "--out", str(tmp_path / "off"), "--quiet", "--no-report"]) == 0
+    monkeypatch.setenv("HOBM_DOE_CACHE_DIR", str(own_cache))
+    assert main(["run", str(study), "--out", str(tmp_path / "beside"), "--quiet", "--no-report"]) == 0
+    for name in OUTPUTS:
+        assert (tmp_path / "beside" / "workspace" / name).read_bytes() == \
+            (tmp_path / "off" / "workspace" / name).read_bytes()
+    # the second process drew in a temporary folder of the cache and removed it: only the entries stay
+    assert sorted(p.name for p in own_cache.iterdir()) == sorted([cws.CACHE_KIND, cws.MAPS_KIND, cws.MARGINS_KIND])
+
+
+def test_a_failed_second_process_leaves_the_maps_to_the_step(tmp_path, own_cache, monkeypatch, capfd):
+    import os
+
+    import doe.pipeline as pipeline
+
+    parent, real = os.getpid(), pipeline.draw_workspace_maps
+
+    def only_here(analysis, folder, svg=False):
+        if os.getpid() != parent:
+            raise RuntimeError("the second process fails")
+        return real(analysis, folder, svg=svg)
+
+    monkeypatch.setattr(pipeline, "draw_workspace_maps", only_here)
+    study = _design_only(tmp_path)
+    out = tmp_path / "one"
+    assert main(["run", str(study), "--out", str(out), "--quiet", "--no-report"]) == 0
+    notes = json.loads((out / "timings.json").read_text())["notes"]
+    assert not any("beside the fit" in n for n in notes)  # drawn by the step itself, as without it
+    assert all((out / "workspace" / n).is_file() for n in OUTPUTS)
+    assert "the second process fails" not in capfd.readouterr().err  # nothing said of it: nothing lost
 
 
 @pytest.mark.parametrize("name", ["..", ".hidden.png", "../escape.png", "sub/top.png", ""])
