@@ -52,6 +52,33 @@ OPTIONS = {
 }
 
 
+#: a prediction, bound or screened scan whose rows times the components' training runs reach this
+#: evaluates the components at the same time, one thread each (at most one per core): their kernels,
+#: exponentials and triangular solves run outside the GIL, and each component computes exactly what
+#: it computes alone, so the numbers are the same bits (benchmarks/README.md); smaller calls are
+#: cheaper in one thread
+PARALLEL_WORK = 2 ** 18
+
+_POOL: list = []  # [(pid, executor)]: made on first use, and anew in a forked child
+
+
+def _threads():
+    """The components' thread pool of this process (None on one core)."""
+    import os
+
+    try:
+        n = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        n = os.cpu_count() or 1
+    if n < 2:
+        return None
+    if not _POOL or _POOL[0][0] != os.getpid():  # a forked child has the pool but not its threads
+        from concurrent.futures import ThreadPoolExecutor
+
+        _POOL[:] = [(os.getpid(), ThreadPoolExecutor(max_workers=min(n, 4), thread_name_prefix="maximum"))]
+    return _POOL[0][1]
+
+
 #: the kind registry and ``surrogate.fit``, bound by :mod:`surrogate.kinds` (which imports this
 #: module: importing them here would be a circle)
 _REGISTRY: dict = {}
@@ -194,9 +221,18 @@ class MaximumSurrogate(Surrogate):
         return [c.response for c in self.components]
 
     # ------------------------------------------------------------- hooks
+    def _each(self, fn, coded) -> list:
+        """``fn(component)`` for every component, in their order: at once on threads for a large call."""
+        rows = int(np.prod(np.broadcast_shapes(*(np.shape(x) for x in coded)), dtype=np.int64))
+        runs = max(int(getattr(c, "stats", {}).get("n") or 0) for c in self.components)
+        pool = _threads() if rows * runs >= PARALLEL_WORK and len(self.components) > 1 else None
+        if pool is None:
+            return [fn(c) for c in self.components]
+        return list(pool.map(fn, self.components))
+
     def _stack(self, coded) -> np.ndarray:
-        return np.stack([np.broadcast_to(c._predict(coded), np.broadcast_shapes(*(np.shape(x) for x in coded)))
-                         for c in self.components])
+        shape = np.broadcast_shapes(*(np.shape(x) for x in coded))
+        return np.stack([np.broadcast_to(v, shape) for v in self._each(lambda c: c._predict(coded), coded)])
 
     def _predict(self, coded):
         return self._stack(coded).max(axis=0)
@@ -225,18 +261,18 @@ class MaximumSurrogate(Surrogate):
 
     def _bound(self, coded, level):
         lv = self._component_level(level)
-        return np.max(np.stack([np.asarray(c._bound(coded, lv)) for c in self.components]), axis=0)
+        return np.max(np.stack([np.asarray(b) for b in self._each(lambda c: c._bound(coded, lv), coded)]), axis=0)
 
     def _screened_bound(self, coded, level, t):
         # the largest of values with each component's bound's sign against t has the sign of the
         # largest bound: below t exactly where every component's bound is
         lv = self._component_level(level)
-        return functools.reduce(np.maximum, (c._screened_bound(coded, lv, t) for c in self.components))
+        return functools.reduce(np.maximum, self._each(lambda c: c._screened_bound(coded, lv, t), coded))
 
     def _screened_predict(self, coded, t):
         # likewise for the prediction: a component whose mean stays below the target (its own
         # screened prediction says so, e.g. a GP's ceiling) costs nothing there
-        return functools.reduce(np.maximum, (c._screened_predict(coded, t) for c in self.components))
+        return functools.reduce(np.maximum, self._each(lambda c: c._screened_predict(coded, t), coded))
 
     # -------------------------------------------------------- statistics
     def _statistics(self, td: TrainingData, n_dropped: int) -> dict:

@@ -170,3 +170,35 @@ def test_a_response_that_is_not_the_maximum_is_refused(data):
     bad = data.assign(peak=data.peak + 1.0)
     with pytest.raises(SurrogateError, match="is not the largest of"):
         fit(bad)
+
+
+def test_components_on_threads_give_the_same_bits_as_one_after_another(rs, monkeypatch):
+    import surrogate.maximum as mx
+
+    f, m = np.meshgrid(np.linspace(5.0, 30.0, 12), np.linspace(20.0, 40.0, 11))
+    grid = {"f": f.ravel(), "m": m.ravel()}
+    rng = np.random.default_rng(3)
+    X = {k: rng.uniform(lo, hi, 3000) for k, (lo, hi) in RANGES.items()}
+
+    def answers():
+        return (rs.limit(at=grid), rs.limit(at=grid, confidence=0.95), rs.predict(**X), rs.predict_std(**X),
+                rs.predict_interval(**X, level=0.9))
+
+    monkeypatch.setattr(mx, "PARALLEL_WORK", 10 ** 18)  # never on threads
+    one = answers()
+    monkeypatch.setattr(mx, "PARALLEL_WORK", 0)  # always (on a machine of two cores or more)
+    calls = []
+    real = mx.MaximumSurrogate._each
+
+    def counted(self, fn, coded):
+        calls.append(mx._threads() is not None)
+        return real(self, fn, coded)
+
+    monkeypatch.setattr(mx.MaximumSurrogate, "_each", counted)
+    threaded = answers()
+    assert calls and (all(calls) or mx._threads() is None)
+    for a, b in zip(one[:2], threaded[:2]):
+        assert np.array_equal(a.value, b.value, equal_nan=True) and list(a.status) == list(b.status)
+    for a, b in zip(one[2:4], threaded[2:4]):
+        assert np.array_equal(a, b)
+    assert all(np.array_equal(x, y) for x, y in zip(one[4], threaded[4]))
