@@ -103,6 +103,18 @@ def _read_kind(t: _Table, backend, response: str | None, recorded: tuple) -> tup
     auto = declared if declared and all(c in recorded for c in declared) else ()
     default = "maximum" if auto else DEFAULT_REFINE_KIND
     kind = t.choice("kind", kinds, default)
+    if auto and kind != "maximum":
+        import warnings
+
+        from doe.study.loader import StudyWarning
+
+        # one surrogate of the kinked maximum passes its checks at random points while missing the
+        # narrow band along the ridge (docs/surrogate.md, "Which refinement reaches the tolerance")
+        warnings.warn(
+            f"{t.path}: [{t.key}] kind = \"{kind}\" fits {response}, the largest of {', '.join(declared)}, "
+            "as one smooth surface: it cannot follow the ridge where they trade places, and its limit "
+            "can be far off along it even when verified at random points; kind = \"maximum\" (the "
+            "default here) follows the ridge", StudyWarning, stacklevel=2)
     components: tuple = ()
     component_kind = "gp"
     if kind == "maximum":

@@ -259,3 +259,22 @@ def test_the_documented_gp_run_bounds_are_the_codes():
                   text)
     assert m, "the bounds' sentence is gone from docs/study_files.md"
     assert [int(g.replace(",", "")) for g in m.groups()] == [max_gp_training(n) for n in (1, 2, 3)]
+
+
+@pytest.mark.parametrize("kind", ["gp", "quadratic"])
+def test_one_surrogate_of_a_declared_maximum_is_warned_of_the_ridge(tmp_path, kind):
+    import warnings
+
+    from doe.study import StudyWarning
+
+    text = (REPO / "studies" / "cable_lift_ccd.toml").read_text()
+    study = tmp_path / f"{kind}.toml"
+    study.write_text(text.replace("[refine]\n", f'[refine]\nkind = "{kind}"\n', 1))
+    with pytest.warns(StudyWarning, match="cannot follow the ridge") as caught:
+        assert load_study(study).refine.kind == kind
+    (w,) = [c for c in caught if issubclass(c.category, StudyWarning)]
+    assert str(study) in str(w.message) and f'[refine] kind = "{kind}"' in str(w.message)
+    assert "peak_effort_after_stop" in str(w.message)  # the components it fits as one
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StudyWarning)  # the shipped study (the maximum by default): none
+        assert load_study(REPO / "studies" / "cable_lift_ccd.toml").refine.kind == "maximum"
