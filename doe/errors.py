@@ -52,6 +52,10 @@ class ResourceError(HobmError):
     """The machine ran out of something (memory): its state, never a run's result."""
 
 
+class StudyWarning(UserWarning):
+    """A legal study whose design wastes or double-counts runs, or whose choice has a known weakness."""
+
+
 
 
 def __getattr__(name: str):
@@ -79,5 +83,6 @@ def loaded_user_errors() -> tuple[type[Exception], ...]:
     mod = sys.modules.get("surrogate.errors")
     return (HobmError, ModelError) + ((mod.SurrogateError,) if mod is not None else ())
 
-__all__ = ["HobmError", "StudyError", "DesignError", "StoreError", "ResourceError", "ModelError", "ParameterError",
+__all__ = ["HobmError", "StudyError", "StudyWarning", "DesignError", "StoreError", "ResourceError", "ModelError",
+           "ParameterError",
            "TrajectoryError", "CapabilityError", "SurrogateError", "USER_ERRORS"]

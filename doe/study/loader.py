@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from doe.designs import design_runs, read_design
-from doe.errors import StudyError
+from doe.errors import StudyError, StudyWarning
 from doe.study.refine_table import read_refine
 from doe.study.schema import LIMIT_SIDES, MODEL_ORDERS, Analysis, Factor, ReportOptions, Study
 from doe.study.tables import (check_sizes, get_model, read_constraints, read_desirability, read_execution,
@@ -28,10 +28,6 @@ from doe.toml_table import kind as _kind
 from sim_backend.registry import DEFAULT_MODEL
 
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
-
-
-class StudyWarning(UserWarning):
-    """A legal study whose design wastes or double-counts runs."""
 
 
 def _warn_duplicate_centres(path: Path, design) -> None:

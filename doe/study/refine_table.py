@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from doe.errors import StudyError
+from doe.errors import StudyError, StudyWarning
 from doe.grids import GRID_LEVELS, MAX_GRID_POINTS, grid_points, grid_size
 from doe.study.schema import Factor, Refine
 from doe.study.tables import read_limit_checks
@@ -105,8 +105,6 @@ def _read_kind(t: _Table, backend, response: str | None, recorded: tuple) -> tup
     kind = t.choice("kind", kinds, default)
     if auto and kind != "maximum":
         import warnings
-
-        from doe.study.loader import StudyWarning
 
         # one surrogate of the kinked maximum passes its checks at random points while missing the
         # narrow band along the ridge (docs/surrogate.md, "Which refinement reaches the tolerance")
