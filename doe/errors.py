@@ -56,8 +56,6 @@ class StudyWarning(UserWarning):
     """A legal study whose design wastes or double-counts runs, or whose choice has a known weakness."""
 
 
-
-
 def __getattr__(name: str):
     # ``SurrogateError`` and ``USER_ERRORS`` import ``surrogate`` only when asked for:
     # importing it costs the CLI's start-up ~1 s (statsmodels), and most commands never fit

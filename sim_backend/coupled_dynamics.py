@@ -56,10 +56,10 @@ def _cross(axis: np.ndarray) -> np.ndarray:
 
 
 def _rotations(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rodrigues' rotations about the unit ``axis`` by each ``angle``: shape (n, 3, 3)."""
-    k = _cross(axis)
-    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
-    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+    """The rotations about the unit ``axis`` by each ``angle``: shape (n, 3, 3) (scipy's rotation vectors)."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_rotvec(np.outer(np.asarray(angle, dtype=float), axis)).as_matrix()
 
 
 # ---------------------------------------------------------------------------- LWR

@@ -121,8 +121,6 @@ def phase_peaks(t: np.ndarray, f: np.ndarray, boundaries: Sequence[float],
     return peaks
 
 
-
-
 def column_peaks(t: np.ndarray, f: np.ndarray, boundaries: Sequence[float],
                  phases: Sequence[int], end: float | None = None) -> np.ndarray:
     """:func:`phase_peaks` of each column of ``f`` as a scalar response, all columns at once.

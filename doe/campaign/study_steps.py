@@ -271,16 +271,16 @@ def _start_workspace(ctx: CampaignContext, key) -> list[Path]:
     """
     from doe.campaign.workspace import start_cache_warmer
 
-    key = ctx.plan.keys.get("workspace")
-    if ctx.draw_maps is not None and not all(ctx.manifest.is_current(n, key) for n in _workspace_writes(ctx)):
+    current = ctx.plan.keys.get("workspace")  # the workspace step's key (this step has none of its own)
+    if ctx.draw_maps is not None and not all(ctx.manifest.is_current(n, current) for n in _workspace_writes(ctx)):
         ctx.warmer = start_cache_warmer(ctx.plan.task, seed=ctx.study.seed, margins=ctx.plan.margins,
                                         svg=ctx.wants_svg, draw_maps=ctx.draw_maps)
     return []
 
 
 def _run_workspace(ctx: CampaignContext, key) -> list[Path]:
-    from doe.campaign.workspace import (analyse_workspace_cached, cache_key, cached_maps, join_cache_warmer, maps_key,
-                                        write_workspace_json)
+    from doe.campaign.workspace import (analyse_workspace_cached, cache_key, cached_maps, drawing, join_cache_warmer,
+                                        maps_key, write_workspace_json)
     from doe.folder.cache import cache_root
 
     warmed = join_cache_warmer(ctx.warmer)  # what it put in the cache is read below
@@ -299,14 +299,10 @@ def _run_workspace(ctx: CampaignContext, key) -> list[Path]:
         ctx.clock.notes.append(f"workspace analysis read from the cache ({cache_root()}): same task geometry")
     files = [write_workspace_json(ctx.workspace, ctx.out / "workspace")]
     if ctx.draw_maps is not None:
-        # a draw_maps of two arguments draws the PNGs only; the SVGs are asked for by keyword.
-        # Maps of the same analysis drawn for any folder before are copied from the user's cache
-        def draw():
-            return (ctx.draw_maps(ctx.workspace, ctx.out / "workspace", svg=True) if ctx.wants_svg
-                    else ctx.draw_maps(ctx.workspace, ctx.out / "workspace"))
-
+        # maps of the same analysis drawn for any folder before are copied from the user's cache
         key = maps_key(cache_key(plan.task, seed=ctx.study.seed), ctx.wants_svg)
-        drawn, hit = cached_maps(key, ctx.out / "workspace", draw)
+        drawn, hit = cached_maps(key, ctx.out / "workspace",
+                                 drawing(ctx.draw_maps, ctx.workspace, ctx.out / "workspace", ctx.wants_svg))
         files.extend(drawn)
         if hit and not warmed:
             ctx.clock.notes.append(f"workspace maps read from the cache ({cache_root()}): the same analysis")

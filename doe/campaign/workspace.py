@@ -324,6 +324,17 @@ def cached_maps(key: str, folder: Path, draw) -> tuple[list[Path], bool]:
     return paths, False
 
 
+def drawing(draw_maps, analysis, folder: Path, svg: bool):
+    """``draw()`` of :func:`cached_maps`: ``draw_maps`` of ``analysis`` into ``folder``.
+
+    A ``draw_maps`` of two arguments draws the PNGs only; the SVGs are asked for by keyword.
+    """
+    def draw():
+        return draw_maps(analysis, folder, svg=True) if svg else draw_maps(analysis, folder)
+
+    return draw
+
+
 def start_cache_warmer(task, *, seed: int, margins, svg: bool, draw_maps):
     """Analyse the workspace and draw its maps into the user's cache in a forked process; the process, or None.
 
@@ -376,12 +387,8 @@ def _warm_cache(task, seed, margins, svg, draw_maps, root) -> None:
         analysis, _ = analyse_workspace_cached(task, seed=seed, margins=margins)
         root.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(prefix=".maps-", dir=root) as tmp:
-            folder = Path(tmp)
-
-            def draw():
-                return draw_maps(analysis, folder, svg=True) if svg else draw_maps(analysis, folder)
-
-            cached_maps(maps_key(cache_key(task, seed=seed), svg), folder, draw)
+            cached_maps(maps_key(cache_key(task, seed=seed), svg), Path(tmp),
+                        drawing(draw_maps, analysis, Path(tmp), svg))
     except BaseException:  # noqa: BLE001 - the workspace step computes whatever is missing, and says why
         os._exit(1)
     os._exit(0)
