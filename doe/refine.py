@@ -199,7 +199,7 @@ def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[
         # a checked row carries its errors against that check (_judge_rounds fills unchecked rows only)
         _checked_errors(r.rows[-1], *r.preds[-1], r.L, r.Ls, rf.tolerance)
     _judge_rounds(r.rows, r.preds, r.L, r.Ls, rf.tolerance)
-    table = _limits_table(r.rs, an, rf, r.solve, r.g.check, r.preds[-1], r.L, r.Ls)
+    table = _limits_table(r.rs, an, rf, r.solve, r.g.check, r.preds[-1], r.L, r.Ls, r.conservative)
     return RefineResult(r.rs, pd.DataFrame(r.rows), table, stop, r.keys, r.train,
                         {point_key(p): t for p, t in zip(r.g.check, r.truths)})
 
@@ -220,6 +220,7 @@ class _Rounds:
         self.others = [f for f in plan.study.factors if f.name != self.an.solve]
         self.budget = budget
         self.L: np.ndarray | None = None  # the simulator's limits on the check grid, once checked
+        self.conservative = None  # the last round's conservative limits and statuses on the check grid
         self.Ls: list = []
         self.truths: list = []
         self.rows: list[dict] = []
@@ -246,30 +247,45 @@ class _Rounds:
 
         Returns ``(stop, err, va, sa, unc_a)``: the stop, the errors on the check
         grid (None before the check), and the candidates' limits, statuses and
-        uncertainty for choosing the next batch.
+        uncertainty for choosing the next batch (None when refinement stops
+        without having needed them).
+
+        The candidates are scanned only when something reads them: whether the
+        check is due, when neither settled limits nor a full budget already make
+        it due, and the next batch. A round that ends refinement after the check
+        leaves them out, so its ``max_rel_uncertainty`` is the check grid's.
         """
         an, rf, g = self.an, self.rf, self.g
-        v, s, va, sa, unc_a, uncertainty = _round_limits(self.rs, an, rf, g, self.solve)
+        v, s, self.conservative, unc_c = _check_grid_limits(self.rs, an, rf, g, self.solve)
         full = self.refine_runs + rf.batch > self.budget
+        cand = None
         check_runs = 0
-        if self.L is None and _check_due(v, self.preds, g, rf.tolerance, uncertainty, full):
-            # the simulator check, once: warm-started at a surrogate that is already sure of
-            # itself, so a bracket of +-tolerance/2 around its limit usually holds
-            check_runs = self.simulator_check(v)
+        if self.L is None:
+            due = _check_due(v, self.preds, g, rf.tolerance, math.inf, full)
+            if not due:
+                cand = _candidate_limits(self.rs, an, rf, g, self.solve)
+                due = _check_due(v, self.preds, g, rf.tolerance, _largest(unc_c, cand), full)
+            if due:
+                # the simulator check, once: warm-started at a surrogate that is already sure of
+                # itself, so a bracket of +-tolerance/2 around its limit usually holds
+                check_runs = self.simulator_check(v)
         row = _round_row(rnd, self.added, check_runs, len(self.keys), self.refine_runs, len(self.train),
-                         self.hyper, uncertainty, self.L)
+                         self.hyper, _largest(unc_c, cand), self.L)
         self.rows.append(row)
         self.preds.append((v, s))
         err, stop = None, ""
         if self.L is not None:
             err, reached = _checked_errors(row, v, s, self.L, self.Ls, rf.tolerance)
             stop = "tolerance" if reached else ""
-        if progress is not None:
-            progress(rnd, row["max_rel_error"])
         if not stop:
             stop = "budget" if full else ("no candidates" if not g.cands else "")
+        if not stop and cand is None:  # a batch follows: it is chosen on the candidates
+            cand = _candidate_limits(self.rs, an, rf, g, self.solve)
+            row["max_rel_uncertainty"] = _largest(unc_c, cand)
+        if progress is not None:
+            progress(rnd, row["max_rel_error"])
         row["stop"] = stop
-        return stop, err, va, sa, unc_a
+        return (stop, err) + (cand if cand is not None else (None, None, None))
 
     def grow(self, rnd: int, new_points, new_keys, columns, n_factors) -> None:
         """Simulate the batch of round ``rnd`` into the store, add its finished runs, refit."""
@@ -322,22 +338,29 @@ def _grids(others, rf, extra_checks) -> _Grids:
     return _Grids(check, cands, Xa, step, near)
 
 
-def _round_limits(rs, an, rf, g: _Grids, solve):
-    """The surrogate's limits this round on both grids, and how uncertain they are.
+def _check_grid_limits(rs, an, rf, g: _Grids, solve):
+    """The surrogate's limits this round on the check grid: ``(v, s, (vc, sc), uncertainty)``.
 
-    Returns ``(v, s, va, sa, unc_a, uncertainty)``: nominal limits and statuses
-    on the check grid and on the candidates, the candidates' uncertainty
-    (:func:`_uncertainty`) and the largest over both grids.
+    The conservative limits first: their scans predict the mean and the standard
+    deviation, and the nominal scans at the same points reuse that mean (a GP
+    keeps its last predictions).
     """
-    # the conservative limits first: their scans predict the mean and the standard deviation,
-    # and the nominal scans at the same points reuse that mean (a GP keeps its last predictions)
-    vca, _ = surrogate_limits(rs, an, g.cands, confidence=rf.confidence)
-    vcc, _ = surrogate_limits(rs, an, g.check, confidence=rf.confidence)
+    vcc, scc = surrogate_limits(rs, an, g.check, confidence=rf.confidence)
     v, s = surrogate_limits(rs, an, g.check)
+    return v, s, (vcc, scc), _uncertainty(v, vcc, solve, an.side)
+
+
+def _candidate_limits(rs, an, rf, g: _Grids, solve):
+    """The surrogate's limits this round on the candidates: ``(va, sa, uncertainty)`` (:func:`_uncertainty`)."""
+    vca, _ = surrogate_limits(rs, an, g.cands, confidence=rf.confidence)
     va, sa = surrogate_limits(rs, an, g.cands)
-    unc_a, unc_c = _uncertainty(va, vca, solve, an.side), _uncertainty(v, vcc, solve, an.side)
-    uncertainty = float(max(unc_a.max(initial=0.0), unc_c.max(initial=0.0)))
-    return v, s, va, sa, unc_a, uncertainty
+    return va, sa, _uncertainty(va, vca, solve, an.side)
+
+
+def _largest(unc_c, cand) -> float:
+    """A round's ``max_rel_uncertainty``: the largest over the check grid and, when scanned, the candidates."""
+    parts = [unc_c] + ([cand[2]] if cand is not None else [])
+    return float(max(u.max(initial=0.0) for u in parts))
 
 
 def _check_due(v, preds, g: _Grids, tolerance, uncertainty, full) -> bool:
@@ -441,10 +464,15 @@ def _judge_rounds(rows, preds, L, Ls, tolerance) -> None:
         row["status_mismatches"] = int(np.sum(~answers_agree(s, v, Ls, L, tolerance)))
 
 
-def _limits_table(rs, an, rf, solve, check, last, L, Ls) -> pd.DataFrame:
-    """``limits.csv``: the refined surrogate's nominal and conservative limits against the simulator's."""
+def _limits_table(rs, an, rf, solve, check, last, L, Ls, conservative=None) -> pd.DataFrame:
+    """``limits.csv``: the refined surrogate's nominal and conservative limits against the simulator's.
+
+    ``conservative``: ``(limits, statuses)`` of the conservative limits at ``check``, when the last
+    round has them already (the same numbers: the same surrogate at the same points).
+    """
     vn, sn = last
-    vcons, scons = surrogate_limits(rs, an, check, confidence=rf.confidence)
+    vcons, scons = (conservative if conservative is not None
+                    else surrogate_limits(rs, an, check, confidence=rf.confidence))
     err = relative_errors(vn, L)
     table = pd.DataFrame([dict(p) for p in check])
     table["origin"] = ["grid"] * len(rf.grid) + ["verify"] * (len(check) - len(rf.grid))

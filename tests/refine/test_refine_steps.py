@@ -654,7 +654,7 @@ def test_after_the_check_the_next_run_goes_where_the_simulator_disagrees(monkeyp
 
 @pytest.mark.parametrize("side, end", [("upper", 2.0), ("lower", 10.0)])
 def test_a_rounds_uncertainty_is_the_largest_gap_on_either_grid(side, end):
-    from doe.refine import _round_limits
+    from doe.refine import _candidate_limits, _check_grid_limits, _largest
 
     class Rs:
         def limit(self, solve, target, side, at, confidence=None):
@@ -666,15 +666,20 @@ def test_a_rounds_uncertainty_is_the_largest_gap_on_either_grid(side, end):
     an = Analysis(target=1.0, solve="s", response="y", side=side)
     rf = Refine(grid=grid_points([A], (3,)), grid_levels=(3,), confidence=0.9)
     g = _grids([A], rf, [])
-    v, s, va, sa, unc_a, unc = _round_limits(Rs(), an, rf, g, S)
+    v, s, (vc, sc), unc_c = _check_grid_limits(Rs(), an, rf, g, S)
+    cand = _candidate_limits(Rs(), an, rf, g, S)
+    unc_a = cand[2]
     a_c = np.array([c["a"] for c in g.cands])
     assert unc_a == pytest.approx(np.where(a_c > 2.6, np.abs(end - 0.9 * (4.0 + a_c)) / end, 0.1))
     # the check point a = 3 has no nominal limit: it stands at the feasible end
-    assert unc == pytest.approx(max(abs(end - 0.9 * 7.0) / end, float(unc_a.max())))
+    assert _largest(unc_c, cand) == pytest.approx(max(abs(end - 0.9 * 7.0) / end, float(unc_a.max())))
     assert math.isnan(v[2]) and list(v[:2]) == [5.0, 6.0]
+    assert list(vc) == pytest.approx([0.9 * 5.0, 0.9 * 6.0, 0.9 * 7.0])
+    # without the candidates (a round that stops after the check does not scan them), the check grid alone
+    assert _largest(unc_c, None) == pytest.approx(abs(end - 0.9 * 7.0) / end)
     # with no check points, the candidates alone
     g0 = _Grids([], g.cands, g.Xa, g.step, np.zeros((len(g.cands), 0), bool))
-    assert _round_limits(Rs(), an, rf, g0, S)[5] == pytest.approx(float(unc_a.max()))
+    assert _largest(_check_grid_limits(Rs(), an, rf, g0, S)[3], cand) == pytest.approx(float(unc_a.max()))
 
 
 def test_the_simulators_failures_of_a_batch_do_not_train(monkeypatch):
