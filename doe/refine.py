@@ -339,22 +339,34 @@ def _grids(others, rf, extra_checks) -> _Grids:
 
 
 def _check_grid_limits(rs, an, rf, g: _Grids, solve):
-    """The surrogate's limits this round on the check grid: ``(v, s, (vc, sc), uncertainty)``.
-
-    The conservative limits first: their scans predict the mean and the standard
-    deviation, and the nominal scans at the same points reuse that mean (a GP
-    keeps its last predictions).
-    """
-    vcc, scc = surrogate_limits(rs, an, g.check, confidence=rf.confidence)
-    v, s = surrogate_limits(rs, an, g.check)
+    """The surrogate's limits this round on the check grid: ``(v, s, (vc, sc), uncertainty)``."""
+    v, s, vcc, scc = _nominal_and_conservative(rs, an, g.check, rf.confidence)
     return v, s, (vcc, scc), _uncertainty(v, vcc, solve, an.side)
 
 
 def _candidate_limits(rs, an, rf, g: _Grids, solve):
     """The surrogate's limits this round on the candidates: ``(va, sa, uncertainty)`` (:func:`_uncertainty`)."""
-    vca, _ = surrogate_limits(rs, an, g.cands, confidence=rf.confidence)
-    va, sa = surrogate_limits(rs, an, g.cands)
+    va, sa, vca, _ = _nominal_and_conservative(rs, an, g.cands, rf.confidence)
     return va, sa, _uncertainty(va, vca, solve, an.side)
+
+
+def _nominal_and_conservative(rs, an, points, confidence):
+    """``(v, s, vc, sc)``: the nominal and the conservative limits and statuses at ``points``.
+
+    The two scans run side by side, the conservative one in a second thread:
+    each computes what it computes alone (they share only a GP's kept
+    predictions of identical inputs, the same numbers either way), and the
+    NumPy work of one overlaps the Python of the other.
+    """
+    if not points:
+        return surrogate_limits(rs, an, points) * 2
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="refine-bound") as pool:
+        bound = pool.submit(surrogate_limits, rs, an, points, confidence=confidence)
+        v, s = surrogate_limits(rs, an, points)
+        vc, sc = bound.result()
+    return v, s, vc, sc
 
 
 def _largest(unc_c, cand) -> float:

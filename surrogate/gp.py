@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import collections
 import hashlib
+import os
+import threading
 import warnings
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -60,6 +62,18 @@ def _chunk_rows(n_train: int) -> int:
 #: smallest call kept
 _RECENT = 4
 _RECENT_MIN_ROWS = 1024
+#: guards every GP's kept predictions: two scans of one GP may run side by side in threads
+#: (doe.refine runs a round's nominal and conservative scans so); made anew in a forked child,
+#: where a thread of the parent may have held it
+_RECENT_LOCK = threading.Lock()
+
+
+def _new_recent_lock() -> None:
+    global _RECENT_LOCK
+    _RECENT_LOCK = threading.Lock()
+
+
+os.register_at_fork(after_in_child=_new_recent_lock)
 # Statistics that are floats (null in the file means NaN).
 _FLOAT_STATS = ("signal_std", "y_mean", "y_std", "log_marginal_likelihood", "loo_rmse",
                 "loo_max_abs_error", "pred_r2")
@@ -396,9 +410,13 @@ class GaussianProcessSurrogate(Surrogate):
         shape = arrays[0].shape
         X = np.stack([a.ravel() for a in arrays], axis=1) if arrays else np.empty((1, 0))
         key = (X.shape, hashlib.blake2b(np.ascontiguousarray(X).tobytes(), digest_size=16).digest())
-        kept = self._recent.get(key)
-        if kept is not None and (kept[1] is not None or not want_std):
-            self._recent.move_to_end(key)
+        with _RECENT_LOCK:
+            kept = self._recent.get(key)
+            if kept is not None and (kept[1] is not None or not want_std):
+                self._recent.move_to_end(key)
+            else:
+                kept = None
+        if kept is not None:
             mean, std = kept
             return mean.reshape(shape).copy(), (std.reshape(shape).copy() if want_std else None)
         mean = np.empty(len(X))
@@ -412,9 +430,10 @@ class GaussianProcessSurrogate(Surrogate):
             else:
                 mean[sl] = post(X[sl], False)[0]
         if len(X) >= _RECENT_MIN_ROWS:  # a scan's worth: small calls are cheaper than their key
-            self._recent[key] = (mean.copy(), None if std is None else std.copy())
-            while len(self._recent) > _RECENT:
-                self._recent.popitem(last=False)
+            with _RECENT_LOCK:
+                self._recent[key] = (mean.copy(), None if std is None else std.copy())
+                while len(self._recent) > _RECENT:
+                    self._recent.popitem(last=False)
         return mean.reshape(shape), (std.reshape(shape) if want_std else None)
 
     def _predict(self, coded):
