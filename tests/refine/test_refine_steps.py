@@ -719,3 +719,35 @@ def test_candidates_without_a_limit_are_run_at_the_studys_feasible_end(monkeypat
     (batch,) = sim.batches  # every candidate once
     ends = {p["pa"]: p["ps"] for p in batch if p["pa"] > 2.6}
     assert ends == {2.625: 2.0, 2.75: 2.0, 2.875: 2.0}  # side "upper": the low end of s
+
+
+def test_the_nominal_and_conservative_scans_side_by_side_are_each_the_numbers_of_one_alone():
+    """Determinism: two scans of one GP in two threads share its kept predictions, and nothing else."""
+    from scipy.stats import qmc
+
+    import surrogate
+    from doe.refine import _nominal_and_conservative
+    from doe.limits import surrogate_limits
+
+    ranges = {"f": (5.0, 30.0), "m": (20.0, 40.0), "a": (0.5, 3.0)}
+    x = qmc.scale(qmc.LatinHypercube(d=3, seed=4).random(60), *zip(*ranges.values()))
+    d = pd.DataFrame(x, columns=list(ranges))
+    d["accel"] = 30.0 + 0.9 * d.m * d.a + 1.2 * d.f
+    d["brake"] = 25.0 + 40.0 / (d.f + 15.0) * d.m * d.a
+    d["peak"] = np.maximum(d.accel, d.brake)
+
+    def fresh():  # a new surrogate each time: no kept prediction from an earlier call
+        return surrogate.fit(d, list(ranges), "peak", kind="maximum", components=["accel", "brake"],
+                             coding=ranges, target=120.0, solve="a")
+
+    an = Analysis(target=120.0, solve="a", response="peak", side="upper")
+    points = [{"f": f, "m": m} for f in np.linspace(5.0, 30.0, 9) for m in np.linspace(20.0, 40.0, 9)]
+    rs = fresh()
+    alone = (*surrogate_limits(rs, an, points), *surrogate_limits(fresh(), an, points, confidence=0.95))
+    together = _nominal_and_conservative(fresh(), an, points, 0.95)
+    for a, b in zip(alone, together):
+        if a.dtype == object:  # statuses
+            assert list(a) == list(b)
+        else:
+            assert a.tobytes() == b.tobytes()
+    assert np.all(together[2] <= together[0])  # the bound's limit is below the nominal one (side upper)
