@@ -541,6 +541,11 @@ FAULTS: list[Fault] = [
       ("tests/refine/test_refine_steps.py::test_a_limit_at_the_ranges_end_and_the_whole_range_are_one_answer",),
       "'the whole range meets the target' would agree with a simulator limit far inside the range: "
       "verification would pass a surrogate that misses a limit"),
+    F("refine-check-due-without-uncertainty", "inversion", "doe/refine.py",
+      "due = _check_due(v, self.preds, g, rf.tolerance, _largest(unc_c, cand), full)",
+      "due = _check_due(v, self.preds, g, rf.tolerance, 0.0, full)",
+      ("tests/refine/test_refine_steps.py::test_after_the_check_the_next_run_goes_where_the_simulator_disagrees",),
+      "the simulator would check a surrogate still unsure of itself, at the first round"),
     F("limit-check-error-sign", "inversion", "doe/limits.py",
       'error=float(v) - truth["true_limit"]', 'error=truth["true_limit"] - float(v)',
       (f"{LIMIT_TABLES}::test_limit_check_error_is_the_surrogates_limit_minus_the_simulators",),
