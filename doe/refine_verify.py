@@ -43,46 +43,94 @@ def fresh_points(study, n: int, stream: int = 0) -> list[dict[str, float]]:
     return [{f.name: float(f.low + x * (f.high - f.low)) for f, x in zip(others, row)} for row in u]
 
 
-def verify(plan, sim, rs, res: RefineResult, stream: int = 0) -> tuple[pd.DataFrame, dict, dict]:
-    """Check the refined limit at fresh points nobody trained on (``[refine] verify``).
+def jump_points(plan, rs) -> tuple[list[tuple[dict, int, int]], int]:
+    """The points straddling up to ``[refine] verify_jumps`` jumps of ``rs``'s limit, and how many jumps it has.
 
-    The simulator's first crossing is found at :func:`fresh_points`, warm-started
-    at the refined limit, with the check grid's root tolerance. The check's
-    record (:func:`surrogate.verification.summarise`) calibrates the safe limit
-    on every point the simulator has checked (grid and fresh) and states what the
-    fresh points support about the region.
+    :func:`doe.limit_jumps.find_jumps` on the lattice of the check grid's levels
+    and their midpoints (5 levels per factor for an explicit grid), then
+    :func:`doe.limit_jumps.straddling_points`: ``(point, jump number, side)``.
+    """
+    from doe.limit_jumps import find_jumps, straddling_points
+
+    study, an, rf = plan.study, plan.study.analysis, plan.study.refine
+    others = [f for f in study.factors if f.name != an.solve]
+    if rf.verify_jumps <= 0 or not others:
+        return [], 0
+    levels = rf.grid_levels or (5,) * len(others)
+    jumps = find_jumps(rs, an, others, study.factor(an.solve), levels, rf.tolerance)
+    return straddling_points(jumps, others, rf.verify_jumps), len(jumps)
+
+
+def verify(plan, sim, rs, res: RefineResult, stream: int = 0) -> tuple[pd.DataFrame, dict, dict, pd.DataFrame]:
+    """Check the refined limit at fresh points nobody trained on (``[refine] verify``) and beside its jumps.
+
+    The simulator's first crossing is found at :func:`fresh_points` and at the
+    points straddling the limit's jumps (:func:`jump_points`), warm-started at the
+    refined limit, with the check grid's root tolerance. The check's record
+    (:func:`surrogate.verification.summarise`) calibrates the safe limit on every
+    point the simulator has checked (grid, fresh and beside the jumps) and states
+    what the fresh points support about the region; the jumps' points, chosen by
+    the surrogate and not at random, support their own statement
+    (:func:`surrogate.verification.summarise_jumps`), and a point there out of the
+    tolerance leaves the limit unverified.
 
     Returns
     -------
-    (DataFrame, dict, dict)
-        ``verify.csv``'s table, the surrogate's ``verification`` record, and the
-        simulator's limit at each point (:func:`doe.limits.point_key` -> row).
+    (DataFrame, dict, dict, DataFrame)
+        ``verify.csv``'s table, the surrogate's ``verification`` record, the
+        simulator's limit at each point (:func:`doe.limits.point_key` -> row), and
+        ``verify_jumps.csv``'s table.
     """
+    from doe.limit_jumps import OFFSET
     from surrogate import verification as ver
 
     study, an, rf = plan.study, plan.study.analysis, plan.study.refine
     solve = study.factor(an.solve)
+    others = [f.name for f in study.factors if f.name != an.solve]
     pts = fresh_points(study, rf.verify, stream)
+    straddle, n_found = jump_points(plan, rs)
+    jpts = [p for p, _, _ in straddle]
     v, s = surrogate_limits(rs, an, pts)
-    truths = _check(plan, sim, an, rf, solve, pts, v, {}) if pts else []
+    vj, sj = surrogate_limits(rs, an, jpts)
+    # one simulator check for both sets (each point's root search is its own)
+    truths = _check(plan, sim, an, rf, solve, pts + jpts, np.concatenate([v, vj]), {}) if pts or jpts else []
     res.keys.update(k for t in truths for k in t["keys"])
     L = np.array([t["true_limit"] for t in truths], dtype=float)
     Ls = [t["true_status"] for t in truths]
+    n = len(pts)
     counted = np.array([_kind_of(x) == "inside" for x in Ls], dtype=bool)
-    status_ok = answers_agree(s, v, Ls, L, rf.tolerance)
+    status_ok = answers_agree(np.concatenate([s, sj]), np.concatenate([v, vj]), Ls, L, rf.tolerance)
+    jumps = None
+    if rf.verify_jumps > 0 and others:
+        jumps = ver.summarise_jumps(tolerance=rf.tolerance, nominal=vj, truth=L[n:], counted=counted[n:],
+                                    status_ok=status_ok[n:], n_found=n_found,
+                                    n_jumps=len({k for _, k, _ in straddle}), offset=OFFSET)
     grid = res.limits
+    checked = np.concatenate([grid["simulator_limit"].to_numpy(float), L])
     record = ver.summarise(
-        side=an.side, tolerance=rf.tolerance, nominal_fresh=v, truth_fresh=L, counted=counted,
-        status_ok=status_ok,
-        nominal_checked=np.concatenate([grid["nominal_limit"].to_numpy(float), v]),
-        truth_checked=np.concatenate([grid["simulator_limit"].to_numpy(float), L]),
-        resolution=_relative_resolution(rf, solve, np.concatenate([grid["simulator_limit"].to_numpy(float), L])),
+        side=an.side, tolerance=rf.tolerance, nominal_fresh=v, truth_fresh=L[:n], counted=counted[:n],
+        status_ok=status_ok[:n],
+        nominal_checked=np.concatenate([grid["nominal_limit"].to_numpy(float), v, vj]),
+        truth_checked=checked,
+        resolution=_relative_resolution(rf, solve, checked),
         reached=res.stop == "tolerance",
         against=(f"the simulator's first crossing at {len(pts)} fresh Latin-hypercube points of "
-                 f"{', '.join(f.name for f in study.factors if f.name != an.solve)} (seeded from "
-                 f"[study] seed) and the {len(grid)}-point check grid"),
-        stop=res.stop)
-    table = pd.DataFrame(pts, columns=[f.name for f in study.factors if f.name != an.solve])
+                 f"{', '.join(others)} (seeded from [study] seed) and the {len(grid)}-point check grid"
+                 + (f", and on both sides of {jumps['n_jumps']} jumps of the limit" if jumps and jumps["n_jumps"]
+                    else "")),
+        stop=res.stop, jumps=jumps)
+    table = _points_table(pts, others, v, s, L[:n], Ls[:n], counted[:n], status_ok[:n], record, an, rf, solve)
+    jtable = _points_table(jpts, others, vj, sj, L[n:], Ls[n:], counted[n:], status_ok[n:], record, an, rf, solve)
+    jtable.insert(len(others), "jump", [k for _, k, _ in straddle])
+    jtable.insert(len(others) + 1, "side", [d for _, _, d in straddle])
+    return table, record, {point_key(p): t for p, t in zip(pts + jpts, truths)}, jtable
+
+
+def _points_table(pts, others, v, s, L, Ls, counted, status_ok, record, an, rf, solve) -> pd.DataFrame:
+    """The rows of ``verify.csv`` (or ``verify_jumps.csv``): each point's limits, the simulator's, the error."""
+    from surrogate import verification as ver
+
+    table = pd.DataFrame(pts, columns=others)
     table["nominal_limit"] = v
     table["safe_limit"] = np.where(np.isfinite(v), ver.safe_value(np.nan_to_num(v), record["safe_margin"],
                                                                   an.side), np.nan)
@@ -96,7 +144,7 @@ def verify(plan, sim, rs, res: RefineResult, stream: int = 0) -> tuple[pd.DataFr
     table["within_tolerance"] = status_ok & (~counted | (table["rel_error"].to_numpy() <= rf.tolerance))
     table["safe_is_safe"] = ~(ver.signed_errors(table["safe_limit"].to_numpy(float), L, an.side) > 0)
     table["simulator_tolerance"] = root_tolerance(rf, solve)
-    return table, record, {point_key(p): t for p, t in zip(pts, truths)}
+    return table
 
 
 def _relative_resolution(rf, solve, truths) -> float:
@@ -142,7 +190,7 @@ def run_refinement(plan, sim: SimulationService, paper_rs, design_done: pd.DataF
         return surrogate.fit(table, names, an.response, kind=rf.kind, **fit_kw,
                              **{**rf.fit_options(), **options})
 
-    res, fresh = _refine_and_verify(plan, sim, training, fit, seen_keys, known)
+    res, fresh, jumps = _refine_and_verify(plan, sim, training, fit, seen_keys, known)
     files = []
     if an.limit_checks:
         checks = limit_checks(plan, sim, paper_rs, known={**dict(known or {}), **res.truths})
@@ -153,7 +201,7 @@ def run_refinement(plan, sim: SimulationService, paper_rs, design_done: pd.DataF
     rs.limit_check = [{k: _plain(v) for k, v in r.items()} for r in res.limits.to_dict("records")]
     rs.verification = res.verification
     files += [write_csv(res.rounds, out / "refine.csv"), write_csv(res.limits, out / "limits.csv"),
-              write_csv(fresh, out / "verify.csv")]
+              write_csv(fresh, out / "verify.csv"), write_csv(jumps, out / "verify_jumps.csv")]
     for model, name in ((paper_rs, "surrogate_quadratic.json"), (rs, "surrogate.json")):
         with atomic_path(out / name) as tmp:
             model.save(tmp)
@@ -166,7 +214,7 @@ def run_refinement(plan, sim: SimulationService, paper_rs, design_done: pd.DataF
 MAX_VERIFY_DRAWS = 3
 
 
-def _refine_and_verify(plan, sim, training, fit, seen_keys, known) -> tuple[RefineResult, pd.DataFrame]:
+def _refine_and_verify(plan, sim, training, fit, seen_keys, known) -> tuple[RefineResult, pd.DataFrame, pd.DataFrame]:
     """Refine to the tolerance on the checks, then verify at fresh points; repeat while it fails.
 
     A draw of fresh points that finds the limit outside the tolerance is no longer
@@ -178,7 +226,7 @@ def _refine_and_verify(plan, sim, training, fit, seen_keys, known) -> tuple[Refi
     rf = plan.study.refine
     res = refine(plan, sim, training, fit, seen_keys, known=known)
     rs = res.surrogate
-    fresh, record, truths = verify(plan, sim, rs, res)
+    fresh, record, truths, jumps = verify(plan, sim, rs, res)
     extra: list[dict] = []
     rounds = [res.rounds]
     used = int(res.rounds["refine_runs"].iloc[-1])
@@ -186,7 +234,7 @@ def _refine_and_verify(plan, sim, training, fit, seen_keys, known) -> tuple[Refi
     while (record["status"] != "verified" and draw < MAX_VERIFY_DRAWS and len(fresh)
            and used + rf.batch <= rf.budget):
         others = [f.name for f in plan.study.factors if f.name != plan.study.analysis.solve]
-        extra += [{n: float(r[n]) for n in others} for _, r in fresh.iterrows()]
+        extra += [{n: float(r[n]) for n in others} for t in (fresh, jumps) for _, r in t.iterrows()]
         res = refine(plan, sim, res.training, fit, res.keys, known={**res.truths, **truths},
                      extra_checks=extra, budget=rf.budget - used,
                      first_round=int(rounds[-1]["round"].iloc[-1]) + 1)
@@ -194,11 +242,11 @@ def _refine_and_verify(plan, sim, training, fit, seen_keys, known) -> tuple[Refi
         rounds.append(res.rounds)
         used = int(res.rounds["refine_runs"].iloc[-1])
         rs = res.surrogate
-        fresh, record, truths = verify(plan, sim, rs, res, stream=draw)
+        fresh, record, truths, jumps = verify(plan, sim, rs, res, stream=draw)
         draw += 1
     res.rounds = pd.concat(rounds, ignore_index=True)
     res.verification = {**record, "draws": draw}
-    return res, fresh
+    return res, fresh, jumps
 
 
 def _plain(v):

@@ -101,10 +101,44 @@ def claim(n_counted: int, n_within: int, tolerance: float, confidence: float = C
             f"{tolerance:.2%} of the simulator ({n_within} of {n_counted} fresh points)")
 
 
+def summarise_jumps(*, tolerance: float, nominal: Sequence[float], truth: Sequence[float],
+                    counted: Sequence[bool], status_ok: Sequence[bool], n_found: int, n_jumps: int,
+                    offset: float) -> dict[str, Any]:
+    """The record of the check beside the limit's jumps (``verification["jumps"]``).
+
+    ``nominal``, ``truth``: the surrogate's and the simulator's limits at the
+    points straddling ``n_jumps`` of the ``n_found`` jumps found, ``offset``
+    (coded) from each; a point is within when its answer is of the simulator's
+    kind and, with a limit inside the range, within ``tolerance``.
+    """
+    v, t = np.asarray(nominal, float), np.asarray(truth, float)
+    cnt, sok = np.asarray(counted, bool), np.asarray(status_ok, bool)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        err = np.where(cnt, np.abs(v - t) / np.abs(t), 0.0)
+    within = sok & (~cnt | (err <= tolerance))
+    n, k = int(v.size), int(within.sum())
+    worst = float(np.max(np.where(sok, err, np.inf))) if n else None
+    if not n_found:
+        said = "the limit has no jump larger than the tolerance where it was searched"
+    elif k == n:
+        said = (f"on both sides of {n_jumps} of its {n_found} jump{'s' if n_found > 1 else ''} ({offset:g} of a "
+                f"factor's half-range from each), the limit is within {tolerance:.2%} of the simulator "
+                f"({k} of {n} points): the simulator's jumps lie within that distance of the surrogate's there")
+    else:
+        off = ("another kind of answer" if worst is None or not math.isfinite(worst) else f"{worst:.2%}")
+        said = (f"beside {n_jumps} of its {n_found} jump{'s' if n_found > 1 else ''}, {n - k} of {n} points "
+                f"({offset:g} of a factor's half-range from a jump) are off by up to {off} "
+                f"(tolerance {tolerance:.2%})")
+    return {"n_found": int(n_found), "n_jumps": int(n_jumps), "n_points": n, "n_within": k,
+            "max_rel_error": worst if worst is not None and math.isfinite(worst) else None,
+            "offset": float(offset), "ok": k == n, "claim": said}
+
+
 def summarise(*, side: str, tolerance: float, nominal_fresh: Sequence[float],
               truth_fresh: Sequence[float], counted: Sequence[bool], status_ok: Sequence[bool],
               nominal_checked: Sequence[float], truth_checked: Sequence[float],
-              resolution: float, reached: bool, against: str, stop: str = "") -> dict[str, Any]:
+              resolution: float, reached: bool, against: str, stop: str = "",
+              jumps: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The ``verification`` record of a surrogate (see the module docstring).
 
     Parameters
@@ -117,6 +151,8 @@ def summarise(*, side: str, tolerance: float, nominal_fresh: Sequence[float],
     resolution : the simulator's relative root tolerance.
     reached : whether the stopping rule reached the tolerance.
     against : what the limit was checked against, in words.
+    jumps : the check beside the limit's jumps (:func:`summarise_jumps`), if made; a
+        failed one leaves the record unverified, and its points are in ``*_checked``.
     """
     vf, tf = np.asarray(nominal_fresh, float), np.asarray(truth_fresh, float)
     cnt, sok = np.asarray(counted, bool), np.asarray(status_ok, bool)
@@ -132,7 +168,8 @@ def summarise(*, side: str, tolerance: float, nominal_fresh: Sequence[float],
     n_fresh = int(vf.size)
     # every fresh point agrees in status and every counted one is within the tolerance; with no
     # counted point the answer checked is "the whole range meets the target" (its own claim)
-    ok = bool(reached and n_fresh > 0 and bool(sok.all()) and n_within == n_counted)
+    ok = bool(reached and n_fresh > 0 and bool(sok.all()) and n_within == n_counted
+              and (jumps is None or jumps["ok"]))
     if n_counted == 0 and n_fresh and sok.all():
         said = (f"with {CONFIDENCE:.0%} confidence at least {share_lower_bound(n_fresh, n_fresh):.1%} "
                 f"of the region has no limit inside the range, as the surrogate says (the simulator "
@@ -161,6 +198,7 @@ def summarise(*, side: str, tolerance: float, nominal_fresh: Sequence[float],
         "safe_claim": (f"with {CONFIDENCE:.0%} confidence the safe limit is safe on at least "
                        f"{share_lower_bound(n_counted, n_counted):.1%} of the region"
                        if n_counted else "the safe limit is calibrated on the checked points only"),
+        **({} if jumps is None else {"jumps": dict(jumps)}),
     }
 
 
@@ -198,16 +236,23 @@ def statement(v: Mapping[str, Any] | None) -> str:
         return "unverified: this limit was never checked against the simulator"
     err = v.get("max_rel_error")
     err_s = "n/a" if err is None else f"{err:.2%}"
+    jumps = v.get("jumps") or {}
     if v.get("status") == VERIFIED:
-        return f"verified: {v.get('claim')}" + ("" if err is None else f"; largest error {err_s}")
+        beside = (f"; beside {jumps['n_jumps']} jump{'s' if jumps['n_jumps'] > 1 else ''} of the limit "
+                  f"{jumps['n_within']} of {jumps['n_points']} points within {float(v.get('tolerance')):.2%}"
+                  if jumps.get("n_points") else "")
+        return f"verified: {v.get('claim')}" + ("" if err is None else f"; largest error {err_s}") + beside
     if not v.get("n_fresh"):
         return (f"unverified: checked against the simulator only on {v.get('n_grid', 0)} grid points "
                 f"(largest error {err_s}, tolerance {float(v.get('tolerance', math.nan)):.2%}), "
                 "never at fresh points")
     why = v.get("stop") or ""
     why = f" (refinement stopped at the {why})" if why and why != "tolerance" else ""
-    return (f"unverified{why}: largest error {err_s} against a tolerance of "
-            f"{float(v.get('tolerance', math.nan)):.2%} at {v.get('n_counted', 0)} fresh points")
+    fresh = (f"largest error {err_s} against a tolerance of {float(v.get('tolerance', math.nan)):.2%} "
+             f"at {v.get('n_counted', 0)} fresh points")
+    if jumps and not jumps.get("ok", True):
+        return f"unverified{why}: {jumps['claim']}; {fresh}"
+    return f"unverified{why}: {fresh}"
 
 
 def is_verified(v: Mapping[str, Any] | None) -> bool:

@@ -217,7 +217,8 @@ def _fit_key(ctx: CampaignContext) -> str | None:
 def _fit_writes(ctx: CampaignContext) -> list[str]:
     study = ctx.study
     return (["surrogate.json"] + (["limit_check.csv"] if study.analysis.limit_checks else [])
-            + (["refine.csv", "limits.csv", "verify.csv", "surrogate_quadratic.json"] if study.refine is not None else []))
+            + (["refine.csv", "limits.csv", "verify.csv", "verify_jumps.csv", "surrogate_quadratic.json"]
+               if study.refine is not None else []))
 
 
 def _fit_kept(ctx: CampaignContext, names) -> str:

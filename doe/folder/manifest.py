@@ -35,7 +35,7 @@ MANIFEST_FORMAT = "hobm-doe-manifest"
 #: files ``doe run`` derives in a results folder (relative glob patterns)
 CAMPAIGN_OUTPUTS: tuple[str, ...] = (
     "design.csv", "results.csv", "validation.csv", "limit_check.csv", "surrogate.json",
-    "surrogate_quadratic.json", "surrogate_*.json", "refine.csv", "limits.csv", "verify.csv", "study.json", "timings.json", "torques.csv", "lwr.xml", "traces/*.csv",
+    "surrogate_quadratic.json", "surrogate_*.json", "refine.csv", "limits.csv", "verify.csv", "verify_jumps.csv", "study.json", "timings.json", "torques.csv", "lwr.xml", "traces/*.csv",
     "workspace/*.png", "workspace/*.svg", "workspace/*.json",
 )
 #: the workspace maps among them (drawn after the campaign, by ``doe.pipeline``)

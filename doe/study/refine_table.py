@@ -46,6 +46,8 @@ def max_gp_training(gps: int) -> int:
 MAX_GP_TRAINING = max_gp_training(1)
 #: most fresh verification points ``[refine] verify`` takes
 MAX_VERIFY = 10_000
+#: most jumps of the limit ``[refine] verify_jumps`` checks (two points each)
+MAX_VERIFY_JUMPS = 1_000
 
 
 def read_refine(path: Path, top: _Table, factors: list[Factor], solve: str | None,
@@ -56,7 +58,7 @@ def read_refine(path: Path, top: _Table, factors: list[Factor], solve: str | Non
         return None
     t = _Table(path, "refine", top.data["refine"],
                ("tolerance", "budget", "batch", "grid", "kind", "confidence", "components",
-                "component_kind", "verify"))
+                "component_kind", "verify", "verify_jumps"))
     if solve is None:
         raise StudyError(path, "refine", "refinement needs [analysis] solve (the factor whose "
                                          "limit is refined)")
@@ -72,6 +74,10 @@ def read_refine(path: Path, top: _Table, factors: list[Factor], solve: str | Non
     if verify > MAX_VERIFY:
         raise t.error("verify", f"expected at most {MAX_VERIFY:,} fresh points (each is a root search "
                                 f"of about 7 simulations), found {verify:,}")
+    verify_jumps = t.int("verify_jumps", 6, minimum=0)
+    if verify_jumps > MAX_VERIFY_JUMPS:
+        raise t.error("verify_jumps", f"expected at most {MAX_VERIFY_JUMPS:,} jumps (two root searches "
+                                      f"each), found {verify_jumps:,}")
     confidence = t.number("confidence", 0.95)
     if not 0.5 < confidence < 1.0:
         raise t.error("confidence", f"expected a level in (0.5, 1), e.g. 0.95, found {confidence:g}")
@@ -89,7 +95,8 @@ def read_refine(path: Path, top: _Table, factors: list[Factor], solve: str | Non
                               "use a smaller design or budget, kind = \"quadratic\", or no [refine]")
     return Refine(tolerance=tolerance, budget=budget, batch=batch, grid=grid,
                   grid_levels=levels, kind=kind, confidence=confidence,
-                  components=components, component_kind=component_kind, verify=verify)
+                  components=components, component_kind=component_kind, verify=verify,
+                  verify_jumps=verify_jumps)
 
 
 def _read_kind(t: _Table, backend, response: str | None, recorded: tuple) -> tuple[str, tuple, str]:

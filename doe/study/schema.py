@@ -151,6 +151,9 @@ class Refine:
     verify : int
         Fresh space-filling points of the other factors where the refined limit is
         checked against the simulator after refinement stops (``verify.csv``).
+    verify_jumps : int
+        Most jumps of the refined limit (:mod:`doe.limit_jumps`) whose two sides are
+        checked against the simulator after refinement stops (``verify_jumps.csv``).
     """
 
     tolerance: float = 0.01
@@ -163,6 +166,7 @@ class Refine:
     components: tuple[str, ...] = ()
     component_kind: str = "gp"
     verify: int = 25
+    verify_jumps: int = 6
 
     def fit_options(self) -> dict:
         """The options ``surrogate.fit`` takes for :attr:`kind` (the maximum's components)."""

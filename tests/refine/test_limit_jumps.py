@@ -1,0 +1,188 @@
+"""Where a limit jumps, and the check on both sides of each jump (``doe.limit_jumps``, ``verify_jumps.csv``).
+
+Truths from outside the code: limit functions given in closed form, with a jump
+along a known line (its position and size exact) and a smooth part whose change
+over a lattice edge exceeds the tolerance without any jump; the ``dip`` backend
+of ``refine_backend``, whose first crossing jumps where its bump passes the
+target (found here by a dense scan and brentq on the closed form itself).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from doe.limit_jumps import BISECTIONS, OFFSET, find_jumps, straddling_points
+from doe.study.schema import Analysis, Factor, Refine
+
+F = Factor("friction", "N*m", 15.0, 45.0, "friction")
+M = Factor("mass", "kg", 20.0, 40.0, "payload_mass")
+S = Factor("acceleration", "m/s^2", 0.6, 2.0, "acceleration")
+AN = Analysis(target=120.0, solve="acceleration", response="peak_effort", side="upper")
+
+
+def line(f):
+    """[kg] where the closed-form limit jumps: the mass above which it is on the lower branch."""
+    return 27.0 + 0.1 * (f - 15.0)
+
+
+def closed_limit(f, m, shift=0.0):
+    """[m/s^2] a smooth decline in mass with a 25 % drop across ``line`` (moved by ``shift`` kg)."""
+    f, m = np.asarray(f, float), np.asarray(m, float)
+    smooth = 1.8 - 0.01 * (m - 20.0) - 0.004 * (f - 15.0)
+    return np.where(m > line(f) + shift, 0.75 * smooth, smooth)
+
+
+class ClosedForm:
+    """A surrogate whose limit is a closed form (every point inside the range)."""
+
+    def __init__(self, fn):
+        self.fn = fn
+
+    def limit(self, solve, target, side, at, confidence=None):
+        v = self.fn(at["friction"], at["mass"])
+        return SimpleNamespace(value=v, status=np.array(["inside"] * v.size, dtype=object))
+
+
+def test_every_jump_is_found_on_the_line_and_the_smooth_part_is_not_one():
+    jumps = find_jumps(ClosedForm(closed_limit), AN, [F, M], S, (5, 5), tolerance=0.01)
+    # the 9-level lattice's edges the line crosses: a mass edge at each of the 9 friction levels, and
+    # the friction edges where it passes a mass level (27.5 kg at 20 N*m, 30 kg at 45 N*m)
+    along = sorted(j.factor for j in jumps)
+    assert along == ["friction"] * 2 + ["mass"] * 9
+    for j in jumps:
+        f, m = j.point["friction"], j.point["mass"]
+        if j.factor == "mass":  # located to within the bisection's last interval of the line
+            assert abs(m - line(f)) <= (M.high - M.low) / 8 / 2 ** BISECTIONS
+        else:
+            assert abs(f - (15.0 + (m - 27.0) / 0.1)) <= (F.high - F.low) / 8 / 2 ** BISECTIONS
+        assert j.size == pytest.approx(1 / 0.75 - 1, rel=2e-3)  # the drop, relative to the lower side
+    # a smooth decline that changes by more than the tolerance over an edge, without a jump
+    steep = ClosedForm(lambda f, m: 2.0 - 0.05 * (np.asarray(m, float) - 20.0))
+    assert find_jumps(steep, AN, [F, M], S, (5, 5), tolerance=0.01) == []
+
+
+def test_a_limit_without_an_other_factor_has_no_jump():
+    assert find_jumps(ClosedForm(closed_limit), AN, [], S, (), tolerance=0.01) == []
+
+
+def test_the_straddling_points_are_the_largest_jump_first_then_the_farthest_offset_either_side():
+    from doe.limit_jumps import Jump
+
+    jumps = [Jump({"friction": 30.0, "mass": 30.0}, "mass", 0.2),
+             Jump({"friction": 16.0, "mass": 21.0}, "friction", 0.1),  # a corner: farthest from the centre
+             Jump({"friction": 31.0, "mass": 30.0}, "mass", 0.5),  # the largest
+             Jump({"friction": 44.0, "mass": 39.0}, "mass", 0.1),
+             Jump({"friction": 30.0, "mass": 39.95}, "mass", 0.9)]  # its points would leave the range
+    pts = straddling_points(jumps, [F, M], 3)
+    assert [(n, side) for _, n, side in pts] == [(0, -1), (0, 1), (1, -1), (1, 1), (2, -1), (2, 1)]
+    # the largest usable first (31, 30); then the farthest from it in coded units, (16, 21) at
+    # hypot(1.0, 0.9) against (44, 39) at hypot(0.867, 0.9); then the farthest from both, (44, 39)
+    # (at least 1.25 coded away, where (30, 30) is 0.067 from the first)
+    expect = [jumps[2], jumps[1], jumps[3]]
+    for k, j in enumerate(expect):
+        below, above = pts[2 * k][0], pts[2 * k + 1][0]
+        assert {n for n in below if below[n] != above[n]} == {j.factor}
+        half = (F if j.factor == "friction" else M).half_range
+        assert above[j.factor] - j.point[j.factor] == pytest.approx(OFFSET * half)
+        assert j.point[j.factor] - below[j.factor] == pytest.approx(OFFSET * half)
+        other = "mass" if j.factor == "friction" else "friction"
+        assert below[other] == above[other] == j.point[other]
+    assert straddling_points(jumps, [F, M], 0) == []
+    assert len(straddling_points(jumps, [F, M], 10)) == 2 * 4  # the one leaving the range is passed over
+
+
+def _verify_setup(monkeypatch, surrogate_shift):
+    """``doe.refine_verify.verify`` on a closed-form surrogate against the closed form's truth."""
+    import doe.refine as refine_mod
+    from doe.grids import grid_points
+
+    rf = Refine(tolerance=0.01, grid=grid_points([F, M], (5, 5)), grid_levels=(5, 5), kind="gp", verify=10)
+    study = SimpleNamespace(analysis=AN, refine=rf, factors=[F, M, S], seed=7,
+                            factor={"friction": F, "mass": M, "acceleration": S}.__getitem__)
+    plan = SimpleNamespace(study=study, fingerprint="fp")
+
+    def truth(points, hints, hint_width, scan, xtol, plan_=None, sim_=None):
+        v = closed_limit([p["friction"] for p in points], [p["mass"] for p in points])
+        return [{"true_limit": float(x), "true_status": "inside", "keys": {f"t{p}"}} for p, x in zip(points, v)]
+
+    monkeypatch.setattr(refine_mod, "true_limits", lambda plan_, sim_, points, **kw: truth(points, **kw))
+    grid = pd.DataFrame(list(rf.grid))
+    grid["nominal_limit"] = grid["simulator_limit"] = closed_limit(grid.friction, grid.mass)
+    res = SimpleNamespace(keys=set(), limits=grid, stop="tolerance")
+    rs = ClosedForm(lambda f, m: closed_limit(f, m, shift=surrogate_shift))
+    return plan, rs, res
+
+
+def test_a_jump_where_the_simulator_has_it_is_verified_on_both_sides(monkeypatch):
+    from doe.refine_verify import verify
+
+    plan, rs, res = _verify_setup(monkeypatch, 0.0)
+    fresh, record, truths, jumps = verify(plan, None, rs, res)
+    assert record["status"] == "verified" and record["jumps"]["ok"]
+    assert record["jumps"]["n_found"] == 11 and record["jumps"]["n_jumps"] == 6
+    assert len(jumps) == 12 and jumps.within_tolerance.all()
+    assert list(jumps.columns[:4]) == ["friction", "mass", "jump", "side"]
+    assert len(fresh) == 10 and "jump" not in fresh.columns
+    assert "of its 11 jumps" in record["jumps"]["claim"]
+
+
+def test_a_jump_the_surrogate_puts_a_little_early_leaves_the_limit_unverified(monkeypatch):
+    """Moved by 0.3 kg (0.03 of the mass's half-range): farther than the check's offset."""
+    from doe.refine_verify import verify
+    from surrogate.verification import statement
+
+    plan, rs, res = _verify_setup(monkeypatch, -0.3)
+    fresh, record, truths, jumps = verify(plan, None, rs, res)
+    assert record["status"] == "unverified" and not record["jumps"]["ok"]
+    # the point just above the surrogate's jump has the lower branch where the simulator has the upper
+    wrong = jumps[~jumps.within_tolerance]
+    assert len(wrong) == 6 and (wrong.side == 1).all()
+    assert wrong.rel_error.to_numpy() == pytest.approx(0.25, rel=1e-9)
+    assert record["jumps"]["max_rel_error"] == pytest.approx(0.25, rel=1e-9)
+    said = statement(record)
+    assert said.startswith("unverified: beside 6 of its 10 jumps, 6 of 12 points (0.02 of") and "25.00%" in said
+    # the fresh points alone (no jump among them) would have passed: the jumps are what fails
+    assert fresh.within_tolerance.all() or not math.isnan(record["max_rel_error"])
+
+
+def test_verify_jumps_zero_checks_no_jump(monkeypatch):
+    from dataclasses import replace
+
+    from doe.refine_verify import verify
+
+    plan, rs, res = _verify_setup(monkeypatch, -0.3)
+    plan.study.refine = replace(plan.study.refine, verify_jumps=0)
+    fresh, record, truths, jumps = verify(plan, None, rs, res)
+    assert "jumps" not in record and len(jumps) == 0 and record["status"] == "verified"
+
+
+def test_the_simulator_finds_the_first_crossing_on_both_sides_of_the_dip_backends_jump(tmp_path):
+    """A real campaign on a response whose first crossing jumps: the straddling points' simulator limits
+    are the closed form's first crossing, and the jump lies between the two points of each pair."""
+    from doe.cli import main
+    from refine_backend import A_HI, A_LO, dip
+    from test_verification import _study, band_width, first_crossing
+
+    study = _study(tmp_path, shape="dip", tail="\n[refine]\nbudget = 60\nbatch = 12\nverify = 6\n",
+                   friction_high=15.0, mass=(12.0, 30.0))
+    out = tmp_path / "a"
+    assert main(["run", str(study), "--out", str(out), "--quiet", "--no-report"]) in (0, 3)
+    jumps = pd.read_csv(out / "verify_jumps.csv")
+    assert len(jumps) >= 2 and len(jumps) % 2 == 0
+    from doe.refine import CHECK_SCAN
+
+    spacing = (A_HI - A_LO) / (CHECK_SCAN - 1)
+    for f, m, lim, tol in zip(jumps.friction, jumps.mass, jumps.simulator_limit, jumps.simulator_tolerance):
+        fn = lambda a, f=f, m=m: dip(f, m, a)  # noqa: E731
+        exact = first_crossing(fn)
+        if exact < A_HI and band_width(fn, exact) < spacing:
+            continue  # a band narrower than the check's scan spacing can go unseen (documented)
+        assert abs(lim - exact) <= tol + 1e-12
+    doc = json.loads((out / "surrogate.json").read_text())["verification"]
+    assert doc["jumps"]["n_points"] == len(jumps)
