@@ -19,8 +19,14 @@ the statements the product prints:
   the simulator's own root tolerance. The same order-statistic argument gives
   its confidence: with 95 % confidence the share of the region where even the
   safe limit is unsafe is at most 1 − 0.05^(1/n) for the n fresh points;
+* **beside the jumps**: the points straddling the limit's jumps
+  (:mod:`doe.limit_jumps`) were chosen by the surrogate, not at random, so they
+  make their own statement (:func:`summarise_jumps`): the simulator's jumps lie
+  within the points' offset of the surrogate's, and the limit is right on both
+  sides of them;
 * **the verdict**: verified (refinement reached its tolerance, every fresh
-  point agrees in status and every counted one is within the tolerance) or
+  point agrees in status, every counted one is within the tolerance, and so is
+  every point beside a jump) or
   ``unverified``, with the numbers that say by how much. When no fresh point has
   a limit inside the range and the surrogate agrees at all of them, what is
   verified is that answer ("the whole range meets the target"), with its own
