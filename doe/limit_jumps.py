@@ -12,9 +12,10 @@ jumps the surrogate predicts:
    levels and the midpoints between them);
 2. every lattice edge across which the limit changes by more than the tolerance
    (relative) is bisected on the surrogate :data:`BISECTIONS` times, each time
-   keeping the half with the larger change; it is a *jump* when the change across
-   the last interval (1/64 of the edge) is still more than the tolerance: a
-   smooth change would have shrunk with the interval;
+   keeping the half with the larger change, for as long as the change across the
+   interval still exceeds the tolerance; it is a *jump* when it does across the last
+   interval (1/64 of the edge): a smooth change shrinks with the interval and drops
+   out after a halving or two, a jump keeps its size;
 3. up to ``n`` jumps are picked, the largest first and then each farthest (coded)
    from those picked; each gives two points, :data:`OFFSET` (coded) on either
    side of it along its edge.
@@ -102,20 +103,26 @@ def find_jumps(rs, an, others: Sequence, solve, levels: Sequence[int], tolerance
     la = np.array([L[idx] for _, idx in edges])
     lb = np.array([L[tuple(i + (k == ax) for k, i in enumerate(idx))] for ax, idx in edges])
 
-    def at(x):
-        pts = base.copy()
-        pts[rows, axis] = x
+    def at(x, which):
+        pts = base[which].copy()
+        pts[np.arange(which.size), axis[which]] = x
         return [{f.name: float(p[k]) for k, f in enumerate(others)} for p in pts]
 
+    # an edge is followed while the change across its interval exceeds the tolerance: a smooth
+    # change halves with each halving and drops out, a jump keeps its size
+    live = rows
     for _ in range(BISECTIONS):
-        mid = 0.5 * (a + b)
-        lm = _values(rs, an, solve, at(mid))
-        left = _change(la, lm, solve) >= _change(lm, lb, solve)
-        b, lb = np.where(left, mid, b), np.where(left, lm, lb)
-        a, la = np.where(left, a, mid), np.where(left, la, lm)
-    size = _change(la, lb, solve)
-    centre = at(0.5 * (a + b))
-    return [Jump(centre[i], others[axis[i]].name, float(size[i])) for i in range(len(edges)) if size[i] > tolerance]
+        mid = 0.5 * (a[live] + b[live])
+        lm = _values(rs, an, solve, at(mid, live))
+        left = _change(la[live], lm, solve) >= _change(lm, lb[live], solve)
+        b[live], lb[live] = np.where(left, mid, b[live]), np.where(left, lm, lb[live])
+        a[live], la[live] = np.where(left, a[live], mid), np.where(left, la[live], lm)
+        live = live[_change(la[live], lb[live], solve) > tolerance]
+        if not live.size:
+            return []
+    centre = at(0.5 * (a[live] + b[live]), live)
+    size = _change(la[live], lb[live], solve)
+    return [Jump(c, others[axis[i]].name, float(z)) for c, i, z in zip(centre, live, size)]
 
 
 def straddling_points(jumps: Sequence[Jump], others: Sequence, n: int, offset: float = OFFSET
