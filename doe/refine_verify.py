@@ -88,12 +88,18 @@ def verify(plan, sim, rs, res: RefineResult, stream: int = 0) -> tuple[pd.DataFr
     solve = study.factor(an.solve)
     others = [f.name for f in study.factors if f.name != an.solve]
     pts = fresh_points(study, rf.verify, stream)
-    straddle, n_found = jump_points(plan, rs)
+    from concurrent.futures import ThreadPoolExecutor
+
+    # the jumps are sought on the surrogate while the simulator checks the fresh points: the
+    # simulations release the GIL, and neither needs the other
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="limit-jumps") as pool:
+        sought = pool.submit(jump_points, plan, rs)
+        v, s = surrogate_limits(rs, an, pts)
+        truths = _check(plan, sim, an, rf, solve, pts, v, {}) if pts else []
+        straddle, n_found = sought.result()
     jpts = [p for p, _, _ in straddle]
-    v, s = surrogate_limits(rs, an, pts)
     vj, sj = surrogate_limits(rs, an, jpts)
-    # one simulator check for both sets (each point's root search is its own)
-    truths = _check(plan, sim, an, rf, solve, pts + jpts, np.concatenate([v, vj]), {}) if pts or jpts else []
+    truths = truths + (_check(plan, sim, an, rf, solve, jpts, vj, {}) if jpts else [])
     res.keys.update(k for t in truths for k in t["keys"])
     L = np.array([t["true_limit"] for t in truths], dtype=float)
     Ls = [t["true_status"] for t in truths]
