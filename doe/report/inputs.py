@@ -84,6 +84,8 @@ class StudyFolder:
     #: refine.csv (one row per refinement round) and limits.csv (the refined limit on its grid)
     refine_rounds: pd.DataFrame | None = None
     limits: pd.DataFrame | None = None
+    #: verify_jumps.csv (the refined limit on both sides of its jumps); None: no such file
+    jumps: pd.DataFrame | None = None
     timings: dict | None = None
     traces: dict[str, pd.DataFrame] = field(default_factory=dict)
     #: traces/events.csv: each run's instants the model names (e.g. stop_time) [s]
@@ -367,6 +369,11 @@ def _read_limits(sf: StudyFolder, folder: Path) -> None:
             limits = ("nominal_limit", "conservative_limit", "simulator_limit", "rel_error")
             sf.limits = _read_csv(folder / "limits.csv", grid + limits)
             _numeric_columns(sf.limits, grid + limits, folder / "limits.csv")
+        if (folder / "verify_jumps.csv").is_file():
+            grid = tuple(f for f in sf.refined.factors if f != sf.solve_for)
+            cols = ("jump", "side", "nominal_limit", "simulator_limit", "rel_error")
+            sf.jumps = _read_csv(folder / "verify_jumps.csv", grid + cols)
+            _numeric_columns(sf.jumps, grid + cols, folder / "verify_jumps.csv")
 
 
 def _read_workspace(sf: StudyFolder, ws: Path) -> None:

@@ -108,9 +108,28 @@ def refined_section(page: Page, sf: StudyFolder, units: dict) -> None:
                                    "rel_error, ...): the nominal and conservative limit, their statuses, "
                                    "the simulator's limit, the relative error and whether the simulator "
                                    "confirmed the limit within the tolerance"))
+    _jumps_part(sec, sf, rs, solve, units)
     if sf.refine_rounds is not None:
         sec.parts.append(table(sf.refine_rounds, table_id="refine-rounds", scroll=True,
                                caption="refine.csv: one row per refinement round"))
+
+
+def _jumps_part(sec, sf: StudyFolder, rs, solve: str, units: dict) -> None:
+    """The check on both sides of the refined limit's jumps (verify_jumps.csv), in words and as a table."""
+    record = (rs.verification or {}).get("jumps")
+    if record is None:
+        return
+    sec.parts.append(p(f"Beside the limit's jumps (verify_jumps.csv): {record.get('claim', '')}. "
+                       "These points were chosen by the surrogate, not at random: they do not count "
+                       "towards the claim about the region."))
+    if sf.jumps is not None and len(sf.jumps):
+        jt = sf.jumps.copy()
+        jt["rel_error"] = [_pct(x) for x in jt["rel_error"]]
+        jt = jt.rename(columns=_limit_headers(jt, rs.factors, solve, units))
+        sec.parts.append(table(jt, table_id="limit-jumps",
+                               caption="verify_jumps.csv: one point on either side of each jump checked "
+                                       "(side -1 below it, +1 above), the nominal limit, the simulator's, "
+                                       "the relative error and whether it is within the tolerance"))
 
 
 def _limit_headers(df: pd.DataFrame, factors, solve: str, units: dict) -> dict:

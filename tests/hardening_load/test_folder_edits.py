@@ -55,6 +55,10 @@ def refined_template(tmp_path_factory, workspace_analysis):
                          "status": "inside", "conservative_status": "inside", "simulator_limit": truth,
                          "simulator_status": "inside", "rel_error": abs(lim - truth) / truth, "confirmed": True})
     pd.DataFrame(rows).to_csv(folder / "limits.csv", index=False)
+    jumps = [{**{k: r[k] for k in ("friction", "mass")}, "jump": 0, "side": side,
+              **{k: r[k] for k in ("nominal_limit", "status", "simulator_limit", "simulator_status", "rel_error")}}
+             for r, side in zip(rows[:2], (-1, 1))]
+    pd.DataFrame(jumps).to_csv(folder / "verify_jumps.csv", index=False)
     pd.DataFrame([{"round": 0, "runs": 0, "check_runs": 6, "simulations": 20, "refine_runs": 0,
                    "training_runs": 14, "max_rel_error": 0.004, "stop": "tolerance"}]).to_csv(
         folder / "refine.csv", index=False)
@@ -122,6 +126,8 @@ CSV_EDITS = [
     ("limits.csv", lambda d: d.drop(columns="conservative_limit"), "missing column(s) conservative_limit"),
     ("limits.csv", lambda d: d.rename(columns={"friction": "mu"}), "missing column(s) friction"),
     ("limits.csv", lambda d: _set(d, "rel_error", "small"), "column 'rel_error' must hold numbers"),
+    ("verify_jumps.csv", lambda d: d.drop(columns="side"), "missing column(s) side"),
+    ("verify_jumps.csv", lambda d: _set(d, "rel_error", "small"), "column 'rel_error' must hold numbers"),
     ("limit_check.csv", lambda d: d.drop(columns="true_limit"), "missing column(s) true_limit"),
     ("validation.csv", lambda d: d.drop(columns="friction"), "missing column(s) friction"),
     ("results.csv", lambda d: _set(d, "peak_effort", "x"), "response column 'peak_effort' must hold numbers"),

@@ -186,3 +186,10 @@ def test_the_simulator_finds_the_first_crossing_on_both_sides_of_the_dip_backend
         assert abs(lim - exact) <= tol + 1e-12
     doc = json.loads((out / "surrogate.json").read_text())["verification"]
     assert doc["jumps"]["n_points"] == len(jumps)
+    # the report says it beside the refined limit, and shows the points
+    from doe.report import build_report
+
+    page = build_report(out).read_text()
+    assert "Beside the limit&#x27;s jumps (verify_jumps.csv): " in page
+    table = page[page.index('<table id="limit-jumps">'):]
+    assert table[:table.index("</table>")].count("<tr>") == len(jumps) + 1  # the header row and one per point
