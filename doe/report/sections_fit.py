@@ -100,14 +100,11 @@ def refined_section(page: Page, sf: StudyFolder, units: dict) -> None:
                     + f"Refined {solve} limit on its check grid: nominal (solid), conservative (dashed) "
                       "and the simulator's own limit (crosses), from limits.csv.",
                     key=figure_key(sf, "limit_nominal_conservative", FIT_INPUTS))
-    lim = sf.limits.copy()
-    lim["rel_error"] = [_pct(x) for x in lim["rel_error"]]
-    lim = lim.rename(columns=_limit_headers(lim, rs.factors, solve, units))
-    sec.parts.append(table(lim, table_id="limits",
-                           caption="limits.csv (columns nominal_limit, conservative_limit, simulator_limit, "
-                                   "rel_error, ...): the nominal and conservative limit, their statuses, "
-                                   "the simulator's limit, the relative error and whether the simulator "
-                                   "confirmed the limit within the tolerance"))
+    sec.parts.append(_limits_table(
+        sf.limits, rs, solve, units, "limits",
+        caption="limits.csv (columns nominal_limit, conservative_limit, simulator_limit, rel_error, ...): the "
+                "nominal and conservative limit, their statuses, the simulator's limit, the relative error and "
+                "whether the simulator confirmed the limit within the tolerance"))
     _jumps_part(sec, sf, rs, solve, units)
     if sf.refine_rounds is not None:
         sec.parts.append(table(sf.refine_rounds, table_id="refine-rounds", scroll=True,
@@ -123,13 +120,19 @@ def _jumps_part(sec, sf: StudyFolder, rs, solve: str, units: dict) -> None:
                        "These points were chosen by the surrogate, not at random: they do not count "
                        "towards the claim about the region."))
     if sf.jumps is not None and len(sf.jumps):
-        jt = sf.jumps.copy()
-        jt["rel_error"] = [_pct(x) for x in jt["rel_error"]]
-        jt = jt.rename(columns=_limit_headers(jt, rs.factors, solve, units))
-        sec.parts.append(table(jt, table_id="limit-jumps",
-                               caption="verify_jumps.csv: one point on either side of each jump checked "
-                                       "(side -1 below it, +1 above), the nominal limit, the simulator's, "
-                                       "the relative error and whether it is within the tolerance"))
+        sec.parts.append(_limits_table(
+            sf.jumps, rs, solve, units, "limit-jumps",
+            caption="verify_jumps.csv: one point on either side of each jump checked (side -1 below it, +1 "
+                    "above), the nominal limit, the simulator's, the relative error and whether it is within "
+                    "the tolerance"))
+
+
+def _limits_table(df: pd.DataFrame, rs, solve: str, units: dict, table_id: str, caption: str) -> str:
+    """limits.csv or verify_jumps.csv as a table: headers in words with units, the relative error in %."""
+    shown = df.copy()
+    shown["rel_error"] = [_pct(x) for x in shown["rel_error"]]
+    shown = shown.rename(columns=_limit_headers(shown, rs.factors, solve, units))
+    return table(shown, table_id=table_id, caption=caption)
 
 
 def _limit_headers(df: pd.DataFrame, factors, solve: str, units: dict) -> dict:
