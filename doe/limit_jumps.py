@@ -53,6 +53,9 @@ class Jump:
     factor: str
     #: the change of the limit across it, relative to the smaller side
     size: float
+    #: the limit just below and just above the jump along its factor (the bisection's last interval)
+    below: float = float("nan")
+    above: float = float("nan")
 
 
 def _values(rs, an, solve, points) -> np.ndarray:
@@ -122,7 +125,8 @@ def find_jumps(rs, an, others: Sequence, solve, levels: Sequence[int], tolerance
             return []
     centre = at(0.5 * (a[live] + b[live]), live)
     size = _change(la[live], lb[live], solve)
-    return [Jump(c, others[axis[i]].name, float(z)) for c, i, z in zip(centre, live, size)]
+    return [Jump(c, others[axis[i]].name, float(z), float(x), float(y))
+            for c, i, z, x, y in zip(centre, live, size, la[live], lb[live])]
 
 
 def straddling_points(jumps: Sequence[Jump], others: Sequence, n: int, offset: float = OFFSET

@@ -185,8 +185,11 @@ def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[
         stop, err, va, sa, unc_a = r.assess(rnd, progress)
         if stop:
             break
+        probes, probe_keys = _jump_probes(plan, r, err, rf.batch // 2)
         new_points, new_keys = _choose_batch(plan, r.g, r.others, r.solve, an.side, va, sa,
-                                             _scores(r.g, unc_a, err, rf.tolerance), r.keys, rf.batch)
+                                             _scores(r.g, unc_a, err, rf.tolerance), r.keys | set(probe_keys),
+                                             rf.batch - len(probes))
+        new_points, new_keys = probes + new_points, probe_keys + new_keys
         if not new_points:
             r.rows[-1]["stop"] = stop = "no candidates"
             break
@@ -448,6 +451,57 @@ def _choose_batch(plan, g: _Grids, others, solve, side, va, sa, score, keys, bat
         d = np.linalg.norm(g.Xa - g.Xa[pick], axis=1)
         weight *= np.minimum(1.0, d / (2.0 * g.step))
     return new_points, new_keys
+
+
+#: how far either side of a predicted jump a probe runs (coded), half the verification's offset
+PROBE_OFFSET = 0.01
+
+
+def _jump_probes(plan, r: _Rounds, err, most: int) -> tuple[list[dict], list[str]]:
+    """Runs beside the predicted limit's jumps next to check points the simulator disagrees with.
+
+    A check point beside a jump of the limit can sit between the simulator's jump and the
+    surrogate's, on the other branch: runs at the candidates' predicted limits do not move the
+    jump, which is set by where a bump of the response below the limit touches the target. So,
+    once the simulator has checked, each jump (:func:`doe.limit_jumps.find_jumps`) within one
+    check-grid step of a check point outside the stopping rule's bound gets two runs,
+    :data:`PROBE_OFFSET` either side of it along its edge, at the inner branch's limit (the
+    one nearer the feasible end): there the simulator says whether the bump reaches the target.
+    At most ``most`` runs, the largest jumps first; none before the check.
+    """
+    from doe.limit_jumps import find_jumps
+
+    an, rf, g = r.an, r.rf, r.g
+    if err is None or most < 2 or not r.others:
+        return [], []
+    bad = np.flatnonzero(~(np.nan_to_num(err, nan=np.inf) <= STOP_FRACTION * rf.tolerance))
+    if not bad.size:
+        return [], []
+    levels = rf.grid_levels or (5,) * len(r.others)
+    jumps = find_jumps(r.rs, an, r.others, r.solve, levels, rf.tolerance)
+
+    def coded(p):
+        return np.array([(p[f.name] - f.center) / f.half_range for f in r.others])
+
+    failing = np.array([coded(g.check[i]) for i in bad])
+    near = [j for j in sorted(jumps, key=lambda j: -j.size)
+            if np.min(np.linalg.norm(failing - coded(j.point), axis=1)) <= g.step * 1.01]
+    points, keys = [], []
+    for j in near:
+        f = next(x for x in r.others if x.name == j.factor)
+        inner = min(j.below, j.above) if an.side == "upper" else max(j.below, j.above)
+        for side in (-1, 1):
+            x = j.point[j.factor] + side * PROBE_OFFSET * f.half_range
+            if not f.low <= x <= f.high or len(points) + 1 > most:
+                continue
+            prm = {o.parameter: float(j.point[o.name]) for o in r.others}
+            prm[f.parameter] = float(x)
+            prm[r.solve.parameter] = float(min(max(inner, r.solve.low), r.solve.high))
+            key = run_key(plan.fingerprint, prm)
+            if key not in r.keys and key not in keys:
+                points.append(prm)
+                keys.append(key)
+    return points, keys
 
 
 def _training_rows(factors, responses, points, keys, stored) -> list[dict]:

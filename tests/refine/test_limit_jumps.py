@@ -193,3 +193,41 @@ def test_the_simulator_finds_the_first_crossing_on_both_sides_of_the_dip_backend
     assert "Beside the limit&#x27;s jumps (verify_jumps.csv): " in page
     table = page[page.index('<table id="limit-jumps">'):]
     assert table[:table.index("</table>")].count("<tr>") == len(jumps) + 1  # the header row and one per point
+
+
+def _rounds_like(err_at=None):
+    """What ``doe.refine._jump_probes`` reads of a refinement's state: a 5 x 5 check grid over F x M."""
+    from doe.grids import grid_points
+    from doe.refine import _grids
+
+    rf = Refine(tolerance=0.01, grid=grid_points([F, M], (5, 5)), grid_levels=(5, 5), kind="gp", batch=8)
+    g = _grids([F, M], rf, [])
+    err = np.zeros(len(g.check))
+    if err_at is not None:
+        err[[i for i, p in enumerate(g.check) if (p["friction"], p["mass"]) == err_at]] = 0.3
+    r = SimpleNamespace(an=AN, rf=rf, g=g, others=[F, M], solve=S, rs=ClosedForm(closed_limit), keys=set())
+    return r, err
+
+
+def test_after_the_check_a_failing_point_beside_a_jump_gets_runs_either_side_of_it_on_the_inner_branch():
+    from doe.refine import PROBE_OFFSET, _jump_probes
+
+    plan = SimpleNamespace(fingerprint="fp")
+    r, err = _rounds_like(err_at=(15.0, 25.0))  # a check point 2 kg below the jump at friction 15 (27 kg)
+    pts, keys = _jump_probes(plan, r, err, 4)
+    assert len(pts) == len(keys) == 4 and len(set(keys)) == 4
+    # the jumps within one check-grid step of (15, 25): at friction 15 and 18.75 N*m, along mass
+    for p_ in pts:
+        f, m, a = p_["friction"], p_["payload_mass"], p_["acceleration"]
+        assert f in (15.0, 18.75)
+        assert abs(abs(m - line(f)) - PROBE_OFFSET * M.half_range) <= (M.high - M.low) / 8 / 2 ** BISECTIONS
+        # at the lower branch's limit (side upper: the inner one, nearer the feasible end)
+        assert a == pytest.approx(float(closed_limit(f, line(f) + 1e-9)), rel=1e-3)
+    # nothing before the check, nothing when every check point is within the stopping rule's bound,
+    # at most as many as asked
+    assert _jump_probes(plan, r, None, 4) == ([], [])
+    assert _jump_probes(plan, _rounds_like()[0], _rounds_like()[1], 4) == ([], [])
+    assert len(_jump_probes(plan, r, err, 3)[0]) == 3
+    # a failing point far from every jump gets none
+    far, err_far = _rounds_like(err_at=(45.0, 20.0))
+    assert _jump_probes(plan, far, err_far, 4) == ([], [])
