@@ -39,7 +39,10 @@ worker count, and a rerun after ``kill -9`` replays the stored runs):
    nominal and the conservative limit (``confidence``) as a fraction of the
    solve range, plus the excess error of the check points next to it (where
    the simulator disagrees); pick ``batch`` of them greedily, each pick
-   discounting its neighbours so the batch spreads;
+   discounting its neighbours so the batch spreads; after the check, first up
+   to half a batch of runs either side of the predicted limit's jumps next to
+   check points the simulator disagrees with, at the inner branch's limit
+   (:func:`_jump_probes`);
 4. simulate the picks in one parallel ``ensure`` call into the crash-safe
    store, add them to the training runs.
 """
