@@ -143,7 +143,7 @@ def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[
            seen_keys: set, known: Mapping[tuple, dict] | None = None,
            progress: Callable[[int, float], None] | None = None,
            extra_checks: Sequence[Mapping[str, float]] = (), budget: int | None = None,
-           first_round: int = 0) -> RefineResult:
+           first_round: int = 0, extra_origins: Sequence[str] = ()) -> RefineResult:
     """Run the refinement rounds of ``plan.study.refine`` (see the module docstring).
 
     Parameters
@@ -172,6 +172,8 @@ def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[
         New runs this call may add [default: ``[refine] budget``].
     first_round : int
         Number of the first round (``refine.csv``'s ``round`` runs on across calls).
+    extra_origins : sequence of str
+        ``limits.csv``'s ``origin`` of each extra check (default ``"verify"``).
 
     Returns
     -------
@@ -205,7 +207,8 @@ def refine(plan, sim: SimulationService, training: pd.DataFrame, fit: Callable[[
         # a checked row carries its errors against that check (_judge_rounds fills unchecked rows only)
         _checked_errors(r.rows[-1], *r.preds[-1], r.L, r.Ls, rf.tolerance)
     _judge_rounds(r.rows, r.preds, r.L, r.Ls, rf.tolerance)
-    table = _limits_table(r.rs, an, rf, r.solve, r.g.check, r.preds[-1], r.L, r.Ls, r.conservative)
+    table = _limits_table(r.rs, an, rf, r.solve, r.g.check, r.preds[-1], r.L, r.Ls, r.conservative,
+                          origins=list(extra_origins) or None)
     return RefineResult(r.rs, pd.DataFrame(r.rows), table, stop, r.keys, r.train,
                         {point_key(p): t for p, t in zip(r.g.check, r.truths)})
 
@@ -533,18 +536,20 @@ def _judge_rounds(rows, preds, L, Ls, tolerance) -> None:
         row["status_mismatches"] = int(np.sum(~answers_agree(s, v, Ls, L, tolerance)))
 
 
-def _limits_table(rs, an, rf, solve, check, last, L, Ls, conservative=None) -> pd.DataFrame:
+def _limits_table(rs, an, rf, solve, check, last, L, Ls, conservative=None, origins=None) -> pd.DataFrame:
     """``limits.csv``: the refined surrogate's nominal and conservative limits against the simulator's.
 
     ``conservative``: ``(limits, statuses)`` of the conservative limits at ``check``, when the last
-    round has them already (the same numbers: the same surrogate at the same points).
+    round has them already (the same numbers: the same surrogate at the same points). ``origins``:
+    the ``origin`` of each check point past the grid (default ``"verify"``).
     """
     vn, sn = last
     vcons, scons = (conservative if conservative is not None
                     else surrogate_limits(rs, an, check, confidence=rf.confidence))
     err = relative_errors(vn, L)
     table = pd.DataFrame([dict(p) for p in check])
-    table["origin"] = ["grid"] * len(rf.grid) + ["verify"] * (len(check) - len(rf.grid))
+    extra = len(check) - len(rf.grid)
+    table["origin"] = ["grid"] * len(rf.grid) + (list(origins) if origins else ["verify"] * extra)
     table["nominal_limit"] = vn
     table["conservative_limit"] = vcons
     table["status"] = [str(x) for x in sn]

@@ -234,6 +234,7 @@ def _refine_and_verify(plan, sim, training, fit, seen_keys, known) -> tuple[Refi
     rs = res.surrogate
     fresh, record, truths, jumps = verify(plan, sim, rs, res)
     extra: list[dict] = []
+    origins: list[str] = []
     rounds = [res.rounds]
     used = int(res.rounds["refine_runs"].iloc[-1])
     draw = 1
@@ -241,9 +242,10 @@ def _refine_and_verify(plan, sim, training, fit, seen_keys, known) -> tuple[Refi
            and used + rf.batch <= rf.budget):
         others = [f.name for f in plan.study.factors if f.name != plan.study.analysis.solve]
         extra += [{n: float(r[n]) for n in others} for t in (fresh, jumps) for _, r in t.iterrows()]
+        origins += ["verify"] * len(fresh) + ["jump"] * len(jumps)
         res = refine(plan, sim, res.training, fit, res.keys, known={**res.truths, **truths},
                      extra_checks=extra, budget=rf.budget - used,
-                     first_round=int(rounds[-1]["round"].iloc[-1]) + 1)
+                     first_round=int(rounds[-1]["round"].iloc[-1]) + 1, extra_origins=origins)
         res.rounds["refine_runs"] += used
         rounds.append(res.rounds)
         used = int(res.rounds["refine_runs"].iloc[-1])

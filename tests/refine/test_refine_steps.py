@@ -567,6 +567,9 @@ def test_the_limits_table_marks_extra_checks_and_confirms_only_the_same_kind():
     L, Ls = truth([1.0, 2.0, 3.0]), ["inside", "none_feasible", "inside"]
     t = _limits_table(rs, an, rf, S, check, last, L, Ls)
     assert list(t["origin"]) == ["grid", "grid", "verify"]
+    # a point beside a jump of an earlier verification says so
+    assert list(_limits_table(rs, an, rf, S, check, last, L, Ls, origins=["jump"])["origin"]) == \
+        ["grid", "grid", "jump"]
     assert list(t["rel_error"]) == pytest.approx([0.0, 0.0, 0.0625])
     # within 2 % and of the simulator's kind; a wrong kind or a 6 % miss is not confirmed
     assert list(t["confirmed"]) == [True, False, False]
