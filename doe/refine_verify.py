@@ -81,6 +81,8 @@ def verify(plan, sim, rs, res: RefineResult, stream: int = 0) -> tuple[pd.DataFr
         simulator's limit at each point (:func:`doe.limits.point_key` -> row), and
         ``verify_jumps.csv``'s table.
     """
+    from concurrent.futures import ThreadPoolExecutor
+
     from doe.limit_jumps import OFFSET
     from surrogate import verification as ver
 
@@ -88,8 +90,6 @@ def verify(plan, sim, rs, res: RefineResult, stream: int = 0) -> tuple[pd.DataFr
     solve = study.factor(an.solve)
     others = [f.name for f in study.factors if f.name != an.solve]
     pts = fresh_points(study, rf.verify, stream)
-    from concurrent.futures import ThreadPoolExecutor
-
     # the jumps are sought on the surrogate while the simulator checks the fresh points: the
     # simulations release the GIL, and neither needs the other
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="limit-jumps") as pool:
