@@ -231,3 +231,31 @@ def test_after_the_check_a_failing_point_beside_a_jump_gets_runs_either_side_of_
     # a failing point far from every jump gets none
     far, err_far = _rounds_like(err_at=(45.0, 20.0))
     assert _jump_probes(plan, far, err_far, 4) == ([], [])
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=40, deadline=None)
+@given(c=st.floats(21.0, 39.0), k=st.floats(-0.2, 0.2), drop=st.floats(0.5, 0.95))
+def test_every_jump_found_lies_on_the_line_and_every_crossed_mass_edge_has_one(c, k, drop):
+    """A limit that drops by ``1 - drop`` across the line m = c + k (f - 15), on a gentle slope."""
+    def fn(f, m):
+        f, m = np.asarray(f, float), np.asarray(m, float)
+        smooth = 1.8 - 0.005 * (m - 20.0)
+        return np.where(m > c + k * (f - 15.0), drop * smooth, smooth)
+
+    jumps = find_jumps(ClosedForm(fn), AN, [F, M], S, (5, 5), tolerance=0.01)
+    res = {"mass": (M.high - M.low) / 8 / 2 ** BISECTIONS, "friction": (F.high - F.low) / 8 / 2 ** BISECTIONS}
+    for j in jumps:
+        f, m = j.point["friction"], j.point["mass"]
+        if j.factor == "mass":
+            assert abs(m - (c + k * (f - 15.0))) <= res["mass"] * (1 + 1e-9)
+        else:
+            assert abs(f - (15.0 + (m - c) / k)) <= res["friction"] * (1 + 1e-9)
+        assert j.size == pytest.approx(1 / drop - 1, rel=0.02)
+    # each friction level of the lattice where the line lies inside the mass range has its jump
+    crossed = [f for f in np.linspace(F.low, F.high, 9) if M.low < c + k * (f - 15.0) < M.high]
+    found = {round(j.point["friction"], 9) for j in jumps if j.factor == "mass"}
+    assert found == {round(float(f), 9) for f in crossed}
