@@ -2,15 +2,13 @@
 
 Truths from outside the code: limit functions given in closed form, with a jump
 along a known line (its position and size exact) and a smooth part whose change
-over a lattice edge exceeds the tolerance without any jump; the ``dip`` backend
-of ``refine_backend``, whose first crossing jumps where its bump passes the
-target (found here by a dense scan and brentq on the closed form itself).
+over a lattice edge exceeds the tolerance without any jump. The simulator's
+limits beside the ``dip`` backend's jumps are checked against its closed form in
+``test_verification.py``.
 """
 
 from __future__ import annotations
 
-import json
-import math
 from types import SimpleNamespace
 
 import numpy as np
@@ -147,8 +145,8 @@ def test_a_jump_the_surrogate_puts_a_little_early_leaves_the_limit_unverified(mo
     assert record["jumps"]["max_rel_error"] == pytest.approx(0.25, rel=1e-9)
     said = statement(record)
     assert said.startswith("unverified: beside 6 of its 10 jumps, 6 of 12 points (0.02 of") and "25.00%" in said
-    # the fresh points alone (no jump among them) would have passed: the jumps are what fails
-    assert fresh.within_tolerance.all() or not math.isnan(record["max_rel_error"])
+    # the fresh points keep their own claim beside it
+    assert record["n_fresh"] == len(fresh) == 10 and "at 10 fresh points" in said
 
 
 def test_verify_jumps_zero_checks_no_jump(monkeypatch):
@@ -160,39 +158,6 @@ def test_verify_jumps_zero_checks_no_jump(monkeypatch):
     plan.study.refine = replace(plan.study.refine, verify_jumps=0)
     fresh, record, truths, jumps = verify(plan, None, rs, res)
     assert "jumps" not in record and len(jumps) == 0 and record["status"] == "verified"
-
-
-def test_the_simulator_finds_the_first_crossing_on_both_sides_of_the_dip_backends_jump(tmp_path):
-    """A real campaign on a response whose first crossing jumps: the straddling points' simulator limits
-    are the closed form's first crossing, and the jump lies between the two points of each pair."""
-    from doe.cli import main
-    from refine_backend import A_HI, A_LO, dip
-    from test_verification import _study, band_width, first_crossing
-
-    study = _study(tmp_path, shape="dip", tail="\n[refine]\nbudget = 60\nbatch = 12\nverify = 6\n",
-                   friction_high=15.0, mass=(12.0, 30.0))
-    out = tmp_path / "a"
-    assert main(["run", str(study), "--out", str(out), "--quiet", "--no-report"]) in (0, 3)
-    jumps = pd.read_csv(out / "verify_jumps.csv")
-    assert len(jumps) >= 2 and len(jumps) % 2 == 0
-    from doe.refine import CHECK_SCAN
-
-    spacing = (A_HI - A_LO) / (CHECK_SCAN - 1)
-    for f, m, lim, tol in zip(jumps.friction, jumps.mass, jumps.simulator_limit, jumps.simulator_tolerance):
-        fn = lambda a, f=f, m=m: dip(f, m, a)  # noqa: E731
-        exact = first_crossing(fn)
-        if exact < A_HI and band_width(fn, exact) < spacing:
-            continue  # a band narrower than the check's scan spacing can go unseen (documented)
-        assert abs(lim - exact) <= tol + 1e-12
-    doc = json.loads((out / "surrogate.json").read_text())["verification"]
-    assert doc["jumps"]["n_points"] == len(jumps)
-    # the report says it beside the refined limit, and shows the points
-    from doe.report import build_report
-
-    page = build_report(out).read_text()
-    assert "Beside the limit&#x27;s jumps (verify_jumps.csv): " in page
-    table = page[page.index('<table id="limit-jumps">'):]
-    assert table[:table.index("</table>")].count("<tr>") == len(jumps) + 1  # the header row and one per point
 
 
 def _rounds_like(err_at=None):

@@ -130,7 +130,8 @@ def test_a_kinked_limit_is_verified_at_fresh_points_and_its_safe_limit_is_safe(t
 
 def test_a_limit_that_jumps_is_found_exactly_by_the_simulator_check(tmp_path):
     """The bump's first crossing jumps from its left edge to the far crossing where the bump falls
-    below the target: the simulator's root finder must follow the first-crossing rule there."""
+    below the target: the simulator's root finder must follow the first-crossing rule there, at the
+    fresh points, on the grid and on both sides of the refined limit's jumps."""
     study = _study(tmp_path, shape="dip", tail="\n[refine]\nbudget = 60\nbatch = 12\nverify = 12\n",
                    friction_high=15.0, mass=(12.0, 30.0))
     out = tmp_path / "a"
@@ -140,7 +141,12 @@ def test_a_limit_that_jumps_is_found_exactly_by_the_simulator_check(tmp_path):
 
     spacing = (A_HI - A_LO) / (CHECK_SCAN - 1)
     compared = 0
-    for name in ("verify.csv", "limits.csv"):
+    # verify_jumps.csv: the points on both sides of the jumps of the refined limit
+    jumps = pd.read_csv(out / "verify_jumps.csv")
+    assert len(jumps) >= 2 and len(jumps) % 2 == 0
+    doc = json.loads((out / "surrogate.json").read_text())["verification"]
+    assert doc["jumps"]["n_points"] == len(jumps)
+    for name in ("verify.csv", "limits.csv", "verify_jumps.csv"):
         t = pd.read_csv(out / name)
         for f, m, lim, tol in zip(t.friction, t.mass, t.simulator_limit, t.simulator_tolerance):
             fn = lambda a, f=f, m=m: dip(f, m, a)  # noqa: E731
@@ -154,6 +160,13 @@ def test_a_limit_that_jumps_is_found_exactly_by_the_simulator_check(tmp_path):
     f = 10.0
     lims = [first_crossing(lambda a, m=m: dip(f, m, a)) for m in np.linspace(12.0, 30.0, 73)]
     assert max(np.abs(np.diff(lims))) > 0.3
+    # the report says it beside the refined limit, and shows the points
+    from doe.report import build_report
+
+    page = build_report(out).read_text()
+    assert "Beside the limit&#x27;s jumps (verify_jumps.csv): " in page
+    table = page[page.index('<table id="limit-jumps">'):]
+    assert table[:table.index("</table>")].count("<tr>") == len(jumps) + 1  # the header row and one per point
 
 
 def test_a_refinement_that_cannot_reach_its_tolerance_exits_3_and_says_unverified(tmp_path, capsys):
