@@ -521,4 +521,21 @@ def check_verification(v) -> dict | None:
     for k in ("claim", "against", "stop"):
         if k in v:
             text(v[k], _join(path, k))
+    if "jumps" in v:
+        _check_jumps(v["jumps"], _join(path, "jumps"))
     return dict(v)
+
+
+def _check_jumps(j, path: str) -> None:
+    """``verification.jumps`` (:func:`surrogate.verification.summarise_jumps`): what the statement reads."""
+    obj(j, path)
+    for k in ("n_found", "n_jumps", "n_points", "n_within"):
+        integer(key(j, k, path), _join(path, k))
+    if not j["n_within"] <= j["n_points"]:
+        _fail(_join(path, "n_within"), f"must be at most n_points ({j['n_points']})", j["n_within"])
+    number(key(j, "offset", path), _join(path, "offset"), low=0.0)
+    if "max_rel_error" in j:
+        number(j["max_rel_error"], _join(path, "max_rel_error"), nullable=True, low=0.0)
+    if not isinstance(key(j, "ok", path), bool):
+        _fail(_join(path, "ok"), "must be true or false", j["ok"])
+    text(key(j, "claim", path), _join(path, "claim"))

@@ -224,3 +224,41 @@ def test_every_jump_found_lies_on_the_line_and_every_crossed_mass_edge_has_one(c
     crossed = [f for f in np.linspace(F.low, F.high, 9) if M.low < c + k * (f - 15.0) < M.high]
     found = {round(j.point["friction"], 9) for j in jumps if j.factor == "mass"}
     assert found == {round(float(f), 9) for f in crossed}
+
+
+@pytest.mark.parametrize("edit, needle", [
+    (lambda j: j.pop("n_jumps"), "verification.jumps.n_jumps is missing"),
+    (lambda j: j.update(ok="yes"), "verification.jumps.ok must be true or false"),
+    (lambda j: j.update(n_within=9, n_points=4), "verification.jumps.n_within must be at most n_points"),
+    (lambda j: j.update(claim=3), "verification.jumps.claim"),
+])
+def test_a_damaged_jumps_record_is_a_one_line_error_on_load(tmp_path, capsys, edit, needle):
+    """surrogate.json is a file a user may edit: its jumps record is checked when it loads, before use."""
+    import json
+
+    import surrogate
+    from doe.cli import main
+    from surrogate.errors import SurrogateError
+
+    from scipy.stats import qmc
+
+    x = qmc.scale(qmc.LatinHypercube(d=3, seed=1).random(20), [15.0, 20.0, 0.6], [45.0, 40.0, 2.0])
+    d = pd.DataFrame(x, columns=["friction", "mass", "acceleration"])
+    d["peak_effort"] = 60.0 + 20.0 * d.acceleration + 0.5 * d.mass
+    rs = surrogate.fit(d, ["friction", "mass", "acceleration"], "peak_effort", target=120.0, solve="acceleration")
+    path = tmp_path / "surrogate.json"
+    rs.save(path)
+    doc = json.loads(path.read_text())
+    jumps = {"n_found": 2, "n_jumps": 2, "n_points": 4, "n_within": 4, "max_rel_error": 0.003,
+             "offset": 0.02, "ok": True, "claim": "on both sides of 2 of its 2 jumps"}
+    doc["verification"] = {"status": "verified", "tolerance": 0.01, "safe_margin": 0.004, "n_fresh": 25,
+                           "n_counted": 25, "n_within": 25, "claim": "c", "jumps": jumps}
+    path.write_text(json.dumps(doc))
+    assert surrogate.load(path).verification["jumps"] == jumps  # the intact record loads as written
+    edit(jumps)
+    path.write_text(json.dumps(doc))
+    with pytest.raises(SurrogateError, match=needle.replace(".", r"\.")):
+        surrogate.load(path)
+    assert main(["limit", str(path), "--set", "friction=20", "--set", "mass=30"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle.split(" ")[0] in err[0] and "Traceback" not in err[0]
