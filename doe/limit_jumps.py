@@ -58,6 +58,12 @@ class Jump:
     above: float = float("nan")
 
 
+def coded(points: Sequence[dict], factors: Sequence) -> np.ndarray:
+    """``points`` (natural units) in the coded units of ``factors``: an array (n points, n factors)."""
+    return np.array([[(p[f.name] - f.center) / f.half_range for f in factors] for p in points],
+                    dtype=float).reshape(len(points), len(factors))
+
+
 def _values(rs, an, solve, points) -> np.ndarray:
     """The predicted limit at ``points``, with no limit read as the range's feasible end, the whole range as the other."""
     v, s = surrogate_limits(rs, an, points)
@@ -75,13 +81,15 @@ def _change(a, b, solve) -> np.ndarray:
     return np.abs(a - b) / np.maximum(np.minimum(np.abs(a), np.abs(b)), floor)
 
 
-def find_jumps(rs, an, others: Sequence, solve, levels: Sequence[int], tolerance: float) -> list[Jump]:
+def find_jumps(rs, an, others: Sequence, solve, levels: Sequence[int] | None, tolerance: float) -> list[Jump]:
     """The jumps of ``rs``'s limit over the other factors (module docstring, steps 1 and 2).
 
-    ``levels``: the check grid's levels per other factor; the lattice has ``2 l - 1``.
+    ``levels``: the check grid's levels per other factor (``[refine] grid_levels``; None for an
+    explicit grid: 5 each); the lattice has ``2 l - 1``.
     """
     if not others:
         return []
+    levels = levels or (5,) * len(others)
     axes = [np.linspace(f.low, f.high, 2 * max(int(n), 2) - 1) for f, n in zip(others, levels)]
     mesh = np.meshgrid(*axes, indexing="ij")
     shape = mesh[0].shape
@@ -138,16 +146,13 @@ def straddling_points(jumps: Sequence[Jump], others: Sequence, n: int, offset: f
     """
     by_name = {f.name: f for f in others}
 
-    def coded(p):
-        return np.array([(p[f.name] - f.center) / f.half_range for f in others])
-
     usable = [j for j in jumps
               if by_name[j.factor].low <= j.point[j.factor] - offset * by_name[j.factor].half_range
               and j.point[j.factor] + offset * by_name[j.factor].half_range <= by_name[j.factor].high]
     order = sorted(range(len(usable)), key=lambda i: -usable[i].size)  # stable: the lattice's order breaks ties
     if not order or n <= 0:
         return []
-    X = np.array([coded(j.point) for j in usable])
+    X = coded([j.point for j in usable], others)
     picked = [order[0]]
     while len(picked) < min(n, len(usable)):
         dist = np.min(np.linalg.norm(X[:, None, :] - X[None, picked, :], axis=2), axis=1)

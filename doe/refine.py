@@ -337,10 +337,9 @@ def _grids(others, rf, extra_checks) -> _Grids:
     check = list(rf.grid) + [dict(p) for p in extra_checks]
     cands = candidate_points(others, rf.grid_levels, check) if rf.grid_levels else []
 
-    def coded(points):
-        return np.array([[(p[f.name] - f.center) / f.half_range for f in others] for p in points])
+    from doe.limit_jumps import coded
 
-    Xc, Xa = coded(check), coded(cands) if cands else np.zeros((0, len(others)))
+    Xc, Xa = coded(check, others), coded(cands, others)
     step = 2.0 / max(1, max(rf.grid_levels or (2,)) - 1)
     near = (np.linalg.norm(Xa[:, None, :] - Xc[None, :, :], axis=2) <= step * 1.01
             if cands else np.zeros((0, len(check)), bool))
@@ -475,7 +474,7 @@ def _jump_probes(plan, r: _Rounds, err, most: int) -> tuple[list[dict], list[str
     one nearer the feasible end): there the simulator says whether the bump reaches the target.
     At most ``most`` runs, the largest jumps first; none before the check.
     """
-    from doe.limit_jumps import find_jumps
+    from doe.limit_jumps import coded, find_jumps
 
     an, rf, g = r.an, r.rf, r.g
     if err is None or most < 2 or not r.others:
@@ -483,15 +482,10 @@ def _jump_probes(plan, r: _Rounds, err, most: int) -> tuple[list[dict], list[str
     bad = np.flatnonzero(~(np.nan_to_num(err, nan=np.inf) <= STOP_FRACTION * rf.tolerance))
     if not bad.size:
         return [], []
-    levels = rf.grid_levels or (5,) * len(r.others)
-    jumps = find_jumps(r.rs, an, r.others, r.solve, levels, rf.tolerance)
-
-    def coded(p):
-        return np.array([(p[f.name] - f.center) / f.half_range for f in r.others])
-
-    failing = np.array([coded(g.check[i]) for i in bad])
+    jumps = find_jumps(r.rs, an, r.others, r.solve, rf.grid_levels, rf.tolerance)
+    failing = coded([g.check[i] for i in bad], r.others)
     near = [j for j in sorted(jumps, key=lambda j: -j.size)
-            if np.min(np.linalg.norm(failing - coded(j.point), axis=1)) <= g.step * 1.01]
+            if np.min(np.linalg.norm(failing - coded([j.point], r.others), axis=1)) <= g.step * 1.01]
     points, keys = [], []
     for j in near:
         f = next(x for x in r.others if x.name == j.factor)

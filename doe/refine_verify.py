@@ -47,7 +47,7 @@ def jump_points(plan, rs) -> tuple[list[tuple[dict, int, int]], int]:
     """The points straddling up to ``[refine] verify_jumps`` jumps of ``rs``'s limit, and how many jumps it has.
 
     :func:`doe.limit_jumps.find_jumps` on the lattice of the check grid's levels
-    and their midpoints (5 levels per factor for an explicit grid), then
+    and their midpoints, then
     :func:`doe.limit_jumps.straddling_points`: ``(point, jump number, side)``.
     """
     from doe.limit_jumps import find_jumps, straddling_points
@@ -56,8 +56,7 @@ def jump_points(plan, rs) -> tuple[list[tuple[dict, int, int]], int]:
     others = [f for f in study.factors if f.name != an.solve]
     if rf.verify_jumps <= 0 or not others:
         return [], 0
-    levels = rf.grid_levels or (5,) * len(others)
-    jumps = find_jumps(rs, an, others, study.factor(an.solve), levels, rf.tolerance)
+    jumps = find_jumps(rs, an, others, study.factor(an.solve), rf.grid_levels, rf.tolerance)
     return straddling_points(jumps, others, rf.verify_jumps), len(jumps)
 
 
