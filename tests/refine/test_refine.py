@@ -113,6 +113,9 @@ def test_budget_stops_a_surrogate_that_cannot_follow_the_kink(tmp_path):
     ("grid = [5, 5, 5]", ["[refine.grid]", "friction, mass"]),
     ("grid = [[4.0, 30.0]]", ["[refine.grid[0]]", "friction = 4", "outside the design region"]),
     ("confidence = 1.5", ["[refine.confidence]", "(0.5, 1)"]),
+    ("verify_jumps = -1", ["[refine.verify_jumps]", ">= 0"]),
+    ("verify_jumps = 5000", ["[refine.verify_jumps]", "at most 1,000 jumps"]),
+    ('verify_jumps = "all"', ["[refine.verify_jumps]", "expected an integer"]),
     ("tolerence = 0.01", ["[refine.tolerence]", "unknown key", "did you mean 'tolerance'"]),
 ])
 def test_refine_table_mistakes_are_one_line_errors(tmp_path, capsys, tail, words):
